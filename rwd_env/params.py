@@ -1,0 +1,204 @@
+"""Every physical constant of the system, with its unit and its source.
+
+SI units throughout (m, rad, s, N, kg). The paper's millimetres appear only in the
+names of the ``*_MM`` constants kept for reference and in figure labels.
+
+Sources:
+  [paper]  Hattori, Kawaharazuka, Okada, "Design and Development of a Remotely
+           Wire-Driven Walking Robot" (``shared/seed``), Table I and Eqs. 3-5.
+  [xm430]  ROBOTIS XM430-W210 e-manual: stall torque 3.0 N m and no-load speed 77 rpm
+           at 12 V, 4096 counts/rev, extended position mode +-256 rev.
+  [nagai]  pulley efficiency 98-99 % at D/d = 15, as cited by [paper].
+  [vectran] Kuraray Vectran HT data: tensile modulus about 75 GPa, elongation at
+           break about 3.8 %.
+  [est]    our estimate, with the reasoning written beside the number.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+# --- The robot's geometry [paper, Table I] ---------------------------------------
+LEG_LINK_LENGTH = 0.125  # m, thigh and shank link length [paper, Table I]
+GROUND_DEPTH = 0.200  # m, ground plane below the shoulder axis [paper, Sec. II-B]
+RWD_LINK_LENGTH = 0.174  # m, one Remote Wire Drive link [paper, Table I]
+RWD_LINK_COUNT = 7  # links (and passive joints) in the Remote Wire Drive [paper]
+RWD_PULLEY_COUNT = 14  # two pulleys per decoupled joint, 7 joints [paper, Sec. II-A]
+WIRE_LENGTH = 1.2  # m, drive wire from drum to leg pulley [paper, Sec. II-B]
+WIRE_MAX_TENSION = 200.0  # N, Vectran wire limit [paper, Table I]
+N_WIRES = 4  # drive wires [paper, Table I]
+N_MOTORS = 8  # XM430-W210-R, linked in pairs on one drum per wire [paper, Table I]
+
+# --- Pulley efficiency [nagai] via [paper] ---------------------------------------
+PULLEY_EFFICIENCY_MIN = 0.98  # per pulley, D/d = 15 [nagai]
+PULLEY_EFFICIENCY_MAX = 0.99  # per pulley, D/d = 15 [nagai]
+RWD_EFFICIENCY_MIN = PULLEY_EFFICIENCY_MIN**RWD_PULLEY_COUNT  # 0.754
+RWD_EFFICIENCY_MAX = PULLEY_EFFICIENCY_MAX**RWD_PULLEY_COUNT  # 0.869
+TSM_FRICTION_MIN = 0.04  # PTFE sheath friction coefficient, low end [paper]
+TSM_FRICTION_MAX = 0.2  # PTFE sheath friction coefficient, high end [paper]
+
+# --- Motors [xm430] -----------------------------------------------------------------
+MOTOR_STALL_TORQUE = 3.0  # N m at 12 V [xm430]
+MOTOR_NO_LOAD_SPEED = 77.0 * 2.0 * math.pi / 60.0  # rad/s (77 rpm) at 12 V [xm430]
+MOTOR_COUNTS_PER_REV = 4096  # encoder counts per revolution [xm430]
+MOTOR_EXTENDED_RANGE_COUNTS = 1_048_575  # +- counts in extended position mode [xm430]
+MOTORS_PER_WIRE = 2  # two motors share one drum [paper, Table I]
+# Drum radius: two motors stalling give 2 * 3.0 N m / r = 200 N at r = 30 mm. The paper
+# does not state r; 30 mm is the radius at which the motor pair and the wire limit agree
+# [est]. Keep it a parameter.
+DRUM_RADIUS = 0.030  # m [est]
+# Velocity threshold of the paper's time insertion (not stated in the paper). 1 rad/s at
+# the drum is 13 % of the no-load speed, leaving torque headroom on the speed-torque
+# line, and gives a gait period of a few seconds like the paper's slow walk [est].
+DRUM_SPEED_LIMIT = 1.0  # rad/s at the drum [est]
+
+# --- Wire stretch [vectran], [est] -------------------------------------------------
+# Vectran HT modulus ~75 GPa; a 1 mm braided line has roughly 0.4 mm^2 of effective
+# fibre cross-section once braid angle and packing are counted [est], so
+# k = E A / L = 75e9 * 0.4e-6 / 1.2 ~ 2.5e4 N/m. Braided lines are far softer than the
+# fibre at low load (constructional stretch), so 2.0e4 N/m is the nominal value and the
+# randomisation spans 1e4-4e4 N/m [est].
+WIRE_STIFFNESS = 2.0e4  # N/m, whole 1.2 m drive wire in series [vectran], [est]
+
+
+@dataclass(frozen=True)
+class Interval:
+    """A closed range [low, high] for domain randomisation, in the unit of its field."""
+
+    low: float
+    high: float
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.low) and math.isfinite(self.high)):
+            raise ValueError(f"Interval bounds must be finite, got [{self.low}, {self.high}]")
+        if self.low > self.high:
+            raise ValueError(f"Interval low {self.low} must not exceed high {self.high}")
+
+
+@dataclass(frozen=True)
+class PhysicsParams:
+    """Physical parameters of the MuJoCo model; defaults are the paper's system.
+
+    Each field: unit, then the reason for the default.
+    """
+
+    # time
+    sim_dt: float = 0.002  # s; 2 ms keeps stiff wires stable with implicitfast (measured)
+    # wires and drums
+    wire_stiffness: float = WIRE_STIFFNESS  # N/m; Vectran estimate above
+    wire_damping: float = 40.0  # N s/m; ~critically damps a 0.3 kg leg on the wire [est]
+    wire_max_tension: float = WIRE_MAX_TENSION  # N; paper Table I
+    drum_radius: float = DRUM_RADIUS  # m; see DRUM_RADIUS
+    drum_speed_limit: float = DRUM_SPEED_LIMIT  # rad/s; time insertion threshold
+    efficiency: float = 0.81  # -; mid of 0.98^14..0.99^14, force lost drum -> leg
+    # elastic antagonist (Type 2 drive): a spring on each wire's leg pulley
+    antagonist_stiffness: float = 400.0  # N/m; keeps ~10-20 N preload over the stroke [est]
+    antagonist_preload: float = 15.0  # N; tension at the tied state l = 0 [est]
+    # legs
+    joint_damping: float = 0.02  # N m s/rad; bearings of a small printed leg [est]
+    joint_armature: float = 1e-4  # kg m^2; pulley inertia reflected to the joint [est]
+    body_mass: float = 0.60  # kg; printed frame, 8 pulleys, branch unit, no electronics [est]
+    thigh_mass: float = 0.06  # kg; 125 mm printed link with pulley [est]
+    shank_mass: float = 0.04  # kg; 125 mm printed link with foot [est]
+    floor_friction: float = 0.8  # -; rubber foot on a lab floor [est]
+    # Remote Wire Drive tether
+    rwd_link_mass: float = 0.08  # kg; 174 mm link with two pulleys and bearings [est]
+    rwd_joint_damping: float = 0.05  # N m s/rad; bearing drag [est]
+    rwd_joint_frictionloss: float = 0.02  # N m; bearing friction [est]
+    rwd_joint_range: float = 1.2  # rad, +- travel of one decoupled joint [est]
+    # tying error: offset of each leg joint's true q0 from the design q0
+    tying_error: tuple[float, ...] = (0.0,) * 8  # rad, per leg joint (8) [paper, Sec. IV]
+    # command latency from the motor unit to the drum position loop
+    command_latency: float = 0.0  # s [est]
+
+    def __post_init__(self) -> None:
+        positive = (
+            "sim_dt",
+            "wire_stiffness",
+            "wire_max_tension",
+            "drum_radius",
+            "drum_speed_limit",
+            "body_mass",
+            "thigh_mass",
+            "shank_mass",
+            "rwd_link_mass",
+            "rwd_joint_range",
+        )
+        non_negative = (
+            "wire_damping",
+            "antagonist_stiffness",
+            "antagonist_preload",
+            "joint_damping",
+            "joint_armature",
+            "floor_friction",
+            "rwd_joint_damping",
+            "rwd_joint_frictionloss",
+            "command_latency",
+        )
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if f.name == "tying_error":
+                if len(v) != 8 or not all(math.isfinite(x) for x in v):
+                    raise ValueError(f"tying_error must be 8 finite angles in rad, got {v!r}")
+                continue
+            if not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise ValueError(f"{f.name} must be a finite number, got {v!r}")
+            if f.name in positive and v <= 0:
+                raise ValueError(f"{f.name} must be > 0, got {v}")
+            if f.name in non_negative and v < 0:
+                raise ValueError(f"{f.name} must be >= 0, got {v}")
+        if not 0.0 < self.efficiency <= 1.0:
+            raise ValueError(f"efficiency must be in (0, 1], got {self.efficiency}")
+        if self.wire_max_tension > WIRE_MAX_TENSION:
+            raise ValueError(
+                f"wire_max_tension {self.wire_max_tension} N exceeds the wire's "
+                f"{WIRE_MAX_TENSION} N limit"
+            )
+
+    @property
+    def drum_force_limit(self) -> float:
+        """N: pull available at the drum, the lesser of the motor pair and the wire."""
+        motors = MOTORS_PER_WIRE * MOTOR_STALL_TORQUE / self.drum_radius
+        return min(motors, self.wire_max_tension)
+
+    @classmethod
+    def from_dict(cls, d: dict) -> PhysicsParams:
+        """Build from a dict, rejecting unknown keys by name."""
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(d) - known)
+        if unknown:
+            raise ValueError(f"unknown PhysicsParams field(s) {unknown}; known: {sorted(known)}")
+        d = dict(d)
+        if "tying_error" in d:
+            d["tying_error"] = tuple(float(x) for x in d["tying_error"])
+        return cls(**d)
+
+
+@dataclass(frozen=True)
+class RandomizationRanges:
+    """Named ranges for sim-to-real domain randomisation (each in its field's unit)."""
+
+    wire_stiffness: Interval = Interval(1.0e4, 4.0e4)  # N/m; braided Vectran spread [est]
+    tying_error: Interval = Interval(-0.08, 0.08)  # rad per leg joint; hand-tied knots [est]
+    efficiency: Interval = Interval(RWD_EFFICIENCY_MIN, RWD_EFFICIENCY_MAX)  # [paper]
+    floor_friction: Interval = Interval(0.5, 1.1)  # -; floors and foot wear [est]
+    body_mass_scale: Interval = Interval(0.85, 1.15)  # x nominal body mass [est]
+    link_mass_scale: Interval = Interval(0.85, 1.15)  # x nominal leg link masses [est]
+    servo_gain_scale: Interval = Interval(0.7, 1.3)  # x nominal wire+servo stiffness [est]
+    command_latency: Interval = Interval(0.0, 0.04)  # s; USB + bus round trip [est]
+    rwd_start_angle: Interval = Interval(-0.4, 0.4)  # rad per tether joint at reset [est]
+    rwd_damping_scale: Interval = Interval(0.5, 2.0)  # x nominal tether damping [est]
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if not isinstance(v, Interval):
+                raise ValueError(f"{f.name} must be an Interval, got {v!r}")
+        if self.efficiency.low <= 0 or self.efficiency.high > 1:
+            raise ValueError(f"efficiency range must lie in (0, 1], got {self.efficiency}")
+        for name in ("wire_stiffness", "body_mass_scale", "link_mass_scale", "servo_gain_scale"):
+            if getattr(self, name).low <= 0:
+                raise ValueError(f"{name} range must be > 0, got {getattr(self, name)}")
+        if self.command_latency.low < 0:
+            raise ValueError(f"command_latency range must be >= 0, got {self.command_latency}")
