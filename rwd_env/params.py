@@ -87,6 +87,10 @@ class PhysicsParams:
     sim_dt: float = 0.002  # s; 2 ms keeps stiff wires stable with implicitfast (measured)
     # wires and drums
     wire_stiffness: float = WIRE_STIFFNESS  # N/m; Vectran estimate above
+    # Servo stiffness seen at the wire: the XM430 position loop saturates its PWM at about
+    # 0.2 rad of error (P gain 800/128 on 885 PWM), so two motors give ~2 x 3 N m / 0.2 rad
+    # = 30 N m/rad at the drum, i.e. 30 / r^2 = 3.3e4 N/m at r = 30 mm [xm430], [est].
+    servo_stiffness: float = 3.0e4  # N/m at the wire; in series with wire_stiffness
     wire_damping: float = 40.0  # N s/m; ~critically damps a 0.3 kg leg on the wire [est]
     wire_max_tension: float = WIRE_MAX_TENSION  # N; paper Table I
     drum_radius: float = DRUM_RADIUS  # m; see DRUM_RADIUS
@@ -116,6 +120,7 @@ class PhysicsParams:
         positive = (
             "sim_dt",
             "wire_stiffness",
+            "servo_stiffness",
             "wire_max_tension",
             "drum_radius",
             "drum_speed_limit",
@@ -155,6 +160,11 @@ class PhysicsParams:
                 f"wire_max_tension {self.wire_max_tension} N exceeds the wire's "
                 f"{WIRE_MAX_TENSION} N limit"
             )
+
+    @property
+    def series_stiffness(self) -> float:
+        """N/m: servo and wire stiffness in series, the drive's total compliance."""
+        return 1.0 / (1.0 / self.wire_stiffness + 1.0 / self.servo_stiffness)
 
     @property
     def drum_force_limit(self) -> float:
