@@ -441,6 +441,22 @@ class GaitPlan:
         m = self.wire_mean
         return np.concatenate([m + kl * (left - m), m + kr * (right - m)], axis=-1)
 
+    def joint_angles_at(self, t) -> np.ndarray:
+        """Planned leg angles (..., 4, 2) rad, legs front_left, back_left, front_right,
+        back_right, from the wire command through the inverse of Eq. 1 (no stretch)."""
+        w = self.wire_length_at(t)
+        d = self.design
+        return np.stack([
+            kin.joint_angles(d.G_front, w[..., :2], d.q0_front),
+            kin.joint_angles(d.G_back, w[..., :2], d.q0_back),
+            kin.joint_angles(d.G_front, w[..., 2:], d.q0_front),
+            kin.joint_angles(d.G_back, w[..., 2:], d.q0_back),
+        ], axis=-2)
+
+    def feet_at(self, t) -> np.ndarray:
+        """Planned feet (..., 4, 2) m (x, z) relative to each shoulder, same leg order."""
+        return kin.fk(self.joint_angles_at(t))
+
     def wire_velocity_at(self, t) -> np.ndarray:
         """Time derivative (..., 4) m/s of ``wire_length_at``."""
         tau = self.phase_at(t) * self._base_period

@@ -102,9 +102,7 @@ def wire_displacement(G: np.ndarray, q: np.ndarray, q0: np.ndarray) -> np.ndarra
 def joint_angles(G: np.ndarray, l: np.ndarray, q0: np.ndarray) -> np.ndarray:
     """Inverse of Eq. 1: q = q0 + G^-1 l, for l (..., 2) m."""
     G = check_jacobian(G)
-    return _finite("q0", q0) + np.linalg.solve(G, _finite("l", l).T).T.reshape(
-        np.shape(l)
-    )
+    return _finite("q0", q0) + _finite("l", l) @ np.linalg.inv(G).T
 
 
 def couple(

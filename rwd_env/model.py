@@ -30,6 +30,7 @@ from rwd_env.gait import PAPER_FINAL_DESIGN, GaitDesign, plan_gait
 from rwd_env.params import PhysicsParams, RandomizationRanges
 
 ASSET_DIR = Path(str(resources.files("rwd_env") / "assets"))
+RWD_IS_YAW = (True, False, False, True, True, False, True)  # joint axes z y y z z y z
 SCENES = {"floor": "scene.xml", "free": "scene_free.xml", "midair": "scene_midair.xml"}
 
 
@@ -191,5 +192,8 @@ def sample_params(
         servo_stiffness=base.servo_stiffness * float(u(r.servo_gain_scale)),
         command_latency=float(u(r.command_latency)),
         rwd_joint_damping=base.rwd_joint_damping * float(u(r.rwd_damping_scale)),
+        rwd_link_mass=base.rwd_link_mass * float(u(r.rwd_mass_scale)),
     )
-    return params, u(r.rwd_start_angle, len(names.RWD_JOINTS))
+    # tether start: perturb only the yaw joints, so the torso starts level on the floor
+    offsets = u(r.rwd_start_angle, len(names.RWD_JOINTS)) * np.array(RWD_IS_YAW, dtype=float)
+    return params, offsets

@@ -107,7 +107,10 @@ class PhysicsParams:
     shank_mass: float = 0.04  # kg; 125 mm printed link with foot [est]
     floor_friction: float = 0.8  # -; rubber foot on a lab floor [est]
     # Remote Wire Drive tether
-    rwd_link_mass: float = 0.08  # kg; 174 mm link with two pulleys and bearings [est]
+    # 174 mm printed link (~15 g) + two small pulleys with bearings (~2 x 5 g) + pins [est].
+    # The open-loop walk is very sensitive to it (the droop of the last links pitches the
+    # torso): 20 g -> +21 cm, 50 g -> -9 cm in 30 s (measured, model issue note).
+    rwd_link_mass: float = 0.03  # kg per tether link [est]
     rwd_joint_damping: float = 0.05  # N m s/rad; bearing drag [est]
     rwd_joint_frictionloss: float = 0.02  # N m; bearing friction [est]
     rwd_joint_range: float = 1.2  # rad, +- travel of one decoupled joint [est]
@@ -199,6 +202,7 @@ class RandomizationRanges:
     command_latency: Interval = Interval(0.0, 0.04)  # s; USB + bus round trip [est]
     rwd_start_angle: Interval = Interval(-0.4, 0.4)  # rad per tether joint at reset [est]
     rwd_damping_scale: Interval = Interval(0.5, 2.0)  # x nominal tether damping [est]
+    rwd_mass_scale: Interval = Interval(0.7, 1.3)  # x nominal tether link mass [est]
 
     def __post_init__(self) -> None:
         for f in fields(self):

@@ -12,7 +12,7 @@
   <worldbody>
     <light name="sun" pos="0 0 3" dir="0 0 -1" directional="true"/>
     <geom name="floor" type="plane" size="5 5 0.05" material="grid" contype="1" conaffinity="1" friction="0.8 0.02 0.001"/>
-    <body name="motor_unit" pos="-1.378 0 0.212">
+    <body name="motor_unit" pos="-0.978063 -0.146416 0.212">
       <geom name="motor_unit_box" type="box" size="0.08 0.12 0.1" pos="-0.08 0 -0.112" contype="0" conaffinity="0" rgba="0.55 0.35 0.2 1"/>
       <body name="rwd_link_1">
         <joint name="rwd_joint_1" class="rwd_yaw"/>
@@ -49,4 +49,9 @@
     </body>
   </worldbody>
   <include file="wires.xml"/>
+  <keyframe>
+    <!-- legs in the gait pose at t = 0 (rwd_env.model.home_qpos); tether in an S-curve with
+         0.40 m of slack so the robot can walk forward -->
+    <key name="home" qpos="1 0 0 -1 -1 0 1 2.07949317 1.26610367 2.22050683 2.11082197 2.22050683 2.1712564 2.07949317 1.26610367"/>
+  </keyframe>
 </mujoco>

@@ -12,4 +12,8 @@
     </body>
   </worldbody>
   <include file="wires.xml"/>
+  <keyframe>
+    <!-- legs in the gait pose at t = 0 (rwd_env.model.home_qpos) -->
+    <key name="home" qpos="2.07949317 1.26610367 2.22050683 2.11082197 2.22050683 2.1712564 2.07949317 1.26610367"/>
+  </keyframe>
 </mujoco>
