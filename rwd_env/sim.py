@@ -76,22 +76,49 @@ class WireDriveSim:
         self.prev_drum_pos = self.drum_position()
 
     def step(self, wire_cmd: np.ndarray) -> None:
-        """Advance one control period with drum command ``wire_cmd`` (4,) m."""
+        """Advance one control period with drum command ``wire_cmd`` (4,) m.
+
+        The command reaches the drums ``command_latency`` later (rounded to sim steps);
+        each drum then slews toward it at no more than the motor's no-load speed.
+        Stretches of substeps with a constant drum target run in one ``mj_step`` call.
+        """
         cmd = np.asarray(wire_cmd, dtype=float)
         if cmd.shape != (4,) or not np.all(np.isfinite(cmd)):
             raise ValueError(f"wire command must be 4 finite lengths in m, got {cmd!r}")
         self.prev_drum_pos = self.drum_position()
         self._refresh_efficiency()
+        n, lat = self.n_substeps, self.latency_steps
+        # the command in force at each substep of this period: the latest one issued at
+        # least `lat` substeps ago (whole periods via the queue, the rest as a split)
+        self._queue.append(cmd)
+        whole, part = divmod(lat, n)
+        while len(self._queue) > whole + 2:
+            self._queue.popleft()
+        hist = list(self._queue)
+        def issued(periods_ago: int) -> np.ndarray | None:
+            i = len(hist) - 1 - periods_ago
+            return hist[i] if i >= 0 else None
+        segments = [(part, issued(whole + 1)), (n - part, issued(whole))]
+        for count, target in segments:
+            if count:
+                self._run(count, target)
+        self.check_finite()
+
+    def _run(self, count: int, target: np.ndarray | None) -> None:
         m, d = self.model, self.data
+        if target is None:  # nothing issued long enough ago: hold
+            mujoco.mj_step(m, d, nstep=count)
+            return
         rate = self.max_drum_rate * m.opt.timestep
-        for _ in range(self.n_substeps):
-            self._queue.append(cmd)
-            if len(self._queue) > self.latency_steps:  # the command issued latency ago
-                applied = self._queue.popleft()
-                self.drum_target += np.clip(applied - self.drum_target, -rate, rate)
+        gap = float(np.abs(target - self.drum_target).max())
+        ramp = min(count, int(np.ceil(gap / rate - 1e-12))) if gap > 0 else 0
+        for _ in range(ramp):
+            self.drum_target += np.clip(target - self.drum_target, -rate, rate)
             d.ctrl[self.act_ids] = self.drum_target
             mujoco.mj_step(m, d)
-        self.check_finite()
+        if count - ramp:
+            d.ctrl[self.act_ids] = self.drum_target
+            mujoco.mj_step(m, d, nstep=count - ramp)
 
     def check_finite(self) -> None:
         """Raise SimulationError on a non-finite state or an instability warning."""

@@ -1,0 +1,10 @@
+"""Gymnasium environments of the remotely wire-driven quadruped."""
+
+from rwd_env.envs.wire_drive_env import (
+    EnvConfig,
+    RemoteWireDriveEnv,
+    RewardWeights,
+    observation_layout,
+)
+
+__all__ = ["EnvConfig", "RemoteWireDriveEnv", "RewardWeights", "observation_layout"]

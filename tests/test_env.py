@@ -1,0 +1,195 @@
+"""The Gymnasium environments."""
+
+import pickle
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import rwd_env  # noqa: F401  (registers the envs)
+from rwd_env.envs import EnvConfig, RemoteWireDriveEnv, observation_layout
+from rwd_env.gait import plan_gait
+
+IDS = ["RemoteWireDrive-v0", "RemoteWireDriveMidair-v0"]
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_gymnasium_check_env(env_id):
+    """Gymnasium's env checker passes without warnings."""
+    env = gym.make(env_id).unwrapped
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(env, skip_render_check=True)
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_sb3_check_env(env_id):
+    """Stable-Baselines3's env checker passes without warnings."""
+    from stable_baselines3.common.env_checker import check_env as sb3_check
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        sb3_check(gym.make(env_id).unwrapped, warn=True)
+
+
+def test_make_with_module_prefix_in_fresh_interpreter():
+    """gymnasium.make('rwd_env:RemoteWireDrive-v0') works in a new process."""
+    import subprocess
+    import sys
+
+    code = ("import gymnasium as g; e = g.make('rwd_env:RemoteWireDrive-v0'); "
+            "print(e.reset(seed=0)[0].shape)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True)
+    assert out.stdout.strip() == "(22,)"
+
+
+def _rollout(env_id, seed, n=60, **kw):
+    env = gym.make(env_id, **kw)
+    env.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    for _ in range(n):
+        env.step(rng.uniform(-1, 1, env.action_space.shape).astype(np.float32))
+    d = env.unwrapped.sim.data
+    return np.concatenate([d.qpos, d.qvel, d.act, [d.time]])
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_seeded_rollouts_identical(env_id):
+    """Two rollouts with the same seed (and randomised physics) end in the same state."""
+    a = _rollout(env_id, 3, domain_randomization=True)
+    b = _rollout(env_id, 3, domain_randomization=True)
+    np.testing.assert_array_equal(a, b)
+
+
+def test_different_seeds_differ_under_randomisation():
+    """Randomisation actually changes the episode."""
+    a = _rollout(IDS[0], 1, domain_randomization=True)
+    b = _rollout(IDS[0], 2, domain_randomization=True)
+    assert not np.array_equal(a, b)
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_pickle_round_trip(env_id):
+    """A pickled env continues exactly like the original."""
+    env = gym.make(env_id).unwrapped
+    env.reset(seed=0)
+    for _ in range(10):
+        env.step(np.full(4, 0.3, np.float32))
+    clone = pickle.loads(pickle.dumps(env))
+    a = env.step(np.full(4, -0.2, np.float32))[0]
+    b = clone.step(np.full(4, -0.2, np.float32))[0]
+    np.testing.assert_allclose(a[:12], b[:12], atol=1e-5)  # noisy measurements share rng
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_zero_action_reproduces_open_loop(env_id):
+    """With a zero residual the drum command is exactly the plan's wire_length_at(t)."""
+    env = gym.make(env_id).unwrapped
+    env.reset(seed=0)
+    plan = plan_gait()
+    for k in range(1, 120):
+        info = env.step(np.zeros(4, np.float32))[4]
+        np.testing.assert_array_equal(info["wire_command"], plan.wire_length_at(k * 0.02))
+        assert not info["clamped"].any()
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_reward_is_sum_of_weighted_terms(env_id):
+    """reward == sum of info['reward_<name>'] exactly, and every term is present."""
+    env = gym.make(env_id).unwrapped
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    for _ in range(50):
+        _, r, _, _, info = env.step(rng.uniform(-1, 1, 4).astype(np.float32))
+        terms = {k: v for k, v in info.items() if k.startswith("reward_")}
+        assert set(terms) == {f"reward_{t}" for t in env.terms}
+        assert r == sum(terms.values())
+
+
+def test_observation_matches_exported_layout():
+    """Each layout slice holds what it names (checked on noise-free observations)."""
+    env = RemoteWireDriveEnv(EnvConfig(privileged=True, obs_noise_drum_pos=0,
+                                       obs_noise_drum_vel=0, obs_noise_tension=0))
+    env.reset(seed=0)
+    for _ in range(20):
+        obs = env.step(np.full(4, 0.1, np.float32))[0]
+    lay = {p["name"]: slice(p["start"], p["stop"]) for p in env.layout}
+    assert env.layout[-1]["stop"] == obs.shape[0] == env.observation_space.shape[0]
+    np.testing.assert_allclose(obs[lay["wire_tension"]], env.sim.wire_tension(), rtol=1e-6)
+    np.testing.assert_allclose(obs[lay["drum_position"]], env.sim.drum_position(), atol=1e-7)
+    np.testing.assert_allclose(obs[lay["previous_action"]], 0.1, rtol=1e-6)
+    np.testing.assert_allclose(obs[lay["leg_joint_angles"]], env.sim.leg_angles(), atol=1e-6)
+    ph = obs[lay["gait_phase"]]
+    assert ph[0] ** 2 + ph[1] ** 2 == pytest.approx(1.0, abs=1e-6)
+    assert all(p["deployable"] for p in observation_layout(EnvConfig()))
+
+
+@pytest.mark.parametrize("bad", [np.zeros(3), np.array([0, 0, np.nan, 0]),
+                                 np.array([np.inf, 0, 0, 0])])
+def test_malformed_action_raises_and_env_recovers(bad):
+    """Wrong shape, NaN or inf raise ValueError; the env still works after reset."""
+    env = gym.make(IDS[0]).unwrapped
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="action"):
+        env.step(bad)
+    env.reset(seed=1)
+    obs = env.step(np.zeros(4, np.float32))[0]
+    assert np.all(np.isfinite(obs))
+
+
+@pytest.mark.parametrize("bad", [{"residual_scale": -1.0}, {"task": "swim"},
+                                 {"control_dt": 0.0}, {"obs_latency_steps": -1}])
+def test_invalid_config_raises(bad):
+    """Bad config values raise ValueError naming the field."""
+    with pytest.raises(ValueError, match=next(iter(bad)) if "task" not in bad else "task"):
+        EnvConfig(**bad)
+
+
+def test_unknown_env_keyword_raises():
+    """A misspelt option is refused by name."""
+    with pytest.raises(ValueError, match="residual_scal"):
+        RemoteWireDriveEnv(residual_scal=0.01)
+
+
+def test_control_dt_must_divide_into_sim_steps():
+    """control_dt not a multiple of sim_dt is refused."""
+    env = RemoteWireDriveEnv(control_dt=0.003)
+    with pytest.raises(ValueError, match="multiple"):
+        env.reset(seed=0)
+
+
+def test_gait_modulation_adds_two_dims_and_scales_clock():
+    """With modulation, a[4] = 1 advances the gait clock 1.5x."""
+    env = RemoteWireDriveEnv(gait_modulation=True)
+    assert env.action_space.shape == (6,)
+    env.reset(seed=0)
+    info = env.step(np.array([0, 0, 0, 0, 1, 0], np.float32))[4]
+    assert info["gait_time"] == pytest.approx(0.03)
+    assert info["walking_scale"] == pytest.approx(1.5)
+
+
+def test_full_residual_is_clamped_and_reported():
+    """A +1 action beyond the envelope margin is clamped and flagged."""
+    env = RemoteWireDriveEnv(residual_scale=0.05)
+    env.reset(seed=0)
+    info = env.step(np.ones(4, np.float32))[4]
+    assert info["clamped"].any()
+    assert np.all(info["wire_command"] <= env.wire_high + 1e-12)
+
+
+def test_config_round_trips_through_dict():
+    """EnvConfig.from_dict(to_dict()) rebuilds the same config."""
+    c = EnvConfig(domain_randomization=True, residual_scale=0.004)
+    assert EnvConfig.from_dict(c.to_dict()) == c
+
+
+def test_time_limit_is_truncation_not_termination():
+    """The registration's max_episode_steps truncates; terminated stays False for it."""
+    env = gym.make(IDS[1], max_episode_steps=5)
+    env.reset(seed=0)
+    for _ in range(5):
+        _, _, term, trunc, _ = env.step(np.zeros(4, np.float32))
+    assert trunc and not term
