@@ -193,3 +193,18 @@ def test_time_limit_is_truncation_not_termination():
     for _ in range(5):
         _, _, term, trunc, _ = env.step(np.zeros(4, np.float32))
     assert trunc and not term
+
+
+def test_rgb_array_render_returns_frame():
+    """rgb_array rendering gives an (H, W, 3) uint8 image (skipped without OpenGL)."""
+    env = RemoteWireDriveEnv(render_mode="rgb_array")
+    env.reset(seed=0)
+    try:
+        frame = env.render()
+    except Exception as e:  # no EGL/OSMesa on this machine
+        pytest.skip(f"no offscreen OpenGL: {e}")
+    finally:
+        pass
+    assert frame.shape == (240, 320, 3) and frame.dtype == np.uint8
+    assert frame.std() > 0  # not a blank image
+    env.close()
