@@ -21,8 +21,8 @@ from rwd_env.sim import SimulationError, WireDriveSim
 class RewardWeights:
     """Weight of each unweighted reward term (reward = sum of weight x term)."""
 
-    forward: float = 100.0  # x torso speed along the heading, m/s (0.01 m/s -> +1/step)
-    lateral: float = 50.0  # x -|lateral speed|, m/s
+    forward: float = 200.0  # x torso speed along the heading, m/s (0.005 m/s -> +1/step)
+    lateral: float = 10.0  # x -|lateral offset from the start heading line|, m
     yaw: float = 0.5  # x -|heading error|, rad
     attitude: float = 1.0  # x -(roll^2 + pitch^2), rad^2: balance in two-leg support
     drag: float = 0.5  # x -(swing feet touching the floor) / 4
@@ -359,12 +359,13 @@ class RemoteWireDriveEnv(gym.Env):
             return {k: terms[k] for k in MIDAIR_TERMS}
         pos = sim.torso_pos()
         v = (pos - pos0) / c.control_dt
+        d = pos - self.start_pos
         h = np.array([math.cos(self.heading), math.sin(self.heading)])
         rpy = sim.torso_rpy()
         swing = self._planned_feet()[:, 1] > -GROUND_DEPTH + 0.005
         terms.update(
             forward=float(v[:2] @ h),
-            lateral=-abs(float(v[0] * -h[1] + v[1] * h[0])),
+            lateral=-abs(float(d[0] * -h[1] + d[1] * h[0])),
             yaw=-abs(float(np.angle(np.exp(1j * (rpy[2] - self.heading))))),
             attitude=-float(rpy[0] ** 2 + rpy[1] ** 2),
             drag=-float((swing & sim.foot_contacts()).sum() / 4.0),
