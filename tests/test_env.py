@@ -203,8 +203,6 @@ def test_rgb_array_render_returns_frame():
         frame = env.render()
     except Exception as e:  # no EGL/OSMesa on this machine
         pytest.skip(f"no offscreen OpenGL: {e}")
-    finally:
-        pass
     assert frame.shape == (240, 320, 3) and frame.dtype == np.uint8
     assert frame.std() > 0  # not a blank image
     env.close()

@@ -1,0 +1,5 @@
+"""Test setup: offscreen rendering through EGL unless the caller chose a backend."""
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
