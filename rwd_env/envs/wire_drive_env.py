@@ -22,7 +22,9 @@ class RewardWeights:
     """Weight of each unweighted reward term (reward = sum of weight x term)."""
 
     forward: float = 200.0  # x torso speed along the heading, m/s (0.005 m/s -> +1/step)
-    lateral: float = 10.0  # x -|lateral offset from the start heading line|, m
+    lateral: float = 2.0  # x -|lateral offset from the start heading line|, m
+    alive: float = 1.0  # x 1 on every step that does not end in a failure
+    fall: float = 50.0  # x -1 on the step that ends in a failure (flip, torso down, wire)
     yaw: float = 0.5  # x -|heading error|, rad
     attitude: float = 1.0  # x -(roll^2 + pitch^2), rad^2: balance in two-leg support
     drag: float = 0.5  # x -(swing feet touching the floor) / 4
@@ -34,7 +36,7 @@ class RewardWeights:
 
 
 FLOOR_TERMS = ("forward", "lateral", "yaw", "attitude", "drag", "tension", "residual",
-               "action_rate", "drum_speed")
+               "action_rate", "drum_speed", "alive", "fall")
 MIDAIR_TERMS = ("tracking", "tension", "residual", "action_rate", "drum_speed")
 
 
@@ -168,7 +170,7 @@ class RemoteWireDriveEnv(gym.Env):
 
     Reward: sum over terms of ``RewardWeights`` x term; the weighted terms are in
     ``info["reward_<name>"]``. Floor terms: forward, lateral, yaw, attitude, drag, tension,
-    residual, action_rate, drum_speed. Midair: tracking, tension, residual, action_rate,
+    residual, action_rate, drum_speed, alive, fall. Midair: tracking, tension, residual, action_rate,
     drum_speed. See ``RewardWeights`` for each formula.
 
     Start: the ``home`` keyframe (legs in the gait pose at t = 0), drums at the plan's
@@ -311,11 +313,11 @@ class RemoteWireDriveEnv(gym.Env):
             info.update(sim_error=sim_error, clamped=clamped, wire_command=cmd)
             self.sim = None  # the state is unusable until reset
             return obs, 0.0, True, False, info
-        terms = self._reward_terms(a, pos0)
+        terminated, why = self._failure()
+        terms = self._reward_terms(a, pos0, terminated)
         w = self.config.rewards
         weighted = {k: getattr(w, k) * v for k, v in terms.items()}
         reward = float(sum(weighted.values()))
-        terminated, why = self._failure()
         self.prev_action = a
         obs = self._observation()
         info = self._info_base()
@@ -342,7 +344,7 @@ class RemoteWireDriveEnv(gym.Env):
         err = self.sim.feet_in_body() - self._planned_feet()
         return float(np.sqrt((err**2).sum(axis=1).mean()))
 
-    def _reward_terms(self, a: np.ndarray, pos0: np.ndarray) -> dict:
+    def _reward_terms(self, a: np.ndarray, pos0: np.ndarray, failed: bool) -> dict:
         c, sim, p = self.config, self.sim, self.params
         T = sim.wire_tension()
         safe = c.safe_tension_fraction * p.wire_max_tension
@@ -369,6 +371,8 @@ class RemoteWireDriveEnv(gym.Env):
             yaw=-abs(float(np.angle(np.exp(1j * (rpy[2] - self.heading))))),
             attitude=-float(rpy[0] ** 2 + rpy[1] ** 2),
             drag=-float((swing & sim.foot_contacts()).sum() / 4.0),
+            alive=0.0 if failed else 1.0,
+            fall=-1.0 if failed else 0.0,
         )
         return {k: terms[k] for k in FLOOR_TERMS}
 
