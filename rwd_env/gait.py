@@ -466,6 +466,21 @@ class GaitPlan:
                                    kr * self._side(tau + 0.5 * self._base_period, 1)], axis=-1)
 
 
+def open_loop_command(plan: GaitPlan, tau: float, turn: float) -> np.ndarray:
+    """Open-loop wire command (4,) m at gait-clock time ``tau`` with a live turn input.
+
+    ``plan`` is a turn-free plan; the turn scales the inner side's amplitude about its
+    cycle mean as in ``plan_gait``. Shared by the env and the hardware runner so both
+    command exactly the same wires.
+    """
+    w = plan.wire_length_at(tau)
+    if turn == 0.0:
+        return w
+    kl, kr = 1.0 - max(turn, 0.0), 1.0 + min(turn, 0.0)
+    m = np.tile(plan.wire_mean, 2)
+    return m + np.array([kl, kl, kr, kr]) * (w - m)
+
+
 def _check_scalar(name: str, v, lo: float, hi: float, lo_open: bool) -> float:
     try:
         v = float(v)

@@ -11,7 +11,7 @@ import numpy as np
 from gymnasium import spaces
 
 from rwd_env import kinematics as kin
-from rwd_env.gait import PAPER_FINAL_DESIGN, plan_gait
+from rwd_env.gait import PAPER_FINAL_DESIGN, open_loop_command, plan_gait
 from rwd_env.model import apply_params, home_qpos, load_model, sample_params
 from rwd_env.params import GROUND_DEPTH, PhysicsParams, RandomizationRanges
 from rwd_env.sim import SimulationError, WireDriveSim
@@ -170,8 +170,8 @@ class RemoteWireDriveEnv(gym.Env):
 
     Reward: sum over terms of ``RewardWeights`` x term; the weighted terms are in
     ``info["reward_<name>"]``. Floor terms: forward, lateral, yaw, attitude, drag, tension,
-    residual, action_rate, drum_speed, alive, fall. Midair: tracking, tension, residual, action_rate,
-    drum_speed. See ``RewardWeights`` for each formula.
+    residual, action_rate, drum_speed, alive, fall. Midair: tracking, tension, residual,
+    action_rate, drum_speed. See ``RewardWeights`` for each formula.
 
     Start: the ``home`` keyframe (legs in the gait pose at t = 0), drums at the plan's
     t = 0 command; with ``domain_randomization`` the physics and tether start angles are
@@ -233,13 +233,9 @@ class RemoteWireDriveEnv(gym.Env):
 
     def _open_loop(self, tau: float, turn: float) -> np.ndarray:
         """Open-loop command (4,) m at gait-clock time ``tau`` (s at walking scale 1)."""
-        w = self._plan_wire(tau)
         if turn == 0.0:
-            return w.copy()
-        kl, kr = 1.0 - max(turn, 0.0), 1.0 + min(turn, 0.0)
-        m = np.tile(self.plan.wire_mean, 2)
-        k = np.array([kl, kl, kr, kr])
-        return m + k * (w - m)
+            return self._plan_wire(tau).copy()
+        return open_loop_command(self.plan, tau, turn)
 
     def _modulation(self, action: np.ndarray) -> tuple[float, float]:
         c = self.config

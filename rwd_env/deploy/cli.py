@@ -1,0 +1,125 @@
+"""Command line of the hardware runner.
+
+    python -m rwd_env.deploy scan --port PORT --baud BAUD
+    python -m rwd_env.deploy calibrate --port PORT --baud BAUD --out CALIB.json
+    python -m rwd_env.deploy run --port PORT --baud BAUD --calibration CALIB.json \
+        (--policy DIR | --open-loop) --duration SECONDS [--walking-scale S] [--log FILE] \
+        [--dry-run]
+    python -m rwd_env.deploy sim (--policy DIR | --open-loop) --duration SECONDS [--log FILE]
+
+``sim`` runs the same runner against emulated motors coupled to the MuJoCo model.
+Motor IDs 1-8 by default (``--ids``); pairing, signs and limits from ``--motor-config``
+(JSON, defaults in ``rwd_env.deploy.config.MotorConfig``). Exit codes: 0 done, 1 stopped by
+a watchdog or a motor error (torque off), 2 bad input, 130 interrupted (torque off).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+from pathlib import Path
+
+from rwd_env.deploy.config import MotorConfig
+
+
+def _common(p: argparse.ArgumentParser, port: bool = True) -> None:
+    if port:
+        p.add_argument("--port", required=True, help="serial port, e.g. /dev/ttyUSB0")
+        p.add_argument("--baud", type=int, default=1_000_000, help="bus baud rate")
+    p.add_argument("--ids", type=int, nargs=8, default=None, metavar="ID",
+                   help="the 8 motor IDs, paired in order (default 1-8)")
+    p.add_argument("--motor-config", type=Path, default=None,
+                   help="JSON with ids, pairs, signs, drum_radius and limits")
+
+
+def _mode(p: argparse.ArgumentParser) -> None:
+    g = p.add_mutually_exclusive_group(required=True)
+    g.add_argument("--policy", type=Path, help="exported policy directory (policy.onnx)")
+    g.add_argument("--open-loop", action="store_true", help="the paper's open-loop gait")
+    p.add_argument("--duration", type=float, required=True, help="seconds of gait")
+    p.add_argument("--walking-scale", type=float, default=None, help="walking scale command")
+    p.add_argument("--log", type=Path, default=None, help="JSON-lines log of every cycle")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="python -m rwd_env.deploy", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    s = sub.add_parser("scan", help="list the motors that answer")
+    _common(s)
+    s.add_argument("--max-id", type=int, default=20, help="highest ID to ping")
+    c = sub.add_parser("calibrate", help="record motor zeros with the wires at tied length")
+    _common(c)
+    c.add_argument("--out", type=Path, required=True, help="calibration JSON to write")
+    r = sub.add_parser("run", help="walk the robot")
+    _common(r)
+    r.add_argument("--calibration", type=Path, required=True, help="from `calibrate`")
+    _mode(r)
+    r.add_argument("--dry-run", action="store_true",
+                   help="read and compute every cycle but never enable torque or send goals")
+    m = sub.add_parser("sim", help="the runner against emulated motors on the simulated robot")
+    _common(m, port=False)
+    _mode(m)
+    m.add_argument("--seed", type=int, default=0, help="env seed")
+    m.add_argument("--ramp-time", type=float, default=0.0, help="s into the gait")
+    return ap
+
+
+def main(argv=None) -> int:
+    logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
+    a = build_parser().parse_args(argv)
+    from rwd_env.deploy.bus import DynamixelBus, MotorError
+    from rwd_env.deploy.runner import (
+        Calibration,
+        PolicyController,
+        PolicyMismatch,
+        Runner,
+        SafetyStop,
+        calibrate,
+    )
+
+    try:
+        cfg = MotorConfig.load(a.motor_config)
+        if a.ids:
+            cfg = cfg.with_ids(a.ids)
+        if a.cmd == "sim":
+            from rwd_env.deploy.simrun import run_over_emulated_bus
+
+            s = run_over_emulated_bus(a.policy, a.duration, cfg, a.seed, a.log, a.ramp_time,
+                                      a.walking_scale)
+            s.pop("runner"), s.pop("coupling")
+            print(json.dumps(s, indent=2))
+            return 0
+        policy = None
+        if a.cmd == "run":
+            cal = Calibration.load(a.calibration, cfg)
+            policy = PolicyController(a.policy, cfg) if a.policy else None  # before torque
+        with DynamixelBus(a.port, a.baud) as bus:
+            if a.cmd == "scan":
+                found = bus.scan(range(0, a.max_id + 1))
+                for i, model in found:
+                    print(f"id {i:3d}  model {model}")
+                if not found:
+                    print("no motors answered", file=sys.stderr)
+                    return 1
+                return 0
+            if a.cmd == "calibrate":
+                c = calibrate(bus, cfg)
+                c.save(a.out)
+                print(f"wrote {a.out}: zeros {c.zeros}")
+                return 0
+            runner = Runner(bus, cfg, cal, policy, a.walking_scale, a.log, a.dry_run)
+            s = runner.run(a.duration)
+            print(json.dumps(s, indent=2))
+            return 0
+    except (PolicyMismatch, ValueError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    except (SafetyStop, MotorError) as e:
+        print(f"stopped, torque off: {e}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("interrupted, torque off", file=sys.stderr)
+        return 130
