@@ -114,8 +114,13 @@ class DynamixelBus:
             g.addParam(i)
         comm = g.txRxPacket()
         if comm != self.sdk.COMM_SUCCESS:
-            raise MotorError(f"sync read of motors {list(ids)} failed: "
-                             f"{self.ph.getTxRxResult(comm)}")
+            missing = [i for i in ids if not g.isAvailable(i, ct.STATE_BLOCK_ADDRESS,
+                                                           ct.STATE_BLOCK_SIZE)]
+            silent = [i for i in missing if self.ph.ping(self.port, i)[1]
+                      != self.sdk.COMM_SUCCESS]
+            who = ", ".join(f"motor {i}" for i in silent) or "none"
+            raise MotorError(f"sync read failed ({self.ph.getTxRxResult(comm)}): no state "
+                             f"from motors {missing}; not answering a ping: {who}")
         out = {}
         for i in ids:
             if not g.isAvailable(i, ct.STATE_BLOCK_ADDRESS, ct.STATE_BLOCK_SIZE):

@@ -8,7 +8,7 @@ from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 
 from rwd_env import names
-from rwd_env.params import DRUM_RADIUS, DRUM_SPEED_LIMIT, WIRE_MAX_TENSION
+from rwd_env.params import DRUM_RADIUS, MOTOR_NO_LOAD_SPEED, WIRE_MAX_TENSION
 
 
 def _default_signs() -> dict[int, int]:
@@ -25,9 +25,12 @@ class MotorConfig:
     # rwd_env.names.WIRES order: left_1, left_2, right_1, right_2
     signs: dict[int, int] = field(default_factory=_default_signs)  # +1: +counts pays wire out
     drum_radius: float = DRUM_RADIUS  # m
-    profile_speed: float = 2.0 * DRUM_SPEED_LIMIT  # rad/s at the drum, Profile Velocity
+    # rad/s at the drum for Profile Velocity: just under the no-load speed, the slew the
+    # simulation gives the drums, so that the gait's own speed limit is what binds
+    profile_speed: float = 0.95 * MOTOR_NO_LOAD_SPEED
     tension_limit: float = 0.9 * WIRE_MAX_TENSION  # N; above it the runner stops
-    tracking_limit: float = 0.02  # m of wire between goal and present; above it, stop
+    tracking_limit: float = 0.02  # m of wire between goal and present beyond what the
+    # drum could not yet cover at profile speed; above it, stop
     ramp_time: float = 3.0  # s from the present pose into the gait's start
     error_poll_every: int = 1  # control cycles between Hardware Error Status polls (1 motor)
 

@@ -14,6 +14,7 @@ Present Position, Velocity and Current (lock-step sim-to-sim).
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
 import select
@@ -138,7 +139,7 @@ class EmulatedBus:
         self._thread = threading.Thread(target=self._serve, daemon=True)
         self._last = time.monotonic()
         self.packets_served = 0
-        self.lock = threading.Lock()
+        self.lock = threading.RLock()  # faults may be injected from inside a handler
 
     def __enter__(self) -> EmulatedBus:
         self.start()
@@ -157,10 +158,8 @@ class EmulatedBus:
         if self._thread.is_alive():
             self._thread.join(timeout=2)
         for fd in (self.master, self.slave):
-            try:
+            with contextlib.suppress(OSError):
                 os.close(fd)
-            except OSError:
-                pass
 
     def set_fault(self, dxl_id: int, fault: str | None) -> None:
         """Inject a fault into one motor: None, 'silent', 'corrupt_crc' or 'overload'."""

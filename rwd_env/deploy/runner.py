@@ -232,13 +232,14 @@ class Runner:
         if self._log:
             self._log.write(json.dumps(entry) + "\n")
 
-    def _watchdogs(self, k: int, ten: np.ndarray, pos: np.ndarray, last_cmd) -> None:
+    def _watchdogs(self, k: int, ten: np.ndarray, pos: np.ndarray,
+                   expected: np.ndarray | None) -> None:
         if np.any(ten > self.cfg.tension_limit):
             w = int(np.argmax(ten))
             raise SafetyStop(f"wire {names.WIRES[w]} tension {ten[w]:.1f} N above the "
                              f"{self.cfg.tension_limit:.1f} N limit")
-        if last_cmd is not None and not self.dry_run:
-            err = np.abs(pos - last_cmd)
+        if expected is not None and not self.dry_run:
+            err = np.abs(pos - expected)  # against where a drum at profile speed can be
             if np.any(err > self.cfg.tracking_limit):
                 w = int(np.argmax(err))
                 raise SafetyStop(f"wire {names.WIRES[w]} tracking error {err[w] * 1e3:.1f} mm "
@@ -267,13 +268,14 @@ class Runner:
             n_gait = int(round(duration / self.dt))
             prev = np.zeros(self.act_dim)
             clock, prev_turn = 0.0, self.turn  # gait time and turn of the last gait cycle
-            last_cmd = None
+            expected = None  # drum positions a slew-limited drum reaches by the next read
+            slew = self.cfg.profile_speed * self.cfg.drum_radius * self.dt
             t_next = time.perf_counter()
             for k in range(n_ramp + n_gait):
                 t0 = time.perf_counter()
                 state = self.bus.sync_read_state(self.cfg.ids)
                 pos, vel, ten = self.wire_state(state)
-                self._watchdogs(k, ten, pos, last_cmd)
+                self._watchdogs(k, ten, pos, expected)
                 action = np.zeros(self.act_dim)
                 if k < n_ramp:
                     u = (k + 1) / n_ramp
@@ -300,7 +302,8 @@ class Runner:
                 goals = self.goals_for(wire)
                 if not self.dry_run:
                     self.bus.sync_write(ct.GOAL_POSITION, goals)
-                last_cmd = wire
+                base = pos0 if expected is None else expected
+                expected = base + np.clip(wire - base, -slew, slew)
                 self.sent.append(goals)
                 self.wire_commands.append(wire)
                 self._record({"k": k, "phase": "ramp" if k < n_ramp else "gait", "tau": tau,

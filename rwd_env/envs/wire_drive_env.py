@@ -13,7 +13,12 @@ from gymnasium import spaces
 from rwd_env import kinematics as kin
 from rwd_env.gait import PAPER_FINAL_DESIGN, open_loop_command, plan_gait
 from rwd_env.model import apply_params, home_qpos, load_model, sample_params
-from rwd_env.params import GROUND_DEPTH, PhysicsParams, RandomizationRanges
+from rwd_env.params import (
+    GROUND_DEPTH,
+    MOTOR_NO_LOAD_SPEED,
+    PhysicsParams,
+    RandomizationRanges,
+)
 from rwd_env.sim import SimulationError, WireDriveSim
 
 
@@ -31,7 +36,8 @@ class RewardWeights:
     tension: float = 2.0  # x -sum(max(0, T - safe)) / T_max over the 4 wires
     residual: float = 0.05  # x -|a|^2 / dim
     action_rate: float = 0.1  # x -|a - a_prev|^2 / dim
-    drum_speed: float = 1.0  # x -sum(max(0, |v_drum| - limit)) / limit, drum rad/s
+    drum_speed: float = 1.0  # x -sum(max(0, |v_drum| - limit)) / limit, drum rad/s, with
+    # limit = EnvConfig.drum_speed_penalty_limit
     tracking: float = 100.0  # midair only: x -foot_error, m
 
 
@@ -55,6 +61,11 @@ class EnvConfig:
     domain_randomization: bool = False  # draw PhysicsParams from `ranges` at reset
     wire_margin: float = 0.015  # m: commands clamped to the planned envelope +- this
     safe_tension_fraction: float = 0.6  # of 200 N; tension above is penalised
+    # rad/s at the drum; above it the drum_speed term penalises. Half the XM430's no-load
+    # speed: on its linear speed-torque line half the stall torque is left there, the
+    # least that still holds the wire's working tension. (The gait's own 1 rad/s time-
+    # insertion threshold is a planning margin, not a motor limit.)
+    drum_speed_penalty_limit: float = 0.5 * MOTOR_NO_LOAD_SPEED
     obs_noise_drum_pos: float = 5e-5  # m, std (encoder: 0.088 deg x 30 mm = 4.6e-5 m)
     obs_noise_drum_vel: float = 1e-3  # m/s, std
     obs_noise_tension: float = 1.0  # N, std (current-based estimate)
@@ -67,7 +78,8 @@ class EnvConfig:
     def __post_init__(self) -> None:
         if self.task not in ("floor", "midair"):
             raise ValueError(f"task must be 'floor' or 'midair', got {self.task!r}")
-        for name in ("control_dt", "residual_scale", "walking_scale", "max_tilt"):
+        for name in ("control_dt", "residual_scale", "walking_scale", "max_tilt",
+                     "drum_speed_penalty_limit"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ValueError(f"{name} must be a finite number > 0, got {v!r}")
@@ -345,12 +357,12 @@ class RemoteWireDriveEnv(gym.Env):
         T = sim.wire_tension()
         safe = c.safe_tension_fraction * p.wire_max_tension
         vdrum = np.abs(sim.drum_velocity()) / p.drum_radius
+        vlim = c.drum_speed_penalty_limit
         terms = {
             "tension": -float(np.maximum(0.0, T - safe).sum() / p.wire_max_tension),
             "residual": -float((a**2).mean()),
             "action_rate": -float(((a - self.prev_action) ** 2).mean()),
-            "drum_speed": -float(np.maximum(0.0, vdrum - p.drum_speed_limit).sum()
-                                 / p.drum_speed_limit),
+            "drum_speed": -float(np.maximum(0.0, vdrum - vlim).sum() / vlim),
         }
         if c.task == "midair":
             terms["tracking"] = -self._foot_error()

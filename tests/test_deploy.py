@@ -1,0 +1,302 @@
+"""Hardware runner against emulated XM430-W210 motors speaking Protocol 2.0 bytes."""
+
+import json
+import os
+import re
+import signal
+import threading
+
+import numpy as np
+import pytest
+
+from rwd_env.deploy import control_table as ct
+from rwd_env.deploy import protocol as pr
+from rwd_env.deploy.bus import DynamixelBus, MotorError
+from rwd_env.deploy.config import MotorConfig
+from rwd_env.deploy.emulator import EmulatedBus
+from rwd_env.deploy.runner import (
+    Calibration,
+    PolicyController,
+    PolicyMismatch,
+    Runner,
+    SafetyStop,
+)
+from rwd_env.deploy.simrun import emulated_robot, run_over_emulated_bus
+
+CFG = MotorConfig(ramp_time=0.0)
+
+
+# ---- protocol and conversions (exact) ------------------------------------------------
+def test_crc16_matches_robotis_example():
+    """CRC of the e-manual's PING example packet (ID 1) is 0x4E19."""
+    pkt = bytes([0xFF, 0xFF, 0xFD, 0x00, 0x01, 0x03, 0x00, 0x01])
+    assert pr.crc16(pkt) == 0x4E19
+
+
+def test_build_ping_packet_bytes():
+    """PING to ID 1 is FF FF FD 00 01 03 00 01 19 4E."""
+    assert pr.build_packet(1, pr.PING) == bytes.fromhex("fffffd00010300011 94e".replace(" ", ""))
+
+
+def test_byte_stuffing_round_trip():
+    """FF FF FD in the body gains an FD and loses it again."""
+    body = bytes([0x03, 0xFF, 0xFF, 0xFD, 0x10])
+    assert pr.stuff(body) == bytes([0x03, 0xFF, 0xFF, 0xFD, 0xFD, 0x10])
+    assert pr.unstuff(pr.stuff(body)) == body
+    pkt = pr.build_packet(5, pr.WRITE, bytes([116, 0, 0xFF, 0xFF, 0xFD, 0x00]))
+    assert pr.parse_packet(pkt) == (5, pr.WRITE, bytes([116, 0, 0xFF, 0xFF, 0xFD, 0x00]))
+
+
+def test_parse_rejects_corrupt_crc():
+    """A flipped CRC byte raises PacketError."""
+    pkt = bytearray(pr.build_packet(1, pr.PING))
+    pkt[-1] ^= 1
+    with pytest.raises(pr.PacketError, match="CRC"):
+        pr.parse_packet(bytes(pkt))
+
+
+def test_wire_counts_round_trip_and_resolution():
+    """1 rev of a 30 mm drum is 2 pi r of wire; counts <-> wire invert exactly."""
+    r = 0.03
+    assert ct.wire_to_counts(2 * np.pi * r, 100, 1, r) == 100 + 4096
+    assert ct.wire_to_counts(2 * np.pi * r, 100, -1, r) == 100 - 4096
+    assert ct.counts_to_wire(100 + 4096, 100, 1, r) == pytest.approx(2 * np.pi * r)
+
+
+def test_signed_register_values():
+    """Unsigned SDK values decode as two's complement."""
+    assert ct.to_signed(0xFFFFFFFF, 4) == -1
+    assert ct.to_signed(0x8000, 2) == -32768
+    assert ct.to_unsigned(-1, 4) == 0xFFFFFFFF
+
+
+def test_motor_config_rejects_bad_pairing():
+    """A pairing that skips a motor is refused by name."""
+    with pytest.raises(ValueError, match="pairs"):
+        MotorConfig(pairs=((1, 2), (3, 4), (5, 6), (7, 7)))
+
+
+# ---- the unmodified SDK against the emulated bus --------------------------------------
+@pytest.fixture
+def emu():
+    with EmulatedBus(range(1, 9), positions={i: 1000 * i for i in range(1, 9)}) as bus:
+        yield bus
+
+
+def test_sdk_pings_and_reads_through_the_pty(emu):
+    """dynamixel-sdk pings every motor and reads Present Position."""
+    with DynamixelBus(emu.port) as bus:
+        assert bus.scan(range(0, 12)) == [(i, ct.XM430_W210_MODEL) for i in range(1, 9)]
+        assert bus.read(3, ct.PRESENT_POSITION) == 3000
+
+
+def test_eeprom_locked_while_torque_on(emu):
+    """Writing Operating Mode with torque on is refused (access error)."""
+    with DynamixelBus(emu.port) as bus:
+        bus.write(1, ct.TORQUE_ENABLE, 1)
+        with pytest.raises(MotorError, match="refused"):
+            bus.write(1, ct.OPERATING_MODE, ct.EXTENDED_POSITION_MODE)
+        bus.write(1, ct.TORQUE_ENABLE, 0)
+        bus.write(1, ct.OPERATING_MODE, ct.EXTENDED_POSITION_MODE)
+        assert bus.read(1, ct.OPERATING_MODE) == ct.EXTENDED_POSITION_MODE
+
+
+def test_mode_change_resets_profile_velocity(emu):
+    """Profile Velocity goes to 0 when Operating Mode is written (why it is written after)."""
+    with DynamixelBus(emu.port) as bus:
+        bus.write(2, ct.PROFILE_VELOCITY, 50)
+        bus.write(2, ct.OPERATING_MODE, ct.EXTENDED_POSITION_MODE)
+        assert bus.read(2, ct.PROFILE_VELOCITY) == 0
+
+
+def test_sync_read_and_write_round_trip(emu):
+    """SYNC_WRITE goals reach every motor; SYNC_READ returns signed state for all 8."""
+    with DynamixelBus(emu.port) as bus:
+        bus.sync_write(ct.GOAL_POSITION, {i: -500 * i for i in range(1, 9)})
+        assert bus.read(4, ct.GOAL_POSITION) == -2000
+        state = bus.sync_read_state(range(1, 9))
+        assert state[5][2] == 5000
+
+
+# ---- the runner --------------------------------------------------------------------------
+def test_goals_over_bus_equal_env_commands_open_loop():
+    """Goals sent over the bus equal the env's open-loop commands (to 1 count)."""
+    import gymnasium as gym
+
+    import rwd_env  # noqa: F401
+
+    s = run_over_emulated_bus(None, 4.0, CFG, seed=0)
+    env = gym.make("RemoteWireDrive-v0").unwrapped
+    env.reset(seed=0)
+    cmds = np.array([env.step(np.zeros(4, np.float32))[4]["wire_command"] for _ in range(200)])
+    np.testing.assert_array_equal(np.array(s["runner"].wire_commands), cmds)
+    received = np.array(s["coupling"].wire_commands)
+    assert np.abs(received - cmds).max() <= 0.5 * 2 * np.pi * 0.03 / 4096 + 1e-12
+
+
+def test_walk_over_bus_matches_env_walk():
+    """10 s sim-to-sim: torso position within 2 mm of the env's (quantised commands)."""
+    import gymnasium as gym
+
+    import rwd_env  # noqa: F401
+
+    s = run_over_emulated_bus(None, 10.0, CFG, seed=0)
+    env = gym.make("RemoteWireDrive-v0").unwrapped
+    env.reset(seed=0)
+    for _ in range(500):
+        info = env.step(np.zeros(4, np.float32))[4]
+    assert abs(s["distance_m"] - info["x_position"]) < 2e-3
+    assert abs(s["lateral_m"] - info["y_position"]) < 2e-3
+    assert s["torque_enabled_after"] == []
+
+
+def _policy_dir(tmp_path, act_value: float, obs_dim_override=None, period=None,
+                residual_scale=0.05):
+    """A minimal exported policy whose ONNX graph outputs a constant action."""
+    import onnx
+    from onnx import TensorProto, helper
+
+    from rwd_env.envs import EnvConfig, observation_layout
+    from rwd_env.gait import plan_gait
+
+    cfg = EnvConfig(residual_scale=residual_scale)  # large, so that +1 hits the clamp
+    lay = observation_layout(cfg)
+    obs_dim = lay[-1]["stop"]
+    x = helper.make_tensor_value_info("observation", TensorProto.FLOAT, [1, obs_dim])
+    y = helper.make_tensor_value_info("action", TensorProto.FLOAT, [1, 4])
+    w = helper.make_tensor("w", TensorProto.FLOAT, [obs_dim, 4], [0.0] * (obs_dim * 4))
+    b = helper.make_tensor("b", TensorProto.FLOAT, [4], [act_value] * 4)
+    g = helper.make_graph([helper.make_node("Gemm", ["observation", "w", "b"], ["action"])],
+                          "const", [x], [y], [w, b])
+    onnx.save(helper.make_model(g, opset_imports=[helper.make_opsetid("", 17)]),
+              tmp_path / "policy.onnx")
+    plan = plan_gait()
+    meta = {"env_id": "RemoteWireDrive-v0", "obs_dim": obs_dim_override or obs_dim,
+            "act_dim": 4, "control_period_s": period or cfg.control_dt, "motor_count": 8,
+            "env_config": cfg.to_dict(),
+            "wire_clamp_m": {"low": (plan.wire_lengths.min(0) - cfg.wire_margin).tolist(),
+                             "high": (plan.wire_lengths.max(0) + cfg.wire_margin).tolist()}}
+    (tmp_path / "metadata.json").write_text(json.dumps(meta))
+    return tmp_path
+
+
+def test_saturated_policy_goals_stay_within_limits(tmp_path):
+    """A policy outputting +1 everywhere (here 5, clipped) never leaves the wire clamp."""
+    d = _policy_dir(tmp_path, 5.0)
+    s = run_over_emulated_bus(d, 2.0, CFG, seed=0)
+    r = s["runner"]
+    w = np.array(r.wire_commands)
+    assert np.all(w <= r.high + 1e-12) and np.all(w >= r.low - 1e-12)
+    assert np.any(np.isclose(w, r.high))  # the clamp was actually reached
+    goals = np.array([list(g.values()) for g in r.sent])
+    assert np.abs(goals).max() <= ct.POSITION_LIMIT_COUNTS
+
+
+@pytest.mark.parametrize("kw,match", [({"obs_dim_override": 99}, "observation size"),
+                                      ({"period": 0.01}, "control period")])
+def test_mismatched_policy_refused_before_torque(tmp_path, kw, match):
+    """Wrong observation size or control period: refused, no motor ever torqued."""
+    d = _policy_dir(tmp_path, 0.0, **kw)
+    with pytest.raises(PolicyMismatch, match=match):
+        PolicyController(d, CFG)
+
+
+def test_policy_for_other_motor_count_refused(tmp_path):
+    """Metadata for 6 motors is refused."""
+    d = _policy_dir(tmp_path, 0.0)
+    meta = json.loads((d / "metadata.json").read_text())
+    meta["motor_count"] = 6
+    (d / "metadata.json").write_text(json.dumps(meta))
+    with pytest.raises(PolicyMismatch, match="motors"):
+        PolicyController(d, CFG)
+
+
+def _runner_on_emulated(fault_at=None, fault=None, fault_id=3, sigint_at=None):
+    bus_emu, env, zeros, coupling = emulated_robot(CFG, seed=0)
+    with bus_emu:
+        dxl = DynamixelBus(bus_emu.port)
+        runner = Runner(dxl, CFG, Calibration(zeros, CFG.drum_radius), pace=False)
+        if fault_at is not None:
+            orig = coupling.on_goals
+
+            def on_goals(motors):
+                orig(motors)
+                if coupling.steps == fault_at:
+                    bus_emu.set_fault(fault_id, fault)
+            coupling.on_goals = on_goals
+        if sigint_at is not None:
+            orig2 = coupling.on_goals
+
+            def on_goals2(motors):
+                orig2(motors)
+                if coupling.steps == sigint_at:
+                    threading.Timer(0.0, os.kill, (os.getpid(), signal.SIGINT)).start()
+            coupling.on_goals = on_goals2
+        err = None
+        try:
+            runner.run(3.0)
+        except BaseException as e:  # noqa: BLE001  (KeyboardInterrupt included)
+            err = e
+        finally:
+            for m in bus_emu.motors.values():
+                m.fault = None
+            torque = {i: m.torque_on for i, m in bus_emu.motors.items()}
+            dxl.close()
+    return err, torque
+
+
+@pytest.mark.parametrize("fault,exc,match", [("silent", MotorError, "motor 3"),
+                                              ("corrupt_crc", MotorError, "motor|sync read"),
+                                              ("overload", SafetyStop, "overload")])
+def test_fault_ends_with_torque_off_and_clear_message(fault, exc, match):
+    """A dead motor, a CRC-corrupted reply or an overload: stop, all 8 torque off."""
+    err, torque = _runner_on_emulated(fault_at=20, fault=fault)
+    assert isinstance(err, exc), err
+    assert re.search(match, str(err))
+    assert not any(torque.values())
+
+
+def test_sigint_ends_with_torque_off():
+    """Ctrl-C during the gait leaves every motor with torque off."""
+    err, torque = _runner_on_emulated(sigint_at=30)
+    assert isinstance(err, KeyboardInterrupt)
+    assert not any(torque.values())
+
+
+def test_runner_enables_torque_only_after_goal_equals_present():
+    """Start-up writes goal = present before torque on (no jump to a stale goal)."""
+    bus_emu, env, zeros, coupling = emulated_robot(CFG, seed=0)
+    for m in bus_emu.motors.values():
+        m._set(ct.GOAL_POSITION, m.get(ct.PRESENT_POSITION) + 50_000)  # stale goal
+    with bus_emu:
+        dxl = DynamixelBus(bus_emu.port)
+        Runner(dxl, CFG, Calibration(zeros, CFG.drum_radius), pace=False)._setup()
+        for m in bus_emu.motors.values():
+            assert m.torque_on
+            assert m.get(ct.GOAL_POSITION) == m.get(ct.PRESENT_POSITION)
+        dxl.torque_off_all(CFG.ids)
+        dxl.close()
+
+
+def test_cli_run_missing_calibration_exits_2(tmp_path, capsys):
+    """`run` with a missing calibration file fails with exit code 2 and a message."""
+    from rwd_env.deploy.cli import main
+
+    rc = main(["run", "--port", "/dev/null", "--calibration", str(tmp_path / "no.json"),
+               "--open-loop", "--duration", "1"])
+    assert rc == 2
+    assert "calibration file" in capsys.readouterr().err
+
+
+def test_cli_calibrate_and_scan_on_emulated_bus(tmp_path, capsys):
+    """scan lists 8 motors; calibrate writes every motor's zero."""
+    from rwd_env.deploy.cli import main
+
+    with EmulatedBus(range(1, 9), positions={i: 7 * i for i in range(1, 9)}) as emu:
+        assert main(["scan", "--port", emu.port, "--max-id", "10"]) == 0
+        out = capsys.readouterr().out
+        assert out.count("model 1030") == 8
+        f = tmp_path / "cal.json"
+        assert main(["calibrate", "--port", emu.port, "--out", str(f)]) == 0
+    zeros = json.loads(f.read_text())["zeros"]
+    assert zeros == {str(i): 7 * i for i in range(1, 9)}
