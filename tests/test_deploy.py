@@ -35,7 +35,7 @@ def test_crc16_matches_robotis_example():
 
 def test_build_ping_packet_bytes():
     """PING to ID 1 is FF FF FD 00 01 03 00 01 19 4E."""
-    assert pr.build_packet(1, pr.PING) == bytes.fromhex("fffffd00010300011 94e".replace(" ", ""))
+    assert pr.build_packet(1, pr.PING) == bytes.fromhex("fffffd0001030001194e")
 
 
 def test_byte_stuffing_round_trip():

@@ -120,8 +120,10 @@ def plot_learning_curve(results: Path) -> None:
 
     fig, axes = plt.subplots(1, 2, figsize=(11, 4))
     for f in sorted(results.glob("monitor_*.monitor.csv")):
-        data = np.genfromtxt(f, delimiter=",", skip_header=2)
-        if data.ndim == 2 and len(data):
+        if len(f.read_text().splitlines()) < 3:  # header lines only: no finished episode
+            continue
+        data = np.atleast_2d(np.genfromtxt(f, delimiter=",", skip_header=2))
+        if len(data):
             axes[0].plot(np.cumsum(data[:, 1]), data[:, 0], ".", ms=3, label=f.stem)
     axes[0].set_xlabel("env steps (per worker)")
     axes[0].set_ylabel("episode return")

@@ -1,0 +1,138 @@
+"""Training entry point, evaluation, export round trip and bad inputs."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO / "training"))
+
+
+@pytest.fixture(scope="module")
+def smoke_run(tmp_path_factory):
+    """A few hundred steps through the real train.py entry point."""
+    import train
+
+    tmp = tmp_path_factory.mktemp("train")
+    cfg = tmp / "smoke.yaml"
+    cfg.write_text((REPO / "training/configs/default.yaml").read_text()
+                   .replace("n_steps: 1000", "n_steps: 128").replace("batch_size: 500",
+                                                                      "batch_size: 64"))
+    rc = train.main(["--config", str(cfg), "--total-timesteps", "256", "--n-envs", "1",
+                     "--run-name", "smoke", "--results-dir", str(tmp / "results"),
+                     "--policies-dir", str(tmp / "policies"), "--no-progress"])
+    assert rc == 0
+    return tmp / "policies" / "smoke", tmp / "results" / "smoke"
+
+
+def test_smoke_training_writes_a_loadable_policy(smoke_run):
+    """model.zip, normalisation stats, env config and metadata exist and load."""
+    from rwd_env.export import load_policy
+
+    policy_dir, results = smoke_run
+    model, vn, cfg = load_policy(policy_dir)
+    assert model.num_timesteps >= 256
+    meta = json.loads((policy_dir / "metadata.json").read_text())
+    assert meta["env_id"] == "RemoteWireDrive-v0"
+    assert (results / "progress.csv").is_file()
+    assert (results / "learning_curve.png").is_file()
+
+
+def test_untrained_policy_is_near_the_open_loop(smoke_run):
+    """The residual of the (nearly) untrained policy is small: it starts as the open loop."""
+    meta = json.loads((smoke_run[0] / "metadata.json").read_text())
+    assert meta["initial_residual_max_abs"] < 0.05
+
+
+def test_export_round_trip_matches_sb3(smoke_run):
+    """ONNX (normalisation and clipping in the graph) equals SB3 to 1e-5 on 3000 obs."""
+    from rwd_env.export import export, verify
+
+    meta = export(smoke_run[0])
+    assert meta["obs_dim"] == meta["observation_layout"][-1]["stop"]
+    assert meta["env_id"] == "RemoteWireDrive-v0"
+    assert verify(smoke_run[0], n=3000) <= 1e-5
+
+
+def test_evaluation_runs_on_a_tiny_episode_count(smoke_run, tmp_path):
+    """evaluate.py writes a table and JSON for open loop vs the policy."""
+    import evaluate
+
+    rc = evaluate.main(["--policy", str(smoke_run[0]), "--episodes", "1", "--conditions",
+                        "nominal", "--out", str(tmp_path)])
+    assert rc == 0
+    data = json.loads((tmp_path / "eval.json").read_text())
+    assert set(data["summary"]) == {"open_loop/nominal", "smoke/nominal"}
+    assert "forward speed" in (tmp_path / "eval.md").read_text()
+
+
+def _cli(*args):
+    return subprocess.run([sys.executable, *args], capture_output=True, text=True, cwd=REPO)
+
+
+def test_export_missing_directory_fails_clearly(tmp_path):
+    """A missing policy directory: exit code 2 and a message naming it."""
+    r = _cli("-m", "rwd_env.export", str(tmp_path / "nope"))
+    assert r.returncode == 2 and "does not exist" in r.stderr
+
+
+def test_export_corrupt_zip_fails_clearly(smoke_run, tmp_path):
+    """A corrupted model.zip: exit code 2 and a message naming the file."""
+    import shutil
+
+    d = tmp_path / "bad"
+    shutil.copytree(smoke_run[0], d)
+    (d / "model.zip").write_bytes(b"not a zip")
+    r = _cli("-m", "rwd_env.export", str(d))
+    assert r.returncode == 2 and "model.zip" in r.stderr
+
+
+def test_corrupt_onnx_refused_by_runner(smoke_run, tmp_path):
+    """A corrupted policy.onnx is refused before any motor is touched."""
+    import shutil
+
+    from rwd_env.deploy.config import MotorConfig
+    from rwd_env.deploy.runner import PolicyController, PolicyMismatch
+    from rwd_env.export import export
+
+    d = tmp_path / "badonnx"
+    shutil.copytree(smoke_run[0], d)
+    export(d)
+    (d / "policy.onnx").write_bytes(b"\x00garbage")
+    with pytest.raises(PolicyMismatch, match="ONNX"):
+        PolicyController(d, MotorConfig())
+
+
+def test_config_with_unknown_key_fails(tmp_path):
+    """A training config with an unknown key: exit code 2 naming the key."""
+    cfg = tmp_path / "bad.yaml"
+    cfg.write_text("env_id: RemoteWireDrive-v0\nlearnin_rate: 0.1\n")
+    r = _cli("training/train.py", "--config", str(cfg), "--no-progress")
+    assert r.returncode == 2 and "learnin_rate" in r.stderr
+
+
+def test_unknown_env_id_fails(tmp_path):
+    """A nonexistent env id: exit code 2 with the registered ids."""
+    r = _cli("training/train.py", "--env", "RemoteWireDrive-v9", "--total-timesteps", "10",
+             "--no-progress", "--results-dir", str(tmp_path), "--policies-dir", str(tmp_path))
+    assert r.returncode == 2 and "does not exist" in r.stderr
+
+
+def test_config_hash_is_stable():
+    """The training-config hash depends on content, not key order."""
+    import train
+
+    assert train.config_hash({"a": 1, "b": [1, 2]}) == train.config_hash({"b": [1, 2], "a": 1})
+    assert train.config_hash({"a": 1}) != train.config_hash({"a": 2})
+
+
+def test_mean_ci_matches_t_interval():
+    """95 % CI half-width for [1, 2, 3] is t(0.975, 2) * s / sqrt(3)."""
+    import evaluate
+
+    m, h = evaluate.mean_ci([1.0, 2.0, 3.0])
+    assert m == 2.0 and h == pytest.approx(4.302652729911275 * 1.0 / np.sqrt(3))
