@@ -13,6 +13,7 @@ in m/rad. Joint convention: see ``rwd_env.kinematics``.
 
 from __future__ import annotations
 
+import bisect
 import itertools
 import math
 from dataclasses import dataclass, field
@@ -429,12 +430,26 @@ class GaitPlan:
             raise ValueError(f"t must be finite, got {t!r}")
         return np.mod(t / self.period, 1.0)
 
-    def _side(self, tau: np.ndarray, deriv: int) -> np.ndarray:
+    def _side(self, tau, deriv: int) -> np.ndarray:
+        if deriv == 0 and isinstance(tau, float):
+            return self._scalar_value(tau % self._base_period)
         return self._spline(np.mod(tau, self._base_period), deriv)
+
+    def _scalar_value(self, tau: float) -> np.ndarray:
+        """Spline value (2,) at one time in [0, base period): Horner on the PPoly
+        coefficients, about 10x cheaper than a scipy call (the env's hot path)."""
+        x = self._spline.x
+        i = min(max(bisect.bisect_right(x, tau) - 1, 0), len(x) - 2)
+        h = tau - x[i]
+        c = self._spline.c[:, i, :]
+        return ((c[0] * h + c[1]) * h + c[2]) * h + c[3]
 
     def wire_length_at(self, t) -> np.ndarray:
         """Drive-wire displacement (..., 4) m at time(s) t s; periodic in ``period``."""
-        tau = self.phase_at(t) * self._base_period
+        if isinstance(t, (float, int)) and math.isfinite(t):
+            tau = (t / self.period) % 1.0 * self._base_period
+        else:
+            tau = self.phase_at(t) * self._base_period
         left = self._side(tau, 0)
         right = self._side(tau + 0.5 * self._base_period, 0)
         kl, kr = self.side_scale

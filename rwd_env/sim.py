@@ -10,6 +10,7 @@ wire tensions) that a deployable policy may observe.
 from __future__ import annotations
 
 import collections
+import math
 
 import mujoco
 import numpy as np
@@ -124,7 +125,8 @@ class WireDriveSim:
         """Raise SimulationError on a non-finite state or an instability warning."""
         d = self.data
         bad = mujoco.mjtWarning.mjWARN_BADQACC
-        if (not np.all(np.isfinite(d.qpos)) or not np.all(np.isfinite(d.qvel))
+        # a NaN or inf anywhere makes the sum non-finite: one reduction per array
+        if (not math.isfinite(float(d.qpos.sum()) + float(d.qvel.sum()))
                 or d.warning[bad].number > 0):
             raise SimulationError(
                 f"simulation became unstable at t = {d.time:.3f} s (bad qacc warnings: "

@@ -187,3 +187,11 @@ def test_paper_optimum_lies_on_both_norm_bounds():
     assert np.linalg.norm(G) == pytest.approx(60.0)
     assert np.abs(G).max() == pytest.approx(40.0)
     assert np.linalg.norm(G, 2) < 60.0  # the spectral norm would violate ||G||_2 >= 60
+
+
+def test_scalar_fast_path_equals_vector_spline(plan):
+    """The scalar evaluation used by the env equals scipy's vector evaluation."""
+    t = np.linspace(-1.0, 2 * plan.period, 777)
+    vec = plan.wire_length_at(t)
+    sca = np.array([plan.wire_length_at(float(x)) for x in t])
+    np.testing.assert_allclose(sca, vec, atol=1e-15)
