@@ -11,7 +11,6 @@ ratio of one env step to its raw physics. Writes results/benchmarks/env.{md,json
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import platform
 import time
@@ -20,6 +19,7 @@ from pathlib import Path
 import gymnasium as gym
 import mujoco
 import numpy as np
+from _report import write_report
 
 import rwd_env  # noqa: F401
 from rwd_env.model import home_qpos
@@ -89,10 +89,7 @@ def main() -> int:
         f"| RemoteWireDrive-v0, one env | {env * 1e3:.3f} | {1 / env:.0f} |",
         f"| SubprocVecEnv, 2 workers (total) | {sub * 1e3:.3f} | {1 / sub:.0f} |",
         "", f"Overhead ratio env / raw physics: **{env / raw:.2f}x** (target <= 1.25x)."])
-    print(table)
-    a.out.mkdir(parents=True, exist_ok=True)
-    (a.out / "env.json").write_text(json.dumps(info, indent=2))
-    (a.out / "env.md").write_text(table + "\n")
+    write_report(a.out, "env", table, info)
     return 0
 
 

@@ -12,7 +12,6 @@ wire stiffness, whether 10 s of open-loop walking stayed finite with tension wit
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import platform
 import time
@@ -21,6 +20,7 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
+from _report import write_report
 
 from rwd_env.gait import plan_gait
 from rwd_env.model import home_qpos, load_model
@@ -96,12 +96,9 @@ def main() -> int:
     lines += [f"| {s['integrator']} | {s['dt_s']} | {s['series_stiffness_N_m']:.0e} | "
               f"{s['stable']} | {s.get('max_tension_N', float('nan')):.1f} |" for s in stab]
     table = "\n".join(lines)
-    print(table)
-    a.out.mkdir(parents=True, exist_ok=True)
-    (a.out / "model.json").write_text(json.dumps(info, indent=2))
-    (a.out / "model.md").write_text(f"Regenerate: `{info['command']}` on {info['machine']}, "
-                                    f"{info['cpu_count']} cores, MuJoCo {info['mujoco']}.\n\n"
-                                    + table + "\n")
+    table = (f"Regenerate: `{info['command']}` on {info['machine']}, {info['cpu_count']} "
+             f"cores, MuJoCo {info['mujoco']}.\n\n" + table)
+    write_report(a.out, "model", table, info)
     return 0
 
 

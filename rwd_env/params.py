@@ -62,6 +62,15 @@ DRUM_SPEED_LIMIT = 1.0  # rad/s at the drum [est]
 WIRE_STIFFNESS = 2.0e4  # N/m, whole 1.2 m drive wire in series [vectran], [est]
 
 
+def check_keys(cls, d: dict) -> dict:
+    """``d`` as a dict, after refusing any key that is not a field of dataclass ``cls``."""
+    known = {f.name for f in fields(cls)}
+    unknown = sorted(set(d) - known)
+    if unknown:
+        raise ValueError(f"unknown {cls.__name__} key(s) {unknown}; known: {sorted(known)}")
+    return dict(d)
+
+
 @dataclass(frozen=True)
 class Interval:
     """A closed range [low, high] for domain randomisation, in the unit of its field."""
@@ -178,11 +187,7 @@ class PhysicsParams:
     @classmethod
     def from_dict(cls, d: dict) -> PhysicsParams:
         """Build from a dict, rejecting unknown keys by name."""
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(d) - known)
-        if unknown:
-            raise ValueError(f"unknown PhysicsParams field(s) {unknown}; known: {sorted(known)}")
-        d = dict(d)
+        d = check_keys(cls, d)
         if "tying_error" in d:
             d["tying_error"] = tuple(float(x) for x in d["tying_error"])
         return cls(**d)

@@ -193,7 +193,7 @@ def test_invalid_params_raise(bad):
 
 def test_unknown_param_field_raises():
     """from_dict rejects a key that is not a field."""
-    with pytest.raises(ValueError, match="unknown PhysicsParams field"):
+    with pytest.raises(ValueError, match="unknown PhysicsParams key"):
         PhysicsParams.from_dict({"wire_stifness": 1.0})
 
 

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from rwd_env import names
-from rwd_env.params import DRUM_RADIUS, MOTOR_NO_LOAD_SPEED, WIRE_MAX_TENSION
+from rwd_env.params import DRUM_RADIUS, MOTOR_NO_LOAD_SPEED, WIRE_MAX_TENSION, check_keys
 
 
 def _default_signs() -> dict[int, int]:
@@ -68,12 +68,11 @@ class MotorConfig:
         path = Path(path)
         if not path.is_file():
             raise ValueError(f"motor config {path} does not exist")
-        d = json.loads(path.read_text())
-        known = {f.name for f in fields(cls)}
-        bad = sorted(set(d) - known)
-        if bad:
-            raise ValueError(f"unknown motor config key(s) {bad}; known: {sorted(known)}")
-        return cls(**d)
+        try:
+            d = json.loads(path.read_text())
+        except json.JSONDecodeError as e:
+            raise ValueError(f"motor config {path} is not valid JSON: {e}") from None
+        return cls(**check_keys(cls, d))
 
     def with_ids(self, ids) -> MotorConfig:
         """The same layout on other IDs, paired in order."""

@@ -18,6 +18,7 @@ from rwd_env.params import (
     MOTOR_NO_LOAD_SPEED,
     PhysicsParams,
     RandomizationRanges,
+    check_keys,
 )
 from rwd_env.sim import SimulationError, WireDriveSim
 
@@ -106,13 +107,9 @@ class EnvConfig:
     @classmethod
     def from_dict(cls, d: dict) -> EnvConfig:
         """Inverse of ``to_dict``; unknown keys raise ValueError by name."""
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(d) - known)
-        if unknown:
-            raise ValueError(f"unknown EnvConfig key(s) {unknown}; known: {sorted(known)}")
-        d = dict(d)
+        d = check_keys(cls, d)
         if isinstance(d.get("rewards"), dict):
-            d["rewards"] = _from_dict(RewardWeights, d["rewards"])
+            d["rewards"] = RewardWeights(**check_keys(RewardWeights, d["rewards"]))
         if isinstance(d.get("physics"), dict):
             d["physics"] = PhysicsParams.from_dict(d["physics"])
         if isinstance(d.get("ranges"), dict):
@@ -122,14 +119,6 @@ class EnvConfig:
                                                  else Interval(*v) for k, v in
                                                  d["ranges"].items()})
         return cls(**d)
-
-
-def _from_dict(cls, d: dict):
-    known = {f.name for f in fields(cls)}
-    unknown = sorted(set(d) - known)
-    if unknown:
-        raise ValueError(f"unknown {cls.__name__} key(s) {unknown}; known: {sorted(known)}")
-    return cls(**d)
 
 
 def observation_layout(config: EnvConfig) -> list[dict]:
