@@ -61,12 +61,14 @@ class WireDriveSim:
         self.max_drum_rate = MOTOR_NO_LOAD_SPEED * params.drum_radius  # m/s of wire
         self.latency_steps = int(round(params.command_latency / model.opt.timestep))
         self._queue: collections.deque = collections.deque()
+        self._memo: dict = {}  # measurements of the current state, cleared on every step
         self.drum_target = np.zeros(4)
         self.prev_drum_pos = np.zeros(4)
 
     # ---- state ---------------------------------------------------------------------
     def reset(self, qpos: np.ndarray, wire_cmd: np.ndarray) -> None:
         """Set qpos, zero velocities, put the drums at ``wire_cmd`` (m) and settle forces."""
+        self._memo.clear()
         mujoco.mj_resetData(self.model, self.data)
         self.data.qpos[:] = qpos
         self.drum_target = np.asarray(wire_cmd, dtype=float).copy()
@@ -88,6 +90,7 @@ class WireDriveSim:
             raise ValueError(f"wire command must be 4 finite lengths in m, got {cmd!r}")
         self.prev_drum_pos = self.drum_position()
         self._refresh_efficiency()
+        self._memo.clear()
         n, lat = self.n_substeps, self.latency_steps
         # the command in force at each substep of this period: the latest one issued at
         # least `lat` substeps ago (whole periods via the queue, the rest as a split)
@@ -138,9 +141,15 @@ class WireDriveSim:
         self.model.tendon_frictionloss[self.tendon_ids] = (1.0 - self.params.efficiency) * tension
 
     # ---- motor-unit measurements ------------------------------------------------
+    def _cached(self, key: str, fn):
+        v = self._memo.get(key)
+        if v is None:
+            v = self._memo[key] = fn()
+        return v.copy()
+
     def wire_tension(self) -> np.ndarray:
         """(4,) N, drive-wire tension at the leg (>= 0), what motor current measures."""
-        return -self.data.actuator_force[self.act_ids].copy()
+        return self._cached("tension", lambda: -self.data.actuator_force[self.act_ids])
 
     def drum_position(self) -> np.ndarray:
         """(4,) m of wire: drum angle x radius; the servo yields T / k_servo under load."""
@@ -165,6 +174,9 @@ class WireDriveSim:
 
     def torso_rpy(self) -> np.ndarray:
         """(3,) rad roll, pitch, yaw of the torso (ZYX)."""
+        return self._cached("rpy", self._rpy)
+
+    def _rpy(self) -> np.ndarray:
         R = self.data.xmat[self.torso_id].reshape(3, 3)
         roll = np.arctan2(R[2, 1], R[2, 2])
         pitch = np.arcsin(np.clip(-R[2, 0], -1, 1))
@@ -180,6 +192,9 @@ class WireDriveSim:
 
     def feet_in_body(self) -> np.ndarray:
         """(4, 2) foot (x, z) relative to each leg's shoulder axis, torso frame, m."""
+        return self._cached("feet", self._feet)
+
+    def _feet(self) -> np.ndarray:
         d = self.data
         R = d.xmat[self.torso_id].reshape(3, 3)
         p = (d.site_xpos[self.foot_sites] - d.xpos[self.torso_id]) @ R
@@ -188,6 +203,9 @@ class WireDriveSim:
 
     def foot_contacts(self) -> np.ndarray:
         """(4,) bool: foot touching the floor."""
+        return self._cached("contacts", self._contacts)
+
+    def _contacts(self) -> np.ndarray:
         c = np.zeros(4, dtype=bool)
         d = self.data
         for i in range(d.ncon):
