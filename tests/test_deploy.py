@@ -300,3 +300,18 @@ def test_cli_calibrate_and_scan_on_emulated_bus(tmp_path, capsys):
         assert main(["calibrate", "--port", emu.port, "--out", str(f)]) == 0
     zeros = json.loads(f.read_text())["zeros"]
     assert zeros == {str(i): 7 * i for i in range(1, 9)}
+
+
+def test_dry_run_never_enables_torque_or_moves_goals():
+    """--dry-run reads and computes every cycle but sends no goal and no torque on."""
+    bus_emu, env, zeros, coupling = emulated_robot(CFG, seed=0)
+    before = {i: m.get(ct.GOAL_POSITION) for i, m in bus_emu.motors.items()}
+    with bus_emu:
+        dxl = DynamixelBus(bus_emu.port)
+        r = Runner(dxl, CFG, Calibration(zeros, CFG.drum_radius), dry_run=True, pace=False)
+        s = r.run(0.5)
+        dxl.close()
+    assert s["cycles"] == 25 and len(r.sent) == 25
+    assert coupling.steps == 0
+    assert {i: m.get(ct.GOAL_POSITION) for i, m in bus_emu.motors.items()} == before
+    assert not any(m.torque_on for m in bus_emu.motors.values())

@@ -64,6 +64,7 @@ def build_parser() -> argparse.ArgumentParser:
     _mode(m)
     m.add_argument("--seed", type=int, default=0, help="env seed")
     m.add_argument("--ramp-time", type=float, default=0.0, help="s into the gait")
+    m.add_argument("--out", type=Path, default=None, help="write the run summary as JSON")
     return ap
 
 
@@ -90,7 +91,11 @@ def main(argv=None) -> int:
             s = run_over_emulated_bus(a.policy, a.duration, cfg, a.seed, a.log, a.ramp_time,
                                       a.walking_scale)
             s.pop("runner"), s.pop("coupling")
+            s["command"] = "python -m rwd_env.deploy " + " ".join(argv or sys.argv[1:])
             print(json.dumps(s, indent=2))
+            if a.out:
+                a.out.parent.mkdir(parents=True, exist_ok=True)
+                a.out.write_text(json.dumps(s, indent=2))
             return 0
         policy = None
         if a.cmd == "run":

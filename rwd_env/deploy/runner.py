@@ -217,6 +217,8 @@ class Runner:
         for i in ids:
             if self.bus.read(i, ct.HARDWARE_ERROR_STATUS):
                 raise MotorError(f"motor {i} reports a hardware error before start")
+            if self.dry_run:
+                continue  # a dry run writes nothing but torque off
             self.bus.write(i, ct.OPERATING_MODE, ct.EXTENDED_POSITION_MODE)
             # written after the mode: changing the mode resets both to 0
             self.bus.write(i, ct.PROFILE_VELOCITY, pv)
