@@ -206,3 +206,18 @@ def test_rgb_array_render_returns_frame():
     assert frame.shape == (240, 320, 3) and frame.dtype == np.uint8
     assert frame.std() > 0  # not a blank image
     env.close()
+
+
+def test_unstable_physics_terminates_without_nan_and_reset_recovers():
+    """A NaN in the state ends the episode (fall penalty, terms still sum); reset works."""
+    env = gym.make(IDS[0]).unwrapped
+    env.reset(seed=0)
+    env.sim.data.qvel[0] = np.nan
+    obs, r, term, trunc, info = env.step(np.zeros(4, np.float32))
+    assert term and not trunc and "sim_error" in info
+    assert np.all(np.isfinite(obs))
+    assert r == sum(v for k, v in info.items() if k.startswith("reward_")) == -50.0
+    with pytest.raises(RuntimeError, match="reset"):
+        env.step(np.zeros(4, np.float32))
+    env.reset(seed=0)
+    assert np.all(np.isfinite(env.step(np.zeros(4, np.float32))[0]))

@@ -269,9 +269,8 @@ class RemoteWireDriveEnv(gym.Env):
         self.sim.reset(qpos, self._open_loop(0.0, c.turn))
         self.prev_action = np.zeros(self.act_dim)
         self.start_pos = self.sim.torso_pos()
-        self.heading = 0.0
+        self.heading = float(self.sim.torso_rpy()[2])  # commanded heading: where it faces
         self._obs_buffer = []
-        self.last_command = self._open_loop(0.0, c.turn)
         return self._observation(), self._info_base()
 
     def step(self, action):
@@ -303,13 +302,17 @@ class RemoteWireDriveEnv(gym.Env):
             self.sim.step(cmd)
         except SimulationError as e:
             sim_error = str(e)
-        self.last_command = cmd
-        if sim_error is not None:
-            obs = np.zeros(self.obs_dim, np.float32)
-            info = self._info_base()
-            info.update(sim_error=sim_error, clamped=clamped, wire_command=cmd)
+        if sim_error is not None:  # a failure: terminate, never observe a NaN state
+            weighted = {k: 0.0 for k in self.terms}
+            if "fall" in weighted:
+                weighted["fall"] = -self.config.rewards.fall
+            info = {"x_position": float("nan"), "y_position": float("nan"),
+                    "foot_error": float("nan"), "sim_error": sim_error, "clamped": clamped,
+                    "wire_command": cmd, "termination": "simulation_error",
+                    **{f"reward_{k}": v for k, v in weighted.items()}}
             self.sim = None  # the state is unusable until reset
-            return obs, 0.0, True, False, info
+            return (np.zeros(self.obs_dim, np.float32), float(sum(weighted.values())), True,
+                    False, info)
         terminated, why = self._failure()
         terms = self._reward_terms(a, pos0, terminated)
         w = self.config.rewards
