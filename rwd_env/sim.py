@@ -127,13 +127,16 @@ class WireDriveSim:
     def check_finite(self) -> None:
         """Raise SimulationError on a non-finite state or an instability warning."""
         d = self.data
-        bad = mujoco.mjtWarning.mjWARN_BADQACC
-        # a NaN or inf anywhere makes the sum non-finite: one reduction per array
-        if (not math.isfinite(float(d.qpos.sum()) + float(d.qvel.sum()))
-                or d.warning[bad].number > 0):
+        # MuJoCo resets the state itself on a bad qpos/qvel/qacc and counts a warning, so
+        # the counters catch what a finite-looking state would hide; a NaN or inf anywhere
+        # makes the sum non-finite (one reduction per array)
+        w = mujoco.mjtWarning
+        warned = sum(d.warning[k].number for k in (w.mjWARN_BADQACC, w.mjWARN_BADQVEL,
+                                                   w.mjWARN_BADQPOS))
+        if warned or not math.isfinite(float(d.qpos.sum()) + float(d.qvel.sum())):
             raise SimulationError(
-                f"simulation became unstable at t = {d.time:.3f} s (bad qacc warnings: "
-                f"{d.warning[bad].number}); reset before stepping again"
+                f"simulation became unstable at t = {d.time:.3f} s ({warned} bad "
+                f"qpos/qvel/qacc warnings); reset before stepping again"
             )
 
     def _refresh_efficiency(self) -> None:
