@@ -83,6 +83,7 @@ def run_episode(env_id: str, ctrl: Controller, seed: int, randomized: bool,
     u = env.unwrapped
     obs, info = env.reset(seed=seed)
     x0, y0 = info["x_position"], info["y_position"]
+    heading = u.heading  # progress, drift and yaw error are measured against it
     rpy, feet_err, tension, swing_n, drag_n = [], [], [], 0, 0
     fell = False
     steps = 0
@@ -108,12 +109,17 @@ def run_episode(env_id: str, ctrl: Controller, seed: int, randomized: bool,
     rpy = np.array(rpy) if rpy else np.zeros((1, 3))
     fe = np.array(feet_err) if feet_err else np.zeros((1, 4))
     dur = steps * u.config.control_dt
-    dx, dy = info["x_position"] - x0, info["y_position"] - y0
+    ex, ey = info["x_position"] - x0, info["y_position"] - y0
+    if not (np.isfinite(ex) and np.isfinite(ey)):  # a simulation error: last known pose
+        ex = ey = 0.0
+    ch, sh = np.cos(heading), np.sin(heading)
+    dx, dy = ex * ch + ey * sh, -ex * sh + ey * ch  # along and across the start heading
     out = {"seed": seed, "steps": steps, "duration_s": dur, "fell": float(fell),
            "peak_tension_N": float(max(tension) if tension else 0.0)}
     if u.config.task == "floor":
         out.update(speed_cm_s=100 * dx / dur, distance_30s_m=dx * 30.0 / dur,
-                   lateral_drift_m=abs(dy), yaw_error_rad=abs(float(rpy[-1, 2])),
+                   lateral_drift_m=abs(dy),
+                   yaw_error_rad=abs(float(np.angle(np.exp(1j * (rpy[-1, 2] - heading))))),
                    roll_rms_rad=float(np.sqrt((rpy[:, 0] ** 2).mean())),
                    pitch_rms_rad=float(np.sqrt((rpy[:, 1] ** 2).mean())),
                    drag_fraction=drag_n / max(swing_n, 1))
