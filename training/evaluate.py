@@ -84,12 +84,15 @@ def run_episode(env_id: str, ctrl: Controller, seed: int, randomized: bool,
     obs, info = env.reset(seed=seed)
     x0, y0 = info["x_position"], info["y_position"]
     heading = u.heading  # progress, drift and yaw error are measured against it
+    last_xy = (x0, y0)
     rpy, feet_err, tension, swing_n, drag_n = [], [], [], 0, 0
     fell = False
     steps = 0
     while True:
         obs, _, term, trunc, info = env.step(ctrl.act(obs, u.act_dim))
         steps += 1
+        if np.isfinite(info["x_position"]):
+            last_xy = (info["x_position"], info["y_position"])
         if info.get("sim_error"):
             fell = True
             break
@@ -109,9 +112,7 @@ def run_episode(env_id: str, ctrl: Controller, seed: int, randomized: bool,
     rpy = np.array(rpy) if rpy else np.zeros((1, 3))
     fe = np.array(feet_err) if feet_err else np.zeros((1, 4))
     dur = steps * u.config.control_dt
-    ex, ey = info["x_position"] - x0, info["y_position"] - y0
-    if not (np.isfinite(ex) and np.isfinite(ey)):  # a simulation error: last known pose
-        ex = ey = 0.0
+    ex, ey = last_xy[0] - x0, last_xy[1] - y0  # the last finite pose
     ch, sh = np.cos(heading), np.sin(heading)
     dx, dy = ex * ch + ey * sh, -ex * sh + ey * ch  # along and across the start heading
     out = {"seed": seed, "steps": steps, "duration_s": dur, "fell": float(fell),
