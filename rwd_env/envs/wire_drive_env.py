@@ -345,32 +345,34 @@ class RemoteWireDriveEnv(gym.Env):
         return float(np.sqrt((err**2).sum(axis=1).mean()))
 
     def _reward_terms(self, a: np.ndarray, pos0: np.ndarray, failed: bool) -> dict:
+        """Unweighted terms; plain floats on 4-element lists (cheaper than numpy here)."""
         c, sim, p = self.config, self.sim, self.params
-        T = sim.wire_tension()
         safe = c.safe_tension_fraction * p.wire_max_tension
-        vdrum = np.abs(sim.drum_velocity()) / p.drum_radius
         vlim = c.drum_speed_penalty_limit
+        vdrum = (sim.drum_velocity() / p.drum_radius).tolist()
+        al, pl = a.tolist(), self.prev_action.tolist()
         terms = {
-            "tension": -float(np.maximum(0.0, T - safe).sum() / p.wire_max_tension),
-            "residual": -float((a**2).mean()),
-            "action_rate": -float(((a - self.prev_action) ** 2).mean()),
-            "drum_speed": -float(np.maximum(0.0, vdrum - vlim).sum() / vlim),
+            "tension": -sum(max(0.0, t - safe) for t in sim.wire_tension().tolist())
+            / p.wire_max_tension,
+            "residual": -sum(x * x for x in al) / len(al),
+            "action_rate": -sum((x - y) ** 2 for x, y in zip(al, pl, strict=True)) / len(al),
+            "drum_speed": -sum(max(0.0, abs(v) - vlim) for v in vdrum) / vlim,
         }
         if c.task == "midair":
             terms["tracking"] = -self._foot_error()
             return {k: terms[k] for k in MIDAIR_TERMS}
-        pos = sim.torso_pos()
-        v = (pos - pos0) / c.control_dt
-        d = pos - self.start_pos
-        h = np.array([math.cos(self.heading), math.sin(self.heading)])
-        rpy = sim.torso_rpy()
+        x, y, _ = sim.torso_pos().tolist()
+        hx, hy = math.cos(self.heading), math.sin(self.heading)
+        dx, dy = x - self.start_pos[0], y - self.start_pos[1]
+        roll, pitch, yaw = sim.torso_rpy().tolist()
         swing = self._planned_feet()[:, 1] > -GROUND_DEPTH + 0.005
+        err = (yaw - self.heading + math.pi) % (2 * math.pi) - math.pi
         terms.update(
-            forward=float(v[:2] @ h),
-            lateral=-abs(float(d[0] * -h[1] + d[1] * h[0])),
-            yaw=-abs(float(np.angle(np.exp(1j * (rpy[2] - self.heading))))),
-            attitude=-float(rpy[0] ** 2 + rpy[1] ** 2),
-            drag=-float((swing & sim.foot_contacts()).sum() / 4.0),
+            forward=((x - pos0[0]) * hx + (y - pos0[1]) * hy) / c.control_dt,
+            lateral=-abs(-dx * hy + dy * hx),
+            yaw=-abs(err),
+            attitude=-(roll * roll + pitch * pitch),
+            drag=-float((swing & sim.foot_contacts()).sum()) / 4.0,
             alive=0.0 if failed else 1.0,
             fall=-1.0 if failed else 0.0,
         )
