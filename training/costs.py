@@ -1,0 +1,47 @@
+"""Collect the measured costs into results/COSTS.md.
+
+    python training/costs.py
+
+Reads the metadata of every run under policies/ (and of a default run, if one was made on
+this machine) and the benchmark JSONs under results/benchmarks/, and writes one table with
+the command, machine and seeds each number came from.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def _load(p: Path) -> dict | None:
+    return json.loads(p.read_text()) if p.is_file() else None
+
+
+def main() -> int:
+    lines = ["# Measured costs", "", "Regenerate: `python training/costs.py` (after the runs and "
+             "benchmarks it reads).", "", "## Training runs", "",
+             "| run | env | env steps | wall time | env steps/s | seed | workers | machine |",
+             "|---|---|---:|---:|---:|---:|---:|---|"]
+    for meta_path in sorted(REPO.glob("policies/*/metadata.json")):
+        m = json.loads(meta_path.read_text())
+        if "wall_time_s" not in m:
+            continue
+        lines.append(f"| {m['run_name']} | {m['env_id']} | {m['total_timesteps']} | "
+                     f"{m['wall_time_s'] / 60:.1f} min | {m['env_steps_per_s']:.0f} | "
+                     f"{m['seed']} | {m['n_envs']} | {m['machine']}, {m['cpu_count']} cores |")
+    lines += ["", "Each run: `python training/train.py --config training/configs/<run config>"
+              " --run-name <run>` (the command is in its metadata.json).", ""]
+    for name, title in (("model", "Physics"), ("env", "Env overhead"),
+                        ("deploy", "Hardware runner")):
+        md = REPO / "results/benchmarks" / f"{name}.md"
+        if md.is_file():
+            lines += [f"## {title}", "", md.read_text().strip(), ""]
+    (REPO / "results/COSTS.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
