@@ -15,10 +15,6 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 
 
-def _load(p: Path) -> dict | None:
-    return json.loads(p.read_text()) if p.is_file() else None
-
-
 def main() -> int:
     lines = ["# Measured costs", "", "Regenerate: `python training/costs.py` (after the runs and "
              "benchmarks it reads).", "", "## Training runs", "",
