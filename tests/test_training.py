@@ -136,3 +136,26 @@ def test_mean_ci_matches_t_interval():
 
     m, h = evaluate.mean_ci([1.0, 2.0, 3.0])
     assert m == 2.0 and h == pytest.approx(4.302652729911275 * 1.0 / np.sqrt(3))
+
+
+def test_resume_continues_a_run(smoke_run, tmp_path):
+    """--resume loads model and statistics and trains further under a new run name."""
+    import train
+
+    rc = train.main(["--config", str(REPO / "training/configs/default.yaml"),
+                     "--total-timesteps", "128", "--n-envs", "1", "--run-name", "resumed",
+                     "--resume", str(smoke_run[0]), "--results-dir", str(tmp_path / "r"),
+                     "--policies-dir", str(tmp_path / "p"), "--no-progress"])
+    assert rc == 0
+    meta = json.loads((tmp_path / "p/resumed/metadata.json").read_text())
+    assert meta["total_timesteps"] > 256  # counted on from the smoke run
+
+
+def test_yaml_reward_weights_reach_the_env():
+    """Nested reward weights from a config become a RewardWeights in the env."""
+    import gymnasium as gym
+
+    import rwd_env  # noqa: F401
+
+    env = gym.make("RemoteWireDrive-v0", rewards={"lateral": 20.0}).unwrapped
+    assert env.config.rewards.lateral == 20.0 and env.config.rewards.forward == 200.0

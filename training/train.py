@@ -178,7 +178,7 @@ def train(args: argparse.Namespace) -> dict:
         raise ConfigError(f"total_timesteps ({total}) and n_envs ({n_envs}) must be > 0")
     env_kwargs = dict(cfg.get("env", {}))
     task = gym.spec(env_id).kwargs.get("task", "floor")
-    env_config = EnvConfig(task=task, **env_kwargs)  # validates every env key
+    env_config = EnvConfig.from_dict({**EnvConfig(task=task).to_dict(), **env_kwargs})
     run = args.run_name or args.config.stem
     results = args.results_dir / run
     policies = args.policies_dir / run
@@ -194,7 +194,13 @@ def train(args: argparse.Namespace) -> dict:
             raise ConfigError(f"--resume {args.resume} lacks model.zip or vecnormalize.pkl")
         venv = VecNormalize.load(str(vn_path), venv)
         eval_env = VecNormalize.load(str(vn_path), eval_env)
-        model = PPO.load(str(args.resume / "model.zip"), env=venv, device=args.device)
+        eval_env.training, eval_env.norm_reward = False, False
+        # hyperparameters that may change on resume; the rest are the saved model's
+        ppo = cfg.get("ppo", {})
+        custom = {k: ppo[k] for k in ("learning_rate", "clip_range", "ent_coef", "n_epochs",
+                                      "batch_size", "max_grad_norm") if k in ppo}
+        model = PPO.load(str(args.resume / "model.zip"), env=venv, device=args.device,
+                         custom_objects=custom)
     else:
         venv = VecNormalize(venv, norm_obs=True, norm_reward=True, clip_obs=10.0)
         eval_env = VecNormalize(eval_env, norm_obs=True, norm_reward=False, clip_obs=10.0,

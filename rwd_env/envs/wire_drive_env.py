@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field, fields, replace
+from dataclasses import asdict, dataclass, field, fields
 
 import gymnasium as gym
 import mujoco
@@ -194,7 +194,9 @@ class RemoteWireDriveEnv(gym.Env):
             bad = sorted(set(overrides) - known)
             if bad:
                 raise ValueError(f"unknown env option(s) {bad}; known: {sorted(known)}")
-            config = replace(config, **overrides)
+            # through from_dict, so nested dicts (rewards, physics, ranges from a YAML
+            # config) become their dataclasses
+            config = EnvConfig.from_dict({**config.to_dict(), **overrides})
         if render_mode not in (None, *self.metadata["render_modes"]):
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or "
                              f"None, got {render_mode!r}")
