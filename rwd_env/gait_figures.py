@@ -195,10 +195,14 @@ def summary(p: FootPathParams) -> dict:
     opt40 = optimise_design(p, diag_fixed=40.0)
     Qf, Qb = target_joint_sequences(p)
     paper = PAPER_OPTIMISED_DESIGN
-    dist = float(np.sqrt(np.sum((opt.design.G_front - paper.G_front) ** 2)
-                         + np.sum((opt.design.G_back - paper.G_back) ** 2)) / MM)
-    dist40 = float(np.sqrt(np.sum((opt40.design.G_front - paper.G_front) ** 2)
-                           + np.sum((opt40.design.G_back - paper.G_back) ** 2)) / MM)
+    def g_distance(d):
+        """Frobenius distance (mm/rad) of both G to the paper's, up to Eq. 3's symmetry:
+        flipping the sign of both G^f and G^b leaves cost and constraints unchanged."""
+        return min(float(np.sqrt(np.sum((sg * d.G_front - paper.G_front) ** 2)
+                                 + np.sum((sg * d.G_back - paper.G_back) ** 2)) / MM)
+                   for sg in (1.0, -1.0))
+
+    dist, dist40 = g_distance(opt.design), g_distance(opt40.design)
     stance_err = max(np.abs(s.foot_front[s.front_in_stance, 1] - p.ground_z).max(),
                      np.abs(s.foot_back[~s.front_in_stance, 1] - p.ground_z).max())
     td = np.linspace(0, plan.period, 20001)
