@@ -18,13 +18,15 @@ REPO = Path(__file__).resolve().parents[1]
 def main() -> int:
     lines = ["# Measured costs", "", "Regenerate: `python training/costs.py` (after the runs and "
              "benchmarks it reads).", "", "## Training runs", "",
-             "| run | env | env steps | wall time | env steps/s | seed | workers | machine |",
+             "| run | env | env steps (this run) | wall time | env steps/s | seed | workers |"
+             " machine |",
              "|---|---|---:|---:|---:|---:|---:|---|"]
     for meta_path in sorted(REPO.glob("policies/*/metadata.json")):
         m = json.loads(meta_path.read_text())
         if "wall_time_s" not in m:
             continue
-        lines.append(f"| {m['run_name']} | {m['env_id']} | {m['total_timesteps']} | "
+        steps = m.get("steps_this_run", m["total_timesteps"])
+        lines.append(f"| {m['run_name']} | {m['env_id']} | {steps} | "
                      f"{m['wall_time_s'] / 60:.1f} min | {m['env_steps_per_s']:.0f} | "
                      f"{m['seed']} | {m['n_envs']} | {m['machine']}, {m['cpu_count']} cores |")
     lines += ["", "Each run: `python training/train.py --config training/configs/<run config>"

@@ -217,6 +217,7 @@ def train(args: argparse.Namespace) -> dict:
                            str(policies / "checkpoints"), name_prefix="ppo",
                            save_vecnormalize=True),
     ]
+    start_steps = int(model.num_timesteps)  # > 0 when resuming
     t0 = time.time()
     model.learn(total_timesteps=total, callback=callbacks, progress_bar=not args.no_progress,
                 reset_num_timesteps=args.resume is None)
@@ -227,7 +228,10 @@ def train(args: argparse.Namespace) -> dict:
     (policies / "train_config.yaml").write_text(yaml.safe_dump(cfg, sort_keys=True))
     meta = {
         "env_id": env_id, "run_name": run, "total_timesteps": int(model.num_timesteps),
-        "wall_time_s": wall, "env_steps_per_s": model.num_timesteps / wall if wall else None,
+        "steps_this_run": int(model.num_timesteps) - start_steps,
+        "resumed_from": str(args.resume) if args.resume else None,
+        "wall_time_s": wall,
+        "env_steps_per_s": (model.num_timesteps - start_steps) / wall if wall else None,
         "n_envs": n_envs, "seed": seed, "device": args.device,
         "train_config_sha256": config_hash(cfg),
         "initial_residual_max_abs": init_res,
