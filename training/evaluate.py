@@ -209,8 +209,9 @@ def _video(env_id, open_loop, policy, seed, out: Path) -> None:
         import imageio.v2 as imageio
 
         n = min(len(a), len(b))
-        frames = [np.concatenate([a[i], b[i]], axis=1) for i in range(n)]
-        imageio.mimsave(out / "open_loop_vs_policy.gif", frames, duration=0.1)
+        # every second recorded frame (10 control steps = 0.2 s), half resolution: ~1 MB
+        frames = [np.concatenate([a[i], b[i]], axis=1)[::2, ::2] for i in range(0, n, 2)]
+        imageio.mimsave(out / "open_loop_vs_policy.gif", frames, duration=0.2)
     except Exception as e:  # rendering needs EGL/OSMesa
         print(f"video skipped: {e}")
 
