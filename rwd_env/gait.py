@@ -524,8 +524,6 @@ def plan_gait(
     """
     walking_scale = _check_scalar("walking_scale", walking_scale, 0.0, WALKING_SCALE_MAX, True)
     turn = _check_scalar("turn", turn, -TURN_MAX, TURN_MAX, False)
-    if turn < -TURN_MAX:
-        raise ValueError(f"turn = {turn} is outside the accepted range [-1, 1]")
     if not isinstance(design, GaitDesign):
         raise ValueError(f"design must be a GaitDesign, got {type(design).__name__}")
     p = foot_path or FootPathParams()

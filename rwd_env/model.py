@@ -25,6 +25,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from rwd_env import kinematics as kin
 from rwd_env import names
 from rwd_env.gait import PAPER_FINAL_DESIGN, GaitDesign, plan_gait
 from rwd_env.params import PhysicsParams, RandomizationRanges
@@ -148,8 +149,6 @@ def home_qpos(model: mujoco.MjModel, design: GaitDesign = PAPER_FINAL_DESIGN,
     if key >= 0:
         qpos[:] = model.key_qpos[key]
     right = plan.wire_length_at(plan.period / 2)[:2]  # right side at t = 0
-    from rwd_env import kinematics as kin
-
     poses = {
         "front_left": plan.q_front[0],
         "back_left": plan.q_back[0],

@@ -160,7 +160,6 @@ def floor(out: Path, duration: float = 30.0, params: PhysicsParams | None = None
     pos, rpy = r["pos"], r["rpy"]
     swing = r["plan_feet"][:, :, 1] > -GROUND_DEPTH + SWING_MARGIN  # (T, 4)
     drag = (swing & r["contact"]).sum() / max(swing.sum(), 1)
-    start = home_qpos(r["sim"].model)[:3]
     info = {
         **_meta(p, None, f"python -m rwd_env.reproduce floor --out {out}"),
         "duration_s": duration,
@@ -178,7 +177,6 @@ def floor(out: Path, duration: float = 30.0, params: PhysicsParams | None = None
                                                .sum()),
         "paper": {"forward_distance_m": 0.30, "duration_s": 30, "swing_feet": "dragging"},
     }
-    del start
     fig, axes = plt.subplots(1, 3, figsize=(14, 4))
     axes[0].plot(pos[:, 0], pos[:, 1])
     axes[0].set_xlabel("x [m]")

@@ -260,7 +260,7 @@ class EmulatedBus:
 class SimCoupling:
     """Lock-step coupling of the virtual motors to the simulated robot."""
 
-    def __init__(self, sim, motor_config, zeros: dict[int, int], plan_start: np.ndarray,
+    def __init__(self, sim, motor_config, zeros: dict[int, int],
                  tension_trip_N: float = 195.0):
         self.sim = sim
         self.cfg = motor_config
@@ -268,7 +268,6 @@ class SimCoupling:
         self.tension_trip = tension_trip_N
         self.steps = 0
         self.wire_commands: list[np.ndarray] = []
-        self._start = np.asarray(plan_start, dtype=float)
 
     def attach(self, bus: EmulatedBus) -> None:
         """Install on ``bus`` and write the drums' start positions into the motors."""

@@ -25,7 +25,7 @@ def emulated_robot(cfg: MotorConfig, seed: int = 0, task: str = "floor",
     rng = np.random.default_rng(seed)
     zeros = {i: int(rng.integers(-200_000, 200_000)) for i in cfg.ids}  # lost at power-up
     bus = EmulatedBus(cfg.ids)
-    coupling = SimCoupling(env.sim, cfg, zeros, env.plan.wire_length_at(0.0))
+    coupling = SimCoupling(env.sim, cfg, zeros)
     coupling.attach(bus)
     # the tied state (wire displacement 0) is where calibration reads the zeros
     return bus, env, zeros, coupling
