@@ -1,5 +1,5 @@
 # Continuation of floor_v1 (resume from policies/floor_v1) with the same rewards for 0.5 M
-# more steps: floor_v1's evaluation return was still rising at 1 M steps.
+# more steps: its evaluation return was still noisy at 1 M steps.
 env_id: RemoteWireDrive-v0
 total_timesteps: 500000
 n_envs: 2
