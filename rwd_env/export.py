@@ -157,8 +157,9 @@ def export(run_dir: Path) -> dict:
         "walking_scale": cfg.walking_scale,
         "turn": cfg.turn,
         "gait_period_s": plan.period,
-        "wire_clamp_m": {"low": (plan.wire_lengths.min(0) - cfg.wire_margin).tolist(),
-                         "high": (plan.wire_lengths.max(0) + cfg.wire_margin).tolist()},
+        "wire_clamp_m": dict(zip(("low", "high"), (b.tolist() for b in
+                                                   plan.wire_envelope(cfg.wire_margin)),
+                                 strict=True)),
         "env_config": cfg.to_dict(),
     }
     (run_dir / META_FILE).write_text(json.dumps(meta, indent=2))

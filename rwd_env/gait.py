@@ -422,6 +422,7 @@ class GaitPlan:
     wire_mean: np.ndarray  # (2,) m, cycle mean of left_1, left_2 (turn scaling pivot)
     _spline: CubicSpline = field(repr=False)
     _base_period: float = field(repr=False)
+    _g_inv: tuple[np.ndarray, np.ndarray] = field(repr=False)  # G^f^-1, G^b^-1
 
     def phase_at(self, t) -> np.ndarray:
         """Gait phase in [0, 1) of the left side at time(s) t s."""
@@ -456,17 +457,23 @@ class GaitPlan:
         m = self.wire_mean
         return np.concatenate([m + kl * (left - m), m + kr * (right - m)], axis=-1)
 
-    def joint_angles_at(self, t) -> np.ndarray:
-        """Planned leg angles (..., 4, 2) rad, legs front_left, back_left, front_right,
-        back_right, from the wire command through the inverse of Eq. 1 (no stretch)."""
-        w = self.wire_length_at(t)
+    def wire_envelope(self, margin: float) -> tuple[np.ndarray, np.ndarray]:
+        """(low, high) (4,) m: the planned wire range widened by ``margin`` m, the clamp
+        that the env, the export and the hardware runner all apply."""
+        return self.wire_lengths.min(axis=0) - margin, self.wire_lengths.max(axis=0) + margin
+
+    def joint_angles_from_wire(self, w: np.ndarray) -> np.ndarray:
+        """Leg angles (..., 4, 2) rad for wire commands (..., 4) m through the inverse of
+        Eq. 1 (no stretch); legs front_left, back_left, front_right, back_right."""
         d = self.design
-        return np.stack([
-            kin.joint_angles(d.G_front, w[..., :2], d.q0_front),
-            kin.joint_angles(d.G_back, w[..., :2], d.q0_back),
-            kin.joint_angles(d.G_front, w[..., 2:], d.q0_front),
-            kin.joint_angles(d.G_back, w[..., 2:], d.q0_back),
-        ], axis=-2)
+        gf, gb = self._g_inv
+        return np.stack([w[..., :2] @ gf.T + d.q0_front, w[..., :2] @ gb.T + d.q0_back,
+                         w[..., 2:] @ gf.T + d.q0_front, w[..., 2:] @ gb.T + d.q0_back],
+                        axis=-2)
+
+    def joint_angles_at(self, t) -> np.ndarray:
+        """Planned leg angles (..., 4, 2) rad at time(s) t, same leg order."""
+        return self.joint_angles_from_wire(self.wire_length_at(t))
 
     def feet_at(self, t) -> np.ndarray:
         """Planned feet (..., 4, 2) m (x, z) relative to each shoulder, same leg order."""
@@ -481,6 +488,11 @@ class GaitPlan:
                                    kr * self._side(tau + 0.5 * self._base_period, 1)], axis=-1)
 
 
+def turn_scales(turn: float) -> tuple[float, float]:
+    """(left, right) amplitude factors for a turn in [-1, 1]: only the inner side shrinks."""
+    return 1.0 - max(turn, 0.0), 1.0 + min(turn, 0.0)
+
+
 def open_loop_command(plan: GaitPlan, tau: float, turn: float) -> np.ndarray:
     """Open-loop wire command (4,) m at gait-clock time ``tau`` with a live turn input.
 
@@ -491,7 +503,7 @@ def open_loop_command(plan: GaitPlan, tau: float, turn: float) -> np.ndarray:
     w = plan.wire_length_at(tau)
     if turn == 0.0:
         return w
-    kl, kr = 1.0 - max(turn, 0.0), 1.0 + min(turn, 0.0)
+    kl, kr = turn_scales(turn)
     m = np.tile(plan.wire_mean, 2)
     return m + np.array([kl, kl, kr, kr]) * (w - m)
 
@@ -534,7 +546,7 @@ def plan_gait(
     d, sp = fit_timed_spline(wire, d, tp)
     base_period = float(d.sum())
     t_knots = np.concatenate([[0.0], np.cumsum(d)[:-1]])
-    side = (1.0 - max(turn, 0.0), 1.0 + min(turn, 0.0))
+    side = turn_scales(turn)
     mean = s.wire.mean(axis=0)
     right = sp(np.mod(t_knots + 0.5 * base_period, base_period))
     wl = np.concatenate([mean + side[0] * (wire - mean), mean + side[1] * (right - mean)],
@@ -562,6 +574,7 @@ def plan_gait(
         wire_mean=_ro(mean),
         _spline=sp,
         _base_period=base_period,
+        _g_inv=(np.linalg.inv(design.G_front), np.linalg.inv(design.G_back)),
     )
 
 

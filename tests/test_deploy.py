@@ -174,8 +174,9 @@ def _policy_dir(tmp_path, act_value: float, obs_dim_override=None, period=None,
     meta = {"env_id": "RemoteWireDrive-v0", "obs_dim": obs_dim_override or obs_dim,
             "act_dim": 4, "control_period_s": period or cfg.control_dt, "motor_count": 8,
             "env_config": cfg.to_dict(),
-            "wire_clamp_m": {"low": (plan.wire_lengths.min(0) - cfg.wire_margin).tolist(),
-                             "high": (plan.wire_lengths.max(0) + cfg.wire_margin).tolist()}}
+            "wire_clamp_m": dict(zip(("low", "high"), (b.tolist() for b in
+                                                       plan.wire_envelope(cfg.wire_margin)),
+                                     strict=True))}
     (tmp_path / "metadata.json").write_text(json.dumps(meta))
     return tmp_path
 

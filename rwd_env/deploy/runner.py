@@ -28,7 +28,6 @@ from rwd_env.gait import PAPER_FINAL_DESIGN, open_loop_command, plan_gait
 
 log = logging.getLogger(__name__)
 DEFAULT_CONTROL_PERIOD = 0.02  # s, the envs' control period
-WIRE_MARGIN = 0.015  # m around the planned envelope for the open-loop mode (env default)
 
 
 class SafetyStop(RuntimeError):
@@ -87,7 +86,7 @@ class PolicyController:
     def __init__(self, run_dir: Path, cfg: MotorConfig):
         import onnxruntime as ort
 
-        from rwd_env.envs import EnvConfig, observation_layout
+        from rwd_env.envs import EnvConfig, observation_bounds, observation_layout
 
         run_dir = Path(run_dir)
         meta_path, onnx_path = run_dir / "metadata.json", run_dir / "policy.onnx"
@@ -124,6 +123,7 @@ class PolicyController:
                                  f"{meta['obs_dim']}")
         self.meta, self.env_cfg, self.layout = meta, env_cfg, layout
         self.act_dim = int(meta["act_dim"])
+        self.obs_low, self.obs_high = observation_bounds(layout)
         self.control_period = float(period)
         self.clamp_low = np.array(meta["wire_clamp_m"]["low"])
         self.clamp_high = np.array(meta["wire_clamp_m"]["high"])
@@ -150,9 +150,10 @@ class Runner:
         self.plan = plan_gait(PAPER_FINAL_DESIGN)
         if policy:
             self.low, self.high = policy.clamp_low, policy.clamp_high
-        else:
-            self.low = self.plan.wire_lengths.min(0) - WIRE_MARGIN
-            self.high = self.plan.wire_lengths.max(0) + WIRE_MARGIN
+        else:  # the open loop gets the env's default clamp
+            from rwd_env.envs import EnvConfig
+
+            self.low, self.high = self.plan.wire_envelope(EnvConfig().wire_margin)
         self.act_dim = policy.act_dim if policy else 4
         self.dry_run, self.pace = dry_run, pace
         self.log_path = Path(log_path) if log_path else None
@@ -187,21 +188,13 @@ class Runner:
         return pos, vel, ten
 
     def observation(self, pos, vel, ten, tau, turn, prev_action) -> np.ndarray:
-        """The env's observation, built piece by piece from the exported layout."""
-        pieces = {
-            "drum_position": pos, "drum_velocity": vel, "wire_tension": ten,
-            "gait_phase": [math.cos(2 * math.pi * tau / self.plan.period),
-                           math.sin(2 * math.pi * tau / self.plan.period)],
-            "open_loop_target": open_loop_command(self.plan, tau, turn),
-            "previous_action": prev_action,
-        }
-        obs = np.zeros(self.policy.meta["obs_dim"], np.float32)
-        for p in self.policy.layout:
-            obs[p["start"]:p["stop"]] = pieces[p["name"]]
-        return np.clip(obs, [p["low"] for p in self.policy.layout for _ in
-                             range(p["stop"] - p["start"])],
-                       [p["high"] for p in self.policy.layout for _ in
-                        range(p["stop"] - p["start"])])
+        """The env's observation, built by the env's own functions from the layout."""
+        from rwd_env.envs import assemble_observation, motor_pieces
+
+        pieces = motor_pieces(self.plan.period, pos, vel, ten, tau,
+                              open_loop_command(self.plan, tau, turn), prev_action)
+        obs = assemble_observation(self.policy.layout, pieces)
+        return np.clip(obs, self.policy.obs_low, self.policy.obs_high)
 
     # the run ----------------------------------------------------------------------
     def _setup(self) -> dict:

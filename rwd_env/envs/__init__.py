@@ -4,7 +4,11 @@ from rwd_env.envs.wire_drive_env import (
     EnvConfig,
     RemoteWireDriveEnv,
     RewardWeights,
+    assemble_observation,
+    motor_pieces,
+    observation_bounds,
     observation_layout,
 )
 
-__all__ = ["EnvConfig", "RemoteWireDriveEnv", "RewardWeights", "observation_layout"]
+__all__ = ["EnvConfig", "RemoteWireDriveEnv", "RewardWeights", "assemble_observation",
+           "motor_pieces", "observation_bounds", "observation_layout"]

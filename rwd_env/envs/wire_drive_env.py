@@ -152,6 +152,32 @@ def observation_layout(config: EnvConfig) -> list[dict]:
     return out
 
 
+def observation_bounds(layout: list[dict]) -> tuple[np.ndarray, np.ndarray]:
+    """(low, high) float32 bound of every observation entry, from the layout."""
+    low = np.concatenate([np.full(p["stop"] - p["start"], p["low"]) for p in layout])
+    high = np.concatenate([np.full(p["stop"] - p["start"], p["high"]) for p in layout])
+    return low.astype(np.float32), high.astype(np.float32)
+
+
+def motor_pieces(period: float, drum_pos, drum_vel, tension, tau: float, open_loop,
+                 prev_action) -> dict:
+    """The deployable observation pieces by layout name, for gait time ``tau`` of a gait
+    with ``period`` s and its open-loop command; the env and the hardware runner both
+    build them here, from their own measurements."""
+    ph = 2 * math.pi * tau / period
+    return {"drum_position": drum_pos, "drum_velocity": drum_vel, "wire_tension": tension,
+            "gait_phase": [math.cos(ph), math.sin(ph)], "open_loop_target": open_loop,
+            "previous_action": prev_action}
+
+
+def assemble_observation(layout: list[dict], pieces: dict) -> np.ndarray:
+    """float32 observation with each named piece in its layout slice (unclipped)."""
+    obs = np.empty(layout[-1]["stop"], np.float32)
+    for p in layout:
+        obs[p["start"]:p["stop"]] = pieces[p["name"]]
+    return obs
+
+
 class RemoteWireDriveEnv(gym.Env):
     """The remotely wire-driven quadruped with the paper's gait as base controller.
 
@@ -205,26 +231,19 @@ class RemoteWireDriveEnv(gym.Env):
         self.variant = "floor" if config.task == "floor" else "midair"
         self.model = load_model(self.variant, config.physics)
         self.plan = plan_gait(PAPER_FINAL_DESIGN, walking_scale=1.0, turn=0.0)
-        lo = self.plan.wire_lengths.min(axis=0) - config.wire_margin
-        hi = self.plan.wire_lengths.max(axis=0) + config.wire_margin
-        self.wire_low, self.wire_high = lo, hi
+        self.wire_low, self.wire_high = self.plan.wire_envelope(config.wire_margin)
         self.act_dim = 6 if config.gait_modulation else 4
         self.action_space = spaces.Box(-1.0, 1.0, (self.act_dim,), np.float32)
         self.layout = observation_layout(config)
         self.obs_dim = self.layout[-1]["stop"]
-        low = np.concatenate([np.full(p["stop"] - p["start"], p["low"]) for p in self.layout])
-        high = np.concatenate([np.full(p["stop"] - p["start"], p["high"]) for p in self.layout])
-        self.observation_space = spaces.Box(low.astype(np.float32), high.astype(np.float32),
-                                            dtype=np.float32)
+        low, high = observation_bounds(self.layout)
+        self.observation_space = spaces.Box(low, high, dtype=np.float32)
         self._obs_low, self._obs_high = self.observation_space.low, self.observation_space.high
         self.terms = FLOOR_TERMS if config.task == "floor" else MIDAIR_TERMS
         self._renderer = None
         self._viewer = None
         self._feet_cache = (None, None)
         self._wire_cache = (None, None)
-        d = self.plan.design
-        self._ginv_f, self._ginv_b = np.linalg.inv(d.G_front), np.linalg.inv(d.G_back)
-        self._q0_f, self._q0_b = d.q0_front, d.q0_back
         self.sim: WireDriveSim | None = None
 
     # ---- gait clock -----------------------------------------------------------------
@@ -334,11 +353,7 @@ class RemoteWireDriveEnv(gym.Env):
     def _planned_feet(self) -> np.ndarray:
         """(4, 2) m planned feet at the current gait time (cached per step)."""
         if self._feet_cache[0] != self.tau:
-            w = self._plan_wire(self.tau)
-            q = np.concatenate([w[:2] @ self._ginv_f.T + self._q0_f,
-                                w[:2] @ self._ginv_b.T + self._q0_b,
-                                w[2:] @ self._ginv_f.T + self._q0_f,
-                                w[2:] @ self._ginv_b.T + self._q0_b]).reshape(4, 2)
+            q = self.plan.joint_angles_from_wire(self._plan_wire(self.tau))
             self._feet_cache = (self.tau, kin.fk(q))
         return self._feet_cache[1]
 
@@ -406,22 +421,15 @@ class RemoteWireDriveEnv(gym.Env):
         if len(self._obs_buffer) > c.obs_latency_steps + 1:
             self._obs_buffer.pop(0)
         motor = self._obs_buffer[0]  # 12: drum pos (4), drum vel (4), tension (4)
-        ph = 2 * math.pi * self.tau / self.plan.period
-        parts = [
-            motor,
-            [math.cos(ph), math.sin(ph)],  # 2: gait phase
-            self._open_loop(self.tau, self.turn_now),  # 4: open-loop target
-            self.prev_action,  # 4 or 6
-        ]
+        pieces = motor_pieces(self.plan.period, motor[:4], motor[4:8], motor[8:], self.tau,
+                              self._open_loop(self.tau, self.turn_now), self.prev_action)
         if c.privileged:
-            parts += [
-                [sim.torso_pos()[2]],  # 1
-                sim.torso_rpy(),  # 3
-                sim.torso_velocity(),  # 6: linear, angular
-                sim.foot_contacts().astype(float),  # 4
-                sim.leg_angles(),  # 8
-            ]
-        obs = np.concatenate(parts).astype(np.float32)
+            vel = sim.torso_velocity()
+            pieces.update(torso_height=[sim.torso_pos()[2]], torso_rpy=sim.torso_rpy(),
+                          torso_linear_velocity=vel[:3], torso_angular_velocity=vel[3:],
+                          foot_contact=sim.foot_contacts().astype(float),
+                          leg_joint_angles=sim.leg_angles())
+        obs = assemble_observation(self.layout, pieces)
         if not np.all(np.isfinite(obs)):
             raise SimulationError("non-finite observation")
         return np.clip(obs, self._obs_low, self._obs_high)
