@@ -15,17 +15,11 @@ CONTROL_HZ = 50
 FLOOR_ENV_ID = "RemoteWireDrive-v0"
 MIDAIR_ENV_ID = "RemoteWireDriveMidair-v0"
 
-if FLOOR_ENV_ID not in gymnasium.registry:
-    gymnasium.register(
-        id=FLOOR_ENV_ID,
-        entry_point="rwd_env.envs.wire_drive_env:RemoteWireDriveEnv",
-        max_episode_steps=30 * CONTROL_HZ,
-        kwargs={"task": "floor"},
-    )
-if MIDAIR_ENV_ID not in gymnasium.registry:
-    gymnasium.register(
-        id=MIDAIR_ENV_ID,
-        entry_point="rwd_env.envs.wire_drive_env:RemoteWireDriveEnv",
-        max_episode_steps=20 * CONTROL_HZ,
-        kwargs={"task": "midair"},
-    )
+for _id, _task, _seconds in ((FLOOR_ENV_ID, "floor", 30), (MIDAIR_ENV_ID, "midair", 20)):
+    if _id not in gymnasium.registry:
+        gymnasium.register(
+            id=_id,
+            entry_point="rwd_env.envs.wire_drive_env:RemoteWireDriveEnv",
+            max_episode_steps=_seconds * CONTROL_HZ,
+            kwargs={"task": _task},
+        )
