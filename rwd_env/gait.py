@@ -13,7 +13,6 @@ in m/rad. Joint convention: see ``rwd_env.kinematics``.
 
 from __future__ import annotations
 
-import bisect
 import itertools
 import math
 from dataclasses import dataclass, field
@@ -432,25 +431,24 @@ class GaitPlan:
         return np.mod(t / self.period, 1.0)
 
     def _side(self, tau, deriv: int) -> np.ndarray:
-        if deriv == 0 and isinstance(tau, float):
-            return self._scalar_value(tau % self._base_period)
+        if deriv == 0:
+            return self._values(np.mod(tau, self._base_period))
         return self._spline(np.mod(tau, self._base_period), deriv)
 
-    def _scalar_value(self, tau: float) -> np.ndarray:
-        """Spline value (2,) at one time in [0, base period): Horner on the PPoly
-        coefficients, about 10x cheaper than a scipy call (the env's hot path)."""
-        x = self._spline.x
-        i = min(max(bisect.bisect_right(x, tau) - 1, 0), len(x) - 2)
-        h = tau - x[i]
-        c = self._spline.c[:, i, :]
+    def _values(self, tau: np.ndarray) -> np.ndarray:
+        """Spline value (..., 2) at times (...) in [0, base period): Horner on the PPoly
+        coefficients, several times cheaper than a scipy call (the env's hot path); one
+        formula for one time and for a batch, so both give the same bits."""
+        tau = np.asarray(tau, dtype=float)
+        x, c = self._spline.x, self._spline.c
+        i = np.clip(np.searchsorted(x, tau, side="right") - 1, 0, len(x) - 2)
+        h = (tau - x[i])[..., None]
+        c = c[:, i, :]
         return ((c[0] * h + c[1]) * h + c[2]) * h + c[3]
 
     def wire_length_at(self, t) -> np.ndarray:
         """Drive-wire displacement (..., 4) m at time(s) t s; periodic in ``period``."""
-        if isinstance(t, (float, int)) and math.isfinite(t):
-            tau = (t / self.period) % 1.0 * self._base_period
-        else:
-            tau = self.phase_at(t) * self._base_period
+        tau = self.phase_at(t) * self._base_period
         left = self._side(tau, 0)
         right = self._side(tau + 0.5 * self._base_period, 0)
         kl, kr = self.side_scale
@@ -497,15 +495,24 @@ def open_loop_command(plan: GaitPlan, tau: float, turn: float) -> np.ndarray:
     """Open-loop wire command (4,) m at gait-clock time ``tau`` with a live turn input.
 
     ``plan`` is a turn-free plan; the turn scales the inner side's amplitude about its
-    cycle mean as in ``plan_gait``. Shared by the env and the hardware runner so both
-    command exactly the same wires.
+    cycle mean as in ``plan_gait``. The hardware runner calls this, the envs call
+    ``open_loop_commands`` for a batch; both are one formula, so they command the same bits.
     """
+    return open_loop_commands(plan, np.array([tau], dtype=float),
+                              np.array([turn], dtype=float))[0]
+
+
+def open_loop_commands(plan: GaitPlan, tau: np.ndarray, turn: np.ndarray) -> np.ndarray:
+    """Open-loop wire commands (n, 4) m at gait-clock times ``tau`` (n,) s with turn
+    inputs ``turn`` (n,) in [-1, 1]; a zero turn gives ``plan.wire_length_at`` exactly."""
     w = plan.wire_length_at(tau)
-    if turn == 0.0:
+    if not np.any(turn):
         return w
-    kl, kr = turn_scales(turn)
+    kl = 1.0 - np.maximum(turn, 0.0)
+    kr = 1.0 + np.minimum(turn, 0.0)
+    k = np.stack([kl, kl, kr, kr], axis=-1)
     m = np.tile(plan.wire_mean, 2)
-    return m + np.array([kl, kl, kr, kr]) * (w - m)
+    return np.where((turn == 0.0)[:, None], w, m + k * (w - m))
 
 
 def _check_scalar(name: str, v, lo: float, hi: float, lo_open: bool) -> float:

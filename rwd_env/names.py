@@ -12,6 +12,10 @@ FEET = tuple(f"{leg}_foot" for leg in LEGS)  # geom, site and touch sensor names
 TORSO = "torso"
 TORSO_GEOM = "torso_box"
 FLOOR = "floor"
+FOOT_FLOOR_SENSORS = tuple(f"{f}_floor" for f in FEET)  # contact sensors, foot vs floor
+TORSO_FLOOR_SENSOR = "torso_floor"  # contact sensor, torso box vs floor
+TORSO_LINVEL_SENSOR = "torso_linvel"  # framelinvel of the torso's centre of mass
+TORSO_ANGVEL_SENSOR = "torso_angvel"  # frameangvel of the torso
 CAMERA = "track"
 HOME_KEY = "home"
 

@@ -1,228 +1,350 @@
-"""Stepping the wire-driven robot: drum command path, efficiency, NaN guard.
+"""Stepping the wire-driven robots: drum command path, efficiency, measurements.
 
-``WireDriveSim`` owns an ``MjModel``/``MjData`` pair and turns a wire-displacement command
-(4,) m into physics: command latency -> drum speed limit (no-load speed of the XM430) ->
-the drum actuators' targets; each control step it refreshes the efficiency friction on the
-drive tendons. It also gives the motor-unit measurements (drum positions, velocities and
-wire tensions) that a deployable policy may observe.
+``BatchedWireDriveSim`` steps N robots at once. Each control period it turns wire
+commands (N, 4) m into the drums' targets for every substep, as arrays: command latency
+(rounded to substeps, per robot) -> drum slew limit (the XM430's no-load speed) -> the
+drum actuators' ``ctrl`` (N, nsub, nu), handed to the physics backend
+(``rwd_env.physics``) in one call. Before each period it refreshes the efficiency friction
+on every drive tendon from its tension. Its measurements are (N, ...) arrays: what the
+motor unit measures (drum positions, velocities, wire tensions) and the simulation-only
+state (torso pose and velocity, feet, contacts, joint angles).
+
+``WireDriveSim`` is the same code for one robot, with (4,)-shaped results, for scripts,
+tests and the emulated motor bus.
 """
 
 from __future__ import annotations
 
-import collections
-import math
+from collections.abc import Sequence
 
 import mujoco
 import numpy as np
 
 from rwd_env import names
+from rwd_env.model import apply_params
 from rwd_env.params import MOTOR_NO_LOAD_SPEED, PhysicsParams
+from rwd_env.physics import MujocoBackend
+
+SHOULDER_X = np.array([0.12, -0.12, 0.12, -0.12])  # m, shoulder axis x in the torso frame
 
 
 class SimulationError(RuntimeError):
     """The physics produced a non-finite state or a MuJoCo instability warning."""
 
 
-class WireDriveSim:
-    """One simulated robot; every index resolved once here."""
+def _ids(model: mujoco.MjModel, obj: mujoco.mjtObj, names_: Sequence[str]) -> np.ndarray:
+    return np.array([mujoco.mj_name2id(model, obj, n) for n in names_], dtype=np.int64)
 
-    def __init__(self, model: mujoco.MjModel, params: PhysicsParams, control_dt: float):
+
+def rpy_from_xmat(xmat: np.ndarray) -> np.ndarray:
+    """Roll, pitch, yaw (..., 3) rad (ZYX) of rotation matrices given as (..., 9)."""
+    roll = np.arctan2(xmat[..., 7], xmat[..., 8])
+    pitch = np.arcsin(np.clip(-xmat[..., 6], -1.0, 1.0))
+    yaw = np.arctan2(xmat[..., 3], xmat[..., 0])
+    return np.stack([roll, pitch, yaw], axis=-1)
+
+
+class BatchedWireDriveSim:
+    """N robots, robot ``i`` on ``models[i]`` with ``params[i]``; indices resolved once."""
+
+    def __init__(self, models: Sequence[mujoco.MjModel], params: Sequence[PhysicsParams],
+                 control_dt: float, nthread: int | None = None, backend=None):
+        models = list(models)
+        if len(models) != len(params) or not models:
+            raise ValueError(f"need one PhysicsParams per model, got {len(params)} for "
+                             f"{len(models)} models")
         if not (np.isfinite(control_dt) and control_dt > 0):
             raise ValueError(f"control_dt must be > 0 s, got {control_dt}")
-        n = control_dt / model.opt.timestep
+        m = models[0]
+        n = control_dt / m.opt.timestep
         if abs(n - round(n)) > 1e-6 or round(n) < 1:
             raise ValueError(
                 f"control_dt {control_dt} s must be a whole multiple of sim_dt "
-                f"{model.opt.timestep} s"
+                f"{m.opt.timestep} s"
             )
-        self.model, self.params = model, params
-        self.data = mujoco.MjData(model)
-        self.control_dt = control_dt
+        self.models, self.n = models, len(models)
+        self.control_dt = float(control_dt)
         self.n_substeps = int(round(n))
         obj = mujoco.mjtObj
-        self.act_ids = np.array([mujoco.mj_name2id(model, obj.mjOBJ_ACTUATOR, w)
-                                 for w in names.WIRES])
-        self.tendon_ids = np.array([mujoco.mj_name2id(model, obj.mjOBJ_TENDON, w)
-                                    for w in names.WIRES])
-        self.torso_id = mujoco.mj_name2id(model, obj.mjOBJ_BODY, names.TORSO)
-        self.floor_geom = mujoco.mj_name2id(model, obj.mjOBJ_GEOM, names.FLOOR)
-        self.torso_geom = mujoco.mj_name2id(model, obj.mjOBJ_GEOM, names.TORSO_GEOM)
-        self.foot_geoms = np.array([mujoco.mj_name2id(model, obj.mjOBJ_GEOM, f)
-                                    for f in names.FEET])
-        self.foot_sites = np.array([mujoco.mj_name2id(model, obj.mjOBJ_SITE, f)
-                                    for f in names.FEET])
-        self.leg_qadr = np.array([model.jnt_qposadr[mujoco.mj_name2id(model, obj.mjOBJ_JOINT, j)]
+        self.act_ids = _ids(m, obj.mjOBJ_ACTUATOR, names.WIRES)
+        self.tendon_ids = _ids(m, obj.mjOBJ_TENDON, names.WIRES)
+        self.torso_id = mujoco.mj_name2id(m, obj.mjOBJ_BODY, names.TORSO)
+        self.foot_sites = _ids(m, obj.mjOBJ_SITE, names.FEET)
+        sens = _ids(m, obj.mjOBJ_SENSOR, (*names.FOOT_FLOOR_SENSORS, names.TORSO_FLOOR_SENSOR,
+                                          names.TORSO_LINVEL_SENSOR, names.TORSO_ANGVEL_SENSOR))
+        if (np.any(self.act_ids < 0) or np.any(self.foot_sites < 0) or self.torso_id < 0
+                or np.any(sens < 0)):
+            raise KeyError("model lacks a named wire actuator, foot site, torso or sensor")
+        adr = m.sensor_adr[sens]
+        self.foot_contact_adr = adr[:4]
+        self.torso_contact_adr = int(adr[4])
+        self.linvel_adr = np.arange(adr[5], adr[5] + 3)
+        self.angvel_adr = np.arange(adr[6], adr[6] + 3)
+        self.leg_qadr = np.array([m.jnt_qposadr[mujoco.mj_name2id(m, obj.mjOBJ_JOINT, j)]
                                   for j in names.LEG_JOINTS])
-        self.rwd_qadr = np.array([model.jnt_qposadr[j] for j in
-                                  (mujoco.mj_name2id(model, obj.mjOBJ_JOINT, n)
+        self.rwd_qadr = np.array([m.jnt_qposadr[j] for j in
+                                  (mujoco.mj_name2id(m, obj.mjOBJ_JOINT, n)
                                    for n in names.RWD_JOINTS) if j >= 0], dtype=int)
-        if np.any(self.act_ids < 0) or np.any(self.foot_geoms < 0) or self.torso_id < 0:
-            raise KeyError("model lacks a named wire actuator, foot geom or torso")
-        self.max_drum_rate = MOTOR_NO_LOAD_SPEED * params.drum_radius  # m/s of wire
-        self.latency_steps = int(round(params.command_latency / model.opt.timestep))
-        self._queue: collections.deque = collections.deque()
-        self._memo: dict = {}  # measurements of the current state, cleared on every step
-        self.drum_target = np.zeros(4)
-        self.prev_drum_pos = np.zeros(4)
+        self.backend = backend or MujocoBackend(models, nthread)
+        self.nu = m.nu
+        self.params: list[PhysicsParams] = [None] * self.n  # type: ignore[list-item]
+        self._servo_k = np.ones((self.n, 1))
+        self._loss = np.zeros((self.n, 1))  # 1 - efficiency
+        self._rate = np.zeros((self.n, 1))  # m of wire per substep at no-load speed
+        self._whole = np.zeros(self.n, dtype=np.int64)  # latency: whole periods, substeps
+        self._part = np.zeros(self.n, dtype=np.int64)
+        self._hist = np.zeros((self.n, 2, 4))  # last commands issued, newest last
+        self._issued = np.zeros(self.n, dtype=np.int64)
+        self.drum_target = np.zeros((self.n, 4))
+        self.prev_drum_pos = np.zeros((self.n, 4))
+        self.failed = np.zeros(self.n, dtype=bool)
+        self._memo: dict = {}
+        for i, p in enumerate(params):
+            self.set_params(i, p, write_model=False)
+
+    @property
+    def fields(self) -> dict:
+        """The backend's (N, ...) arrays by MjData field name."""
+        return self.backend.fields
+
+    # ---- configuration ------------------------------------------------------------
+    def set_params(self, i: int, params: PhysicsParams, write_model: bool = True) -> None:
+        """Robot ``i`` runs on ``params`` from its next reset (written into its model)."""
+        if write_model:
+            apply_params(self.models[i], params)
+        if abs(params.sim_dt - self.models[0].opt.timestep) > 1e-12:
+            raise ValueError(f"every robot of a batch needs sim_dt "
+                             f"{self.models[0].opt.timestep} s, got {params.sim_dt}")
+        self.params[i] = params
+        self._servo_k[i] = params.servo_stiffness
+        self._loss[i] = 1.0 - params.efficiency
+        self._rate[i] = MOTOR_NO_LOAD_SPEED * params.drum_radius * params.sim_dt
+        lat = int(round(params.command_latency / params.sim_dt))
+        self._whole[i], self._part[i] = divmod(lat, self.n_substeps)
+        need = int(self._whole.max()) + 2
+        if need > self._hist.shape[1]:  # a longer latency than any before: keep more
+            grow = np.zeros((self.n, need - self._hist.shape[1], 4))
+            self._hist = np.concatenate([grow, self._hist], axis=1)
 
     # ---- state ---------------------------------------------------------------------
-    def reset(self, qpos: np.ndarray, wire_cmd: np.ndarray) -> None:
-        """Set qpos, zero velocities, put the drums at ``wire_cmd`` (m) and settle forces."""
+    def reset(self, ids, qpos: np.ndarray, wire_cmd: np.ndarray) -> None:
+        """Robots ``ids``: ``qpos`` (n, nq), zero velocities, drums at ``wire_cmd`` (n, 4) m,
+        forces settled."""
+        ids = np.asarray(ids, dtype=np.int64)
+        wire_cmd = np.asarray(wire_cmd, dtype=float).reshape(len(ids), 4)
+        ctrl = np.zeros((len(ids), self.nu))
+        ctrl[:, self.act_ids] = wire_cmd
+        self.backend.refresh_models()
+        self.backend.reset(ids, qpos, ctrl)
         self._memo.clear()
-        mujoco.mj_resetData(self.model, self.data)
-        self.data.qpos[:] = qpos
-        self.drum_target = np.asarray(wire_cmd, dtype=float).copy()
-        self.data.ctrl[self.act_ids] = self.drum_target
-        self._queue.clear()
-        mujoco.mj_forward(self.model, self.data)
-        self._refresh_efficiency()
-        self.prev_drum_pos = self.drum_position()
+        self.drum_target[ids] = wire_cmd
+        self._hist[ids] = 0.0
+        self._issued[ids] = 0
+        self.failed[ids] = False
+        self._refresh_efficiency(ids)
+        self.prev_drum_pos[ids] = self.drum_position()[ids]
 
-    def step(self, wire_cmd: np.ndarray) -> None:
-        """Advance one control period with drum command ``wire_cmd`` (4,) m.
+    def step(self, wire_cmd: np.ndarray, ids=None) -> np.ndarray:
+        """Advance one control period with drum commands ``wire_cmd`` (n, 4) m for robots
+        ``ids`` (all if None); the others hold still. Returns (N,) bool, the robots whose
+        physics failed (their state is unusable until reset).
 
-        The command reaches the drums ``command_latency`` later (rounded to sim steps);
-        each drum then slews toward it at no more than the motor's no-load speed.
-        Stretches of substeps with a constant drum target run in one ``mj_step`` call.
+        A command reaches its drum ``command_latency`` later (rounded to substeps); each
+        drum then slews toward it at no more than the motor's no-load speed.
         """
+        rows = np.arange(self.n) if ids is None else np.asarray(ids, dtype=np.int64)
         cmd = np.asarray(wire_cmd, dtype=float)
-        if cmd.shape != (4,) or not np.all(np.isfinite(cmd)):
-            raise ValueError(f"wire command must be 4 finite lengths in m, got {cmd!r}")
-        self.prev_drum_pos = self.drum_position()
-        self._refresh_efficiency()
+        if cmd.shape != (len(rows), 4) or not np.all(np.isfinite(cmd)):
+            raise ValueError(f"wire commands must be ({len(rows)}, 4) finite lengths in m, "
+                             f"got shape {cmd.shape}")
+        self.prev_drum_pos[rows] = self.drum_position()[rows]
+        self._refresh_efficiency(rows)
         self._memo.clear()
-        n, lat = self.n_substeps, self.latency_steps
-        # the command in force at each substep of this period: the latest one issued at
-        # least `lat` substeps ago (whole periods via the queue, the rest as a split)
-        self._queue.append(cmd)
-        whole, part = divmod(lat, n)
-        while len(self._queue) > whole + 2:
-            self._queue.popleft()
-        hist = list(self._queue)
-        def issued(periods_ago: int) -> np.ndarray | None:
-            i = len(hist) - 1 - periods_ago
-            return hist[i] if i >= 0 else None
-        segments = [(part, issued(whole + 1)), (n - part, issued(whole))]
-        for count, target in segments:
-            if count:
-                self._run(count, target)
-        self.check_finite()
+        hist = self._hist[rows]
+        hist[:, :-1] = hist[:, 1:]
+        hist[:, -1] = cmd
+        self._hist[rows] = hist
+        issued = self._issued[rows] = self._issued[rows] + 1
+        nsub, H = self.n_substeps, hist.shape[1]
+        # periods ago that the command in force at substep j was issued: the latest one
+        # issued at least `latency` substeps before it
+        ago = self._whole[rows, None] + (np.arange(nsub) < self._part[rows, None])
+        valid = ago < issued[:, None]
+        pick = np.clip(H - 1 - ago, 0, H - 1)
+        targets = np.take_along_axis(hist, pick[:, :, None], axis=1)  # (n, nsub, 4)
+        drum = self.drum_target[rows]
+        rate = self._rate[rows]
+        ctrl = np.zeros((len(rows), nsub, self.nu))
+        for j in range(nsub):
+            target = np.where(valid[:, j, None], targets[:, j], drum)  # none yet: hold
+            gap = target - drum
+            drum = np.where(np.abs(gap) <= rate, target, drum + np.clip(gap, -rate, rate))
+            ctrl[:, j, self.act_ids] = drum
+        self.drum_target[rows] = drum
+        failed = self.backend.run(ctrl, None if ids is None else rows)
+        self.failed[rows] |= failed[rows]
+        return self.failed.copy()
 
-    def _run(self, count: int, target: np.ndarray | None) -> None:
-        m, d = self.model, self.data
-        if target is None:  # nothing issued long enough ago: hold
-            mujoco.mj_step(m, d, nstep=count)
-            return
-        rate = self.max_drum_rate * m.opt.timestep
-        gap = float(np.abs(target - self.drum_target).max())
-        ramp = min(count, int(np.ceil(gap / rate - 1e-12))) if gap > 0 else 0
-        for _ in range(ramp):
-            self.drum_target += np.clip(target - self.drum_target, -rate, rate)
-            d.ctrl[self.act_ids] = self.drum_target
-            mujoco.mj_step(m, d)
-        if count - ramp:
-            d.ctrl[self.act_ids] = self.drum_target
-            mujoco.mj_step(m, d, nstep=count - ramp)
+    def _refresh_efficiency(self, rows: np.ndarray) -> None:
+        loss = self._loss[rows] * self.wire_tension()[rows]
+        for k, i in enumerate(rows):
+            self.models[i].tendon_frictionloss[self.tendon_ids] = loss[k]
 
-    def check_finite(self) -> None:
-        """Raise SimulationError on a non-finite state or an instability warning."""
-        d = self.data
-        # MuJoCo resets the state itself on a bad qpos/qvel/qacc and counts a warning, so
-        # the counters catch what a finite-looking state would hide; a NaN or inf anywhere
-        # makes the sum non-finite (one reduction per array)
-        w = mujoco.mjtWarning
-        warned = sum(d.warning[k].number for k in (w.mjWARN_BADQACC, w.mjWARN_BADQVEL,
-                                                   w.mjWARN_BADQPOS))
-        if warned or not math.isfinite(float(d.qpos.sum()) + float(d.qvel.sum())):
-            raise SimulationError(
-                f"simulation became unstable at t = {d.time:.3f} s ({warned} bad "
-                f"qpos/qvel/qacc warnings); reset before stepping again"
-            )
-
-    def _refresh_efficiency(self) -> None:
-        tension = self.wire_tension()
-        self.model.tendon_frictionloss[self.tendon_ids] = (1.0 - self.params.efficiency) * tension
-
-    # ---- motor-unit measurements ------------------------------------------------
+    # ---- motor-unit measurements (N, ...) ----------------------------------------
     def _cached(self, key: str, fn):
         v = self._memo.get(key)
         if v is None:
             v = self._memo[key] = fn()
-        return v.copy()
+        return v
 
     def wire_tension(self) -> np.ndarray:
-        """(4,) N, drive-wire tension at the leg (>= 0), what motor current measures."""
-        return self._cached("tension", lambda: -self.data.actuator_force[self.act_ids])
+        """(N, 4) N, drive-wire tension at the leg (>= 0), what motor current measures."""
+        return self._cached("tension", lambda: -self.fields["actuator_force"][:, self.act_ids])
 
     def drum_position(self) -> np.ndarray:
-        """(4,) m of wire: drum angle x radius; the servo yields T / k_servo under load."""
-        return self.drum_target + self.wire_tension() / self.params.servo_stiffness
+        """(N, 4) m of wire: drum angle x radius; the servo yields T / k_servo under load."""
+        return self._cached("drum_pos",
+                            lambda: self.drum_target + self.wire_tension() / self._servo_k)
 
     def drum_velocity(self) -> np.ndarray:
-        """(4,) m/s of wire over the last control period."""
+        """(N, 4) m/s of wire over the last control period."""
         return (self.drum_position() - self.prev_drum_pos) / self.control_dt
 
     # ---- simulation-only state ----------------------------------------------------
     def leg_angles(self) -> np.ndarray:
-        """(8,) rad in ``names.LEG_JOINTS`` order."""
-        return self.data.qpos[self.leg_qadr].copy()
+        """(N, 8) rad in ``names.LEG_JOINTS`` order."""
+        return self.fields["qpos"][:, self.leg_qadr]
 
     def rwd_angles(self) -> np.ndarray:
-        """(7,) rad of the tether joints (empty without a tether)."""
-        return self.data.qpos[self.rwd_qadr].copy()
+        """(N, 7) rad of the tether joints ((N, 0) without a tether)."""
+        return self.fields["qpos"][:, self.rwd_qadr]
 
     def torso_pos(self) -> np.ndarray:
-        """(3,) m, world frame."""
-        return self.data.xpos[self.torso_id].copy()
+        """(N, 3) m, world frame."""
+        return self.fields["xpos"][:, self.torso_id].copy()
 
     def torso_rpy(self) -> np.ndarray:
-        """(3,) rad roll, pitch, yaw of the torso (ZYX)."""
-        return self._cached("rpy", self._rpy)
-
-    def _rpy(self) -> np.ndarray:
-        R = self.data.xmat[self.torso_id].reshape(3, 3)
-        roll = np.arctan2(R[2, 1], R[2, 2])
-        pitch = np.arcsin(np.clip(-R[2, 0], -1, 1))
-        yaw = np.arctan2(R[1, 0], R[0, 0])
-        return np.array([roll, pitch, yaw])
+        """(N, 3) rad roll, pitch, yaw of the torso (ZYX)."""
+        return self._cached("rpy", lambda: rpy_from_xmat(self.fields["xmat"][:, self.torso_id]))
 
     def torso_velocity(self) -> np.ndarray:
-        """(6,) linear (m/s) then angular (rad/s) velocity of the torso, world frame."""
-        v = np.zeros(6)
-        mujoco.mj_objectVelocity(self.model, self.data, mujoco.mjtObj.mjOBJ_BODY,
-                                 self.torso_id, v, 0)
-        return np.concatenate([v[3:], v[:3]])
+        """(N, 6) linear (m/s, at the centre of mass) then angular (rad/s), world frame."""
+        s = self.fields["sensordata"]
+        return np.concatenate([s[:, self.linvel_adr], s[:, self.angvel_adr]], axis=1)
 
     def feet_in_body(self) -> np.ndarray:
-        """(4, 2) foot (x, z) relative to each leg's shoulder axis, torso frame, m."""
+        """(N, 4, 2) foot (x, z) relative to each leg's shoulder axis, torso frame, m."""
         return self._cached("feet", self._feet)
 
     def _feet(self) -> np.ndarray:
-        d = self.data
-        R = d.xmat[self.torso_id].reshape(3, 3)
-        p = (d.site_xpos[self.foot_sites] - d.xpos[self.torso_id]) @ R
-        shoulder_x = np.array([0.12, -0.12, 0.12, -0.12])
-        return np.stack([p[:, 0] - shoulder_x, p[:, 2]], axis=1)
+        f = self.fields
+        R = f["xmat"][:, self.torso_id].reshape(-1, 3, 3)
+        rel = f["site_xpos"][:, self.foot_sites] - f["xpos"][:, self.torso_id, None]
+        p = np.einsum("nfi,nij->nfj", rel, R)  # world -> torso frame
+        return np.stack([p[..., 0] - SHOULDER_X, p[..., 2]], axis=-1)
 
     def foot_contacts(self) -> np.ndarray:
-        """(4,) bool: foot touching the floor."""
-        return self._cached("contacts", self._contacts)
+        """(N, 4) bool: foot touching the floor."""
+        return self.fields["sensordata"][:, self.foot_contact_adr] > 0
 
-    def _contacts(self) -> np.ndarray:
-        c = np.zeros(4, dtype=bool)
-        d = self.data
-        for i in range(d.ncon):
-            g1, g2 = d.contact.geom1[i], d.contact.geom2[i]
-            if self.floor_geom in (g1, g2):
-                other = g2 if g1 == self.floor_geom else g1
-                c |= self.foot_geoms == other
-        return c
+    def torso_on_floor(self) -> np.ndarray:
+        """(N,) bool: the torso box touches the floor."""
+        return self.fields["sensordata"][:, self.torso_contact_adr] > 0
+
+    def data(self, i: int, out: mujoco.MjData | None = None) -> mujoco.MjData:
+        """Robot ``i``'s whole ``MjData`` (a copy): to render it or call any mj_ function."""
+        return self.backend.data(i, out)
+
+
+class WireDriveSim:
+    """One robot: ``BatchedWireDriveSim`` with N = 1 and (4,)-shaped results."""
+
+    def __init__(self, model: mujoco.MjModel, params: PhysicsParams, control_dt: float):
+        self.batch = BatchedWireDriveSim([model], [params], control_dt, nthread=1)
+        b = self.batch
+        self.model, self.params, self.control_dt = model, params, b.control_dt
+        self.n_substeps, self.act_ids, self.tendon_ids = b.n_substeps, b.act_ids, b.tendon_ids
+        self.torso_id, self.leg_qadr, self.rwd_qadr = b.torso_id, b.leg_qadr, b.rwd_qadr
+
+    @classmethod
+    def view(cls, batch: BatchedWireDriveSim) -> WireDriveSim:
+        """The single-robot API over robot 0 of an existing one-robot batch."""
+        if batch.n != 1:
+            raise ValueError(f"a single-robot view needs a batch of 1, got {batch.n}")
+        sim = cls.__new__(cls)
+        sim.batch = batch
+        sim.model, sim.params, sim.control_dt = batch.models[0], batch.params[0], batch.control_dt
+        sim.n_substeps, sim.act_ids, sim.tendon_ids = (batch.n_substeps, batch.act_ids,
+                                                       batch.tendon_ids)
+        sim.torso_id, sim.leg_qadr, sim.rwd_qadr = batch.torso_id, batch.leg_qadr, batch.rwd_qadr
+        return sim
+
+    @property
+    def data(self) -> mujoco.MjData:
+        """A copy of the robot's whole ``MjData`` at the current state."""
+        return self.batch.data(0)
+
+    @property
+    def drum_target(self) -> np.ndarray:
+        """(4,) m, the drums' current position targets."""
+        return self.batch.drum_target[0]
+
+    def reset(self, qpos: np.ndarray, wire_cmd: np.ndarray) -> None:
+        """Set qpos, zero velocities, put the drums at ``wire_cmd`` (m) and settle forces."""
+        self.params = self.batch.params[0]
+        self.batch.reset([0], np.asarray(qpos)[None], np.asarray(wire_cmd, dtype=float)[None])
+
+    def step(self, wire_cmd: np.ndarray) -> None:
+        """Advance one control period with drum command ``wire_cmd`` (4,) m."""
+        cmd = np.asarray(wire_cmd, dtype=float)
+        if cmd.shape != (4,) or not np.all(np.isfinite(cmd)):
+            raise ValueError(f"wire command must be 4 finite lengths in m, got {cmd!r}")
+        if self.batch.step(cmd[None])[0]:
+            t = float(self.batch.fields["time"][0])
+            raise SimulationError(f"simulation became unstable at t = {t:.3f} s (non-finite "
+                                  f"state or bad qpos/qvel/qacc warning); reset before "
+                                  f"stepping again")
+
+    def wire_tension(self) -> np.ndarray:
+        """(4,) N, drive-wire tension at the leg."""
+        return self.batch.wire_tension()[0].copy()
+
+    def drum_position(self) -> np.ndarray:
+        """(4,) m of wire at the drum."""
+        return self.batch.drum_position()[0].copy()
+
+    def drum_velocity(self) -> np.ndarray:
+        """(4,) m/s of wire over the last control period."""
+        return self.batch.drum_velocity()[0]
+
+    def leg_angles(self) -> np.ndarray:
+        """(8,) rad in ``names.LEG_JOINTS`` order."""
+        return self.batch.leg_angles()[0]
+
+    def rwd_angles(self) -> np.ndarray:
+        """(7,) rad of the tether joints (empty without a tether)."""
+        return self.batch.rwd_angles()[0]
+
+    def torso_pos(self) -> np.ndarray:
+        """(3,) m, world frame."""
+        return self.batch.torso_pos()[0]
+
+    def torso_rpy(self) -> np.ndarray:
+        """(3,) rad roll, pitch, yaw (ZYX)."""
+        return self.batch.torso_rpy()[0].copy()
+
+    def torso_velocity(self) -> np.ndarray:
+        """(6,) linear then angular velocity of the torso, world frame."""
+        return self.batch.torso_velocity()[0]
+
+    def feet_in_body(self) -> np.ndarray:
+        """(4, 2) m foot (x, z) relative to each shoulder, torso frame."""
+        return self.batch.feet_in_body()[0].copy()
+
+    def foot_contacts(self) -> np.ndarray:
+        """(4,) bool."""
+        return self.batch.foot_contacts()[0]
 
     def torso_on_floor(self) -> bool:
         """True if the torso box touches the floor."""
-        d = self.data
-        for i in range(d.ncon):
-            pair = (d.contact.geom1[i], d.contact.geom2[i])
-            if self.floor_geom in pair and self.torso_geom in pair:
-                return True
-        return False
+        return bool(self.batch.torso_on_floor()[0])

@@ -155,10 +155,9 @@ def test_unknown_env_keyword_raises():
 
 
 def test_control_dt_must_divide_into_sim_steps():
-    """control_dt not a multiple of sim_dt is refused."""
-    env = RemoteWireDriveEnv(control_dt=0.003)
+    """control_dt not a multiple of sim_dt is refused when the env is built."""
     with pytest.raises(ValueError, match="multiple"):
-        env.reset(seed=0)
+        RemoteWireDriveEnv(control_dt=0.003)
 
 
 def test_gait_modulation_adds_two_dims_and_scales_clock():
@@ -212,7 +211,7 @@ def test_unstable_physics_terminates_without_nan_and_reset_recovers():
     """A NaN in the state ends the episode (fall penalty, terms still sum); reset works."""
     env = gym.make(IDS[0]).unwrapped
     env.reset(seed=0)
-    env.sim.data.qvel[0] = np.nan
+    env.core.sim.fields["qvel"][0, 0] = np.nan  # the state the next step starts from
     obs, r, term, trunc, info = env.step(np.zeros(4, np.float32))
     assert term and not trunc and "sim_error" in info
     assert np.all(np.isfinite(obs))

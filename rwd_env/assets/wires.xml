@@ -40,5 +40,14 @@
     <touch name="back_left_foot" site="back_left_foot"/>
     <touch name="front_right_foot" site="front_right_foot"/>
     <touch name="back_right_foot" site="back_right_foot"/>
+    <!-- contact with the floor, as MuJoCo's collision finds it ("found": how many contacts) -->
+    <contact name="front_left_foot_floor" geom1="front_left_foot" geom2="floor" num="1" data="found"/>
+    <contact name="back_left_foot_floor" geom1="back_left_foot" geom2="floor" num="1" data="found"/>
+    <contact name="front_right_foot_floor" geom1="front_right_foot" geom2="floor" num="1" data="found"/>
+    <contact name="back_right_foot_floor" geom1="back_right_foot" geom2="floor" num="1" data="found"/>
+    <contact name="torso_floor" geom1="torso_box" geom2="floor" num="1" data="found"/>
+    <!-- torso velocity at its centre of mass, world frame (privileged observation) -->
+    <framelinvel name="torso_linvel" objtype="body" objname="torso"/>
+    <frameangvel name="torso_angvel" objtype="body" objname="torso"/>
   </sensor>
 </mujoco>

@@ -10,17 +10,14 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from rwd_env import kinematics as kin
-from rwd_env.gait import PAPER_FINAL_DESIGN, open_loop_command, plan_gait
-from rwd_env.model import apply_params, home_qpos, load_model, sample_params
+from rwd_env.envs.core import WireDriveCore, gait_phase
 from rwd_env.params import (
-    GROUND_DEPTH,
     MOTOR_NO_LOAD_SPEED,
     PhysicsParams,
     RandomizationRanges,
     check_keys,
 )
-from rwd_env.sim import SimulationError, WireDriveSim
+from rwd_env.sim import WireDriveSim
 
 
 @dataclass(frozen=True)
@@ -164,9 +161,8 @@ def motor_pieces(period: float, drum_pos, drum_vel, tension, tau: float, open_lo
     """The deployable observation pieces by layout name, for gait time ``tau`` of a gait
     with ``period`` s and its open-loop command; the env and the hardware runner both
     build them here, from their own measurements."""
-    ph = 2 * math.pi * tau / period
     return {"drum_position": drum_pos, "drum_velocity": drum_vel, "wire_tension": tension,
-            "gait_phase": [math.cos(ph), math.sin(ph)], "open_loop_target": open_loop,
+            "gait_phase": gait_phase(period, tau), "open_loop_target": open_loop,
             "previous_action": prev_action}
 
 
@@ -214,85 +210,75 @@ class RemoteWireDriveEnv(gym.Env):
     def __init__(self, config: EnvConfig | None = None, render_mode: str | None = None,
                  **overrides):
         """Build from ``config`` with keyword overrides of its fields."""
-        config = config or EnvConfig()
-        if overrides:
-            known = {f.name for f in fields(EnvConfig)}
-            bad = sorted(set(overrides) - known)
-            if bad:
-                raise ValueError(f"unknown env option(s) {bad}; known: {sorted(known)}")
-            # through from_dict, so nested dicts (rewards, physics, ranges from a YAML
-            # config) become their dataclasses
-            config = EnvConfig.from_dict({**config.to_dict(), **overrides})
+        config = config_from(config, overrides)
         if render_mode not in (None, *self.metadata["render_modes"]):
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or "
                              f"None, got {render_mode!r}")
         self.config, self.render_mode = config, render_mode
         self.metadata = {**self.metadata, "render_fps": int(round(1 / config.control_dt))}
-        self.variant = "floor" if config.task == "floor" else "midair"
-        self.model = load_model(self.variant, config.physics)
-        self.plan = plan_gait(PAPER_FINAL_DESIGN, walking_scale=1.0, turn=0.0)
-        self.wire_low, self.wire_high = self.plan.wire_envelope(config.wire_margin)
-        self.act_dim = 6 if config.gait_modulation else 4
+        self.core = WireDriveCore(config, 1, num_threads=1)
+        self.variant = self.core.variant
+        self.plan = self.core.plan
+        self.wire_low, self.wire_high = self.core.wire_low, self.core.wire_high
+        self.act_dim = self.core.act_dim
         self.action_space = spaces.Box(-1.0, 1.0, (self.act_dim,), np.float32)
-        self.layout = observation_layout(config)
-        self.obs_dim = self.layout[-1]["stop"]
-        low, high = observation_bounds(self.layout)
-        self.observation_space = spaces.Box(low, high, dtype=np.float32)
-        self._obs_low, self._obs_high = self.observation_space.low, self.observation_space.high
-        self.terms = FLOOR_TERMS if config.task == "floor" else MIDAIR_TERMS
+        self.layout = self.core.layout
+        self.obs_dim = self.core.obs_dim
+        self.observation_space = spaces.Box(self.core.obs_low, self.core.obs_high,
+                                            dtype=np.float32)
+        self.terms = self.core.terms
         self._renderer = None
         self._viewer = None
-        self._feet_cache = (None, None)
-        self._wire_cache = (None, None)
+        self._render_data = None
         self.sim: WireDriveSim | None = None
 
-    # ---- gait clock -----------------------------------------------------------------
-    def _plan_wire(self, tau: float) -> np.ndarray:
-        """Plan's wire command (4,) m at gait time ``tau``, cached for the current step."""
-        if self._wire_cache[0] != tau:
-            self._wire_cache = (tau, self.plan.wire_length_at(tau))
-        return self._wire_cache[1]
+    # ---- MujocoEnv conventions -------------------------------------------------------
+    @property
+    def model(self) -> mujoco.MjModel:
+        """The robot's ``MjModel`` (randomised physics written into it at reset)."""
+        return self.core.models[0]
 
-    def _open_loop(self, tau: float, turn: float) -> np.ndarray:
-        """Open-loop command (4,) m at gait-clock time ``tau`` (s at walking scale 1)."""
-        if turn == 0.0:
-            return self._plan_wire(tau).copy()
-        return open_loop_command(self.plan, tau, turn)
+    @property
+    def data(self) -> mujoco.MjData:
+        """A copy of the robot's ``MjData`` at the current state (synced on each access)."""
+        return self.core.sim.data(0)
 
-    def _modulation(self, action: np.ndarray) -> tuple[float, float]:
-        c = self.config
-        if not c.gait_modulation:
-            return c.walking_scale, c.turn
-        s = c.walking_scale * (1.0 + c.modulation_scale * float(action[4]))
-        turn = float(np.clip(c.turn + c.modulation_scale * float(action[5]), -1.0, 1.0))
-        return s, turn
+    @property
+    def dt(self) -> float:
+        """Control period, s."""
+        return self.config.control_dt
+
+    @property
+    def frame_skip(self) -> int:
+        """Physics substeps per control period."""
+        return self.core.sim.n_substeps
+
+    @property
+    def params(self):
+        """``PhysicsParams`` of the current episode."""
+        return self.core.sim.params[0]
+
+    @property
+    def heading(self) -> float:
+        """Start heading of the episode, rad (the torso's yaw at reset)."""
+        return float(self.core.heading[0])
+
+    def _planned_feet(self) -> np.ndarray:
+        """(4, 2) m planned feet at the current gait time."""
+        return self.core.planned_feet(_ROW0)[0]
+
+    @property
+    def tau(self) -> float:
+        """Gait-clock time, s at walking scale 1."""
+        return float(self.core.tau[0])
 
     # ---- API ------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         """Start an episode at ``home`` (randomised physics if configured)."""
         super().reset(seed=seed)
-        c = self.config
-        rwd_offset = None
-        if c.domain_randomization:
-            params, rwd_offset = sample_params(self.np_random, c.physics, c.ranges)
-        else:
-            params = c.physics
-        apply_params(self.model, params)
-        self.params = params
-        self.sim = WireDriveSim(self.model, params, c.control_dt)
-        qpos = home_qpos(self.model)
-        if rwd_offset is not None and self.variant == "floor":
-            qpos[self.sim.rwd_qadr] += rwd_offset
-        self.tau = 0.0
-        self.n_steps = 0
-        self._feet_cache = (None, None)
-        self.turn_now = c.turn
-        self.sim.reset(qpos, self._open_loop(0.0, c.turn))
-        self.prev_action = np.zeros(self.act_dim)
-        self.start_pos = self.sim.torso_pos()
-        self.heading = float(self.sim.torso_rpy()[2])  # commanded heading: where it faces
-        self._obs_buffer = []
-        return self._observation(), self._info_base()
+        obs, info = self.core.reset(_ROW0, [self.np_random])
+        self.sim = WireDriveSim.view(self.core.sim)
+        return obs[0], _row(info)
 
     def step(self, action):
         """Apply one residual action for ``control_dt`` s."""
@@ -301,165 +287,38 @@ class RemoteWireDriveEnv(gym.Env):
         a = np.asarray(action, dtype=np.float64)
         if a.shape != (self.act_dim,):
             raise ValueError(f"action must have shape ({self.act_dim},), got {a.shape}")
-        if not np.all(np.isfinite(a)):
-            raise ValueError(f"action must be finite, got {a.tolist()}")
-        action_clipped = bool(np.any(np.abs(a) > 1.0))
-        a = np.clip(a, -1.0, 1.0)
-        c = self.config
-        s, turn = self._modulation(a)
-        self.n_steps += 1
-        if c.gait_modulation:  # the clock rate changes from step to step
-            self.tau += c.control_dt * s
-        else:  # exact: no accumulated rounding, so a zero action is the open loop exactly
-            self.tau = self.n_steps * c.control_dt * s
-        self.turn_now = turn
-        ol = self._open_loop(self.tau, turn)
-        raw = ol + c.residual_scale * a[:4]
-        cmd = np.clip(raw, self.wire_low, self.wire_high)
-        clamped = raw != cmd
-        pos0 = self.sim.torso_pos()
-        sim_error = None
-        try:
-            self.sim.step(cmd)
-        except SimulationError as e:
-            sim_error = str(e)
-        if sim_error is not None:  # a failure: terminate, never observe a NaN state
-            weighted = {k: 0.0 for k in self.terms}
-            if "fall" in weighted:
-                weighted["fall"] = -self.config.rewards.fall
-            info = {"x_position": float("nan"), "y_position": float("nan"),
-                    "foot_error": float("nan"), "sim_error": sim_error, "clamped": clamped,
-                    "wire_command": cmd, "termination": "simulation_error",
-                    **{f"reward_{k}": v for k, v in weighted.items()}}
-            self.sim = None  # the state is unusable until reset
-            return (np.zeros(self.obs_dim, np.float32), float(sum(weighted.values())), True,
-                    False, info)
-        terminated, why = self._failure()
-        terms = self._reward_terms(a, pos0, terminated)
-        w = self.config.rewards
-        weighted = {k: getattr(w, k) * v for k, v in terms.items()}
-        reward = float(sum(weighted.values()))
-        self.prev_action = a
-        obs = self._observation()
-        info = self._info_base()
-        info.update({f"reward_{k}": v for k, v in weighted.items()})
-        info.update(clamped=clamped, action_clipped=action_clipped, wire_command=cmd,
-                    open_loop_command=ol, walking_scale=s, turn=turn, termination=why)
+        obs, reward, terminated, info = self.core.step(a[None], _ROW0, [self.np_random])
+        info = _row(info)
+        if info["sim_error"]:  # the state is unusable until reset
+            self.sim = None
+            info["sim_error"] = ("simulation became unstable (non-finite state or a bad "
+                                 "qpos/qvel/qacc warning); reset before stepping again")
+        else:
+            del info["sim_error"]
         if self.render_mode == "human":
             self.render()
-        return obs, reward, terminated, False, info
-
-    # ---- pieces ---------------------------------------------------------------------
-    def _planned_feet(self) -> np.ndarray:
-        """(4, 2) m planned feet at the current gait time (cached per step)."""
-        if self._feet_cache[0] != self.tau:
-            q = self.plan.joint_angles_from_wire(self._plan_wire(self.tau))
-            self._feet_cache = (self.tau, kin.fk(q))
-        return self._feet_cache[1]
-
-    def _foot_error(self) -> float:
-        err = self.sim.feet_in_body() - self._planned_feet()
-        return float(np.sqrt((err**2).sum(axis=1).mean()))
-
-    def _reward_terms(self, a: np.ndarray, pos0: np.ndarray, failed: bool) -> dict:
-        """Unweighted terms; plain floats on 4-element lists (cheaper than numpy here)."""
-        c, sim, p = self.config, self.sim, self.params
-        safe = c.safe_tension_fraction * p.wire_max_tension
-        vlim = c.drum_speed_penalty_limit
-        vdrum = (sim.drum_velocity() / p.drum_radius).tolist()
-        al, pl = a.tolist(), self.prev_action.tolist()
-        terms = {
-            "tension": -sum(max(0.0, t - safe) for t in sim.wire_tension().tolist())
-            / p.wire_max_tension,
-            "residual": -sum(x * x for x in al) / len(al),
-            "action_rate": -sum((x - y) ** 2 for x, y in zip(al, pl, strict=True)) / len(al),
-            "drum_speed": -sum(max(0.0, abs(v) - vlim) for v in vdrum) / vlim,
-        }
-        if c.task == "midair":
-            terms["tracking"] = -self._foot_error()
-            return {k: terms[k] for k in MIDAIR_TERMS}
-        x, y, _ = sim.torso_pos().tolist()
-        hx, hy = math.cos(self.heading), math.sin(self.heading)
-        dx, dy = x - self.start_pos[0], y - self.start_pos[1]
-        roll, pitch, yaw = sim.torso_rpy().tolist()
-        swing = self._planned_feet()[:, 1] > -GROUND_DEPTH + 0.005
-        err = (yaw - self.heading + math.pi) % (2 * math.pi) - math.pi
-        terms.update(
-            forward=((x - pos0[0]) * hx + (y - pos0[1]) * hy) / c.control_dt,
-            lateral=-abs(-dx * hy + dy * hx),
-            yaw=-abs(err),
-            attitude=-(roll * roll + pitch * pitch),
-            drag=-float((swing & sim.foot_contacts()).sum()) / 4.0,
-            alive=0.0 if failed else 1.0,
-            fall=-1.0 if failed else 0.0,
-        )
-        return {k: terms[k] for k in FLOOR_TERMS}
-
-    def _failure(self) -> tuple[bool, str | None]:
-        sim = self.sim
-        if np.any(sim.wire_tension() >= self.params.drum_force_limit - 1e-6):
-            return True, "wire_limit"
-        if self.config.task == "floor":
-            rpy = sim.torso_rpy()
-            if abs(rpy[0]) > self.config.max_tilt or abs(rpy[1]) > self.config.max_tilt:
-                return True, "flipped"
-            if sim.torso_on_floor():
-                return True, "torso_on_floor"
-        return False, None
-
-    def _measure(self) -> np.ndarray:
-        c, sim, rng = self.config, self.sim, self.np_random
-        return np.concatenate([
-            sim.drum_position() + rng.normal(0, c.obs_noise_drum_pos, 4),
-            sim.drum_velocity() + rng.normal(0, c.obs_noise_drum_vel, 4),
-            sim.wire_tension() + rng.normal(0, c.obs_noise_tension, 4),
-        ])
-
-    def _observation(self) -> np.ndarray:
-        c, sim = self.config, self.sim
-        self._obs_buffer.append(self._measure())
-        if len(self._obs_buffer) > c.obs_latency_steps + 1:
-            self._obs_buffer.pop(0)
-        motor = self._obs_buffer[0]  # 12: drum pos (4), drum vel (4), tension (4)
-        pieces = motor_pieces(self.plan.period, motor[:4], motor[4:8], motor[8:], self.tau,
-                              self._open_loop(self.tau, self.turn_now), self.prev_action)
-        if c.privileged:
-            vel = sim.torso_velocity()
-            pieces.update(torso_height=[sim.torso_pos()[2]], torso_rpy=sim.torso_rpy(),
-                          torso_linear_velocity=vel[:3], torso_angular_velocity=vel[3:],
-                          foot_contact=sim.foot_contacts().astype(float),
-                          leg_joint_angles=sim.leg_angles())
-        obs = assemble_observation(self.layout, pieces)
-        if not np.all(np.isfinite(obs)):
-            raise SimulationError("non-finite observation")
-        return np.clip(obs, self._obs_low, self._obs_high)
-
-    def _info_base(self) -> dict:
-        sim = self.sim
-        pos = sim.torso_pos()
-        return {"x_position": float(pos[0]), "y_position": float(pos[1]),
-                "foot_error": self._foot_error(), "wire_tension": sim.wire_tension(),
-                "gait_time": self.tau}
+        return obs[0], float(reward[0]), bool(terminated[0]), False, info
 
     # ---- rendering ------------------------------------------------------------------
     def render(self):
         """rgb_array: an (H, W, 3) uint8 frame; human: the MuJoCo viewer."""
         if self.sim is None:
             return None
+        self._render_data = self.core.sim.data(0, self._render_data)
         if self.render_mode == "rgb_array":
             if self._renderer is None:
                 self._renderer = mujoco.Renderer(self.model, 240, 320)
                 self._cam = mujoco.MjvCamera()
                 self._cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
-                self._cam.trackbodyid = self.sim.torso_id
+                self._cam.trackbodyid = self.core.sim.torso_id
                 self._cam.distance, self._cam.azimuth, self._cam.elevation = 1.0, 120, -20
-            self._renderer.update_scene(self.sim.data, self._cam)
+            self._renderer.update_scene(self._render_data, self._cam)
             return self._renderer.render()
         if self.render_mode == "human":
             if self._viewer is None:
                 from mujoco import viewer as mj_viewer
 
-                self._viewer = mj_viewer.launch_passive(self.model, self.sim.data)
+                self._viewer = mj_viewer.launch_passive(self.model, self._render_data)
             self._viewer.sync()
         return None
 
@@ -473,8 +332,45 @@ class RemoteWireDriveEnv(gym.Env):
             self._viewer = None
 
     def __getstate__(self):
-        """Pickle everything but the native render handles (MjModel/MjData pickle)."""
+        """Pickle everything but the native render handles."""
         state = self.__dict__.copy()
         state["_renderer"] = None
         state["_viewer"] = None
+        state["_render_data"] = None
         return state
+
+
+_ROW0 = np.zeros(1, dtype=np.int64)
+
+
+def _row(info: dict, i: int = 0) -> dict:
+    """Row ``i`` of a batched info dict, with Python scalars where a value is one number."""
+    out = {}
+    for k, v in info.items():
+        x = v[i]
+        if isinstance(x, np.ndarray):
+            out[k] = x.copy()
+        elif isinstance(x, np.bool_):
+            out[k] = bool(x)
+        elif isinstance(x, np.integer):
+            out[k] = int(x)
+        elif isinstance(x, np.floating):
+            out[k] = float(x)
+        else:
+            out[k] = x
+    return out
+
+
+def config_from(config: EnvConfig | None, overrides: dict) -> EnvConfig:
+    """``config`` (default ``EnvConfig()``) with keyword overrides of its fields; unknown
+    keywords raise ValueError by name."""
+    config = config or EnvConfig()
+    if overrides:
+        known = {f.name for f in fields(EnvConfig)}
+        bad = sorted(set(overrides) - known)
+        if bad:
+            raise ValueError(f"unknown env option(s) {bad}; known: {sorted(known)}")
+        # through from_dict, so nested dicts (rewards, physics, ranges from a YAML
+        # config) become their dataclasses
+        config = EnvConfig.from_dict({**config.to_dict(), **overrides})
+    return config

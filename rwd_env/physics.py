@@ -1,0 +1,115 @@
+"""The physics seam: N robots stepped at once, arrays in, arrays out.
+
+Everything above this module (drum command path, measurements, rewards, observations)
+talks to a backend only through ``PhysicsBackend``: set the state of some robots, run one
+control period of ``nsub`` substeps with a per-substep control sequence (N, nsub, nu),
+read the fields it bound as (N, ...) arrays. ``MujocoBackend`` runs MuJoCo C on a
+thread pool (``mujoco.batch.Batch``, one persistent ``MjData`` per robot, so each robot's
+trajectory is bit-identical to a loop of ``mj_step`` on its own data). A GPU backend
+(MuJoCo Warp) implements the same methods.
+
+Each robot may have its own ``MjModel`` (domain randomisation); all share one layout.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+
+import mujoco
+import numpy as np
+from mujoco import batch as mj_batch
+
+# derived fields the measurements read; refreshed after every call, and (as after
+# mj_step) describing the state before the last substep
+READ_FIELDS = ("actuator_force", "xpos", "xmat", "site_xpos", "sensordata")
+STATE_FIELDS = ("qpos", "qvel", "time")
+_BAD_STATE_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQVEL,
+                       mujoco.mjtWarning.mjWARN_BADQPOS)
+
+
+def default_threads(nsim: int) -> int:
+    """Threads for ``nsim`` robots: one per core, never more than robots."""
+    return max(1, min(nsim, os.cpu_count() or 1))
+
+
+class MujocoBackend:
+    """MuJoCo C on a thread pool; robot ``i`` runs on ``models[i]``.
+
+    ``models`` are read live: writing a field of ``models[i]`` (a randomised mass, the
+    efficiency friction) takes effect at robot ``i``'s next call.
+    """
+
+    name = "mujoco"
+
+    def __init__(self, models: Sequence[mujoco.MjModel], nthread: int | None = None):
+        models = list(models)
+        if not models:
+            raise ValueError("need at least one model")
+        self.models = models
+        self.nsim = len(models)
+        self.nthread = default_threads(self.nsim) if nthread is None else int(nthread)
+        if self.nthread < 1:
+            raise ValueError(f"nthread must be >= 1, got {nthread!r}")
+        # the Batch counts the caller's thread as one of nthread
+        self._b = mj_batch.Batch(models[0], self.nsim, nthread=self.nthread, persistent=True)
+        self._b.set_models(models)
+        self.fields = {f: self._b.bind(f) for f in (*STATE_FIELDS, *READ_FIELDS, "ctrl")}
+        self._warn = np.array([int(w) for w in _BAD_STATE_WARNINGS])
+        self._stale = False  # fields restored from a pickle until the next call
+
+    def refresh_models(self) -> None:
+        """Tell the batch that models were edited structurally-equal (after a reset)."""
+        self._b.set_models(self.models)
+
+    def reset(self, ids: np.ndarray, qpos: np.ndarray, ctrl: np.ndarray) -> None:
+        """Robots ``ids``: MuJoCo defaults, then ``qpos`` (n, nq), ``ctrl`` (n, nu), forward."""
+        ids = np.asarray(ids, dtype=np.int64)
+        self._b.reset(ids, stage=mujoco.mjtStage.mjSTAGE_NONE)
+        self.fields["qpos"][ids] = qpos
+        self.fields["ctrl"][ids] = ctrl
+        self._b.forward(ids)
+        if self._stale:
+            self.fields.update({f: self._b.bind(f) for f in READ_FIELDS})
+            self._stale = False
+
+    def run(self, control: np.ndarray, ids: np.ndarray | None = None) -> np.ndarray:
+        """One control period for robots ``ids`` (all if None): ``control`` (n, nsub, nu)
+        sets ctrl before each substep; the other robots hold their state.
+
+        Returns (N,) bool, True where a robot failed: MuJoCo raised, a bad qpos/qvel/qacc
+        warning was counted (MuJoCo resets such a state itself, which would hide it), or
+        the state is not finite. A failed robot steps no more until it is reset."""
+        nsub = control.shape[1]
+        if self._stale:  # after unpickling: back to the live bound fields
+            self.fields.update({f: self._b.bind(f) for f in READ_FIELDS})
+            self._stale = False
+        failed = np.zeros(self.nsim, dtype=bool)
+        try:
+            self._b.rollout(nsub, control=control, record=(), ids=ids)
+        except mj_batch.SimulationError as e:
+            failed[e.ids] = True
+        warned = self._b.warning[:, self._warn, 1].sum(axis=1) > 0  # (lastinfo, number)
+        f = self.fields
+        bad = ~np.isfinite(f["qpos"].sum(axis=1) + f["qvel"].sum(axis=1))
+        return failed | warned | bad
+
+    def data(self, i: int, out: mujoco.MjData | None = None) -> mujoco.MjData:
+        """Robot ``i``'s whole ``MjData`` (a copy), to render it or call any mj_ function."""
+        return self._b.get_data(i, out)
+
+    def __getstate__(self):
+        """Models, thread count, each robot's integration state and the derived fields
+        last read (the thread pool itself does not pickle)."""
+        return {"models": self.models, "nthread": self.nthread,
+                "state": np.array(self._b.state, copy=True),
+                "read": {f: np.array(self.fields[f], copy=True) for f in READ_FIELDS}}
+
+    def __setstate__(self, st) -> None:
+        self.__init__(st["models"], st["nthread"])
+        self._b.state[...] = st["state"]
+        # the derived fields describe the state before the last substep, as after a step;
+        # recomputing them at the restored state would shift them by one substep
+        for f, v in st["read"].items():
+            self.fields[f] = v
+        self._stale = True
