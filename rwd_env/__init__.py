@@ -5,6 +5,10 @@ Importing the package registers the Gymnasium environments:
 * ``RemoteWireDrive-v0``: floor walking, 30 s episodes (1500 steps at 50 Hz);
 * ``RemoteWireDriveMidair-v0``: the suspended robot tracking the planned foot paths,
   20 s episodes (1000 steps).
+
+Both have a native vector env: ``gymnasium.make_vec(id, num_envs=N,
+vectorization_mode="vector_entry_point", **env_kwargs)`` steps N robots in one batched
+physics call (``rwd_env.envs.vector_env``).
 """
 
 import gymnasium
@@ -20,6 +24,7 @@ for _id, _task, _seconds in ((FLOOR_ENV_ID, "floor", 30), (MIDAIR_ENV_ID, "midai
         gymnasium.register(
             id=_id,
             entry_point="rwd_env.envs.wire_drive_env:RemoteWireDriveEnv",
+            vector_entry_point="rwd_env.envs.vector_env:RemoteWireDriveVectorEnv",
             max_episode_steps=_seconds * CONTROL_HZ,
             kwargs={"task": _task},
         )

@@ -502,10 +502,12 @@ def open_loop_command(plan: GaitPlan, tau: float, turn: float) -> np.ndarray:
                               np.array([turn], dtype=float))[0]
 
 
-def open_loop_commands(plan: GaitPlan, tau: np.ndarray, turn: np.ndarray) -> np.ndarray:
+def open_loop_commands(plan: GaitPlan, tau: np.ndarray, turn: np.ndarray,
+                       wire: np.ndarray | None = None) -> np.ndarray:
     """Open-loop wire commands (n, 4) m at gait-clock times ``tau`` (n,) s with turn
-    inputs ``turn`` (n,) in [-1, 1]; a zero turn gives ``plan.wire_length_at`` exactly."""
-    w = plan.wire_length_at(tau)
+    inputs ``turn`` (n,) in [-1, 1]; a zero turn gives ``plan.wire_length_at`` exactly.
+    ``wire``: ``plan.wire_length_at(tau)`` if the caller has it already."""
+    w = plan.wire_length_at(tau) if wire is None else wire
     if not np.any(turn):
         return w
     kl = 1.0 - np.maximum(turn, 0.0)

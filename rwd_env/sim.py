@@ -39,9 +39,16 @@ def _ids(model: mujoco.MjModel, obj: mujoco.mjtObj, names_: Sequence[str]) -> np
 def rpy_from_xmat(xmat: np.ndarray) -> np.ndarray:
     """Roll, pitch, yaw (..., 3) rad (ZYX) of rotation matrices given as (..., 9)."""
     roll = np.arctan2(xmat[..., 7], xmat[..., 8])
-    pitch = np.arcsin(np.clip(-xmat[..., 6], -1.0, 1.0))
+    pitch = np.arcsin(np.minimum(np.maximum(-xmat[..., 6], -1.0), 1.0))
     yaw = np.arctan2(xmat[..., 3], xmat[..., 0])
     return np.stack([roll, pitch, yaw], axis=-1)
+
+
+def _slew(start: np.ndarray, target: np.ndarray, reach: np.ndarray) -> np.ndarray:
+    """Position after moving from ``start`` toward ``target`` by at most ``reach``."""
+    gap = target - start
+    return np.where(np.abs(gap) <= reach, target,
+                    start + np.minimum(np.maximum(gap, -reach), reach))
 
 
 class BatchedWireDriveSim:
@@ -170,16 +177,28 @@ class BatchedWireDriveSim:
         # issued at least `latency` substeps before it
         ago = self._whole[rows, None] + (np.arange(nsub) < self._part[rows, None])
         valid = ago < issued[:, None]
-        pick = np.clip(H - 1 - ago, 0, H - 1)
+        pick = np.maximum(H - 1 - ago, 0)
         targets = np.take_along_axis(hist, pick[:, :, None], axis=1)  # (n, nsub, 4)
-        drum = self.drum_target[rows]
-        rate = self._rate[rows]
+        # each drum slews toward the target in force at no more than `rate` per substep:
+        # within a stretch of constant target T from d0 it is at d0 + clip(T - d0, +-k rate)
+        # after k substeps (T itself once reached). Two stretches at most per period.
+        drum0 = self.drum_target[rows]
+        rate = self._rate[rows][:, :, None]  # (n, 1, 1)
+        k = np.arange(1, nsub + 1, dtype=float)[None, :, None]
+        first = np.arange(nsub)[None, :, None] < self._part[rows, None, None]
+        targets = np.where(valid[:, :, None], targets, drum0[:, None])  # none yet: hold
+        drum = _slew(drum0[:, None], targets, k * rate)
+        if first.any():  # the latency splits the period: the second stretch starts where
+            # the first one ended, counting its substeps from there
+            j_end = np.maximum(self._part[rows] - 1, 0)
+            d_mid = np.take_along_axis(drum, j_end[:, None, None], axis=1)  # (n, 1, 4)
+            d_mid = np.where(self._part[rows, None, None] > 0, d_mid, drum0[:, None])
+            k2 = k - self._part[rows, None, None]
+            second = _slew(d_mid, targets, k2 * rate)
+            drum = np.where(first, drum, second)
         ctrl = np.zeros((len(rows), nsub, self.nu))
-        for j in range(nsub):
-            target = np.where(valid[:, j, None], targets[:, j], drum)  # none yet: hold
-            gap = target - drum
-            drum = np.where(np.abs(gap) <= rate, target, drum + np.clip(gap, -rate, rate))
-            ctrl[:, j, self.act_ids] = drum
+        ctrl[:, :, self.act_ids] = drum
+        drum = drum[:, -1]
         self.drum_target[rows] = drum
         failed = self.backend.run(ctrl, None if ids is None else rows)
         self.failed[rows] |= failed[rows]

@@ -31,8 +31,9 @@ import numpy as np
 import yaml
 
 REPO = Path(__file__).resolve().parents[1]
-TOP_KEYS = {"env_id", "total_timesteps", "n_envs", "seed", "env", "ppo", "eval",
-            "checkpoint_freq"}
+TOP_KEYS = {"env_id", "total_timesteps", "n_envs", "n_threads", "vec_env", "torch_threads", "seed", "env",
+            "ppo", "eval", "checkpoint_freq"}
+VEC_ENVS = ("native", "subproc")  # native: all envs in one batched core (rwd_env.sb3)
 PPO_KEYS = {"learning_rate", "n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda",
             "clip_range", "ent_coef", "vf_coef", "max_grad_norm", "policy_kwargs"}
 EVAL_KEYS = {"freq", "episodes", "seed_offset"}
@@ -74,7 +75,10 @@ def parse_args(argv=None) -> argparse.Namespace:
     ap.add_argument("--total-timesteps", type=int, default=None,
                     help="env steps to train, overrides the config")
     ap.add_argument("--n-envs", type=int, default=None,
-                    help="parallel envs (SubprocVecEnv when > 1), overrides the config")
+                    help="parallel envs, overrides the config")
+    ap.add_argument("--vec-env", choices=VEC_ENVS, default=None,
+                    help="native: one batched core stepping every env (default); subproc: "
+                         "one single env per worker process (SB3 SubprocVecEnv)")
     ap.add_argument("--seed", type=int, default=None, help="training seed, overrides the config")
     ap.add_argument("--run-name", default=None,
                     help="names results/<run>/ and policies/<run>/ (default: config name)")
@@ -105,9 +109,19 @@ def make_env_fn(env_id: str, env_kwargs: dict, seed: int, log_dir: Path | None, 
     return _init
 
 
-def make_vec_env(env_id, env_kwargs, n_envs, seed, log_dir):
-    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+def make_vec_env(env_id, env_kwargs, n_envs, seed, log_dir, kind: str = "subproc",
+                 n_threads: int | None = None):
+    """SB3 VecEnv of ``n_envs`` envs seeded seed + i: the native batched core (episode
+    statistics by VecMonitor into ``log_dir``/monitor_0) or one process per env."""
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor
 
+    if kind == "native":
+        from rwd_env.sb3 import RwdVecEnv
+
+        venv = RwdVecEnv(env_id, n_envs, env_kwargs, num_threads=n_threads)
+        venv.seed(seed)
+        venv.action_space.seed(seed)
+        return VecMonitor(venv, str(log_dir / "monitor_0") if log_dir else None)
     fns = [make_env_fn(env_id, env_kwargs, seed, log_dir, i) for i in range(n_envs)]
     return SubprocVecEnv(fns) if n_envs > 1 else DummyVecEnv(fns)
 
@@ -162,7 +176,7 @@ def train(args: argparse.Namespace) -> dict:
 
     cfg = load_config(args.config)
     for key, val in (("env_id", args.env), ("total_timesteps", args.total_timesteps),
-                     ("n_envs", args.n_envs), ("seed", args.seed)):
+                     ("n_envs", args.n_envs), ("seed", args.seed), ("vec_env", args.vec_env)):
         if val is not None:
             cfg[key] = val
     env_id = cfg.get("env_id", "RemoteWireDrive-v0")
@@ -172,10 +186,24 @@ def train(args: argparse.Namespace) -> dict:
         raise ConfigError(f"env id {env_id!r} does not exist; registered rwd envs: "
                           f"{sorted(k for k in gym.registry if 'RemoteWire' in k)}")
     total = int(cfg.get("total_timesteps", 40000))
-    n_envs = int(cfg.get("n_envs", 2))
+    n_envs = int(cfg.get("n_envs", 16))
+    n_threads = cfg.get("n_threads")  # None: one per core
+    vec_kind = cfg.get("vec_env", "native")
     seed = int(cfg.get("seed", 0))
     if total <= 0 or n_envs <= 0:
         raise ConfigError(f"total_timesteps ({total}) and n_envs ({n_envs}) must be > 0")
+    if vec_kind not in VEC_ENVS:
+        raise ConfigError(f"vec_env must be one of {VEC_ENVS}, got {vec_kind!r}")
+    if n_threads is not None and not (isinstance(n_threads, int) and n_threads >= 1):
+        raise ConfigError(f"n_threads must be an int >= 1 or absent, got {n_threads!r}")
+    # PPO's small MLP gains nothing from intra-op threads on 2 cores and takes them from
+    # the physics: 2846 vs 2071 steps/s with 1 vs 2 torch threads (32 envs, measured)
+    torch_threads = cfg.get("torch_threads", 1)
+    if not (isinstance(torch_threads, int) and torch_threads >= 1):
+        raise ConfigError(f"torch_threads must be an int >= 1, got {torch_threads!r}")
+    import torch
+
+    torch.set_num_threads(torch_threads)
     env_kwargs = dict(cfg.get("env", {}))
     task = gym.spec(env_id).kwargs.get("task", "floor")
     env_config = EnvConfig.from_dict({**EnvConfig(task=task).to_dict(), **env_kwargs})
@@ -185,9 +213,10 @@ def train(args: argparse.Namespace) -> dict:
     results.mkdir(parents=True, exist_ok=True)
     (policies / "checkpoints").mkdir(parents=True, exist_ok=True)
 
-    venv = make_vec_env(env_id, env_kwargs, n_envs, seed, results)
+    venv = make_vec_env(env_id, env_kwargs, n_envs, seed, results, vec_kind, n_threads)
     eval_cfg = {"freq": 10000, "episodes": 3, "seed_offset": 10000, **cfg.get("eval", {})}
-    eval_env = make_vec_env(env_id, env_kwargs, 1, seed + int(eval_cfg["seed_offset"]), None)
+    eval_env = make_vec_env(env_id, env_kwargs, 1, seed + int(eval_cfg["seed_offset"]), None,
+                            vec_kind, 1)
     if args.resume:
         vn_path = args.resume / "vecnormalize.pkl"
         if not (args.resume / "model.zip").is_file() or not vn_path.is_file():
@@ -232,7 +261,8 @@ def train(args: argparse.Namespace) -> dict:
         "resumed_from": str(args.resume) if args.resume else None,
         "wall_time_s": wall,
         "env_steps_per_s": (model.num_timesteps - start_steps) / wall if wall else None,
-        "n_envs": n_envs, "seed": seed, "device": args.device,
+        "n_envs": n_envs, "vec_env": vec_kind, "n_threads": n_threads, "seed": seed,
+        "device": args.device,
         "train_config_sha256": config_hash(cfg),
         "initial_residual_max_abs": init_res,
         "command": " ".join([Path(sys.argv[0]).name, *sys.argv[1:]]),

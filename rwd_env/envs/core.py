@@ -20,6 +20,7 @@ from rwd_env.params import GROUND_DEPTH
 from rwd_env.sim import BatchedWireDriveSim
 
 N_MOTOR_OBS = 12  # drum position (4), drum velocity (4), wire tension (4)
+NOISE_BLOCK = 50  # control steps of observation noise drawn per call of a generator
 
 
 class WireDriveCore:
@@ -62,6 +63,11 @@ class WireDriveCore:
         self._obs_count = np.zeros(n, dtype=np.int64)
         self._noise_std = np.repeat([c.obs_noise_drum_pos, c.obs_noise_drum_vel,
                                      c.obs_noise_tension], 4)
+        self._has_noise = bool(np.any(self._noise_std))
+        # observation noise is drawn from each robot's generator NOISE_BLOCK steps at a time
+        # (the same numbers as one draw a step, far fewer calls); a reset starts a new block
+        self._noise_buf = np.zeros((n, NOISE_BLOCK, N_MOTOR_OBS))
+        self._noise_pos = np.full(n, NOISE_BLOCK, dtype=np.int64)
         self._weights = np.array([getattr(c.rewards, k) for k in self.terms])
         p = c.physics
         self._tmax = np.full(n, p.wire_max_tension)
@@ -71,23 +77,32 @@ class WireDriveCore:
     # ---- gait clock -----------------------------------------------------------------
     def open_loop(self, rows: np.ndarray) -> np.ndarray:
         """Open-loop commands (n, 4) m of robots ``rows`` at their gait times and turns."""
-        return open_loop_commands(self.plan, self.tau[rows], self.turn_now[rows])
+        return open_loop_commands(self.plan, self.tau[rows], self.turn_now[rows],
+                                  self.plan_wire(rows))
+
+    def plan_wire(self, rows: np.ndarray) -> np.ndarray:
+        """The turn-free plan's wires (n, 4) m at the gait times of ``rows``; once a step."""
+        key = ("wire", rows.tobytes())
+        v = self._feet_cache.get(key)
+        if v is None:
+            v = self._feet_cache[key] = self.plan.wire_length_at(self.tau[rows])
+        return v
 
     def _modulation(self, a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         c, n = self.config, len(a)
         if not c.gait_modulation:
             return np.full(n, c.walking_scale), np.full(n, c.turn)
         s = c.walking_scale * (1.0 + c.modulation_scale * a[:, 4])
-        turn = np.clip(c.turn + c.modulation_scale * a[:, 5], -1.0, 1.0)
+        turn = np.minimum(np.maximum(c.turn + c.modulation_scale * a[:, 5], -1.0), 1.0)
         return s, turn
 
     def planned_feet(self, rows: np.ndarray) -> np.ndarray:
         """(n, 4, 2) m planned feet of robots ``rows`` at their gait times (no turn);
         computed once per step."""
-        key = rows.tobytes()
+        key = ("feet", rows.tobytes())
         v = self._feet_cache.get(key)
         if v is None:
-            w = self.plan.wire_length_at(self.tau[rows])
+            w = self.plan_wire(rows)
             v = self._feet_cache[key] = kin.fk(self.plan.joint_angles_from_wire(w))
         return v
 
@@ -113,13 +128,15 @@ class WireDriveCore:
         self.tau[rows] = 0.0
         self.n_steps[rows] = 0
         self.turn_now[rows] = c.turn
-        self.sim.reset(rows, qpos, self.open_loop(rows))
+        ol = self.open_loop(rows)
+        self.sim.reset(rows, qpos, ol)
         self.prev_action[rows] = 0.0
         self.start_pos[rows] = self.sim.torso_pos()[rows]
         self.heading[rows] = self.sim.torso_rpy()[rows, 2]  # commanded heading: where it faces
         self.alive[rows] = True
         self._obs_count[rows] = 0
-        obs, bad = self._observe(rows, rngs)
+        self._noise_pos[rows] = NOISE_BLOCK
+        obs, bad = self._observe(rows, rngs, ol)
         if bad.any():
             raise RuntimeError(f"robots {rows[bad].tolist()} start in a non-finite state")
         return obs, self._info(rows)
@@ -147,7 +164,7 @@ class WireDriveCore:
         if not np.all(np.isfinite(a)):
             raise ValueError(f"action must be finite, got {a.tolist()}")
         action_clipped = np.any(np.abs(a) > 1.0, axis=1)
-        a = np.clip(a, -1.0, 1.0)
+        a = np.minimum(np.maximum(a, -1.0), 1.0)
         s, turn = self._modulation(a)
         self._feet_cache.clear()
         self.n_steps[rows] += 1
@@ -158,14 +175,14 @@ class WireDriveCore:
         self.turn_now[rows] = turn
         ol = self.open_loop(rows)
         raw = ol + c.residual_scale * a[:, :4]
-        cmd = np.clip(raw, self.wire_low, self.wire_high)
+        cmd = np.minimum(np.maximum(raw, self.wire_low), self.wire_high)
         clamped = raw != cmd
         pos0 = self.sim.torso_pos()[rows]
         step_rows = None if len(rows) == self.n and np.array_equal(rows, np.arange(self.n)) \
             else rows
         failed = self.sim.step(cmd, step_rows)[rows]
         with np.errstate(invalid="ignore", over="ignore"):
-            obs, bad_obs = self._observe(rows, rngs)
+            obs, bad_obs = self._observe(rows, rngs, ol)
             failed |= bad_obs
             terminated, why = self._failure(rows)
             terms = self._reward_terms(rows, a, pos0, terminated | failed)
@@ -258,15 +275,14 @@ class WireDriveCore:
         why[wire] = "wire_limit"
         return why != None, why  # noqa: E711  (element-wise on an object array)
 
-    def _observe(self, rows, rngs) -> tuple[np.ndarray, np.ndarray]:
+    def _observe(self, rows, rngs, ol) -> tuple[np.ndarray, np.ndarray]:
         """(obs (n, dim) float32 clipped to the Box, non-finite (n,) bool) for ``rows``;
         appends this step's measurement to each robot's latency buffer."""
         sim, c = self.sim, self.config
         motor = np.concatenate([sim.drum_position()[rows], sim.drum_velocity()[rows],
                                 sim.wire_tension()[rows]], axis=1)
-        if np.any(self._noise_std):
-            noise = np.stack([rngs[k].standard_normal(N_MOTOR_OBS) for k in range(len(rows))])
-            motor = motor + noise * self._noise_std
+        if self._has_noise:
+            motor = motor + self._noise(rows, rngs) * self._noise_std
         hist = self._obs_hist[rows]
         hist[:, :-1] = hist[:, 1:]
         hist[:, -1] = motor
@@ -278,7 +294,7 @@ class WireDriveCore:
         pieces = {"drum_position": motor[:, :4], "drum_velocity": motor[:, 4:8],
                   "wire_tension": motor[:, 8:],
                   "gait_phase": gait_phase(self.plan.period, self.tau[rows]),
-                  "open_loop_target": self.open_loop(rows),
+                  "open_loop_target": ol,
                   "previous_action": self.prev_action[rows]}
         if c.privileged:
             vel = sim.torso_velocity()[rows]
@@ -290,7 +306,18 @@ class WireDriveCore:
         for p in self.layout:
             obs[:, p["start"]:p["stop"]] = pieces[p["name"]]
         bad = ~np.isfinite(obs).all(axis=1)
-        return np.clip(obs, self.obs_low, self.obs_high), bad
+        return np.minimum(np.maximum(obs, self.obs_low), self.obs_high), bad
+
+    def _noise(self, rows, rngs) -> np.ndarray:
+        """(n, 12) standard normal draws, this step's, from each robot's own generator."""
+        pos = self._noise_pos[rows]
+        for k in np.flatnonzero(pos >= NOISE_BLOCK):
+            i = rows[k]
+            self._noise_buf[i] = rngs[k].standard_normal((NOISE_BLOCK, N_MOTOR_OBS))
+            pos[k] = 0
+        z = self._noise_buf[rows, pos]
+        self._noise_pos[rows] = pos + 1
+        return z
 
     def _info(self, rows) -> dict:
         """Per-step info of ``rows``, (n, ...) arrays; positions in m, angles in rad."""

@@ -2,15 +2,15 @@
 # the pipeline end to end. The committed policies use floor.yaml and midair.yaml.
 env_id: RemoteWireDrive-v0
 total_timesteps: 40000
-n_envs: 2
+n_envs: 16               # robots in one batched core (vec_env: native)
 seed: 0
 env:
   domain_randomization: true
   gait_modulation: true
 ppo:
   learning_rate: 3.0e-4
-  n_steps: 1000          # per env; 2 x 1000 = 2000 samples per update
-  batch_size: 500
+  n_steps: 128           # per env; 16 x 128 = 2048 samples per update
+  batch_size: 512
   n_epochs: 10
   gamma: 0.99
   gae_lambda: 0.95
