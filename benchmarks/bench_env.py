@@ -1,18 +1,27 @@
-"""Env step cost against the raw physics of its substeps, in one run.
+"""Vector-env throughput against its physics ceiling, and train.py's throughput, in one run.
 
-    python benchmarks/bench_env.py [--steps 3000]
+    python benchmarks/bench_env.py [--steps 200] [--train-steps 65536]
 
-Measures, on this machine in one process run: raw ``mj_step`` for the same simulated time
-as the env steps (10 substeps of 2 ms per 20 ms env step, same model, same wire
-commands); one ``RemoteWireDrive-v0`` env; SB3 ``SubprocVecEnv`` with 2 workers; and the
-ratio of one env step to its raw physics. Writes results/benchmarks/env.{md,json}.
+For N = 1, 8, 32, 64 robots of ``RemoteWireDrive-v0`` with randomised physics (each robot
+its own MjModel, as in training): env steps/s of the native vector env
+(``gymnasium.make_vec(..., vectorization_mode="vector_entry_point")``, zero residual), and
+beside it the physics-only ceiling measured in the same run: ``mujoco.rollout`` of the same
+models, same N, same 10 substeps, same number of threads, persistent thread pool. Then the
+single env and SB3's ``SubprocVecEnv`` (2 workers), and ``training/train.py`` on
+``training/configs/floor.yaml`` for ``--train-steps`` steps (its metadata's
+``env_steps_per_s``, evaluation callbacks included). Best of 3 for every env row.
+Writes results/benchmarks/env.{md,json}.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import platform
+import subprocess
+import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -20,76 +29,138 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 from _report import write_report
+from mujoco import rollout
 
 import rwd_env  # noqa: F401
-from rwd_env.model import home_qpos
+
+ENV_ID = "RemoteWireDrive-v0"
+REPO = Path(__file__).resolve().parents[1]
 
 
-def raw_physics(n_env_steps: int) -> float:
-    env = gym.make("RemoteWireDrive-v0").unwrapped
-    env.reset(seed=0)
-    m, d = env.model, mujoco.MjData(env.model)
-    d.qpos[:] = home_qpos(m)
-    sub = env.sim.n_substeps
-    act = env.sim.act_ids
-    cmds = env.plan.wire_length_at(np.arange(1, n_env_steps + 1) * env.config.control_dt)
+def vector_env(n: int, steps: int) -> tuple[float, gym.vector.VectorEnv]:
+    """Seconds per vector step of n robots (zero residual)."""
+    venv = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point",
+                        domain_randomization=True)
+    venv.reset(seed=0)
+    a = np.zeros((n, 4), np.float32)
+    for _ in range(10):
+        venv.step(a)
     t0 = time.perf_counter()
-    for k in range(n_env_steps):
-        d.ctrl[act] = cmds[k]
-        mujoco.mj_step(m, d, nstep=sub)
-    return (time.perf_counter() - t0) / n_env_steps
+    for _ in range(steps):
+        venv.step(a)
+    return (time.perf_counter() - t0) / steps, venv
 
 
-def one_env(n: int) -> float:
-    env = gym.make("RemoteWireDrive-v0")
+def ceiling(venv, steps: int) -> float:
+    """Seconds per control period of mujoco.rollout on the same models, N, substeps and
+    threads, from the vector env's current states with its current drum targets."""
+    core = venv.unwrapped.core
+    models, n = core.models, core.n
+    nthread = core.sim.backend.nthread
+    datas = [mujoco.MjData(models[0]) for _ in range(max(1, nthread))]
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    state = np.zeros((n, mujoco.mj_stateSize(models[0], spec)))
+    for i in range(n):
+        mujoco.mj_getState(models[i], core.sim.data(i), state[i], spec)
+    ctrl = np.repeat(core.sim.fields["ctrl"][:, None, :], core.sim.n_substeps, axis=1).copy()
+    kw = {"persistent_pool": True} if nthread > 1 else {}
+    d = datas if nthread > 1 else datas[0]
+    rollout.rollout(models, d, state, ctrl, **kw)
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        rollout.rollout(models, d, state, ctrl, **kw)
+    return (time.perf_counter() - t0) / steps
+
+
+def single_env(steps: int) -> float:
+    env = gym.make(ENV_ID, domain_randomization=True)
     env.reset(seed=0)
     a = np.zeros(4, np.float32)
     t0 = time.perf_counter()
-    for _ in range(n):
-        _, _, term, trunc, _ = env.step(a)
-        if term or trunc:
-            env.reset()
-    return (time.perf_counter() - t0) / n
+    for _ in range(steps):
+        env.step(a)
+    return (time.perf_counter() - t0) / steps
 
 
-def subproc(n: int, workers: int = 2) -> float:
+def subproc(steps: int, workers: int = 2) -> float:
     from stable_baselines3.common.vec_env import SubprocVecEnv
 
-    venv = SubprocVecEnv([lambda: gym.make("RemoteWireDrive-v0") for _ in range(workers)])
+    venv = SubprocVecEnv([lambda: gym.make(ENV_ID, domain_randomization=True)
+                          for _ in range(workers)])
     venv.reset()
     a = np.zeros((workers, 4), np.float32)
     t0 = time.perf_counter()
-    for _ in range(n // workers):
+    for _ in range(steps):
         venv.step(a)
     dt = time.perf_counter() - t0
     venv.close()
-    return dt / (n // workers * workers)
+    return dt / (steps * workers)
+
+
+def train_throughput(steps: int) -> dict:
+    """train.py on floor.yaml for ``steps`` env steps in a scratch directory."""
+    with tempfile.TemporaryDirectory() as tmp:
+        cmd = [sys.executable, str(REPO / "training/train.py"), "--config",
+               str(REPO / "training/configs/floor.yaml"), "--run-name", "bench",
+               "--total-timesteps", str(steps), "--results-dir", tmp, "--policies-dir", tmp,
+               "--no-progress"]
+        subprocess.run(cmd, check=True, capture_output=True, text=True)
+        meta = json.loads((Path(tmp) / "bench" / "metadata.json").read_text())
+    return {k: meta[k] for k in ("steps_this_run", "wall_time_s", "env_steps_per_s", "n_envs",
+                                 "vec_env")}
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--steps", type=int, default=3000, help="env steps per measurement")
-    ap.add_argument("--out", type=Path, default=Path("results/benchmarks"))
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--steps", type=int, default=200, help="vector steps per measurement")
+    ap.add_argument("--train-steps", type=int, default=65536,
+                    help="env steps of the train.py run (0: skip it)")
+    ap.add_argument("--out", type=Path, default=REPO / "results/benchmarks")
     a = ap.parse_args()
-    raw = min(raw_physics(a.steps) for _ in range(3))
-    env = min(one_env(a.steps) for _ in range(3))
-    sub = subproc(a.steps)
+    rows = []
+    for n in (1, 8, 32, 64):
+        steps = max(20, a.steps * 8 // max(n, 8))
+        env_s, ceil_s = [], []
+        for _ in range(3):  # interleaved, so a noisy neighbour hits both alike
+            t, venv = vector_env(n, steps)
+            env_s.append(t)
+            ceil_s.append(ceiling(venv, steps))
+            threads = venv.unwrapped.num_threads
+            venv.close()
+        e, c = min(env_s), min(ceil_s)
+        rows.append({"n": n, "threads": threads, "env_steps_per_s": n / e,
+                     "ceiling_env_steps_per_s": n / c, "ratio": c / e})
+    one = min(single_env(a.steps * 5) for _ in range(3))
+    sub = subproc(a.steps * 3)
+    train = train_throughput(a.train_steps) if a.train_steps else None
     info = {
-        "command": "python benchmarks/bench_env.py", "machine": platform.platform(),
-        "cpu_count": os.cpu_count(), "mujoco": mujoco.__version__, "steps": a.steps,
-        "raw_physics_ms_per_env_step": raw * 1e3, "env_ms_per_step": env * 1e3,
-        "env_steps_per_s": 1 / env, "subproc2_steps_per_s": 1 / sub,
-        "overhead_ratio": env / raw, "target_ratio": 1.25,
+        "command": "python benchmarks/bench_env.py" + (f" --train-steps {a.train_steps}"
+                                                       if a.train_steps != 65536 else ""),
+        "machine": platform.platform(), "cpu_count": os.cpu_count(),
+        "mujoco": mujoco.__version__, "env": ENV_ID, "domain_randomization": True,
+        "vector_env": rows, "single_env_steps_per_s": 1 / one,
+        "subproc2_steps_per_s": 1 / sub, "train": train,
+        "targets": {"ratio_at_32": 0.8, "train_env_steps_per_s": 5000},
     }
-    table = "\n".join([
-        f"Regenerate: `{info['command']}` on {info['machine']}, {info['cpu_count']} cores "
-        f"(best of 3 for the first two rows).", "",
-        "| measurement | ms per env step | env steps/s |", "|---|---:|---:|",
-        f"| raw mj_step, 10 substeps | {raw * 1e3:.3f} | {1 / raw:.0f} |",
-        f"| RemoteWireDrive-v0, one env | {env * 1e3:.3f} | {1 / env:.0f} |",
-        f"| SubprocVecEnv, 2 workers (total) | {sub * 1e3:.3f} | {1 / sub:.0f} |",
-        "", f"Overhead ratio env / raw physics: **{env / raw:.2f}x** (target <= 1.25x)."])
-    write_report(a.out, "env", table, info)
+    lines = [
+        f"Regenerate: `{info['command']}` on {info['machine']}, {info['cpu_count']} cores, "
+        f"MuJoCo {mujoco.__version__}; {ENV_ID}, randomised physics, zero residual; best of 3.",
+        "", "| N robots | threads | vector env steps/s | physics ceiling steps/s | ratio |",
+        "|---:|---:|---:|---:|---:|"]
+    for r in rows:
+        lines.append(f"| {r['n']} | {r['threads']} | {r['env_steps_per_s']:.0f} | "
+                     f"{r['ceiling_env_steps_per_s']:.0f} | {r['ratio']:.2f} |")
+    lines += ["", "Ceiling: `mujoco.rollout` of the same models, N, 10 substeps and threads. "
+              "Target: ratio >= 0.8 at N = 32.", "",
+              "| other | env steps/s |", "|---|---:|",
+              f"| single env (`gymnasium.make`) | {1 / one:.0f} |",
+              f"| SB3 SubprocVecEnv, 2 workers of single envs | {1 / sub:.0f} |"]
+    if train:
+        lines += [f"| `train.py` on floor.yaml ({train['vec_env']}, {train['n_envs']} envs, "
+                  f"{train['steps_this_run']} steps, PPO updates and evaluations included) | "
+                  f"{train['env_steps_per_s']:.0f} |"]
+    write_report(a.out, "env", "\n".join(lines), info)
     return 0
 
 

@@ -465,8 +465,14 @@ class GaitPlan:
         Eq. 1 (no stretch); legs front_left, back_left, front_right, back_right."""
         d = self.design
         gf, gb = self._g_inv
-        return np.stack([w[..., :2] @ gf.T + d.q0_front, w[..., :2] @ gb.T + d.q0_back,
-                         w[..., 2:] @ gf.T + d.q0_front, w[..., 2:] @ gb.T + d.q0_back],
+
+        def solve(l: np.ndarray, g: np.ndarray) -> np.ndarray:
+            # l @ g.T written out: the same bits for any batch shape (BLAS may not be)
+            return np.stack([l[..., 0] * g[0, 0] + l[..., 1] * g[0, 1],
+                             l[..., 0] * g[1, 0] + l[..., 1] * g[1, 1]], axis=-1)
+
+        return np.stack([solve(w[..., :2], gf) + d.q0_front, solve(w[..., :2], gb) + d.q0_back,
+                         solve(w[..., 2:], gf) + d.q0_front, solve(w[..., 2:], gb) + d.q0_back],
                         axis=-2)
 
     def joint_angles_at(self, t) -> np.ndarray:

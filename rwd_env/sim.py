@@ -259,7 +259,10 @@ class BatchedWireDriveSim:
         f = self.fields
         R = f["xmat"][:, self.torso_id].reshape(-1, 3, 3)
         rel = f["site_xpos"][:, self.foot_sites] - f["xpos"][:, self.torso_id, None]
-        p = np.einsum("nfi,nij->nfj", rel, R)  # world -> torso frame
+        # world -> torso frame, rel @ R written out element-wise: the same bits for every
+        # batch size (a batched matmul or einsum may sum in another order)
+        p = (rel[:, :, 0, None] * R[:, None, 0, :] + rel[:, :, 1, None] * R[:, None, 1, :]
+             + rel[:, :, 2, None] * R[:, None, 2, :])
         return np.stack([p[..., 0] - SHOULDER_X, p[..., 2]], axis=-1)
 
     def foot_contacts(self) -> np.ndarray:

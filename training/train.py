@@ -31,8 +31,8 @@ import numpy as np
 import yaml
 
 REPO = Path(__file__).resolve().parents[1]
-TOP_KEYS = {"env_id", "total_timesteps", "n_envs", "n_threads", "vec_env", "torch_threads", "seed", "env",
-            "ppo", "eval", "checkpoint_freq"}
+TOP_KEYS = {"env_id", "total_timesteps", "n_envs", "n_threads", "vec_env", "torch_threads",
+            "seed", "env", "ppo", "eval", "checkpoint_freq"}
 VEC_ENVS = ("native", "subproc")  # native: all envs in one batched core (rwd_env.sb3)
 PPO_KEYS = {"learning_rate", "n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda",
             "clip_range", "ent_coef", "vf_coef", "max_grad_norm", "policy_kwargs"}

@@ -2,15 +2,15 @@
 # latency and tether start; PMTG-style gait modulation on top of the wire residual.
 env_id: RemoteWireDrive-v0
 total_timesteps: 1000000
-n_envs: 2
+n_envs: 32               # robots in one batched core (vec_env: native)
 seed: 1
 env:
   domain_randomization: true
   gait_modulation: true
 ppo:
   learning_rate: 3.0e-4
-  n_steps: 2000
-  batch_size: 1000
+  n_steps: 128           # per env; 32 x 128 = 4096 samples per update
+  batch_size: 1024
   n_epochs: 10
   gamma: 0.99
   gae_lambda: 0.95
