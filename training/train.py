@@ -215,8 +215,10 @@ def train(args: argparse.Namespace) -> dict:
 
     venv = make_vec_env(env_id, env_kwargs, n_envs, seed, results, vec_kind, n_threads)
     eval_cfg = {"freq": 10000, "episodes": 3, "seed_offset": 10000, **cfg.get("eval", {})}
-    eval_env = make_vec_env(env_id, env_kwargs, 1, seed + int(eval_cfg["seed_offset"]), None,
-                            vec_kind, 1)
+    # evaluation episodes run side by side (one sub-env each) in the native core
+    n_eval = int(eval_cfg["episodes"]) if vec_kind == "native" else 1
+    eval_env = make_vec_env(env_id, env_kwargs, n_eval, seed + int(eval_cfg["seed_offset"]),
+                            None, vec_kind, n_threads)
     if args.resume:
         vn_path = args.resume / "vecnormalize.pkl"
         if not (args.resume / "model.zip").is_file() or not vn_path.is_file():
