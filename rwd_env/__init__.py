@@ -11,9 +11,25 @@ vectorization_mode="vector_entry_point", **env_kwargs)`` steps N robots in one b
 physics call (``rwd_env.envs.vector_env``).
 """
 
+import logging
+
 import gymnasium
+import mujoco
 
 __version__ = "0.1.0"
+
+LOG = logging.getLogger("rwd_env.mujoco")
+
+
+def _mujoco_warning(message: str) -> None:
+    """MuJoCo's warnings (instabilities, buffer overflows) go to Python's logging."""
+    LOG.warning("MuJoCo: %s", message)
+
+
+# without a handler MuJoCo appends every warning to a MUJOCO_LOG.TXT in the working
+# directory; a handler of the user's, set before this import, is left in place
+if mujoco.get_mju_user_warning() is None:
+    mujoco.set_mju_user_warning(_mujoco_warning)
 
 CONTROL_HZ = 50
 FLOOR_ENV_ID = "RemoteWireDrive-v0"

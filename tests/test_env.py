@@ -220,3 +220,12 @@ def test_unstable_physics_terminates_without_nan_and_reset_recovers():
         env.step(np.zeros(4, np.float32))
     env.reset(seed=0)
     assert np.all(np.isfinite(env.step(np.zeros(4, np.float32))[0]))
+
+
+@pytest.mark.parametrize("bad", [{"forward": "x"}, {"lateral": float("nan")},
+                                 {"drag": float("inf")}, {"fall": True}])
+def test_reward_weight_must_be_a_finite_number(bad):
+    """A reward weight that is not a finite number is refused at construction, by name."""
+    name = next(iter(bad))
+    with pytest.raises(ValueError, match=f"reward weight {name}"):
+        gym.make(IDS[0], rewards=bad)

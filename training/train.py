@@ -9,7 +9,21 @@ options override its top-level entries. One run name names every output:
     results/<run>/   monitor CSVs, progress.csv, TensorBoard (tb/), evaluations.npz,
                      learning_curve.png
     policies/<run>/  model.zip, vecnormalize.pkl, env_config.json, train_config.yaml,
-                     metadata.json, checkpoints/
+                     metadata.json, checkpoints/ (ppo_<steps>_steps.zip with
+                     ppo_vecnormalize_<steps>_steps.pkl beside each)
+
+Nothing is lost and nothing is overwritten:
+
+* Ctrl-C (SIGINT) or SIGTERM stops at the next env step and saves the run as a finished
+  one would, with ``"interrupted": true`` in metadata.json, then exits with code 130. Every
+  file is written under a temporary name and renamed, so a second signal cannot leave a
+  half-written file.
+* ``--resume`` takes a run directory (``policies/<run>``) or a checkpoint zip from its
+  ``checkpoints/``; the step count goes on, and the run's logs (monitor CSVs,
+  progress.csv, evaluations.npz, TensorBoard) are appended to, not truncated.
+* A run name whose ``policies/<run>/`` or ``results/<run>/`` already holds files is
+  refused (exit code 2, nothing touched) unless ``--overwrite`` is given, which deletes
+  both first, or ``--resume`` points into that same run.
 
 The untrained policy is the open-loop gait: SB3 initialises the action layer with gain
 0.01 and ``log_std_init`` keeps exploration small; the residual at start is measured and
@@ -19,10 +33,14 @@ stored in metadata.json (``initial_residual_max_abs``).
 from __future__ import annotations
 
 import argparse
+import csv
 import hashlib
 import json
 import os
 import platform
+import re
+import shutil
+import signal
 import sys
 import time
 from pathlib import Path
@@ -39,8 +57,46 @@ PPO_KEYS = {"learning_rate", "n_steps", "batch_size", "n_epochs", "gamma", "gae_
 EVAL_KEYS = {"freq", "episodes", "seed_offset"}
 
 
+EXIT_INTERRUPTED = 130  # as a shell reports a process ended by SIGINT
+CHECKPOINT_RE = re.compile(r"^(?P<prefix>.+)_(?P<steps>\d+)_steps\.zip$")
+
+
 class ConfigError(ValueError):
     """A training config that cannot be used, with the offending key or value."""
+
+
+class RunExists(ConfigError):
+    """The run name already holds a run and neither --overwrite nor --resume says why."""
+
+
+class Interrupt:
+    """SIGINT/SIGTERM handler: the first signal asks training to stop and save; a signal
+    during the save is reported and changes nothing (files are renamed into place)."""
+
+    def __init__(self):
+        self.signum: int | None = None
+        self.saving = False
+        self._old: dict = {}
+
+    def __enter__(self) -> Interrupt:
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            self._old[sig] = signal.signal(sig, self._handle)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        for sig, h in self._old.items():
+            signal.signal(sig, h)
+
+    def _handle(self, signum, frame) -> None:
+        name = signal.Signals(signum).name
+        if self.saving:
+            print(f"\n{name}: still saving the run; every file is written whole or not at all",
+                  file=sys.stderr, flush=True)
+            return
+        if self.signum is None:
+            print(f"\n{name}: stopping at the next env step and saving the run",
+                  file=sys.stderr, flush=True)
+        self.signum = signum
 
 
 def load_config(path: Path) -> dict:
@@ -84,7 +140,10 @@ def parse_args(argv=None) -> argparse.Namespace:
                     help="names results/<run>/ and policies/<run>/ (default: config name)")
     ap.add_argument("--device", default="cpu", help="torch device for PPO (cpu, cuda, auto)")
     ap.add_argument("--resume", type=Path, default=None,
-                    help="policies/<run> directory to continue training from")
+                    help="continue from a run directory (policies/<run>) or a checkpoint "
+                         "zip in its checkpoints/ (normalisation statistics beside it)")
+    ap.add_argument("--overwrite", action="store_true",
+                    help="delete an existing policies/<run>/ and results/<run>/ first")
     ap.add_argument("--results-dir", type=Path, default=REPO / "results",
                     help="parent of results/<run>")
     ap.add_argument("--policies-dir", type=Path, default=REPO / "policies",
@@ -93,15 +152,19 @@ def parse_args(argv=None) -> argparse.Namespace:
     return ap.parse_args(argv)
 
 
-def make_env_fn(env_id: str, env_kwargs: dict, seed: int, log_dir: Path | None, rank: int):
+def make_env_fn(env_id: str, env_kwargs: dict, seed: int, log_dir: Path | None, rank: int,
+                monitor_index: int | None = None):
     def _init():
         import gymnasium as gym
         from stable_baselines3.common.monitor import Monitor
 
         import rwd_env  # noqa: F401  (registers the envs)
 
+        # the parent handles Ctrl-C and saves; a worker dying of it first would lose the run
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
         env = gym.make(env_id, **env_kwargs)
-        env = Monitor(env, str(log_dir / f"monitor_{rank}") if log_dir else None)
+        k = rank if monitor_index is None else monitor_index + rank
+        env = Monitor(env, str(log_dir / f"monitor_{k}") if log_dir else None)
         env.reset(seed=seed + rank)
         env.action_space.seed(seed + rank)
         return env
@@ -110,9 +173,10 @@ def make_env_fn(env_id: str, env_kwargs: dict, seed: int, log_dir: Path | None, 
 
 
 def make_vec_env(env_id, env_kwargs, n_envs, seed, log_dir, kind: str = "subproc",
-                 n_threads: int | None = None):
+                 n_threads: int | None = None, monitor_index: int = 0):
     """SB3 VecEnv of ``n_envs`` envs seeded seed + i: the native batched core (episode
-    statistics by VecMonitor into ``log_dir``/monitor_0) or one process per env."""
+    statistics by VecMonitor into ``log_dir``/monitor_<monitor_index>) or one process per
+    env (monitor_<monitor_index + i>)."""
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor
 
     if kind == "native":
@@ -121,8 +185,9 @@ def make_vec_env(env_id, env_kwargs, n_envs, seed, log_dir, kind: str = "subproc
         venv = RwdVecEnv(env_id, n_envs, env_kwargs, num_threads=n_threads)
         venv.seed(seed)
         venv.action_space.seed(seed)
-        return VecMonitor(venv, str(log_dir / "monitor_0") if log_dir else None)
-    fns = [make_env_fn(env_id, env_kwargs, seed, log_dir, i) for i in range(n_envs)]
+        return VecMonitor(venv, str(log_dir / f"monitor_{monitor_index}") if log_dir else None)
+    fns = [make_env_fn(env_id, env_kwargs, seed, log_dir, i, monitor_index)
+           for i in range(n_envs)]
     return SubprocVecEnv(fns) if n_envs > 1 else DummyVecEnv(fns)
 
 
@@ -165,15 +230,88 @@ def initial_residual(model, vecnorm_env, n: int = 64) -> float:
     return float(max(acts))
 
 
-def train(args: argparse.Namespace) -> dict:
+def resolve_resume(path: Path) -> tuple[Path, Path, Path | None]:
+    """(model zip, normalisation pickle, run directory or None) of a --resume path: a run
+    directory or a checkpoint ``<prefix>_<steps>_steps.zip`` with
+    ``<prefix>_vecnormalize_<steps>_steps.pkl`` beside it."""
+    if path.is_dir():
+        model, vn, run_dir = path / "model.zip", path / "vecnormalize.pkl", path
+    elif path.is_file() and CHECKPOINT_RE.match(path.name):
+        m = CHECKPOINT_RE.match(path.name)
+        model = path
+        vn = path.with_name(f"{m['prefix']}_vecnormalize_{m['steps']}_steps.pkl")
+        run_dir = path.parent.parent if path.parent.name == "checkpoints" else None
+    else:
+        raise ConfigError(f"--resume {path}: expected a run directory (policies/<run>) or a "
+                          f"checkpoint <prefix>_<steps>_steps.zip, found neither")
+    for f in (model, vn):
+        if not f.is_file():
+            raise ConfigError(f"--resume {path}: {f} is missing")
+    return model, vn, run_dir
+
+
+def _holds_files(d: Path) -> bool:
+    return d.is_dir() and any(p.is_file() for p in d.rglob("*"))
+
+
+def prepare_run_dirs(results: Path, policies: Path, overwrite: bool,
+                     resume_run: Path | None) -> bool:
+    """Check and create the run's directories; True when continuing that same run.
+
+    Refuses (RunExists) a run name that already holds files, unless ``overwrite`` (both
+    directories are deleted first) or the resume path lies in this run. Touches nothing
+    when it refuses."""
+    same = resume_run is not None and resume_run.resolve() == policies.resolve()
+    taken = [d for d in (policies, results) if _holds_files(d)]
+    if taken and not same:
+        if not overwrite:
+            raise RunExists(f"run directories {[str(d) for d in taken]} already hold a run; "
+                            f"pass --overwrite to replace it, --resume {policies} to "
+                            f"continue it, or choose another --run-name")
+        for d in taken:
+            shutil.rmtree(d)
+    results.mkdir(parents=True, exist_ok=True)
+    (policies / "checkpoints").mkdir(parents=True, exist_ok=True)
+    return same
+
+
+def atomic(path: Path, write) -> None:
+    """``write(tmp)`` to a temporary name beside ``path``, then rename it into place."""
+    tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
+    write(tmp)
+    os.replace(tmp, path)
+
+
+def merge_csv(target: Path, segment: Path) -> None:
+    """Append the rows of ``segment`` to ``target`` (columns unioned), then drop it."""
+    rows, cols = [], []
+    for f in (target, segment):
+        if f.is_file() and f.stat().st_size:
+            with f.open(newline="") as fh:
+                r = csv.DictReader(fh)
+                cols += [c for c in (r.fieldnames or []) if c not in cols]
+                rows += list(r)
+
+    def write(tmp: Path) -> None:
+        with tmp.open("w", newline="") as fh:
+            w = csv.DictWriter(fh, fieldnames=cols)
+            w.writeheader()
+            w.writerows(rows)
+
+    atomic(target, write)
+    segment.unlink(missing_ok=True)
+
+
+def train(args: argparse.Namespace, interrupt: Interrupt | None = None) -> dict:
     from stable_baselines3 import PPO
-    from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
-    from stable_baselines3.common.logger import configure
+    from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback, EvalCallback
+    from stable_baselines3.common.logger import CSVOutputFormat, Logger, TensorBoardOutputFormat
     from stable_baselines3.common.vec_env import VecNormalize
 
     import rwd_env  # noqa: F401
     from rwd_env.envs import EnvConfig
 
+    interrupt = interrupt or Interrupt()
     cfg = load_config(args.config)
     for key, val in (("env_id", args.env), ("total_timesteps", args.total_timesteps),
                      ("n_envs", args.n_envs), ("seed", args.seed), ("vec_env", args.vec_env)):
@@ -207,22 +345,23 @@ def train(args: argparse.Namespace) -> dict:
     env_kwargs = dict(cfg.get("env", {}))
     task = gym.spec(env_id).kwargs.get("task", "floor")
     env_config = EnvConfig.from_dict({**EnvConfig(task=task).to_dict(), **env_kwargs})
+    resume = resolve_resume(args.resume) if args.resume else None
     run = args.run_name or args.config.stem
     results = args.results_dir / run
     policies = args.policies_dir / run
-    results.mkdir(parents=True, exist_ok=True)
-    (policies / "checkpoints").mkdir(parents=True, exist_ok=True)
+    continuing = prepare_run_dirs(results, policies, args.overwrite,
+                                  resume[2] if resume else None)
 
-    venv = make_vec_env(env_id, env_kwargs, n_envs, seed, results, vec_kind, n_threads)
+    monitor_index = len(list(results.glob("monitor_*.monitor.csv")))  # never reuse a name
+    venv = make_vec_env(env_id, env_kwargs, n_envs, seed, results, vec_kind, n_threads,
+                        monitor_index)
     eval_cfg = {"freq": 10000, "episodes": 3, "seed_offset": 10000, **cfg.get("eval", {})}
     # evaluation episodes run side by side (one sub-env each) in the native core
     n_eval = int(eval_cfg["episodes"]) if vec_kind == "native" else 1
     eval_env = make_vec_env(env_id, env_kwargs, n_eval, seed + int(eval_cfg["seed_offset"]),
                             None, vec_kind, n_threads)
-    if args.resume:
-        vn_path = args.resume / "vecnormalize.pkl"
-        if not (args.resume / "model.zip").is_file() or not vn_path.is_file():
-            raise ConfigError(f"--resume {args.resume} lacks model.zip or vecnormalize.pkl")
+    if resume:
+        model_zip, vn_path, _ = resume
         venv = VecNormalize.load(str(vn_path), venv)
         eval_env = VecNormalize.load(str(vn_path), eval_env)
         eval_env.training, eval_env.norm_reward = False, False
@@ -230,36 +369,62 @@ def train(args: argparse.Namespace) -> dict:
         ppo = cfg.get("ppo", {})
         custom = {k: ppo[k] for k in ("learning_rate", "clip_range", "ent_coef", "n_epochs",
                                       "batch_size", "max_grad_norm") if k in ppo}
-        model = PPO.load(str(args.resume / "model.zip"), env=venv, device=args.device,
-                         custom_objects=custom)
+        model = PPO.load(str(model_zip), env=venv, device=args.device, custom_objects=custom)
     else:
         venv = VecNormalize(venv, norm_obs=True, norm_reward=True, clip_obs=10.0)
         eval_env = VecNormalize(eval_env, norm_obs=True, norm_reward=False, clip_obs=10.0,
                                 training=False)
         ppo = dict(cfg.get("ppo", {}))
         model = PPO("MlpPolicy", venv, seed=seed, device=args.device, verbose=0, **ppo)
-    model.set_logger(configure(str(results), ["csv", "tensorboard"]))
+    # progress.csv of a continued run: this segment is logged beside it and appended at
+    # the end (SB3's CSV writer truncates the file it opens)
+    progress = results / "progress.csv"
+    segment = results / "progress.resume.csv" if continuing and progress.exists() else progress
+    model.set_logger(Logger(str(results), [CSVOutputFormat(str(segment)),
+                                           TensorBoardOutputFormat(str(results))]))
     init_res = initial_residual(model, eval_env)
     per_env = max(1, int(eval_cfg["freq"]) // n_envs)
+    evaluation = EvalCallback(eval_env, n_eval_episodes=int(eval_cfg["episodes"]),
+                              eval_freq=per_env, log_path=str(results),
+                              best_model_save_path=None, deterministic=True)
+    ev_file = results / "evaluations.npz"
+    if continuing and ev_file.is_file():  # EvalCallback rewrites the file from its lists
+        old = np.load(ev_file)
+        evaluation.evaluations_timesteps = old["timesteps"].tolist()
+        evaluation.evaluations_results = old["results"].tolist()
+        evaluation.evaluations_length = old["ep_lengths"].tolist()
+
+    class StopOnSignal(BaseCallback):
+        def _on_step(self) -> bool:
+            return interrupt.signum is None
+
     callbacks = [
-        EvalCallback(eval_env, n_eval_episodes=int(eval_cfg["episodes"]), eval_freq=per_env,
-                     log_path=str(results), best_model_save_path=None, deterministic=True),
+        StopOnSignal(),
+        evaluation,
         CheckpointCallback(max(1, int(cfg.get("checkpoint_freq", 100000)) // n_envs),
                            str(policies / "checkpoints"), name_prefix="ppo",
                            save_vecnormalize=True),
     ]
     start_steps = int(model.num_timesteps)  # > 0 when resuming
+    target = start_steps + total if resume else total
     t0 = time.time()
-    model.learn(total_timesteps=total, callback=callbacks, progress_bar=not args.no_progress,
-                reset_num_timesteps=args.resume is None)
+    if interrupt.signum is None:
+        model.learn(total_timesteps=total, callback=callbacks,
+                    progress_bar=not args.no_progress, reset_num_timesteps=resume is None)
     wall = time.time() - t0
-    model.save(str(policies / "model.zip"))
-    venv.save(str(policies / "vecnormalize.pkl"))
-    (policies / "env_config.json").write_text(json.dumps(env_config.to_dict(), indent=2))
-    (policies / "train_config.yaml").write_text(yaml.safe_dump(cfg, sort_keys=True))
+    interrupted = interrupt.signum is not None
+    interrupt.saving = True
+    atomic(policies / "model.zip", lambda p: model.save(str(p)))
+    atomic(policies / "vecnormalize.pkl", lambda p: venv.save(str(p)))
+    atomic(policies / "env_config.json",
+           lambda p: p.write_text(json.dumps(env_config.to_dict(), indent=2)))
+    atomic(policies / "train_config.yaml", lambda p: p.write_text(yaml.safe_dump(cfg,
+                                                                                sort_keys=True)))
     meta = {
         "env_id": env_id, "run_name": run, "total_timesteps": int(model.num_timesteps),
+        "target_timesteps": int(target),
         "steps_this_run": int(model.num_timesteps) - start_steps,
+        "interrupted": interrupted,
         "resumed_from": str(args.resume) if args.resume else None,
         "wall_time_s": wall,
         "env_steps_per_s": (model.num_timesteps - start_steps) / wall if wall else None,
@@ -270,25 +435,38 @@ def train(args: argparse.Namespace) -> dict:
         "command": " ".join([Path(sys.argv[0]).name, *sys.argv[1:]]),
         "machine": platform.platform(), "cpu_count": os.cpu_count(),
     }
-    (policies / "metadata.json").write_text(json.dumps(meta, indent=2))
-    plot_learning_curve(results)
+    if continuing and resume:
+        prev = policies / "metadata.json"
+        if prev.is_file():  # the earlier segments of this run, so none is forgotten
+            old = json.loads(prev.read_text())
+            meta["segments"] = [*old.pop("segments", []), old]
+    atomic(policies / "metadata.json", lambda p: p.write_text(json.dumps(meta, indent=2)))
     venv.close()
     eval_env.close()
+    if segment != progress:
+        merge_csv(progress, segment)
+    plot_learning_curve(results)
+    if interrupted:
+        cont = (f"python training/train.py --config {args.config} --run-name {run} "
+                f"--resume {policies}")
+        print(f"interrupted at {model.num_timesteps} env steps; saved to {policies}; "
+              f"continue with:\n  {cont}", file=sys.stderr)
     return meta
 
 
 def main(argv=None) -> int:
     args = parse_args(argv)
     try:
-        meta = train(args)
+        with Interrupt() as interrupt:
+            meta = train(args, interrupt)
     except ConfigError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     except (TypeError, ValueError) as e:  # e.g. a bad env or PPO value
         print(f"error: {e}", file=sys.stderr)
         return 2
-    print(json.dumps(meta, indent=2))
-    return 0
+    print(json.dumps({k: v for k, v in meta.items() if k != "segments"}, indent=2))
+    return EXIT_INTERRUPTED if meta["interrupted"] else 0
 
 
 if __name__ == "__main__":

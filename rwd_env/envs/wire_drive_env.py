@@ -38,6 +38,12 @@ class RewardWeights:
     # limit = EnvConfig.drum_speed_penalty_limit
     tracking: float = 100.0  # midair only: x -foot_error, m
 
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+                raise ValueError(f"reward weight {f.name} must be a finite number, got {v!r}")
+
 
 FLOOR_TERMS = ("forward", "lateral", "yaw", "attitude", "drag", "tension", "residual",
                "action_rate", "drum_speed", "alive", "fall")
