@@ -1,5 +1,6 @@
 """The Gymnasium environments."""
 
+import os
 import pickle
 import warnings
 
@@ -229,3 +230,46 @@ def test_reward_weight_must_be_a_finite_number(bad):
     name = next(iter(bad))
     with pytest.raises(ValueError, match=f"reward weight {name}"):
         gym.make(IDS[0], rewards=bad)
+
+
+def test_human_render_opens_the_viewer_under_a_virtual_display(tmp_path):
+    """render_mode='human' runs the MuJoCo viewer (under Xvfb here) and closes cleanly."""
+    import shutil
+    import subprocess
+    import sys
+    import time
+
+    if shutil.which("Xvfb") is None:
+        pytest.skip("Xvfb is not installed (.ci/run installs it)")
+    display = f":{90 + os.getpid() % 100}"
+    xvfb = subprocess.Popen(["Xvfb", display, "-screen", "0", "1920x1080x24"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        time.sleep(1.5)
+        code = ("import numpy as np, gymnasium as gym, rwd_env\n"
+                "e = gym.make('RemoteWireDrive-v0', render_mode='human'); e.reset(seed=0)\n"
+                "for _ in range(10): e.step(np.zeros(4, np.float32))\n"
+                "v = e.unwrapped._viewer\n"
+                "print(v is not None and v.is_running()); e.close()\n")
+        env = {k: v for k, v in os.environ.items() if k != "PYOPENGL_PLATFORM"}  # egl here
+        env.update(DISPLAY=display, MUJOCO_GL="glfw")
+        r = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                           text=True, timeout=120, cwd=tmp_path)
+    finally:
+        xvfb.terminate()
+        xvfb.wait()
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip() == "True"
+
+
+def test_offscreen_floor_has_no_shadow_speckles():
+    """The floor between horizon and robot carries no near-black shadow-acne specks (with
+    the default shadow clip 0.4 % of that band was black dots)."""
+    env = gym.make(IDS[0], render_mode="rgb_array")
+    env.reset(seed=0)
+    for _ in range(100):
+        env.step(np.zeros(4, np.float32))
+    frame = env.render().astype(float)
+    env.close()
+    band = frame[45:75].mean(axis=2)  # rows of floor above the robot in the tracking view
+    assert (band < 60).mean() < 1e-3

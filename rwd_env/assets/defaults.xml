@@ -5,7 +5,12 @@
   <option timestep="0.002" integrator="implicitfast" cone="pyramidal"/>
   <size memory="4M"/>
   <visual>
-    <global offwidth="640" offheight="480"/>
+    <global offwidth="1280" offheight="960"/>
+    <!-- the sun's shadow map spans shadowclip x the model extent (about 2 m, the tether
+         included); at the default 1.0 its texels were coarse enough to speckle the floor
+         with shadow acne far from the robot (seen in offscreen frames); 0.3 keeps the
+         robot's own shadow and leaves the floor clean -->
+    <map shadowclip="0.3"/>
   </visual>
   <default>
     <default class="collide">

@@ -322,9 +322,15 @@ class RemoteWireDriveEnv(gym.Env):
             return self._renderer.render()
         if self.render_mode == "human":
             if self._viewer is None:
+                import threading
+
                 from mujoco import viewer as mj_viewer
 
+                before = set(threading.enumerate())
                 self._viewer = mj_viewer.launch_passive(self.model, self._render_data)
+                # the viewer's own thread, joined on close: exiting while it still tears
+                # down its GL context crashes the interpreter (measured under Xvfb)
+                self._viewer_threads = [t for t in threading.enumerate() if t not in before]
             self._viewer.sync()
         return None
 
@@ -335,6 +341,8 @@ class RemoteWireDriveEnv(gym.Env):
             self._renderer = None
         if self._viewer is not None:
             self._viewer.close()
+            for t in self._viewer_threads:
+                t.join(timeout=10.0)
             self._viewer = None
 
     def __getstate__(self):
