@@ -1,0 +1,173 @@
+"""The open-loop walk against the paper's report, over many physics at once.
+
+    python -m rwd_env.calibration sensitivity --out results/model
+
+``open_loop_walks`` replays the paper's open-loop plan on N robots in one batch, robot i
+on ``params[i]``, and measures each walk as the paper reports its floor experiment:
+progress along the start heading in 30 s (paper: about 30 cm), lateral offset, heading
+change, swing feet on the floor, how far each tether joint moved, attitude, falls.
+
+``sensitivity`` sweeps each uncertain parameter of ``PhysicsParams`` over its physically
+argued range (``CALIBRATION_RANGES`` in ``rwd_env.params``), the others nominal, and draws
+the 30 s progress against each (``results/model/sensitivity.{png,json}``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import time
+from dataclasses import asdict, replace
+from pathlib import Path
+
+import numpy as np
+
+from rwd_env.gait import plan_gait
+from rwd_env.model import home_qpos, load_model
+from rwd_env.params import CALIBRATION_RANGES, GROUND_DEPTH, PhysicsParams
+from rwd_env.sim import BatchedWireDriveSim
+
+CONTROL_DT = 0.02  # s, the env's control period
+SWING_MARGIN = 0.005  # m: a planned foot this far above the ground counts as swinging
+PAPER_PROGRESS_M = 0.30  # m in 30 s on the floor [paper, Sec. IV]
+ACCEPT_PROGRESS_M = (0.21, 0.39)  # the accepted band around it (issue: calibration)
+TETHER_CHANGE_RAD = 0.2  # a tether joint "changed configuration" beyond this
+
+
+def open_loop_walks(params: list[PhysicsParams], duration: float = 30.0,
+                    nthread: int | None = None) -> dict:
+    """Replay the plan on the floor, robot i on ``params[i]``; (N,)-arrays of measures."""
+    models = [load_model("floor", p) for p in params]
+    sim = BatchedWireDriveSim(models, params, CONTROL_DT, nthread=nthread)
+    plan = plan_gait()
+    n = len(params)
+    home = np.tile(home_qpos(models[0]), (n, 1))
+    sim.reset(np.arange(n), home, np.tile(plan.wire_length_at(0.0), (n, 1)))
+    start = sim.torso_pos()
+    heading = sim.torso_rpy()[:, 2]
+    hx, hy = np.cos(heading), np.sin(heading)
+    rwd0 = sim.rwd_angles().copy()
+    steps = int(round(duration / CONTROL_DT))
+    alive = np.ones(n, dtype=bool)
+    last_pos = start.copy()
+    rpy_sq = np.zeros((n, 2))
+    swing_on_floor = np.zeros(n)
+    swing_total = 0.0
+    rwd_max_change = np.zeros((n, 7))
+    tension_max = np.zeros(n)
+    flipped = np.zeros(n, dtype=bool)
+    for k in range(1, steps + 1):
+        cmd = np.tile(plan.wire_length_at(k * CONTROL_DT), (n, 1))
+        failed = sim.step(cmd)
+        alive &= ~failed
+        pos, rpy = sim.torso_pos(), sim.torso_rpy()
+        last_pos[alive] = pos[alive]
+        rpy_sq[alive] += rpy[alive, :2] ** 2
+        flipped |= alive & (np.abs(rpy[:, :2]).max(axis=1) > 1.0)
+        swing = plan.feet_at(k * CONTROL_DT)[:, 1] > -GROUND_DEPTH + SWING_MARGIN  # (4,)
+        swing_total += swing.sum()
+        swing_on_floor += (sim.foot_contacts() & swing).sum(axis=1)
+        rwd_max_change = np.maximum(rwd_max_change, np.abs(sim.rwd_angles() - rwd0))
+        tension_max = np.maximum(tension_max, np.nan_to_num(sim.wire_tension()).max(axis=1))
+    d = last_pos - start
+    yaw_end = sim.torso_rpy()[:, 2]
+    return {
+        "progress_m": d[:, 0] * hx + d[:, 1] * hy,
+        "lateral_m": -d[:, 0] * hy + d[:, 1] * hx,
+        "heading_change_rad": (yaw_end - heading + np.pi) % (2 * np.pi) - np.pi,
+        "swing_drag_fraction": swing_on_floor / max(swing_total, 1.0),
+        "roll_rms_rad": np.sqrt(rpy_sq[:, 0] / steps),
+        "pitch_rms_rad": np.sqrt(rpy_sq[:, 1] / steps),
+        "tether_joints_changed": (np.abs(sim.rwd_angles() - rwd0) > TETHER_CHANGE_RAD)
+        .sum(axis=1),
+        "tether_max_change_rad": rwd_max_change,
+        "max_tension_N": tension_max,
+        "flipped": flipped,
+        "failed": ~alive,
+    }
+
+
+def sensitivity(out: Path, base: PhysicsParams | None = None, points: int = 9,
+                duration: float = 30.0) -> dict:
+    """30 s open-loop progress against each parameter in ``CALIBRATION_RANGES``."""
+    base = base or PhysicsParams()
+    cases, labels = [base], [("nominal", getattr(base, "body_mass"))]
+    for name, iv in CALIBRATION_RANGES.items():
+        for v in np.linspace(iv.low, iv.high, points):
+            cases.append(replace(base, **{name: float(v)}))
+            labels.append((name, float(v)))
+    t0 = time.time()
+    r = open_loop_walks(cases, duration)
+    wall = time.time() - t0
+    res: dict = {"nominal": {k: _jsonable(v[0]) for k, v in r.items()}, "sweeps": {}}
+    for name in CALIBRATION_RANGES:
+        idx = [i for i, (n, _) in enumerate(labels) if n == name]
+        res["sweeps"][name] = {"values": [labels[i][1] for i in idx],
+                               "nominal_value": getattr(base, name),
+                               **{k: [_jsonable(r[k][i]) for i in idx]
+                                  for k in ("progress_m", "lateral_m", "swing_drag_fraction",
+                                            "tether_joints_changed", "flipped", "failed")}}
+    _plot_sensitivity(out / "sensitivity.png", res, duration)
+    info = {"command": f"python -m rwd_env.calibration sensitivity --out {out}",
+            "machine": platform.platform(), "cpu_count": os.cpu_count(),
+            "duration_s": duration, "points_per_parameter": points, "wall_time_s": wall,
+            "base_params": asdict(base), **res}
+    (out / "sensitivity.json").write_text(json.dumps(info, indent=2))
+    return info
+
+
+def _jsonable(v):
+    v = np.asarray(v)
+    return v.tolist() if v.ndim else v.item()
+
+
+def _plot_sensitivity(path: Path, res: dict, duration: float) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    sweeps = res["sweeps"]
+    cols = 3
+    rows = -(-len(sweeps) // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.2 * rows), squeeze=False)
+    for ax, (name, s) in zip(axes.ravel(), sweeps.items(), strict=False):
+        x = np.array(s["values"])
+        y = np.array(s["progress_m"]) * 100
+        bad = np.array(s["flipped"]) | np.array(s["failed"])
+        ax.axhspan(ACCEPT_PROGRESS_M[0] * 100, ACCEPT_PROGRESS_M[1] * 100, color="tab:green",
+                   alpha=0.15, label="accepted 21-39 cm")
+        ax.axhline(PAPER_PROGRESS_M * 100, color="tab:green", lw=1, label="paper 30 cm")
+        ax.plot(x, y, "o-", color="tab:blue", label="progress")
+        ax.plot(x[bad], y[bad], "x", color="tab:red", ms=10, label="flipped / failed")
+        ax.axvline(s["nominal_value"], color="k", ls="--", lw=0.8, label="nominal")
+        ax.set_xlabel(name)
+        ax.set_ylabel(f"progress in {duration:.0f} s [cm]")
+        ax.grid(alpha=0.3)
+    for ax in axes.ravel()[len(sweeps):]:
+        ax.axis("off")
+    axes[0, 0].legend(fontsize=7)
+    fig.suptitle("Open-loop floor walk: sensitivity to each uncertain parameter "
+                 "(others nominal)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m rwd_env.calibration", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("what", choices=("sensitivity",))
+    ap.add_argument("--out", type=Path, default=Path("results/model"))
+    ap.add_argument("--points", type=int, default=9, help="values per parameter")
+    a = ap.parse_args(argv)
+    a.out.mkdir(parents=True, exist_ok=True)
+    info = sensitivity(a.out, points=a.points)
+    print(json.dumps(info["nominal"], indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
