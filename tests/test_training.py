@@ -66,7 +66,49 @@ def test_evaluation_runs_on_a_tiny_episode_count(smoke_run, tmp_path):
     assert rc == 0
     data = json.loads((tmp_path / "eval.json").read_text())
     assert set(data["summary"]) == {"open_loop/nominal", "smoke/nominal"}
-    assert "forward speed" in (tmp_path / "eval.md").read_text()
+    assert data["split"] == "validation" and data["first_seed"] == evaluate.VALIDATION_SEED
+    assert "progress along start heading" in (tmp_path / "eval.md").read_text()
+    assert (tmp_path / "paths.png").is_file()
+
+
+def test_paired_difference_is_per_seed_policy_minus_open_loop(smoke_run, tmp_path):
+    """The paired difference equals the mean over seeds of policy - open loop."""
+    import evaluate
+
+    evaluate.main(["--policy", str(smoke_run[0]), "--episodes", "3", "--conditions",
+                   "randomized", "--out", str(tmp_path)])
+    data = json.loads((tmp_path / "eval.json").read_text())
+    pol, ol = data["per_episode"]["smoke/randomized"], data["per_episode"]["open_loop/randomized"]
+    assert [e["seed"] for e in pol] == [e["seed"] for e in ol]
+    want = np.mean([p["progress_m"] - o["progress_m"] for p, o in zip(pol, ol, strict=True)])
+    got = data["paired"]["smoke/randomized"]["progress_m"]["diff_mean"]
+    assert got == pytest.approx(want, abs=1e-12)
+
+
+def test_seed_ranges_are_disjoint_from_each_other_and_from_training():
+    """Validation and test ranges never overlap each other or training's seeds."""
+    import evaluate
+
+    assert evaluate.TEST_SEED - evaluate.VALIDATION_SEED >= 100_000
+    assert evaluate.VALIDATION_SEED > 10_000 + 100_000  # train: seed + i, eval: + 10000
+
+
+def test_open_loop_episode_in_the_batch_equals_a_single_env_episode():
+    """Episode i of the batched evaluation is gym.make's episode with seed start + i."""
+    import evaluate
+    import gymnasium as gym
+
+    import rwd_env  # noqa: F401
+
+    r = evaluate.run_episodes("RemoteWireDrive-v0", evaluate.Controller(None),
+                              np.array([7, 8]), True)
+    env = gym.make("RemoteWireDrive-v0", domain_randomization=True)
+    env.reset(seed=8)
+    for _ in range(1500):
+        *_, term, trunc, info = env.step(np.zeros(4, np.float32))
+        if term or trunc:
+            break
+    assert r["episodes"][1]["progress_m"] == info["progress"]
 
 
 def _cli(*args):

@@ -185,3 +185,29 @@ def test_sb3_adapter_seeds_like_single_envs():
     obs = venv.reset()
     single, _ = gym.make(IDS[0], **RANDOMISED).reset(seed=12)
     np.testing.assert_array_equal(obs[1], single)
+
+
+@pytest.mark.parametrize("policy", ["floor_v3", "midair_v1"])
+def test_committed_policy_acts_the_same_in_vector_and_single_env(policy):
+    """A committed policy driven through the vector env sees the same observations and
+    takes the same actions as through the single env, seed for seed."""
+    from pathlib import Path
+
+    from rwd_env.export import load_policy, sb3_action
+
+    pdir = Path(__file__).resolve().parents[1] / "policies" / policy
+    model, vn, cfg = load_policy(pdir)
+    env_id = "RemoteWireDriveMidair-v0" if cfg.task == "midair" else IDS[0]
+    kw = {"gait_modulation": cfg.gait_modulation, "residual_scale": cfg.residual_scale,
+          **RANDOMISED}
+    venv = _make_vec(env_id, 2, **kw)
+    vobs, _ = venv.reset(seed=40)
+    env = gym.make(env_id, **kw)
+    obs, _ = env.reset(seed=41)
+    for _ in range(60):
+        acts = np.stack([sb3_action(model, vn, vobs[i:i + 1])[0] for i in range(2)])
+        np.testing.assert_array_equal(vobs[1], obs)
+        a = sb3_action(model, vn, obs[None])[0]
+        np.testing.assert_array_equal(acts[1], a)
+        vobs, *_ = venv.step(acts)
+        obs, *_ = env.step(a)

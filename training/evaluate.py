@@ -1,12 +1,27 @@
-"""Evaluate the open-loop gait against trained policies, nominal and randomised physics.
+"""Policies against the open-loop gait, paired on the same seeds, nominal and randomised.
 
-    python training/evaluate.py --env RemoteWireDrive-v0 --policy policies/floor_v1 \
-        --episodes 20 --out results/eval_floor
+    python training/evaluate.py --env RemoteWireDrive-v0 --policy policies/floor \
+        --split test --episodes 100 --out results/eval_floor
 
-Every policy (and the open loop: a zero residual, no modulation) runs the same seeded
-episodes. Writes ``<out>/eval.md`` (table, means with 95 % confidence intervals),
-``<out>/eval.json`` (per-episode numbers), ``<out>/eval.png`` and, with ``--video``, a GIF
-of the open loop and the first policy side by side.
+Seeds come from two disjoint ranges: ``validation`` (``VALIDATION_SEED`` + i) for every
+choice (checkpoint, config, reward weight, which run to commit) and ``test``
+(``TEST_SEED`` + i) only for the reported table. Training never sees either (train.py
+seeds its envs from the config's seed, its evaluations from seed + 10000). Episode i of
+every controller runs with seed start + i, so open loop and policy meet the same
+randomised physics, tether start and observation noise; the table gives each mean with
+its 95 % interval and, per policy, the paired difference policy - open loop with its 95 %
+interval. All episodes of one controller run side by side in the native vector env.
+
+Metrics (floor), in the start-heading frame: progress along the start heading, signed and
+absolute lateral offset at the end, absolute final heading error, roll and pitch RMS,
+swing-drag fraction (planned-swing feet on the floor over planned-swing foot-steps), falls
+(terminated before the time limit), peak wire tension. Midair: foot RMS per leg and over
+all legs (after the first fifth of the episode), peak tension.
+
+Writes ``<out>/eval.md``, ``<out>/eval.json`` (every episode), ``<out>/eval.png`` (means
+with intervals), ``<out>/paths.png`` (floor: torso paths of every test episode in the
+start-heading frame, open loop beside each policy) and with ``--video`` a labelled
+side-by-side MP4 (640 x 480 per view) of the first seed.
 """
 
 from __future__ import annotations
@@ -16,6 +31,7 @@ import json
 import os
 import platform
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -23,11 +39,16 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
+VALIDATION_SEED = 500_000  # first seed of the validation range
+TEST_SEED = 900_000  # first seed of the test range
+SPLITS = {"validation": VALIDATION_SEED, "test": TEST_SEED}
+MAX_BATCH = 128  # episodes stepped side by side
+
 FLOOR_METRICS = [  # key, label, unit, better
-    ("speed_cm_s", "forward speed", "cm/s", "higher"),
-    ("distance_30s_m", "distance in 30 s", "m", "higher"),
-    ("lateral_drift_m", "abs lateral drift", "m", "lower"),
-    ("yaw_error_rad", "abs yaw error at end", "rad", "lower"),
+    ("progress_m", "progress along start heading", "m", "higher"),
+    ("lateral_m", "signed lateral offset", "m", "closer to 0"),
+    ("abs_lateral_m", "abs lateral offset", "m", "lower"),
+    ("heading_error_rad", "abs final heading error", "rad", "lower"),
     ("roll_rms_rad", "roll RMS", "rad", "lower"),
     ("pitch_rms_rad", "pitch RMS", "rad", "lower"),
     ("drag_fraction", "swing-drag fraction", "-", "lower"),
@@ -35,17 +56,21 @@ FLOOR_METRICS = [  # key, label, unit, better
     ("peak_tension_N", "peak wire tension", "N", "lower"),
 ]
 MIDAIR_METRICS = [
-    ("foot_rms_mm", "foot tracking RMS (all legs)", "mm", "lower"),
+    ("foot_rms_mm", "foot RMS (all legs)", "mm", "lower"),
     ("foot_rms_front_left_mm", "foot RMS front_left", "mm", "lower"),
     ("foot_rms_back_left_mm", "foot RMS back_left", "mm", "lower"),
     ("foot_rms_front_right_mm", "foot RMS front_right", "mm", "lower"),
     ("foot_rms_back_right_mm", "foot RMS back_right", "mm", "lower"),
     ("peak_tension_N", "peak wire tension", "N", "lower"),
 ]
+# env options a policy brings with it; physics, ranges and randomisation are the
+# evaluation's, the same for every controller, so that the pairing holds
+POLICY_ENV_KEYS = ("gait_modulation", "residual_scale", "modulation_scale", "privileged",
+                   "walking_scale", "turn", "obs_latency_steps", "wire_margin", "control_dt")
 
 
 class Controller:
-    """Open loop (policy=None) or an exported/trained policy acting on raw observations."""
+    """Open loop (policy=None) or a trained policy acting on raw observations (N, dim)."""
 
     def __init__(self, run_dir: Path | None):
         self.name = "open_loop" if run_dir is None else Path(run_dir).name
@@ -58,80 +83,89 @@ class Controller:
     def env_kwargs(self) -> dict:
         if self.run_dir is None:
             return {}
-        c = self.cfg
-        return {"gait_modulation": c.gait_modulation, "residual_scale": c.residual_scale,
-                "modulation_scale": c.modulation_scale, "privileged": c.privileged}
+        c = self.cfg.to_dict()
+        return {k: c[k] for k in POLICY_ENV_KEYS}
 
     def act(self, obs: np.ndarray, act_dim: int) -> np.ndarray:
         if self.run_dir is None:
-            return np.zeros(act_dim, np.float32)
+            return np.zeros((len(obs), act_dim), np.float32)
         from rwd_env.export import sb3_action
 
-        return sb3_action(self.model, self.vn, obs[None])[0]
+        return sb3_action(self.model, self.vn, obs)
 
 
-def run_episode(env_id: str, ctrl: Controller, seed: int, randomized: bool,
-                frames: list | None = None) -> dict:
+def run_episodes(env_id: str, ctrl: Controller, seeds: np.ndarray, randomized: bool) -> dict:
+    """One episode per seed, side by side; per-episode metrics and the floor paths."""
     import gymnasium as gym
 
     import rwd_env  # noqa: F401
-    from rwd_env.params import GROUND_DEPTH
+    from rwd_env import names
 
-    env = gym.make(env_id, domain_randomization=randomized,
-                   render_mode="rgb_array" if frames is not None else None,
-                   **ctrl.env_kwargs())
-    u = env.unwrapped
-    obs, info = env.reset(seed=seed)
-    x0, y0 = info["x_position"], info["y_position"]
-    heading = u.heading  # progress, drift and yaw error are measured against it
-    last_xy = (x0, y0)
-    rpy, feet_err, tension, swing_n, drag_n = [], [], [], 0, 0
-    fell = False
-    steps = 0
-    while True:
-        obs, _, term, trunc, info = env.step(ctrl.act(obs, u.act_dim))
-        steps += 1
-        if np.isfinite(info["x_position"]):
-            last_xy = (info["x_position"], info["y_position"])
-        if info.get("sim_error"):
-            fell = True
+    n = len(seeds)
+    if not np.array_equal(seeds, seeds[0] + np.arange(n)):
+        raise ValueError("seeds must be consecutive")
+    venv = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point",
+                        domain_randomization=randomized, **ctrl.env_kwargs())
+    u = venv.unwrapped
+    core = u.core
+    limit = u.max_episode_steps
+    obs, info = venv.reset(seed=int(seeds[0]))
+    act_dim = venv.single_action_space.shape[0]
+    done = np.zeros(n, dtype=bool)
+    fell = np.zeros(n, dtype=bool)
+    steps = np.zeros(n, dtype=np.int64)
+    rp_sq = np.zeros((n, 2))
+    swing_n = np.zeros(n)
+    drag_n = np.zeros(n)
+    peak_t = np.zeros(n)
+    foot_sq = np.zeros((n, 4))
+    foot_cnt = np.zeros(n)
+    last = {k: np.zeros(n) for k in ("progress", "lateral", "yaw")}
+    heading = core.heading.copy()
+    paths = [[(0.0, 0.0)] for _ in range(n)]
+    floor = core.config.task == "floor"
+    for t in range(limit):
+        obs, _, term, trunc, info = venv.step(ctrl.act(obs, act_dim))
+        live = ~done
+        steps[live] += 1
+        ok = live & ~info.get("sim_error", np.zeros(n, dtype=bool))
+        for k in last:
+            last[k][ok] = info[k][ok]
+        rp_sq[ok] += np.stack([info["roll"], info["pitch"]], axis=1)[ok] ** 2
+        swing_n[ok] += info["swing_feet_planned"][ok]
+        drag_n[ok] += info["swing_feet_on_floor"][ok]
+        peak_t[ok] = np.maximum(peak_t[ok], info["wire_tension"][ok].max(axis=1))
+        if not floor and t >= limit // 5:  # skip the start transient
+            err = core.sim.feet_in_body() - core.planned_feet(np.arange(n))
+            foot_sq[ok] += (err[ok] ** 2).sum(axis=2)
+            foot_cnt[ok] += 1
+        if floor:
+            for i in np.flatnonzero(ok):
+                paths[i].append((float(info["progress"][i]), float(info["lateral"][i])))
+        fell |= live & term
+        done |= term | trunc
+        if done.all():
             break
-        sim = u.sim
-        rpy.append(sim.torso_rpy())
-        feet_err.append(np.linalg.norm(sim.feet_in_body() - u._planned_feet(), axis=1))
-        tension.append(info["wire_tension"].max())
-        swing = u._planned_feet()[:, 1] > -GROUND_DEPTH + 0.005
-        swing_n += int(swing.sum())
-        drag_n += int((swing & sim.foot_contacts()).sum())
-        if frames is not None and steps % 5 == 0:
-            frames.append(env.render())
-        if term or trunc:
-            fell = bool(term)
-            break
-    env.close()
-    rpy = np.array(rpy) if rpy else np.zeros((1, 3))
-    fe = np.array(feet_err) if feet_err else np.zeros((1, 4))
-    dur = steps * u.config.control_dt
-    ex, ey = last_xy[0] - x0, last_xy[1] - y0  # the last finite pose
-    ch, sh = np.cos(heading), np.sin(heading)
-    dx, dy = ex * ch + ey * sh, -ex * sh + ey * ch  # along and across the start heading
-    out = {"seed": seed, "steps": steps, "duration_s": dur, "fell": float(fell),
-           "peak_tension_N": float(max(tension) if tension else 0.0)}
-    if u.config.task == "floor":
-        out.update(speed_cm_s=100 * dx / dur, distance_30s_m=dx * 30.0 / dur,
-                   lateral_drift_m=abs(dy),
-                   yaw_error_rad=abs(float(np.angle(np.exp(1j * (rpy[-1, 2] - heading))))),
-                   roll_rms_rad=float(np.sqrt((rpy[:, 0] ** 2).mean())),
-                   pitch_rms_rad=float(np.sqrt((rpy[:, 1] ** 2).mean())),
-                   drag_fraction=drag_n / max(swing_n, 1))
-    else:
-        from rwd_env import names
-
-        keep = fe[len(fe) // 5:]  # skip the first fifth (start transient)
-        out["foot_rms_mm"] = float(np.sqrt((keep**2).mean()) * 1e3)
-        for i, leg in enumerate(names.LEGS):
-            out[f"foot_rms_{leg}_mm"] = float(np.sqrt((keep[:, i] ** 2).mean()) * 1e3)
-    return out
+    venv.close()
+    eps = []
+    for i in range(n):
+        e = {"seed": int(seeds[i]), "steps": int(steps[i]), "fell": float(fell[i]),
+             "peak_tension_N": float(peak_t[i])}
+        if floor:
+            yaw_err = (last["yaw"][i] - heading[i] + np.pi) % (2 * np.pi) - np.pi
+            e.update(progress_m=float(last["progress"][i]), lateral_m=float(last["lateral"][i]),
+                     abs_lateral_m=abs(float(last["lateral"][i])),
+                     heading_error_rad=abs(float(yaw_err)),
+                     roll_rms_rad=float(np.sqrt(rp_sq[i, 0] / max(steps[i], 1))),
+                     pitch_rms_rad=float(np.sqrt(rp_sq[i, 1] / max(steps[i], 1))),
+                     drag_fraction=float(drag_n[i] / max(swing_n[i], 1)))
+        else:
+            c = max(foot_cnt[i], 1)
+            e["foot_rms_mm"] = float(np.sqrt(foot_sq[i].sum() / (4 * c)) * 1e3)
+            for j, leg in enumerate(names.LEGS):
+                e[f"foot_rms_{leg}_mm"] = float(np.sqrt(foot_sq[i, j] / c) * 1e3)
+        eps.append(e)
+    return {"episodes": eps, "paths": paths if floor else None}
 
 
 def mean_ci(x) -> tuple[float, float]:
@@ -145,41 +179,80 @@ def mean_ci(x) -> tuple[float, float]:
                                   / np.sqrt(len(x)))
 
 
-def evaluate(env_id: str, policies: list[Path], episodes: int, out: Path, seed: int,
+def evaluate(env_id: str, policies: list[Path], episodes: int, out: Path, split: str,
              conditions: list[str], video: bool) -> dict:
     ctrls = [Controller(None)] + [Controller(p) for p in policies]
-    task_metrics = FLOOR_METRICS if "Midair" not in env_id else MIDAIR_METRICS
-    results = {}
+    metrics = FLOOR_METRICS if "Midair" not in env_id else MIDAIR_METRICS
+    start = SPLITS[split]
+    results, paths = {}, {}
+    t0 = time.time()
     for cond in conditions:
         for c in ctrls:
-            eps = [run_episode(env_id, c, seed + i, cond == "randomized")
-                   for i in range(episodes)]
+            eps, pth = [], []
+            for b in range(0, episodes, MAX_BATCH):
+                seeds = start + np.arange(b, min(episodes, b + MAX_BATCH))
+                r = run_episodes(env_id, c, seeds, cond == "randomized")
+                eps += r["episodes"]
+                pth += r["paths"] or []
             results[f"{c.name}/{cond}"] = eps
+            paths[f"{c.name}/{cond}"] = pth
             print(f"{c.name:>14s} {cond:>10s}: " + ", ".join(
-                f"{k}={mean_ci([e[k] for e in eps])[0]:.3g}" for k, *_ in task_metrics[:3]))
+                f"{k}={mean_ci([e[k] for e in eps])[0]:.3g}" for k, *_ in metrics[:3]),
+                flush=True)
+    wall = time.time() - t0
     summary = {key: {m: dict(zip(("mean", "ci95"), mean_ci([e[m] for e in eps]), strict=True))
-                     for m, *_ in task_metrics} for key, eps in results.items()}
-    lines = [f"Regenerate: `python training/evaluate.py --env {env_id} "
-             + " ".join(f"--policy {p}" for p in policies)
-             + f" --episodes {episodes} --seed {seed} --out {out}`",
-             f"Machine: {platform.platform()}, {os.cpu_count()} cores. Seeds {seed}.."
-             f"{seed + episodes - 1}; mean +- 95 % CI over {episodes} episodes.", ""]
-    header = "| metric | " + " | ".join(summary) + " |"
-    lines += [header, "|---|" + "---|" * len(summary)]
-    for m, label, unit, better in task_metrics:
-        cells = [f"{summary[k][m]['mean']:.3g} ± {summary[k][m]['ci95']:.2g}" for k in summary]
-        lines.append(f"| {label} [{unit}] ({better} is better) | " + " | ".join(cells) + " |")
+                     for m, *_ in metrics} for key, eps in results.items()}
+    paired = {}
+    for cond in conditions:
+        base = results[f"open_loop/{cond}"]
+        for c in ctrls[1:]:
+            pol = results[f"{c.name}/{cond}"]
+            paired[f"{c.name}/{cond}"] = {}
+            for m, *_ in metrics:
+                d = [p[m] - b[m] for p, b in zip(pol, base, strict=True)]
+                mean_b = float(np.mean([b[m] for b in base]))
+                mean_d, ci = mean_ci(d)
+                paired[f"{c.name}/{cond}"][m] = {
+                    "diff_mean": mean_d, "diff_ci95": ci,
+                    "ratio_of_means": (float(np.mean([p[m] for p in pol])) / mean_b
+                                       if mean_b else float("nan"))}
+    cmd = (f"python training/evaluate.py --env {env_id} "
+           + " ".join(f"--policy {p}" for p in policies)
+           + f" --split {split} --episodes {episodes} --conditions {' '.join(conditions)}"
+           + f" --out {out}" + (" --video" if video else ""))
+    lines = [f"Regenerate: `{cmd}`",
+             f"Machine: {platform.platform()}, {os.cpu_count()} cores. Split `{split}`: "
+             f"seeds {start}..{start + episodes - 1}, the same for every controller; "
+             f"mean ± 95 % CI over {episodes} episodes; {wall:.0f} s.", ""]
+    for cond in conditions:
+        keys = [f"{c.name}/{cond}" for c in ctrls]
+        lines += [f"### {cond} physics", "",
+                  "| metric | " + " | ".join(c.name for c in ctrls)
+                  + "".join(f" | {c.name} − open loop (paired) | ratio" for c in ctrls[1:])
+                  + " |",
+                  "|---|" + "---:|" * (len(ctrls) + 2 * (len(ctrls) - 1))]
+        for m, label, unit, better in metrics:
+            cells = [f"{summary[k][m]['mean']:.3g} ± {summary[k][m]['ci95']:.2g}" for k in keys]
+            for c in ctrls[1:]:
+                p = paired[f"{c.name}/{cond}"][m]
+                cells += [f"{p['diff_mean']:+.3g} ± {p['diff_ci95']:.2g}",
+                          f"{p['ratio_of_means']:.2f}"]
+            lines.append(f"| {label} [{unit}] ({better}) | " + " | ".join(cells) + " |")
+        lines.append("")
     table = "\n".join(lines)
     out.mkdir(parents=True, exist_ok=True)
     (out / "eval.md").write_text(table + "\n")
-    (out / "eval.json").write_text(json.dumps({"env_id": env_id, "episodes": episodes,
-                                               "seed": seed, "summary": summary,
-                                               "per_episode": results}, indent=2))
-    _plot(summary, task_metrics, out)
+    (out / "eval.json").write_text(json.dumps({
+        "env_id": env_id, "episodes": episodes, "split": split, "first_seed": start,
+        "command": cmd, "machine": platform.platform(), "wall_time_s": wall,
+        "summary": summary, "paired": paired, "per_episode": results}, indent=2))
+    _plot(summary, metrics, out)
+    if any(paths.values()):
+        _plot_paths(paths, conditions, ctrls, out)
     if video and policies:
-        _video(env_id, ctrls[0], ctrls[1], seed, out)
+        _video(env_id, ctrls[0], ctrls[1], start, out)
     print(table)
-    return summary
+    return {"summary": summary, "paired": paired}
 
 
 def _plot(summary: dict, metrics, out: Path) -> None:
@@ -201,18 +274,76 @@ def _plot(summary: dict, metrics, out: Path) -> None:
     plt.close(fig)
 
 
-def _video(env_id, open_loop, policy, seed, out: Path) -> None:
-    try:
-        a, b = [], []
-        run_episode(env_id, open_loop, seed, True, a)
-        run_episode(env_id, policy, seed, True, b)
-        import imageio.v2 as imageio
+def _plot_paths(paths: dict, conditions, ctrls, out: Path) -> None:
+    """Top-down torso paths in the start-heading frame, one panel per controller."""
+    import matplotlib
 
-        n = min(len(a), len(b))
-        # every second recorded frame (10 control steps = 0.2 s), half resolution: ~1 MB
-        frames = [np.concatenate([a[i], b[i]], axis=1)[::2, ::2] for i in range(0, n, 2)]
-        imageio.mimsave(out / "open_loop_vs_policy.gif", frames, duration=0.2)
-    except Exception as e:  # rendering needs EGL/OSMesa
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(len(conditions), len(ctrls), figsize=(4.5 * len(ctrls),
+                                                                   3.8 * len(conditions)),
+                             squeeze=False, sharex=True, sharey=True)
+    for r, cond in enumerate(conditions):
+        for c, ctrl in enumerate(ctrls):
+            ax = axes[r, c]
+            for p in paths[f"{ctrl.name}/{cond}"]:
+                p = np.asarray(p)
+                ax.plot(p[:, 0], p[:, 1], lw=0.5, alpha=0.5, color=f"C{c}")
+                ax.plot(p[-1, 0], p[-1, 1], ".", ms=3, color="k")
+            ax.axhline(0, color="grey", lw=0.8)
+            ax.set_title(f"{ctrl.name}, {cond} ({len(paths[f'{ctrl.name}/{cond}'])} episodes)",
+                         fontsize=9)
+            ax.set_xlabel("progress along start heading [m]")
+            ax.set_ylabel("lateral [m]")
+            ax.set_aspect("equal", adjustable="box")
+            ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out / "paths.png", dpi=110)
+    plt.close(fig)
+
+
+def _video(env_id, open_loop: Controller, policy: Controller, seed: int, out: Path) -> None:
+    """Labelled side-by-side MP4, 640 x 480 per view, of one randomised episode."""
+    try:
+        import gymnasium as gym
+        import imageio.v2 as imageio
+        import mujoco
+        from PIL import Image, ImageDraw
+
+        import rwd_env  # noqa: F401
+
+        views = []
+        for ctrl in (open_loop, policy):
+            env = gym.make(env_id, domain_randomization=True, **ctrl.env_kwargs()).unwrapped
+            obs, _ = env.reset(seed=seed)
+            r = mujoco.Renderer(env.model, 480, 640)
+            cam = mujoco.MjvCamera()
+            cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
+            cam.trackbodyid = env.core.sim.torso_id
+            cam.distance, cam.azimuth, cam.elevation = 1.1, 120, -20
+            frames, k, data = [], 0, None
+            while True:
+                obs, _, term, trunc, info = env.step(ctrl.act(obs[None], env.act_dim)[0])
+                k += 1
+                if k % 5 == 0 and env.sim is not None:
+                    data = env.core.sim.data(0, data)
+                    r.update_scene(data, cam)
+                    img = Image.fromarray(r.render())
+                    d = ImageDraw.Draw(img)
+                    d.rectangle((0, 0, 640, 26), fill=(0, 0, 0))
+                    d.text((8, 6), f"{ctrl.name}  seed {seed}  t = {k * env.dt:5.1f} s  "
+                           f"progress {info['progress'] * 100:+.1f} cm  lateral "
+                           f"{info['lateral'] * 100:+.1f} cm", fill=(255, 255, 255))
+                    frames.append(np.asarray(img))
+                if term or trunc or k >= 1500:
+                    break
+            r.close()
+            views.append(frames)
+        n = min(len(v) for v in views)
+        frames = [np.concatenate([views[0][i], views[1][i]], axis=1) for i in range(n)]
+        imageio.mimsave(out / "open_loop_vs_policy.mp4", frames, fps=10)
+    except Exception as e:  # rendering needs EGL/OSMesa, MP4 needs imageio-ffmpeg
         print(f"video skipped: {e}")
 
 
@@ -222,12 +353,13 @@ def main(argv=None) -> int:
     ap.add_argument("--env", default="RemoteWireDrive-v0", help="env id")
     ap.add_argument("--policy", type=Path, action="append", default=[],
                     help="policies/<run> directory (repeatable)")
-    ap.add_argument("--episodes", type=int, default=20, help="seeded episodes per condition")
-    ap.add_argument("--seed", type=int, default=1000, help="first evaluation seed")
+    ap.add_argument("--episodes", type=int, default=100, help="seeded episodes per condition")
+    ap.add_argument("--split", choices=sorted(SPLITS), default="validation",
+                    help="seed range: validation for choosing, test only for reporting")
     ap.add_argument("--conditions", nargs="+", default=["nominal", "randomized"],
                     choices=["nominal", "randomized"], help="physics conditions")
     ap.add_argument("--out", type=Path, default=REPO / "results/eval", help="output folder")
-    ap.add_argument("--video", action="store_true", help="write a side-by-side GIF")
+    ap.add_argument("--video", action="store_true", help="write a side-by-side MP4")
     a = ap.parse_args(argv)
     import gymnasium as gym
 
@@ -241,7 +373,7 @@ def main(argv=None) -> int:
         print(f"error: --episodes must be >= 1, got {a.episodes}", file=sys.stderr)
         return 2
     try:
-        evaluate(a.env, a.policy, a.episodes, a.out, a.seed, a.conditions, a.video)
+        evaluate(a.env, a.policy, a.episodes, a.out, a.split, a.conditions, a.video)
     except PolicyFileError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

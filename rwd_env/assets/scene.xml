@@ -10,7 +10,6 @@
     <material name="grid" texture="grid" texrepeat="8 8"/>
   </asset>
   <worldbody>
-    <light name="sun" pos="0 0 3" dir="0 0 -1" directional="true"/>
     <geom name="floor" type="plane" size="5 5 0.05" material="grid" contype="1" conaffinity="1" friction="0.8 0.02 0.001"/>
     <body name="motor_unit" pos="-0.978063 -0.146416 0.212">
       <geom name="motor_unit_box" type="box" size="0.08 0.12 0.1" pos="-0.08 0 -0.112" contype="0" conaffinity="0" rgba="0.55 0.35 0.2 1"/>
@@ -36,7 +35,9 @@
                     <joint name="rwd_joint_7" class="rwd_yaw"/>
                     <geom name="rwd_link_7" class="rwd_link"/>
                     <body name="torso" pos="0.334 0 0">
-                      <camera name="track" mode="trackcom" pos="0.3 -0.9 0.35" xyaxes="0.95 0.3 0 -0.1 0.3 0.95"/>
+                      <!-- the sun follows the robot, so its shadow map (shadowclip x extent wide) stays on it -->
+      <light name="sun" mode="trackcom" pos="0 0 3" dir="0 0 -1" directional="true"/>
+      <camera name="track" mode="trackcom" pos="0.3 -0.9 0.35" xyaxes="0.95 0.3 0 -0.1 0.3 0.95"/>
                       <include file="robot_torso.xml"/>
                     </body>
                   </body>

@@ -330,7 +330,8 @@ class WireDriveCore:
                 "foot_error": self._foot_error(rows), "wire_tension": sim.wire_tension()[rows],
                 "gait_time": self.tau[rows].copy(), "progress": progress, "lateral": lateral,
                 "roll": rpy[:, 0], "pitch": rpy[:, 1], "yaw": rpy[:, 2],
-                "swing_feet_on_floor": (swing & sim.foot_contacts()[rows]).sum(axis=1)}
+                "swing_feet_on_floor": (swing & sim.foot_contacts()[rows]).sum(axis=1),
+                "swing_feet_planned": swing.sum(axis=1)}
         if self.variant == "floor":
             info["tether_angles"] = sim.rwd_angles()[rows]
         return info
