@@ -93,7 +93,7 @@ def sensitivity(out: Path, base: PhysicsParams | None = None, points: int = 9,
                 duration: float = 30.0) -> dict:
     """30 s open-loop progress against each parameter in ``CALIBRATION_RANGES``."""
     base = base or PhysicsParams()
-    cases, labels = [base], [("nominal", getattr(base, "body_mass"))]
+    cases, labels = [base], [("nominal", float("nan"))]
     for name, iv in CALIBRATION_RANGES.items():
         for v in np.linspace(iv.low, iv.high, points):
             cases.append(replace(base, **{name: float(v)}))

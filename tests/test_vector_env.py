@@ -84,7 +84,7 @@ def test_next_step_autoreset_after_time_limit():
     venv = _make_vec(IDS[1], 2, max_episode_steps=5)
     obs0, _ = venv.reset(seed=3)
     a = np.zeros((2, 4), np.float32)
-    for t in range(5):
+    for _ in range(5):
         _, r, term, trunc, _ = venv.step(a)
     assert trunc.all() and not term.any()
     obs, r, term, trunc, info = venv.step(a)
