@@ -51,6 +51,77 @@ def _slew(start: np.ndarray, target: np.ndarray, reach: np.ndarray) -> np.ndarra
                     start + np.minimum(np.maximum(gap, -reach), reach))
 
 
+class DrumPath:
+    """The command half of the physics path for N drums: latency, then the slew limit.
+
+    A command reaches its drum ``latency`` substeps after it is issued; the drum then moves
+    toward it at no more than ``rate`` m of wire per substep. ``advance`` gives each
+    substep's drum target for one control period. Pure numpy: the system identification
+    replays logged commands through it without any physics.
+    """
+
+    def __init__(self, n: int, n_substeps: int):
+        self.n, self.n_substeps = n, n_substeps
+        self._rate = np.zeros((n, 1))  # m of wire per substep
+        self._whole = np.zeros(n, dtype=np.int64)  # latency: whole periods, substeps
+        self._part = np.zeros(n, dtype=np.int64)
+        self._hist = np.zeros((n, 2, 4))  # last commands issued, newest last
+        self._issued = np.zeros(n, dtype=np.int64)
+        self.drum_target = np.zeros((n, 4))
+
+    def configure(self, i: int, latency_steps: int, rate: float) -> None:
+        """Drum ``i``: ``latency_steps`` substeps of latency, ``rate`` m per substep."""
+        if latency_steps < 0 or not rate > 0:
+            raise ValueError(f"latency must be >= 0 substeps and rate > 0, got "
+                             f"{latency_steps}, {rate}")
+        self._rate[i] = rate
+        self._whole[i], self._part[i] = divmod(int(latency_steps), self.n_substeps)
+        need = int(self._whole.max()) + 2
+        if need > self._hist.shape[1]:  # a longer latency than any before: keep more
+            grow = np.zeros((self.n, need - self._hist.shape[1], 4))
+            self._hist = np.concatenate([grow, self._hist], axis=1)
+
+    def reset(self, rows, wire_cmd: np.ndarray) -> None:
+        """Drums ``rows`` at ``wire_cmd`` (n, 4) m, nothing issued yet."""
+        self.drum_target[rows] = wire_cmd
+        self._hist[rows] = 0.0
+        self._issued[rows] = 0
+
+    def advance(self, cmd: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        """Issue ``cmd`` (n, 4) m to drums ``rows``; (n, nsub, 4) targets of the period."""
+        hist = self._hist[rows]
+        hist[:, :-1] = hist[:, 1:]
+        hist[:, -1] = cmd
+        self._hist[rows] = hist
+        issued = self._issued[rows] = self._issued[rows] + 1
+        nsub, H = self.n_substeps, hist.shape[1]
+        # periods ago that the command in force at substep j was issued: the latest one
+        # issued at least `latency` substeps before it
+        ago = self._whole[rows, None] + (np.arange(nsub) < self._part[rows, None])
+        valid = ago < issued[:, None]
+        pick = np.maximum(H - 1 - ago, 0)
+        targets = np.take_along_axis(hist, pick[:, :, None], axis=1)  # (n, nsub, 4)
+        # each drum slews toward the target in force at no more than `rate` per substep:
+        # within a stretch of constant target T from d0 it is at d0 + clip(T - d0, +-k rate)
+        # after k substeps (T itself once reached). Two stretches at most per period.
+        drum0 = self.drum_target[rows]
+        rate = self._rate[rows][:, :, None]  # (n, 1, 1)
+        k = np.arange(1, nsub + 1, dtype=float)[None, :, None]
+        first = np.arange(nsub)[None, :, None] < self._part[rows, None, None]
+        targets = np.where(valid[:, :, None], targets, drum0[:, None])  # none yet: hold
+        drum = _slew(drum0[:, None], targets, k * rate)
+        if first.any():  # the latency splits the period: the second stretch starts where
+            # the first one ended, counting its substeps from there
+            j_end = np.maximum(self._part[rows] - 1, 0)
+            d_mid = np.take_along_axis(drum, j_end[:, None, None], axis=1)  # (n, 1, 4)
+            d_mid = np.where(self._part[rows, None, None] > 0, d_mid, drum0[:, None])
+            k2 = k - self._part[rows, None, None]
+            second = _slew(d_mid, targets, k2 * rate)
+            drum = np.where(first, drum, second)
+        self.drum_target[rows] = drum[:, -1]
+        return drum
+
+
 class BatchedWireDriveSim:
     """N robots, robot ``i`` on ``models[i]`` with ``params[i]``; indices resolved once."""
 
@@ -97,12 +168,7 @@ class BatchedWireDriveSim:
         self.params: list[PhysicsParams] = [None] * self.n  # type: ignore[list-item]
         self._servo_k = np.ones((self.n, 1))
         self._loss = np.zeros((self.n, 1))  # 1 - efficiency
-        self._rate = np.zeros((self.n, 1))  # m of wire per substep at no-load speed
-        self._whole = np.zeros(self.n, dtype=np.int64)  # latency: whole periods, substeps
-        self._part = np.zeros(self.n, dtype=np.int64)
-        self._hist = np.zeros((self.n, 2, 4))  # last commands issued, newest last
-        self._issued = np.zeros(self.n, dtype=np.int64)
-        self.drum_target = np.zeros((self.n, 4))
+        self.path = DrumPath(self.n, self.n_substeps)
         self.prev_drum_pos = np.zeros((self.n, 4))
         self.failed = np.zeros(self.n, dtype=bool)
         self._memo: dict = {}
@@ -113,6 +179,11 @@ class BatchedWireDriveSim:
     def fields(self) -> dict:
         """The backend's (N, ...) arrays by MjData field name."""
         return self.backend.fields
+
+    @property
+    def drum_target(self) -> np.ndarray:
+        """(N, 4) m, each drum's position target now (after latency and slew)."""
+        return self.path.drum_target
 
     # ---- configuration ------------------------------------------------------------
     def set_params(self, i: int, params: PhysicsParams, write_model: bool = True) -> None:
@@ -125,13 +196,8 @@ class BatchedWireDriveSim:
         self.params[i] = params
         self._servo_k[i] = params.servo_stiffness
         self._loss[i] = 1.0 - params.efficiency
-        self._rate[i] = MOTOR_NO_LOAD_SPEED * params.drum_radius * params.sim_dt
-        lat = int(round(params.command_latency / params.sim_dt))
-        self._whole[i], self._part[i] = divmod(lat, self.n_substeps)
-        need = int(self._whole.max()) + 2
-        if need > self._hist.shape[1]:  # a longer latency than any before: keep more
-            grow = np.zeros((self.n, need - self._hist.shape[1], 4))
-            self._hist = np.concatenate([grow, self._hist], axis=1)
+        self.path.configure(i, int(round(params.command_latency / params.sim_dt)),
+                            MOTOR_NO_LOAD_SPEED * params.drum_radius * params.sim_dt)
 
     # ---- state ---------------------------------------------------------------------
     def reset(self, ids, qpos: np.ndarray, wire_cmd: np.ndarray) -> None:
@@ -144,9 +210,7 @@ class BatchedWireDriveSim:
         self.backend.refresh_models()
         self.backend.reset(ids, qpos, ctrl)
         self._memo.clear()
-        self.drum_target[ids] = wire_cmd
-        self._hist[ids] = 0.0
-        self._issued[ids] = 0
+        self.path.reset(ids, wire_cmd)
         self.failed[ids] = False
         self._refresh_efficiency(ids)
         self.prev_drum_pos[ids] = self.drum_position()[ids]
@@ -167,39 +231,9 @@ class BatchedWireDriveSim:
         self.prev_drum_pos[rows] = self.drum_position()[rows]
         self._refresh_efficiency(rows)
         self._memo.clear()
-        hist = self._hist[rows]
-        hist[:, :-1] = hist[:, 1:]
-        hist[:, -1] = cmd
-        self._hist[rows] = hist
-        issued = self._issued[rows] = self._issued[rows] + 1
-        nsub, H = self.n_substeps, hist.shape[1]
-        # periods ago that the command in force at substep j was issued: the latest one
-        # issued at least `latency` substeps before it
-        ago = self._whole[rows, None] + (np.arange(nsub) < self._part[rows, None])
-        valid = ago < issued[:, None]
-        pick = np.maximum(H - 1 - ago, 0)
-        targets = np.take_along_axis(hist, pick[:, :, None], axis=1)  # (n, nsub, 4)
-        # each drum slews toward the target in force at no more than `rate` per substep:
-        # within a stretch of constant target T from d0 it is at d0 + clip(T - d0, +-k rate)
-        # after k substeps (T itself once reached). Two stretches at most per period.
-        drum0 = self.drum_target[rows]
-        rate = self._rate[rows][:, :, None]  # (n, 1, 1)
-        k = np.arange(1, nsub + 1, dtype=float)[None, :, None]
-        first = np.arange(nsub)[None, :, None] < self._part[rows, None, None]
-        targets = np.where(valid[:, :, None], targets, drum0[:, None])  # none yet: hold
-        drum = _slew(drum0[:, None], targets, k * rate)
-        if first.any():  # the latency splits the period: the second stretch starts where
-            # the first one ended, counting its substeps from there
-            j_end = np.maximum(self._part[rows] - 1, 0)
-            d_mid = np.take_along_axis(drum, j_end[:, None, None], axis=1)  # (n, 1, 4)
-            d_mid = np.where(self._part[rows, None, None] > 0, d_mid, drum0[:, None])
-            k2 = k - self._part[rows, None, None]
-            second = _slew(d_mid, targets, k2 * rate)
-            drum = np.where(first, drum, second)
-        ctrl = np.zeros((len(rows), nsub, self.nu))
+        drum = self.path.advance(cmd, rows)  # (n, nsub, 4) drum targets per substep
+        ctrl = np.zeros((len(rows), self.n_substeps, self.nu))
         ctrl[:, :, self.act_ids] = drum
-        drum = drum[:, -1]
-        self.drum_target[rows] = drum
         failed = self.backend.run(ctrl, None if ids is None else rows)
         self.failed[rows] |= failed[rows]
         return self.failed.copy()

@@ -201,3 +201,20 @@ def test_unknown_variant_raises():
     """An unknown scene name is refused with the accepted names."""
     with pytest.raises(ValueError, match="floor"):
         load_model("moon")
+
+
+def test_drum_path_latency_then_slew():
+    """A step command starts moving the drum exactly `latency` substeps after it is issued
+    and moves at no more than the slew rate per substep; no command yet means hold."""
+    from rwd_env.sim import DrumPath
+
+    path = DrumPath(2, 10)
+    path.configure(0, 0, 1e-3)
+    path.configure(1, 13, 1e-3)  # one whole period and 3 substeps
+    path.reset(np.arange(2), np.zeros((2, 4)))
+    first = path.advance(np.full((2, 4), 0.005), np.arange(2))
+    np.testing.assert_allclose(first[0, :, 0], np.minimum(np.arange(1, 11) * 1e-3, 0.005))
+    np.testing.assert_array_equal(first[1], 0.0)  # not yet arrived: hold
+    second = path.advance(np.full((2, 4), 0.005), np.arange(2))
+    np.testing.assert_array_equal(second[1, :3, 0], 0.0)
+    np.testing.assert_allclose(second[1, 3:, 0], np.minimum(np.arange(1, 8) * 1e-3, 0.005))
