@@ -188,13 +188,48 @@ class PhysicsParams:
         motors = MOTORS_PER_WIRE * MOTOR_STALL_TORQUE / self.drum_radius
         return min(motors, self.wire_max_tension)
 
+    def to_dict(self) -> dict:
+        """JSON-ready dict of every field."""
+        return {f.name: (list(v) if isinstance(v := getattr(self, f.name), tuple) else v)
+                for f in fields(self)}
+
     @classmethod
     def from_dict(cls, d: dict) -> PhysicsParams:
-        """Build from a dict, rejecting unknown keys by name."""
-        d = check_keys(cls, d)
+        """Build from a dict, rejecting unknown keys by name. A ``sysid`` entry (the fit
+        report that ``rwd_env.sysid`` writes beside the values) is not a parameter and is
+        left out, so its output file loads as it is."""
+        if not isinstance(d, dict):
+            raise ValueError(f"physics must be a dict of PhysicsParams fields, got "
+                             f"{type(d).__name__}")
+        d = check_keys(cls, {k: v for k, v in d.items() if k != SYSID_KEY})
         if "tying_error" in d:
-            d["tying_error"] = tuple(float(x) for x in d["tying_error"])
+            te = d["tying_error"]
+            if not isinstance(te, list | tuple):
+                raise ValueError(f"tying_error must be a list of 8 angles in rad, got {te!r}")
+            d["tying_error"] = tuple(float(x) for x in te)
         return cls(**d)
+
+
+SYSID_KEY = "sysid"  # the fit report inside a rwd_env.sysid params file
+
+
+def load_physics(path) -> PhysicsParams:
+    """``PhysicsParams`` from a JSON file (all fields or some, the rest default); errors
+    name the file and the key."""
+    import json
+    from pathlib import Path
+
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"physics file {path} does not exist")
+    try:
+        d = json.loads(path.read_text())
+    except json.JSONDecodeError as e:
+        raise ValueError(f"physics file {path} is not valid JSON: {e}") from None
+    try:
+        return PhysicsParams.from_dict(d)
+    except (TypeError, ValueError) as e:
+        raise ValueError(f"physics file {path}: {e}") from None
 
 
 @dataclass(frozen=True)

@@ -50,7 +50,7 @@ import yaml
 
 REPO = Path(__file__).resolve().parents[1]
 TOP_KEYS = {"env_id", "total_timesteps", "n_envs", "n_threads", "vec_env", "torch_threads",
-            "seed", "env", "ppo", "eval", "checkpoint_freq"}
+            "seed", "env", "ppo", "eval", "checkpoint_freq", "physics"}
 VEC_ENVS = ("native", "subproc")  # native: all envs in one batched core (rwd_env.sb3)
 PPO_KEYS = {"learning_rate", "n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda",
             "clip_range", "ent_coef", "vf_coef", "max_grad_norm", "policy_kwargs"}
@@ -343,6 +343,19 @@ def train(args: argparse.Namespace, interrupt: Interrupt | None = None) -> dict:
 
     torch.set_num_threads(torch_threads)
     env_kwargs = dict(cfg.get("env", {}))
+    if "physics" in cfg:  # a PhysicsParams JSON (e.g. from rwd_env.sysid), relative to the
+        # config file or absolute; the env's own physics: entry cannot be given as well
+        from rwd_env.params import load_physics
+
+        if "physics" in env_kwargs:
+            raise ConfigError(f"{args.config}: give physics either as the top-level file key "
+                              f"or under env:, not both")
+        ppath = Path(cfg["physics"])
+        ppath = ppath if ppath.is_absolute() else args.config.parent / ppath
+        try:
+            env_kwargs["physics"] = load_physics(ppath).to_dict()
+        except ValueError as e:
+            raise ConfigError(str(e)) from None
     task = gym.spec(env_id).kwargs.get("task", "floor")
     env_config = EnvConfig.from_dict({**EnvConfig(task=task).to_dict(), **env_kwargs})
     resume = resolve_resume(args.resume) if args.resume else None

@@ -57,6 +57,8 @@ def build_parser() -> argparse.ArgumentParser:
     _common(r)
     r.add_argument("--calibration", type=Path, required=True, help="from `calibrate`")
     _mode(r)
+    r.add_argument("--task", choices=("floor", "midair"), default=None,
+                   help="the experiment, recorded in the log for rwd_env.sysid")
     r.add_argument("--dry-run", action="store_true",
                    help="read and compute every cycle but never enable torque or send goals")
     m = sub.add_parser("sim", help="the runner against emulated motors on the simulated robot")
@@ -65,6 +67,10 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--seed", type=int, default=0, help="env seed")
     m.add_argument("--ramp-time", type=float, default=0.0, help="s into the gait")
     m.add_argument("--out", type=Path, default=None, help="write the run summary as JSON")
+    m.add_argument("--task", choices=("floor", "midair"), default="floor",
+                   help="the experiment: walking on the floor or suspended midair")
+    m.add_argument("--physics", type=Path, default=None,
+                   help="PhysicsParams JSON for the simulated robot (e.g. from rwd_env.sysid)")
     return ap
 
 
@@ -88,8 +94,11 @@ def main(argv=None) -> int:
         if a.cmd == "sim":
             from rwd_env.deploy.simrun import run_over_emulated_bus
 
+            from rwd_env.params import load_physics
+
+            physics = load_physics(a.physics).to_dict() if a.physics else None
             s = run_over_emulated_bus(a.policy, a.duration, cfg, a.seed, a.log, a.ramp_time,
-                                      a.walking_scale)
+                                      a.walking_scale, a.task, physics)
             s.pop("runner"), s.pop("coupling")
             s["command"] = "python -m rwd_env.deploy " + " ".join(argv or sys.argv[1:])
             print(json.dumps(s, indent=2))
@@ -115,7 +124,8 @@ def main(argv=None) -> int:
                 c.save(a.out)
                 print(f"wrote {a.out}: zeros {c.zeros}")
                 return 0
-            runner = Runner(bus, cfg, cal, policy, a.walking_scale, a.log, a.dry_run)
+            runner = Runner(bus, cfg, cal, policy, a.walking_scale, a.log, a.dry_run,
+                            task=a.task)
             s = runner.run(a.duration)
             print(json.dumps(s, indent=2))
             return 0

@@ -27,6 +27,8 @@ from rwd_env.deploy.config import MotorConfig
 from rwd_env.gait import PAPER_FINAL_DESIGN, open_loop_command, plan_gait
 
 log = logging.getLogger(__name__)
+LOG_FORMAT = "rwd-env runner log"  # first line of every --log file: {"header": {...}}
+LOG_VERSION = 1
 DEFAULT_CONTROL_PERIOD = 0.02  # s, the envs' control period
 
 
@@ -89,6 +91,7 @@ class PolicyController:
         from rwd_env.envs import EnvConfig, observation_bounds, observation_layout
 
         run_dir = Path(run_dir)
+        self.run_dir = run_dir
         meta_path, onnx_path = run_dir / "metadata.json", run_dir / "policy.onnx"
         if not meta_path.is_file() or not onnx_path.is_file():
             raise PolicyMismatch(f"{run_dir} lacks metadata.json or policy.onnx "
@@ -138,8 +141,12 @@ class Runner:
 
     def __init__(self, bus, cfg: MotorConfig, calibration: Calibration,
                  policy: PolicyController | None = None, walking_scale: float | None = None,
-                 log_path: Path | None = None, dry_run: bool = False, pace: bool = True):
+                 log_path: Path | None = None, dry_run: bool = False, pace: bool = True,
+                 task: str | None = None):
+        if task not in (None, "floor", "midair"):
+            raise ValueError(f"task must be 'floor', 'midair' or None, got {task!r}")
         self.bus, self.cfg, self.cal, self.policy = bus, cfg, calibration, policy
+        self.task = task
         env_cfg = policy.env_cfg if policy else None
         base_scale = env_cfg.walking_scale if env_cfg else 1.0
         self.walking_scale = base_scale if walking_scale is None else float(walking_scale)
@@ -254,6 +261,13 @@ class Runner:
         signal.signal(signal.SIGTERM, _raise_interrupt)
         if self.log_path:
             self._log = self.log_path.open("w")
+            # what a reader needs to interpret the cycles (rwd_env.sysid checks it)
+            self._record({"header": {
+                "format": LOG_FORMAT, "version": LOG_VERSION, "task": self.task,
+                "control_period_s": self.dt, "motor_config": self.cfg.to_dict(),
+                "zeros": {str(i): z for i, z in self.cal.zeros.items()},
+                "policy": str(self.policy.run_dir) if self.policy else None,
+                "dry_run": self.dry_run}})
         summary = {"stopped_by": "duration", "cycles": 0}
         try:
             state = self._setup()
@@ -303,7 +317,9 @@ class Runner:
                 self.wire_commands.append(wire)
                 self._record({"k": k, "phase": "ramp" if k < n_ramp else "gait", "tau": tau,
                               "present": {str(i): list(v) for i, v in state.items()},
-                              "tension_N": ten.tolist(), "action": list(map(float, action)),
+                              "tension_N": ten.tolist(), "drum_m": pos.tolist(),
+                              "drum_velocity_m_s": vel.tolist(),
+                              "action": list(map(float, action)),
                               "open_loop_m": list(map(float, ol)), "wire_m": wire.tolist(),
                               "goals": {str(i): v for i, v in goals.items()},
                               "sent": not self.dry_run})

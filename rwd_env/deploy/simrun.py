@@ -13,14 +13,18 @@ from rwd_env.deploy.runner import Calibration, PolicyController, Runner
 
 
 def emulated_robot(cfg: MotorConfig, seed: int = 0, task: str = "floor",
-                   domain_randomization: bool = False):
-    """(EmulatedBus coupled to a fresh env's simulator, the env, motor zeros)."""
+                   domain_randomization: bool = False, physics: dict | None = None):
+    """(EmulatedBus coupled to a fresh env's simulator, the env, motor zeros); ``physics``
+    a ``PhysicsParams`` dict (e.g. a ``rwd_env.sysid`` result) for the simulated robot."""
     import gymnasium as gym
 
     import rwd_env  # noqa: F401
 
+    if task not in ("floor", "midair"):
+        raise ValueError(f"task must be 'floor' or 'midair', got {task!r}")
     env_id = "RemoteWireDrive-v0" if task == "floor" else "RemoteWireDriveMidair-v0"
-    env = gym.make(env_id, domain_randomization=domain_randomization).unwrapped
+    kw = {"physics": physics} if physics is not None else {}
+    env = gym.make(env_id, domain_randomization=domain_randomization, **kw).unwrapped
     env.reset(seed=seed)
     rng = np.random.default_rng(seed)
     zeros = {i: int(rng.integers(-200_000, 200_000)) for i in cfg.ids}  # lost at power-up
@@ -33,24 +37,26 @@ def emulated_robot(cfg: MotorConfig, seed: int = 0, task: str = "floor",
 
 def run_over_emulated_bus(policy_dir: Path | None, duration: float, cfg: MotorConfig,
                           seed: int = 0, log_path: Path | None = None, ramp_time: float = 0.0,
-                          walking_scale: float | None = None, task: str = "floor") -> dict:
+                          walking_scale: float | None = None, task: str = "floor",
+                          physics: dict | None = None) -> dict:
     """Run the runner for ``duration`` s over the emulated bus; returns a summary."""
     from rwd_env.deploy.bus import DynamixelBus
 
     cfg = MotorConfig(**{**cfg.to_dict(), "ramp_time": ramp_time})
-    bus_emu, env, zeros, coupling = emulated_robot(cfg, seed, task)
+    bus_emu, env, zeros, coupling = emulated_robot(cfg, seed, task, physics=physics)
     with bus_emu:
         dxl = DynamixelBus(bus_emu.port, 1_000_000)
         try:
             policy = PolicyController(policy_dir, cfg) if policy_dir else None
             runner = Runner(dxl, cfg, Calibration(zeros, cfg.drum_radius), policy,
-                            walking_scale=walking_scale, log_path=log_path, pace=False)
+                            walking_scale=walking_scale, log_path=log_path, pace=False,
+                            task=task)
             x0 = env.sim.torso_pos()
             summary = runner.run(duration)
             x1 = env.sim.torso_pos()
         finally:
             dxl.close()
-    summary.update(distance_m=float(x1[0] - x0[0]), lateral_m=float(x1[1] - x0[1]),
+    summary.update(task=task, distance_m=float(x1[0] - x0[0]), lateral_m=float(x1[1] - x0[1]),
                    sim_steps=coupling.steps,
                    cycle_time_ms_median=float(np.median(runner.cycle_times) * 1e3),
                    torque_enabled_after=[i for i, m in bus_emu.motors.items() if m.torque_on],
