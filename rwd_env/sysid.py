@@ -124,8 +124,8 @@ def read_log(path: Path, task: str | None = None,
     want = motor_config or MotorConfig()
     bad = _cfg_mismatch(cfg, want)
     if bad:
-        raise LogError(f"{path}:{n0}: logged with a different motor configuration "
-                       f"({', '.join(f'{k}: log {getattr(cfg, k)} vs {getattr(want, k)}' for k in bad)})")
+        diff = ", ".join(f"{k}: log {getattr(cfg, k)} vs {getattr(want, k)}" for k in bad)
+        raise LogError(f"{path}:{n0}: logged with a different motor configuration ({diff})")
     if set(zeros) != set(cfg.ids):
         raise LogError(f"{path}:{n0}: zeros for motors {sorted(zeros)}, config has "
                        f"{sorted(cfg.ids)}")

@@ -71,7 +71,8 @@ def run(out: Path, task: str, seed: int, duration: float) -> dict:
     lines = [f"Regenerate: `python -m rwd_env.sysid_truth --out {out.parent} --task {task} "
              f"--seed {seed}` on {platform.platform()}, {os.cpu_count()} cores; "
              f"{duration:.0f} s open-loop {task} log over the emulated bus.", "",
-             "| quantity | truth | fitted | error | tolerance | met |", "|---|---:|---:|---:|---:|---|"]
+             "| quantity | truth | fitted | error | tolerance | met |",
+             "|---|---:|---:|---:|---:|---|"]
     for k, (t, f, e) in rows.items():
         tol = TOLERANCE.get(k)
         lines.append(f"| {k} | {t:.5g} | {f:.5g} | {e:.3g} | "

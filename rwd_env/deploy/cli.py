@@ -93,7 +93,6 @@ def main(argv=None) -> int:
             cfg = cfg.with_ids(a.ids)
         if a.cmd == "sim":
             from rwd_env.deploy.simrun import run_over_emulated_bus
-
             from rwd_env.params import load_physics
 
             physics = load_physics(a.physics).to_dict() if a.physics else None
