@@ -69,7 +69,12 @@ class _Deployable:
 
     @staticmethod
     def build(model, vn):
+        """The deployable actor; for an asymmetric policy only its observation slice."""
         import torch
+
+        from rwd_env.policies import actor_dim_of
+
+        dim = actor_dim_of(model.policy) or int(vn.obs_rms.mean.shape[0])
 
         class Net(torch.nn.Module):
             def __init__(self):
@@ -78,15 +83,16 @@ class _Deployable:
                 self.features = pol.features_extractor
                 self.mlp = pol.mlp_extractor
                 self.action_net = pol.action_net
-                self.register_buffer("mean", torch.as_tensor(vn.obs_rms.mean, dtype=torch.float32))
-                self.register_buffer("std", torch.as_tensor(np.sqrt(vn.obs_rms.var + vn.epsilon),
-                                                            dtype=torch.float32))
+                self.register_buffer("mean", torch.as_tensor(vn.obs_rms.mean[:dim],
+                                                             dtype=torch.float32))
+                self.register_buffer("std", torch.as_tensor(
+                    np.sqrt(vn.obs_rms.var[:dim] + vn.epsilon), dtype=torch.float32))
                 self.clip_obs = float(vn.clip_obs)
 
             def forward(self, obs):
                 x = torch.clamp((obs - self.mean) / self.std, -self.clip_obs, self.clip_obs)
                 x = self.features(x)
-                latent_pi, _ = self.mlp(x)
+                latent_pi = self.mlp.forward_actor(x)
                 return torch.clamp(self.action_net(latent_pi), -1.0, 1.0)
 
         return Net().eval()
@@ -109,12 +115,20 @@ def export(run_dir: Path) -> dict:
 
     run_dir = Path(run_dir)
     model, vn, cfg = load_policy(run_dir)
+    from rwd_env.policies import actor_dim_of
+
     net = _Deployable.build(model, vn)
-    obs_dim = int(vn.obs_rms.mean.shape[0])
+    full_dim = int(vn.obs_rms.mean.shape[0])
     layout = observation_layout(cfg)
-    if layout[-1]["stop"] != obs_dim:
-        raise PolicyFileError(f"observation size {obs_dim} of the statistics does not match "
+    if layout[-1]["stop"] != full_dim:
+        raise PolicyFileError(f"observation size {full_dim} of the statistics does not match "
                               f"the env config's layout ({layout[-1]['stop']})")
+    obs_dim = actor_dim_of(model.policy) or full_dim
+    if obs_dim != full_dim:  # asymmetric: the actor reads the deployable prefix only
+        layout = [p for p in layout if p["deployable"]]
+        if layout[-1]["stop"] != obs_dim:
+            raise PolicyFileError(f"actor input {obs_dim} is not the deployable part "
+                                  f"({layout[-1]['stop']}) of the observation")
     dummy = torch.zeros(1, obs_dim)
     import warnings
 
@@ -176,7 +190,8 @@ def verify(run_dir: Path, n: int = 2000, seed: int = 0) -> float:
     obs = (vn.obs_rms.mean + rng.normal(0, 1.5, (n, len(std))) * std).astype(np.float32)
     sess = ort.InferenceSession(str(Path(run_dir) / ONNX_FILE),
                                 providers=["CPUExecutionProvider"])
-    onnx = np.concatenate([sess.run(None, {"observation": o[None]})[0] for o in obs])
+    dim = sess.get_inputs()[0].shape[-1]  # the actor's slice for an asymmetric policy
+    onnx = np.concatenate([sess.run(None, {"observation": o[None, :dim]})[0] for o in obs])
     return float(np.abs(onnx - sb3_action(model, vn, obs)).max())
 
 

@@ -273,3 +273,52 @@ def test_offscreen_floor_has_no_shadow_speckles():
     env.close()
     band = frame[45:75].mean(axis=2)  # rows of floor above the robot in the tracking view
     assert (band < 60).mean() < 1e-3
+
+
+def test_observation_shows_the_action_just_taken():
+    """previous_action in the observation after a step is that step's (clipped) action."""
+    env = gym.make(IDS[0]).unwrapped
+    env.reset(seed=0)
+    lay = {p["name"]: p for p in env.layout}["previous_action"]
+    for a in (np.full(4, 0.3), np.array([1.5, -0.2, 0.0, 0.7])):
+        obs = env.step(a.astype(np.float32))[0]
+        np.testing.assert_allclose(obs[lay["start"]:lay["stop"]], np.clip(a, -1, 1), rtol=1e-6)
+
+
+def test_history_pieces_match_the_runners_history():
+    """motor_history and action_history equal what ObservationHistory builds from the
+    same measurements and actions (the hardware runner's memory)."""
+    from rwd_env.envs import ObservationHistory
+
+    kw = dict(history_steps=3, obs_noise_drum_pos=0.0, obs_noise_drum_vel=0.0,
+              obs_noise_tension=0.0)
+    env = gym.make(IDS[0], **kw).unwrapped
+    lay = {p["name"]: p for p in env.layout}
+    sl = {k: slice(v["start"], v["stop"]) for k, v in lay.items()}
+    hist = ObservationHistory(3, 4)
+    obs, _ = env.reset(seed=1)
+    rng = np.random.default_rng(0)
+    prev = np.zeros(4)
+    for _ in range(8):
+        motor = np.concatenate([obs[sl["drum_position"]], obs[sl["drum_velocity"]],
+                                obs[sl["wire_tension"]]]).astype(np.float64)
+        want = hist.pieces(motor)
+        np.testing.assert_allclose(obs[sl["motor_history"]], want["motor_history"], rtol=1e-6,
+                                   atol=1e-6)
+        np.testing.assert_allclose(obs[sl["action_history"]], want["action_history"],
+                                   atol=1e-7)
+        a = rng.uniform(-1, 1, 4)
+        hist.on_new_action(prev)
+        prev = a
+        obs = env.step(a.astype(np.float32))[0]
+
+
+def test_privileged_slice_carries_the_randomised_physics():
+    """With privileged=True the critic's slice holds the episode's physics over nominal."""
+    env = gym.make(IDS[0], privileged=True, domain_randomization=True).unwrapped
+    obs, _ = env.reset(seed=3)
+    lay = {p["name"]: p for p in env.layout}["physics_params"]
+    assert not lay["deployable"]
+    got = obs[lay["start"]:lay["stop"]]
+    assert got[0] == pytest.approx(env.params.wire_stiffness / 2.0e4, rel=1e-6)
+    np.testing.assert_allclose(got[-8:], np.array(env.params.tying_error) / 0.08, rtol=1e-5)

@@ -200,3 +200,81 @@ def test_yaml_reward_weights_reach_the_env():
 
     env = gym.make("RemoteWireDrive-v0", rewards={"lateral": 20.0}).unwrapped
     assert env.config.rewards.lateral == 20.0 and env.config.rewards.forward == 200.0
+
+
+@pytest.fixture(scope="module")
+def asymmetric_run(tmp_path_factory):
+    """A few hundred steps of the asymmetric actor-critic with memory, through train.py."""
+    import train
+
+    tmp = tmp_path_factory.mktemp("asym")
+    cfg = tmp / "asym.yaml"
+    cfg.write_text("env_id: RemoteWireDrive-v0\ntotal_timesteps: 256\nn_envs: 4\nseed: 0\n"
+                   "policy: asymmetric\nenv:\n  privileged: true\n  history_steps: 2\n"
+                   "  domain_randomization: true\nppo:\n  n_steps: 32\n  batch_size: 64\n"
+                   "  n_epochs: 1\n  policy_kwargs:\n    net_arch: [32, 32]\n"
+                   "eval:\n  freq: 1000000\n  episodes: 1\n")
+    rc = train.main(["--config", str(cfg), "--run-name", "asym", "--results-dir",
+                     str(tmp / "r"), "--policies-dir", str(tmp / "p"), "--no-progress"])
+    assert rc == 0
+    return tmp / "p" / "asym"
+
+
+def test_asymmetric_actor_reads_only_the_deployable_slice(asymmetric_run):
+    """Changing the privileged slice changes the value, never the action."""
+    import torch
+
+    from rwd_env.export import load_policy
+
+    model, vn, cfg = load_policy(asymmetric_run)
+    from rwd_env.envs import observation_layout
+
+    lay = observation_layout(cfg)
+    dep = [p for p in lay if p["deployable"]][-1]["stop"]
+    assert model.policy.actor_dim == dep < lay[-1]["stop"]
+    obs = torch.zeros(1, lay[-1]["stop"])
+    other = obs.clone()
+    other[0, dep:] = 3.0
+    v0, a0 = model.policy.predict_values(obs), model.policy.get_distribution(obs).mode()
+    v1, a1 = model.policy.predict_values(other), model.policy.get_distribution(other).mode()
+    assert torch.equal(a0, a1) and not torch.equal(v0, v1)
+
+
+def test_asymmetric_export_takes_the_deployable_slice_and_matches_sb3(asymmetric_run):
+    """The ONNX graph's input is the deployable slice and matches SB3 to 1e-5; the hardware
+    runner accepts it."""
+    from rwd_env.deploy.config import MotorConfig
+    from rwd_env.deploy.runner import PolicyController
+    from rwd_env.export import export, verify
+
+    meta = export(asymmetric_run)
+    assert all(p["deployable"] for p in meta["observation_layout"])
+    assert meta["obs_dim"] == meta["observation_layout"][-1]["stop"]
+    assert verify(asymmetric_run, n=500) <= 1e-5
+    ctrl = PolicyController(asymmetric_run, MotorConfig())
+    assert ctrl.history is not None and ctrl.history.steps == 2
+
+
+def test_asymmetric_policy_walks_over_the_emulated_bus_like_in_the_env(asymmetric_run):
+    """Sim-to-sim with memory: the runner over the emulated bus ends within 5 mm of the
+    env driven by the same ONNX policy (the bus quantises positions and currents)."""
+    import gymnasium as gym
+
+    import rwd_env  # noqa: F401
+    from rwd_env.deploy.config import MotorConfig
+    from rwd_env.deploy.runner import PolicyController
+    from rwd_env.deploy.simrun import run_over_emulated_bus
+    from rwd_env.export import export
+
+    export(asymmetric_run)
+    s = run_over_emulated_bus(asymmetric_run, 4.0, MotorConfig(), seed=0)
+    ctrl = PolicyController(asymmetric_run, MotorConfig())
+    cfg = ctrl.env_cfg
+    env = gym.make("RemoteWireDrive-v0", history_steps=cfg.history_steps, privileged=True,
+                   obs_noise_drum_pos=0.0, obs_noise_drum_vel=0.0, obs_noise_tension=0.0)
+    obs, _ = env.reset(seed=0)
+    dim = ctrl.layout[-1]["stop"]
+    for _ in range(200):
+        obs, *_, info = env.step(ctrl(obs[:dim].astype(np.float32)))
+    assert abs(s["distance_m"] - info["x_position"]) < 5e-3
+    assert s["torque_enabled_after"] == []

@@ -50,7 +50,8 @@ import yaml
 
 REPO = Path(__file__).resolve().parents[1]
 TOP_KEYS = {"env_id", "total_timesteps", "n_envs", "n_threads", "vec_env", "torch_threads",
-            "seed", "env", "ppo", "eval", "checkpoint_freq", "physics"}
+            "seed", "env", "ppo", "eval", "checkpoint_freq", "physics", "policy"}
+POLICIES = ("mlp", "asymmetric")  # asymmetric: the critic also sees the privileged slice
 VEC_ENVS = ("native", "subproc")  # native: all envs in one batched core (rwd_env.sb3)
 PPO_KEYS = {"learning_rate", "n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda",
             "clip_range", "ent_coef", "vf_coef", "max_grad_norm", "policy_kwargs"}
@@ -388,7 +389,22 @@ def train(args: argparse.Namespace, interrupt: Interrupt | None = None) -> dict:
         eval_env = VecNormalize(eval_env, norm_obs=True, norm_reward=False, clip_obs=10.0,
                                 training=False)
         ppo = dict(cfg.get("ppo", {}))
-        model = PPO("MlpPolicy", venv, seed=seed, device=args.device, verbose=0, **ppo)
+        kind = cfg.get("policy", "mlp")
+        if kind not in POLICIES:
+            raise ConfigError(f"policy must be one of {POLICIES}, got {kind!r}")
+        policy_cls = "MlpPolicy"
+        if kind == "asymmetric":
+            from rwd_env.envs import observation_layout
+            from rwd_env.policies import AsymmetricActorCriticPolicy
+
+            if not env_config.privileged:
+                raise ConfigError("policy: asymmetric needs env: privileged: true (the "
+                                  "critic's extra observations)")
+            deploy = [p for p in observation_layout(env_config) if p["deployable"]]
+            policy_cls = AsymmetricActorCriticPolicy
+            ppo["policy_kwargs"] = {**ppo.get("policy_kwargs", {}),
+                                    "actor_dim": deploy[-1]["stop"]}
+        model = PPO(policy_cls, venv, seed=seed, device=args.device, verbose=0, **ppo)
     # progress.csv of a continued run: this segment is logged beside it and appended at
     # the end (SB3's CSV writer truncates the file it opens)
     progress = results / "progress.csv"

@@ -88,7 +88,12 @@ class PolicyController:
     def __init__(self, run_dir: Path, cfg: MotorConfig):
         import onnxruntime as ort
 
-        from rwd_env.envs import EnvConfig, observation_bounds, observation_layout
+        from rwd_env.envs import (
+            EnvConfig,
+            ObservationHistory,
+            observation_bounds,
+            observation_layout,
+        )
 
         run_dir = Path(run_dir)
         self.run_dir = run_dir
@@ -101,16 +106,19 @@ class PolicyController:
             env_cfg = EnvConfig.from_dict(meta["env_config"])
         except (json.JSONDecodeError, KeyError, ValueError, TypeError) as e:
             raise PolicyMismatch(f"{meta_path} is invalid: {e}") from None
-        layout = observation_layout(env_cfg)
+        full = observation_layout(env_cfg)
+        # what the robot can build: the deployable entries, which come first; a policy
+        # trained with a privileged critic reads only them (its export says so in obs_dim)
+        layout = [p for p in full if p["deployable"]]
         if meta.get("motor_count") != len(cfg.ids):
             raise PolicyMismatch(f"policy is for {meta.get('motor_count')} motors, this robot "
                                  f"has {len(cfg.ids)}")
         if meta.get("obs_dim") != layout[-1]["stop"]:
+            if meta.get("obs_dim") == full[-1]["stop"] and len(full) > len(layout):
+                raise PolicyMismatch("policy observes simulation-only state (privileged): it "
+                                     "cannot run on the robot")
             raise PolicyMismatch(f"policy observation size {meta.get('obs_dim')} does not "
-                                 f"match its layout ({layout[-1]['stop']})")
-        if not all(p["deployable"] for p in layout):
-            raise PolicyMismatch("policy observes simulation-only state (privileged): it "
-                                 "cannot run on the robot")
+                                 f"match its layout's deployable part ({layout[-1]['stop']})")
         period = meta.get("control_period_s")
         if period is None or not math.isclose(period, env_cfg.control_dt):
             raise PolicyMismatch(f"control period {period} s in metadata differs from the env "
@@ -125,6 +133,8 @@ class PolicyController:
             raise PolicyMismatch(f"ONNX input size {shape[-1]} differs from obs_dim "
                                  f"{meta['obs_dim']}")
         self.meta, self.env_cfg, self.layout = meta, env_cfg, layout
+        self.history = (ObservationHistory(env_cfg.history_steps, int(meta["act_dim"]))
+                        if env_cfg.history_steps else None)
         self.act_dim = int(meta["act_dim"])
         self.obs_low, self.obs_high = observation_bounds(layout)
         self.control_period = float(period)
@@ -200,6 +210,8 @@ class Runner:
 
         pieces = motor_pieces(self.plan.period, pos, vel, ten, tau,
                               open_loop_command(self.plan, tau, turn), prev_action)
+        if self.policy.history is not None:
+            pieces.update(self.policy.history.pieces(np.concatenate([pos, vel, ten])))
         obs = assemble_observation(self.policy.layout, pieces)
         return np.clip(obs, self.policy.obs_low, self.policy.obs_high)
 
@@ -307,6 +319,8 @@ class Runner:
                     ol = open_loop_command(self.plan, tau, turn)
                     res = action[:4] * (self.policy.env_cfg.residual_scale if self.policy else 0)
                     wire = np.clip(ol + res, self.low, self.high)
+                    if self.policy and self.policy.history is not None:
+                        self.policy.history.on_new_action(prev)
                     prev = action
                 goals = self.goals_for(wire)
                 if not self.dry_run:

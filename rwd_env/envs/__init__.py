@@ -2,6 +2,7 @@
 
 from rwd_env.envs.wire_drive_env import (
     EnvConfig,
+    ObservationHistory,
     RemoteWireDriveEnv,
     RewardWeights,
     assemble_observation,
@@ -10,5 +11,5 @@ from rwd_env.envs.wire_drive_env import (
     observation_layout,
 )
 
-__all__ = ["EnvConfig", "RemoteWireDriveEnv", "RewardWeights", "assemble_observation",
-           "motor_pieces", "observation_bounds", "observation_layout"]
+__all__ = ["EnvConfig", "ObservationHistory", "RemoteWireDriveEnv", "RewardWeights",
+           "assemble_observation", "motor_pieces", "observation_bounds", "observation_layout"]

@@ -21,6 +21,18 @@ from rwd_env.sim import BatchedWireDriveSim
 
 N_MOTOR_OBS = 12  # drum position (4), drum velocity (4), wire tension (4)
 NOISE_BLOCK = 50  # control steps of observation noise drawn per call of a generator
+# the randomised physics as the critic sees it: each value over its nominal scale
+PHYSICS_FEATURES = (("wire_stiffness", 2.0e4), ("servo_stiffness", 3.0e4),
+                    ("efficiency", 1.0), ("floor_friction", 1.0), ("body_mass", 0.6),
+                    ("command_latency", 0.02), ("rwd_link_mass", 0.0175),
+                    ("rwd_joint_damping", 0.12))
+N_PHYSICS_OBS = len(PHYSICS_FEATURES) + 8  # and the 8 tying errors over 0.08 rad
+
+
+def physics_features(p) -> np.ndarray:
+    """(N_PHYSICS_OBS,) the randomised parameters of ``p``, each over its nominal scale."""
+    return np.array([getattr(p, k) / s for k, s in PHYSICS_FEATURES]
+                    + [t / 0.08 for t in p.tying_error])
 
 
 class WireDriveCore:
@@ -61,6 +73,10 @@ class WireDriveCore:
         self._feet_cache: dict = {}
         self._obs_hist = np.zeros((n, L + 1, N_MOTOR_OBS))
         self._obs_count = np.zeros(n, dtype=np.int64)
+        h = c.history_steps  # the actor's memory: past observed measurements and actions
+        self._motor_hist = np.zeros((n, h, N_MOTOR_OBS))
+        self._action_hist = np.zeros((n, h, self.act_dim))
+        self._physics = np.zeros((n, N_PHYSICS_OBS))  # randomised physics, for the critic
         self._noise_std = np.repeat([c.obs_noise_drum_pos, c.obs_noise_drum_vel,
                                      c.obs_noise_tension], 4)
         self._has_noise = bool(np.any(self._noise_std))
@@ -136,6 +152,8 @@ class WireDriveCore:
         self.alive[rows] = True
         self._obs_count[rows] = 0
         self._noise_pos[rows] = NOISE_BLOCK
+        self._action_hist[rows] = 0.0
+        self._physics[rows] = [physics_features(self.sim.params[i]) for i in rows]
         obs, bad = self._observe(rows, rngs, ol)
         if bad.any():
             raise RuntimeError(f"robots {rows[bad].tolist()} start in a non-finite state")
@@ -181,11 +199,14 @@ class WireDriveCore:
         step_rows = None if len(rows) == self.n and np.array_equal(rows, np.arange(self.n)) \
             else rows
         failed = self.sim.step(cmd, step_rows)[rows]
+        prev = self.prev_action[rows].copy()
+        self._push_action_history(rows, prev)
+        self.prev_action[rows] = a  # the observation after this step shows this action
         with np.errstate(invalid="ignore", over="ignore"):
             obs, bad_obs = self._observe(rows, rngs, ol)
             failed |= bad_obs
             terminated, why = self._failure(rows)
-            terms = self._reward_terms(rows, a, pos0, terminated | failed)
+            terms = self._reward_terms(rows, a, prev, pos0, terminated | failed)
             info = self._info(rows)
         if failed.any():  # never hand out a NaN state: zero obs, fall penalty, reset needed
             self.alive[rows[failed]] = False
@@ -202,7 +223,6 @@ class WireDriveCore:
         reward = np.zeros(len(rows))
         for v in weighted.values():  # in term order, so reward == sum(info terms) exactly
             reward = reward + v
-        self.prev_action[rows] = a
         info.update({f"reward_{k}": v for k, v in weighted.items()})
         info.update(clamped=clamped, action_clipped=action_clipped, wire_command=cmd,
                     open_loop_command=ol, walking_scale=s, turn=turn, termination=why,
@@ -210,7 +230,7 @@ class WireDriveCore:
         return obs, reward, terminated, info
 
     # ---- pieces ---------------------------------------------------------------------
-    def _reward_terms(self, rows, a, pos0, failed) -> dict:
+    def _reward_terms(self, rows, a, prev, pos0, failed) -> dict:
         """Unweighted terms, (n,) each; see ``RewardWeights`` for each formula."""
         c, sim = self.config, self.sim
         tmax = self._tmax[rows]
@@ -222,7 +242,7 @@ class WireDriveCore:
             "tension": -np.maximum(0.0, sim.wire_tension()[rows] - safe[:, None]).sum(axis=1)
             / tmax,
             "residual": -(a * a).sum(axis=1) / dim,
-            "action_rate": -((a - self.prev_action[rows]) ** 2).sum(axis=1) / dim,
+            "action_rate": -((a - prev) ** 2).sum(axis=1) / dim,
             "drum_speed": -np.maximum(0.0, np.abs(vdrum) - vlim).sum(axis=1) / vlim,
         }
         if c.task == "midair":
@@ -291,22 +311,44 @@ class WireDriveCore:
         L = c.obs_latency_steps
         # the measurement obs_latency_steps ago, or the first one since reset
         motor = hist[np.arange(len(rows)), L + 1 - np.minimum(count, L + 1)]
+        h = c.history_steps
+        if h:  # the h observed measurements before this one (the first one, repeated,
+            # right after reset), oldest first
+            mh = self._motor_hist[rows]
+            first = count == 1
+            mh[first] = motor[first, None]
+            past = mh.copy()
+            mh[:, :-1] = mh[:, 1:]
+            mh[:, -1] = motor
+            self._motor_hist[rows] = mh
         pieces = {"drum_position": motor[:, :4], "drum_velocity": motor[:, 4:8],
                   "wire_tension": motor[:, 8:],
                   "gait_phase": gait_phase(self.plan.period, self.tau[rows]),
                   "open_loop_target": ol,
                   "previous_action": self.prev_action[rows]}
+        if h:
+            pieces.update(motor_history=past.reshape(len(rows), -1),
+                          action_history=self._action_hist[rows].reshape(len(rows), -1))
         if c.privileged:
             vel = sim.torso_velocity()[rows]
             pieces.update(torso_height=sim.torso_pos()[rows, 2:3], torso_rpy=sim.torso_rpy()[rows],
                           torso_linear_velocity=vel[:, :3], torso_angular_velocity=vel[:, 3:],
                           foot_contact=sim.foot_contacts()[rows].astype(float),
-                          leg_joint_angles=sim.leg_angles()[rows])
+                          leg_joint_angles=sim.leg_angles()[rows],
+                          physics_params=self._physics[rows])
         obs = np.empty((len(rows), self.obs_dim), np.float32)
         for p in self.layout:
             obs[:, p["start"]:p["stop"]] = pieces[p["name"]]
         bad = ~np.isfinite(obs).all(axis=1)
         return np.minimum(np.maximum(obs, self.obs_low), self.obs_high), bad
+
+    def _push_action_history(self, rows, prev: np.ndarray) -> None:
+        """The actions before the previous one, oldest first (zeros after reset)."""
+        if self.config.history_steps:
+            ah = self._action_hist[rows]
+            ah[:, :-1] = ah[:, 1:]
+            ah[:, -1] = prev
+            self._action_hist[rows] = ah
 
     def _noise(self, rows, rngs) -> np.ndarray:
         """(n, 12) standard normal draws, this step's, from each robot's own generator."""

@@ -10,7 +10,7 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from rwd_env.envs.core import WireDriveCore, gait_phase
+from rwd_env.envs.core import N_PHYSICS_OBS, WireDriveCore, gait_phase
 from rwd_env.params import (
     MOTOR_NO_LOAD_SPEED,
     PhysicsParams,
@@ -74,6 +74,9 @@ class EnvConfig:
     obs_noise_drum_vel: float = 1e-3  # m/s, std
     obs_noise_tension: float = 1.0  # N, std (current-based estimate)
     obs_latency_steps: int = 0  # control steps between measurement and observation
+    # the actor's memory: this many past observed motor measurements (12 each) and actions
+    # join the observation, so that stretch and tying errors can be inferred over time
+    history_steps: int = 0
     max_tilt: float = 1.0  # rad; |roll| or |pitch| beyond it terminates (flipped)
     rewards: RewardWeights = field(default_factory=RewardWeights)
     physics: PhysicsParams = field(default_factory=PhysicsParams)
@@ -98,6 +101,10 @@ class EnvConfig:
         if not (isinstance(self.obs_latency_steps, int) and self.obs_latency_steps >= 0):
             raise ValueError(f"obs_latency_steps must be an int >= 0, got "
                              f"{self.obs_latency_steps!r}")
+        if not (isinstance(self.history_steps, int) and not isinstance(self.history_steps, bool)
+                and 0 <= self.history_steps <= 50):
+            raise ValueError(f"history_steps must be an int in [0, 50], got "
+                             f"{self.history_steps!r}")
         if not -1 <= self.turn <= 1:
             raise ValueError(f"turn must be in [-1, 1], got {self.turn}")
         if self.modulation_scale >= 1:
@@ -138,6 +145,11 @@ def observation_layout(config: EnvConfig) -> list[dict]:
         ("open_loop_target", 4, "m", True, (-1.0, 1.0)),  # the open-loop command now
         ("previous_action", act_dim, "1", True, (-1.0, 1.0)),  # last action
     ]
+    h = config.history_steps
+    if h:  # the h observed measurements before the current one, then the actions before
+        # the previous one; oldest first, each step as drum pos (4), vel (4), tension (4)
+        pieces += [("motor_history", 12 * h, "m, m/s, N", True, (-300.0, 300.0)),
+                   ("action_history", act_dim * h, "1", True, (-1.0, 1.0))]
     if config.privileged:
         pieces += [
             ("torso_height", 1, "m", False, (-1.0, 2.0)),
@@ -146,6 +158,8 @@ def observation_layout(config: EnvConfig) -> list[dict]:
             ("torso_angular_velocity", 3, "rad/s", False, (-500.0, 500.0)),
             ("foot_contact", 4, "bool", False, (0.0, 1.0)),
             ("leg_joint_angles", 8, "rad", False, (-2 * np.pi, 2 * np.pi)),
+            # the episode's randomised physics over nominal (rwd_env.envs.core)
+            ("physics_params", N_PHYSICS_OBS, "1", False, (-20.0, 20.0)),
         ]
     out, i = [], 0
     for name, n, unit, dep, (lo, hi) in pieces:
@@ -172,6 +186,32 @@ def motor_pieces(period: float, drum_pos, drum_vel, tension, tau: float, open_lo
             "previous_action": prev_action}
 
 
+class ObservationHistory:
+    """The ``motor_history`` and ``action_history`` pieces for one robot, built exactly as
+    ``WireDriveCore`` builds them, for the hardware runner."""
+
+    def __init__(self, steps: int, act_dim: int):
+        self.steps = steps
+        self.motor = np.zeros((steps, 12))
+        self.actions = np.zeros((steps, act_dim))
+        self.count = 0
+
+    def on_new_action(self, previous: np.ndarray) -> None:
+        """A new action replaces ``previous``, which joins the action history."""
+        self.actions[:-1] = self.actions[1:]
+        self.actions[-1] = previous
+
+    def pieces(self, motor: np.ndarray) -> dict:
+        """History pieces for the observation of measurement ``motor`` (12,)."""
+        self.count += 1
+        if self.count == 1:
+            self.motor[:] = motor
+        past = self.motor.copy()
+        self.motor[:-1] = self.motor[1:]
+        self.motor[-1] = motor
+        return {"motor_history": past.ravel(), "action_history": self.actions.ravel()}
+
+
 def assemble_observation(layout: list[dict], pieces: dict) -> np.ndarray:
     """float32 observation with each named piece in its layout slice (unclipped)."""
     obs = np.empty(layout[-1]["stop"], np.float32)
@@ -195,7 +235,9 @@ class RemoteWireDriveEnv(gym.Env):
     velocities (4, m/s), wire tensions (4, N) with configurable noise and latency; gait
     phase (cos, sin); open-loop target (4, m); previous action. All measurable at the motor
     unit. With ``privileged`` a simulation-only slice follows: torso height, roll/pitch/yaw,
-    linear and angular velocity, foot contacts, leg angles (22 values).
+    linear and angular velocity, foot contacts, leg angles and the randomised physics
+    (38 values). With ``history_steps`` h the actor also sees the h observed measurements
+    and the h actions before the current ones (memory, to infer stretch and tying errors).
 
     Reward: sum over terms of ``RewardWeights`` x term; the weighted terms are in
     ``info["reward_<name>"]``. Floor terms: forward, lateral, yaw, attitude, drag, tension,
