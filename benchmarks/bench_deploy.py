@@ -1,6 +1,6 @@
 """Control-cycle time of the hardware runner over the emulated bus, and inference alone.
 
-    python benchmarks/bench_deploy.py [--policy policies/floor_v1] [--seconds 10]
+    python benchmarks/bench_deploy.py [--policy policies/floor] [--seconds 10]
 
 One cycle = SYNC_READ of 8 motors (current, velocity, position) + Hardware Error Status
 poll of one motor + observation + ONNX inference + SYNC_WRITE of 8 goals, through the
@@ -39,7 +39,7 @@ def bus_bytes_per_cycle(n_motors: int = 8) -> int:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--policy", type=Path, default=Path("policies/floor_v1"))
+    ap.add_argument("--policy", type=Path, default=Path("policies/floor"))
     ap.add_argument("--seconds", type=float, default=10.0, help="gait seconds to run")
     ap.add_argument("--out", type=Path, default=Path("results/benchmarks"))
     a = ap.parse_args()

@@ -20,7 +20,7 @@ def smoke_run(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("train")
     cfg = tmp / "smoke.yaml"
     cfg.write_text((REPO / "training/configs/default.yaml").read_text()
-                   .replace("batch_size: 512", "batch_size: 64"))
+                   .replace("batch_size: 1024", "batch_size: 64"))
     rc = train.main(["--config", str(cfg), "--total-timesteps", "256", "--n-envs", "1",
                      "--run-name", "smoke", "--results-dir", str(tmp / "results"),
                      "--policies-dir", str(tmp / "policies"), "--no-progress"])

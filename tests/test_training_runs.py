@@ -20,8 +20,8 @@ def _config(tmp: Path, steps: int = 256, checkpoint_freq: int = 100000) -> Path:
     """A tiny config: 4 native envs, 32-step rollouts, evaluations rare."""
     cfg = tmp / "tiny.yaml"
     text = (REPO / "training/configs/default.yaml").read_text()
-    text = (text.replace("n_envs: 16", "n_envs: 4").replace("n_steps: 128", "n_steps: 32")
-            .replace("batch_size: 512", "batch_size: 64")
+    text = (text.replace("n_envs: 16", "n_envs: 4").replace("n_steps: 256", "n_steps: 32")
+            .replace("batch_size: 1024", "batch_size: 64")
             .replace("total_timesteps: 40000", f"total_timesteps: {steps}")
             .replace("checkpoint_freq: 20000", f"checkpoint_freq: {checkpoint_freq}")
             .replace("freq: 10000", "freq: 1000000"))

@@ -31,7 +31,7 @@ def main() -> int:
                      f"{m['seed']} | {m['n_envs']} | {m['machine']}, {m['cpu_count']} cores |")
     lines += ["", "Each run: `python training/train.py --config training/configs/<run config>"
               " --run-name <run>` (the command is in its metadata.json).", ""]
-    for name, title in (("model", "Physics"), ("env", "Env overhead"),
+    for name, title in (("model", "Physics"), ("env", "Env throughput"),
                         ("deploy", "Hardware runner")):
         md = REPO / "results/benchmarks" / f"{name}.md"
         if md.is_file():

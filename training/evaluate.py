@@ -30,6 +30,7 @@ import argparse
 import json
 import os
 import platform
+import re
 import sys
 import time
 from pathlib import Path
@@ -66,7 +67,9 @@ MIDAIR_METRICS = [
 # env options a policy brings with it; physics, ranges and randomisation are the
 # evaluation's, the same for every controller, so that the pairing holds
 POLICY_ENV_KEYS = ("gait_modulation", "residual_scale", "modulation_scale", "privileged",
-                   "walking_scale", "turn", "obs_latency_steps", "wire_margin", "control_dt")
+                   "history_steps", "walking_scale", "turn", "obs_latency_steps",
+                   "wire_margin", "control_dt", "obs_noise_drum_pos", "obs_noise_drum_vel",
+                   "obs_noise_tension")
 
 
 class Controller:
@@ -75,10 +78,35 @@ class Controller:
     def __init__(self, run_dir: Path | None):
         self.name = "open_loop" if run_dir is None else Path(run_dir).name
         self.run_dir = run_dir
-        if run_dir is not None:
+        if run_dir is not None and Path(run_dir).suffix == ".zip":
+            self._load_checkpoint(Path(run_dir))
+        elif run_dir is not None:
             from rwd_env.export import load_policy
 
             self.model, self.vn, self.cfg = load_policy(Path(run_dir))
+
+    def _load_checkpoint(self, ck: Path) -> None:
+        """A checkpoint zip from policies/<run>/checkpoints/, its statistics beside it and
+        the run's env_config.json (to choose a checkpoint on the validation seeds)."""
+        import pickle
+
+        from stable_baselines3 import PPO
+
+        from rwd_env.envs import EnvConfig
+        from rwd_env.export import PolicyFileError
+
+        m = re.match(r"^(?P<prefix>.+)_(?P<steps>\d+)_steps\.zip$", ck.name)
+        vn = ck.with_name(f"{m['prefix']}_vecnormalize_{m['steps']}_steps.pkl") if m else None
+        cfg = ck.parent.parent / "env_config.json"
+        if not (ck.is_file() and vn is not None and vn.is_file() and cfg.is_file()):
+            raise PolicyFileError(f"{ck}: expected a checkpoint <prefix>_<steps>_steps.zip "
+                                  f"with its vecnormalize pickle beside it and the run's "
+                                  f"env_config.json two levels up")
+        self.name = f"{ck.parent.parent.name}@{m['steps']}"
+        self.model = PPO.load(str(ck), device="cpu")
+        with open(vn, "rb") as f:
+            self.vn = pickle.load(f)
+        self.cfg = EnvConfig.from_dict(json.loads(cfg.read_text()))
 
     def env_kwargs(self) -> dict:
         if self.run_dir is None:
@@ -352,7 +380,8 @@ def main(argv=None) -> int:
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--env", default="RemoteWireDrive-v0", help="env id")
     ap.add_argument("--policy", type=Path, action="append", default=[],
-                    help="policies/<run> directory (repeatable)")
+                    help="policies/<run> directory or a checkpoint zip in its checkpoints/ "
+                         "(repeatable)")
     ap.add_argument("--episodes", type=int, default=100, help="seeded episodes per condition")
     ap.add_argument("--split", choices=sorted(SPLITS), default="validation",
                     help="seed range: validation for choosing, test only for reporting")

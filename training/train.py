@@ -366,6 +366,11 @@ def train(args: argparse.Namespace, interrupt: Interrupt | None = None) -> dict:
     continuing = prepare_run_dirs(results, policies, args.overwrite,
                                   resume[2] if resume else None)
 
+    # the configs first, so that a checkpoint can be evaluated while the run goes on
+    atomic(policies / "env_config.json",
+           lambda p: p.write_text(json.dumps(env_config.to_dict(), indent=2)))
+    atomic(policies / "train_config.yaml", lambda p: p.write_text(yaml.safe_dump(cfg,
+                                                                                sort_keys=True)))
     monitor_index = len(list(results.glob("monitor_*.monitor.csv")))  # never reuse a name
     venv = make_vec_env(env_id, env_kwargs, n_envs, seed, results, vec_kind, n_threads,
                         monitor_index)

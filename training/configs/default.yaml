@@ -9,8 +9,8 @@ env:
   gait_modulation: true
 ppo:
   learning_rate: 3.0e-4
-  n_steps: 128           # per env; 16 x 128 = 2048 samples per update
-  batch_size: 512
+  n_steps: 256           # per env, more than one gait period (221 steps); 16 x 256 = 4096
+  batch_size: 1024
   n_epochs: 10
   gamma: 0.99
   gae_lambda: 0.95
