@@ -187,7 +187,7 @@ def test_sb3_adapter_seeds_like_single_envs():
     np.testing.assert_array_equal(obs[1], single)
 
 
-@pytest.mark.parametrize("policy", ["floor_v3", "midair_v1"])
+@pytest.mark.parametrize("policy", ["floor", "midair"])
 def test_committed_policy_acts_the_same_in_vector_and_single_env(policy):
     """A committed policy driven through the vector env sees the same observations and
     takes the same actions as through the single env, seed for seed."""

@@ -26,7 +26,10 @@ def main() -> int:
         if "wall_time_s" not in m:
             continue
         steps = m.get("steps_this_run", m["total_timesteps"])
-        lines.append(f"| {m['run_name']} | {m['env_id']} | {steps} | "
+        name = meta_path.parent.name
+        if m["run_name"] != name:
+            name = f"{name} (trained as {m['run_name']})"
+        lines.append(f"| {name} | {m['env_id']} | {steps} | "
                      f"{m['wall_time_s'] / 60:.1f} min | {m['env_steps_per_s']:.0f} | "
                      f"{m['seed']} | {m['n_envs']} | {m['machine']}, {m['cpu_count']} cores |")
     lines += ["", "Each run: `python training/train.py --config training/configs/<run config>"

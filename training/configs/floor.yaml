@@ -1,15 +1,26 @@
-# Committed floor-walking policy: randomised stretch, tying errors, friction, masses,
-# latency and tether start; PMTG-style gait modulation on top of the wire residual.
+# Committed floor-walking policy (policies/floor): MLP actor-critic on the deployable
+# observation, randomised stretch, tying errors, friction, masses, latency and tether start,
+# PMTG-style gait modulation on top of the wire residual; balance and heading weighted like
+# speed (lateral 20, yaw 2, attitude 10). Trained in this session as run "floor_balance"
+# (its metadata.json keeps that name and the command) and chosen on 100 validation seeds
+# over: the same weights with 256-step rollouts (1.2 M steps; 1.35x progress but 0.10 m
+# more drift, turning right), the same with a 4-step memory (1.20x, 0.14 m more drift), and
+# the asymmetric critic with memory and heavier weights (lateral 30, yaw 3, attitude 15,
+# drag 3; 0.30 m more drift after 2 M steps). See the closing note of issue 10.
 env_id: RemoteWireDrive-v0
-total_timesteps: 1000000
-n_envs: 32               # robots in one batched core (vec_env: native)
-seed: 1
+total_timesteps: 1500000
+n_envs: 32
+seed: 11
 env:
   domain_randomization: true
   gait_modulation: true
+  rewards:
+    lateral: 20.0
+    yaw: 2.0
+    attitude: 10.0
 ppo:
   learning_rate: 3.0e-4
-  n_steps: 128           # per env; 32 x 128 = 4096 samples per update
+  n_steps: 128
   batch_size: 1024
   n_epochs: 10
   gamma: 0.99
@@ -22,7 +33,7 @@ ppo:
     net_arch: [128, 128]
     log_std_init: -1.5
 eval:
-  freq: 50000
-  episodes: 4
+  freq: 100000
+  episodes: 8
   seed_offset: 10000
-checkpoint_freq: 100000
+checkpoint_freq: 250000
