@@ -47,7 +47,7 @@ from rwd_env.deploy.config import MotorConfig
 from rwd_env.deploy.runner import LOG_FORMAT, LOG_VERSION
 from rwd_env.params import MOTOR_NO_LOAD_SPEED, SYSID_KEY, PhysicsParams, load_physics
 
-log = logging.getLogger(__name__)
+LOG = logging.getLogger(__name__)
 MIN_CYCLES = 100  # a log shorter than this (2 s at 50 Hz) cannot separate the parameters
 MAX_LATENCY = 0.06  # s, the longest command latency considered
 STAGE2 = ("wire_stiffness", "efficiency", *(f"tying_error_{i}" for i in range(8)))
@@ -288,7 +288,7 @@ def fit_replay(log: RunLog, base: PhysicsParams, iterations: int = 8, skip: int 
                         if improved else math.sqrt(float(r @ r) / len(r)),
                         "lambda": lams[j] if improved else lam * 10})
         if verbose:
-            log.info("iteration %d: RMS tension error %.3f N", it,
+            LOG.info("iteration %d: RMS tension error %.3f N", it,
                      history[-1]["rms_tension_N"])
         if improved:
             rel = (cost - costs[j]) / cost
@@ -342,14 +342,14 @@ def identify(log: RunLog, base: PhysicsParams | None = None, iterations: int = 8
     t0 = time.time()
     s1 = fit_latency_and_servo(log, base.sim_dt, base.servo_stiffness)
     if verbose:
-        log.info("stage 1: latency %.0f ms, servo stiffness %.0f N/m",
+        LOG.info("stage 1: latency %.0f ms, servo stiffness %.0f N/m",
                  s1["command_latency"] * 1e3, s1["servo_stiffness"])
     current = replace(base, command_latency=s1["command_latency"],
                       servo_stiffness=s1["servo_stiffness"])
     lat = refine_latency(log, current, s1["command_latency"])
     current = replace(current, command_latency=lat["command_latency"])
     if verbose:
-        log.info("latency from the tensions: %.0f ms", lat["command_latency"] * 1e3)
+        LOG.info("latency from the tensions: %.0f ms", lat["command_latency"] * 1e3)
     s2 = fit_replay(log, current, iterations, verbose=verbose)
     fitted = _params_from(current, s2["theta"])
     lat = refine_latency(log, fitted, fitted.command_latency, span_steps=3)
