@@ -278,3 +278,13 @@ def test_asymmetric_policy_walks_over_the_emulated_bus_like_in_the_env(asymmetri
         obs, *_, info = env.step(ctrl(obs[:dim].astype(np.float32)))
     assert abs(s["distance_m"] - info["x_position"]) < 5e-3
     assert s["torque_enabled_after"] == []
+
+
+def test_evaluation_refuses_two_policies_of_one_name(smoke_run, tmp_path, capsys):
+    """Results are keyed by policy name: two of one name are refused, not overwritten."""
+    import evaluate
+
+    rc = evaluate.main(["--policy", str(smoke_run[0]), "--policy", str(smoke_run[0]),
+                        "--episodes", "1", "--conditions", "nominal", "--out", str(tmp_path)])
+    assert rc == 2 and "distinct" in capsys.readouterr().err
+    assert not (tmp_path / "eval.json").exists()

@@ -210,6 +210,9 @@ def mean_ci(x) -> tuple[float, float]:
 def evaluate(env_id: str, policies: list[Path], episodes: int, out: Path, split: str,
              conditions: list[str], video: bool) -> dict:
     ctrls = [Controller(None)] + [Controller(p) for p in policies]
+    names = [c.name for c in ctrls]
+    if len(set(names)) != len(names):  # results are keyed by name: two would overwrite
+        raise ValueError(f"policies must have distinct directory names, got {names}")
     metrics = FLOOR_METRICS if "Midair" not in env_id else MIDAIR_METRICS
     start = SPLITS[split]
     results, paths = {}, {}
@@ -403,7 +406,7 @@ def main(argv=None) -> int:
         return 2
     try:
         evaluate(a.env, a.policy, a.episodes, a.out, a.split, a.conditions, a.video)
-    except PolicyFileError as e:
+    except (PolicyFileError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     return 0
