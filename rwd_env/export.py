@@ -16,6 +16,7 @@ import argparse
 import hashlib
 import json
 import pickle
+import re
 import sys
 import zipfile
 from pathlib import Path
@@ -26,6 +27,19 @@ from rwd_env import names
 
 ONNX_FILE = "policy.onnx"
 META_FILE = "metadata.json"
+
+
+CHECKPOINT_RE = re.compile(r"^(?P<prefix>.+)_(?P<steps>\d+)_steps\.zip$")
+
+
+def checkpoint_statistics(path: Path) -> Path | None:
+    """The normalisation pickle SB3's CheckpointCallback saves beside checkpoint ``path``
+    (``<prefix>_<steps>_steps.zip`` -> ``<prefix>_vecnormalize_<steps>_steps.pkl``), or
+    None if ``path`` is not named like a checkpoint."""
+    m = CHECKPOINT_RE.match(Path(path).name)
+    if m is None:
+        return None
+    return Path(path).with_name(f"{m['prefix']}_vecnormalize_{m['steps']}_steps.pkl")
 
 
 class PolicyFileError(RuntimeError):

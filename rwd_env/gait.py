@@ -492,9 +492,10 @@ class GaitPlan:
                                    kr * self._side(tau + 0.5 * self._base_period, 1)], axis=-1)
 
 
-def turn_scales(turn: float) -> tuple[float, float]:
-    """(left, right) amplitude factors for a turn in [-1, 1]: only the inner side shrinks."""
-    return 1.0 - max(turn, 0.0), 1.0 + min(turn, 0.0)
+def turn_scales(turn):
+    """(left, right) amplitude factors for a turn (or an array of turns) in [-1, 1]: only
+    the inner side shrinks."""
+    return 1.0 - np.maximum(turn, 0.0), 1.0 + np.minimum(turn, 0.0)
 
 
 def open_loop_command(plan: GaitPlan, tau: float, turn: float) -> np.ndarray:
@@ -516,8 +517,7 @@ def open_loop_commands(plan: GaitPlan, tau: np.ndarray, turn: np.ndarray,
     w = plan.wire_length_at(tau) if wire is None else wire
     if not np.any(turn):
         return w
-    kl = 1.0 - np.maximum(turn, 0.0)
-    kr = 1.0 + np.minimum(turn, 0.0)
+    kl, kr = turn_scales(np.asarray(turn, dtype=float))
     k = np.stack([kl, kl, kr, kr], axis=-1)
     m = np.tile(plan.wire_mean, 2)
     return np.where((turn == 0.0)[:, None], w, m + k * (w - m))

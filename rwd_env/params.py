@@ -213,19 +213,25 @@ class PhysicsParams:
 SYSID_KEY = "sysid"  # the fit report inside a rwd_env.sysid params file
 
 
-def load_physics(path) -> PhysicsParams:
-    """``PhysicsParams`` from a JSON file (all fields or some, the rest default); errors
-    name the file and the key."""
+def read_json_file(path, what: str):
+    """The JSON value in the file at ``path``; ValueError naming ``what`` and the file if it
+    is missing or not JSON."""
     import json
     from pathlib import Path
 
     path = Path(path)
     if not path.is_file():
-        raise ValueError(f"physics file {path} does not exist")
+        raise ValueError(f"{what} {path} does not exist")
     try:
-        d = json.loads(path.read_text())
+        return json.loads(path.read_text())
     except json.JSONDecodeError as e:
-        raise ValueError(f"physics file {path} is not valid JSON: {e}") from None
+        raise ValueError(f"{what} {path} is not valid JSON: {e}") from None
+
+
+def load_physics(path) -> PhysicsParams:
+    """``PhysicsParams`` from a JSON file (all fields or some, the rest default); errors
+    name the file and the key."""
+    d = read_json_file(path, "physics file")
     try:
         return PhysicsParams.from_dict(d)
     except (TypeError, ValueError) as e:

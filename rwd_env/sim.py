@@ -316,11 +316,7 @@ class WireDriveSim:
     """One robot: ``BatchedWireDriveSim`` with N = 1 and (4,)-shaped results."""
 
     def __init__(self, model: mujoco.MjModel, params: PhysicsParams, control_dt: float):
-        self.batch = BatchedWireDriveSim([model], [params], control_dt, nthread=1)
-        b = self.batch
-        self.model, self.params, self.control_dt = model, params, b.control_dt
-        self.n_substeps, self.act_ids, self.tendon_ids = b.n_substeps, b.act_ids, b.tendon_ids
-        self.torso_id, self.leg_qadr, self.rwd_qadr = b.torso_id, b.leg_qadr, b.rwd_qadr
+        self._bind(BatchedWireDriveSim([model], [params], control_dt, nthread=1))
 
     @classmethod
     def view(cls, batch: BatchedWireDriveSim) -> WireDriveSim:
@@ -328,12 +324,16 @@ class WireDriveSim:
         if batch.n != 1:
             raise ValueError(f"a single-robot view needs a batch of 1, got {batch.n}")
         sim = cls.__new__(cls)
-        sim.batch = batch
-        sim.model, sim.params, sim.control_dt = batch.models[0], batch.params[0], batch.control_dt
-        sim.n_substeps, sim.act_ids, sim.tendon_ids = (batch.n_substeps, batch.act_ids,
-                                                       batch.tendon_ids)
-        sim.torso_id, sim.leg_qadr, sim.rwd_qadr = batch.torso_id, batch.leg_qadr, batch.rwd_qadr
+        sim._bind(batch)
         return sim
+
+    def _bind(self, batch: BatchedWireDriveSim) -> None:
+        self.batch = batch
+        self.model, self.params = batch.models[0], batch.params[0]
+        self.control_dt = batch.control_dt
+        self.n_substeps, self.act_ids, self.tendon_ids = (batch.n_substeps, batch.act_ids,
+                                                          batch.tendon_ids)
+        self.torso_id, self.leg_qadr, self.rwd_qadr = batch.torso_id, batch.leg_qadr, batch.rwd_qadr
 
     @property
     def data(self) -> mujoco.MjData:

@@ -30,7 +30,6 @@ import argparse
 import json
 import os
 import platform
-import re
 import sys
 import time
 from pathlib import Path
@@ -93,16 +92,15 @@ class Controller:
         from stable_baselines3 import PPO
 
         from rwd_env.envs import EnvConfig
-        from rwd_env.export import PolicyFileError
+        from rwd_env.export import CHECKPOINT_RE, PolicyFileError, checkpoint_statistics
 
-        m = re.match(r"^(?P<prefix>.+)_(?P<steps>\d+)_steps\.zip$", ck.name)
-        vn = ck.with_name(f"{m['prefix']}_vecnormalize_{m['steps']}_steps.pkl") if m else None
+        vn = checkpoint_statistics(ck)
         cfg = ck.parent.parent / "env_config.json"
         if not (ck.is_file() and vn is not None and vn.is_file() and cfg.is_file()):
             raise PolicyFileError(f"{ck}: expected a checkpoint <prefix>_<steps>_steps.zip "
                                   f"with its vecnormalize pickle beside it and the run's "
                                   f"env_config.json two levels up")
-        self.name = f"{ck.parent.parent.name}@{m['steps']}"
+        self.name = f"{ck.parent.parent.name}@{CHECKPOINT_RE.match(ck.name)['steps']}"
         self.model = PPO.load(str(ck), device="cpu")
         with open(vn, "rb") as f:
             self.vn = pickle.load(f)

@@ -38,7 +38,6 @@ import hashlib
 import json
 import os
 import platform
-import re
 import shutil
 import signal
 import sys
@@ -59,7 +58,6 @@ EVAL_KEYS = {"freq", "episodes", "seed_offset"}
 
 
 EXIT_INTERRUPTED = 130  # as a shell reports a process ended by SIGINT
-CHECKPOINT_RE = re.compile(r"^(?P<prefix>.+)_(?P<steps>\d+)_steps\.zip$")
 
 
 class ConfigError(ValueError):
@@ -235,12 +233,12 @@ def resolve_resume(path: Path) -> tuple[Path, Path, Path | None]:
     """(model zip, normalisation pickle, run directory or None) of a --resume path: a run
     directory or a checkpoint ``<prefix>_<steps>_steps.zip`` with
     ``<prefix>_vecnormalize_<steps>_steps.pkl`` beside it."""
+    from rwd_env.export import checkpoint_statistics
+
     if path.is_dir():
         model, vn, run_dir = path / "model.zip", path / "vecnormalize.pkl", path
-    elif path.is_file() and CHECKPOINT_RE.match(path.name):
-        m = CHECKPOINT_RE.match(path.name)
-        model = path
-        vn = path.with_name(f"{m['prefix']}_vecnormalize_{m['steps']}_steps.pkl")
+    elif path.is_file() and checkpoint_statistics(path) is not None:
+        model, vn = path, checkpoint_statistics(path)
         run_dir = path.parent.parent if path.parent.name == "checkpoints" else None
     else:
         raise ConfigError(f"--resume {path}: expected a run directory (policies/<run>) or a "

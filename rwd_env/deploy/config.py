@@ -2,13 +2,18 @@
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from rwd_env import names
-from rwd_env.params import DRUM_RADIUS, MOTOR_NO_LOAD_SPEED, WIRE_MAX_TENSION, check_keys
+from rwd_env.params import (
+    DRUM_RADIUS,
+    MOTOR_NO_LOAD_SPEED,
+    WIRE_MAX_TENSION,
+    check_keys,
+    read_json_file,
+)
 
 
 def _default_signs() -> dict[int, int]:
@@ -65,14 +70,7 @@ class MotorConfig:
         """Defaults, overridden by the JSON file at ``path`` (unknown keys refused)."""
         if path is None:
             return cls()
-        path = Path(path)
-        if not path.is_file():
-            raise ValueError(f"motor config {path} does not exist")
-        try:
-            d = json.loads(path.read_text())
-        except json.JSONDecodeError as e:
-            raise ValueError(f"motor config {path} is not valid JSON: {e}") from None
-        return cls(**check_keys(cls, d))
+        return cls(**check_keys(cls, read_json_file(path, "motor config")))
 
     def with_ids(self, ids) -> MotorConfig:
         """The same layout on other IDs, paired in order."""
