@@ -56,6 +56,15 @@ def true_q0(design: GaitDesign, params: PhysicsParams) -> dict[str, np.ndarray]:
     return {leg: base[leg.split("_")[0]] + err[i] for i, leg in enumerate(names.LEGS)}
 
 
+# every MjModel field ``apply_params`` writes, besides opt.timestep (which must be one value
+# per batch); a backend that copies models (MuJoCo Warp) copies these, and a test checks
+# that two different params differ in no other field
+PARAM_FIELDS = ("wrap_prm", "eq_data", "actuator_gainprm", "actuator_biasprm",
+                "actuator_forcerange", "actuator_forcelimited", "tendon_stiffness",
+                "tendon_lengthspring", "tendon_frictionloss", "dof_damping", "dof_armature",
+                "body_mass", "body_inertia", "geom_friction", "dof_frictionloss", "jnt_range")
+
+
 def apply_params(
     model: mujoco.MjModel, params: PhysicsParams, design: GaitDesign = PAPER_FINAL_DESIGN
 ) -> mujoco.MjModel:

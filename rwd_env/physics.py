@@ -28,6 +28,21 @@ _BAD_STATE_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWAR
                        mujoco.mjtWarning.mjWARN_BADQPOS)
 
 
+BACKENDS = ("mujoco", "warp")
+
+
+def make_backend(name: str, models: Sequence[mujoco.MjModel], nthread: int | None = None,
+                 device: str | None = None):
+    """The physics backend ``name`` ("mujoco": MuJoCo C on ``nthread`` threads; "warp":
+    MuJoCo Warp on ``device``, the optional extra ``.[gpu]``) over ``models``."""
+    if name == "mujoco":
+        return MujocoBackend(models, nthread)
+    if name == "warp":
+        from rwd_env.physics_warp import WarpBackend
+        return WarpBackend(models, device)
+    raise ValueError(f"unknown physics backend {name!r}; expected one of {BACKENDS}")
+
+
 def default_threads(nsim: int) -> int:
     """Threads for ``nsim`` robots: one per core, never more than robots."""
     return max(1, min(nsim, os.cpu_count() or 1))
@@ -58,9 +73,17 @@ class MujocoBackend:
         self._warn = np.array([int(w) for w in _BAD_STATE_WARNINGS])
         self._stale = False  # fields restored from a pickle until the next call
 
-    def refresh_models(self) -> None:
-        """Tell the batch that models were edited structurally-equal (after a reset)."""
+    def refresh_models(self, ids: np.ndarray | None = None) -> None:
+        """Tell the batch that models were edited structurally-equal (after a reset);
+        ``ids``, the robots whose models changed, is for backends that copy models."""
         self._b.set_models(self.models)
+
+    def set_tendon_frictionloss(self, rows: np.ndarray, tendons: np.ndarray,
+                                values: np.ndarray) -> None:
+        """Frictionloss ``values`` (n, k) N on ``tendons`` (k,) of robots ``rows`` (n,),
+        from their next call on (models are read live)."""
+        for k, i in enumerate(rows):
+            self.models[i].tendon_frictionloss[tendons] = values[k]
 
     def reset(self, ids: np.ndarray, qpos: np.ndarray, ctrl: np.ndarray) -> None:
         """Robots ``ids``: MuJoCo defaults, then ``qpos`` (n, nq), ``ctrl`` (n, nu), forward."""

@@ -23,7 +23,7 @@ import numpy as np
 from rwd_env import names
 from rwd_env.model import apply_params
 from rwd_env.params import MOTOR_NO_LOAD_SPEED, PhysicsParams
-from rwd_env.physics import MujocoBackend
+from rwd_env.physics import make_backend
 
 SHOULDER_X = np.array([0.12, -0.12, 0.12, -0.12])  # m, shoulder axis x in the torso frame
 
@@ -127,6 +127,8 @@ class BatchedWireDriveSim:
 
     def __init__(self, models: Sequence[mujoco.MjModel], params: Sequence[PhysicsParams],
                  control_dt: float, nthread: int | None = None, backend=None):
+        """``backend``: a physics backend over ``models`` (``rwd_env.physics``), or its
+        name ("mujoco", the default, or "warp"), or None for MuJoCo C."""
         models = list(models)
         if len(models) != len(params) or not models:
             raise ValueError(f"need one PhysicsParams per model, got {len(params)} for "
@@ -163,7 +165,9 @@ class BatchedWireDriveSim:
         self.rwd_qadr = np.array([m.jnt_qposadr[j] for j in
                                   (mujoco.mj_name2id(m, obj.mjOBJ_JOINT, n)
                                    for n in names.RWD_JOINTS) if j >= 0], dtype=int)
-        self.backend = backend or MujocoBackend(models, nthread)
+        if backend is None or isinstance(backend, str):
+            backend = make_backend(backend or "mujoco", models, nthread)
+        self.backend = backend
         self.nu = m.nu
         self.params: list[PhysicsParams] = [None] * self.n  # type: ignore[list-item]
         self._servo_k = np.ones((self.n, 1))
@@ -207,7 +211,7 @@ class BatchedWireDriveSim:
         wire_cmd = np.asarray(wire_cmd, dtype=float).reshape(len(ids), 4)
         ctrl = np.zeros((len(ids), self.nu))
         ctrl[:, self.act_ids] = wire_cmd
-        self.backend.refresh_models()
+        self.backend.refresh_models(ids)
         self.backend.reset(ids, qpos, ctrl)
         self._memo.clear()
         self.path.reset(ids, wire_cmd)
@@ -240,8 +244,7 @@ class BatchedWireDriveSim:
 
     def _refresh_efficiency(self, rows: np.ndarray) -> None:
         loss = self._loss[rows] * self.wire_tension()[rows]
-        for k, i in enumerate(rows):
-            self.models[i].tendon_frictionloss[self.tendon_ids] = loss[k]
+        self.backend.set_tendon_frictionloss(rows, self.tendon_ids, loss)
 
     # ---- motor-unit measurements (N, ...) ----------------------------------------
     def _cached(self, key: str, fn):

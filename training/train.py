@@ -357,6 +357,9 @@ def train(args: argparse.Namespace, interrupt: Interrupt | None = None) -> dict:
             raise ConfigError(str(e)) from None
     task = gym.spec(env_id).kwargs.get("task", "floor")
     env_config = EnvConfig.from_dict({**EnvConfig(task=task).to_dict(), **env_kwargs})
+    if env_config.backend != "mujoco" and vec_kind != "native":
+        raise ConfigError(f"backend {env_config.backend!r} runs all robots in one batched "
+                          f"core: use vec_env: native, not {vec_kind!r}")
     resume = resolve_resume(args.resume) if args.resume else None
     run = args.run_name or args.config.stem
     results = args.results_dir / run
@@ -375,7 +378,10 @@ def train(args: argparse.Namespace, interrupt: Interrupt | None = None) -> dict:
     eval_cfg = {"freq": 10000, "episodes": 3, "seed_offset": 10000, **cfg.get("eval", {})}
     # evaluation episodes run side by side (one sub-env each) in the native core
     n_eval = int(eval_cfg["episodes"]) if vec_kind == "native" else 1
-    eval_env = make_vec_env(env_id, env_kwargs, n_eval, seed + int(eval_cfg["seed_offset"]),
+    # the evaluation episodes (a handful of robots) run on MuJoCo C whatever the training
+    # backend: the same physics (rwd_env.backend_check), and faster for so few robots
+    eval_kwargs = {**env_kwargs, "backend": "mujoco", "backend_device": None}
+    eval_env = make_vec_env(env_id, eval_kwargs, n_eval, seed + int(eval_cfg["seed_offset"]),
                             None, vec_kind, n_threads)
     if resume:
         model_zip, vn_path, _ = resume

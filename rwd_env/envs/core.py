@@ -17,6 +17,7 @@ from rwd_env import kinematics as kin
 from rwd_env.gait import PAPER_FINAL_DESIGN, open_loop_commands, plan_gait
 from rwd_env.model import home_qpos, load_model, sample_params
 from rwd_env.params import GROUND_DEPTH
+from rwd_env.physics import make_backend
 from rwd_env.sim import BatchedWireDriveSim
 
 N_MOTOR_OBS = 12  # drum position (4), drum velocity (4), wire tension (4)
@@ -59,8 +60,9 @@ class WireDriveCore:
         self.obs_dim = self.layout[-1]["stop"]
         self.obs_low, self.obs_high = observation_bounds(self.layout)
         self.terms = FLOOR_TERMS if c.task == "floor" else MIDAIR_TERMS
+        backend = make_backend(c.backend, self.models, num_threads, c.backend_device)
         self.sim = BatchedWireDriveSim(self.models, [c.physics] * self.n, c.control_dt,
-                                       nthread=num_threads)
+                                       backend=backend)
         self.home = home_qpos(self.models[0])
         n, L = self.n, c.obs_latency_steps
         self.tau = np.zeros(n)

@@ -78,6 +78,11 @@ class EnvConfig:
     # join the observation, so that stretch and tying errors can be inferred over time
     history_steps: int = 0
     max_tilt: float = 1.0  # rad; |roll| or |pitch| beyond it terminates (flipped)
+    # physics backend (rwd_env.physics): "mujoco" (MuJoCo C on CPU threads) or "warp"
+    # (MuJoCo Warp, the optional extra .[gpu]); backend_device is Warp's device ("cuda",
+    # "cuda:1", "cpu"; None: Warp's default). Neither changes what a policy sees.
+    backend: str = "mujoco"
+    backend_device: str | None = None
     rewards: RewardWeights = field(default_factory=RewardWeights)
     physics: PhysicsParams = field(default_factory=PhysicsParams)
     ranges: RandomizationRanges = field(default_factory=RandomizationRanges)
@@ -109,6 +114,13 @@ class EnvConfig:
             raise ValueError(f"turn must be in [-1, 1], got {self.turn}")
         if self.modulation_scale >= 1:
             raise ValueError(f"modulation_scale must be < 1, got {self.modulation_scale}")
+        from rwd_env.physics import BACKENDS
+        if self.backend not in BACKENDS:
+            raise ValueError(f"backend must be one of {BACKENDS}, got {self.backend!r}")
+        if self.backend_device is not None and not (isinstance(self.backend_device, str)
+                                                    and self.backend_device):
+            raise ValueError(f"backend_device must be a device name such as 'cuda' or "
+                             f"'cpu', or None, got {self.backend_device!r}")
 
     def to_dict(self) -> dict:
         """JSON-ready dict."""
