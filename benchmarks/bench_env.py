@@ -11,6 +11,16 @@ single env and SB3's ``SubprocVecEnv`` (2 workers), and ``training/train.py`` on
 ``training/configs/floor.yaml`` for ``--train-steps`` steps (its metadata's
 ``env_steps_per_s``, evaluation callbacks included). Best of 3 for every env row.
 Writes results/benchmarks/env.{md,json}.
+
+    python benchmarks/bench_env.py --backend warp [--device cuda] [--worlds 1024 4096 16384]
+
+The MuJoCo Warp backend instead: for each number of worlds, env steps/s of the vector env
+on ``backend="warp"`` and, beside it, of the Warp physics alone (``WarpBackend.run`` with
+the same per-substep controls, no env logic), then ``train.py`` on
+``training/configs/floor_warp.yaml`` with as many worlds as the largest row (PPO on
+``--torch-device``). Kernel compilation is excluded (one warm-up period first). On Warp's
+CPU device (no GPU here) use a few worlds: it is a correctness device, not a fast one.
+Writes results/benchmarks/env_warp.{md,json}.
 """
 
 from __future__ import annotations
@@ -37,10 +47,10 @@ ENV_ID = "RemoteWireDrive-v0"
 REPO = Path(__file__).resolve().parents[1]
 
 
-def vector_env(n: int, steps: int) -> tuple[float, gym.vector.VectorEnv]:
+def vector_env(n: int, steps: int, **kw) -> tuple[float, gym.vector.VectorEnv]:
     """Seconds per vector step of n robots (zero residual)."""
     venv = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point",
-                        domain_randomization=True)
+                        domain_randomization=True, **kw)
     venv.reset(seed=0)
     a = np.zeros((n, 4), np.float32)
     for _ in range(10):
@@ -97,17 +107,95 @@ def subproc(steps: int, workers: int = 2) -> float:
     return dt / (steps * workers)
 
 
-def train_throughput(steps: int) -> dict:
-    """train.py on floor.yaml for ``steps`` env steps in a scratch directory."""
+def warp_physics(venv, steps: int) -> float:
+    """Seconds per control period of the Warp backend alone, from the vector env's state
+    with its current drum targets held (the same per-substep control layout)."""
+    core = venv.unwrapped.core
+    b = core.sim.backend
+    ctrl = np.repeat(b.fields["ctrl"][:, None, :], core.sim.n_substeps, axis=1)
+    b.run(ctrl)
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        b.run(ctrl)
+    return (time.perf_counter() - t0) / steps
+
+
+def train_throughput(steps: int, config: str = "training/configs/floor.yaml",
+                     extra: tuple[str, ...] = ()) -> dict:
+    """train.py on ``config`` for ``steps`` env steps in a scratch directory."""
     with tempfile.TemporaryDirectory() as tmp:
         cmd = [sys.executable, str(REPO / "training/train.py"), "--config",
-               str(REPO / "training/configs/floor.yaml"), "--run-name", "bench",
+               str(REPO / config), "--run-name", "bench",
                "--total-timesteps", str(steps), "--results-dir", tmp, "--policies-dir", tmp,
-               "--no-progress"]
+               "--no-progress", *extra]
         subprocess.run(cmd, check=True, capture_output=True, text=True)
         meta = json.loads((Path(tmp) / "bench" / "metadata.json").read_text())
     return {k: meta[k] for k in ("steps_this_run", "wall_time_s", "env_steps_per_s", "n_envs",
                                  "vec_env")}
+
+
+def warp_main(a) -> int:
+    """The Warp rows: vector env and physics-only steps/s per number of worlds, train.py."""
+    from rwd_env.physics_warp import WarpBackend
+
+    kw = {"backend": "warp", "backend_device": a.device}
+    rows, device = [], None
+    for n in a.worlds:
+        env_s, phys_s = [], []
+        for _ in range(a.repeats):
+            t, venv = vector_env(n, a.steps, **kw)
+            env_s.append(t)
+            phys_s.append(warp_physics(venv, a.steps))
+            b = venv.unwrapped.core.sim.backend
+            assert isinstance(b, WarpBackend)
+            device = str(b.device)
+            venv.close()
+        e, p = min(env_s), min(phys_s)
+        rows.append({"worlds": n, "env_steps_per_s": n / e, "physics_steps_per_s": n / p,
+                     "ratio": p / e, "graph": b.graph, "nconmax": b.nconmax,
+                     "njmax": b.njmax})
+        print(rows[-1], flush=True)
+    train = None
+    if a.train_steps:
+        extra = ["--n-envs", str(max(a.worlds)), "--device", a.torch_device]
+        train = train_throughput(a.train_steps, "training/configs/floor_warp.yaml", extra)
+    import mujoco_warp
+    import warp
+
+    on_gpu = device is not None and device.startswith("cuda")
+    args = (f" --device {a.device}" if a.device else "") + " --worlds " + " ".join(
+        map(str, a.worlds)) + f" --steps {a.steps} --train-steps {a.train_steps}"
+    info = {
+        "command": "python benchmarks/bench_env.py --backend warp" + args,
+        "machine": platform.platform(), "cpu_count": os.cpu_count(), "warp_device": device,
+        "mujoco": mujoco.__version__, "mujoco_warp": mujoco_warp.__version__,
+        "warp": warp.__version__, "env": ENV_ID, "domain_randomization": True,
+        "vector_env": rows, "train": train,
+        "targets_on_one_h100": {"env_steps_per_s": 100000, "train_env_steps_per_s": 30000},
+    }
+    lines = [
+        f"Regenerate: `{info['command']}` on {info['machine']}, {info['cpu_count']} cores, "
+        f"Warp device **{device}**; MuJoCo {mujoco.__version__}, MuJoCo Warp "
+        f"{mujoco_warp.__version__}, Warp {warp.__version__}; {ENV_ID}, randomised physics, "
+        f"zero residual; best of {a.repeats}, compilation excluded.", ""]
+    if not on_gpu:
+        lines += ["**Not a GPU figure.** Warp's CPU device runs the kernels serially; these "
+                  "rows show that the backend runs and what its env logic costs, not what a "
+                  "GPU gives. The targets (one H100: >= 100 000 env steps/s, >= 30 000 "
+                  "training steps/s) are still to be measured on a GPU.", ""]
+    lines += ["| worlds | vector env steps/s | Warp physics alone steps/s | ratio | CUDA graph |"
+              " contacts / rows per world |", "|---:|---:|---:|---:|---|---:|"]
+    for r in rows:
+        lines.append(f"| {r['worlds']} | {r['env_steps_per_s']:.0f} | "
+                     f"{r['physics_steps_per_s']:.0f} | {r['ratio']:.2f} | {r['graph']} | "
+                     f"{r['nconmax']} / {r['njmax']} |")
+    if train:
+        lines += ["", f"`train.py` on floor_warp.yaml, {train['n_envs']} worlds, "
+                  f"{train['steps_this_run']} steps, PPO on {a.torch_device} (updates and "
+                  f"evaluations on MuJoCo C included): **{train['env_steps_per_s']:.0f} env "
+                  f"steps/s** ({train['wall_time_s']:.0f} s)."]
+    write_report(a.out, "env_warp", "\n".join(lines), info)
+    return 0
 
 
 def main() -> int:
@@ -117,7 +205,15 @@ def main() -> int:
     ap.add_argument("--train-steps", type=int, default=65536,
                     help="env steps of the train.py run (0: skip it)")
     ap.add_argument("--out", type=Path, default=REPO / "results/benchmarks")
+    ap.add_argument("--backend", choices=("mujoco", "warp"), default="mujoco")
+    ap.add_argument("--device", default=None, help="Warp device (default: Warp's own)")
+    ap.add_argument("--worlds", type=int, nargs="+", default=[1024, 4096, 16384],
+                    help="numbers of Warp worlds")
+    ap.add_argument("--repeats", type=int, default=3, help="best of this many (Warp rows)")
+    ap.add_argument("--torch-device", default="cuda", help="PPO's device (Warp train row)")
     a = ap.parse_args()
+    if a.backend == "warp":
+        return warp_main(a)
     rows = []
     for n in (1, 8, 32, 64):
         steps = max(20, a.steps * 8 // max(n, 8))

@@ -5,8 +5,9 @@ talks to a backend only through ``PhysicsBackend``: set the state of some robots
 control period of ``nsub`` substeps with a per-substep control sequence (N, nsub, nu),
 read the fields it bound as (N, ...) arrays. ``MujocoBackend`` runs MuJoCo C on a
 thread pool (``mujoco.batch.Batch``, one persistent ``MjData`` per robot, so each robot's
-trajectory is bit-identical to a loop of ``mj_step`` on its own data). A GPU backend
-(MuJoCo Warp) implements the same methods.
+trajectory is bit-identical to a loop of ``mj_step`` on its own data).
+``rwd_env.physics_warp.WarpBackend`` (MuJoCo Warp, the optional extra ``.[gpu]``)
+implements the same methods; ``make_backend`` picks one by name.
 
 Each robot may have its own ``MjModel`` (domain randomisation); all share one layout.
 """

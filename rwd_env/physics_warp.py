@@ -45,7 +45,7 @@ from rwd_env.physics import READ_FIELDS, STATE_FIELDS
 # the integration state a held robot gets back (with ctrl): MuJoCo's mjSTATE_INTEGRATION
 # for this model (no activations, mocap bodies or plugins are used, but act is kept)
 _HOLD_FIELDS = ("qpos", "qvel", "act", "qacc_warmstart", "time")
-CONTACT_MARGIN = 4  # contact and constraint buffers: this many times the measured peak
+CONTACT_MARGIN = 2  # contact and constraint buffers: this many times the bound
 MIN_CONTACTS = 16  # per world, at least
 MIN_CONSTRAINTS = 64  # rows per world, at least
 
@@ -70,31 +70,29 @@ def warp_available() -> bool:
     return True
 
 
-def peak_contacts(model: mujoco.MjModel, qpos: np.ndarray | None = None) -> tuple[int, int]:
-    """Upper bounds on contacts and constraint rows one robot of ``model`` can have:
-    every contact pair the collision filter admits, each with ``condim`` 3 in a pyramidal
-    cone (4 rows), plus every equality, friction and limit row."""
+# most contacts MuJoCo makes between a primitive and the floor plane
+_CONTACTS_ON_PLANE = {int(mujoco.mjtGeom.mjGEOM_BOX): 4, int(mujoco.mjtGeom.mjGEOM_CYLINDER): 4,
+                      int(mujoco.mjtGeom.mjGEOM_CAPSULE): 2}
+
+
+def peak_contacts(model: mujoco.MjModel) -> tuple[int, int]:
+    """(contacts, constraint rows) one robot of ``model`` can have at most: every geom
+    pair the collision filter admits, with as many contacts as MuJoCo makes for it on a
+    plane (box 4, capsule 2, others 1), each 4 rows (condim 3, pyramidal), plus every
+    equality, friction and limit row."""
     d = mujoco.MjData(model)
-    if qpos is not None:
-        d.qpos[:] = qpos
     mujoco.mj_forward(model, d)
-    # rows that do not come from contacts, counted at a state without any contact
-    rows = int(d.nefc - 4 * d.ncon)
-    geoms = model.ngeom
-    pairs = 0
-    for a in range(geoms):
-        for b in range(a + 1, geoms):
-            ba, bb = model.geom_bodyid[a], model.geom_bodyid[b]
-            if ba == bb:
+    rows = int(d.nefc - 4 * d.ncon) + model.njnt + model.ntendon  # all limits active
+    contacts = 0
+    for a in range(model.ngeom):
+        for b in range(a + 1, model.ngeom):
+            if model.geom_bodyid[a] == model.geom_bodyid[b]:
                 continue
-            ok = ((model.geom_contype[a] & model.geom_conaffinity[b])
-                  or (model.geom_contype[b] & model.geom_conaffinity[a]))
-            if ok:
-                pairs += 1
-    # a box against the plane gives up to 4 contacts, any other primitive pair 1
-    boxes = int(np.sum(model.geom_type == mujoco.mjtGeom.mjGEOM_BOX))
-    contacts = pairs + 3 * boxes
-    return contacts, rows + 4 * contacts + model.njnt + model.ntendon
+            if not ((model.geom_contype[a] & model.geom_conaffinity[b])
+                    or (model.geom_contype[b] & model.geom_conaffinity[a])):
+                continue
+            contacts += max(_CONTACTS_ON_PLANE.get(int(model.geom_type[g]), 1) for g in (a, b))
+    return contacts, rows + 4 * contacts
 
 
 class WarpBackend:
@@ -188,12 +186,13 @@ class WarpBackend:
 
     def set_tendon_frictionloss(self, rows: np.ndarray, tendons: np.ndarray,
                                 values: np.ndarray) -> None:
-        """Frictionloss ``values`` (n, k) N on ``tendons`` (k,) of robots ``rows`` (n,)."""
+        """Frictionloss ``values`` (n, k) N on ``tendons`` (k,) of robots ``rows`` (n,), on
+        the device only (``models[i]`` keeps its own value; ``refresh_models`` overwrites
+        the device rows with it, as a reset does before the sim sets it again)."""
         h = self._host["tendon_frictionloss"]
         h[np.asarray(rows)[:, None], np.asarray(tendons)[None, :]] = values
-        for k, i in enumerate(rows):  # keep the host models as the C backend leaves them
-            self.models[i].tendon_frictionloss[tendons] = values[k]
-        self._upload("tendon_frictionloss")
+        self._upload("tendon_frictionloss")  # the host models are not written: per robot,
+        # that is a Python loop over thousands of worlds every control period
 
     # ---- state -------------------------------------------------------------------------
     def reset(self, ids: np.ndarray, qpos: np.ndarray, ctrl: np.ndarray) -> None:

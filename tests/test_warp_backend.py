@@ -12,6 +12,7 @@ the bounds below are about twice that.
 import pickle
 import sys
 from dataclasses import fields, replace
+from pathlib import Path
 
 import gymnasium as gym
 import mujoco
@@ -244,3 +245,67 @@ def test_zero_action_env_steps_like_the_c_backend():
     assert c_keys == w_keys
     assert not any(t for _, _, t in w_rows)
     assert abs(c_rows[-1][1] - w_rows[-1][1]) <= 1e-3
+
+
+def _warp_config(tmp, vec_env="native"):
+    repo = Path(__file__).resolve().parents[1]
+    text = (repo / "training/configs/floor_warp.yaml").read_text()
+    text = text.replace("batch_size: 65536", "batch_size: 64").replace(
+        "n_steps: 256", "n_steps: 32") + f"\nvec_env: {vec_env}\n"
+    text = text.replace("  backend: warp", "  backend: warp\n  backend_device: cpu")
+    cfg = tmp / "warp.yaml"
+    cfg.write_text(text)
+    return cfg
+
+
+def _train(cfg, tmp, *extra):
+    repo = Path(__file__).resolve().parents[1]
+    sys.path.insert(0, str(repo / "training"))
+    import train
+
+    return train.main(["--config", str(cfg), "--total-timesteps", "128", "--n-envs", "2",
+                       "--run-name", "warp", "--results-dir", str(tmp / "results"),
+                       "--policies-dir", str(tmp / "policies"), "--no-progress", *extra])
+
+
+def test_train_refuses_warp_with_subprocess_envs(tmp_path):
+    """The Warp backend batches all robots in one core; one process per robot is refused
+    before anything is written."""
+    rc = _train(_warp_config(tmp_path, "subproc"), tmp_path)
+    assert rc == 2
+    assert not (tmp_path / "policies" / "warp").exists()
+
+
+@needs_warp
+def test_train_py_runs_ppo_on_the_warp_backend(tmp_path):
+    """train.py with env: backend: warp (2 worlds on Warp's CPU device) trains, saves and
+    records the backend in the run's env config."""
+    import json
+
+    assert _train(_warp_config(tmp_path), tmp_path) == 0
+    run = tmp_path / "policies" / "warp"
+    cfg = json.loads((run / "env_config.json").read_text())
+    meta = json.loads((run / "metadata.json").read_text())
+    assert cfg["backend"] == "warp"
+    assert meta["steps_this_run"] >= 128
+
+
+def test_contact_buffers_bound_what_the_walk_uses():
+    """peak_contacts (Warp's per-world buffers are twice it) is at least what MuJoCo C
+    uses over 3 s of the open-loop walk, contacts and constraint rows."""
+    from rwd_env.gait import plan_gait
+    from rwd_env.physics_warp import peak_contacts
+    from rwd_env.sim import WireDriveSim
+
+    m = load_model("floor")
+    contacts, rows = peak_contacts(m)
+    sim = WireDriveSim(m, PhysicsParams(), 0.02)
+    plan = plan_gait()
+    sim.reset(home_qpos(m), plan.wire_length_at(0.0))
+    most = (0, 0)
+    for k in range(1, 151):
+        sim.step(plan.wire_length_at(k * 0.02))
+        d = sim.data
+        most = (max(most[0], d.ncon), max(most[1], d.nefc))
+    assert most[0] <= contacts and most[1] <= rows
+    assert most[0] >= 2  # the walk does touch the floor
