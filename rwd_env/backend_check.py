@@ -11,8 +11,9 @@ drifts from *itself* when the start state is moved by float32's resolution (``PE
 rad on every joint, either way, about what Warp's float32 arithmetic does at the first
 step). The start is a knife edge: in the home pose two feet touch the floor at exactly
 zero distance, so a push of +1e-9 rad already makes two contacts that the exact state does
-not have. The Warp-vs-C difference is reported beside both C-vs-C drifts, per quantity
-and horizon.
+not have, and randomised starts have such edges too. The Warp-vs-C difference is reported
+beside both C-vs-C drifts, and Warp's difference to the nearest of the three C runs, per
+quantity and horizon.
 
 ``trace`` is also what ``tests/test_warp_backend.py`` calls, over a shorter horizon.
 """
@@ -27,8 +28,10 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+import mujoco
 import numpy as np
 
+from rwd_env import names
 from rwd_env.gait import plan_gait
 from rwd_env.model import home_qpos, load_model, sample_params
 from rwd_env.params import PhysicsParams
@@ -57,13 +60,17 @@ class Trace:
 def robots(n_random: int, seed: int = 0) -> tuple[list[PhysicsParams], np.ndarray]:
     """The nominal robot and ``n_random`` randomised ones (params, start qpos (N, nq))."""
     rng = np.random.default_rng(seed)
-    params, qpos = [PhysicsParams()], []
     model = load_model("floor")
-    qpos.append(home_qpos(model))
+    home = home_qpos(model)
+    tether = np.array([model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j)]
+                       for j in names.RWD_JOINTS])
+    params, qpos = [PhysicsParams()], [home]
     for _ in range(n_random):
-        p, tether = sample_params(rng)
-        params.append(p)
-        qpos.append(home_qpos(model, rwd_angles=tether))
+        p, offset = sample_params(rng)  # the tether start as the env draws it: offsets
+        params.append(p)  # from the home pose
+        q = home.copy()
+        q[tether] += offset
+        qpos.append(q)
     return params, np.array(qpos)
 
 
@@ -107,6 +114,14 @@ def differences(a: Trace, b: Trace, upto: int | None = None) -> dict:
     return out
 
 
+def nearest_c(warp: Trace, c_runs: list[Trace], upto: int | None = None) -> dict:
+    """Per quantity, the smallest of Warp's differences to the C runs (C and C +-δ): how
+    far Warp is from the nearest trajectory that MuJoCo C itself takes from a start
+    within float32 rounding of the same state (a start on a knife edge has several)."""
+    diffs = [differences(warp, c, upto) for c in c_runs]
+    return {q: min(d[q] for d in diffs) for q in diffs[0]}
+
+
 def check(out: Path, duration: float, n_random: int, horizons: tuple[float, ...],
           device: str | None) -> dict:
     params, qpos = robots(n_random)
@@ -124,6 +139,9 @@ def check(out: Path, duration: float, n_random: int, horizons: tuple[float, ...]
             sub = {name: select(r, idx) for name, r in runs.items()}
             rows.append({"horizon_s": h, "physics": label,
                          "warp_vs_c": differences(sub["warp"], sub["mujoco"], k),
+                         "warp_vs_nearest_c": nearest_c(
+                             sub["warp"], [sub[c] for c in ("mujoco", "mujoco_plus",
+                                                            "mujoco_minus")], k),
                          "c_plus_vs_c": differences(sub["mujoco_plus"], sub["mujoco"], k),
                          "c_minus_vs_c": differences(sub["mujoco_minus"], sub["mujoco"], k)})
     res = {
@@ -165,14 +183,15 @@ def _markdown(res: dict, c: Trace) -> str:
         "rounding starts (the home pose is a knife edge: two feet touch the floor at zero "
         "distance, so +δ adds two contacts at once).",
         "",
-        "| horizon | physics | quantity | Warp vs C | C +δ vs C | C −δ vs C |",
-        "|---:|---|---|---:|---:|---:|",
+        "| horizon | physics | quantity | Warp vs C | C +δ vs C | C −δ vs C | Warp vs nearest "
+        "of the three C |",
+        "|---:|---|---|---:|---:|---:|---:|",
     ]
     for r in res["rows"]:
         for q in QUANTITIES:
             lines.append(f"| {r['horizon_s']:g} s | {r['physics']} | {q} | "
                          f"{r['warp_vs_c'][q]:.3g} | {r['c_plus_vs_c'][q]:.3g} | "
-                         f"{r['c_minus_vs_c'][q]:.3g} |")
+                         f"{r['c_minus_vs_c'][q]:.3g} | {r['warp_vs_nearest_c'][q]:.3g} |")
     lines += ["", "Progress along the start heading at the end "
               f"({c.tension_N.shape[0] * CONTROL_DT:g} s), m:", "",
               "| robot | C | C +δ | C −δ | Warp |", "|---:|---:|---:|---:|---:|"]

@@ -1,12 +1,14 @@
 """The MuJoCo Warp backend behind the physics seam: the same robot as MuJoCo C.
 
 Tests that need MuJoCo Warp run on its CPU device and are skipped when the optional extra
-``.[gpu]`` is not installed. Tolerances over the 3 s open-loop walk (150 control steps)
-come from ``python -m rwd_env.backend_check`` (``results/warp/equivalence.md``): there
-MuJoCo C, moved by 1e-7 rad at the start, drifts from itself by 0.75 N of tension,
-2.5e-5 m of drum, 3.4e-4 m of torso position and 1.6e-3 rad of attitude in 3 s on nominal
-physics (2.6 N, 7.6e-5 m, 1.0e-3 m, 7.6e-3 rad randomised), and Warp by the same amounts;
-the bounds below are about twice that.
+``.[gpu]`` is not installed. The equivalence tolerances over the 3 s open-loop walk
+(150 control steps) come from ``python -m rwd_env.backend_check``
+(``results/warp/equivalence.md``). The walk starts on knife edges (in the home pose two
+feet touch the floor at exactly zero distance), so MuJoCo C moved by 1e-7 rad at the start
+takes another branch (0.75 N of tension apart on nominal physics, 18 N on a randomised
+robot) and Warp's float32 may take either. Against the nearest of C, C + 1e-7 and C - 1e-7
+Warp was 6e-4 N, 2e-8 m of drum, 3e-6 m of torso position and 4e-6 rad of attitude apart,
+with identical foot contacts; the bounds below are 15-50 times that.
 """
 
 import pickle
@@ -30,12 +32,13 @@ needs_warp = pytest.mark.skipif(not warp_available(),
                                 reason="MuJoCo Warp not installed (pip install -e '.[gpu]')")
 
 HORIZON = 3.0  # s of open-loop walking
-TOL = {  # quantity: (nominal, randomised) largest |Warp - C| over the horizon
-    "tension_N": (1.5, 5.0),
-    "drum_m": (1e-4, 2e-4),
-    "torso_pos_m": (1e-3, 3e-3),
-    "torso_rpy_rad": (5e-3, 2e-2),
-    "contacts": (0.02, 0.06),  # fraction of foot-contact flags
+TOL = {  # quantity: largest |Warp - nearest C run| over the horizon
+    "tension_N": 0.01,
+    "drum_m": 1e-6,
+    "torso_pos_m": 1e-4,
+    "torso_rpy_rad": 1e-4,
+    "contacts": 0.01,  # fraction of foot-contact flags
+    "progress_m": 1e-4,
 }
 
 
@@ -102,33 +105,34 @@ def test_warp_without_the_extra_names_the_extra(monkeypatch):
 # ---- with Warp (its CPU device) ----------------------------------------------------------
 @pytest.fixture(scope="module")
 def traces():
-    from rwd_env.backend_check import robots, trace
+    from rwd_env.backend_check import PERTURB, robots, trace
 
     params, qpos = robots(1)  # nominal + one randomised robot
     return {
-        "params": params,
-        "mujoco": trace("mujoco", params, qpos, HORIZON),
+        "c": [trace("mujoco", params, qpos, HORIZON, perturb=d)
+              for d in (0.0, PERTURB, -PERTURB)],
         "warp": trace("warp", params, qpos, HORIZON, device="cpu"),
         "nominal_params_on_random_start": trace("mujoco", [params[0]] * 2, qpos, HORIZON),
     }
 
 
+def _nearest(traces, robot):
+    from rwd_env.backend_check import nearest_c, select
+
+    return nearest_c(select(traces["warp"], [robot]),
+                     [select(c, [robot]) for c in traces["c"]])
+
+
 @needs_warp
 @pytest.mark.parametrize("quantity", list(TOL))
 def test_warp_open_loop_walk_matches_c_on_nominal_physics(traces, quantity):
-    from rwd_env.backend_check import differences, select
-
-    d = differences(select(traces["warp"], [0]), select(traces["mujoco"], [0]))
-    assert d[quantity] <= TOL[quantity][0]
+    assert _nearest(traces, 0)[quantity] <= TOL[quantity]
 
 
 @needs_warp
 @pytest.mark.parametrize("quantity", list(TOL))
 def test_warp_open_loop_walk_matches_c_on_randomised_physics(traces, quantity):
-    from rwd_env.backend_check import differences, select
-
-    d = differences(select(traces["warp"], [1]), select(traces["mujoco"], [1]))
-    assert d[quantity] <= TOL[quantity][1]
+    assert _nearest(traces, 1)[quantity] <= TOL[quantity]
 
 
 @needs_warp
@@ -137,18 +141,18 @@ def test_warp_runs_each_world_on_its_own_params(traces):
     start, and close to MuJoCo C on its own params: the per-world fields take effect."""
     from rwd_env.backend_check import differences, select
 
-    own = differences(select(traces["warp"], [1]), select(traces["mujoco"], [1]))
+    own = _nearest(traces, 1)
     other = differences(select(traces["warp"], [1]),
                         select(traces["nominal_params_on_random_start"], [1]))
-    assert other["tension_N"] > 5 * own["tension_N"]
-    assert other["torso_pos_m"] > 5 * own["torso_pos_m"]
+    assert other["tension_N"] > 100 * own["tension_N"]
+    assert other["torso_pos_m"] > 100 * own["torso_pos_m"]
 
 
 @needs_warp
 def test_warp_walk_progresses_like_c(traces):
-    """Progress along the start heading after 3 s within 2 mm of C's (the walk's own
-    C-vs-C spread is 0.3 mm here; the progress itself is 2 cm)."""
-    gap = np.abs(traces["warp"].progress_m - traces["mujoco"].progress_m)
+    """Progress along the start heading after 3 s within 2 mm of C's own (whichever
+    branch; the walk itself makes 2 cm), no world failed."""
+    gap = np.abs(traces["warp"].progress_m - traces["c"][0].progress_m)
     assert gap.max() <= 2e-3
     assert not traces["warp"].failed.any()
 
