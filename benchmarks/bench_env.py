@@ -134,6 +134,24 @@ def train_throughput(steps: int, config: str = "training/configs/floor.yaml",
                                  "vec_env")}
 
 
+def warp_train(a, worlds: int) -> dict:
+    """train.py on floor_warp.yaml with ``worlds`` worlds on the benchmark's Warp device;
+    PPO's minibatch is cut to one rollout where the config's is larger (few worlds)."""
+    import yaml
+
+    cfg = yaml.safe_load((REPO / "training/configs/floor_warp.yaml").read_text())
+    cfg["n_envs"] = worlds
+    cfg["ppo"]["batch_size"] = min(cfg["ppo"]["batch_size"], worlds * cfg["ppo"]["n_steps"])
+    if a.device:
+        cfg["env"]["backend_device"] = a.device
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "floor_warp_bench.yaml"
+        path.write_text(yaml.safe_dump(cfg))
+        out = train_throughput(a.train_steps, str(path), ("--device", a.torch_device))
+    out["batch_size"] = cfg["ppo"]["batch_size"]
+    return out
+
+
 def warp_main(a) -> int:
     """The Warp rows: vector env and physics-only steps/s per number of worlds, train.py."""
     from rwd_env.physics_warp import WarpBackend
@@ -157,8 +175,7 @@ def warp_main(a) -> int:
         print(rows[-1], flush=True)
     train = None
     if a.train_steps:
-        extra = ["--n-envs", str(max(a.worlds)), "--device", a.torch_device]
-        train = train_throughput(a.train_steps, "training/configs/floor_warp.yaml", extra)
+        train = warp_train(a, max(a.worlds))
     import mujoco_warp
     import warp
 
@@ -191,6 +208,7 @@ def warp_main(a) -> int:
                      f"{r['nconmax']} / {r['njmax']} |")
     if train:
         lines += ["", f"`train.py` on floor_warp.yaml, {train['n_envs']} worlds, "
+                  f"minibatch {train['batch_size']}, "
                   f"{train['steps_this_run']} steps, PPO on {a.torch_device} (updates and "
                   f"evaluations on MuJoCo C included): **{train['env_steps_per_s']:.0f} env "
                   f"steps/s** ({train['wall_time_s']:.0f} s)."]

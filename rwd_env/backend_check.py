@@ -115,11 +115,17 @@ def differences(a: Trace, b: Trace, upto: int | None = None) -> dict:
 
 
 def nearest_c(warp: Trace, c_runs: list[Trace], upto: int | None = None) -> dict:
-    """Per quantity, the smallest of Warp's differences to the C runs (C and C +-δ): how
-    far Warp is from the nearest trajectory that MuJoCo C itself takes from a start
-    within float32 rounding of the same state (a start on a knife edge has several)."""
-    diffs = [differences(warp, c, upto) for c in c_runs]
-    return {q: min(d[q] for d in diffs) for q in diffs[0]}
+    """Per quantity, the largest over robots of the smallest of Warp's differences to the
+    C runs (C and C +-δ): how far Warp is from the nearest trajectory that MuJoCo C itself
+    takes from a start within float32 rounding of the same state (a start on a knife edge
+    has several). Later knife edges can still split them: over long horizons compare the
+    walks' outcomes (progress) instead."""
+    out: dict = {}
+    for i in range(warp.progress_m.shape[0]):  # each robot may take its own branch
+        diffs = [differences(select(warp, [i]), select(c, [i]), upto) for c in c_runs]
+        for q in diffs[0]:
+            out[q] = max(out.get(q, 0.0), min(d[q] for d in diffs))
+    return out
 
 
 def check(out: Path, duration: float, n_random: int, horizons: tuple[float, ...],

@@ -6,7 +6,11 @@
 # over: the same weights with 256-step rollouts (1.2 M steps; 1.35x progress but 0.10 m
 # more drift, turning right), the same with a 4-step memory (1.20x, 0.14 m more drift), and
 # the asymmetric critic with memory and heavier weights (lateral 30, yaw 3, attitude 15,
-# drag 3; 0.30 m more drift after 2 M steps). See the closing note of issue 10.
+# drag 3; 0.30 m more drift after 2 M steps). Later runs of this recipe with one change
+# each, 1.5 M steps, validation seeds (progress ratio, |lateral| over the open loop's):
+# residual_scale 0.01 (1.31x, +0.11 m, 54 falls in 100), lateral 40 / yaw 10 (1.12x,
+# +0.27 m), attitude 20 / drag 8 (1.20x, +0.16 m), the asymmetric critic (1.20x, +0.28 m),
+# no gait modulation (1.21x, +0.19 m): all drifted right. See the closing notes of issue 10.
 env_id: RemoteWireDrive-v0
 total_timesteps: 1500000
 n_envs: 32
