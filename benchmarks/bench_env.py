@@ -181,7 +181,8 @@ def warp_main(a) -> int:
 
     on_gpu = device is not None and device.startswith("cuda")
     args = (f" --device {a.device}" if a.device else "") + " --worlds " + " ".join(
-        map(str, a.worlds)) + f" --steps {a.steps} --train-steps {a.train_steps}"
+        map(str, a.worlds)) + (f" --steps {a.steps} --repeats {a.repeats} --train-steps "
+                               f"{a.train_steps} --torch-device {a.torch_device}")
     info = {
         "command": "python benchmarks/bench_env.py --backend warp" + args,
         "machine": platform.platform(), "cpu_count": os.cpu_count(), "warp_device": device,

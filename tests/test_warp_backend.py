@@ -8,7 +8,10 @@ feet touch the floor at exactly zero distance), so MuJoCo C moved by 1e-7 rad at
 takes another branch (0.75 N of tension apart on nominal physics, 18 N on a randomised
 robot) and Warp's float32 may take either. Against the nearest of C, C + 1e-7 and C - 1e-7
 Warp was 6e-4 N, 2e-8 m of drum, 3e-6 m of torso position and 4e-6 rad of attitude apart,
-with identical foot contacts; the bounds below are 15-50 times that.
+with identical foot contacts, for the two robots used here; the bounds below are 15-50
+times that. (Other randomised robots meet a later knife edge within 3 s and then differ
+from every C branch by up to 0.7 N and 0.15 mm; their 30 s progress still agrees with C's
+within 0.2 mm, see the results file.)
 """
 
 import pickle
