@@ -35,6 +35,7 @@ def main() -> int:
     lines += ["", "Each run: `python training/train.py --config training/configs/<run config>"
               " --run-name <run>` (the command is in its metadata.json).", ""]
     for name, title in (("model", "Physics"), ("env", "Env throughput"),
+                        ("env_warp", "Env throughput on the MuJoCo Warp backend"),
                         ("deploy", "Hardware runner")):
         md = REPO / "results/benchmarks" / f"{name}.md"
         if md.is_file():
