@@ -12,7 +12,7 @@
 # +0.27 m), attitude 20 / drag 8 (1.20x, +0.16 m), the asymmetric critic (1.20x, +0.28 m),
 # no gait modulation (1.21x, +0.19 m), discount 0.998 (1.41x, +0.23 m; with seed 12 0.99x,
 # +0.27 m), and this config unchanged with seed 12 (0.73x, +0.38 m): every one drifted more
-# than the committed run, all but the first to the right. See the closing notes of issue 10.
+# than the committed run, all to the right on average. See the closing notes of issue 10.
 env_id: RemoteWireDrive-v0
 total_timesteps: 1500000
 n_envs: 32
