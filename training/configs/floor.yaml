@@ -11,7 +11,8 @@
 # residual_scale 0.01 (1.31x, +0.11 m, 54 falls in 100), lateral 40 / yaw 10 (1.12x,
 # +0.27 m), attitude 20 / drag 8 (1.20x, +0.16 m), the asymmetric critic (1.20x, +0.28 m),
 # no gait modulation (1.21x, +0.19 m), discount 0.998 (1.41x, +0.23 m; with seed 12 0.99x,
-# +0.27 m), and this config unchanged with seed 12 (0.73x, +0.38 m): every one drifted more
+# +0.27 m), and this config unchanged with seed 12 (0.73x, +0.38 m) and seed 13 (1.25x,
+# +0.15 m, 7 falls in 100): every one drifted more
 # than the committed run, all to the right on average. See the closing notes of issue 10.
 env_id: RemoteWireDrive-v0
 total_timesteps: 1500000
