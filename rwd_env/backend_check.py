@@ -1,6 +1,6 @@
 """Does the Warp backend simulate the same robot as MuJoCo C? Measured, not assumed.
 
-    python -m rwd_env.backend_check --out results/warp        # a few minutes on CPU
+    python -m rwd_env.backend_check --out results/warp   # about 4 min on 2 cores (Warp CPU)
 
 Both backends replay the paper's open-loop wire plan (the env's zero action) on the same
 robots, robot i on ``params[i]`` (nominal, and randomised draws from the env's ranges),
