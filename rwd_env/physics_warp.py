@@ -34,6 +34,7 @@ graph; on Warp's CPU device they are plain kernel launches (slow, for testing).
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 
 import mujoco
@@ -129,7 +130,7 @@ class WarpBackend:
                     m0.nq, m0.nv, m0.nu, m0.nbody, m0.ngeom, m0.ntendon, m0.nsensordata):
                 raise ValueError(f"model {i} has another layout than model 0; a Warp batch "
                                  f"needs one layout")
-        spec = {f.name: f.type for f in _dataclass_fields(mjw.Model)}
+        spec = {f.name: f.type for f in dataclasses.fields(mjw.Model)}
         self._batched = tuple(f for f in PARAM_FIELDS
                               if getattr(spec.get(f), "shape", ("",))[0] == "*")
         self._shared = tuple(f for f in PARAM_FIELDS if f not in self._batched)
@@ -236,8 +237,11 @@ class WarpBackend:
         hold = self._held.copy()
         if ids is not None:
             hold[np.setdiff1d(np.arange(self.nsim), rows)] = True
-        full = np.repeat(self.fields["ctrl"].astype(np.float32)[:, None], nsub, axis=1)
-        full[rows] = control
+        if ids is None:
+            full = control
+        else:  # robots not stepped get their current ctrl (their state is put back)
+            full = np.repeat(self.fields["ctrl"].astype(np.float32)[:, None], nsub, axis=1)
+            full[rows] = control
         saved = None
         if hold.any():
             saved = {f: getattr(self.d, f).numpy()[hold] for f in _HOLD_FIELDS}
@@ -321,7 +325,3 @@ class WarpBackend:
         self._pull()
         self.fields.update({f: v.copy() for f, v in st["read"].items()})
 
-
-def _dataclass_fields(cls):
-    import dataclasses
-    return dataclasses.fields(cls)

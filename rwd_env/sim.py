@@ -127,8 +127,8 @@ class BatchedWireDriveSim:
 
     def __init__(self, models: Sequence[mujoco.MjModel], params: Sequence[PhysicsParams],
                  control_dt: float, nthread: int | None = None, backend=None):
-        """``backend``: a physics backend over ``models`` (``rwd_env.physics``), or its
-        name ("mujoco", the default, or "warp"), or None for MuJoCo C."""
+        """``backend``: a physics backend over ``models`` (``rwd_env.physics.make_backend``),
+        or None for MuJoCo C on ``nthread`` threads."""
         models = list(models)
         if len(models) != len(params) or not models:
             raise ValueError(f"need one PhysicsParams per model, got {len(params)} for "
@@ -165,9 +165,7 @@ class BatchedWireDriveSim:
         self.rwd_qadr = np.array([m.jnt_qposadr[j] for j in
                                   (mujoco.mj_name2id(m, obj.mjOBJ_JOINT, n)
                                    for n in names.RWD_JOINTS) if j >= 0], dtype=int)
-        if backend is None or isinstance(backend, str):
-            backend = make_backend(backend or "mujoco", models, nthread)
-        self.backend = backend
+        self.backend = backend or make_backend("mujoco", models, nthread)
         self.nu = m.nu
         self.params: list[PhysicsParams] = [None] * self.n  # type: ignore[list-item]
         self._servo_k = np.ones((self.n, 1))
