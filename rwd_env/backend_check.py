@@ -146,8 +146,8 @@ def check(out: Path, duration: float, n_random: int, horizons: tuple[float, ...]
             rows.append({"horizon_s": h, "physics": label,
                          "warp_vs_c": differences(sub["warp"], sub["mujoco"], k),
                          "warp_vs_nearest_c": nearest_c(
-                             sub["warp"], [sub[c] for c in ("mujoco", "mujoco_plus",
-                                                            "mujoco_minus")], k),
+                             sub["warp"], [sub[name] for name in ("mujoco", "mujoco_plus",
+                                                                  "mujoco_minus")], k),
                          "c_plus_vs_c": differences(sub["mujoco_plus"], sub["mujoco"], k),
                          "c_minus_vs_c": differences(sub["mujoco_minus"], sub["mujoco"], k)})
     res = {
