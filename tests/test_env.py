@@ -313,6 +313,23 @@ def test_history_pieces_match_the_runners_history():
         obs = env.step(a.astype(np.float32))[0]
 
 
+def test_privileged_slice_carries_the_start_heading_frame():
+    """The critic's slice holds the lateral offset and heading error the rewards penalise,
+    equal to the info's lateral and to the yaw term's argument."""
+    env = gym.make(IDS[0], privileged=True, domain_randomization=True).unwrapped
+    obs, _ = env.reset(seed=4)
+    lay = {p["name"]: p for p in env.layout}["start_frame"]
+    assert not lay["deployable"]
+    np.testing.assert_array_equal(obs[lay["start"]:lay["stop"]], 0.0)  # at the start
+    rng = np.random.default_rng(0)
+    for _ in range(100):
+        obs, _, _, _, info = env.step(rng.uniform(-1, 1, 4).astype(np.float32))
+    lateral, heading_error = obs[lay["start"]:lay["stop"]]
+    assert abs(info["lateral"]) > 1e-4 and lateral == pytest.approx(info["lateral"], rel=1e-6)
+    assert abs(heading_error) == pytest.approx(-info["reward_yaw"] / env.config.rewards.yaw,
+                                               rel=1e-6)
+
+
 def test_privileged_slice_carries_the_randomised_physics():
     """With privileged=True the critic's slice holds the episode's physics over nominal."""
     env = gym.make(IDS[0], privileged=True, domain_randomization=True).unwrapped

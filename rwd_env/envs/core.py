@@ -337,6 +337,8 @@ class WireDriveCore:
                           torso_linear_velocity=vel[:, :3], torso_angular_velocity=vel[:, 3:],
                           foot_contact=sim.foot_contacts()[rows].astype(float),
                           leg_joint_angles=sim.leg_angles()[rows],
+                          start_frame=np.stack([self._frame(rows)[1],
+                                                self._heading_error(rows)], axis=1),
                           physics_params=self._physics[rows])
         obs = np.empty((len(rows), self.obs_dim), np.float32)
         for p in self.layout:

@@ -170,6 +170,9 @@ def observation_layout(config: EnvConfig) -> list[dict]:
             ("torso_angular_velocity", 3, "rad/s", False, (-500.0, 500.0)),
             ("foot_contact", 4, "bool", False, (0.0, 1.0)),
             ("leg_joint_angles", 8, "rad", False, (-2 * np.pi, 2 * np.pi)),
+            # the state the lateral and yaw rewards penalise: offset from the start heading
+            # line (m) and heading error (rad); without it a critic cannot predict them
+            ("start_frame", 2, "m, rad", False, (-10.0, 10.0)),
             # the episode's randomised physics over nominal (rwd_env.envs.core)
             ("physics_params", N_PHYSICS_OBS, "1", False, (-20.0, 20.0)),
         ]
@@ -247,8 +250,8 @@ class RemoteWireDriveEnv(gym.Env):
     velocities (4, m/s), wire tensions (4, N) with configurable noise and latency; gait
     phase (cos, sin); open-loop target (4, m); previous action. All measurable at the motor
     unit. With ``privileged`` a simulation-only slice follows: torso height, roll/pitch/yaw,
-    linear and angular velocity, foot contacts, leg angles and the randomised physics
-    (38 values). With ``history_steps`` h the actor also sees the h observed measurements
+    linear and angular velocity, foot contacts, leg angles, the offset from the start
+    heading line and the heading error, and the randomised physics (40 values). With ``history_steps`` h the actor also sees the h observed measurements
     and the h actions before the current ones (memory, to infer stretch and tying errors).
 
     Reward: sum over terms of ``RewardWeights`` x term; the weighted terms are in
