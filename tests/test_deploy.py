@@ -150,22 +150,26 @@ def test_walk_over_bus_matches_env_walk():
     assert s["torque_enabled_after"] == []
 
 
-def _policy_dir(tmp_path, act_value: float, obs_dim_override=None, period=None,
-                residual_scale=0.05):
-    """A minimal exported policy whose ONNX graph outputs a constant action."""
+def _policy_dir(tmp_path, act_value, obs_dim_override=None, period=None,
+                residual_scale=0.05, phase_gain=0.0, **env_kw):
+    """A minimal exported policy whose ONNX graph outputs a constant action (4,) plus
+    ``phase_gain`` x the observed sin of the gait phase on the first wire."""
     import onnx
     from onnx import TensorProto, helper
 
     from rwd_env.envs import EnvConfig, observation_layout
     from rwd_env.gait import plan_gait
 
-    cfg = EnvConfig(residual_scale=residual_scale)  # large, so that +1 hits the clamp
+    cfg = EnvConfig(residual_scale=residual_scale, **env_kw)  # large: +1 hits the clamp
     lay = observation_layout(cfg)
     obs_dim = lay[-1]["stop"]
     x = helper.make_tensor_value_info("observation", TensorProto.FLOAT, [1, obs_dim])
     y = helper.make_tensor_value_info("action", TensorProto.FLOAT, [1, 4])
-    w = helper.make_tensor("w", TensorProto.FLOAT, [obs_dim, 4], [0.0] * (obs_dim * 4))
-    b = helper.make_tensor("b", TensorProto.FLOAT, [4], [act_value] * 4)
+    weights = np.zeros((obs_dim, 4))
+    weights[{p["name"]: p for p in lay}["gait_phase"]["start"] + 1, 0] = phase_gain
+    w = helper.make_tensor("w", TensorProto.FLOAT, [obs_dim, 4], weights.ravel().tolist())
+    b = helper.make_tensor("b", TensorProto.FLOAT, [4], np.broadcast_to(
+        np.asarray(act_value, dtype=float), 4).tolist())
     g = helper.make_graph([helper.make_node("Gemm", ["observation", "w", "b"], ["action"])],
                           "const", [x], [y], [w, b])
     onnx.save(helper.make_model(g, opset_imports=[helper.make_opsetid("", 17)]),
@@ -191,6 +195,37 @@ def test_saturated_policy_goals_stay_within_limits(tmp_path):
     assert np.any(np.isclose(w, r.high))  # the clamp was actually reached
     goals = np.array([list(g.values()) for g in r.sent])
     assert np.abs(goals).max() <= ct.POSITION_LIMIT_COUNTS
+
+
+def test_mirrored_policy_sends_the_env_commands_over_the_bus(tmp_path):
+    """A ``mirror_half_cycle`` policy whose action reads the observed gait phase: the
+    runner mirrors observation and action in the second half of each gait cycle as the env
+    does, so over more than one cycle it sends the env's wire commands (float32 rounding),
+    and the residual moves from left_1 to right_1 and back."""
+    import gymnasium as gym
+
+    import rwd_env  # noqa: F401
+    from rwd_env.deploy.runner import PolicyController
+
+    d = _policy_dir(tmp_path, [0.0, 0.3, 0.0, 0.0], residual_scale=0.005, phase_gain=1.0,
+                    mirror_half_cycle=True)
+    s = run_over_emulated_bus(d, 6.0, CFG, seed=0)
+    sent = np.array(s["runner"].wire_commands)
+    ctrl = PolicyController(d, CFG)
+    env = gym.make("RemoteWireDrive-v0", mirror_half_cycle=True, residual_scale=0.005)
+    obs, _ = env.reset(seed=0)
+    cmd, res = [], []
+    for _ in range(len(sent)):
+        obs, *_, info = env.step(ctrl(obs))
+        cmd.append(info["wire_command"])
+        res.append(info["wire_command"] - info["open_loop_command"])
+    np.testing.assert_allclose(sent, np.array(cmd), atol=1e-8)
+    res = np.array(res) / 0.005
+    first, second = res[10:100], res[121:210]  # inside the first and second half-cycles
+    assert np.all(first[:, 0] > 0.05) and np.allclose(first[:, 2], 0, atol=1e-6)
+    assert np.all(second[:, 2] > 0.05) and np.allclose(second[:, 0], 0, atol=1e-6)
+    np.testing.assert_allclose(first[:, 1], 0.3, atol=1e-6)
+    np.testing.assert_allclose(second[:, 3], 0.3, atol=1e-6)
 
 
 @pytest.mark.parametrize("kw,match", [({"obs_dim_override": 99}, "observation size"),

@@ -339,3 +339,80 @@ def test_privileged_slice_carries_the_randomised_physics():
     got = obs[lay["start"]:lay["stop"]]
     assert got[0] == pytest.approx(env.params.wire_stiffness / 2.0e4, rel=1e-6)
     np.testing.assert_allclose(got[-8:], np.array(env.params.tying_error) / 0.08, rtol=1e-5)
+
+
+def test_mirror_observation_is_an_involution_that_moves_half_a_period():
+    """Mirroring twice is the identity, exactly; the mirrored gait phase and open-loop
+    target at gait time t are those at t + T/2 (the gait's own left/right symmetry)."""
+    from rwd_env.envs import mirror_observation, motor_pieces
+    from rwd_env.envs.wire_drive_env import assemble_observation
+    from rwd_env.gait import open_loop_command
+
+    cfg = EnvConfig(gait_modulation=True, history_steps=3)
+    lay = observation_layout(cfg)
+    x = np.random.default_rng(0).normal(size=(7, lay[-1]["stop"]))
+    np.testing.assert_array_equal(mirror_observation(lay, mirror_observation(lay, x)), x)
+    plan = plan_gait()
+    rng = np.random.default_rng(1)
+    for t in rng.uniform(0, plan.period, 5):
+        def obs_at(tau):
+            p = motor_pieces(plan.period, np.zeros(4), np.zeros(4), np.zeros(4), tau,
+                             open_loop_command(plan, tau, 0.0), np.zeros(6))
+            p.update(motor_history=np.zeros(36), action_history=np.zeros(18))
+            return assemble_observation(lay, p)
+        np.testing.assert_allclose(mirror_observation(lay, obs_at(t)),
+                                   obs_at(t + plan.period / 2), atol=1e-7)
+
+
+def test_mirror_action_swaps_sides_and_negates_the_turn():
+    from rwd_env.envs import mirror_action
+
+    np.testing.assert_array_equal(mirror_action(np.array([1., 2, 3, 4, 5, 6])),
+                                  [3., 4, 1, 2, 5, -6])
+    np.testing.assert_array_equal(mirror_action(np.array([1., 2, 3, 4])), [3., 4, 1, 2])
+
+
+def test_mirrored_env_with_zero_action_is_the_open_loop_exactly():
+    """The mirror of a zero action is zero: the same walk, bit for bit."""
+    a = gym.make(IDS[0], mirror_half_cycle=True, domain_randomization=True).unwrapped
+    b = gym.make(IDS[0], domain_randomization=True).unwrapped
+    a.reset(seed=5)
+    b.reset(seed=5)
+    for _ in range(150):
+        ia = a.step(np.zeros(4, np.float32))[4]
+        ib = b.step(np.zeros(4, np.float32))[4]
+    assert ia["x_position"] == ib["x_position"] and ia["lateral"] == ib["lateral"]
+    np.testing.assert_array_equal(ia["wire_tension"], ib["wire_tension"])
+
+
+def test_mirrored_env_sees_only_the_first_half_cycle_and_acts_mirrored():
+    """With mirror_half_cycle the observed phase stays in [0, pi] (sin >= 0) and the
+    previous action is shown mirrored in the second half; an action on left_1 there moves
+    right_1."""
+    env = gym.make(IDS[0], mirror_half_cycle=True).unwrapped
+    obs, _ = env.reset(seed=0)
+    lay = {p["name"]: p for p in env.layout}
+    s_phase = lay["gait_phase"]["start"] + 1
+    s_prev = lay["previous_action"]["start"]
+    half = env.core.plan.period / 2
+    a = np.array([0.5, 0.0, 0.0, 0.0], np.float32)
+    for _ in range(300):
+        tau = env.core.tau[0]
+        obs, *_, info = env.step(a)
+        assert obs[s_phase] >= -1e-6
+        res = (info["wire_command"] - info["open_loop_command"]) / env.config.residual_scale
+        want = 2 if tau % (2 * half) >= half else 0  # the half the action's obs was in
+        assert res[want] == pytest.approx(0.5, abs=1e-9) and np.sum(np.abs(res)) == \
+            pytest.approx(0.5, abs=1e-9)
+        mirrored_now = env.core.tau[0] % (2 * half) >= half
+        # the observation shows the physical previous action, mirrored when it is
+        shown = obs[s_prev:s_prev + 4]
+        physical = np.zeros(4)
+        physical[want] = 0.5
+        expect = physical[[2, 3, 0, 1]] if mirrored_now else physical
+        np.testing.assert_allclose(shown, expect, atol=1e-7)
+
+
+def test_mirror_with_privileged_is_refused():
+    with pytest.raises(ValueError, match="mirror_half_cycle"):
+        EnvConfig(mirror_half_cycle=True, privileged=True)

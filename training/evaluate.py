@@ -66,6 +66,7 @@ MIDAIR_METRICS = [
 # env options a policy brings with it; physics, ranges and randomisation are the
 # evaluation's, the same for every controller, so that the pairing holds
 POLICY_ENV_KEYS = ("gait_modulation", "residual_scale", "modulation_scale", "privileged",
+                   "mirror_half_cycle",
                    "history_steps", "walking_scale", "turn", "obs_latency_steps",
                    "wire_margin", "control_dt", "obs_noise_drum_pos", "obs_noise_drum_vel",
                    "obs_noise_tension")
@@ -134,6 +135,8 @@ def run_episodes(env_id: str, ctrl: Controller, seeds: np.ndarray, randomized: b
                         domain_randomization=randomized, **ctrl.env_kwargs())
     u = venv.unwrapped
     core = u.core
+    if hasattr(ctrl, "bind"):  # a controller that reads the simulation (training/probes.py)
+        ctrl.bind(core)
     limit = u.max_episode_steps
     obs, info = venv.reset(seed=int(seeds[0]))
     act_dim = venv.single_action_space.shape[0]

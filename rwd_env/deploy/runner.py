@@ -24,6 +24,7 @@ from rwd_env import names
 from rwd_env.deploy import control_table as ct
 from rwd_env.deploy.bus import MotorError
 from rwd_env.deploy.config import MotorConfig
+from rwd_env.envs.core import in_mirrored_half, mirror_action, mirror_observation
 from rwd_env.gait import PAPER_FINAL_DESIGN, open_loop_command, plan_gait
 
 log = logging.getLogger(__name__)
@@ -307,7 +308,13 @@ class Runner:
                     s, turn = self.walking_scale, self.turn
                     if self.policy:
                         obs = self.observation(pos, vel, ten, clock, prev_turn, prev)
+                        mirrored = self.policy.env_cfg.mirror_half_cycle and bool(
+                            in_mirrored_half(self.plan.period, clock))
+                        if mirrored:  # as the env: the policy acts on the mirrored half
+                            obs = mirror_observation(self.policy.layout, obs)
                         action = np.clip(self.policy(obs), -1.0, 1.0)
+                        if mirrored:
+                            action = mirror_action(action)
                         if self.act_dim == 6:
                             e = self.policy.env_cfg
                             s = e.walking_scale * (1 + e.modulation_scale * float(action[4]))

@@ -79,6 +79,7 @@ class WireDriveCore:
         self._motor_hist = np.zeros((n, h, N_MOTOR_OBS))
         self._action_hist = np.zeros((n, h, self.act_dim))
         self._physics = np.zeros((n, N_PHYSICS_OBS))  # randomised physics, for the critic
+        self.mirrored = np.zeros(n, dtype=bool)  # the last observation was mirrored
         self._noise_std = np.repeat([c.obs_noise_drum_pos, c.obs_noise_drum_vel,
                                      c.obs_noise_tension], 4)
         self._has_noise = bool(np.any(self._noise_std))
@@ -185,6 +186,9 @@ class WireDriveCore:
             raise ValueError(f"action must be finite, got {a.tolist()}")
         action_clipped = np.any(np.abs(a) > 1.0, axis=1)
         a = np.minimum(np.maximum(a, -1.0), 1.0)
+        if c.mirror_half_cycle:  # an action for a mirrored observation acts mirrored
+            m = self.mirrored[rows]
+            a[m] = mirror_action(a[m])
         s, turn = self._modulation(a)
         self._feet_cache.clear()
         self.n_steps[rows] += 1
@@ -343,6 +347,9 @@ class WireDriveCore:
         obs = np.empty((len(rows), self.obs_dim), np.float32)
         for p in self.layout:
             obs[:, p["start"]:p["stop"]] = pieces[p["name"]]
+        if c.mirror_half_cycle:
+            m = self.mirrored[rows] = in_mirrored_half(self.plan.period, self.tau[rows])
+            obs[m] = mirror_observation(self.layout, obs[m])
         bad = ~np.isfinite(obs).all(axis=1)
         return np.minimum(np.maximum(obs, self.obs_low), self.obs_high), bad
 
@@ -387,3 +394,54 @@ def gait_phase(period: float, tau) -> np.ndarray:
     """(..., 2) cos and sin of the left side's gait phase at gait time(s) ``tau``."""
     ph = 2 * np.pi * np.asarray(tau, dtype=float) / period
     return np.stack([np.cos(ph), np.sin(ph)], axis=-1)
+
+
+WIRE_MIRROR = [2, 3, 0, 1]  # left_1, left_2, right_1, right_2 -> right_1, right_2, left_1, ..
+
+
+def in_mirrored_half(period: float, tau) -> np.ndarray:
+    """Whether gait time(s) ``tau`` lie in the second half of the gait cycle, where a
+    ``mirror_half_cycle`` policy sees the mirrored observation."""
+    return np.asarray(tau, dtype=float) % period >= period / 2
+
+
+def mirror_action(a: np.ndarray) -> np.ndarray:
+    """The left/right mirror of actions (..., 4 or 6): wire residuals swapped side for
+    side, the walking scale kept and the turn negated. An involution."""
+    a = np.array(a, copy=True)
+    a[..., :4] = a[..., WIRE_MIRROR]
+    if a.shape[-1] == 6:
+        a[..., 5] = -a[..., 5]
+    return a
+
+
+def mirror_observation(layout: list[dict], obs: np.ndarray) -> np.ndarray:
+    """The left/right mirror of deployable observations (..., dim) half a gait period on:
+    every per-wire quantity swapped side for side, the gait phase moved by pi, actions
+    mirrored (``mirror_action``). An involution. Raises on a simulation-only piece."""
+    out = np.array(obs, copy=True)
+    for p in layout:
+        sl = slice(p["start"], p["stop"])
+        x = obs[..., sl]
+        name = p["name"]
+        if name in ("drum_position", "drum_velocity", "wire_tension", "open_loop_target"):
+            out[..., sl] = x[..., WIRE_MIRROR]
+        elif name == "gait_phase":
+            out[..., sl] = -x
+        elif name == "previous_action":
+            out[..., sl] = mirror_action(x)
+        elif name == "motor_history":  # steps of drum pos (4), vel (4), tension (4)
+            y = x.reshape(*x.shape[:-1], x.shape[-1] // 12, 3, 4)
+            out[..., sl] = y[..., WIRE_MIRROR].reshape(x.shape)
+        elif name == "action_history":
+            k = _action_dim(layout)
+            y = x.reshape(*x.shape[:-1], x.shape[-1] // k, k)
+            out[..., sl] = mirror_action(y).reshape(x.shape)
+        else:
+            raise ValueError(f"observation piece {name!r} has no left/right mirror")
+    return out
+
+
+def _action_dim(layout: list[dict]) -> int:
+    p = next(p for p in layout if p["name"] == "previous_action")
+    return p["stop"] - p["start"]

@@ -10,7 +10,15 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from rwd_env.envs.core import N_PHYSICS_OBS, WireDriveCore, gait_phase
+from rwd_env.envs.core import (  # noqa: F401  (the mirror is part of this module's API)
+    N_PHYSICS_OBS,
+    WIRE_MIRROR,
+    WireDriveCore,
+    gait_phase,
+    in_mirrored_half,
+    mirror_action,
+    mirror_observation,
+)
 from rwd_env.params import (
     MOTOR_NO_LOAD_SPEED,
     PhysicsParams,
@@ -77,6 +85,13 @@ class EnvConfig:
     # the actor's memory: this many past observed motor measurements (12 each) and actions
     # join the observation, so that stretch and tying errors can be inferred over time
     history_steps: int = 0
+    # a left/right-equivariant policy: in the second half of each gait cycle the policy
+    # sees the observation mirrored (left and right wires swapped, gait phase moved on by
+    # half a period, turn negated) and its action is mirrored back, so that one network
+    # acts in both halves. The gait is exactly symmetric so (the right wires run the left
+    # wires' trajectory half a period later); the robot with its tether is only nearly
+    # so (training/probes.py mirror). Not with ``privileged`` (no mirror of that slice).
+    mirror_half_cycle: bool = False
     max_tilt: float = 1.0  # rad; |roll| or |pitch| beyond it terminates (flipped)
     # physics backend (rwd_env.physics): "mujoco" (MuJoCo C on CPU threads) or "warp"
     # (MuJoCo Warp, the optional extra .[gpu]); backend_device is Warp's device ("cuda",
@@ -114,6 +129,9 @@ class EnvConfig:
             raise ValueError(f"turn must be in [-1, 1], got {self.turn}")
         if self.modulation_scale >= 1:
             raise ValueError(f"modulation_scale must be < 1, got {self.modulation_scale}")
+        if self.mirror_half_cycle and self.privileged:
+            raise ValueError("mirror_half_cycle cannot be combined with privileged (the "
+                             "simulation-only slice has no mirror)")
         from rwd_env.physics import BACKENDS
         if self.backend not in BACKENDS:
             raise ValueError(f"backend must be one of {BACKENDS}, got {self.backend!r}")
@@ -251,8 +269,11 @@ class RemoteWireDriveEnv(gym.Env):
     phase (cos, sin); open-loop target (4, m); previous action. All measurable at the motor
     unit. With ``privileged`` a simulation-only slice follows: torso height, roll/pitch/yaw,
     linear and angular velocity, foot contacts, leg angles, the offset from the start
-    heading line and the heading error, and the randomised physics (40 values). With ``history_steps`` h the actor also sees the h observed measurements
-    and the h actions before the current ones (memory, to infer stretch and tying errors).
+    heading line and the heading error, and the randomised physics (40 values). With
+    ``history_steps`` h the actor also sees the h observed measurements and the h actions
+    before the current ones (memory, to infer stretch and tying errors). With
+    ``mirror_half_cycle`` the second half of each gait cycle is seen, and acted on,
+    mirrored left for right (``mirror_observation``, ``mirror_action``).
 
     Reward: sum over terms of ``RewardWeights`` x term; the weighted terms are in
     ``info["reward_<name>"]``. Floor terms: forward, lateral, yaw, attitude, drag, tension,

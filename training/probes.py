@@ -1,0 +1,216 @@
+"""Probes of what limits the learned residual (issue 10's evidence), each a command.
+
+    python training/probes.py mirror --out results/probes
+    python training/probes.py midair-oracle --episodes 100 --out results/probes
+
+``mirror``: is the floor walk left/right symmetric? The gait is (the right wires run the
+left wires' trajectory half a period later, exactly), so a mirror-symmetric policy (the
+same network for both halves of the cycle, left and right swapped) would be a natural
+prior, if the robot and its tether were symmetric too. The probe replays the open loop
+on nominal physics and compares the walk at gait time t with the walk at t + T/2 mirrored
+(wires swapped, roll negated) against the walk at t + T (one cycle later, unmirrored):
+if the first mismatch is near the second, the walk is mirror-symmetric. (It is in shape,
+roll at t + T/2 being nearly -roll at t, but with a constant roll and unequal left and
+right tensions: the tether leaves the motor unit to one side.)
+
+``midair-oracle``: the best a constant wire correction can do against the tying errors in
+the midair task, knowing them exactly. Each drive wire moves a front and a back leg whose
+knots have independent tying errors, so one correction per wire cannot cancel both: the
+probe runs the open loop with the correction that cancels the front legs' errors, the
+one that cancels the back legs', and the least-squares one over both legs' joint errors,
+on the validation seeds (randomised physics), paired with the open loop.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+sys.path.insert(0, str(REPO / "training"))
+
+
+def mirror(out: Path, duration: float = 30.0, skip: float = 10.0) -> dict:
+    """Mismatch of the nominal open-loop walk under the half-period mirror vs one cycle."""
+    import gymnasium as gym
+
+    import rwd_env  # noqa: F401
+
+    env = gym.make("RemoteWireDrive-v0", obs_noise_drum_pos=0.0, obs_noise_drum_vel=0.0,
+                   obs_noise_tension=0.0)
+    u = env.unwrapped
+    period = u.core.plan.period
+    env.reset(seed=0)
+    rows = []
+    for _ in range(int(round(duration / u.config.control_dt))):
+        info = env.step(np.zeros(4, np.float32))[4]
+        rows.append(np.concatenate([[info["gait_time"], info["roll"], info["pitch"]],
+                                    info["wire_tension"]]))
+    rec = np.array(rows)
+    tau = rec[:, 0]
+    k = (tau >= skip) & (tau <= tau[-1] - period)
+
+    def at(t):  # the record interpolated at gait times t
+        return np.stack([np.interp(t, tau, rec[:, j]) for j in range(rec.shape[1])], axis=1)
+
+    now, half, full = rec[k], at(tau[k] + period / 2), at(tau[k] + period)
+    swap = [2, 3, 0, 1]
+    res = {
+        "roll_mean_rad": float(now[:, 1].mean()), "roll_rms_rad": float(
+            np.sqrt((now[:, 1] ** 2).mean())),
+        "pitch_mean_rad": float(now[:, 2].mean()),
+        "tension_mean_N": now[:, 3:].mean(axis=0).tolist(),
+        "roll_mirror_mismatch_rad": float(np.abs(now[:, 1] + half[:, 1]).mean()),
+        "roll_cycle_mismatch_rad": float(np.abs(now[:, 1] - full[:, 1]).mean()),
+        "pitch_mirror_mismatch_rad": float(np.abs(now[:, 2] - half[:, 2]).mean()),
+        "pitch_cycle_mismatch_rad": float(np.abs(now[:, 2] - full[:, 2]).mean()),
+        "tension_mirror_mismatch_N": float(np.abs(now[:, 3:] - half[:, 3:][:, swap]).mean()),
+        "tension_cycle_mismatch_N": float(np.abs(now[:, 3:] - full[:, 3:]).mean()),
+        "roll_half_period_correlation": float(np.corrcoef(now[:, 1], half[:, 1])[0, 1]),
+        "gait_period_s": period, "window_s": [skip, float(tau[-1] - period)],
+    }
+    lines = ["# Is the floor walk mirror-symmetric?", "",
+             "Regenerate: `python training/probes.py mirror --out results/probes`. Open loop, "
+             f"nominal physics, no observation noise, {duration:.0f} s; gait times "
+             f"{skip:.0f}-{tau[-1] - period:.1f} s. Machine: {platform.platform()}.", "",
+             "| quantity | mean abs mismatch, t vs t + T/2 mirrored | t vs t + T |",
+             "|---|---:|---:|"]
+    for q, unit in (("roll", "rad"), ("pitch", "rad"), ("tension", "N")):
+        lines.append(f"| {q} [{unit}] | {res[f'{q}_mirror_mismatch_{unit}']:.3g} | "
+                     f"{res[f'{q}_cycle_mismatch_{unit}']:.3g} |")
+    lines += ["", f"Roll: mean {res['roll_mean_rad']:+.3f} rad, RMS {res['roll_rms_rad']:.3f} "
+              f"rad (a mirror-symmetric walk has mean 0); roll at t + T/2 against roll at t: "
+              f"correlation {res['roll_half_period_correlation']:+.3f} (a mirror-symmetric "
+              f"walk: -1). Mean tension per wire "
+              f"(left_1, left_2, right_1, right_2): "
+              + ", ".join(f"{t:.1f}" for t in res["tension_mean_N"]) + " N."]
+    _write(out, "mirror", res, lines)
+    return res
+
+
+class Oracle:
+    """A constant residual from the true tying errors of each robot (midair env)."""
+
+    def __init__(self, kind: str):
+        self.name = f"oracle_{kind}"
+        self.kind = kind
+        self.run_dir = None
+        self.core = None
+        self._action = None
+
+    def env_kwargs(self) -> dict:
+        return {}
+
+    def bind(self, core) -> None:
+        self.core, self._action = core, None
+
+    def correction(self, tying_error) -> np.ndarray:
+        """(4,) m wire correction for one robot's 8 tying errors (rad).
+
+        Leg joint angles follow the wire: q = q0 + e + G^-1 (l + delta) for each leg of a
+        side, so the joint error from the tying error e is e + G^-1 delta."""
+        from rwd_env.gait import PAPER_FINAL_DESIGN
+
+        e = np.asarray(tying_error, dtype=float).reshape(4, 2)  # names.LEGS order
+        out = np.zeros(4)
+        for side, (front, back) in enumerate(((0, 1), (2, 3))):
+            gf, gb = PAPER_FINAL_DESIGN.G_front, PAPER_FINAL_DESIGN.G_back
+            if self.kind == "front":
+                delta = -gf @ e[front]
+            elif self.kind == "back":
+                delta = -gb @ e[back]
+            else:
+                a = np.vstack([np.linalg.inv(gf), np.linalg.inv(gb)])
+                delta = -np.linalg.lstsq(a, np.concatenate([e[front], e[back]]),
+                                         rcond=None)[0]
+            out[2 * side:2 * side + 2] = delta
+        return out
+
+    def act(self, obs: np.ndarray, act_dim: int) -> np.ndarray:
+        if self._action is None:  # the episodes all start together and last the same
+            scale = self.core.config.residual_scale
+            a = np.array([self.correction(p.tying_error) for p in self.core.sim.params])
+            self.clipped = float(np.mean(np.abs(a / scale) > 1.0))
+            self._action = np.clip(a / scale, -1.0, 1.0).astype(np.float32)
+        return self._action
+
+
+def midair_oracle(out: Path, episodes: int) -> dict:
+    from evaluate import VALIDATION_SEED, Controller, mean_ci, run_episodes
+
+    seeds = VALIDATION_SEED + np.arange(episodes)
+    t0 = time.time()
+    runs = {"open_loop": run_episodes("RemoteWireDriveMidair-v0", Controller(None), seeds,
+                                      True)["episodes"]}
+    clipped = {}
+    for kind in ("front", "back", "least_squares"):
+        o = Oracle(kind)
+        runs[o.name] = run_episodes("RemoteWireDriveMidair-v0", o, seeds, True)["episodes"]
+        clipped[o.name] = o.clipped
+    base = np.array([e["foot_rms_mm"] for e in runs["open_loop"]])
+    res = {"episodes": episodes, "first_seed": int(seeds[0]), "wall_s": time.time() - t0,
+           "controllers": {}}
+    for name, eps in runs.items():
+        x = np.array([e["foot_rms_mm"] for e in eps])
+        legs = {leg: float(np.mean([e[f"foot_rms_{leg}_mm"] for e in eps]))
+                for leg in ("front_left", "back_left", "front_right", "back_right")}
+        m, ci = mean_ci(x)
+        dm, dci = mean_ci(x - base)
+        res["controllers"][name] = {"foot_rms_mm": m, "ci95": ci, "diff_mm": dm,
+                                    "diff_ci95": dci, "ratio": m / float(base.mean()),
+                                    "per_leg_mm": legs,
+                                    "actions_clipped": clipped.get(name, 0.0)}
+    lines = ["# Midair: a constant wire correction from the true tying errors", "",
+             f"Regenerate: `python training/probes.py midair-oracle --episodes {episodes} "
+             f"--out results/probes`. RemoteWireDriveMidair-v0, randomised physics, "
+             f"validation seeds {seeds[0]}..{seeds[-1]} (the same for every controller), "
+             f"foot RMS after the first fifth of each 30 s episode as in "
+             f"`training/evaluate.py`; {res['wall_s']:.0f} s on {platform.platform()}, "
+             f"{os.cpu_count()} cores.", "",
+             "| controller | foot RMS mm | − open loop (paired) | ratio | front_left | "
+             "back_left | front_right | back_right |", "|---|---:|---:|---:|---:|---:|---:|---:|"]
+    for name, r in res["controllers"].items():
+        pl = r["per_leg_mm"]
+        lines.append(f"| {name} | {r['foot_rms_mm']:.2f} ± {r['ci95']:.2f} | "
+                     f"{r['diff_mm']:+.2f} ± {r['diff_ci95']:.2f} | {r['ratio']:.2f} | "
+                     + " | ".join(f"{pl[k]:.2f}" for k in ("front_left", "back_left",
+                                                           "front_right", "back_right"))
+                     + " |")
+    _write(out, "midair_oracle", res, lines)
+    return res
+
+
+def _write(out: Path, name: str, res: dict, lines: list[str]) -> None:
+    out.mkdir(parents=True, exist_ok=True)
+    (out / f"{name}.json").write_text(json.dumps(res, indent=2))
+    (out / f"{name}.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("probe", choices=["mirror", "midair-oracle"])
+    ap.add_argument("--episodes", type=int, default=100, help="midair-oracle: episodes")
+    ap.add_argument("--out", type=Path, default=REPO / "results/probes")
+    a = ap.parse_args(argv)
+    if a.episodes < 1:
+        print(f"error: --episodes must be >= 1, got {a.episodes}", file=sys.stderr)
+        return 2
+    if a.probe == "mirror":
+        mirror(a.out)
+    else:
+        midair_oracle(a.out, a.episodes)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
