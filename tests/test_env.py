@@ -413,6 +413,24 @@ def test_mirrored_env_sees_only_the_first_half_cycle_and_acts_mirrored():
         np.testing.assert_allclose(shown, expect, atol=1e-7)
 
 
-def test_mirror_with_privileged_is_refused():
-    with pytest.raises(ValueError, match="mirror_half_cycle"):
-        EnvConfig(mirror_half_cycle=True, privileged=True)
+def test_mirror_leaves_the_privileged_slice_physical():
+    """The critic's slice is not mirrored: its lateral offset is the info's in both
+    halves of the cycle, while the deployable part is mirrored in the second."""
+    env = gym.make(IDS[0], mirror_half_cycle=True, privileged=True).unwrapped
+    ref = gym.make(IDS[0], privileged=True).unwrapped
+    env.reset(seed=2)
+    ref.reset(seed=2)
+    lay = {p["name"]: p for p in env.layout}
+    lat = lay["start_frame"]["start"]
+    ten = slice(lay["wire_tension"]["start"], lay["wire_tension"]["stop"])
+    half = env.core.plan.period / 2
+    for _ in range(200):
+        obs, *_, info = env.step(np.zeros(4, np.float32))
+        o_ref = ref.step(np.zeros(4, np.float32))[0]
+        assert obs[lat] == pytest.approx(info["lateral"], rel=1e-6, abs=1e-9)
+        dep = lay["torso_height"]["start"]
+        np.testing.assert_array_equal(obs[dep:], o_ref[dep:])
+        if env.core.tau[0] % (2 * half) >= half:
+            np.testing.assert_array_equal(obs[ten], o_ref[ten][[2, 3, 0, 1]])
+        else:
+            np.testing.assert_array_equal(obs[ten], o_ref[ten])

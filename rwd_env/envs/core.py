@@ -416,9 +416,10 @@ def mirror_action(a: np.ndarray) -> np.ndarray:
 
 
 def mirror_observation(layout: list[dict], obs: np.ndarray) -> np.ndarray:
-    """The left/right mirror of deployable observations (..., dim) half a gait period on:
-    every per-wire quantity swapped side for side, the gait phase moved by pi, actions
-    mirrored (``mirror_action``). An involution. Raises on a simulation-only piece."""
+    """The left/right mirror of observations (..., dim) half a gait period on: every
+    per-wire quantity swapped side for side, the gait phase moved by pi, actions mirrored
+    (``mirror_action``). An involution. The simulation-only (privileged) slice is left
+    physical, so that a critic that reads it knows which half it is in."""
     out = np.array(obs, copy=True)
     for p in layout:
         sl = slice(p["start"], p["stop"])
@@ -437,8 +438,9 @@ def mirror_observation(layout: list[dict], obs: np.ndarray) -> np.ndarray:
             k = _action_dim(layout)
             y = x.reshape(*x.shape[:-1], x.shape[-1] // k, k)
             out[..., sl] = mirror_action(y).reshape(x.shape)
-        else:
+        elif p["deployable"]:
             raise ValueError(f"observation piece {name!r} has no left/right mirror")
+        # the simulation-only slice stays as it is: the critic sees the physical state
     return out
 
 

@@ -90,7 +90,7 @@ class EnvConfig:
     # half a period, turn negated) and its action is mirrored back, so that one network
     # acts in both halves. The gait is exactly symmetric so (the right wires run the left
     # wires' trajectory half a period later); the robot with its tether is only nearly
-    # so (training/probes.py mirror). Not with ``privileged`` (no mirror of that slice).
+    # so (training/probes.py mirror). A privileged slice is not mirrored (the critic's).
     mirror_half_cycle: bool = False
     max_tilt: float = 1.0  # rad; |roll| or |pitch| beyond it terminates (flipped)
     # physics backend (rwd_env.physics): "mujoco" (MuJoCo C on CPU threads) or "warp"
@@ -129,9 +129,6 @@ class EnvConfig:
             raise ValueError(f"turn must be in [-1, 1], got {self.turn}")
         if self.modulation_scale >= 1:
             raise ValueError(f"modulation_scale must be < 1, got {self.modulation_scale}")
-        if self.mirror_half_cycle and self.privileged:
-            raise ValueError("mirror_half_cycle cannot be combined with privileged (the "
-                             "simulation-only slice has no mirror)")
         from rwd_env.physics import BACKENDS
         if self.backend not in BACKENDS:
             raise ValueError(f"backend must be one of {BACKENDS}, got {self.backend!r}")
