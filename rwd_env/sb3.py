@@ -27,7 +27,8 @@ class RwdVecEnv(VecEnv):
     """``num_envs`` robots of ``env_id`` in one batched core, as an SB3 ``VecEnv``."""
 
     def __init__(self, env_id: str, num_envs: int, env_kwargs: dict | None = None,
-                 num_threads: int | None = None, full_info: bool = False):
+                 num_threads: int | None = None, full_info: bool = False,
+                 stagger_episodes: bool = False):
         if env_id not in gym.registry:
             raise ValueError(f"env id {env_id!r} is not registered")
         spec = gym.spec(env_id)
@@ -35,7 +36,8 @@ class RwdVecEnv(VecEnv):
         self.venv = RemoteWireDriveVectorEnv(num_envs=num_envs,
                                              max_episode_steps=spec.max_episode_steps,
                                              num_threads=num_threads,
-                                             autoreset_mode=AutoresetMode.SAME_STEP, **kwargs)
+                                             autoreset_mode=AutoresetMode.SAME_STEP,
+                                             stagger_episodes=stagger_episodes, **kwargs)
         self.env_id, self.full_info = env_id, full_info
         super().__init__(num_envs, self.venv.single_observation_space,
                          self.venv.single_action_space)

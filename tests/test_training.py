@@ -156,6 +156,27 @@ def test_config_with_unknown_key_fails(tmp_path):
     assert r.returncode == 2 and "learnin_rate" in r.stderr
 
 
+@pytest.mark.parametrize("text,match", [("stagger_episodes: 1\n", "true or false"),
+                                        ("stagger_episodes: true\nvec_env: subproc\n",
+                                         "native")])
+def test_bad_stagger_setting_fails(tmp_path, text, match):
+    """stagger_episodes must be a bool and needs the native vector env: exit code 2."""
+    cfg = tmp_path / "bad.yaml"
+    cfg.write_text("env_id: RemoteWireDrive-v0\ntotal_timesteps: 10\n" + text)
+    r = _cli("training/train.py", "--config", str(cfg), "--no-progress", "--results-dir",
+             str(tmp_path / "r"), "--policies-dir", str(tmp_path / "p"))
+    assert r.returncode == 2 and match in r.stderr
+    assert not (tmp_path / "p").exists()
+
+
+def test_stagger_reaches_the_training_vector_env():
+    import train
+
+    venv = train.make_vec_env("RemoteWireDrive-v0", {}, 2, 0, None, "native", 1, stagger=True)
+    assert venv.venv.venv.stagger_episodes and venv.venv.venv.max_episode_steps == 1500
+    venv.close()
+
+
 def test_unknown_env_id_fails(tmp_path):
     """A nonexistent env id: exit code 2 with the registered ids."""
     r = _cli("training/train.py", "--env", "RemoteWireDrive-v9", "--total-timesteps", "10",

@@ -109,6 +109,40 @@ def test_same_step_autoreset_returns_final_obs():
     assert info["final_info"]["gait_time"][0] == pytest.approx(0.06)
 
 
+@pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
+def test_staggered_first_episodes_spread_then_run_full_length(mode):
+    """stagger_episodes: sub-env i's first episode is truncated after L - i L / N steps,
+    every later one after L; without it all end together."""
+    L, n = 8, 4
+    venv = _make_vec(IDS[1], n, max_episode_steps=L, stagger_episodes=True,
+                     autoreset_mode=mode)
+    venv.reset(seed=0)
+    a = np.zeros((n, 4), np.float32)
+    ends: dict[int, list[int]] = {i: [] for i in range(n)}
+    for t in range(1, 3 * L + 1):
+        _, _, term, trunc, _ = venv.step(a)
+        assert not term.any()
+        for i in np.flatnonzero(trunc):
+            ends[i].append(t)
+    skip = 0 if mode == AutoresetMode.SAME_STEP else 1  # NEXT_STEP spends a step resetting
+    for i in range(n):
+        first = L - i * L // n
+        assert ends[i][0] == first
+        assert ends[i][1] - ends[i][0] == L + skip  # later episodes are full length
+    plain = _make_vec(IDS[1], n, max_episode_steps=L)
+    plain.reset(seed=0)
+    for _ in range(L):
+        trunc = plain.step(a)[3]
+    assert trunc.all()
+
+
+def test_stagger_without_a_time_limit_is_refused():
+    from rwd_env.envs.vector_env import RemoteWireDriveVectorEnv
+
+    with pytest.raises(ValueError, match="stagger_episodes"):
+        RemoteWireDriveVectorEnv(2, max_episode_steps=None, stagger_episodes=True)
+
+
 def test_a_failed_sub_env_terminates_alone_and_is_reset():
     """A NaN in one robot's state ends that sub-env only, with a finite zero observation."""
     venv = _make_vec(IDS[0], 3)

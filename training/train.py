@@ -49,7 +49,8 @@ import yaml
 
 REPO = Path(__file__).resolve().parents[1]
 TOP_KEYS = {"env_id", "total_timesteps", "n_envs", "n_threads", "vec_env", "torch_threads",
-            "seed", "env", "ppo", "eval", "checkpoint_freq", "physics", "policy"}
+            "seed", "env", "ppo", "eval", "checkpoint_freq", "physics", "policy",
+            "stagger_episodes"}
 POLICIES = ("mlp", "asymmetric")  # asymmetric: the critic also sees the privileged slice
 VEC_ENVS = ("native", "subproc")  # native: all envs in one batched core (rwd_env.sb3)
 PPO_KEYS = {"learning_rate", "n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda",
@@ -172,16 +173,19 @@ def make_env_fn(env_id: str, env_kwargs: dict, seed: int, log_dir: Path | None, 
 
 
 def make_vec_env(env_id, env_kwargs, n_envs, seed, log_dir, kind: str = "subproc",
-                 n_threads: int | None = None, monitor_index: int = 0):
+                 n_threads: int | None = None, monitor_index: int = 0,
+                 stagger: bool = False):
     """SB3 VecEnv of ``n_envs`` envs seeded seed + i: the native batched core (episode
-    statistics by VecMonitor into ``log_dir``/monitor_<monitor_index>) or one process per
-    env (monitor_<monitor_index + i>)."""
+    statistics by VecMonitor into ``log_dir``/monitor_<monitor_index>; ``stagger``: the
+    first episodes truncated so that the envs spread over the gait cycle) or one process
+    per env (monitor_<monitor_index + i>)."""
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor
 
     if kind == "native":
         from rwd_env.sb3 import RwdVecEnv
 
-        venv = RwdVecEnv(env_id, n_envs, env_kwargs, num_threads=n_threads)
+        venv = RwdVecEnv(env_id, n_envs, env_kwargs, num_threads=n_threads,
+                         stagger_episodes=stagger)
         venv.seed(seed)
         venv.action_space.seed(seed)
         return VecMonitor(venv, str(log_dir / f"monitor_{monitor_index}") if log_dir else None)
@@ -333,6 +337,12 @@ def train(args: argparse.Namespace, interrupt: Interrupt | None = None) -> dict:
         raise ConfigError(f"vec_env must be one of {VEC_ENVS}, got {vec_kind!r}")
     if n_threads is not None and not (isinstance(n_threads, int) and n_threads >= 1):
         raise ConfigError(f"n_threads must be an int >= 1 or absent, got {n_threads!r}")
+    # spread the training envs over the gait cycle (rwd_env.envs.vector_env); native only
+    stagger = cfg.get("stagger_episodes", False)
+    if not isinstance(stagger, bool):
+        raise ConfigError(f"stagger_episodes must be true or false, got {stagger!r}")
+    if stagger and vec_kind != "native":
+        raise ConfigError("stagger_episodes needs vec_env: native")
     # PPO's small MLP gains nothing from intra-op threads on 2 cores and takes them from
     # the physics: 2846 vs 2071 steps/s with 1 vs 2 torch threads (32 envs, measured)
     torch_threads = cfg.get("torch_threads", 1)
@@ -374,7 +384,7 @@ def train(args: argparse.Namespace, interrupt: Interrupt | None = None) -> dict:
                                                                                 sort_keys=True)))
     monitor_index = len(list(results.glob("monitor_*.monitor.csv")))  # never reuse a name
     venv = make_vec_env(env_id, env_kwargs, n_envs, seed, results, vec_kind, n_threads,
-                        monitor_index)
+                        monitor_index, stagger)
     eval_cfg = {"freq": 10000, "episodes": 3, "seed_offset": 10000, **cfg.get("eval", {})}
     # evaluation episodes run side by side (one sub-env each) in the native core
     n_eval = int(eval_cfg["episodes"]) if vec_kind == "native" else 1

@@ -29,7 +29,12 @@ class RemoteWireDriveVectorEnv(VectorEnv):
     """``num_envs`` robots of one ``EnvConfig`` (each with its own randomised physics).
 
     Arguments: ``num_envs``; ``max_episode_steps`` (truncation, as the single env's
-    ``TimeLimit``); ``num_threads`` for the physics (default: one per core);
+    ``TimeLimit``); ``stagger_episodes``: after each ``reset()`` sub-env i's first episode
+    is truncated ``i / num_envs`` of the way short of ``max_episode_steps``, so that from
+    then on the sub-envs are spread over the gait cycle and the episode instead of all
+    being at the same instant of both (for training: a rollout shorter than the 4.4 s gait
+    period otherwise shows the learner one slice of the cycle per update);
+    ``num_threads`` for the physics (default: one per core);
     ``autoreset_mode``; ``config`` or its fields as keywords, as for the single env.
     Spaces, reset options and info keys are the single env's; info values are arrays
     with Gymnasium's ``_<key>`` masks.
@@ -40,7 +45,8 @@ class RemoteWireDriveVectorEnv(VectorEnv):
     def __init__(self, num_envs: int = 1, config: EnvConfig | None = None,
                  max_episode_steps: int | None = None, num_threads: int | None = None,
                  autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
-                 render_mode: str | None = None, **overrides):
+                 render_mode: str | None = None, stagger_episodes: bool = False,
+                 **overrides):
         if render_mode is not None:
             raise ValueError(f"the vector env does not render (render_mode={render_mode!r}); "
                              f"render a single env from gymnasium.make")
@@ -52,10 +58,15 @@ class RemoteWireDriveVectorEnv(VectorEnv):
                                                   and max_episode_steps > 0):
             raise ValueError(f"max_episode_steps must be an int > 0 or None, got "
                              f"{max_episode_steps!r}")
+        if stagger_episodes and max_episode_steps is None:
+            raise ValueError("stagger_episodes needs max_episode_steps (it shortens the "
+                             "first episodes)")
         self.config = config_from(config, overrides)
         self.core = WireDriveCore(self.config, num_envs, num_threads)
         self.num_envs = self.core.n
         self.max_episode_steps = max_episode_steps
+        self.stagger_episodes = bool(stagger_episodes)
+        self._limit = np.full(num_envs, max_episode_steps or 0, dtype=np.int64)
         self.autoreset_mode = mode
         self.metadata = {**self.metadata, "autoreset_mode": mode,
                          "render_fps": int(round(1 / self.config.control_dt))}
@@ -84,6 +95,11 @@ class RemoteWireDriveVectorEnv(VectorEnv):
                 raise ValueError(f"need {self.num_envs} seeds, got {len(seeds)}")
             self.rngs = [seeding.np_random(s)[0] for s in seeds]
         obs, info = self.core.reset(self._all, self.rngs)
+        if self.max_episode_steps is not None:
+            self._limit[:] = self.max_episode_steps
+            if self.stagger_episodes:
+                self._limit -= (np.arange(self.num_envs) * self.max_episode_steps
+                                // self.num_envs)
         self._needs_reset[:] = False
         self._obs = obs
         return obs.copy(), _with_masks(info, self.num_envs, self._all)
@@ -107,7 +123,7 @@ class RemoteWireDriveVectorEnv(VectorEnv):
                                              [self.rngs[i] for i in step_rows])
             obs[step_rows], reward[step_rows], terminated[step_rows] = o, r, term
             if self.max_episode_steps is not None:
-                truncated[step_rows] = self.core.n_steps[step_rows] >= self.max_episode_steps
+                truncated[step_rows] = self.core.n_steps[step_rows] >= self._limit[step_rows]
             info = _with_masks(inf, n, step_rows)
         done = terminated | truncated
         if self.autoreset_mode == AutoresetMode.SAME_STEP and done.any():
@@ -120,12 +136,14 @@ class RemoteWireDriveVectorEnv(VectorEnv):
             info["final_info"] = final_info
             info["_final_info"] = done.copy()
             o, inf = self.core.reset(rows, [self.rngs[i] for i in rows])
+            self._limit[rows] = self.max_episode_steps or 0
             obs[rows] = o
             _merge(info, _with_masks(inf, n, rows), rows)
             self._needs_reset[:] = False
         else:
             if len(reset_rows):
                 o, inf = self.core.reset(reset_rows, [self.rngs[i] for i in reset_rows])
+                self._limit[reset_rows] = self.max_episode_steps or 0
                 obs[reset_rows] = o
                 _merge(info, _with_masks(inf, n, reset_rows), reset_rows)
             self._needs_reset = done
