@@ -351,3 +351,38 @@ def test_dry_run_never_enables_torque_or_moves_goals():
     assert coupling.steps == 0
     assert {i: m.get(ct.GOAL_POSITION) for i, m in bus_emu.motors.items()} == before
     assert not any(m.torque_on for m in bus_emu.motors.values())
+
+
+def test_committed_floor_policy_over_the_emulated_bus_acts_as_in_the_env(tmp_path):
+    """Sim-to-sim for the committed floor policy: over the emulated bus the runner's first
+    actions are the env's within 0.01 (the bus quantises drum positions and currents), and
+    after 4 s the torso is within 3 cm of where the env driven by the same ONNX graph puts
+    it. (The learned walk amplifies the quantisation: 2.2 cm apart after 4 s, measured,
+    where the open loop stays within 2 mm.)"""
+    from pathlib import Path
+
+    import gymnasium as gym
+
+    import rwd_env  # noqa: F401
+    from rwd_env.deploy.config import MotorConfig
+    from rwd_env.deploy.runner import PolicyController
+
+    pdir = Path(__file__).resolve().parents[1] / "policies" / "floor"
+    s = run_over_emulated_bus(pdir, 4.0, MotorConfig(), seed=0, log_path=tmp_path / "l.jsonl")
+    ctrl = PolicyController(pdir, MotorConfig())
+    cfg = ctrl.env_cfg
+    env = gym.make("RemoteWireDrive-v0", gait_modulation=cfg.gait_modulation,
+                   history_steps=cfg.history_steps, obs_noise_drum_pos=0.0,
+                   obs_noise_drum_vel=0.0, obs_noise_tension=0.0)
+    obs, _ = env.reset(seed=0)
+    actions = []
+    for _ in range(200):
+        actions.append(ctrl(obs))
+        obs, *_, info = env.step(actions[-1])
+    lines = (tmp_path / "l.jsonl").read_text().splitlines()
+    bus = np.array([json.loads(x)["action"] for x in lines if '"k"' in x])
+    assert bus.shape == (200, 6)
+    np.testing.assert_allclose(bus[:10], np.array(actions[:10]), atol=0.01)
+    assert abs(s["distance_m"] - info["x_position"]) < 0.03
+    assert abs(s["lateral_m"] - info["y_position"]) < 0.03
+    assert s["torque_enabled_after"] == []

@@ -104,11 +104,14 @@ def test_open_loop_episode_in_the_batch_equals_a_single_env_episode():
                               np.array([7, 8]), True)
     env = gym.make("RemoteWireDrive-v0", domain_randomization=True)
     env.reset(seed=8)
-    for _ in range(1500):
+    for t in range(1500):
         *_, term, trunc, info = env.step(np.zeros(4, np.float32))
+        if t + 1 == 500:  # 10 s
+            at_10s = info["progress"]
         if term or trunc:
             break
     assert r["episodes"][1]["progress_m"] == info["progress"]
+    assert r["episodes"][1]["late_progress_m"] == info["progress"] - at_10s
 
 
 def _cli(*args):

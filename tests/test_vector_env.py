@@ -233,7 +233,8 @@ def test_committed_policy_acts_the_same_in_vector_and_single_env(policy):
     model, vn, cfg = load_policy(pdir)
     env_id = "RemoteWireDriveMidair-v0" if cfg.task == "midair" else IDS[0]
     kw = {"gait_modulation": cfg.gait_modulation, "residual_scale": cfg.residual_scale,
-          **RANDOMISED}
+          "privileged": cfg.privileged, "history_steps": cfg.history_steps,
+          "mirror_half_cycle": cfg.mirror_half_cycle, **RANDOMISED}
     venv = _make_vec(env_id, 2, **kw)
     vobs, _ = venv.reset(seed=40)
     env = gym.make(env_id, **kw)

@@ -2,6 +2,11 @@
 
     python training/probes.py mirror --out results/probes
     python training/probes.py midair-oracle --episodes 100 --out results/probes
+    python training/probes.py tether-reach --out results/probes
+
+``tether-reach``: how far the floor robot can get from its start at all: the Remote Wire
+Drive is a fixed 7-link chain from the motor unit, laid in an S-curve at the start; once
+it is straight the robot can go no farther.
 
 ``mirror``: is the floor walk left/right symmetric? The gait is (the right wires run the
 left wires' trajectory half a period later, exactly), so a mirror-symmetric policy (the
@@ -188,6 +193,38 @@ def midair_oracle(out: Path, episodes: int) -> dict:
     return res
 
 
+def tether_reach(out: Path) -> dict:
+    """How far the robot can get from its start before the Remote Wire Drive is straight:
+    the chain's length from joint 1 to the torso frame against the distance there in the
+    home pose (nominal tether S-curve)."""
+    import mujoco
+
+    from rwd_env import names
+    from rwd_env.model import home_qpos, load_model
+
+    m = load_model("floor")
+    d = mujoco.MjData(m)
+    d.qpos[:] = home_qpos(m)
+    mujoco.mj_forward(m, d)
+    first = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, names.RWD_LINKS[0])
+    torso = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, names.TORSO)
+    chain, b = 0.0, torso
+    while b != first:  # link offsets from joint 1 out to the torso frame
+        chain += float(np.linalg.norm(m.body_pos[b]))
+        b = m.body_parentid[b]
+    span = float(np.linalg.norm(d.xpos[torso] - d.xpos[first]))
+    res = {"chain_length_m": chain, "home_span_m": span, "reach_m": chain - span}
+    lines = ["# How far the tether lets the floor robot go", "",
+             "Regenerate: `python training/probes.py tether-reach --out results/probes`. "
+             "Nominal model, home pose (`rwd_env.model.home_qpos`).", "",
+             f"Joint 1 to torso frame along the chain: {chain:.3f} m; straight-line distance "
+             f"in the home pose: {span:.3f} m; so the torso can get at most "
+             f"**{chain - span:.3f} m** farther from the motor unit's outlet than at the start, "
+             f"however it walks (the 7-link chain is then straight)."]
+    _write(out, "tether_reach", res, lines)
+    return res
+
+
 def _write(out: Path, name: str, res: dict, lines: list[str]) -> None:
     out.mkdir(parents=True, exist_ok=True)
     (out / f"{name}.json").write_text(json.dumps(res, indent=2))
@@ -198,7 +235,7 @@ def _write(out: Path, name: str, res: dict, lines: list[str]) -> None:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("probe", choices=["mirror", "midair-oracle"])
+    ap.add_argument("probe", choices=["mirror", "midair-oracle", "tether-reach"])
     ap.add_argument("--episodes", type=int, default=100, help="midair-oracle: episodes")
     ap.add_argument("--out", type=Path, default=REPO / "results/probes")
     a = ap.parse_args(argv)
@@ -207,6 +244,8 @@ def main(argv=None) -> int:
         return 2
     if a.probe == "mirror":
         mirror(a.out)
+    elif a.probe == "tether-reach":
+        tether_reach(a.out)
     else:
         midair_oracle(a.out, a.episodes)
     return 0
