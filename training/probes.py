@@ -193,7 +193,7 @@ def midair_oracle(out: Path, episodes: int) -> dict:
     return res
 
 
-def tether_reach(out: Path) -> dict:
+def tether_reach(out: Path, episodes: int = 100) -> dict:
     """How far the robot can get from its start before the Remote Wire Drive is straight:
     the chain's length from joint 1 to the torso frame against the distance there in the
     home pose (nominal tether S-curve)."""
@@ -213,14 +213,34 @@ def tether_reach(out: Path) -> dict:
         chain += float(np.linalg.norm(m.body_pos[b]))
         b = m.body_parentid[b]
     span = float(np.linalg.norm(d.xpos[torso] - d.xpos[first]))
-    res = {"chain_length_m": chain, "home_span_m": span, "reach_m": chain - span}
+    # randomised tether starts (the validation seeds' episodes): each its own reach
+    import gymnasium as gym
+    from evaluate import VALIDATION_SEED
+
+    import rwd_env  # noqa: F401
+
+    env = gym.make("RemoteWireDrive-v0", domain_randomization=True).unwrapped
+    reach = []
+    for seed in VALIDATION_SEED + np.arange(episodes):
+        env.reset(seed=int(seed))
+        dd = env.core.sim.data(0)
+        reach.append(chain - float(np.linalg.norm(dd.xpos[torso] - dd.xpos[first])))
+    reach = np.array(reach)
+    res = {"chain_length_m": chain, "home_span_m": span, "reach_m": chain - span,
+           "randomized_reach_m": {"mean": float(reach.mean()), "min": float(reach.min()),
+                                  "max": float(reach.max()), "episodes": episodes,
+                                  "first_seed": int(VALIDATION_SEED)}}
     lines = ["# How far the tether lets the floor robot go", "",
              "Regenerate: `python training/probes.py tether-reach --out results/probes`. "
-             "Nominal model, home pose (`rwd_env.model.home_qpos`).", "",
+             "Nominal model, home pose (`rwd_env.model.home_qpos`); "
+             f"machine {platform.platform()}.", "",
              f"Joint 1 to torso frame along the chain: {chain:.3f} m; straight-line distance "
              f"in the home pose: {span:.3f} m; so the torso can get at most "
              f"**{chain - span:.3f} m** farther from the motor unit's outlet than at the start, "
-             f"however it walks (the 7-link chain is then straight)."]
+             f"however it walks (the 7-link chain is then straight).", "",
+             f"Randomised tether starts (`RandomizationRanges`, validation seeds "
+             f"{VALIDATION_SEED}..{VALIDATION_SEED + episodes - 1}): reach "
+             f"{reach.mean():.3f} m on average, {reach.min():.3f}-{reach.max():.3f} m."]
     _write(out, "tether_reach", res, lines)
     return res
 
@@ -236,7 +256,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("probe", choices=["mirror", "midair-oracle", "tether-reach"])
-    ap.add_argument("--episodes", type=int, default=100, help="midair-oracle: episodes")
+    ap.add_argument("--episodes", type=int, default=100,
+                    help="midair-oracle, tether-reach: episodes (validation seeds)")
     ap.add_argument("--out", type=Path, default=REPO / "results/probes")
     a = ap.parse_args(argv)
     if a.episodes < 1:
@@ -245,7 +266,7 @@ def main(argv=None) -> int:
     if a.probe == "mirror":
         mirror(a.out)
     elif a.probe == "tether-reach":
-        tether_reach(a.out)
+        tether_reach(a.out, a.episodes)
     else:
         midair_oracle(a.out, a.episodes)
     return 0
