@@ -165,6 +165,15 @@ class BatchedWireDriveSim:
         self.rwd_qadr = np.array([m.jnt_qposadr[j] for j in
                                   (mujoco.mj_name2id(m, obj.mjOBJ_JOINT, n)
                                    for n in names.RWD_JOINTS) if j >= 0], dtype=int)
+        # the tether: its first link (joint 1, fixed at the motor unit's outlet) and the
+        # chain's length from there to the torso frame (the most the two can be apart)
+        self.rwd_first_id = mujoco.mj_name2id(m, obj.mjOBJ_BODY, names.RWD_LINKS[0])
+        self.tether_length = 0.0
+        if self.rwd_first_id >= 0:
+            b = self.torso_id
+            while b != self.rwd_first_id:
+                self.tether_length += float(np.linalg.norm(m.body_pos[b]))
+                b = m.body_parentid[b]
         self.backend = backend or make_backend("mujoco", models, nthread)
         self.nu = m.nu
         self.params: list[PhysicsParams] = [None] * self.n  # type: ignore[list-item]
@@ -268,6 +277,15 @@ class BatchedWireDriveSim:
     def leg_angles(self) -> np.ndarray:
         """(N, 8) rad in ``names.LEG_JOINTS`` order."""
         return self.fields["qpos"][:, self.leg_qadr]
+
+    def tether_slack(self) -> np.ndarray:
+        """(N,) m the torso can still get farther from the tether's first joint before the
+        chain is straight (the chain's length minus their distance); needs a tether."""
+        if self.rwd_first_id < 0:
+            raise RuntimeError("this model has no tether")
+        x = self.fields["xpos"]
+        return self.tether_length - np.linalg.norm(x[:, self.torso_id] - x[:, self.rwd_first_id],
+                                                   axis=1)
 
     def rwd_angles(self) -> np.ndarray:
         """(N, 7) rad of the tether joints ((N, 0) without a tether)."""

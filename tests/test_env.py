@@ -434,3 +434,20 @@ def test_mirror_leaves_the_privileged_slice_physical():
             np.testing.assert_array_equal(obs[ten], o_ref[ten][[2, 3, 0, 1]])
         else:
             np.testing.assert_array_equal(obs[ten], o_ref[ten])
+
+
+def test_tether_slack_is_the_chain_length_minus_the_span():
+    """info['tether_slack'] (floor): the chain's length from joint 1 to the torso frame
+    (7 links: 6 x 174 mm + the torso's 334 mm offset) minus the distance between them;
+    0.389 m in the home pose, shrinking as the robot walks away."""
+    import mujoco
+
+    env = gym.make(IDS[0]).unwrapped
+    _, info = env.reset(seed=0)
+    assert env.sim.batch.tether_length == pytest.approx(6 * 0.174 + 0.334, abs=1e-9)
+    d = env.data
+    first = mujoco.mj_name2id(env.model, mujoco.mjtObj.mjOBJ_BODY, "rwd_link_1")
+    span = np.linalg.norm(d.xpos[env.sim.torso_id] - d.xpos[first])
+    assert info["tether_slack"] == pytest.approx(env.sim.batch.tether_length - span, abs=1e-9)
+    assert info["tether_slack"] == pytest.approx(0.389, abs=1e-3)
+    assert "tether_slack" not in gym.make(IDS[1]).unwrapped.reset(seed=0)[1]

@@ -104,14 +104,19 @@ def test_open_loop_episode_in_the_batch_equals_a_single_env_episode():
                               np.array([7, 8]), True)
     env = gym.make("RemoteWireDrive-v0", domain_randomization=True)
     env.reset(seed=8)
+    bound = None
     for t in range(1500):
         *_, term, trunc, info = env.step(np.zeros(4, np.float32))
-        if t + 1 == 500:  # 10 s
-            at_10s = info["progress"]
+        if bound is None and info["tether_slack"] < evaluate.TETHER_END_SLACK:
+            bound = (t + 1, info["progress"])
         if term or trunc:
             break
-    assert r["episodes"][1]["progress_m"] == info["progress"]
-    assert r["episodes"][1]["late_progress_m"] == info["progress"] - at_10s
+    e = r["episodes"][1]
+    assert e["progress_m"] == info["progress"]
+    k, p = bound if bound else (t + 1, info["progress"])
+    assert e["free_speed_cm_s"] == pytest.approx(100 * p / (k * 0.02), rel=1e-12)
+    assert e["tether_end"] == float(bound is not None
+                                    and info["tether_slack"] < evaluate.TETHER_END_SLACK)
 
 
 def _cli(*args):

@@ -12,9 +12,11 @@ randomised physics, tether start and observation noise; the table gives each mea
 its 95 % interval and, per policy, the paired difference policy - open loop with its 95 %
 interval. All episodes of one controller run side by side in the native vector env.
 
-Metrics (floor), in the start-heading frame: progress along the start heading (and from
-10 s to the end: the tether lets the robot go only about 0.39 m from its start, and a
-policy can get there by lunging in the first seconds and then stand), signed and
+Metrics (floor), in the start-heading frame: progress along the start heading; the speed
+until the tether is first straight (the Remote Wire Drive lets the torso get only about
+0.4 m from its start, so the 30 s progress is capped, and a policy can get there by
+lunging in the first seconds and then stand) and the fraction of episodes that ended with
+it straight (slack under 4 cm); signed and
 absolute lateral offset at the end, absolute final heading error, roll and pitch RMS,
 swing-drag fraction (planned-swing feet on the floor over planned-swing foot-steps), falls
 (terminated before the time limit), peak wire tension. Midair: foot RMS per leg and over
@@ -45,14 +47,14 @@ VALIDATION_SEED = 500_000  # first seed of the validation range
 TEST_SEED = 900_000  # first seed of the test range
 SPLITS = {"validation": VALIDATION_SEED, "test": TEST_SEED}
 MAX_BATCH = 128  # episodes stepped side by side
-# the floor robot reaches the end of its tether about 0.39 m from the start
-# (training/probes.py tether-reach): progress after this time shows the walking itself
-LATE_START_S = 10.0
+TETHER_END_SLACK = 0.04  # m: the chain counts as straight below this slack (97 % of it)
 
 FLOOR_METRICS = [  # key, label, unit, better
     ("progress_m", "progress along start heading", "m", "higher"),
-    # after the first 10 s: a lunge at the start (to the end of the tether) does not count
-    ("late_progress_m", "progress from 10 s to the end", "m", "higher"),
+    # the tether lets the torso get only about 0.4 m from its start (training/probes.py
+    # tether-reach): the speed until the chain is straight, and how often it ended so
+    ("free_speed_cm_s", "speed until the tether is straight", "cm/s", "higher"),
+    ("tether_end", "ended with the tether straight", "fraction", "says if progress was capped"),
     ("lateral_m", "signed lateral offset", "m", "closer to 0"),
     ("abs_lateral_m", "abs lateral offset", "m", "lower"),
     ("heading_error_rad", "abs final heading error", "rad", "lower"),
@@ -157,8 +159,9 @@ def run_episodes(env_id: str, ctrl: Controller, seeds: np.ndarray, randomized: b
     foot_sq = np.zeros((n, 4))
     foot_cnt = np.zeros(n)
     last = {k: np.zeros(n) for k in ("progress", "lateral", "yaw")}
-    late_step = int(round(LATE_START_S / core.config.control_dt))
-    at_late = np.full(n, np.nan)  # progress LATE_START_S after the start
+    last_slack = np.full(n, np.inf)
+    bound_at = np.zeros(n, dtype=np.int64)  # first step with the tether straight (0: never)
+    bound_progress = np.zeros(n)  # progress then
     heading = core.heading.copy()
     paths = [[(0.0, 0.0)] for _ in range(n)]
     floor = core.config.task == "floor"
@@ -169,8 +172,12 @@ def run_episodes(env_id: str, ctrl: Controller, seeds: np.ndarray, randomized: b
         ok = live & ~info.get("sim_error", np.zeros(n, dtype=bool))
         for k in last:
             last[k][ok] = info[k][ok]
-        if t + 1 == late_step:
-            at_late[ok] = info["progress"][ok]
+        if floor:
+            last_slack[ok] = info["tether_slack"][ok]
+        if floor:
+            new = ok & (bound_at == 0) & (info["tether_slack"] < TETHER_END_SLACK)
+            bound_at[new] = t + 1
+            bound_progress[new] = info["progress"][new]
         rp_sq[ok] += np.stack([info["roll"], info["pitch"]], axis=1)[ok] ** 2
         swing_n[ok] += info["swing_feet_planned"][ok]
         drag_n[ok] += info["swing_feet_on_floor"][ok]
@@ -193,9 +200,13 @@ def run_episodes(env_id: str, ctrl: Controller, seeds: np.ndarray, randomized: b
              "peak_tension_N": float(peak_t[i])}
         if floor:
             yaw_err = (last["yaw"][i] - heading[i] + np.pi) % (2 * np.pi) - np.pi
-            # an episode that ended before LATE_START_S has no late progress: 0
-            late = float(last["progress"][i] - at_late[i]) if np.isfinite(at_late[i]) else 0.0
-            e.update(progress_m=float(last["progress"][i]), late_progress_m=late,
+            # the walk until the chain was first straight (or the whole episode)
+            k_free = bound_at[i] if bound_at[i] else steps[i]
+            p_free = bound_progress[i] if bound_at[i] else last["progress"][i]
+            dt = core.config.control_dt
+            e.update(progress_m=float(last["progress"][i]),
+                     free_speed_cm_s=float(100 * p_free / max(k_free * dt, dt)),
+                     tether_end=float(bound_at[i] > 0 and last_slack[i] < TETHER_END_SLACK),
                      lateral_m=float(last["lateral"][i]),
                      abs_lateral_m=abs(float(last["lateral"][i])),
                      heading_error_rad=abs(float(yaw_err)),

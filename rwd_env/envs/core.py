@@ -387,6 +387,7 @@ class WireDriveCore:
                 "swing_feet_planned": swing.sum(axis=1)}
         if self.variant == "floor":
             info["tether_angles"] = sim.rwd_angles()[rows]
+            info["tether_slack"] = sim.tether_slack()[rows]
         return info
 
 

@@ -13,7 +13,11 @@
 # no gait modulation (1.21x, +0.19 m), discount 0.998 (1.41x, +0.23 m; with seed 12 0.99x,
 # +0.27 m), and this config unchanged with seed 12 (0.73x, +0.38 m) and seed 13 (1.25x,
 # +0.15 m, 7 falls in 100): every one drifted more
-# than the committed run, all to the right on average. See the closing notes of issue 10.
+# than the committed run, all to the right on average. Run again with seed 11 to 3 M steps it
+# was another policy (1.20x, +0.20 m at 1.5 M; 1.23x, +0.19 m at 3 M). Its 30 s progress is
+# made in the first seconds (test seeds: 0.90x the open loop's from 10 s to 30 s), toward the
+# end of the tether (0.39 m from the start, training/probes.py tether-reach). See the closing
+# notes of issue 10.
 env_id: RemoteWireDrive-v0
 total_timesteps: 1500000
 n_envs: 32
