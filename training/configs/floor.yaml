@@ -15,9 +15,9 @@
 # +0.15 m, 7 falls in 100): every one drifted more
 # than the committed run, all to the right on average. Run again with seed 11 to 3 M steps it
 # was another policy (1.20x, +0.20 m at 1.5 M; 1.23x, +0.19 m at 3 M). Its 30 s progress is
-# made in the first seconds (test seeds: 0.90x the open loop's from 10 s to 30 s), toward the
-# end of the tether (0.39 m from the start, training/probes.py tether-reach). See the closing
-# notes of issue 10.
+# capped by the tether (the torso can get about 0.4 m from its start, training/probes.py
+# tether-reach): on the test seeds 67 of 100 episodes end with the chain straight, reached
+# at 3.3x the open loop's speed. See the closing notes of issue 10.
 env_id: RemoteWireDrive-v0
 total_timesteps: 1500000
 n_envs: 32
