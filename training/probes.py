@@ -195,38 +195,21 @@ def midair_oracle(out: Path, episodes: int) -> dict:
 
 def tether_reach(out: Path, episodes: int = 100) -> dict:
     """How far the robot can get from its start before the Remote Wire Drive is straight:
-    the chain's length from joint 1 to the torso frame against the distance there in the
-    home pose (nominal tether S-curve)."""
-    import mujoco
-
-    from rwd_env import names
-    from rwd_env.model import home_qpos, load_model
-
-    m = load_model("floor")
-    d = mujoco.MjData(m)
-    d.qpos[:] = home_qpos(m)
-    mujoco.mj_forward(m, d)
-    first = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, names.RWD_LINKS[0])
-    torso = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, names.TORSO)
-    chain, b = 0.0, torso
-    while b != first:  # link offsets from joint 1 out to the torso frame
-        chain += float(np.linalg.norm(m.body_pos[b]))
-        b = m.body_parentid[b]
-    span = float(np.linalg.norm(d.xpos[torso] - d.xpos[first]))
-    # randomised tether starts (the validation seeds' episodes): each its own reach
+    the chain's length from joint 1 to the torso frame against the distance there at the
+    start (``info["tether_slack"]`` at reset), nominal and over randomised tether starts."""
     import gymnasium as gym
     from evaluate import VALIDATION_SEED
 
     import rwd_env  # noqa: F401
 
+    nominal = gym.make("RemoteWireDrive-v0").unwrapped
+    slack = float(nominal.reset(seed=0)[1]["tether_slack"])
+    chain = nominal.core.sim.tether_length
+    span = chain - slack
     env = gym.make("RemoteWireDrive-v0", domain_randomization=True).unwrapped
-    reach = []
-    for seed in VALIDATION_SEED + np.arange(episodes):
-        env.reset(seed=int(seed))
-        dd = env.core.sim.data(0)
-        reach.append(chain - float(np.linalg.norm(dd.xpos[torso] - dd.xpos[first])))
-    reach = np.array(reach)
-    res = {"chain_length_m": chain, "home_span_m": span, "reach_m": chain - span,
+    reach = np.array([float(env.reset(seed=int(seed))[1]["tether_slack"])
+                      for seed in VALIDATION_SEED + np.arange(episodes)])
+    res = {"chain_length_m": chain, "home_span_m": span, "reach_m": slack,
            "randomized_reach_m": {"mean": float(reach.mean()), "min": float(reach.min()),
                                   "max": float(reach.max()), "episodes": episodes,
                                   "first_seed": int(VALIDATION_SEED)}}
