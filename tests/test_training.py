@@ -115,8 +115,7 @@ def test_open_loop_episode_in_the_batch_equals_a_single_env_episode():
     assert e["progress_m"] == info["progress"]
     k, p = bound if bound else (t + 1, info["progress"])
     assert e["free_speed_cm_s"] == pytest.approx(100 * p / (k * 0.02), rel=1e-12)
-    assert e["tether_end"] == float(bound is not None
-                                    and info["tether_slack"] < evaluate.TETHER_END_SLACK)
+    assert e["tether_end"] == float(info["tether_slack"] < evaluate.TETHER_END_SLACK)
 
 
 def _cli(*args):

@@ -54,7 +54,7 @@ FLOOR_METRICS = [  # key, label, unit, better
     # the tether lets the torso get only about 0.4 m from its start (training/probes.py
     # tether-reach): the speed until the chain is straight, and how often it ended so
     ("free_speed_cm_s", "speed until the tether is straight", "cm/s", "higher"),
-    ("tether_end", "ended with the tether straight", "fraction", "says if progress was capped"),
+    ("tether_end", "ended with the tether straight", "fraction", "context: progress capped"),
     ("lateral_m", "signed lateral offset", "m", "closer to 0"),
     ("abs_lateral_m", "abs lateral offset", "m", "lower"),
     ("heading_error_rad", "abs final heading error", "rad", "lower"),
@@ -174,7 +174,6 @@ def run_episodes(env_id: str, ctrl: Controller, seeds: np.ndarray, randomized: b
             last[k][ok] = info[k][ok]
         if floor:
             last_slack[ok] = info["tether_slack"][ok]
-        if floor:
             new = ok & (bound_at == 0) & (info["tether_slack"] < TETHER_END_SLACK)
             bound_at[new] = t + 1
             bound_progress[new] = info["progress"][new]
@@ -206,7 +205,7 @@ def run_episodes(env_id: str, ctrl: Controller, seeds: np.ndarray, randomized: b
             dt = core.config.control_dt
             e.update(progress_m=float(last["progress"][i]),
                      free_speed_cm_s=float(100 * p_free / max(k_free * dt, dt)),
-                     tether_end=float(bound_at[i] > 0 and last_slack[i] < TETHER_END_SLACK),
+                     tether_end=float(last_slack[i] < TETHER_END_SLACK),
                      lateral_m=float(last["lateral"][i]),
                      abs_lateral_m=abs(float(last["lateral"][i])),
                      heading_error_rad=abs(float(yaw_err)),
