@@ -418,6 +418,8 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, default=REPO / "results/eval", help="output folder")
     ap.add_argument("--video", action="store_true", help="write a side-by-side MP4")
     a = ap.parse_args(argv)
+    if a.video:  # offscreen rendering on the CPU; read by MuJoCo when it is first imported
+        os.environ.setdefault("MUJOCO_GL", "egl")
     import gymnasium as gym
 
     import rwd_env  # noqa: F401
