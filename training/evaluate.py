@@ -122,6 +122,10 @@ class Controller:
         c = self.cfg.to_dict()
         return {k: c[k] for k in POLICY_ENV_KEYS}
 
+    def bind(self, core) -> None:
+        """Called with the batched core before its episodes start; a controller that reads
+        the simulation (training/probes.py) keeps it."""
+
     def act(self, obs: np.ndarray, act_dim: int) -> np.ndarray:
         if self.run_dir is None:
             return np.zeros((len(obs), act_dim), np.float32)
@@ -144,8 +148,7 @@ def run_episodes(env_id: str, ctrl: Controller, seeds: np.ndarray, randomized: b
                         domain_randomization=randomized, **ctrl.env_kwargs())
     u = venv.unwrapped
     core = u.core
-    if hasattr(ctrl, "bind"):  # a controller that reads the simulation (training/probes.py)
-        ctrl.bind(core)
+    ctrl.bind(core)
     limit = u.max_episode_steps
     obs, info = venv.reset(seed=int(seeds[0]))
     act_dim = venv.single_action_space.shape[0]

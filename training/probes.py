@@ -42,6 +42,8 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 sys.path.insert(0, str(REPO / "training"))
 
+from evaluate import Controller  # noqa: E402  (training/ is put on the path above)
+
 
 def mirror(out: Path, duration: float = 30.0, skip: float = 10.0) -> dict:
     """Mismatch of the nominal open-loop walk under the half-period mirror vs one cycle."""
@@ -101,18 +103,15 @@ def mirror(out: Path, duration: float = 30.0, skip: float = 10.0) -> dict:
     return res
 
 
-class Oracle:
+class Oracle(Controller):
     """A constant residual from the true tying errors of each robot (midair env)."""
 
     def __init__(self, kind: str):
+        super().__init__(None)  # the open loop's env options
         self.name = f"oracle_{kind}"
         self.kind = kind
-        self.run_dir = None
         self.core = None
         self._action = None
-
-    def env_kwargs(self) -> dict:
-        return {}
 
     def bind(self, core) -> None:
         self.core, self._action = core, None
@@ -149,7 +148,7 @@ class Oracle:
 
 
 def midair_oracle(out: Path, episodes: int) -> dict:
-    from evaluate import VALIDATION_SEED, Controller, mean_ci, run_episodes
+    from evaluate import VALIDATION_SEED, mean_ci, run_episodes
 
     seeds = VALIDATION_SEED + np.arange(episodes)
     t0 = time.time()

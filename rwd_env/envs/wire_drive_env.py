@@ -10,15 +10,7 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from rwd_env.envs.core import (  # noqa: F401  (the mirror is part of this module's API)
-    N_PHYSICS_OBS,
-    WIRE_MIRROR,
-    WireDriveCore,
-    gait_phase,
-    in_mirrored_half,
-    mirror_action,
-    mirror_observation,
-)
+from rwd_env.envs.core import N_PHYSICS_OBS, WireDriveCore, gait_phase
 from rwd_env.params import (
     MOTOR_NO_LOAD_SPEED,
     PhysicsParams,
