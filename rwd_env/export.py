@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from rwd_env import names
+from rwd_env.params import N_MOTORS
 
 ONNX_FILE = "policy.onnx"
 META_FILE = "metadata.json"
@@ -124,7 +125,7 @@ def export(run_dir: Path) -> dict:
     """Write policy.onnx and metadata.json into ``run_dir``; returns the metadata."""
     import torch
 
-    from rwd_env.envs import observation_layout
+    from rwd_env.envs import action_dim, observation_layout
     from rwd_env.gait import PAPER_FINAL_DESIGN, plan_gait
 
     run_dir = Path(run_dir)
@@ -157,7 +158,7 @@ def export(run_dir: Path) -> dict:
     if (run_dir / META_FILE).is_file():
         prev = json.loads((run_dir / META_FILE).read_text())
     plan = plan_gait(PAPER_FINAL_DESIGN, walking_scale=cfg.walking_scale, turn=cfg.turn)
-    act_dim = 6 if cfg.gait_modulation else 4
+    act_dim = action_dim(cfg)
     action_meaning = [{"index": i, "name": w, "unit": "m", "scale": cfg.residual_scale,
                        "meaning": f"residual on drive wire {w}"}
                       for i, w in enumerate(names.WIRES)]
@@ -179,7 +180,7 @@ def export(run_dir: Path) -> dict:
         "observation_layout": layout,
         "action_meaning": action_meaning,
         "control_period_s": cfg.control_dt,
-        "motor_count": 8,
+        "motor_count": N_MOTORS,
         "wire_names": list(names.WIRES),
         "gait_design": PAPER_FINAL_DESIGN.to_dict(),
         "walking_scale": cfg.walking_scale,

@@ -53,6 +53,15 @@ DRUM_RADIUS = 0.030  # m [est]
 # line, and gives a gait period of a few seconds like the paper's slow walk [est].
 DRUM_SPEED_LIMIT = 1.0  # rad/s at the drum [est]
 
+# --- Control and gait bookkeeping ------------------------------------------------------
+# 50 Hz: a whole control cycle of the runner (SYNC_READ of 8 motors, inference,
+# SYNC_WRITE) is estimated at about 8 ms on hardware (results/benchmarks/deploy.md); the
+# envs, the reproductions and the hardware runner all run at this period [est].
+CONTROL_DT = 0.02  # s
+# A planned foot more than this above the ground plane counts as swinging (swing-drag
+# bookkeeping in the envs, the calibration and the reproductions) [est].
+SWING_MARGIN = 0.005  # m
+
 # --- Wire stretch [vectran], [est] -------------------------------------------------
 # Vectran HT modulus ~75 GPa; a 1 mm braided line has roughly 0.4 mm^2 of effective
 # fibre cross-section once braid angle and packing are counted [est], so
@@ -115,7 +124,7 @@ class PhysicsParams:
     thigh_mass: float = 0.06  # kg; 125 mm printed link with pulley [est]
     shank_mass: float = 0.04  # kg; 125 mm printed link with foot [est]
     floor_friction: float = 0.8  # -; rubber foot on a lab floor [est]
-    # Remote Wire Drive tether. Calibrated (python -m rwd_env.calibration sensitivity,
+    # Remote Wire Drive tether. Calibrated (python -m rwd_env.experiments.calibration sensitivity,
     # results/model/sensitivity.png) so that the open-loop walk reproduces the paper's floor
     # experiment inside CALIBRATION_RANGES below; the old 30 g / 0.05 / 0.02 walked 4 cm in
     # 30 s, on the steep side of the link-mass curve (20 g: +21 cm, 50 g: -9 cm).
@@ -269,7 +278,8 @@ class RandomizationRanges:
 
 
 # Physically argued ranges of the parameters the open-loop walk is uncertain in: the
-# calibration sweeps each over its range (``python -m rwd_env.calibration sensitivity``),
+# calibration sweeps each over its range
+# (``python -m rwd_env.experiments.calibration sensitivity``),
 # and the nominal values above were chosen inside them. Each: what it is, why this range.
 CALIBRATION_RANGES: dict[str, Interval] = {
     # one 174 mm printed tether link with its two pulleys, bearings and pins: a PLA link of

@@ -37,14 +37,14 @@ import math
 import os
 import sys
 import time
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
-from rwd_env.deploy import control_table as ct
+from rwd_env.deploy import runlog
 from rwd_env.deploy.config import MotorConfig
-from rwd_env.deploy.runner import LOG_FORMAT, LOG_VERSION
+from rwd_env.deploy.runlog import RunLog
 from rwd_env.params import MOTOR_NO_LOAD_SPEED, SYSID_KEY, PhysicsParams, load_physics
 
 LOG = logging.getLogger(__name__)
@@ -66,96 +66,10 @@ BOUNDS = {"wire_stiffness": (np.log(3.0e3), np.log(3.0e5)), "efficiency": (0.5, 
           **{f"tying_error_{i}": (-0.25, 0.25) for i in range(8)}}
 
 
-class LogError(ValueError):
-    """A log that cannot be used: the message names the file and line."""
-
-
-@dataclass
-class RunLog:
-    """The cycles of one logged run, aligned: ``command[k]`` was sent after ``drum[k]`` and
-    ``tension[k]`` were read; its effect is in ``drum[k + 1]`` and ``tension[k + 1]``."""
-
-    path: Path
-    task: str
-    control_dt: float
-    motor_config: MotorConfig
-    command: np.ndarray  # (K, 4) m, wire commands as the motors received them (from goals)
-    drum: np.ndarray  # (K, 4) m, present drum positions
-    tension: np.ndarray  # (K, 4) N, tensions from present currents
-
-
-def _cfg_mismatch(a: MotorConfig, b: MotorConfig) -> list[str]:
-    return [k for k in ("ids", "pairs", "signs", "drum_radius")
-            if getattr(a, k) != getattr(b, k)]
-
-
 def read_log(path: Path, task: str | None = None,
              motor_config: MotorConfig | None = None) -> RunLog:
-    """Parse and check a runner log; ``task`` overrides (or supplies) the header's."""
-    path = Path(path)
-    if not path.is_file():
-        raise LogError(f"log {path} does not exist")
-    lines = path.read_text().splitlines()
-    if not lines or not any(ln.strip() for ln in lines):
-        raise LogError(f"log {path} is empty")
-    records = []
-    for n, ln in enumerate(lines, 1):
-        if not ln.strip():
-            continue
-        try:
-            records.append((n, json.loads(ln)))
-        except json.JSONDecodeError as e:
-            raise LogError(f"{path}:{n}: not valid JSON ({e.msg}); the log is truncated or "
-                           f"corrupt") from None
-    n0, head = records[0]
-    if not (isinstance(head, dict) and isinstance(head.get("header"), dict)
-            and head["header"].get("format") == LOG_FORMAT):
-        raise LogError(f"{path}:{n0}: not a rwd-env runner log (its first line must be the "
-                       f'{{"header": {{"format": "{LOG_FORMAT}", ...}}}} that '
-                       f"`python -m rwd_env.deploy run/sim --log` writes)")
-    h = head["header"]
-    if h.get("version") != LOG_VERSION:
-        raise LogError(f"{path}:{n0}: log version {h.get('version')!r}, this reader knows "
-                       f"{LOG_VERSION}")
-    try:
-        cfg = MotorConfig(**h["motor_config"])
-        zeros = {int(k): int(v) for k, v in h["zeros"].items()}
-        dt = float(h["control_period_s"])
-    except (KeyError, TypeError, ValueError) as e:
-        raise LogError(f"{path}:{n0}: header lacks or mangles {e}") from None
-    want = motor_config or MotorConfig()
-    bad = _cfg_mismatch(cfg, want)
-    if bad:
-        diff = ", ".join(f"{k}: log {getattr(cfg, k)} vs {getattr(want, k)}" for k in bad)
-        raise LogError(f"{path}:{n0}: logged with a different motor configuration ({diff})")
-    if set(zeros) != set(cfg.ids):
-        raise LogError(f"{path}:{n0}: zeros for motors {sorted(zeros)}, config has "
-                       f"{sorted(cfg.ids)}")
-    if h.get("dry_run"):
-        raise LogError(f"{path}:{n0}: a dry run sends no goals; nothing to identify")
-    task = task or h.get("task")
-    if task not in ("floor", "midair"):
-        raise LogError(f"{path}: the log does not say which experiment it is; pass "
-                       f"--task floor or --task midair")
-    if "end" not in records[-1][1]:
-        raise LogError(f"{path}:{records[-1][0]}: no end record; the log is truncated")
-    cmd, drum, ten = [], [], []
-    r = cfg.drum_radius
-    for n, rec in records[1:-1]:
-        try:
-            goals = {int(k): int(v) for k, v in rec["goals"].items()}
-            cmd.append([np.mean([ct.counts_to_wire(goals[i], zeros[i], cfg.signs[i], r)
-                                 for i in pair]) for pair in cfg.pairs])
-            drum.append([float(x) for x in rec["drum_m"]])
-            ten.append([float(x) for x in rec["tension_N"]])
-        except (KeyError, TypeError, ValueError) as e:
-            raise LogError(f"{path}:{n}: cycle record lacks or mangles {e}") from None
-    if len(cmd) < MIN_CYCLES:
-        raise LogError(f"{path}: {len(cmd)} cycles, need at least {MIN_CYCLES}")
-    arr = [np.asarray(x, dtype=float) for x in (cmd, drum, ten)]
-    if any(a.shape != (len(cmd), 4) or not np.all(np.isfinite(a)) for a in arr):
-        raise LogError(f"{path}: cycle records must hold 4 finite values per wire")
-    return RunLog(path, task, dt, cfg, *arr)
+    """A runner log (``rwd_env.deploy.runlog.read_log``) long enough to identify from."""
+    return runlog.read_log(path, task, motor_config, min_cycles=MIN_CYCLES)
 
 
 # ---- stage 1: latency and servo stiffness --------------------------------------------

@@ -386,3 +386,79 @@ def test_committed_floor_policy_over_the_emulated_bus_acts_as_in_the_env(tmp_pat
     assert abs(s["distance_m"] - info["x_position"]) < 0.03
     assert abs(s["lateral_m"] - info["y_position"]) < 0.03
     assert s["torque_enabled_after"] == []
+
+
+# ---- a missed status packet ----------------------------------------------------------
+def _floor_policy():
+    from pathlib import Path
+
+    return Path(__file__).resolve().parents[1] / "policies" / "floor"
+
+
+def test_a_failed_transaction_is_retried_then_stops_with_the_reason():
+    """A bus call that fails is tried again (and counted); after bus_retries it stops
+    naming the retries, and in real time a cycle past its watchdog stops at once."""
+    import time
+
+    r = Runner(object(), CFG, Calibration({i: 0 for i in CFG.ids}, CFG.drum_radius),
+               pace=False)
+    calls = []
+
+    def flaky():
+        calls.append(1)
+        if len(calls) == 1:
+            raise MotorError("sync read failed (no status packet)")
+        return "state"
+
+    assert r._bus("sync read", flaky) == "state" and r.retries == 1
+
+    def dead():
+        calls.append(1)
+        raise MotorError("sync read failed (no status packet)")
+
+    calls.clear()
+    with pytest.raises(MotorError, match=f"{CFG.bus_retries} retries spent"):
+        r._bus("sync read", dead)
+    assert len(calls) == CFG.bus_retries + 1
+    r.pace = True
+    r._cycle_start = time.perf_counter() - 2 * CFG.cycle_watchdog
+    calls.clear()
+    with pytest.raises(MotorError, match="watchdog"):
+        r._bus("sync read", dead)
+    assert len(calls) == 1
+
+
+def test_runner_rides_out_dropped_status_packets(tmp_path):
+    """A bus that loses one status packet in 23: the run finishes, retries logged, and
+    the floor policy sends exactly the commands of a run on a perfect bus."""
+    quiet = run_over_emulated_bus(_floor_policy(), 1.5, CFG, seed=0)
+    lossy = run_over_emulated_bus(_floor_policy(), 1.5, CFG, seed=0, drop_every=23,
+                                  log_path=tmp_path / "lossy.jsonl")
+    assert lossy["stopped_by"] == "duration" and lossy["status_packets_dropped"] >= 10
+    assert lossy["bus_retries"] >= 10  # one each, but for torque off's own tries
+    np.testing.assert_array_equal(np.array(lossy["runner"].wire_commands),
+                                  np.array(quiet["runner"].wire_commands))
+    cycles = [json.loads(x) for x in (tmp_path / "lossy.jsonl").read_text().splitlines()
+              if '"k"' in x]
+    assert sum(c["retries"] for c in cycles) > 0
+    assert lossy["torque_enabled_after"] == []
+
+
+def test_runner_under_cpu_load_sends_the_quiet_commands():
+    """With 4 CPU-bound processes per core beside it, the emulated run still finishes and
+    sends exactly the commands of a quiet run (the emulated bus's clock is the sim's)."""
+    import subprocess
+    import sys
+
+    quiet = run_over_emulated_bus(_floor_policy(), 1.5, CFG, seed=0)
+    burn = "import time\nt = time.time()\nwhile time.time() - t < 60: pass\n"
+    hogs = [subprocess.Popen([sys.executable, "-c", burn]) for _ in range(4 * os.cpu_count())]
+    try:
+        busy = run_over_emulated_bus(_floor_policy(), 1.5, CFG, seed=0)
+    finally:
+        for h in hogs:
+            h.kill()
+            h.wait()
+    assert busy["stopped_by"] == "duration"
+    np.testing.assert_array_equal(np.array(busy["runner"].wire_commands),
+                                  np.array(quiet["runner"].wire_commands))

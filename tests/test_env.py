@@ -285,32 +285,29 @@ def test_observation_shows_the_action_just_taken():
         np.testing.assert_allclose(obs[lay["start"]:lay["stop"]], np.clip(a, -1, 1), rtol=1e-6)
 
 
-def test_history_pieces_match_the_runners_history():
-    """motor_history and action_history equal what ObservationHistory builds from the
-    same measurements and actions (the hardware runner's memory)."""
-    from rwd_env.envs import ObservationHistory
+def test_memory_holds_the_past_measurements_and_actions():
+    """After measurement j the memory holds measurements j-3..j-1 (the first one repeated
+    right after reset) and the actions before the previous one, j-4..j-2 (zeros before
+    the first), oldest first, exactly."""
+    from rwd_env.envs import ObservationBuilder
 
-    kw = dict(history_steps=3, obs_noise_drum_pos=0.0, obs_noise_drum_vel=0.0,
-              obs_noise_tension=0.0)
-    env = gym.make(IDS[0], **kw).unwrapped
-    lay = {p["name"]: p for p in env.layout}
-    sl = {k: slice(v["start"], v["stop"]) for k, v in lay.items()}
-    hist = ObservationHistory(3, 4)
-    obs, _ = env.reset(seed=1)
-    rng = np.random.default_rng(0)
-    prev = np.zeros(4)
-    for _ in range(8):
-        motor = np.concatenate([obs[sl["drum_position"]], obs[sl["drum_velocity"]],
-                                obs[sl["wire_tension"]]]).astype(np.float64)
-        want = hist.pieces(motor)
-        np.testing.assert_allclose(obs[sl["motor_history"]], want["motor_history"], rtol=1e-6,
-                                   atol=1e-6)
-        np.testing.assert_allclose(obs[sl["action_history"]], want["action_history"],
-                                   atol=1e-7)
-        a = rng.uniform(-1, 1, 4)
-        hist.on_new_action(prev)
-        prev = a
-        obs = env.step(a.astype(np.float32))[0]
+    b = ObservationBuilder(EnvConfig(history_steps=3), 1, period=4.0)
+    sl = {p["name"]: slice(p["start"], p["stop"]) for p in b.layout}
+    row = np.zeros(1, dtype=np.int64)
+    b.reset(row)
+    motors = [np.full(12, 0.01 * (k + 1)) for k in range(7)]
+    actions = [np.full(4, 0.1 * (k + 1)) for k in range(7)]
+    for j in range(7):
+        obs, bad = b.observe(row, motors[j][None], np.array([0.02 * j]), np.zeros((1, 4)))
+        assert not bad[0]
+        want_m = np.concatenate([motors[max(i, 0)] for i in (j - 3, j - 2, j - 1)])
+        want_a = np.concatenate([actions[i] if i >= 0 else np.zeros(4)
+                                 for i in (j - 4, j - 3, j - 2)])
+        np.testing.assert_array_equal(obs[0, sl["motor_history"]], want_m.astype(np.float32))
+        np.testing.assert_array_equal(obs[0, sl["action_history"]], want_a.astype(np.float32))
+        np.testing.assert_array_equal(obs[0, sl["previous_action"]],
+                                      (actions[j - 1] if j else np.zeros(4)).astype(np.float32))
+        b.act(row, actions[j][None])
 
 
 def test_privileged_slice_carries_the_start_heading_frame():
@@ -344,8 +341,7 @@ def test_privileged_slice_carries_the_randomised_physics():
 def test_mirror_observation_is_an_involution_that_moves_half_a_period():
     """Mirroring twice is the identity, exactly; the mirrored gait phase and open-loop
     target at gait time t are those at t + T/2 (the gait's own left/right symmetry)."""
-    from rwd_env.envs import mirror_observation, motor_pieces
-    from rwd_env.envs.wire_drive_env import assemble_observation
+    from rwd_env.envs import ObservationBuilder, mirror_observation
     from rwd_env.gait import open_loop_command
 
     cfg = EnvConfig(gait_modulation=True, history_steps=3)
@@ -354,12 +350,13 @@ def test_mirror_observation_is_an_involution_that_moves_half_a_period():
     np.testing.assert_array_equal(mirror_observation(lay, mirror_observation(lay, x)), x)
     plan = plan_gait()
     rng = np.random.default_rng(1)
+    row = np.zeros(1, dtype=np.int64)
     for t in rng.uniform(0, plan.period, 5):
         def obs_at(tau):
-            p = motor_pieces(plan.period, np.zeros(4), np.zeros(4), np.zeros(4), tau,
-                             open_loop_command(plan, tau, 0.0), np.zeros(6))
-            p.update(motor_history=np.zeros(36), action_history=np.zeros(18))
-            return assemble_observation(lay, p)
+            b = ObservationBuilder(cfg, 1, plan.period)  # unmirrored: no mirror_half_cycle
+            b.reset(row)
+            return b.observe(row, np.zeros((1, 12)), np.array([tau]),
+                             open_loop_command(plan, tau, 0.0)[None])[0][0]
         np.testing.assert_allclose(mirror_observation(lay, obs_at(t)),
                                    obs_at(t + plan.period / 2), atol=1e-7)
 

@@ -272,15 +272,17 @@ def test_asymmetric_export_takes_the_deployable_slice_and_matches_sb3(asymmetric
     """The ONNX graph's input is the deployable slice and matches SB3 to 1e-5; the hardware
     runner accepts it."""
     from rwd_env.deploy.config import MotorConfig
-    from rwd_env.deploy.runner import PolicyController
+    from rwd_env.deploy.runner import Calibration, PolicyController, Runner
     from rwd_env.export import export, verify
 
     meta = export(asymmetric_run)
     assert all(p["deployable"] for p in meta["observation_layout"])
     assert meta["obs_dim"] == meta["observation_layout"][-1]["stop"]
     assert verify(asymmetric_run, n=500) <= 1e-5
-    ctrl = PolicyController(asymmetric_run, MotorConfig())
-    assert ctrl.history is not None and ctrl.history.steps == 2
+    cfg = MotorConfig()
+    ctrl = PolicyController(asymmetric_run, cfg)
+    runner = Runner(object(), cfg, Calibration({i: 0 for i in cfg.ids}, cfg.drum_radius), ctrl)
+    assert runner.obs.history == 2 and runner.obs.dim == meta["obs_dim"]
 
 
 def test_asymmetric_policy_walks_over_the_emulated_bus_like_in_the_env(asymmetric_run):

@@ -20,9 +20,14 @@ class MotorError(RuntimeError):
 
 
 class DynamixelBus:
-    """One serial port (e.g. a DXHUB) with Protocol 2.0 motors."""
+    """One serial port (e.g. a DXHUB) with Protocol 2.0 motors.
 
-    def __init__(self, port: str, baud: int = 1_000_000):
+    ``min_packet_timeout_s``: wait at least this long for a status packet (the SDK's own
+    timeout is a few ms more than the bytes take, right for a real bus); for the emulated
+    bus, whose replies are computed by a simulation on the same, possibly busy, host."""
+
+    def __init__(self, port: str, baud: int = 1_000_000,
+                 min_packet_timeout_s: float | None = None):
         try:
             import dynamixel_sdk as sdk
         except ImportError as e:  # the deploy extra
@@ -30,6 +35,8 @@ class DynamixelBus:
         self.sdk = sdk
         self.port_name, self.baud = port, int(baud)
         self.port = sdk.PortHandler(port)
+        if min_packet_timeout_s is not None:
+            _floor_packet_timeout(self.port, 1e3 * float(min_packet_timeout_s))
         self.ph = sdk.PacketHandler(2.0)
         try:
             opened = self.port.openPort()
@@ -150,3 +157,20 @@ class DynamixelBus:
         if missing:
             log.error("torque off NOT confirmed on motors %s: cut motor power", missing)
         return done
+
+
+def _floor_packet_timeout(port, floor_ms: float) -> None:
+    """Make every packet timeout ``port`` sets at least ``floor_ms`` (the SDK computes it
+    per transaction in ``setPacketTimeout``/``setPacketTimeoutMillis``, in ms)."""
+    if not floor_ms > 0:
+        raise ValueError(f"min_packet_timeout_s must be > 0, got {floor_ms / 1e3}")
+    by_length, by_millis = port.setPacketTimeout, port.setPacketTimeoutMillis
+
+    def set_by_length(packet_length):
+        by_length(packet_length)
+        port.packet_timeout = max(port.packet_timeout, floor_ms)
+
+    def set_by_millis(msec):
+        by_millis(max(msec, floor_ms))
+
+    port.setPacketTimeout, port.setPacketTimeoutMillis = set_by_length, set_by_millis

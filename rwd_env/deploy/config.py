@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 from rwd_env import names
@@ -38,6 +38,13 @@ class MotorConfig:
     # drum could not yet cover at profile speed; above it, stop
     ramp_time: float = 3.0  # s from the present pose into the gait's start
     error_poll_every: int = 1  # control cycles between Hardware Error Status polls (1 motor)
+    # a bus transaction that fails (no status packet, a corrupt one) is tried again this
+    # many times within the cycle before the run stops: a real bus drops a packet now and
+    # then, and the motors hold their last goal meanwhile
+    bus_retries: int = 2
+    # s: a paced (real-time) cycle whose bus work, retries included, takes longer than this
+    # stops the run; the motors would otherwise hold a stale goal for that long
+    cycle_watchdog: float = 0.1
 
     def __post_init__(self) -> None:
         ids = tuple(int(i) for i in self.ids)
@@ -64,6 +71,10 @@ class MotorConfig:
             raise ValueError(f"ramp_time must be >= 0 s, got {self.ramp_time}")
         if self.error_poll_every < 1:
             raise ValueError(f"error_poll_every must be >= 1, got {self.error_poll_every}")
+        if not (isinstance(self.bus_retries, int) and 0 <= self.bus_retries <= 10):
+            raise ValueError(f"bus_retries must be an int in [0, 10], got {self.bus_retries!r}")
+        if not (math.isfinite(self.cycle_watchdog) and self.cycle_watchdog > 0):
+            raise ValueError(f"cycle_watchdog must be > 0 s, got {self.cycle_watchdog}")
 
     @classmethod
     def load(cls, path: Path | None) -> MotorConfig:
@@ -77,12 +88,8 @@ class MotorConfig:
         ids = tuple(ids)
         if len(ids) != 8:
             raise ValueError(f"--ids needs 8 motor IDs (4 wires x 2), got {len(ids)}")
-        return MotorConfig(ids=ids, pairs=tuple(zip(ids[::2], ids[1::2], strict=True)),
-                           signs={i: (1 if k % 2 == 0 else -1) for k, i in enumerate(ids)},
-                           drum_radius=self.drum_radius, profile_speed=self.profile_speed,
-                           tension_limit=self.tension_limit,
-                           tracking_limit=self.tracking_limit, ramp_time=self.ramp_time,
-                           error_poll_every=self.error_poll_every)
+        return replace(self, ids=ids, pairs=tuple(zip(ids[::2], ids[1::2], strict=True)),
+                       signs={i: (1 if k % 2 == 0 else -1) for k, i in enumerate(ids)})
 
     def to_dict(self) -> dict:
         """JSON-ready dict."""

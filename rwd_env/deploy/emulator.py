@@ -4,7 +4,8 @@
 from a thread, so the unmodified ``dynamixel-sdk`` can open ``bus.port`` like a DXHUB.
 Each ``VirtualMotor`` keeps a full control table: EEPROM locked while torque is on,
 extended-position range, profile velocity, Hardware Error Status with the alert bit.
-Faults can be injected per motor (``silent``, ``corrupt_crc``, ``overload``).
+Faults can be injected per motor (``silent``, ``corrupt_crc``, ``overload``), and the
+bus can drop one status packet in ``drop_every`` (a real bus loses one now and then).
 
 ``SimCoupling`` ties the motors to the MuJoCo model: every SYNC_WRITE of Goal Position
 advances the simulated robot by one control period with the paired motors' goals as the
@@ -127,8 +128,13 @@ class EmulatedBus:
     """A pty that answers as a chain of virtual motors; use as a context manager."""
 
     def __init__(self, ids=range(1, 9), positions: dict[int, int] | None = None,
-                 return_delay_s: float = 0.0):
+                 return_delay_s: float = 0.0, drop_every: int | None = None):
+        if drop_every is not None and not (isinstance(drop_every, int) and drop_every >= 2):
+            raise ValueError(f"drop_every must be an int >= 2 or None, got {drop_every!r}")
         positions = positions or {}
+        self.drop_every = drop_every
+        self.status_packets = 0  # status packets due, the dropped ones included
+        self.dropped = 0
         self.motors = {i: VirtualMotor(i, positions.get(i, 0)) for i in ids}
         self.return_delay_s = return_delay_s
         self.coupling: SimCoupling | None = None
@@ -200,6 +206,10 @@ class EmulatedBus:
     def _status(self, m: VirtualMotor, error: int, params: bytes = b"") -> bytes:
         if m.fault == "silent":
             return b""
+        self.status_packets += 1
+        if self.drop_every and self.status_packets % self.drop_every == 0:
+            self.dropped += 1
+            return b""  # lost on the wire: the host hears nothing
         pkt = bytearray(pr.build_status(m.id, error | m.error_byte(), params))
         if m.fault == "corrupt_crc":
             pkt[-1] ^= 0x5A

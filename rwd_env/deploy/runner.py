@@ -1,11 +1,14 @@
 """The hardware runner: the open-loop gait or an exported policy as Dynamixel commands.
 
 Each control period: one SYNC_READ of the 8 motors (current, velocity, position) -> the
-observation the env builds, from the exported layout -> the policy (ONNX) -> residual plus
-open-loop wire command -> clamp to the planned envelope -> motor counts (drum radius, a
-sign per motor, both motors of a wire together) -> SYNC_WRITE of Goal Position. Watchdogs
-on wire tension, tracking error and Hardware Error Status; torque off on every exit path.
-Every cycle's reads and writes go to the JSON-lines log.
+observation, built by the env's own ``ObservationBuilder`` (N = 1) from the exported
+layout -> the policy (ONNX) -> the env's own action mapping (``rwd_env.envs.action``):
+residual plus open-loop wire command, clamped to the planned envelope -> motor counts
+(drum radius, a sign per motor, both motors of a wire together) -> SYNC_WRITE of Goal
+Position. A bus transaction that fails is retried up to ``MotorConfig.bus_retries`` times
+in the cycle (each retry logged). Watchdogs on wire tension, tracking error, Hardware
+Error Status and, in real time, the cycle's length; torque off on every exit path. Every
+cycle's reads and writes go to the JSON-lines log (``rwd_env.deploy.runlog``).
 """
 
 from __future__ import annotations
@@ -15,7 +18,7 @@ import logging
 import math
 import signal
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -24,13 +27,14 @@ from rwd_env import names
 from rwd_env.deploy import control_table as ct
 from rwd_env.deploy.bus import MotorError
 from rwd_env.deploy.config import MotorConfig
-from rwd_env.envs.core import in_mirrored_half, mirror_action, mirror_observation
+from rwd_env.deploy.runlog import LOG_FORMAT, LOG_VERSION, RunLogWriter  # noqa: F401
+from rwd_env.envs import action as contract_action
+from rwd_env.envs.config import N_RESIDUALS, EnvConfig
+from rwd_env.envs.observation import ObservationBuilder, observation_layout
 from rwd_env.gait import PAPER_FINAL_DESIGN, open_loop_command, plan_gait
 
 log = logging.getLogger(__name__)
-LOG_FORMAT = "rwd-env runner log"  # first line of every --log file: {"header": {...}}
-LOG_VERSION = 1
-DEFAULT_CONTROL_PERIOD = 0.02  # s, the envs' control period
+_ROW0 = np.zeros(1, dtype=np.int64)  # the one robot of the contract's batched functions
 
 
 class SafetyStop(RuntimeError):
@@ -89,13 +93,6 @@ class PolicyController:
     def __init__(self, run_dir: Path, cfg: MotorConfig):
         import onnxruntime as ort
 
-        from rwd_env.envs import (
-            EnvConfig,
-            ObservationHistory,
-            observation_bounds,
-            observation_layout,
-        )
-
         run_dir = Path(run_dir)
         self.run_dir = run_dir
         meta_path, onnx_path = run_dir / "metadata.json", run_dir / "policy.onnx"
@@ -134,10 +131,7 @@ class PolicyController:
             raise PolicyMismatch(f"ONNX input size {shape[-1]} differs from obs_dim "
                                  f"{meta['obs_dim']}")
         self.meta, self.env_cfg, self.layout = meta, env_cfg, layout
-        self.history = (ObservationHistory(env_cfg.history_steps, int(meta["act_dim"]))
-                        if env_cfg.history_steps else None)
         self.act_dim = int(meta["act_dim"])
-        self.obs_low, self.obs_high = observation_bounds(layout)
         self.control_period = float(period)
         self.clamp_low = np.array(meta["wire_clamp_m"]["low"])
         self.clamp_high = np.array(meta["wire_clamp_m"]["high"])
@@ -158,27 +152,38 @@ class Runner:
             raise ValueError(f"task must be 'floor', 'midair' or None, got {task!r}")
         self.bus, self.cfg, self.cal, self.policy = bus, cfg, calibration, policy
         self.task = task
-        env_cfg = policy.env_cfg if policy else None
-        base_scale = env_cfg.walking_scale if env_cfg else 1.0
-        self.walking_scale = base_scale if walking_scale is None else float(walking_scale)
+        env_cfg = policy.env_cfg if policy else EnvConfig()  # the open loop: defaults
+        self.walking_scale = (env_cfg.walking_scale if walking_scale is None
+                              else float(walking_scale))
         if not (math.isfinite(self.walking_scale) and 0 < self.walking_scale <= 2.0):
             raise ValueError(f"walking scale {self.walking_scale} outside the accepted (0, 2]")
-        self.turn = env_cfg.turn if env_cfg else 0.0
-        self.dt = policy.control_period if policy else DEFAULT_CONTROL_PERIOD
+        # the env's contract with this run's walking scale: the action mapping reads it
+        self.env_cfg = replace(env_cfg, walking_scale=self.walking_scale)
+        self.turn = self.env_cfg.turn
+        self.dt = self.env_cfg.control_dt
         self.plan = plan_gait(PAPER_FINAL_DESIGN)
         if policy:
             self.low, self.high = policy.clamp_low, policy.clamp_high
+            # the deployable observation, built as the env builds it, for one robot; the
+            # latency the env simulates is the robot's own here
+            self.obs = ObservationBuilder(replace(self.env_cfg, privileged=False), 1,
+                                          self.plan.period, latency_steps=0)
+            if self.obs.dim != policy.meta["obs_dim"]:
+                raise PolicyMismatch(f"the runner builds {self.obs.dim} observation entries, "
+                                     f"the policy reads {policy.meta['obs_dim']}")
         else:  # the open loop gets the env's default clamp
-            from rwd_env.envs import EnvConfig
-
-            self.low, self.high = self.plan.wire_envelope(EnvConfig().wire_margin)
-        self.act_dim = policy.act_dim if policy else 4
+            self.low, self.high = self.plan.wire_envelope(self.env_cfg.wire_margin)
+            self.obs = None
+        self.act_dim = policy.act_dim if policy else N_RESIDUALS
         self.dry_run, self.pace = dry_run, pace
         self.log_path = Path(log_path) if log_path else None
-        self._log = None
+        self._log: RunLogWriter | None = None
         self.sent: list[dict[int, int]] = []
         self.wire_commands: list[np.ndarray] = []
         self.cycle_times: list[float] = []
+        self.retries = 0  # bus transactions tried again, over the run
+        self._cycle_retries = 0
+        self._cycle_start = time.perf_counter()
 
     # conversions ------------------------------------------------------------------
     def goals_for(self, wire: np.ndarray) -> dict[int, int]:
@@ -205,22 +210,11 @@ class Runner:
                           for i, si in zip(pair, s, strict=True)) / r
         return pos, vel, ten
 
-    def observation(self, pos, vel, ten, tau, turn, prev_action) -> np.ndarray:
-        """The env's observation, built by the env's own functions from the layout."""
-        from rwd_env.envs import assemble_observation, motor_pieces
-
-        pieces = motor_pieces(self.plan.period, pos, vel, ten, tau,
-                              open_loop_command(self.plan, tau, turn), prev_action)
-        if self.policy.history is not None:
-            pieces.update(self.policy.history.pieces(np.concatenate([pos, vel, ten])))
-        obs = assemble_observation(self.policy.layout, pieces)
-        return np.clip(obs, self.policy.obs_low, self.policy.obs_high)
-
     # the run ----------------------------------------------------------------------
     def _setup(self) -> dict:
-        ids = self.cfg.ids
+        ids, bus = self.cfg.ids, self._bus
         for i in ids:
-            model = self.bus.ping(i)
+            model = bus(f"ping of motor {i}", self.bus.ping, i, timed=False)
             if model != ct.XM430_W210_MODEL:
                 raise MotorError(f"motor {i} is model {model}, expected XM430-W210 "
                                  f"({ct.XM430_W210_MODEL})")
@@ -228,24 +222,42 @@ class Runner:
         pv = ct.wire_speed_to_profile_velocity(self.cfg.profile_speed * self.cfg.drum_radius,
                                                self.cfg.drum_radius)
         for i in ids:
-            if self.bus.read(i, ct.HARDWARE_ERROR_STATUS):
+            if bus(f"read of motor {i}", self.bus.read, i, ct.HARDWARE_ERROR_STATUS,
+                   timed=False):
                 raise MotorError(f"motor {i} reports a hardware error before start")
             if self.dry_run:
                 continue  # a dry run writes nothing but torque off
-            self.bus.write(i, ct.OPERATING_MODE, ct.EXTENDED_POSITION_MODE)
-            # written after the mode: changing the mode resets both to 0
-            self.bus.write(i, ct.PROFILE_VELOCITY, pv)
-            self.bus.write(i, ct.PROFILE_ACCELERATION, 0)
-        state = self.bus.sync_read_state(ids)
+            for reg, value in ((ct.OPERATING_MODE, ct.EXTENDED_POSITION_MODE),
+                               # after the mode: changing the mode resets both to 0
+                               (ct.PROFILE_VELOCITY, pv), (ct.PROFILE_ACCELERATION, 0)):
+                bus(f"write to motor {i}", self.bus.write, i, reg, value, timed=False)
+        state = bus("sync read", self.bus.sync_read_state, ids, timed=False)
         if not self.dry_run:
-            self.bus.sync_write(ct.GOAL_POSITION, {i: state[i][2] for i in ids})  # goal=present
+            bus("sync write", self.bus.sync_write, ct.GOAL_POSITION,
+                {i: state[i][2] for i in ids}, timed=False)  # goal = present
             for i in ids:
-                self.bus.write(i, ct.TORQUE_ENABLE, 1)
+                bus(f"write to motor {i}", self.bus.write, i, ct.TORQUE_ENABLE, 1, timed=False)
         return state
 
-    def _record(self, entry: dict) -> None:
-        if self._log:
-            self._log.write(json.dumps(entry) + "\n")
+    def _bus(self, what: str, fn, *args, timed: bool = True):
+        """``fn(*args)``, tried again up to ``bus_retries`` times on a MotorError (a missed
+        or corrupt status packet); in real time and ``timed`` (a control cycle), never past
+        the cycle watchdog."""
+        retries = self.cfg.bus_retries
+        for attempt in range(retries + 1):
+            try:
+                return fn(*args)
+            except MotorError as e:
+                late = timed and self.pace and time.perf_counter() - self._cycle_start > \
+                    self.cfg.cycle_watchdog
+                if attempt == retries or late:
+                    why = (f"cycle longer than the {self.cfg.cycle_watchdog * 1e3:.0f} ms "
+                           f"watchdog" if late else f"{retries} retries spent")
+                    raise MotorError(f"{e} ({why})") from None
+                self.retries += 1
+                self._cycle_retries += 1
+                log.warning("%s failed (%s); retry %d of %d", what, e, attempt + 1, retries)
+        raise AssertionError("unreachable")
 
     def _watchdogs(self, k: int, ten: np.ndarray, pos: np.ndarray,
                    expected: np.ndarray | None) -> None:
@@ -261,7 +273,8 @@ class Runner:
                                  f"above {self.cfg.tracking_limit * 1e3:.1f} mm")
         if k % self.cfg.error_poll_every == 0:
             i = self.cfg.ids[(k // self.cfg.error_poll_every) % len(self.cfg.ids)]
-            status = self.bus.read(i, ct.HARDWARE_ERROR_STATUS)
+            status = self._bus(f"read of motor {i}'s error status", self.bus.read, i,
+                               ct.HARDWARE_ERROR_STATUS)
             if status:
                 raise SafetyStop(f"motor {i} Hardware Error Status 0x{status:02x}"
                                  + (" (overload)" if status & ct.HW_OVERLOAD else ""))
@@ -273,14 +286,9 @@ class Runner:
         previous = signal.getsignal(signal.SIGTERM)
         signal.signal(signal.SIGTERM, _raise_interrupt)
         if self.log_path:
-            self._log = self.log_path.open("w")
-            # what a reader needs to interpret the cycles (rwd_env.sysid checks it)
-            self._record({"header": {
-                "format": LOG_FORMAT, "version": LOG_VERSION, "task": self.task,
-                "control_period_s": self.dt, "motor_config": self.cfg.to_dict(),
-                "zeros": {str(i): z for i, z in self.cal.zeros.items()},
-                "policy": str(self.policy.run_dir) if self.policy else None,
-                "dry_run": self.dry_run}})
+            self._log = RunLogWriter(self.log_path)
+            self._log.header(self.task, self.dt, self.cfg, self.cal.zeros,
+                             str(self.policy.run_dir) if self.policy else None, self.dry_run)
         summary = {"stopped_by": "duration", "cycles": 0}
         try:
             state = self._setup()
@@ -288,62 +296,51 @@ class Runner:
             start = open_loop_command(self.plan, 0.0, self.turn)
             n_ramp = int(round(self.cfg.ramp_time / self.dt))
             n_gait = int(round(duration / self.dt))
-            prev = np.zeros(self.act_dim)
-            clock, prev_turn = 0.0, self.turn  # gait time and turn of the last gait cycle
+            if self.obs is not None:
+                self.obs.reset(_ROW0)
+            tau = np.zeros(1)  # gait time of the last command
+            ol = start  # the open-loop command in force
             expected = None  # drum positions a slew-limited drum reaches by the next read
             slew = self.cfg.profile_speed * self.cfg.drum_radius * self.dt
             t_next = time.perf_counter()
             for k in range(n_ramp + n_gait):
-                t0 = time.perf_counter()
-                state = self.bus.sync_read_state(self.cfg.ids)
+                t0 = self._cycle_start = time.perf_counter()
+                self._cycle_retries = 0
+                state = self._bus("sync read", self.bus.sync_read_state, self.cfg.ids)
                 pos, vel, ten = self.wire_state(state)
                 self._watchdogs(k, ten, pos, expected)
                 action = np.zeros(self.act_dim)
                 if k < n_ramp:
                     u = (k + 1) / n_ramp
                     wire = pos0 + u * (start - pos0)
-                    tau, turn, ol = 0.0, self.turn, start
                 else:
-                    g = k - n_ramp + 1
-                    s, turn = self.walking_scale, self.turn
-                    if self.policy:
-                        obs = self.observation(pos, vel, ten, clock, prev_turn, prev)
-                        mirrored = self.policy.env_cfg.mirror_half_cycle and bool(
-                            in_mirrored_half(self.plan.period, clock))
-                        if mirrored:  # as the env: the policy acts on the mirrored half
-                            obs = mirror_observation(self.policy.layout, obs)
-                        action = np.clip(self.policy(obs), -1.0, 1.0)
-                        if mirrored:
-                            action = mirror_action(action)
-                        if self.act_dim == 6:
-                            e = self.policy.env_cfg
-                            s = e.walking_scale * (1 + e.modulation_scale * float(action[4]))
-                            turn = float(np.clip(e.turn + e.modulation_scale *
-                                                 float(action[5]), -1, 1))
-                    # the env's clock: exact product without modulation, a sum with it
-                    clock = clock + self.dt * s if self.act_dim == 6 else g * self.dt * s
-                    tau, prev_turn = clock, turn
-                    ol = open_loop_command(self.plan, tau, turn)
-                    res = action[:4] * (self.policy.env_cfg.residual_scale if self.policy else 0)
-                    wire = np.clip(ol + res, self.low, self.high)
-                    if self.policy and self.policy.history is not None:
-                        self.policy.history.on_new_action(prev)
-                    prev = action
+                    g = np.array([k - n_ramp + 1])  # gait periods so far, this one included
+                    mirrored = np.zeros(1, dtype=bool)
+                    if self.policy:  # the env's observation of this robot, then its policy
+                        obs, _ = self.obs.observe(_ROW0, np.concatenate([pos, vel, ten])[None],
+                                                  tau, ol[None])
+                        action = np.asarray(self.policy(obs[0]), dtype=np.float64)
+                        if not np.all(np.isfinite(action)):
+                            raise SafetyStop(f"policy returned a non-finite action "
+                                             f"{action.tolist()}")
+                        mirrored = self.obs.mirrored[_ROW0]
+                    wc = contract_action.command(self.env_cfg, self.plan, action[None],
+                                                 mirrored, tau, g, self.low, self.high)
+                    action, tau, ol, wire = wc.action[0], wc.tau, wc.open_loop[0], wc.wire[0]
+                    if self.obs is not None:
+                        self.obs.act(_ROW0, wc.action)
                 goals = self.goals_for(wire)
                 if not self.dry_run:
-                    self.bus.sync_write(ct.GOAL_POSITION, goals)
+                    self._bus("sync write", self.bus.sync_write, ct.GOAL_POSITION, goals)
                 base = pos0 if expected is None else expected
                 expected = base + np.clip(wire - base, -slew, slew)
                 self.sent.append(goals)
                 self.wire_commands.append(wire)
-                self._record({"k": k, "phase": "ramp" if k < n_ramp else "gait", "tau": tau,
-                              "present": {str(i): list(v) for i, v in state.items()},
-                              "tension_N": ten.tolist(), "drum_m": pos.tolist(),
-                              "drum_velocity_m_s": vel.tolist(),
-                              "action": list(map(float, action)),
-                              "open_loop_m": list(map(float, ol)), "wire_m": wire.tolist(),
-                              "goals": {str(i): v for i, v in goals.items()},
-                              "sent": not self.dry_run})
+                if self._log:
+                    self._log.cycle(k, "ramp" if k < n_ramp else "gait",
+                                    0.0 if k < n_ramp else float(tau[0]), state, ten, pos, vel,
+                                    action, start if k < n_ramp else ol, wire, goals,
+                                    not self.dry_run, self._cycle_retries)
                 self.cycle_times.append(time.perf_counter() - t0)
                 summary["cycles"] = k + 1
                 if self.pace:
@@ -358,10 +355,10 @@ class Runner:
         finally:
             off = self.bus.torque_off_all(self.cfg.ids)
             summary["torque_off_confirmed"] = off
+            summary["bus_retries"] = self.retries
             log.info("torque off on motors %s (%s)", off, summary["stopped_by"])
             if self._log:
-                self._record({"end": summary})
-                self._log.close()
+                self._log.end(summary)
                 self._log = None
             signal.signal(signal.SIGTERM, previous)
         return summary

@@ -11,11 +11,18 @@ from rwd_env.deploy.config import MotorConfig
 from rwd_env.deploy.emulator import EmulatedBus, SimCoupling
 from rwd_env.deploy.runner import Calibration, PolicyController, Runner
 
+# s: the emulated motors answer once the simulation has stepped, on this same host; a busy
+# host can take far longer than a real bus's few ms, and the emulated bus's clock is the
+# simulation's, so the runner waits this long for a status packet before it retries
+EMULATED_PACKET_TIMEOUT_S = 0.25
+
 
 def emulated_robot(cfg: MotorConfig, seed: int = 0, task: str = "floor",
-                   domain_randomization: bool = False, physics: dict | None = None):
+                   domain_randomization: bool = False, physics: dict | None = None,
+                   drop_every: int | None = None):
     """(EmulatedBus coupled to a fresh env's simulator, the env, motor zeros); ``physics``
-    a ``PhysicsParams`` dict (e.g. a ``rwd_env.sysid`` result) for the simulated robot."""
+    a ``PhysicsParams`` dict (e.g. a ``rwd_env.sysid`` result) for the simulated robot;
+    ``drop_every``: the bus loses one status packet in this many."""
     import gymnasium as gym
 
     import rwd_env  # noqa: F401
@@ -28,7 +35,7 @@ def emulated_robot(cfg: MotorConfig, seed: int = 0, task: str = "floor",
     env.reset(seed=seed)
     rng = np.random.default_rng(seed)
     zeros = {i: int(rng.integers(-200_000, 200_000)) for i in cfg.ids}  # lost at power-up
-    bus = EmulatedBus(cfg.ids)
+    bus = EmulatedBus(cfg.ids, drop_every=drop_every)
     coupling = SimCoupling(env.sim, cfg, zeros)
     coupling.attach(bus)
     # the tied state (wire displacement 0) is where calibration reads the zeros
@@ -38,14 +45,16 @@ def emulated_robot(cfg: MotorConfig, seed: int = 0, task: str = "floor",
 def run_over_emulated_bus(policy_dir: Path | None, duration: float, cfg: MotorConfig,
                           seed: int = 0, log_path: Path | None = None, ramp_time: float = 0.0,
                           walking_scale: float | None = None, task: str = "floor",
-                          physics: dict | None = None) -> dict:
-    """Run the runner for ``duration`` s over the emulated bus; returns a summary."""
+                          physics: dict | None = None, drop_every: int | None = None) -> dict:
+    """Run the runner for ``duration`` s over the emulated bus; returns a summary.
+    ``drop_every``: the bus loses one status packet in this many."""
     from rwd_env.deploy.bus import DynamixelBus
 
     cfg = MotorConfig(**{**cfg.to_dict(), "ramp_time": ramp_time})
-    bus_emu, env, zeros, coupling = emulated_robot(cfg, seed, task, physics=physics)
+    bus_emu, env, zeros, coupling = emulated_robot(cfg, seed, task, physics=physics,
+                                                   drop_every=drop_every)
     with bus_emu:
-        dxl = DynamixelBus(bus_emu.port, 1_000_000)
+        dxl = DynamixelBus(bus_emu.port, 1_000_000, EMULATED_PACKET_TIMEOUT_S)
         try:
             policy = PolicyController(policy_dir, cfg) if policy_dir else None
             runner = Runner(dxl, cfg, Calibration(zeros, cfg.drum_radius), policy,
@@ -57,7 +66,7 @@ def run_over_emulated_bus(policy_dir: Path | None, duration: float, cfg: MotorCo
         finally:
             dxl.close()
     summary.update(task=task, distance_m=float(x1[0] - x0[0]), lateral_m=float(x1[1] - x0[1]),
-                   sim_steps=coupling.steps,
+                   sim_steps=coupling.steps, status_packets_dropped=bus_emu.dropped,
                    cycle_time_ms_median=float(np.median(runner.cycle_times) * 1e3),
                    torque_enabled_after=[i for i, m in bus_emu.motors.items() if m.torque_on],
                    goal_limit_counts=ct.POSITION_LIMIT_COUNTS)

@@ -14,72 +14,65 @@ from collections.abc import Sequence
 import numpy as np
 
 from rwd_env import kinematics as kin
+from rwd_env.envs import action as act
+from rwd_env.envs.config import FLOOR_TERMS, MIDAIR_TERMS, EnvConfig, action_dim
+from rwd_env.envs.observation import (
+    N_MOTOR_OBS,
+    N_PHYSICS_OBS,
+    ObservationBuilder,
+    gait_phase,
+    in_mirrored_half,
+    mirror_action,
+    mirror_observation,
+    physics_features,
+)
 from rwd_env.gait import PAPER_FINAL_DESIGN, open_loop_commands, plan_gait
 from rwd_env.model import home_qpos, load_model, sample_params
-from rwd_env.params import GROUND_DEPTH
+from rwd_env.params import GROUND_DEPTH, SWING_MARGIN
 from rwd_env.physics import make_backend
 from rwd_env.sim import BatchedWireDriveSim
 
-N_MOTOR_OBS = 12  # drum position (4), drum velocity (4), wire tension (4)
+# re-exported: the mirror functions and the physics features belong to the observation
+# contract (rwd_env.envs.observation) and are imported from here too
+__all__ = ["N_MOTOR_OBS", "N_PHYSICS_OBS", "WireDriveCore", "gait_phase", "in_mirrored_half",
+           "mirror_action", "mirror_observation", "physics_features"]
 NOISE_BLOCK = 50  # control steps of observation noise drawn per call of a generator
-# the randomised physics as the critic sees it: each value over its nominal scale
-PHYSICS_FEATURES = (("wire_stiffness", 2.0e4), ("servo_stiffness", 3.0e4),
-                    ("efficiency", 1.0), ("floor_friction", 1.0), ("body_mass", 0.6),
-                    ("command_latency", 0.02), ("rwd_link_mass", 0.0175),
-                    ("rwd_joint_damping", 0.12))
-N_PHYSICS_OBS = len(PHYSICS_FEATURES) + 8  # and the 8 tying errors over 0.08 rad
-
-
-def physics_features(p) -> np.ndarray:
-    """(N_PHYSICS_OBS,) the randomised parameters of ``p``, each over its nominal scale."""
-    return np.array([getattr(p, k) / s for k, s in PHYSICS_FEATURES]
-                    + [t / 0.08 for t in p.tying_error])
+PLAN_BLOCK = 512  # steps of the plan tabulated at once (without gait modulation)
 
 
 class WireDriveCore:
     """N robots of one ``EnvConfig``; robot ``i`` draws its randomness from ``rngs[i]``."""
 
-    def __init__(self, config, num_envs: int, num_threads: int | None = None):
-        from rwd_env.envs.wire_drive_env import (
-            FLOOR_TERMS,
-            MIDAIR_TERMS,
-            observation_bounds,
-            observation_layout,
-        )
-
+    def __init__(self, config: EnvConfig, num_envs: int, num_threads: int | None = None):
         if not (isinstance(num_envs, int | np.integer) and num_envs >= 1):
             raise ValueError(f"num_envs must be an int >= 1, got {num_envs!r}")
         c = self.config = config
-        self.n = int(num_envs)
+        self.n = n = int(num_envs)
         self.variant = "floor" if c.task == "floor" else "midair"
-        self.models = [load_model(self.variant, c.physics) for _ in range(self.n)]
+        self.models = [load_model(self.variant, c.physics) for _ in range(n)]
         self.plan = plan_gait(PAPER_FINAL_DESIGN, walking_scale=1.0, turn=0.0)
         self.wire_low, self.wire_high = self.plan.wire_envelope(c.wire_margin)
-        self.act_dim = 6 if c.gait_modulation else 4
-        self.layout = observation_layout(c)
-        self.obs_dim = self.layout[-1]["stop"]
-        self.obs_low, self.obs_high = observation_bounds(self.layout)
+        self.act_dim = action_dim(c)
+        self.obs = ObservationBuilder(c, n, self.plan.period)
+        self.layout = self.obs.layout
+        self.obs_dim = self.obs.dim
+        self.obs_low, self.obs_high = self.obs.low, self.obs.high
         self.terms = FLOOR_TERMS if c.task == "floor" else MIDAIR_TERMS
         backend = make_backend(c.backend, self.models, num_threads, c.backend_device)
-        self.sim = BatchedWireDriveSim(self.models, [c.physics] * self.n, c.control_dt,
+        self.sim = BatchedWireDriveSim(self.models, [c.physics] * n, c.control_dt,
                                        backend=backend)
         self.home = home_qpos(self.models[0])
-        n, L = self.n, c.obs_latency_steps
         self.tau = np.zeros(n)
         self.n_steps = np.zeros(n, dtype=np.int64)
         self.turn_now = np.full(n, c.turn)
-        self.prev_action = np.zeros((n, self.act_dim))
         self.start_pos = np.zeros((n, 3))
         self.heading = np.zeros(n)
         self.alive = np.zeros(n, dtype=bool)  # False before reset and after a sim error
-        self._feet_cache: dict = {}
-        self._obs_hist = np.zeros((n, L + 1, N_MOTOR_OBS))
-        self._obs_count = np.zeros(n, dtype=np.int64)
-        h = c.history_steps  # the actor's memory: past observed measurements and actions
-        self._motor_hist = np.zeros((n, h, N_MOTOR_OBS))
-        self._action_hist = np.zeros((n, h, self.act_dim))
+        # the turn-free plan's wires and feet by step since reset (see _plan_at)
+        self._plan_wire = np.zeros((0, 4))
+        self._plan_feet = np.zeros((0, 4, 2))
+        self._memo: dict = {}  # per-step values of the robots last stepped or reset
         self._physics = np.zeros((n, N_PHYSICS_OBS))  # randomised physics, for the critic
-        self.mirrored = np.zeros(n, dtype=bool)  # the last observation was mirrored
         self._noise_std = np.repeat([c.obs_noise_drum_pos, c.obs_noise_drum_vel,
                                      c.obs_noise_tension], 4)
         self._has_noise = bool(np.any(self._noise_std))
@@ -93,6 +86,16 @@ class WireDriveCore:
         self._radius = np.full(n, p.drum_radius)
         self._force_limit = np.full(n, p.drum_force_limit)
 
+    @property
+    def prev_action(self) -> np.ndarray:
+        """(N, act_dim) the last action of each robot as applied (the robot's frame)."""
+        return self.obs.prev_action
+
+    @property
+    def mirrored(self) -> np.ndarray:
+        """(N,) bool: each robot's last observation was mirrored."""
+        return self.obs.mirrored
+
     # ---- gait clock -----------------------------------------------------------------
     def open_loop(self, rows: np.ndarray) -> np.ndarray:
         """Open-loop commands (n, 4) m of robots ``rows`` at their gait times and turns."""
@@ -100,30 +103,33 @@ class WireDriveCore:
                                   self.plan_wire(rows))
 
     def plan_wire(self, rows: np.ndarray) -> np.ndarray:
-        """The turn-free plan's wires (n, 4) m at the gait times of ``rows``; once a step."""
-        key = ("wire", rows.tobytes())
-        v = self._feet_cache.get(key)
-        if v is None:
-            v = self._feet_cache[key] = self.plan.wire_length_at(self.tau[rows])
-        return v
-
-    def _modulation(self, a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        c, n = self.config, len(a)
-        if not c.gait_modulation:
-            return np.full(n, c.walking_scale), np.full(n, c.turn)
-        s = c.walking_scale * (1.0 + c.modulation_scale * a[:, 4])
-        turn = np.minimum(np.maximum(c.turn + c.modulation_scale * a[:, 5], -1.0), 1.0)
-        return s, turn
+        """The turn-free plan's wires (n, 4) m at the gait times of ``rows``."""
+        return self._plan_at(self.tau[rows], self.n_steps[rows])[0]
 
     def planned_feet(self, rows: np.ndarray) -> np.ndarray:
-        """(n, 4, 2) m planned feet of robots ``rows`` at their gait times (no turn);
-        computed once per step."""
-        key = ("feet", rows.tobytes())
-        v = self._feet_cache.get(key)
-        if v is None:
-            w = self.plan_wire(rows)
-            v = self._feet_cache[key] = kin.fk(self.plan.joint_angles_from_wire(w))
-        return v
+        """(n, 4, 2) m planned feet of robots ``rows`` at their gait times (no turn)."""
+        return self._plan_at(self.tau[rows], self.n_steps[rows])[1]
+
+    def _plan_at(self, tau: np.ndarray, steps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(wires (n, 4) m, feet (n, 4, 2) m) of the turn-free plan at gait times ``tau``,
+        ``steps`` periods after reset."""
+        c = self.config
+        if c.gait_modulation:  # the clock's rate changes step to step: evaluate at tau
+            w = self.plan.wire_length_at(tau)
+            return w, kin.fk(self.plan.joint_angles_from_wire(w))
+        # without modulation tau is steps x control_dt x walking_scale (action.gait_clock),
+        # the same gait times in every episode: the plan is tabulated by step, PLAN_BLOCK
+        # steps at a time, with that formula (the plan is evaluated element-wise, so a
+        # table entry has the bits of an evaluation at that one gait time)
+        top = int(steps.max())
+        while top >= len(self._plan_wire):
+            k = np.arange(len(self._plan_wire), len(self._plan_wire) + PLAN_BLOCK)
+            w = self.plan.wire_length_at(k * c.control_dt * np.full(PLAN_BLOCK,
+                                                                     c.walking_scale))
+            f = kin.fk(self.plan.joint_angles_from_wire(w))
+            self._plan_wire = np.concatenate([self._plan_wire, w])
+            self._plan_feet = np.concatenate([self._plan_feet, f])
+        return self._plan_wire[steps], self._plan_feet[steps]
 
     # ---- reset ----------------------------------------------------------------------
     def reset(self, rows: Sequence[int], rngs: Sequence[np.random.Generator]):
@@ -143,19 +149,17 @@ class WireDriveCore:
             p = self.sim.params[i]
             self._tmax[i], self._radius[i] = p.wire_max_tension, p.drum_radius
             self._force_limit[i] = p.drum_force_limit
-        self._feet_cache.clear()
         self.tau[rows] = 0.0
         self.n_steps[rows] = 0
         self.turn_now[rows] = c.turn
         ol = self.open_loop(rows)
         self.sim.reset(rows, qpos, ol)
-        self.prev_action[rows] = 0.0
+        self._memo.clear()
         self.start_pos[rows] = self.sim.torso_pos()[rows]
         self.heading[rows] = self.sim.torso_rpy()[rows, 2]  # commanded heading: where it faces
         self.alive[rows] = True
-        self._obs_count[rows] = 0
         self._noise_pos[rows] = NOISE_BLOCK
-        self._action_hist[rows] = 0.0
+        self.obs.reset(rows)
         self._physics[rows] = [physics_features(self.sim.params[i]) for i in rows]
         obs, bad = self._observe(rows, rngs, ol)
         if bad.any():
@@ -182,34 +186,23 @@ class WireDriveCore:
             want = (self.act_dim,) if self.n == 1 else (len(rows), self.act_dim)
             got = a.shape[1:] if self.n == 1 and a.ndim == 2 else a.shape
             raise ValueError(f"action must have shape {want}, got {got}")
-        if not np.all(np.isfinite(a)):
-            raise ValueError(f"action must be finite, got {a.tolist()}")
-        action_clipped = np.any(np.abs(a) > 1.0, axis=1)
-        a = np.minimum(np.maximum(a, -1.0), 1.0)
-        if c.mirror_half_cycle:  # an action for a mirrored observation acts mirrored
-            m = self.mirrored[rows]
-            a[m] = mirror_action(a[m])
-        s, turn = self._modulation(a)
-        self._feet_cache.clear()
+        a = act.check_actions(a, (len(rows), self.act_dim))
         self.n_steps[rows] += 1
-        if c.gait_modulation:  # the clock rate changes from step to step
-            self.tau[rows] += c.control_dt * s
-        else:  # exact: no accumulated rounding, so a zero action is the open loop exactly
-            self.tau[rows] = self.n_steps[rows] * c.control_dt * s
-        self.turn_now[rows] = turn
-        ol = self.open_loop(rows)
-        raw = ol + c.residual_scale * a[:, :4]
-        cmd = np.minimum(np.maximum(raw, self.wire_low), self.wire_high)
-        clamped = raw != cmd
+        wc = act.command(c, self.plan, a, self.obs.mirrored[rows], self.tau[rows],
+                         self.n_steps[rows], self.wire_low, self.wire_high,
+                         lambda tau: self._plan_at(tau, self.n_steps[rows])[0])
+        a = wc.action
+        self.tau[rows] = wc.tau
+        self.turn_now[rows] = wc.turn
         pos0 = self.sim.torso_pos()[rows]
         step_rows = None if len(rows) == self.n and np.array_equal(rows, np.arange(self.n)) \
             else rows
-        failed = self.sim.step(cmd, step_rows)[rows]
-        prev = self.prev_action[rows].copy()
-        self._push_action_history(rows, prev)
-        self.prev_action[rows] = a  # the observation after this step shows this action
+        failed = self.sim.step(wc.wire, step_rows)[rows]
+        self._memo.clear()
+        prev = self.obs.prev_action[rows].copy()
+        self.obs.act(rows, a)  # the observation after this step shows this action
         with np.errstate(invalid="ignore", over="ignore"):
-            obs, bad_obs = self._observe(rows, rngs, ol)
+            obs, bad_obs = self._observe(rows, rngs, wc.open_loop)
             failed |= bad_obs
             terminated, why = self._failure(rows)
             terms = self._reward_terms(rows, a, prev, pos0, terminated | failed)
@@ -230,12 +223,34 @@ class WireDriveCore:
         for v in weighted.values():  # in term order, so reward == sum(info terms) exactly
             reward = reward + v
         info.update({f"reward_{k}": v for k, v in weighted.items()})
-        info.update(clamped=clamped, action_clipped=action_clipped, wire_command=cmd,
-                    open_loop_command=ol, walking_scale=s, turn=turn, termination=why,
+        info.update(clamped=wc.clamped, action_clipped=wc.action_clipped,
+                    wire_command=wc.wire, open_loop_command=wc.open_loop,
+                    walking_scale=wc.walking_scale, turn=wc.turn, termination=why,
                     sim_error=failed)
         return obs, reward, terminated, info
 
     # ---- pieces ---------------------------------------------------------------------
+    def _step_values(self, rows) -> dict:
+        """What the reward, the failure check and the info of ``rows`` share this step:
+        torso position and attitude, start-frame offsets, planned swing feet."""
+        m = self._memo
+        if m.get("rows") is rows:
+            return m
+        sim = self.sim
+        pos = sim.torso_pos()[rows]
+        rpy = sim.torso_rpy()[rows]
+        h = self.heading[rows]
+        hx, hy = np.cos(h), np.sin(h)
+        dx = pos[:, 0] - self.start_pos[rows, 0]
+        dy = pos[:, 1] - self.start_pos[rows, 1]
+        feet = self.planned_feet(rows)
+        m.clear()
+        m.update(rows=rows, pos=pos, rpy=rpy, hx=hx, hy=hy, progress=dx * hx + dy * hy,
+                 lateral=-dx * hy + dy * hx,
+                 heading_error=(rpy[:, 2] - h + np.pi) % (2 * np.pi) - np.pi,
+                 feet=feet, swing=feet[:, :, 1] > -GROUND_DEPTH + SWING_MARGIN)
+        return m
+
     def _reward_terms(self, rows, a, prev, pos0, failed) -> dict:
         """Unweighted terms, (n,) each; see ``RewardWeights`` for each formula."""
         c, sim = self.config, self.sim
@@ -254,39 +269,34 @@ class WireDriveCore:
         if c.task == "midair":
             terms["tracking"] = -self._foot_error(rows)
             return {k: terms[k] for k in self.terms}
-        pos = sim.torso_pos()[rows]
-        h = self.heading[rows]
-        hx, hy = np.cos(h), np.sin(h)
-        rpy = sim.torso_rpy()[rows]
-        swing = self.planned_feet(rows)[:, :, 1] > -GROUND_DEPTH + 0.005
+        v = self._step_values(rows)
+        pos, rpy, hx, hy = v["pos"], v["rpy"], v["hx"], v["hy"]
         terms.update(
             forward=((pos[:, 0] - pos0[:, 0]) * hx + (pos[:, 1] - pos0[:, 1]) * hy)
             / c.control_dt,
-            lateral=-np.abs(self._frame(rows)[1]),
-            yaw=-np.abs(self._heading_error(rows)),
+            lateral=-np.abs(v["lateral"]),
+            yaw=-np.abs(v["heading_error"]),
             attitude=-(rpy[:, 0] ** 2 + rpy[:, 1] ** 2),
-            drag=-(swing & sim.foot_contacts()[rows]).sum(axis=1) / 4.0,
+            drag=-(v["swing"] & sim.foot_contacts()[rows]).sum(axis=1) / 4.0,
             alive=np.where(failed, 0.0, 1.0),
             fall=np.where(failed, -1.0, 0.0),
         )
         return {k: terms[k] for k in self.terms}
 
-    def _frame(self, rows) -> tuple[np.ndarray, np.ndarray]:
-        """(progress, lateral) m of robots ``rows`` in their start-heading frame."""
-        pos = self.sim.torso_pos()[rows]
-        h = self.heading[rows]
-        hx, hy = np.cos(h), np.sin(h)
-        dx = pos[:, 0] - self.start_pos[rows, 0]
-        dy = pos[:, 1] - self.start_pos[rows, 1]
-        return dx * hx + dy * hy, -dx * hy + dy * hx
-
-    def _heading_error(self, rows) -> np.ndarray:
-        yaw = self.sim.torso_rpy()[rows, 2]
-        return (yaw - self.heading[rows] + np.pi) % (2 * np.pi) - np.pi
+    def _leg_errors(self, rows) -> np.ndarray:
+        """(n, 4) m, each foot's distance from its planned position (torso frame)."""
+        v = self._step_values(rows)
+        e = v.get("leg_error")
+        if e is None:
+            err = self.sim.feet_in_body()[rows] - v["feet"]
+            e = v["leg_error_sq"] = (err**2).sum(axis=2)
+            e = v["leg_error"] = np.sqrt(e)
+        return e
 
     def _foot_error(self, rows) -> np.ndarray:
-        err = self.sim.feet_in_body()[rows] - self.planned_feet(rows)
-        return np.sqrt((err**2).sum(axis=2).mean(axis=1))
+        """(n,) m, the RMS over the four feet of their distance from the plan."""
+        self._leg_errors(rows)
+        return np.sqrt(self._memo["leg_error_sq"].mean(axis=1))
 
     def _failure(self, rows) -> tuple[np.ndarray, np.ndarray]:
         """(terminated (n,), reason (n,) object: None, wire_limit, flipped, torso_on_floor)."""
@@ -294,7 +304,7 @@ class WireDriveCore:
         why = np.full(n, None, dtype=object)
         wire = np.any(sim.wire_tension()[rows] >= self._force_limit[rows, None] - 1e-6, axis=1)
         if self.config.task == "floor":
-            rpy = sim.torso_rpy()[rows]
+            rpy = self._step_values(rows)["rpy"]
             mt = self.config.max_tilt
             why[sim.torso_on_floor()[rows]] = "torso_on_floor"
             why[(np.abs(rpy[:, 0]) > mt) | (np.abs(rpy[:, 1]) > mt)] = "flipped"
@@ -302,64 +312,24 @@ class WireDriveCore:
         return why != None, why  # noqa: E711  (element-wise on an object array)
 
     def _observe(self, rows, rngs, ol) -> tuple[np.ndarray, np.ndarray]:
-        """(obs (n, dim) float32 clipped to the Box, non-finite (n,) bool) for ``rows``;
-        appends this step's measurement to each robot's latency buffer."""
+        """(obs (n, dim) float32 clipped to the Box, non-finite (n,) bool) for ``rows``."""
         sim, c = self.sim, self.config
         motor = np.concatenate([sim.drum_position()[rows], sim.drum_velocity()[rows],
                                 sim.wire_tension()[rows]], axis=1)
         if self._has_noise:
             motor = motor + self._noise(rows, rngs) * self._noise_std
-        hist = self._obs_hist[rows]
-        hist[:, :-1] = hist[:, 1:]
-        hist[:, -1] = motor
-        self._obs_hist[rows] = hist
-        count = self._obs_count[rows] = self._obs_count[rows] + 1
-        L = c.obs_latency_steps
-        # the measurement obs_latency_steps ago, or the first one since reset
-        motor = hist[np.arange(len(rows)), L + 1 - np.minimum(count, L + 1)]
-        h = c.history_steps
-        if h:  # the h observed measurements before this one (the first one, repeated,
-            # right after reset), oldest first
-            mh = self._motor_hist[rows]
-            first = count == 1
-            mh[first] = motor[first, None]
-            past = mh.copy()
-            mh[:, :-1] = mh[:, 1:]
-            mh[:, -1] = motor
-            self._motor_hist[rows] = mh
-        pieces = {"drum_position": motor[:, :4], "drum_velocity": motor[:, 4:8],
-                  "wire_tension": motor[:, 8:],
-                  "gait_phase": gait_phase(self.plan.period, self.tau[rows]),
-                  "open_loop_target": ol,
-                  "previous_action": self.prev_action[rows]}
-        if h:
-            pieces.update(motor_history=past.reshape(len(rows), -1),
-                          action_history=self._action_hist[rows].reshape(len(rows), -1))
+        privileged = None
         if c.privileged:
+            v = self._step_values(rows)
             vel = sim.torso_velocity()[rows]
-            pieces.update(torso_height=sim.torso_pos()[rows, 2:3], torso_rpy=sim.torso_rpy()[rows],
-                          torso_linear_velocity=vel[:, :3], torso_angular_velocity=vel[:, 3:],
-                          foot_contact=sim.foot_contacts()[rows].astype(float),
-                          leg_joint_angles=sim.leg_angles()[rows],
-                          start_frame=np.stack([self._frame(rows)[1],
-                                                self._heading_error(rows)], axis=1),
-                          physics_params=self._physics[rows])
-        obs = np.empty((len(rows), self.obs_dim), np.float32)
-        for p in self.layout:
-            obs[:, p["start"]:p["stop"]] = pieces[p["name"]]
-        if c.mirror_half_cycle:
-            m = self.mirrored[rows] = in_mirrored_half(self.plan.period, self.tau[rows])
-            obs[m] = mirror_observation(self.layout, obs[m])
-        bad = ~np.isfinite(obs).all(axis=1)
-        return np.minimum(np.maximum(obs, self.obs_low), self.obs_high), bad
-
-    def _push_action_history(self, rows, prev: np.ndarray) -> None:
-        """The actions before the previous one, oldest first (zeros after reset)."""
-        if self.config.history_steps:
-            ah = self._action_hist[rows]
-            ah[:, :-1] = ah[:, 1:]
-            ah[:, -1] = prev
-            self._action_hist[rows] = ah
+            privileged = dict(
+                torso_height=v["pos"][:, 2:3], torso_rpy=v["rpy"],
+                torso_linear_velocity=vel[:, :3], torso_angular_velocity=vel[:, 3:],
+                foot_contact=sim.foot_contacts()[rows].astype(float),
+                leg_joint_angles=sim.leg_angles()[rows],
+                start_frame=np.stack([v["lateral"], v["heading_error"]], axis=1),
+                physics_params=self._physics[rows])
+        return self.obs.observe(rows, motor, self.tau[rows], ol, privileged)
 
     def _noise(self, rows, rngs) -> np.ndarray:
         """(n, 12) standard normal draws, this step's, from each robot's own generator."""
@@ -375,13 +345,14 @@ class WireDriveCore:
     def _info(self, rows) -> dict:
         """Per-step info of ``rows``, (n, ...) arrays; positions in m, angles in rad."""
         sim = self.sim
-        pos = sim.torso_pos()[rows]
-        rpy = sim.torso_rpy()[rows]
-        progress, lateral = self._frame(rows)
-        swing = self.planned_feet(rows)[:, :, 1] > -GROUND_DEPTH + 0.005
+        v = self._step_values(rows)
+        pos, rpy, swing = v["pos"], v["rpy"], v["swing"]
         info = {"x_position": pos[:, 0], "y_position": pos[:, 1],
-                "foot_error": self._foot_error(rows), "wire_tension": sim.wire_tension()[rows],
-                "gait_time": self.tau[rows].copy(), "progress": progress, "lateral": lateral,
+                "foot_error": self._foot_error(rows),
+                "leg_foot_error": self._leg_errors(rows).copy(),
+                "wire_tension": sim.wire_tension()[rows],
+                "gait_time": self.tau[rows].copy(), "progress": v["progress"],
+                "lateral": v["lateral"], "heading_error": v["heading_error"],
                 "roll": rpy[:, 0], "pitch": rpy[:, 1], "yaw": rpy[:, 2],
                 "swing_feet_on_floor": (swing & sim.foot_contacts()[rows]).sum(axis=1),
                 "swing_feet_planned": swing.sum(axis=1)}
@@ -389,62 +360,3 @@ class WireDriveCore:
             info["tether_angles"] = sim.rwd_angles()[rows]
             info["tether_slack"] = sim.tether_slack()[rows]
         return info
-
-
-def gait_phase(period: float, tau) -> np.ndarray:
-    """(..., 2) cos and sin of the left side's gait phase at gait time(s) ``tau``."""
-    ph = 2 * np.pi * np.asarray(tau, dtype=float) / period
-    return np.stack([np.cos(ph), np.sin(ph)], axis=-1)
-
-
-WIRE_MIRROR = [2, 3, 0, 1]  # left_1, left_2, right_1, right_2 -> right_1, right_2, left_1, ..
-
-
-def in_mirrored_half(period: float, tau) -> np.ndarray:
-    """Whether gait time(s) ``tau`` lie in the second half of the gait cycle, where a
-    ``mirror_half_cycle`` policy sees the mirrored observation."""
-    return np.asarray(tau, dtype=float) % period >= period / 2
-
-
-def mirror_action(a: np.ndarray) -> np.ndarray:
-    """The left/right mirror of actions (..., 4 or 6): wire residuals swapped side for
-    side, the walking scale kept and the turn negated. An involution."""
-    a = np.array(a, copy=True)
-    a[..., :4] = a[..., WIRE_MIRROR]
-    if a.shape[-1] == 6:
-        a[..., 5] = -a[..., 5]
-    return a
-
-
-def mirror_observation(layout: list[dict], obs: np.ndarray) -> np.ndarray:
-    """The left/right mirror of observations (..., dim) half a gait period on: every
-    per-wire quantity swapped side for side, the gait phase moved by pi, actions mirrored
-    (``mirror_action``). An involution. The simulation-only (privileged) slice is left
-    physical, so that a critic that reads it knows which half it is in."""
-    out = np.array(obs, copy=True)
-    for p in layout:
-        sl = slice(p["start"], p["stop"])
-        x = obs[..., sl]
-        name = p["name"]
-        if name in ("drum_position", "drum_velocity", "wire_tension", "open_loop_target"):
-            out[..., sl] = x[..., WIRE_MIRROR]
-        elif name == "gait_phase":
-            out[..., sl] = -x
-        elif name == "previous_action":
-            out[..., sl] = mirror_action(x)
-        elif name == "motor_history":  # steps of drum pos (4), vel (4), tension (4)
-            y = x.reshape(*x.shape[:-1], x.shape[-1] // 12, 3, 4)
-            out[..., sl] = y[..., WIRE_MIRROR].reshape(x.shape)
-        elif name == "action_history":
-            k = _action_dim(layout)
-            y = x.reshape(*x.shape[:-1], x.shape[-1] // k, k)
-            out[..., sl] = mirror_action(y).reshape(x.shape)
-        elif p["deployable"]:
-            raise ValueError(f"observation piece {name!r} has no left/right mirror")
-        # the simulation-only slice stays as it is: the critic sees the physical state
-    return out
-
-
-def _action_dim(layout: list[dict]) -> int:
-    p = next(p for p in layout if p["name"] == "previous_action")
-    return p["stop"] - p["start"]

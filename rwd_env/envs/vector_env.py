@@ -21,8 +21,8 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from rwd_env.envs.config import EnvConfig, config_from
 from rwd_env.envs.core import WireDriveCore
-from rwd_env.envs.wire_drive_env import EnvConfig, config_from
 
 
 class RemoteWireDriveVectorEnv(VectorEnv):

@@ -1,0 +1,84 @@
+"""How a policy's action becomes a wire command: one batched mapping for env and robot.
+
+The contract's second half. ``command`` takes N actions in [-1, 1] (clipped, and
+mirrored back where the policy saw a mirrored observation), moves the gait clock (at the
+modulated walking scale, with gait_modulation), evaluates the open-loop plan there (with
+the modulated turn) and adds the wire residuals, clamped to the planned envelope. The
+env core calls it with N robots and the hardware runner with N = 1.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import NamedTuple
+
+import numpy as np
+
+from rwd_env.envs.config import N_RESIDUALS, EnvConfig
+from rwd_env.envs.observation import mirror_action
+from rwd_env.gait import GaitPlan, open_loop_commands
+
+
+class WireCommand(NamedTuple):
+    """One control period's command for N robots; every field is (N, ...)."""
+
+    action: np.ndarray  # (N, act_dim) the action as applied: clipped, in the robot's frame
+    action_clipped: np.ndarray  # (N,) bool, some entry was outside [-1, 1]
+    walking_scale: np.ndarray  # (N,) the gait clock's rate this period
+    turn: np.ndarray  # (N,) in [-1, 1]
+    tau: np.ndarray  # (N,) s, gait time after this period
+    open_loop: np.ndarray  # (N, 4) m, the plan's command at tau with the turn
+    wire: np.ndarray  # (N, 4) m, open loop + residual, clamped to the envelope
+    clamped: np.ndarray  # (N, 4) bool, where the clamp changed the command
+
+
+def check_actions(a, shape: tuple[int, ...]) -> np.ndarray:
+    """``a`` as float64 of ``shape``, finite; ValueError naming the value otherwise."""
+    a = np.asarray(a, dtype=np.float64)
+    if a.shape != shape:
+        raise ValueError(f"action must have shape {shape}, got {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"action must be finite, got {a.tolist()}")
+    return a
+
+
+def modulation(config: EnvConfig, a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(walking scale (n,), turn (n,)) of clipped actions ``a`` (n, act_dim)."""
+    c, n = config, len(a)
+    if not c.gait_modulation:
+        return np.full(n, c.walking_scale), np.full(n, c.turn)
+    s = c.walking_scale * (1.0 + c.modulation_scale * a[:, 4])
+    turn = np.minimum(np.maximum(c.turn + c.modulation_scale * a[:, 5], -1.0), 1.0)
+    return s, turn
+
+
+def gait_clock(config: EnvConfig, tau: np.ndarray, steps: np.ndarray,
+               scale: np.ndarray) -> np.ndarray:
+    """Gait time after a period: ``tau`` + ``control_dt`` x ``scale`` with modulation (the
+    rate changes step to step); without it ``steps`` (periods since reset, this one
+    included) x ``control_dt`` x ``scale``, exact, so a zero action is the open loop
+    exactly however long the walk."""
+    if config.gait_modulation:
+        return tau + config.control_dt * scale
+    return steps * config.control_dt * scale
+
+
+def command(config: EnvConfig, plan: GaitPlan, actions: np.ndarray, mirrored: np.ndarray,
+            tau: np.ndarray, steps: np.ndarray, low: np.ndarray, high: np.ndarray,
+            plan_wire: Callable[[np.ndarray], np.ndarray] | None = None) -> WireCommand:
+    """The wire commands of N robots for finite ``actions`` (N, act_dim), given as the
+    policy produced them (``mirrored`` (N,) bool: the policy saw the mirrored observation);
+    ``tau`` (N,) the gait time before this period, ``steps`` (N,) the periods since reset
+    with this one; ``low``, ``high`` the clamp (4,) m. ``plan_wire(tau)`` gives the
+    turn-free plan's wires (default ``plan.wire_length_at``; the env core caches it)."""
+    clipped = np.any(np.abs(actions) > 1.0, axis=1)
+    a = np.minimum(np.maximum(actions, -1.0), 1.0)
+    if config.mirror_half_cycle and mirrored.any():  # a mirrored observation acts mirrored
+        a[mirrored] = mirror_action(a[mirrored])
+    s, turn = modulation(config, a)
+    tau = gait_clock(config, tau, steps, s)
+    wire = plan_wire(tau) if plan_wire is not None else None
+    ol = open_loop_commands(plan, tau, turn, wire)
+    raw = ol + config.residual_scale * a[:, :N_RESIDUALS]
+    cmd = np.minimum(np.maximum(raw, low), high)
+    return WireCommand(a, clipped, s, turn, tau, ol, cmd, raw != cmd)

@@ -1,0 +1,171 @@
+"""The env's configuration: ``EnvConfig``, ``RewardWeights`` and the reward term lists.
+
+One frozen dataclass defines an env instance (saved next to every policy, enough to rebuild
+the env exactly); the env core, the vector env, the export and the hardware runner all read
+it from here.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field, fields
+
+from rwd_env.params import (
+    CONTROL_DT,
+    MOTOR_NO_LOAD_SPEED,
+    Interval,
+    PhysicsParams,
+    RandomizationRanges,
+    check_keys,
+)
+from rwd_env.seam import BACKENDS
+
+N_RESIDUALS = 4  # action entries that are wire residuals: left_1, left_2, right_1, right_2
+N_MODULATION = 2  # with gait_modulation: walking scale and turn
+
+
+@dataclass(frozen=True)
+class RewardWeights:
+    """Weight of each unweighted reward term (reward = sum of weight x term)."""
+
+    forward: float = 200.0  # x torso speed along the heading, m/s (0.005 m/s -> +1/step)
+    lateral: float = 2.0  # x -|lateral offset from the start heading line|, m
+    alive: float = 1.0  # x 1 on every step that does not end in a failure
+    fall: float = 50.0  # x -1 on the step that ends in a failure (flip, torso down, wire)
+    yaw: float = 0.5  # x -|heading error|, rad
+    attitude: float = 1.0  # x -(roll^2 + pitch^2), rad^2: balance in two-leg support
+    drag: float = 0.5  # x -(swing feet touching the floor) / 4
+    tension: float = 2.0  # x -sum(max(0, T - safe)) / T_max over the 4 wires
+    residual: float = 0.05  # x -|a|^2 / dim
+    action_rate: float = 0.1  # x -|a - a_prev|^2 / dim
+    drum_speed: float = 1.0  # x -sum(max(0, |v_drum| - limit)) / limit, drum rad/s, with
+    # limit = EnvConfig.drum_speed_penalty_limit
+    tracking: float = 100.0  # midair only: x -foot_error, m
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+                raise ValueError(f"reward weight {f.name} must be a finite number, got {v!r}")
+
+
+FLOOR_TERMS = ("forward", "lateral", "yaw", "attitude", "drag", "tension", "residual",
+               "action_rate", "drum_speed", "alive", "fall")
+MIDAIR_TERMS = ("tracking", "tension", "residual", "action_rate", "drum_speed")
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """Everything that defines an env instance; saved next to every policy."""
+
+    task: str = "floor"  # "floor" or "midair"
+    control_dt: float = CONTROL_DT  # s; 50 Hz, see rwd_env.params.CONTROL_DT
+    residual_scale: float = 0.005  # m of wire per unit action
+    gait_modulation: bool = False  # add 2 action dims: walking scale and turn (PMTG)
+    modulation_scale: float = 0.5  # walking scale = base (1 + 0.5 a4), turn = 0.5 a5
+    walking_scale: float = 1.0  # base walking-scale command
+    turn: float = 0.0  # base turn command in [-1, 1]
+    privileged: bool = False  # append simulation-only state (documented slice)
+    domain_randomization: bool = False  # draw PhysicsParams from `ranges` at reset
+    wire_margin: float = 0.015  # m: commands clamped to the planned envelope +- this
+    safe_tension_fraction: float = 0.6  # of 200 N; tension above is penalised
+    # rad/s at the drum; above it the drum_speed term penalises. Half the XM430's no-load
+    # speed: on its linear speed-torque line half the stall torque is left there, the
+    # least that still holds the wire's working tension. (The gait's own 1 rad/s time-
+    # insertion threshold is a planning margin, not a motor limit.)
+    drum_speed_penalty_limit: float = 0.5 * MOTOR_NO_LOAD_SPEED
+    obs_noise_drum_pos: float = 5e-5  # m, std (encoder: 0.088 deg x 30 mm = 4.6e-5 m)
+    obs_noise_drum_vel: float = 1e-3  # m/s, std
+    obs_noise_tension: float = 1.0  # N, std (current-based estimate)
+    obs_latency_steps: int = 0  # control steps between measurement and observation
+    # the actor's memory: this many past observed motor measurements (12 each) and actions
+    # join the observation, so that stretch and tying errors can be inferred over time
+    history_steps: int = 0
+    # a left/right-equivariant policy: in the second half of each gait cycle the policy
+    # sees the observation mirrored (left and right wires swapped, gait phase moved on by
+    # half a period, turn negated) and its action is mirrored back, so that one network
+    # acts in both halves. The gait is exactly symmetric so (the right wires run the left
+    # wires' trajectory half a period later); the robot with its tether is only nearly
+    # so (training/probes.py mirror). A privileged slice is not mirrored (the critic's).
+    mirror_half_cycle: bool = False
+    max_tilt: float = 1.0  # rad; |roll| or |pitch| beyond it terminates (flipped)
+    # physics backend (rwd_env.physics): "mujoco" (MuJoCo C on CPU threads) or "warp"
+    # (MuJoCo Warp, the optional extra .[gpu]); backend_device is Warp's device ("cuda",
+    # "cuda:1", "cpu"; None: Warp's default). Neither changes what a policy sees.
+    backend: str = "mujoco"
+    backend_device: str | None = None
+    rewards: RewardWeights = field(default_factory=RewardWeights)
+    physics: PhysicsParams = field(default_factory=PhysicsParams)
+    ranges: RandomizationRanges = field(default_factory=RandomizationRanges)
+
+    def __post_init__(self) -> None:
+        if self.task not in ("floor", "midair"):
+            raise ValueError(f"task must be 'floor' or 'midair', got {self.task!r}")
+        for name in ("control_dt", "residual_scale", "walking_scale", "max_tilt",
+                     "drum_speed_penalty_limit"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ValueError(f"{name} must be a finite number > 0, got {v!r}")
+        for name in ("wire_margin", "obs_noise_drum_pos", "obs_noise_drum_vel",
+                     "obs_noise_tension", "modulation_scale"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
+        if not 0 < self.safe_tension_fraction <= 1:
+            raise ValueError(f"safe_tension_fraction must be in (0, 1], got "
+                             f"{self.safe_tension_fraction}")
+        if not (isinstance(self.obs_latency_steps, int) and self.obs_latency_steps >= 0):
+            raise ValueError(f"obs_latency_steps must be an int >= 0, got "
+                             f"{self.obs_latency_steps!r}")
+        if not (isinstance(self.history_steps, int) and not isinstance(self.history_steps, bool)
+                and 0 <= self.history_steps <= 50):
+            raise ValueError(f"history_steps must be an int in [0, 50], got "
+                             f"{self.history_steps!r}")
+        if not -1 <= self.turn <= 1:
+            raise ValueError(f"turn must be in [-1, 1], got {self.turn}")
+        if self.modulation_scale >= 1:
+            raise ValueError(f"modulation_scale must be < 1, got {self.modulation_scale}")
+        if self.backend not in BACKENDS:
+            raise ValueError(f"backend must be one of {BACKENDS}, got {self.backend!r}")
+        if self.backend_device is not None and not (isinstance(self.backend_device, str)
+                                                    and self.backend_device):
+            raise ValueError(f"backend_device must be a device name such as 'cuda' or "
+                             f"'cpu', or None, got {self.backend_device!r}")
+
+    def to_dict(self) -> dict:
+        """JSON-ready dict."""
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict) -> EnvConfig:
+        """Inverse of ``to_dict``; unknown keys raise ValueError by name."""
+        d = check_keys(cls, d)
+        if isinstance(d.get("rewards"), dict):
+            d["rewards"] = RewardWeights(**check_keys(RewardWeights, d["rewards"]))
+        if isinstance(d.get("physics"), dict):
+            d["physics"] = PhysicsParams.from_dict(d["physics"])
+        if isinstance(d.get("ranges"), dict):
+            d["ranges"] = RandomizationRanges(**{k: Interval(**v) if isinstance(v, dict)
+                                                 else Interval(*v) for k, v in
+                                                 d["ranges"].items()})
+        return cls(**d)
+
+
+def action_dim(config: EnvConfig) -> int:
+    """Entries of the action: the wire residuals, and the modulation with gait_modulation."""
+    return N_RESIDUALS + (N_MODULATION if config.gait_modulation else 0)
+
+
+def config_from(config: EnvConfig | None, overrides: dict) -> EnvConfig:
+    """``config`` (default ``EnvConfig()``) with keyword overrides of its fields; unknown
+    keywords raise ValueError by name."""
+    config = config or EnvConfig()
+    if overrides:
+        known = {f.name for f in fields(EnvConfig)}
+        bad = sorted(set(overrides) - known)
+        if bad:
+            raise ValueError(f"unknown env option(s) {bad}; known: {sorted(known)}")
+        # through from_dict, so nested dicts (rewards, physics, ranges from a YAML
+        # config) become their dataclasses
+        config = EnvConfig.from_dict({**config.to_dict(), **overrides})
+    return config
