@@ -8,7 +8,8 @@ scaling by the walking-scale command.
 Units: m, rad, s. The paper's tendon Jacobians are in mm/rad; ``PAPER_*_DESIGN`` hold them
 in m/rad. Joint convention: see ``rwd_env.kinematics``.
 
-``python -m rwd_env.gait --plot results/gait`` regenerates the figures and ``gait.json``.
+``python -m rwd_env.experiments.gait_figures --plot results/gait`` regenerates the figures
+and ``gait.json``.
 """
 
 from __future__ import annotations
@@ -591,9 +592,3 @@ def plan_gait(
         _base_period=base_period,
         _g_inv=(np.linalg.inv(design.G_front), np.linalg.inv(design.G_back)),
     )
-
-
-if __name__ == "__main__":
-    from rwd_env.gait_figures import main
-
-    raise SystemExit(main())

@@ -14,7 +14,7 @@ the leg lives in the sagittal plane, x forward and z up, origin on the shoulder 
 So ``foot = L1 (cos q1, -sin q1) + L2 (cos(q1 - q2), -sin(q1 - q2))``. Front and back legs
 use the same convention. Under it the paper's final design (Eq. 5) keeps the stance foot
 on the plane 200 mm below the shoulder and the coupled swing foot above it in both
-phases (``tests/test_kinematics.py``, ``python -m rwd_env.gait``).
+phases (``tests/test_kinematics.py``, ``python -m rwd_env.experiments.gait_figures``).
 """
 
 from __future__ import annotations

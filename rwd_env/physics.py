@@ -1,9 +1,10 @@
 """The physics seam: N robots stepped at once, arrays in, arrays out.
 
 Everything above this module (drum command path, measurements, rewards, observations)
-talks to a backend only through ``PhysicsBackend``: set the state of some robots, run one
-control period of ``nsub`` substeps with a per-substep control sequence (N, nsub, nu),
-read the fields it bound as (N, ...) arrays. ``MujocoBackend`` runs MuJoCo C on a
+talks to a backend only through ``rwd_env.seam.PhysicsBackend`` (a Protocol that both
+backends satisfy): set the state of some robots, run one control period of ``nsub``
+substeps with a per-substep control sequence (N, nsub, nu), read the fields it bound as
+(N, ...) arrays. ``MujocoBackend`` runs MuJoCo C on a
 thread pool (``mujoco.batch.Batch``, one persistent ``MjData`` per robot, so each robot's
 trajectory is bit-identical to a loop of ``mj_step`` on its own data).
 ``rwd_env.physics_warp.WarpBackend`` (MuJoCo Warp, the optional extra ``.[gpu]``)
@@ -21,19 +22,20 @@ import mujoco
 import numpy as np
 from mujoco import batch as mj_batch
 
-# derived fields the measurements read; refreshed after every call, and (as after
-# mj_step) describing the state before the last substep
-READ_FIELDS = ("actuator_force", "xpos", "xmat", "site_xpos", "sensordata")
-STATE_FIELDS = ("qpos", "qvel", "time")
+from rwd_env.seam import (  # noqa: F401  (BACKENDS, PhysicsBackend: re-exported)
+    BACKENDS,
+    READ_FIELDS,
+    STATE_FIELDS,
+    PhysicsBackend,
+    check_models,
+)
+
 _BAD_STATE_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQVEL,
                        mujoco.mjtWarning.mjWARN_BADQPOS)
 
 
-BACKENDS = ("mujoco", "warp")
-
-
 def make_backend(name: str, models: Sequence[mujoco.MjModel], nthread: int | None = None,
-                 device: str | None = None):
+                 device: str | None = None) -> PhysicsBackend:
     """The physics backend ``name`` ("mujoco": MuJoCo C on ``nthread`` threads; "warp":
     MuJoCo Warp on ``device``, the optional extra ``.[gpu]``) over ``models``."""
     if name == "mujoco":
@@ -59,9 +61,7 @@ class MujocoBackend:
     name = "mujoco"
 
     def __init__(self, models: Sequence[mujoco.MjModel], nthread: int | None = None):
-        models = list(models)
-        if not models:
-            raise ValueError("need at least one model")
+        models = check_models(models)
         self.models = models
         self.nsim = len(models)
         self.nthread = default_threads(self.nsim) if nthread is None else int(nthread)

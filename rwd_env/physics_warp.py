@@ -41,7 +41,7 @@ import mujoco
 import numpy as np
 
 from rwd_env.model import PARAM_FIELDS
-from rwd_env.physics import READ_FIELDS, STATE_FIELDS
+from rwd_env.seam import READ_FIELDS, STATE_FIELDS, check_models
 
 # the integration state a held robot gets back (with ctrl): MuJoCo's mjSTATE_INTEGRATION
 # for this model (no activations, mocap bodies or plugins are used, but act is kept)
@@ -112,9 +112,7 @@ class WarpBackend:
                  graph: bool | None = None, quiet: bool = True):
         wp, mjw = _import_warp()
         self._wp, self._mjw = wp, mjw
-        models = list(models)
-        if not models:
-            raise ValueError("need at least one model")
+        models = check_models(models)
         self.models = models
         self.nsim = n = len(models)
         self.nthread = 1  # the C backend's attribute; the device does the parallel work

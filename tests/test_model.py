@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from rwd_env import names
-from rwd_env.decoupled import wire_length_change
+from rwd_env.experiments.decoupled import wire_length_change
 from rwd_env.gait import PAPER_FINAL_DESIGN, plan_gait
 from rwd_env.model import home_qpos, load_model, sample_params
 from rwd_env.params import PhysicsParams, RandomizationRanges

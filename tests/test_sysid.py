@@ -8,8 +8,8 @@ import pytest
 
 from rwd_env import sysid
 from rwd_env.deploy import cli
+from rwd_env.experiments.sysid_truth import TOLERANCE, draw_truth
 from rwd_env.params import PhysicsParams, load_physics
-from rwd_env.sysid_truth import TOLERANCE, draw_truth
 
 
 @pytest.fixture(scope="module")

@@ -2,7 +2,7 @@
 
 Tests that need MuJoCo Warp run on its CPU device and are skipped when the optional extra
 ``.[gpu]`` is not installed. The equivalence tolerances over the 3 s open-loop walk
-(150 control steps) come from ``python -m rwd_env.backend_check``
+(150 control steps) come from ``python -m rwd_env.experiments.backend_check``
 (``results/warp/equivalence.md``). The walk starts on knife edges (in the home pose two
 feet touch the floor at exactly zero distance), so MuJoCo C moved by 1e-7 rad at the start
 takes another branch (0.75 N of tension apart on nominal physics, 18 N on a randomised
@@ -108,7 +108,7 @@ def test_warp_without_the_extra_names_the_extra(monkeypatch):
 # ---- with Warp (its CPU device) ----------------------------------------------------------
 @pytest.fixture(scope="module")
 def traces():
-    from rwd_env.backend_check import PERTURB, robots, trace
+    from rwd_env.experiments.backend_check import PERTURB, robots, trace
 
     params, qpos = robots(1)  # nominal + one randomised robot
     return {
@@ -120,7 +120,7 @@ def traces():
 
 
 def _nearest(traces, robot):
-    from rwd_env.backend_check import nearest_c, select
+    from rwd_env.experiments.backend_check import nearest_c, select
 
     return nearest_c(select(traces["warp"], [robot]),
                      [select(c, [robot]) for c in traces["c"]])
@@ -142,7 +142,7 @@ def test_warp_open_loop_walk_matches_c_on_randomised_physics(traces, quantity):
 def test_warp_runs_each_world_on_its_own_params(traces):
     """The randomised world is far from what the nominal params would do from the same
     start, and close to MuJoCo C on its own params: the per-world fields take effect."""
-    from rwd_env.backend_check import differences, select
+    from rwd_env.experiments.backend_check import differences, select
 
     own = _nearest(traces, 1)
     other = differences(select(traces["warp"], [1]),
@@ -168,6 +168,14 @@ def backend_pair():
     q = np.tile(home_qpos(m), (2, 1))
     ctrl = np.zeros((2, m.nu))
     return b, q, ctrl
+
+
+@needs_warp
+def test_warp_backend_satisfies_the_physics_protocol(backend_pair):
+    """WarpBackend has every member of rwd_env.seam.PhysicsBackend."""
+    from rwd_env.seam import PhysicsBackend
+
+    assert isinstance(backend_pair[0], PhysicsBackend)
 
 
 def _control(b, n, nsub=10, value=0.0):

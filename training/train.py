@@ -389,7 +389,7 @@ def train(args: argparse.Namespace, interrupt: Interrupt | None = None) -> dict:
     # evaluation episodes run side by side (one sub-env each) in the native core
     n_eval = int(eval_cfg["episodes"]) if vec_kind == "native" else 1
     # the evaluation episodes (a handful of robots) run on MuJoCo C whatever the training
-    # backend: the same physics (rwd_env.backend_check), and faster for so few robots
+    # backend: the same physics (rwd_env.experiments.backend_check), and faster for so few robots
     eval_kwargs = {**env_kwargs, "backend": "mujoco", "backend_device": None}
     eval_env = make_vec_env(env_id, eval_kwargs, n_eval, seed + int(eval_cfg["seed_offset"]),
                             None, vec_kind, n_threads)

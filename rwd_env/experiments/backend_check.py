@@ -1,6 +1,6 @@
 """Does the Warp backend simulate the same robot as MuJoCo C? Measured, not assumed.
 
-    python -m rwd_env.backend_check --out results/warp   # about 4 min on 2 cores (Warp CPU)
+    python -m rwd_env.experiments.backend_check --out results/warp  # 4 min, 2 cores (Warp CPU)
 
 Both backends replay the paper's open-loop wire plan (the env's zero action) on the same
 robots, robot i on ``params[i]`` (nominal, and randomised draws from the env's ranges),
@@ -34,11 +34,10 @@ import numpy as np
 from rwd_env import names
 from rwd_env.gait import plan_gait
 from rwd_env.model import home_qpos, load_model, sample_params
-from rwd_env.params import PhysicsParams
+from rwd_env.params import CONTROL_DT, PhysicsParams
 from rwd_env.physics import make_backend
 from rwd_env.sim import BatchedWireDriveSim
 
-CONTROL_DT = 0.02  # s, the env's control period
 PERTURB = 1e-7  # rad: float32's spacing near 1 rad is 1.2e-7
 QUANTITIES = ("tension_N", "drum_m", "torso_pos_m", "torso_rpy_rad", "contacts")
 
@@ -151,7 +150,8 @@ def check(out: Path, duration: float, n_random: int, horizons: tuple[float, ...]
                          "c_plus_vs_c": differences(sub["mujoco_plus"], sub["mujoco"], k),
                          "c_minus_vs_c": differences(sub["mujoco_minus"], sub["mujoco"], k)})
     res = {
-        "command": (f"python -m rwd_env.backend_check --out {out} --duration {duration:g} "
+        "command": (f"python -m rwd_env.experiments.backend_check --out {out} "
+                    f"--duration {duration:g} "
                     f"--random {n_random}"),
         "machine": platform.platform(), "cpu_count": os.cpu_count(),
         "warp_device": device or "default", "perturbation_rad": PERTURB,
@@ -211,8 +211,9 @@ def _markdown(res: dict, c: Trace) -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m rwd_env.backend_check", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        prog="python -m rwd_env.experiments.backend_check", description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", type=Path, default=Path("results/warp"))
     ap.add_argument("--duration", type=float, default=30.0, help="s of walking")
     ap.add_argument("--random", type=int, default=3, help="randomised robots")

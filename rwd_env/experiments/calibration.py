@@ -1,6 +1,6 @@
 """The open-loop walk against the paper's report, over many physics at once.
 
-    python -m rwd_env.calibration sensitivity --out results/model
+    python -m rwd_env.experiments.calibration sensitivity --out results/model
 
 ``open_loop_walks`` replays the paper's open-loop plan on N robots in one batch, robot i
 on ``params[i]``, and measures each walk as the paper reports its floor experiment:
@@ -26,11 +26,9 @@ import numpy as np
 
 from rwd_env.gait import plan_gait
 from rwd_env.model import home_qpos, load_model
-from rwd_env.params import CALIBRATION_RANGES, GROUND_DEPTH, PhysicsParams
+from rwd_env.params import CALIBRATION_RANGES, CONTROL_DT, GROUND_DEPTH, SWING_MARGIN, PhysicsParams
 from rwd_env.sim import BatchedWireDriveSim
 
-CONTROL_DT = 0.02  # s, the env's control period
-SWING_MARGIN = 0.005  # m: a planned foot this far above the ground counts as swinging
 PAPER_PROGRESS_M = 0.30  # m in 30 s on the floor [paper, Sec. IV]
 ACCEPT_PROGRESS_M = (0.21, 0.39)  # the accepted band around it (issue: calibration)
 TETHER_CHANGE_RAD = 0.2  # a tether joint "changed configuration" beyond this
@@ -110,7 +108,7 @@ def sensitivity(out: Path, base: PhysicsParams | None = None, points: int = 9,
                                   for k in ("progress_m", "lateral_m", "swing_drag_fraction",
                                             "tether_joints_changed", "flipped", "failed")}}
     _plot_sensitivity(out / "sensitivity.png", res, duration)
-    info = {"command": f"python -m rwd_env.calibration sensitivity --out {out}",
+    info = {"command": f"python -m rwd_env.experiments.calibration sensitivity --out {out}",
             "machine": platform.platform(), "cpu_count": os.cpu_count(),
             "duration_s": duration, "points_per_parameter": points, "wall_time_s": wall,
             "base_params": asdict(base), **res}
@@ -157,8 +155,9 @@ def _plot_sensitivity(path: Path, res: dict, duration: float) -> None:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m rwd_env.calibration", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        prog="python -m rwd_env.experiments.calibration", description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("what", choices=("sensitivity",))
     ap.add_argument("--out", type=Path, default=Path("results/model"))
     ap.add_argument("--points", type=int, default=9, help="values per parameter")

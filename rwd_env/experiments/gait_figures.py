@@ -1,4 +1,7 @@
-"""Figures and numbers of the gait pipeline: ``python -m rwd_env.gait --plot results/gait``."""
+"""Figures and numbers of the gait pipeline.
+
+    python -m rwd_env.experiments.gait_figures --plot results/gait
+"""
 
 from __future__ import annotations
 
@@ -207,7 +210,7 @@ def summary(p: FootPathParams) -> dict:
                      np.abs(s.foot_back[~s.front_in_stance, 1] - p.ground_z).max())
     td = np.linspace(0, plan.period, 20001)
     return {
-        "command": "python -m rwd_env.gait --plot results/gait",
+        "command": "python -m rwd_env.experiments.gait_figures --plot results/gait",
         "machine": platform.platform(),
         "convention": "q1: thigh angle below the forward horizontal (rotation about +y); "
                       "q2: shank relative to thigh (rotation about -y); both legs alike; "
@@ -241,7 +244,8 @@ def summary(p: FootPathParams) -> dict:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m rwd_env.gait", description=__doc__)
+    ap = argparse.ArgumentParser(
+        prog="python -m rwd_env.experiments.gait_figures", description=__doc__)
     ap.add_argument("--plot", type=Path, default=Path("results/gait"),
                     help="output folder for the figures and gait.json")
     args = ap.parse_args(argv)

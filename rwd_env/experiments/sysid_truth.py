@@ -1,6 +1,6 @@
 """System identification on known truth: draw physics, log a run of it, fit, compare.
 
-    python -m rwd_env.sysid_truth --out results/sysid [--task midair] [--seed 3]
+    python -m rwd_env.experiments.sysid_truth --out results/sysid [--task midair] [--seed 3]
 
 Draws the identified parameters away from nominal (a stiffer wire, a softer servo, a
 command latency, a lower efficiency, tying errors from the randomisation range), writes
@@ -68,7 +68,8 @@ def run(out: Path, task: str, seed: int, duration: float) -> dict:
                                    float(np.linalg.norm(te_f - te_t) / np.linalg.norm(te_t))),
     }
     passed = {k: rows[k][2] <= tol for k, tol in TOLERANCE.items()}
-    lines = [f"Regenerate: `python -m rwd_env.sysid_truth --out {out.parent} --task {task} "
+    lines = [f"Regenerate: `python -m rwd_env.experiments.sysid_truth --out {out.parent} "
+             f"--task {task} "
              f"--seed {seed}` on {platform.platform()}, {os.cpu_count()} cores; "
              f"{duration:.0f} s open-loop {task} log over the emulated bus.", "",
              "| quantity | truth | fitted | error | tolerance | met |",
@@ -98,8 +99,9 @@ def run(out: Path, task: str, seed: int, duration: float) -> dict:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m rwd_env.sysid_truth", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        prog="python -m rwd_env.experiments.sysid_truth", description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", type=Path, default=Path("results/sysid"))
     ap.add_argument("--task", choices=("floor", "midair"), default="midair")
     ap.add_argument("--seed", type=int, default=3, help="tying-error draw")

@@ -1,7 +1,7 @@
 """Open-loop reproductions of the paper's experiments in the model.
 
-    python -m rwd_env.reproduce midair --out results/model
-    python -m rwd_env.reproduce floor --out results/model
+    python -m rwd_env.experiments.reproduce midair --out results/model
+    python -m rwd_env.experiments.reproduce floor --out results/model
 
 Each writes a figure and a JSON of its numbers (with machine, seed and configuration).
 """
@@ -24,12 +24,16 @@ import numpy as np  # noqa: E402
 from rwd_env import names  # noqa: E402
 from rwd_env.gait import plan_gait  # noqa: E402
 from rwd_env.model import home_qpos, load_model  # noqa: E402
-from rwd_env.params import GROUND_DEPTH, PhysicsParams, RandomizationRanges  # noqa: E402
+from rwd_env.params import (  # noqa: E402
+    CONTROL_DT,
+    GROUND_DEPTH,
+    SWING_MARGIN,
+    PhysicsParams,
+    RandomizationRanges,
+)
 from rwd_env.sim import WireDriveSim  # noqa: E402
 
-CONTROL_DT = 0.02  # s, 50 Hz like the env
 STIFF = {"wire_stiffness": 4.0e5, "servo_stiffness": 4.0e5}  # 20x nominal series stiffness
-SWING_MARGIN = 0.005  # m: a planned foot this far above the ground counts as swinging
 
 
 def tying_error_sample(seed: int) -> tuple[float, ...]:
@@ -114,7 +118,7 @@ def midair(out: Path, seed: int = 0, cycles: int = 6) -> dict:
     fig.tight_layout()
     fig.savefig(out / "midair.png", dpi=110)
     plt.close(fig)
-    info = {**_meta(PhysicsParams(), seed, "python -m rwd_env.reproduce midair --out "
+    info = {**_meta(PhysicsParams(), seed, "python -m rwd_env.experiments.reproduce midair --out "
                     f"{out}"), "cycles": cycles, "period_s": plan.period, "cases": res}
     info.pop("params")
     (out / "midair.json").write_text(json.dumps(info, indent=2))
@@ -161,7 +165,7 @@ def floor(out: Path, duration: float = 30.0, params: PhysicsParams | None = None
     swing = r["plan_feet"][:, :, 1] > -GROUND_DEPTH + SWING_MARGIN  # (T, 4)
     drag = (swing & r["contact"]).sum() / max(swing.sum(), 1)
     info = {
-        **_meta(p, None, f"python -m rwd_env.reproduce floor --out {out}"),
+        **_meta(p, None, f"python -m rwd_env.experiments.reproduce floor --out {out}"),
         "duration_s": duration,
         "forward_distance_m": float(pos[-1, 0] - pos[0, 0]),
         "forward_speed_cm_s": float((pos[-1, 0] - pos[0, 0]) / duration * 100),
@@ -205,8 +209,9 @@ def floor(out: Path, duration: float = 30.0, params: PhysicsParams | None = None
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m rwd_env.reproduce", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        prog="python -m rwd_env.experiments.reproduce", description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("experiment", choices=("midair", "floor"))
     ap.add_argument("--out", type=Path, default=Path("results/model"))
     ap.add_argument("--seed", type=int, default=0, help="tying-error draw for midair")
