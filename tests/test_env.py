@@ -448,3 +448,14 @@ def test_tether_slack_is_the_chain_length_minus_the_span():
     assert info["tether_slack"] == pytest.approx(env.sim.batch.tether_length - span, abs=1e-9)
     assert info["tether_slack"] == pytest.approx(0.389, abs=1e-3)
     assert "tether_slack" not in gym.make(IDS[1]).unwrapped.reset(seed=0)[1]
+
+
+def test_every_config_field_is_the_policys_or_the_evaluations():
+    """Each EnvConfig field is either brought by a policy (POLICY_KEYS: what it sees, how
+    it acts) or set by the evaluation (EVALUATION_KEYS), never both, never neither."""
+    from dataclasses import fields
+
+    from rwd_env.envs.config import EVALUATION_KEYS, POLICY_KEYS
+
+    names = [f.name for f in fields(EnvConfig)]
+    assert sorted(POLICY_KEYS + EVALUATION_KEYS) == sorted(names)

@@ -40,199 +40,25 @@ from pathlib import Path
 
 import numpy as np
 
+# offscreen rendering for --video on the CPU; MuJoCo reads it when first imported (the
+# rwd_env import below), so it is set first; a value of the user's is kept
+os.environ.setdefault("MUJOCO_GL", "egl")
 REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO))
 
-VALIDATION_SEED = 500_000  # first seed of the validation range
-TEST_SEED = 900_000  # first seed of the test range
-SPLITS = {"validation": VALIDATION_SEED, "test": TEST_SEED}
-MAX_BATCH = 128  # episodes stepped side by side
-TETHER_END_SLACK = 0.04  # m: the chain counts as straight below this slack (97 % of it)
-
-FLOOR_METRICS = [  # key, label, unit, better
-    ("progress_m", "progress along start heading", "m", "higher"),
-    # the tether lets the torso get only about 0.4 m from its start (training/probes.py
-    # tether-reach): the speed until the chain is straight, and how often it ended so
-    ("free_speed_cm_s", "speed until the tether is straight", "cm/s", "higher"),
-    ("tether_end", "ended with the tether straight", "fraction", "context: progress capped"),
-    ("lateral_m", "signed lateral offset", "m", "closer to 0"),
-    ("abs_lateral_m", "abs lateral offset", "m", "lower"),
-    ("heading_error_rad", "abs final heading error", "rad", "lower"),
-    ("roll_rms_rad", "roll RMS", "rad", "lower"),
-    ("pitch_rms_rad", "pitch RMS", "rad", "lower"),
-    ("drag_fraction", "swing-drag fraction", "-", "lower"),
-    ("fell", "falls", "fraction", "lower"),
-    ("peak_tension_N", "peak wire tension", "N", "lower"),
-]
-MIDAIR_METRICS = [
-    ("foot_rms_mm", "foot RMS (all legs)", "mm", "lower"),
-    ("foot_rms_front_left_mm", "foot RMS front_left", "mm", "lower"),
-    ("foot_rms_back_left_mm", "foot RMS back_left", "mm", "lower"),
-    ("foot_rms_front_right_mm", "foot RMS front_right", "mm", "lower"),
-    ("foot_rms_back_right_mm", "foot RMS back_right", "mm", "lower"),
-    ("peak_tension_N", "peak wire tension", "N", "lower"),
-]
-# env options a policy brings with it; physics, ranges and randomisation are the
-# evaluation's, the same for every controller, so that the pairing holds
-POLICY_ENV_KEYS = ("gait_modulation", "residual_scale", "modulation_scale", "privileged",
-                   "mirror_half_cycle",
-                   "history_steps", "walking_scale", "turn", "obs_latency_steps",
-                   "wire_margin", "control_dt", "obs_noise_drum_pos", "obs_noise_drum_vel",
-                   "obs_noise_tension")
-
-
-class Controller:
-    """Open loop (policy=None) or a trained policy acting on raw observations (N, dim)."""
-
-    def __init__(self, run_dir: Path | None):
-        self.name = "open_loop" if run_dir is None else Path(run_dir).name
-        self.run_dir = run_dir
-        if run_dir is not None and Path(run_dir).suffix == ".zip":
-            self._load_checkpoint(Path(run_dir))
-        elif run_dir is not None:
-            from rwd_env.export import load_policy
-
-            self.model, self.vn, self.cfg = load_policy(Path(run_dir))
-
-    def _load_checkpoint(self, ck: Path) -> None:
-        """A checkpoint zip from policies/<run>/checkpoints/, its statistics beside it and
-        the run's env_config.json (to choose a checkpoint on the validation seeds)."""
-        import pickle
-
-        from stable_baselines3 import PPO
-
-        from rwd_env.envs import EnvConfig
-        from rwd_env.export import CHECKPOINT_RE, PolicyFileError, checkpoint_statistics
-
-        vn = checkpoint_statistics(ck)
-        cfg = ck.parent.parent / "env_config.json"
-        if not (ck.is_file() and vn is not None and vn.is_file() and cfg.is_file()):
-            raise PolicyFileError(f"{ck}: expected a checkpoint <prefix>_<steps>_steps.zip "
-                                  f"with its vecnormalize pickle beside it and the run's "
-                                  f"env_config.json two levels up")
-        self.name = f"{ck.parent.parent.name}@{CHECKPOINT_RE.match(ck.name)['steps']}"
-        self.model = PPO.load(str(ck), device="cpu")
-        with open(vn, "rb") as f:
-            self.vn = pickle.load(f)
-        self.cfg = EnvConfig.from_dict(json.loads(cfg.read_text()))
-
-    def env_kwargs(self) -> dict:
-        if self.run_dir is None:
-            return {}
-        c = self.cfg.to_dict()
-        return {k: c[k] for k in POLICY_ENV_KEYS}
-
-    def bind(self, core) -> None:
-        """Called with the batched core before its episodes start; a controller that reads
-        the simulation (training/probes.py) keeps it."""
-
-    def act(self, obs: np.ndarray, act_dim: int) -> np.ndarray:
-        if self.run_dir is None:
-            return np.zeros((len(obs), act_dim), np.float32)
-        from rwd_env.export import sb3_action
-
-        return sb3_action(self.model, self.vn, obs)
-
-
-def run_episodes(env_id: str, ctrl: Controller, seeds: np.ndarray, randomized: bool) -> dict:
-    """One episode per seed, side by side; per-episode metrics and the floor paths."""
-    import gymnasium as gym
-
-    import rwd_env  # noqa: F401
-    from rwd_env import names
-
-    n = len(seeds)
-    if not np.array_equal(seeds, seeds[0] + np.arange(n)):
-        raise ValueError("seeds must be consecutive")
-    venv = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point",
-                        domain_randomization=randomized, **ctrl.env_kwargs())
-    u = venv.unwrapped
-    core = u.core
-    ctrl.bind(core)
-    limit = u.max_episode_steps
-    obs, info = venv.reset(seed=int(seeds[0]))
-    act_dim = venv.single_action_space.shape[0]
-    done = np.zeros(n, dtype=bool)
-    fell = np.zeros(n, dtype=bool)
-    steps = np.zeros(n, dtype=np.int64)
-    rp_sq = np.zeros((n, 2))
-    swing_n = np.zeros(n)
-    drag_n = np.zeros(n)
-    peak_t = np.zeros(n)
-    foot_sq = np.zeros((n, 4))
-    foot_cnt = np.zeros(n)
-    last = {k: np.zeros(n) for k in ("progress", "lateral", "yaw")}
-    last_slack = np.full(n, np.inf)
-    bound_at = np.zeros(n, dtype=np.int64)  # first step with the tether straight (0: never)
-    bound_progress = np.zeros(n)  # progress then
-    heading = core.heading.copy()
-    paths = [[(0.0, 0.0)] for _ in range(n)]
-    floor = core.config.task == "floor"
-    for t in range(limit):
-        obs, _, term, trunc, info = venv.step(ctrl.act(obs, act_dim))
-        live = ~done
-        steps[live] += 1
-        ok = live & ~info.get("sim_error", np.zeros(n, dtype=bool))
-        for k in last:
-            last[k][ok] = info[k][ok]
-        if floor:
-            last_slack[ok] = info["tether_slack"][ok]
-            new = ok & (bound_at == 0) & (info["tether_slack"] < TETHER_END_SLACK)
-            bound_at[new] = t + 1
-            bound_progress[new] = info["progress"][new]
-        rp_sq[ok] += np.stack([info["roll"], info["pitch"]], axis=1)[ok] ** 2
-        swing_n[ok] += info["swing_feet_planned"][ok]
-        drag_n[ok] += info["swing_feet_on_floor"][ok]
-        peak_t[ok] = np.maximum(peak_t[ok], info["wire_tension"][ok].max(axis=1))
-        if not floor and t >= limit // 5:  # skip the start transient
-            err = core.sim.feet_in_body() - core.planned_feet(np.arange(n))
-            foot_sq[ok] += (err[ok] ** 2).sum(axis=2)
-            foot_cnt[ok] += 1
-        if floor:
-            for i in np.flatnonzero(ok):
-                paths[i].append((float(info["progress"][i]), float(info["lateral"][i])))
-        fell |= live & term
-        done |= term | trunc
-        if done.all():
-            break
-    venv.close()
-    eps = []
-    for i in range(n):
-        e = {"seed": int(seeds[i]), "steps": int(steps[i]), "fell": float(fell[i]),
-             "peak_tension_N": float(peak_t[i])}
-        if floor:
-            yaw_err = (last["yaw"][i] - heading[i] + np.pi) % (2 * np.pi) - np.pi
-            # the walk until the chain was first straight (or the whole episode)
-            k_free = bound_at[i] if bound_at[i] else steps[i]
-            p_free = bound_progress[i] if bound_at[i] else last["progress"][i]
-            dt = core.config.control_dt
-            e.update(progress_m=float(last["progress"][i]),
-                     free_speed_cm_s=float(100 * p_free / max(k_free * dt, dt)),
-                     tether_end=float(last_slack[i] < TETHER_END_SLACK),
-                     lateral_m=float(last["lateral"][i]),
-                     abs_lateral_m=abs(float(last["lateral"][i])),
-                     heading_error_rad=abs(float(yaw_err)),
-                     roll_rms_rad=float(np.sqrt(rp_sq[i, 0] / max(steps[i], 1))),
-                     pitch_rms_rad=float(np.sqrt(rp_sq[i, 1] / max(steps[i], 1))),
-                     drag_fraction=float(drag_n[i] / max(swing_n[i], 1)))
-        else:
-            c = max(foot_cnt[i], 1)
-            e["foot_rms_mm"] = float(np.sqrt(foot_sq[i].sum() / (4 * c)) * 1e3)
-            for j, leg in enumerate(names.LEGS):
-                e[f"foot_rms_{leg}_mm"] = float(np.sqrt(foot_sq[i, j] / c) * 1e3)
-        eps.append(e)
-    return {"episodes": eps, "paths": paths if floor else None}
-
-
-def mean_ci(x) -> tuple[float, float]:
-    """Mean and 95 % confidence half-width (Student t)."""
-    from scipy import stats
-
-    x = np.asarray(x, dtype=float)
-    if len(x) < 2:
-        return float(x.mean()), float("nan")
-    return float(x.mean()), float(stats.t.ppf(0.975, len(x) - 1) * x.std(ddof=1)
-                                  / np.sqrt(len(x)))
+# the episode runner, controllers, metrics and seed ranges live in the library
+from rwd_env.evaluation import (  # noqa: E402, F401  (re-exported for scripts and tests)
+    FLOOR_METRICS,
+    MAX_BATCH,
+    MIDAIR_METRICS,
+    SPLITS,
+    TEST_SEED,
+    TETHER_END_SLACK,
+    VALIDATION_SEED,
+    Controller,
+    mean_ci,
+    paired,
+    run_episodes,
+)
 
 
 def evaluate(env_id: str, policies: list[Path], episodes: int, out: Path, split: str,
@@ -261,20 +87,10 @@ def evaluate(env_id: str, policies: list[Path], episodes: int, out: Path, split:
     wall = time.time() - t0
     summary = {key: {m: dict(zip(("mean", "ci95"), mean_ci([e[m] for e in eps]), strict=True))
                      for m, *_ in metrics} for key, eps in results.items()}
-    paired = {}
-    for cond in conditions:
-        base = results[f"open_loop/{cond}"]
-        for c in ctrls[1:]:
-            pol = results[f"{c.name}/{cond}"]
-            paired[f"{c.name}/{cond}"] = {}
-            for m, *_ in metrics:
-                d = [p[m] - b[m] for p, b in zip(pol, base, strict=True)]
-                mean_b = float(np.mean([b[m] for b in base]))
-                mean_d, ci = mean_ci(d)
-                paired[f"{c.name}/{cond}"][m] = {
-                    "diff_mean": mean_d, "diff_ci95": ci,
-                    "ratio_of_means": (float(np.mean([p[m] for p in pol])) / mean_b
-                                       if mean_b else float("nan"))}
+    pairs = {f"{c.name}/{cond}": {m: paired(results[f"{c.name}/{cond}"],
+                                             results[f"open_loop/{cond}"], m)
+                                  for m, *_ in metrics}
+             for cond in conditions for c in ctrls[1:]}
     cmd = (f"python training/evaluate.py --env {env_id} "
            + " ".join(f"--policy {p}" for p in policies)
            + f" --split {split} --episodes {episodes} --conditions {' '.join(conditions)}"
@@ -293,7 +109,7 @@ def evaluate(env_id: str, policies: list[Path], episodes: int, out: Path, split:
         for m, label, unit, better in metrics:
             cells = [f"{summary[k][m]['mean']:.3g} ± {summary[k][m]['ci95']:.2g}" for k in keys]
             for c in ctrls[1:]:
-                p = paired[f"{c.name}/{cond}"][m]
+                p = pairs[f"{c.name}/{cond}"][m]
                 cells += [f"{p['diff_mean']:+.3g} ± {p['diff_ci95']:.2g}",
                           f"{p['ratio_of_means']:.2f}"]
             lines.append(f"| {label} [{unit}] ({better}) | " + " | ".join(cells) + " |")
@@ -304,14 +120,14 @@ def evaluate(env_id: str, policies: list[Path], episodes: int, out: Path, split:
     (out / "eval.json").write_text(json.dumps({
         "env_id": env_id, "episodes": episodes, "split": split, "first_seed": start,
         "command": cmd, "machine": platform.platform(), "wall_time_s": wall,
-        "summary": summary, "paired": paired, "per_episode": results}, indent=2))
+        "summary": summary, "paired": pairs, "per_episode": results}, indent=2))
     _plot(summary, metrics, out)
     if any(paths.values()):
         _plot_paths(paths, conditions, ctrls, out)
     if video and policies:
         _video(env_id, ctrls[0], ctrls[1], start, out)
     print(table)
-    return {"summary": summary, "paired": paired}
+    return {"summary": summary, "paired": pairs}
 
 
 def _plot(summary: dict, metrics, out: Path) -> None:
@@ -370,24 +186,25 @@ def _video(env_id, open_loop: Controller, policy: Controller, seed: int, out: Pa
         import mujoco
         from PIL import Image, ImageDraw
 
-        import rwd_env  # noqa: F401
+        from rwd_env import names as model_names
 
         views = []
+        limit = gym.spec(env_id).max_episode_steps  # the episode's length, floor or midair
         for ctrl in (open_loop, policy):
             env = gym.make(env_id, domain_randomization=True, **ctrl.env_kwargs()).unwrapped
             obs, _ = env.reset(seed=seed)
             r = mujoco.Renderer(env.model, 480, 640)
             cam = mujoco.MjvCamera()
             cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
-            cam.trackbodyid = env.core.sim.torso_id
+            cam.trackbodyid = mujoco.mj_name2id(env.model, mujoco.mjtObj.mjOBJ_BODY,
+                                                model_names.TORSO)
             cam.distance, cam.azimuth, cam.elevation = 1.1, 120, -20
-            frames, k, data = [], 0, None
+            frames, k = [], 0
             while True:
                 obs, _, term, trunc, info = env.step(ctrl.act(obs[None], env.act_dim)[0])
                 k += 1
                 if k % 5 == 0 and env.sim is not None:
-                    data = env.core.sim.data(0, data)
-                    r.update_scene(data, cam)
+                    r.update_scene(env.data, cam)
                     img = Image.fromarray(r.render())
                     d = ImageDraw.Draw(img)
                     d.rectangle((0, 0, 640, 26), fill=(0, 0, 0))
@@ -395,7 +212,7 @@ def _video(env_id, open_loop: Controller, policy: Controller, seed: int, out: Pa
                            f"progress {info['progress'] * 100:+.1f} cm  lateral "
                            f"{info['lateral'] * 100:+.1f} cm", fill=(255, 255, 255))
                     frames.append(np.asarray(img))
-                if term or trunc or k >= 1500:
+                if term or trunc or k >= limit:
                     break
             r.close()
             views.append(frames)
@@ -421,8 +238,6 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, default=REPO / "results/eval", help="output folder")
     ap.add_argument("--video", action="store_true", help="write a side-by-side MP4")
     a = ap.parse_args(argv)
-    if a.video:  # offscreen rendering on the CPU; read by MuJoCo when it is first imported
-        os.environ.setdefault("MUJOCO_GL", "egl")
     import gymnasium as gym
 
     import rwd_env  # noqa: F401

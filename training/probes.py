@@ -38,11 +38,9 @@ from pathlib import Path
 
 import numpy as np
 
-REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO))
-sys.path.insert(0, str(REPO / "training"))
+from rwd_env.evaluation import VALIDATION_SEED, Controller, mean_ci, run_episodes
 
-from evaluate import Controller  # noqa: E402  (training/ is put on the path above)
+REPO = Path(__file__).resolve().parents[1]
 
 
 def mirror(out: Path, duration: float = 30.0, skip: float = 10.0) -> dict:
@@ -141,14 +139,13 @@ class Oracle(Controller):
     def act(self, obs: np.ndarray, act_dim: int) -> np.ndarray:
         if self._action is None:  # the episodes all start together and last the same
             scale = self.core.config.residual_scale
-            a = np.array([self.correction(p.tying_error) for p in self.core.sim.params])
+            a = np.array([self.correction(p.tying_error) for p in self.core.params])
             self.clipped = float(np.mean(np.abs(a / scale) > 1.0))
             self._action = np.clip(a / scale, -1.0, 1.0).astype(np.float32)
         return self._action
 
 
 def midair_oracle(out: Path, episodes: int) -> dict:
-    from evaluate import VALIDATION_SEED, mean_ci, run_episodes
 
     seeds = VALIDATION_SEED + np.arange(episodes)
     t0 = time.time()
@@ -197,7 +194,6 @@ def tether_reach(out: Path, episodes: int = 100) -> dict:
     the chain's length from joint 1 to the torso frame against the distance there at the
     start (``info["tether_slack"]`` at reset), nominal and over randomised tether starts."""
     import gymnasium as gym
-    from evaluate import VALIDATION_SEED
 
     import rwd_env  # noqa: F401
 

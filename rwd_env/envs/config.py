@@ -156,6 +156,24 @@ def action_dim(config: EnvConfig) -> int:
     return N_RESIDUALS + (N_MODULATION if config.gait_modulation else 0)
 
 
+# The EnvConfig fields a trained policy brings with it to an evaluation or a deployment:
+# what it observes and how its action acts (the contract). Every other field (task,
+# physics, randomisation, rewards, terminations, backend) is the evaluation's, the same
+# for every controller it compares. tests/test_env.py checks each field is in one list.
+POLICY_KEYS = ("control_dt", "residual_scale", "gait_modulation", "modulation_scale",
+               "walking_scale", "turn", "privileged", "wire_margin", "obs_noise_drum_pos",
+               "obs_noise_drum_vel", "obs_noise_tension", "obs_latency_steps",
+               "history_steps", "mirror_half_cycle")
+EVALUATION_KEYS = ("task", "domain_randomization", "safe_tension_fraction",
+                   "drum_speed_penalty_limit", "max_tilt", "backend", "backend_device",
+                   "rewards", "physics", "ranges")
+
+
+def policy_options(config: EnvConfig) -> dict:
+    """The ``POLICY_KEYS`` of ``config`` as env keywords."""
+    return {k: getattr(config, k) for k in POLICY_KEYS}
+
+
 def config_from(config: EnvConfig | None, overrides: dict) -> EnvConfig:
     """``config`` (default ``EnvConfig()``) with keyword overrides of its fields; unknown
     keywords raise ValueError by name."""

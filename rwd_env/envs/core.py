@@ -28,7 +28,7 @@ from rwd_env.envs.observation import (
 )
 from rwd_env.gait import PAPER_FINAL_DESIGN, open_loop_commands, plan_gait
 from rwd_env.model import home_qpos, load_model, sample_params
-from rwd_env.params import GROUND_DEPTH, SWING_MARGIN
+from rwd_env.params import GROUND_DEPTH, SWING_MARGIN, PhysicsParams
 from rwd_env.physics import make_backend
 from rwd_env.sim import BatchedWireDriveSim
 
@@ -87,6 +87,11 @@ class WireDriveCore:
         self._force_limit = np.full(n, p.drum_force_limit)
 
     @property
+    def params(self) -> list[PhysicsParams]:
+        """Each robot's ``PhysicsParams`` this episode (the randomised draw, where drawn)."""
+        return list(self.sim.params)
+
+    @property
     def prev_action(self) -> np.ndarray:
         """(N, act_dim) the last action of each robot as applied (the robot's frame)."""
         return self.obs.prev_action
@@ -132,16 +137,28 @@ class WireDriveCore:
         return self._plan_wire[steps], self._plan_feet[steps]
 
     # ---- reset ----------------------------------------------------------------------
-    def reset(self, rows: Sequence[int], rngs: Sequence[np.random.Generator]):
+    def reset(self, rows: Sequence[int], rngs: Sequence[np.random.Generator],
+              params: Sequence[PhysicsParams] | None = None):
         """Start episodes for robots ``rows`` at ``home`` (randomised physics if configured),
-        ``rngs[k]`` the generator of ``rows[k]``. Returns (obs (n, dim), info of arrays)."""
+        ``rngs[k]`` the generator of ``rows[k]``; ``params[k]``, where given, is robot
+        ``rows[k]``'s physics this episode instead (no draw, the tether at home). Returns
+        (obs (n, dim), info of arrays)."""
         c = self.config
         rows = np.asarray(rows, dtype=np.int64)
+        if params is not None and len(params) != len(rows):
+            raise ValueError(f"need one PhysicsParams per robot reset, got {len(params)} "
+                             f"for {len(rows)}")
         qpos = np.tile(self.home, (len(rows), 1))
+        given = params
         for k, i in enumerate(rows):
-            if c.domain_randomization:
-                params, rwd_offset = sample_params(rngs[k], c.physics, c.ranges)
-                self.sim.set_params(i, params)
+            if given is not None:
+                if given[k].sim_dt != c.physics.sim_dt:
+                    raise ValueError(f"robot {i}: sim_dt {given[k].sim_dt} s differs from "
+                                     f"the batch's {c.physics.sim_dt} s")
+                self.sim.set_params(i, given[k])
+            elif c.domain_randomization:
+                drawn, rwd_offset = sample_params(rngs[k], c.physics, c.ranges)
+                self.sim.set_params(i, drawn)
                 if self.variant == "floor":
                     qpos[k, self.sim.rwd_qadr] += rwd_offset
             elif self.sim.params[i] is not c.physics:
@@ -350,6 +367,8 @@ class WireDriveCore:
         info = {"x_position": pos[:, 0], "y_position": pos[:, 1],
                 "foot_error": self._foot_error(rows),
                 "leg_foot_error": self._leg_errors(rows).copy(),
+                "feet": sim.feet_in_body()[rows],  # (n, 4, 2) m, (x, z) from each shoulder
+                "planned_feet": v["feet"],  # (n, 4, 2) m, the plan's, no turn
                 "wire_tension": sim.wire_tension()[rows],
                 "gait_time": self.tau[rows].copy(), "progress": v["progress"],
                 "lateral": v["lateral"], "heading_error": v["heading_error"],
