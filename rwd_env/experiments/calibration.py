@@ -3,7 +3,8 @@
     python -m rwd_env.experiments.calibration sensitivity --out results/model
 
 ``open_loop_walks`` replays the paper's open-loop plan on N robots in one batch, robot i
-on ``params[i]``, and measures each walk as the paper reports its floor experiment:
+on ``params[i]`` (``rwd_env.evaluation.rollout``: the env with a zero residual, which is
+the open loop exactly), and measures each walk as the paper reports its floor experiment:
 progress along the start heading in 30 s (paper: about 30 cm), lateral offset, heading
 change, swing feet on the floor, how far each tether joint moved, attitude, falls.
 
@@ -24,10 +25,9 @@ from pathlib import Path
 
 import numpy as np
 
-from rwd_env.gait import plan_gait
-from rwd_env.model import home_qpos, load_model
-from rwd_env.params import CALIBRATION_RANGES, CONTROL_DT, GROUND_DEPTH, SWING_MARGIN, PhysicsParams
-from rwd_env.sim import BatchedWireDriveSim
+from rwd_env.envs.config import EnvConfig
+from rwd_env.evaluation import rollout
+from rwd_env.params import CALIBRATION_RANGES, CONTROL_DT, PhysicsParams
 
 PAPER_PROGRESS_M = 0.30  # m in 30 s on the floor [paper, Sec. IV]
 ACCEPT_PROGRESS_M = (0.21, 0.39)  # the accepted band around it (issue: calibration)
@@ -36,54 +36,29 @@ TETHER_CHANGE_RAD = 0.2  # a tether joint "changed configuration" beyond this
 
 def open_loop_walks(params: list[PhysicsParams], duration: float = 30.0,
                     nthread: int | None = None) -> dict:
-    """Replay the plan on the floor, robot i on ``params[i]``; (N,)-arrays of measures."""
-    models = [load_model("floor", p) for p in params]
-    sim = BatchedWireDriveSim(models, params, CONTROL_DT, nthread=nthread)
-    plan = plan_gait()
-    n = len(params)
-    home = np.tile(home_qpos(models[0]), (n, 1))
-    sim.reset(np.arange(n), home, np.tile(plan.wire_length_at(0.0), (n, 1)))
-    start = sim.torso_pos()
-    heading = sim.torso_rpy()[:, 2]
-    hx, hy = np.cos(heading), np.sin(heading)
-    rwd0 = sim.rwd_angles().copy()
+    """The open loop on the floor, robot i on ``params[i]``, measured from the env's info
+    by ``rwd_env.evaluation``; (N,)-arrays of measures. A walk ends where it fails (flips,
+    the torso on the floor, a wire at its limit)."""
     steps = int(round(duration / CONTROL_DT))
-    alive = np.ones(n, dtype=bool)
-    last_pos = start.copy()
-    rpy_sq = np.zeros((n, 2))
-    swing_on_floor = np.zeros(n)
-    swing_total = 0.0
-    rwd_max_change = np.zeros((n, 7))
-    tension_max = np.zeros(n)
-    flipped = np.zeros(n, dtype=bool)
-    for k in range(1, steps + 1):
-        cmd = np.tile(plan.wire_length_at(k * CONTROL_DT), (n, 1))
-        failed = sim.step(cmd)
-        alive &= ~failed
-        pos, rpy = sim.torso_pos(), sim.torso_rpy()
-        last_pos[alive] = pos[alive]
-        rpy_sq[alive] += rpy[alive, :2] ** 2
-        flipped |= alive & (np.abs(rpy[:, :2]).max(axis=1) > 1.0)
-        swing = plan.feet_at(k * CONTROL_DT)[:, 1] > -GROUND_DEPTH + SWING_MARGIN  # (4,)
-        swing_total += swing.sum()
-        swing_on_floor += (sim.foot_contacts() & swing).sum(axis=1)
-        rwd_max_change = np.maximum(rwd_max_change, np.abs(sim.rwd_angles() - rwd0))
-        tension_max = np.maximum(tension_max, np.nan_to_num(sim.wire_tension()).max(axis=1))
-    d = last_pos - start
-    yaw_end = sim.torso_rpy()[:, 2]
+    config = EnvConfig(task="floor", physics=params[0])
+    eps = rollout(config, steps, params=params, num_threads=nthread)["episodes"]
+
+    def col(key):
+        return np.array([e[key] for e in eps])
+
+    change = col("tether_end_change_rad")
     return {
-        "progress_m": d[:, 0] * hx + d[:, 1] * hy,
-        "lateral_m": -d[:, 0] * hy + d[:, 1] * hx,
-        "heading_change_rad": (yaw_end - heading + np.pi) % (2 * np.pi) - np.pi,
-        "swing_drag_fraction": swing_on_floor / max(swing_total, 1.0),
-        "roll_rms_rad": np.sqrt(rpy_sq[:, 0] / steps),
-        "pitch_rms_rad": np.sqrt(rpy_sq[:, 1] / steps),
-        "tether_joints_changed": (np.abs(sim.rwd_angles() - rwd0) > TETHER_CHANGE_RAD)
-        .sum(axis=1),
-        "tether_max_change_rad": rwd_max_change,
-        "max_tension_N": tension_max,
-        "flipped": flipped,
-        "failed": ~alive,
+        "progress_m": col("progress_m"),
+        "lateral_m": col("lateral_m"),
+        "heading_change_rad": col("heading_change_rad"),
+        "swing_drag_fraction": col("drag_fraction"),
+        "roll_rms_rad": col("roll_rms_rad"),
+        "pitch_rms_rad": col("pitch_rms_rad"),
+        "tether_joints_changed": (change > TETHER_CHANGE_RAD).sum(axis=1),
+        "tether_max_change_rad": col("tether_max_change_rad"),
+        "max_tension_N": col("peak_tension_N"),
+        "flipped": col("fell").astype(bool) & ~col("sim_error").astype(bool),
+        "failed": col("sim_error").astype(bool),
     }
 
 

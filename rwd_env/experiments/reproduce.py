@@ -22,16 +22,16 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from rwd_env import names  # noqa: E402
+from rwd_env.envs.config import EnvConfig  # noqa: E402
+from rwd_env.envs.wire_drive_env import RemoteWireDriveEnv  # noqa: E402
+from rwd_env.evaluation import rollout  # noqa: E402
 from rwd_env.gait import plan_gait  # noqa: E402
-from rwd_env.model import home_qpos, load_model  # noqa: E402
 from rwd_env.params import (  # noqa: E402
     CONTROL_DT,
     GROUND_DEPTH,
-    SWING_MARGIN,
     PhysicsParams,
     RandomizationRanges,
 )
-from rwd_env.sim import WireDriveSim  # noqa: E402
 
 STIFF = {"wire_stiffness": 4.0e5, "servo_stiffness": 4.0e5}  # 20x nominal series stiffness
 
@@ -42,32 +42,29 @@ def tying_error_sample(seed: int) -> tuple[float, ...]:
     return tuple(float(x) for x in np.random.default_rng(seed).uniform(iv.low, iv.high, 8))
 
 
-def run_open_loop(variant: str, params: PhysicsParams, duration: float, record_every: int = 1):
-    """Replay the open-loop plan; returns a dict of time series (control-rate samples)."""
-    model = load_model(variant, params)
-    sim = WireDriveSim(model, params, CONTROL_DT)
-    plan = plan_gait()
-    sim.reset(home_qpos(model), plan.wire_length_at(0.0))
-    n = int(round(duration / CONTROL_DT))
-    out = {k: [] for k in ("t", "feet", "plan_feet", "pos", "rpy", "contact", "tension",
-                           "rwd")}
-    out["rwd_start"] = sim.rwd_angles()
-    for k in range(n):
-        t = (k + 1) * CONTROL_DT
-        sim.step(plan.wire_length_at(t))
-        if k % record_every:
-            continue
-        out["t"].append(t)
-        out["feet"].append(sim.feet_in_body())
-        out["plan_feet"].append(plan.feet_at(t))
-        out["pos"].append(sim.torso_pos())
-        out["rpy"].append(sim.torso_rpy())
-        out["contact"].append(sim.foot_contacts())
-        out["tension"].append(sim.wire_tension())
+def run_open_loop(variant: str, params: PhysicsParams, duration: float) -> dict:
+    """The open loop (the env with a zero residual, ``rwd_env.evaluation.rollout``) of one
+    robot on ``params``; time series (control-rate samples) from the env's info."""
+    keys = ("feet", "planned_feet", "x_position", "y_position", "roll", "pitch", "yaw",
+            "wire_tension", "swing_feet_on_floor", "swing_feet_planned")
+    if variant == "floor":
+        keys += ("tether_angles",)
+    out = {k: [] for k in keys}
+
+    def record(t, info, ended):
+        for k in keys:
+            out[k].append(np.array(info[k][0], copy=True))
+
+    steps = int(round(duration / CONTROL_DT))
+    r = rollout(EnvConfig(task=variant, physics=params), steps, params=[params],
+                on_step=record)
     out = {k: np.asarray(v) for k, v in out.items()}
-    out["rwd_end"] = sim.rwd_angles()
-    out["sim"] = sim
-    out["plan"] = plan
+    out["t"] = CONTROL_DT * np.arange(1, len(out["roll"]) + 1)
+    out["pos"] = np.stack([out["x_position"], out["y_position"]], axis=1)
+    out["rpy"] = np.stack([out["roll"], out["pitch"], out["yaw"]], axis=1)
+    if variant == "floor":
+        out["rwd_start"] = np.asarray(r["reset_info"]["tether_angles"][0])
+        out["rwd_end"] = out["tether_angles"][-1]
     return out
 
 
@@ -90,12 +87,12 @@ def midair(out: Path, seed: int = 0, cycles: int = 6) -> dict:
     for name, p in cases.items():
         r = run_open_loop("midair", p, duration)
         keep = r["t"] >= plan.period  # skip the first cycle's transient
-        err = np.linalg.norm(r["feet"][keep] - r["plan_feet"][keep], axis=-1)  # (T, 4)
+        err = np.linalg.norm(r["feet"][keep] - r["planned_feet"][keep], axis=-1)  # (T, 4)
         res[name] = {
             "rms_foot_error_mm": dict(zip(names.LEGS, (np.sqrt((err**2).mean(0)) * 1e3)
                                           .round(2).tolist(), strict=True)),
-            "max_wire_tension_N": float(r["tension"].max()),
-            "min_wire_tension_N": float(r["tension"].min()),
+            "max_wire_tension_N": float(r["wire_tension"].max()),
+            "min_wire_tension_N": float(r["wire_tension"].min()),
             "tying_error_rad": list(p.tying_error),
         }
         series[name] = r
@@ -103,7 +100,7 @@ def midair(out: Path, seed: int = 0, cycles: int = 6) -> dict:
     for ax, (i, leg) in zip(axes.ravel(), enumerate(names.LEGS), strict=True):
         r0 = series["stiff_no_tying_error"]
         keep = r0["t"] >= plan.period
-        ax.plot(r0["plan_feet"][keep, i, 0], r0["plan_feet"][keep, i, 1], "k--", lw=2,
+        ax.plot(r0["planned_feet"][keep, i, 0], r0["planned_feet"][keep, i, 1], "k--", lw=2,
                 label="planned")
         for name, style in (("stiff_no_tying_error", "tab:green"),
                             ("nominal_stretch_and_tying_error", "tab:red")):
@@ -125,26 +122,27 @@ def midair(out: Path, seed: int = 0, cycles: int = 6) -> dict:
     return info
 
 
-def _render_strip(sim: WireDriveSim, plan, out: Path, duration: float) -> str | None:
+def _render_strip(params: PhysicsParams, out: Path, duration: float) -> str | None:
+    """Ten frames of the open-loop floor walk (the env with a zero residual)."""
     try:
         import mujoco
 
-        model = sim.model
-        sim2 = WireDriveSim(model, sim.params, CONTROL_DT)
-        sim2.reset(home_qpos(model), plan.wire_length_at(0.0))
-        renderer = mujoco.Renderer(model, 240, 320)
+        env = RemoteWireDriveEnv(EnvConfig(task="floor", physics=params))
+        env.reset(seed=0)
+        renderer = mujoco.Renderer(env.model, 240, 320)
         cam = mujoco.MjvCamera()
         cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
-        cam.trackbodyid = sim2.torso_id
+        cam.trackbodyid = mujoco.mj_name2id(env.model, mujoco.mjtObj.mjOBJ_BODY, names.TORSO)
         cam.distance, cam.azimuth, cam.elevation = 1.1, 120, -20
         frames = []
         n = int(round(duration / CONTROL_DT))
         every = n // 10
         for k in range(n):
-            sim2.step(plan.wire_length_at((k + 1) * CONTROL_DT))
+            env.step(np.zeros(env.act_dim))
             if k % every == every - 1:
-                renderer.update_scene(sim2.data, cam)
+                renderer.update_scene(env.data, cam)
                 frames.append(renderer.render())
+        renderer.close()
         import imageio.v3 as iio
 
         strip = np.concatenate([np.concatenate(frames[:5], 1), np.concatenate(frames[5:10], 1)])
@@ -160,10 +158,8 @@ def floor(out: Path, duration: float = 30.0, params: PhysicsParams | None = None
     """30 s of open-loop walking from home: distance, drift, attitude, drag, tether."""
     p = params or PhysicsParams()
     r = run_open_loop("floor", p, duration)
-    plan = r["plan"]
     pos, rpy = r["pos"], r["rpy"]
-    swing = r["plan_feet"][:, :, 1] > -GROUND_DEPTH + SWING_MARGIN  # (T, 4)
-    drag = (swing & r["contact"]).sum() / max(swing.sum(), 1)
+    drag = r["swing_feet_on_floor"].sum() / max(r["swing_feet_planned"].sum(), 1)
     info = {
         **_meta(p, None, f"python -m rwd_env.experiments.reproduce floor --out {out}"),
         "duration_s": duration,
@@ -174,7 +170,7 @@ def floor(out: Path, duration: float = 30.0, params: PhysicsParams | None = None
         "roll_rms_rad": float(np.sqrt((rpy[:, 0] ** 2).mean())),
         "pitch_rms_rad": float(np.sqrt((rpy[:, 1] ** 2).mean())),
         "swing_drag_fraction": float(drag),
-        "max_wire_tension_N": float(r["tension"].max()),
+        "max_wire_tension_N": float(r["wire_tension"].max()),
         "rwd_joint_angles_start_rad": r["rwd_start"].tolist(),
         "rwd_joint_angles_end_rad": r["rwd_end"].tolist(),
         "rwd_joints_changed_over_0.1_rad": int((np.abs(r["rwd_end"] - r["rwd_start"]) > 0.1)
@@ -203,7 +199,7 @@ def floor(out: Path, duration: float = 30.0, params: PhysicsParams | None = None
     fig.savefig(out / "floor.png", dpi=110)
     plt.close(fig)
     if render:
-        info["image_strip"] = _render_strip(r["sim"], plan, out, duration)
+        info["image_strip"] = _render_strip(p, out, duration)
     (out / "floor.json").write_text(json.dumps(info, indent=2))
     return info
 
