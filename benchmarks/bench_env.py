@@ -5,8 +5,10 @@
 For N = 1, 8, 32, 64 robots of ``RemoteWireDrive-v0`` with randomised physics (each robot
 its own MjModel, as in training): env steps/s of the native vector env
 (``gymnasium.make_vec(..., vectorization_mode="vector_entry_point")``, zero residual), and
-beside it the physics-only ceiling measured in the same run: ``mujoco.rollout`` of the same
-models, same N, same 10 substeps, same number of threads, persistent thread pool. Then the
+beside it two physics-only ceilings measured in the same run: ``mujoco.rollout`` of the
+same models, same N, same 10 substeps, same number of threads, persistent thread pool,
+from one state with its controls held (``ceiling``), and replaying the walk's own states
+and controls period by period (``walk_ceiling``). Then the
 single env and SB3's ``SubprocVecEnv`` (2 workers), and ``training/train.py`` on
 ``training/configs/floor.yaml`` for ``--train-steps`` steps (its metadata's
 ``env_steps_per_s``, evaluation callbacks included). Best of 3 for every env row.
@@ -80,6 +82,50 @@ def ceiling(venv, steps: int) -> float:
     for _ in range(steps):
         rollout.rollout(models, d, state, ctrl, **kw)
     return (time.perf_counter() - t0) / steps
+
+
+def walk_ceiling(n: int, steps: int) -> float:
+    """Seconds per control period of ``mujoco.rollout`` replaying the walk itself: the
+    vector env's own states and per-substep drum controls of ``steps`` periods of a zero-
+    residual walk (recorded in a separate run, untimed), one rollout call per period, on
+    the same models, N, substeps and threads. ``ceiling`` holds one state's controls
+    still, which the robot standing on its drums makes cheaper than walking."""
+    venv = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point",
+                        domain_randomization=True)
+    venv.reset(seed=0)
+    a = np.zeros((n, 4), np.float32)
+    for _ in range(10):
+        venv.step(a)
+    core = venv.unwrapped.core
+    models, b = core.models, core.sim.backend
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    size = mujoco.mj_stateSize(models[0], spec)
+    states, controls = [], []
+    run = b.run
+
+    def recording_run(control, ids=None):
+        st = np.zeros((n, size))
+        for i in range(n):
+            mujoco.mj_getState(models[i], core.sim.data(i), st[i], spec)
+        states.append(st)
+        controls.append(np.array(control, copy=True))
+        return run(control, ids)
+
+    b.run = recording_run
+    for _ in range(steps):
+        venv.step(a)
+    b.run = run
+    nthread = b.nthread
+    datas = [mujoco.MjData(models[0]) for _ in range(max(1, nthread))]
+    kw = {"persistent_pool": True} if nthread > 1 else {}
+    d = datas if nthread > 1 else datas[0]
+    rollout.rollout(models, d, states[0], controls[0], **kw)
+    t0 = time.perf_counter()
+    for st, ctrl in zip(states, controls, strict=True):
+        rollout.rollout(models, d, st, ctrl, **kw)
+    dt = (time.perf_counter() - t0) / steps
+    venv.close()
+    return dt
 
 
 def single_env(steps: int) -> float:
@@ -236,16 +282,19 @@ def main() -> int:
     rows = []
     for n in (1, 8, 32, 64):
         steps = max(20, a.steps * 8 // max(n, 8))
-        env_s, ceil_s = [], []
-        for _ in range(3):  # interleaved, so a noisy neighbour hits both alike
+        env_s, ceil_s, walk_s = [], [], []
+        for _ in range(3):  # interleaved, so a noisy neighbour hits all alike
             t, venv = vector_env(n, steps)
             env_s.append(t)
             ceil_s.append(ceiling(venv, steps))
             threads = venv.unwrapped.num_threads
             venv.close()
-        e, c = min(env_s), min(ceil_s)
+            walk_s.append(walk_ceiling(n, steps))
+        e, c, w = min(env_s), min(ceil_s), min(walk_s)
         rows.append({"n": n, "threads": threads, "env_steps_per_s": n / e,
-                     "ceiling_env_steps_per_s": n / c, "ratio": c / e})
+                     "ceiling_env_steps_per_s": n / c, "ratio": c / e,
+                     "walk_ceiling_env_steps_per_s": n / w, "walk_ratio": w / e})
+        print(rows[-1], flush=True)
     one = min(single_env(a.steps * 5) for _ in range(3))
     sub = subproc(a.steps * 3)
     train = train_throughput(a.train_steps) if a.train_steps else None
@@ -256,18 +305,24 @@ def main() -> int:
         "mujoco": mujoco.__version__, "env": ENV_ID, "domain_randomization": True,
         "vector_env": rows, "single_env_steps_per_s": 1 / one,
         "subproc2_steps_per_s": 1 / sub, "train": train,
-        "targets": {"ratio_at_32": 0.8, "train_env_steps_per_s": 5000},
+        "targets": {"ratio_at_32": 0.8, "ratio_at_1": 0.5, "train_env_steps_per_s": 5000},
     }
     lines = [
         f"Regenerate: `{info['command']}` on {info['machine']}, {info['cpu_count']} cores, "
         f"MuJoCo {mujoco.__version__}; {ENV_ID}, randomised physics, zero residual; best of 3.",
-        "", "| N robots | threads | vector env steps/s | physics ceiling steps/s | ratio |",
-        "|---:|---:|---:|---:|---:|"]
+        "", "| N robots | threads | vector env steps/s | physics ceiling steps/s | ratio | "
+        "walk ceiling steps/s | ratio to it |",
+        "|---:|---:|---:|---:|---:|---:|---:|"]
     for r in rows:
         lines.append(f"| {r['n']} | {r['threads']} | {r['env_steps_per_s']:.0f} | "
-                     f"{r['ceiling_env_steps_per_s']:.0f} | {r['ratio']:.2f} |")
-    lines += ["", "Ceiling: `mujoco.rollout` of the same models, N, 10 substeps and threads. "
-              "Target: ratio >= 0.8 at N = 32.", "",
+                     f"{r['ceiling_env_steps_per_s']:.0f} | {r['ratio']:.2f} | "
+                     f"{r['walk_ceiling_env_steps_per_s']:.0f} | {r['walk_ratio']:.2f} |")
+    lines += ["", "Physics ceiling: `mujoco.rollout` of the same models, N, 10 substeps and "
+              "threads, from the env's state after the measurement with its drum controls "
+              "held (the robot standing: cheaper than walking). Walk ceiling: "
+              "`mujoco.rollout` replaying the env's own states and per-substep controls of "
+              "a zero-residual walk of as many periods, one call per period: the physics "
+              "of the walk itself. Targets: ratio >= 0.8 at N = 32, >= 0.5 at N = 1.", "",
               "| other | env steps/s |", "|---|---:|",
               f"| single env (`gymnasium.make`) | {1 / one:.0f} |",
               f"| SB3 SubprocVecEnv, 2 workers of single envs | {1 / sub:.0f} |"]

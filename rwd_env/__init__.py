@@ -31,7 +31,9 @@ def _mujoco_warning(message: str) -> None:
 if mujoco.get_mju_user_warning() is None:
     mujoco.set_mju_user_warning(_mujoco_warning)
 
-CONTROL_HZ = 50
+from rwd_env.params import CONTROL_DT  # noqa: E402  (after MuJoCo's warning handler)
+
+CONTROL_HZ = round(1 / CONTROL_DT)  # control periods per second of episode time limits
 FLOOR_ENV_ID = "RemoteWireDrive-v0"
 MIDAIR_ENV_ID = "RemoteWireDriveMidair-v0"
 

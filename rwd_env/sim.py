@@ -25,8 +25,6 @@ from rwd_env.model import apply_params
 from rwd_env.params import MOTOR_NO_LOAD_SPEED, PhysicsParams
 from rwd_env.physics import make_backend
 
-SHOULDER_X = np.array([0.12, -0.12, 0.12, -0.12])  # m, shoulder axis x in the torso frame
-
 
 class SimulationError(RuntimeError):
     """The physics produced a non-finite state or a MuJoCo instability warning."""
@@ -162,6 +160,13 @@ class BatchedWireDriveSim:
         self.angvel_adr = np.arange(adr[6], adr[6] + 3)
         self.leg_qadr = np.array([m.jnt_qposadr[mujoco.mj_name2id(m, obj.mjOBJ_JOINT, j)]
                                   for j in names.LEG_JOINTS])
+        # (4,) m, each shoulder axis's x in the torso frame, read from the model: the thigh
+        # body (a child of the torso) at its pos, the shoulder joint at its own pos in it
+        shoulders = _ids(m, obj.mjOBJ_JOINT, names.LEG_JOINTS[0::2])
+        bodies = m.jnt_bodyid[shoulders]
+        if np.any(m.body_parentid[bodies] != self.torso_id):
+            raise KeyError("every shoulder joint's body must be a child of the torso")
+        self.shoulder_x = m.body_pos[bodies, 0] + m.jnt_pos[shoulders, 0]
         self.rwd_qadr = np.array([m.jnt_qposadr[j] for j in
                                   (mujoco.mj_name2id(m, obj.mjOBJ_JOINT, n)
                                    for n in names.RWD_JOINTS) if j >= 0], dtype=int)
@@ -316,7 +321,7 @@ class BatchedWireDriveSim:
         # batch size (a batched matmul or einsum may sum in another order)
         p = (rel[:, :, 0, None] * R[:, None, 0, :] + rel[:, :, 1, None] * R[:, None, 1, :]
              + rel[:, :, 2, None] * R[:, None, 2, :])
-        return np.stack([p[..., 0] - SHOULDER_X, p[..., 2]], axis=-1)
+        return np.stack([p[..., 0] - self.shoulder_x, p[..., 2]], axis=-1)
 
     def foot_contacts(self) -> np.ndarray:
         """(N, 4) bool: foot touching the floor."""

@@ -318,3 +318,18 @@ def test_evaluation_refuses_two_policies_of_one_name(smoke_run, tmp_path, capsys
                         "--episodes", "1", "--conditions", "nominal", "--out", str(tmp_path)])
     assert rc == 2 and "distinct" in capsys.readouterr().err
     assert not (tmp_path / "eval.json").exists()
+
+
+@pytest.mark.parametrize("text,match", [("n_envs: 0\n", "n_envs must be an int > 0"),
+                                        ("policy: lstm\n", "policy must be one of"),
+                                        ("eval: {every: 5}\n", "every"),
+                                        ("n_threads: two\n", "n_threads must be")])
+def test_training_config_values_are_checked_by_name(tmp_path, text, match):
+    """A bad value in a training config is refused naming the key, before anything is
+    built or written (TrainConfig)."""
+    import train
+
+    cfg = tmp_path / "bad.yaml"
+    cfg.write_text("env_id: RemoteWireDrive-v0\ntotal_timesteps: 10\n" + text)
+    with pytest.raises(train.ConfigError, match=match):
+        train.TrainConfig.from_mapping(train.load_config(cfg))

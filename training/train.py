@@ -42,6 +42,7 @@ import shutil
 import signal
 import sys
 import time
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -115,6 +116,76 @@ def load_config(path: Path) -> dict:
         if unknown:
             raise ConfigError(f"unknown config key(s) {unknown} in {path}; known: {sorted(keys)}")
     return cfg
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """A checked training config: the YAML's top-level keys with their defaults.
+
+    Built by ``from_mapping`` (after command-line overrides); every value is checked here,
+    with the key named, before anything is built or written."""
+
+    env_id: str = "RemoteWireDrive-v0"
+    total_timesteps: int = 40_000  # env steps to train (this segment, when resuming)
+    n_envs: int = 16  # robots stepped side by side
+    n_threads: int | None = None  # physics threads; None: one per core
+    vec_env: str = "native"  # native: one batched core; subproc: a process per env
+    # PPO's small MLP gains nothing from intra-op threads on 2 cores and takes them from
+    # the physics: 2846 vs 2071 steps/s with 1 vs 2 torch threads (32 envs, measured)
+    torch_threads: int = 1
+    seed: int = 0  # training envs seed + i; evaluations seed + eval.seed_offset + i
+    env: dict = field(default_factory=dict)  # EnvConfig fields (rwd_env.envs.config)
+    ppo: dict = field(default_factory=dict)  # PPO keyword arguments (PPO_KEYS)
+    eval: dict = field(default_factory=dict)  # freq, episodes, seed_offset (EVAL_KEYS)
+    checkpoint_freq: int = 100_000  # env steps between checkpoints
+    physics: str | None = None  # a PhysicsParams JSON, relative to the config file
+    policy: str = "mlp"  # mlp, or asymmetric (the critic also sees the privileged slice)
+    stagger_episodes: bool = False  # spread the envs over the gait cycle (native only)
+
+    def __post_init__(self) -> None:
+        import gymnasium as gym
+
+        import rwd_env  # noqa: F401  (registers the envs)
+
+        if self.env_id not in gym.registry:
+            raise ConfigError(f"env id {self.env_id!r} does not exist; registered rwd envs: "
+                              f"{sorted(k for k in gym.registry if 'RemoteWire' in k)}")
+        for key in ("total_timesteps", "n_envs", "torch_threads", "checkpoint_freq"):
+            v = getattr(self, key)
+            if not (isinstance(v, int) and not isinstance(v, bool) and v > 0):
+                raise ConfigError(f"{key} must be an int > 0, got {v!r}")
+        if self.vec_env not in VEC_ENVS:
+            raise ConfigError(f"vec_env must be one of {VEC_ENVS}, got {self.vec_env!r}")
+        if self.n_threads is not None and not (isinstance(self.n_threads, int)
+                                               and self.n_threads >= 1):
+            raise ConfigError(f"n_threads must be an int >= 1 or absent, got "
+                              f"{self.n_threads!r}")
+        if not isinstance(self.seed, int) or isinstance(self.seed, bool):
+            raise ConfigError(f"seed must be an int, got {self.seed!r}")
+        if not isinstance(self.stagger_episodes, bool):
+            raise ConfigError(f"stagger_episodes must be true or false, got "
+                              f"{self.stagger_episodes!r}")
+        if self.stagger_episodes and self.vec_env != "native":
+            raise ConfigError("stagger_episodes needs vec_env: native")
+        if self.policy not in POLICIES:
+            raise ConfigError(f"policy must be one of {POLICIES}, got {self.policy!r}")
+        for key, known in (("env", None), ("ppo", PPO_KEYS), ("eval", EVAL_KEYS)):
+            v = getattr(self, key)
+            if not isinstance(v, dict):
+                raise ConfigError(f"{key} must be a mapping, got {v!r}")
+            unknown = sorted(set(v) - known) if known else []
+            if unknown:
+                raise ConfigError(f"unknown {key} key(s) {unknown}; known: {sorted(known)}")
+
+    @classmethod
+    def from_mapping(cls, cfg: dict) -> TrainConfig:
+        """From a validated YAML mapping (``load_config``) with overrides applied."""
+        return cls(**cfg)
+
+    @property
+    def eval_settings(self) -> dict:
+        """The evaluation callback's settings with their defaults."""
+        return {"freq": 10000, "episodes": 3, "seed_offset": 10000, **self.eval}
 
 
 def config_hash(cfg: dict) -> str:
@@ -305,125 +376,128 @@ def merge_csv(target: Path, segment: Path) -> None:
     segment.unlink(missing_ok=True)
 
 
-def train(args: argparse.Namespace, interrupt: Interrupt | None = None) -> dict:
+@dataclass
+class Run:
+    """What ``build`` makes of a config: the envs, the model, its callbacks, the outputs."""
+
+    cfg: TrainConfig
+    raw: dict  # the config as given (with overrides): saved and hashed
+    env_config: object  # rwd_env.envs.EnvConfig
+    name: str
+    results: Path
+    policies: Path
+    resume: tuple | None
+    continuing: bool  # --resume into this same run: its logs are appended to
+    venv: object
+    eval_env: object
+    model: object
+    callbacks: list
+    progress: Path
+    segment: Path  # where this segment's progress.csv goes
+    initial_residual: float
+    start_steps: int
+    target_steps: int
+
+
+def _env_settings(cfg: TrainConfig, config_path: Path):
+    """(env keyword arguments, EnvConfig) of a training config; the top-level physics
+    file, if any, read into them."""
+    import gymnasium as gym
+
+    from rwd_env.envs import EnvConfig
+
+    env_kwargs = dict(cfg.env)
+    if cfg.physics is not None:  # a PhysicsParams JSON (e.g. from rwd_env.sysid), relative
+        # to the config file or absolute; the env's own physics: entry cannot be given too
+        from rwd_env.params import load_physics
+
+        if "physics" in env_kwargs:
+            raise ConfigError(f"{config_path}: give physics either as the top-level file key "
+                              f"or under env:, not both")
+        ppath = Path(cfg.physics)
+        ppath = ppath if ppath.is_absolute() else config_path.parent / ppath
+        try:
+            env_kwargs["physics"] = load_physics(ppath).to_dict()
+        except ValueError as e:
+            raise ConfigError(str(e)) from None
+    task = gym.spec(cfg.env_id).kwargs.get("task", "floor")
+    env_config = EnvConfig.from_dict({**EnvConfig(task=task).to_dict(), **env_kwargs})
+    if env_config.backend != "mujoco" and cfg.vec_env != "native":
+        raise ConfigError(f"backend {env_config.backend!r} runs all robots in one batched "
+                          f"core: use vec_env: native, not {cfg.vec_env!r}")
+    return env_kwargs, env_config
+
+
+def _model(cfg: TrainConfig, env_config, venv, device: str):
+    """A new PPO model of the config's policy kind on ``venv``."""
+    from stable_baselines3 import PPO
+
+    ppo = dict(cfg.ppo)
+    policy_cls = "MlpPolicy"
+    if cfg.policy == "asymmetric":
+        from rwd_env.envs import observation_layout
+        from rwd_env.policies import AsymmetricActorCriticPolicy
+
+        if not env_config.privileged:
+            raise ConfigError("policy: asymmetric needs env: privileged: true (the "
+                              "critic's extra observations)")
+        deploy = [p for p in observation_layout(env_config) if p["deployable"]]
+        policy_cls = AsymmetricActorCriticPolicy
+        ppo["policy_kwargs"] = {**ppo.get("policy_kwargs", {}),
+                                "actor_dim": deploy[-1]["stop"]}
+    return PPO(policy_cls, venv, seed=cfg.seed, device=device, verbose=0, **ppo)
+
+
+def build(args: argparse.Namespace, interrupt: Interrupt) -> Run:
+    """Check the config, prepare the run's directories, build envs, model and callbacks."""
     from stable_baselines3 import PPO
     from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback, EvalCallback
     from stable_baselines3.common.logger import CSVOutputFormat, Logger, TensorBoardOutputFormat
     from stable_baselines3.common.vec_env import VecNormalize
 
-    import rwd_env  # noqa: F401
-    from rwd_env.envs import EnvConfig
-
-    interrupt = interrupt or Interrupt()
-    cfg = load_config(args.config)
+    raw = load_config(args.config)
     for key, val in (("env_id", args.env), ("total_timesteps", args.total_timesteps),
                      ("n_envs", args.n_envs), ("seed", args.seed), ("vec_env", args.vec_env)):
         if val is not None:
-            cfg[key] = val
-    env_id = cfg.get("env_id", "RemoteWireDrive-v0")
-    import gymnasium as gym
-
-    if env_id not in gym.registry:
-        raise ConfigError(f"env id {env_id!r} does not exist; registered rwd envs: "
-                          f"{sorted(k for k in gym.registry if 'RemoteWire' in k)}")
-    total = int(cfg.get("total_timesteps", 40000))
-    n_envs = int(cfg.get("n_envs", 16))
-    n_threads = cfg.get("n_threads")  # None: one per core
-    vec_kind = cfg.get("vec_env", "native")
-    seed = int(cfg.get("seed", 0))
-    if total <= 0 or n_envs <= 0:
-        raise ConfigError(f"total_timesteps ({total}) and n_envs ({n_envs}) must be > 0")
-    if vec_kind not in VEC_ENVS:
-        raise ConfigError(f"vec_env must be one of {VEC_ENVS}, got {vec_kind!r}")
-    if n_threads is not None and not (isinstance(n_threads, int) and n_threads >= 1):
-        raise ConfigError(f"n_threads must be an int >= 1 or absent, got {n_threads!r}")
-    # spread the training envs over the gait cycle (rwd_env.envs.vector_env); native only
-    stagger = cfg.get("stagger_episodes", False)
-    if not isinstance(stagger, bool):
-        raise ConfigError(f"stagger_episodes must be true or false, got {stagger!r}")
-    if stagger and vec_kind != "native":
-        raise ConfigError("stagger_episodes needs vec_env: native")
-    # PPO's small MLP gains nothing from intra-op threads on 2 cores and takes them from
-    # the physics: 2846 vs 2071 steps/s with 1 vs 2 torch threads (32 envs, measured)
-    torch_threads = cfg.get("torch_threads", 1)
-    if not (isinstance(torch_threads, int) and torch_threads >= 1):
-        raise ConfigError(f"torch_threads must be an int >= 1, got {torch_threads!r}")
+            raw[key] = val
+    cfg = TrainConfig.from_mapping(raw)
     import torch
 
-    torch.set_num_threads(torch_threads)
-    env_kwargs = dict(cfg.get("env", {}))
-    if "physics" in cfg:  # a PhysicsParams JSON (e.g. from rwd_env.sysid), relative to the
-        # config file or absolute; the env's own physics: entry cannot be given as well
-        from rwd_env.params import load_physics
-
-        if "physics" in env_kwargs:
-            raise ConfigError(f"{args.config}: give physics either as the top-level file key "
-                              f"or under env:, not both")
-        ppath = Path(cfg["physics"])
-        ppath = ppath if ppath.is_absolute() else args.config.parent / ppath
-        try:
-            env_kwargs["physics"] = load_physics(ppath).to_dict()
-        except ValueError as e:
-            raise ConfigError(str(e)) from None
-    task = gym.spec(env_id).kwargs.get("task", "floor")
-    env_config = EnvConfig.from_dict({**EnvConfig(task=task).to_dict(), **env_kwargs})
-    if env_config.backend != "mujoco" and vec_kind != "native":
-        raise ConfigError(f"backend {env_config.backend!r} runs all robots in one batched "
-                          f"core: use vec_env: native, not {vec_kind!r}")
+    torch.set_num_threads(cfg.torch_threads)
+    env_kwargs, env_config = _env_settings(cfg, args.config)
     resume = resolve_resume(args.resume) if args.resume else None
-    run = args.run_name or args.config.stem
-    results = args.results_dir / run
-    policies = args.policies_dir / run
+    name = args.run_name or args.config.stem
+    results, policies = args.results_dir / name, args.policies_dir / name
     continuing = prepare_run_dirs(results, policies, args.overwrite,
                                   resume[2] if resume else None)
-
     # the configs first, so that a checkpoint can be evaluated while the run goes on
-    atomic(policies / "env_config.json",
-           lambda p: p.write_text(json.dumps(env_config.to_dict(), indent=2)))
-    atomic(policies / "train_config.yaml", lambda p: p.write_text(yaml.safe_dump(cfg,
-                                                                                sort_keys=True)))
+    _save_configs(policies, env_config, raw)
     monitor_index = len(list(results.glob("monitor_*.monitor.csv")))  # never reuse a name
-    venv = make_vec_env(env_id, env_kwargs, n_envs, seed, results, vec_kind, n_threads,
-                        monitor_index, stagger)
-    eval_cfg = {"freq": 10000, "episodes": 3, "seed_offset": 10000, **cfg.get("eval", {})}
+    venv = make_vec_env(cfg.env_id, env_kwargs, cfg.n_envs, cfg.seed, results, cfg.vec_env,
+                        cfg.n_threads, monitor_index, cfg.stagger_episodes)
+    ev = cfg.eval_settings
     # evaluation episodes run side by side (one sub-env each) in the native core
-    n_eval = int(eval_cfg["episodes"]) if vec_kind == "native" else 1
+    n_eval = int(ev["episodes"]) if cfg.vec_env == "native" else 1
     # the evaluation episodes (a handful of robots) run on MuJoCo C whatever the training
-    # backend: the same physics (rwd_env.experiments.backend_check), and faster for so few robots
+    # backend: the same physics (rwd_env.experiments.backend_check), and faster for so few
     eval_kwargs = {**env_kwargs, "backend": "mujoco", "backend_device": None}
-    eval_env = make_vec_env(env_id, eval_kwargs, n_eval, seed + int(eval_cfg["seed_offset"]),
-                            None, vec_kind, n_threads)
+    eval_env = make_vec_env(cfg.env_id, eval_kwargs, n_eval, cfg.seed + int(ev["seed_offset"]),
+                            None, cfg.vec_env, cfg.n_threads)
     if resume:
         model_zip, vn_path, _ = resume
         venv = VecNormalize.load(str(vn_path), venv)
         eval_env = VecNormalize.load(str(vn_path), eval_env)
         eval_env.training, eval_env.norm_reward = False, False
         # hyperparameters that may change on resume; the rest are the saved model's
-        ppo = cfg.get("ppo", {})
-        custom = {k: ppo[k] for k in ("learning_rate", "clip_range", "ent_coef", "n_epochs",
-                                      "batch_size", "max_grad_norm") if k in ppo}
+        custom = {k: cfg.ppo[k] for k in ("learning_rate", "clip_range", "ent_coef",
+                                          "n_epochs", "batch_size", "max_grad_norm")
+                  if k in cfg.ppo}
         model = PPO.load(str(model_zip), env=venv, device=args.device, custom_objects=custom)
     else:
         venv = VecNormalize(venv, norm_obs=True, norm_reward=True, clip_obs=10.0)
         eval_env = VecNormalize(eval_env, norm_obs=True, norm_reward=False, clip_obs=10.0,
                                 training=False)
-        ppo = dict(cfg.get("ppo", {}))
-        kind = cfg.get("policy", "mlp")
-        if kind not in POLICIES:
-            raise ConfigError(f"policy must be one of {POLICIES}, got {kind!r}")
-        policy_cls = "MlpPolicy"
-        if kind == "asymmetric":
-            from rwd_env.envs import observation_layout
-            from rwd_env.policies import AsymmetricActorCriticPolicy
-
-            if not env_config.privileged:
-                raise ConfigError("policy: asymmetric needs env: privileged: true (the "
-                                  "critic's extra observations)")
-            deploy = [p for p in observation_layout(env_config) if p["deployable"]]
-            policy_cls = AsymmetricActorCriticPolicy
-            ppo["policy_kwargs"] = {**ppo.get("policy_kwargs", {}),
-                                    "actor_dim": deploy[-1]["stop"]}
-        model = PPO(policy_cls, venv, seed=seed, device=args.device, verbose=0, **ppo)
+        model = _model(cfg, env_config, venv, args.device)
     # progress.csv of a continued run: this segment is logged beside it and appended at
     # the end (SB3's CSV writer truncates the file it opens)
     progress = results / "progress.csv"
@@ -431,10 +505,10 @@ def train(args: argparse.Namespace, interrupt: Interrupt | None = None) -> dict:
     model.set_logger(Logger(str(results), [CSVOutputFormat(str(segment)),
                                            TensorBoardOutputFormat(str(results))]))
     init_res = initial_residual(model, eval_env)
-    per_env = max(1, int(eval_cfg["freq"]) // n_envs)
-    evaluation = EvalCallback(eval_env, n_eval_episodes=int(eval_cfg["episodes"]),
-                              eval_freq=per_env, log_path=str(results),
-                              best_model_save_path=None, deterministic=True)
+    evaluation = EvalCallback(eval_env, n_eval_episodes=int(ev["episodes"]),
+                              eval_freq=max(1, int(ev["freq"]) // cfg.n_envs),
+                              log_path=str(results), best_model_save_path=None,
+                              deterministic=True)
     ev_file = results / "evaluations.npz"
     if continuing and ev_file.is_file():  # EvalCallback rewrites the file from its lists
         old = np.load(ev_file)
@@ -446,60 +520,80 @@ def train(args: argparse.Namespace, interrupt: Interrupt | None = None) -> dict:
         def _on_step(self) -> bool:
             return interrupt.signum is None
 
-    callbacks = [
-        StopOnSignal(),
-        evaluation,
-        CheckpointCallback(max(1, int(cfg.get("checkpoint_freq", 100000)) // n_envs),
-                           str(policies / "checkpoints"), name_prefix="ppo",
-                           save_vecnormalize=True),
-    ]
-    start_steps = int(model.num_timesteps)  # > 0 when resuming
-    target = start_steps + total if resume else total
+    callbacks = [StopOnSignal(), evaluation,
+                 CheckpointCallback(max(1, cfg.checkpoint_freq // cfg.n_envs),
+                                    str(policies / "checkpoints"), name_prefix="ppo",
+                                    save_vecnormalize=True)]
+    start = int(model.num_timesteps)  # > 0 when resuming
+    return Run(cfg, raw, env_config, name, results, policies, resume, continuing, venv,
+               eval_env, model, callbacks, progress, segment, init_res, start,
+               start + cfg.total_timesteps if resume else cfg.total_timesteps)
+
+
+def learn(run: Run, args: argparse.Namespace, interrupt: Interrupt) -> float:
+    """Train until the step target or a signal; the wall time in s."""
     t0 = time.time()
     if interrupt.signum is None:
-        model.learn(total_timesteps=total, callback=callbacks,
-                    progress_bar=not args.no_progress, reset_num_timesteps=resume is None)
-    wall = time.time() - t0
+        run.model.learn(total_timesteps=run.cfg.total_timesteps, callback=run.callbacks,
+                        progress_bar=not args.no_progress,
+                        reset_num_timesteps=run.resume is None)
+    return time.time() - t0
+
+
+def _save_configs(policies: Path, env_config, raw: dict) -> None:
+    atomic(policies / "env_config.json",
+           lambda p: p.write_text(json.dumps(env_config.to_dict(), indent=2)))
+    atomic(policies / "train_config.yaml",
+           lambda p: p.write_text(yaml.safe_dump(raw, sort_keys=True)))
+
+
+def save(run: Run, args: argparse.Namespace, interrupt: Interrupt, wall: float) -> dict:
+    """Model, statistics, configs and metadata, each written whole; the learning curve."""
+    model, cfg, policies = run.model, run.cfg, run.policies
     interrupted = interrupt.signum is not None
     interrupt.saving = True
     atomic(policies / "model.zip", lambda p: model.save(str(p)))
-    atomic(policies / "vecnormalize.pkl", lambda p: venv.save(str(p)))
-    atomic(policies / "env_config.json",
-           lambda p: p.write_text(json.dumps(env_config.to_dict(), indent=2)))
-    atomic(policies / "train_config.yaml", lambda p: p.write_text(yaml.safe_dump(cfg,
-                                                                                sort_keys=True)))
+    atomic(policies / "vecnormalize.pkl", lambda p: run.venv.save(str(p)))
+    _save_configs(policies, run.env_config, run.raw)
+    steps = int(model.num_timesteps) - run.start_steps
     meta = {
-        "env_id": env_id, "run_name": run, "total_timesteps": int(model.num_timesteps),
-        "target_timesteps": int(target),
-        "steps_this_run": int(model.num_timesteps) - start_steps,
-        "interrupted": interrupted,
+        "env_id": cfg.env_id, "run_name": run.name,
+        "total_timesteps": int(model.num_timesteps), "target_timesteps": int(run.target_steps),
+        "steps_this_run": steps, "interrupted": interrupted,
         "resumed_from": str(args.resume) if args.resume else None,
-        "wall_time_s": wall,
-        "env_steps_per_s": (model.num_timesteps - start_steps) / wall if wall else None,
-        "n_envs": n_envs, "vec_env": vec_kind, "n_threads": n_threads, "seed": seed,
-        "device": args.device,
-        "train_config_sha256": config_hash(cfg),
-        "initial_residual_max_abs": init_res,
+        "wall_time_s": wall, "env_steps_per_s": steps / wall if wall else None,
+        "n_envs": cfg.n_envs, "vec_env": cfg.vec_env, "n_threads": cfg.n_threads,
+        "seed": cfg.seed, "device": args.device,
+        "train_config_sha256": config_hash(run.raw),
+        "initial_residual_max_abs": run.initial_residual,
         "command": " ".join([Path(sys.argv[0]).name, *sys.argv[1:]]),
         "machine": platform.platform(), "cpu_count": os.cpu_count(),
     }
-    if continuing and resume:
+    if run.continuing and run.resume:
         prev = policies / "metadata.json"
         if prev.is_file():  # the earlier segments of this run, so none is forgotten
             old = json.loads(prev.read_text())
             meta["segments"] = [*old.pop("segments", []), old]
     atomic(policies / "metadata.json", lambda p: p.write_text(json.dumps(meta, indent=2)))
-    venv.close()
-    eval_env.close()
-    if segment != progress:
-        merge_csv(progress, segment)
-    plot_learning_curve(results)
+    run.venv.close()
+    run.eval_env.close()
+    if run.segment != run.progress:
+        merge_csv(run.progress, run.segment)
+    plot_learning_curve(run.results)
     if interrupted:
-        cont = (f"python training/train.py --config {args.config} --run-name {run} "
+        cont = (f"python training/train.py --config {args.config} --run-name {run.name} "
                 f"--resume {policies}")
         print(f"interrupted at {model.num_timesteps} env steps; saved to {policies}; "
               f"continue with:\n  {cont}", file=sys.stderr)
     return meta
+
+
+def train(args: argparse.Namespace, interrupt: Interrupt | None = None) -> dict:
+    """Build the run, train it, save it; the metadata."""
+    interrupt = interrupt or Interrupt()
+    run = build(args, interrupt)
+    wall = learn(run, args, interrupt)
+    return save(run, args, interrupt, wall)
 
 
 def main(argv=None) -> int:
