@@ -65,6 +65,9 @@ class DrumPath:
         self._part = np.zeros(n, dtype=np.int64)
         self._hist = np.zeros((n, 2, 4))  # last commands issued, newest last
         self._issued = np.zeros(n, dtype=np.int64)
+        self._ago = np.zeros((n, n_substeps), dtype=np.int64)  # see configure
+        self._first = np.zeros((n, n_substeps), dtype=bool)
+        self._k = np.arange(1, n_substeps + 1, dtype=float)[None, :, None]
         self.drum_target = np.zeros((n, 4))
 
     def configure(self, i: int, latency_steps: int, rate: float) -> None:
@@ -74,6 +77,11 @@ class DrumPath:
                              f"{latency_steps}, {rate}")
         self._rate[i] = rate
         self._whole[i], self._part[i] = divmod(int(latency_steps), self.n_substeps)
+        # periods ago that the command in force at substep j was issued: the latest one
+        # issued at least `latency` substeps before it; and the substeps before the split
+        j = np.arange(self.n_substeps)
+        self._ago[i] = self._whole[i] + (j < self._part[i])
+        self._first[i] = j < self._part[i]
         need = int(self._whole.max()) + 2
         if need > self._hist.shape[1]:  # a longer latency than any before: keep more
             grow = np.zeros((self.n, need - self._hist.shape[1], 4))
@@ -92,28 +100,26 @@ class DrumPath:
         hist[:, -1] = cmd
         self._hist[rows] = hist
         issued = self._issued[rows] = self._issued[rows] + 1
-        nsub, H = self.n_substeps, hist.shape[1]
-        # periods ago that the command in force at substep j was issued: the latest one
-        # issued at least `latency` substeps before it
-        ago = self._whole[rows, None] + (np.arange(nsub) < self._part[rows, None])
+        n, H = len(rows), hist.shape[1]
+        ago = self._ago[rows]  # (n, nsub)
         valid = ago < issued[:, None]
-        pick = np.maximum(H - 1 - ago, 0)
-        targets = np.take_along_axis(hist, pick[:, :, None], axis=1)  # (n, nsub, 4)
+        targets = hist[np.arange(n)[:, None], np.maximum(H - 1 - ago, 0)]  # (n, nsub, 4)
         # each drum slews toward the target in force at no more than `rate` per substep:
         # within a stretch of constant target T from d0 it is at d0 + clip(T - d0, +-k rate)
         # after k substeps (T itself once reached). Two stretches at most per period.
         drum0 = self.drum_target[rows]
         rate = self._rate[rows][:, :, None]  # (n, 1, 1)
-        k = np.arange(1, nsub + 1, dtype=float)[None, :, None]
-        first = np.arange(nsub)[None, :, None] < self._part[rows, None, None]
+        k = self._k
         targets = np.where(valid[:, :, None], targets, drum0[:, None])  # none yet: hold
         drum = _slew(drum0[:, None], targets, k * rate)
-        if first.any():  # the latency splits the period: the second stretch starts where
+        part = self._part[rows]
+        if part.any():  # the latency splits the period: the second stretch starts where
             # the first one ended, counting its substeps from there
-            j_end = np.maximum(self._part[rows] - 1, 0)
-            d_mid = np.take_along_axis(drum, j_end[:, None, None], axis=1)  # (n, 1, 4)
-            d_mid = np.where(self._part[rows, None, None] > 0, d_mid, drum0[:, None])
-            k2 = k - self._part[rows, None, None]
+            first = self._first[rows][:, :, None]
+            j_end = np.maximum(part - 1, 0)
+            d_mid = drum[np.arange(n), j_end][:, None]  # (n, 1, 4)
+            d_mid = np.where(part[:, None, None] > 0, d_mid, drum0[:, None])
+            k2 = k - part[:, None, None]
             second = _slew(d_mid, targets, k2 * rate)
             drum = np.where(first, drum, second)
         self.drum_target[rows] = drum[:, -1]

@@ -317,16 +317,22 @@ class WireDriveCore:
 
     def _failure(self, rows) -> tuple[np.ndarray, np.ndarray]:
         """(terminated (n,), reason (n,) object: None, wire_limit, flipped, torso_on_floor)."""
-        sim, n = self.sim, len(rows)
-        why = np.full(n, None, dtype=object)
+        sim = self.sim
         wire = np.any(sim.wire_tension()[rows] >= self._force_limit[rows, None] - 1e-6, axis=1)
+        why = np.full(len(rows), None, dtype=object)
         if self.config.task == "floor":
             rpy = self._step_values(rows)["rpy"]
             mt = self.config.max_tilt
-            why[sim.torso_on_floor()[rows]] = "torso_on_floor"
-            why[(np.abs(rpy[:, 0]) > mt) | (np.abs(rpy[:, 1]) > mt)] = "flipped"
+            down = sim.torso_on_floor()[rows]
+            flipped = (np.abs(rpy[:, 0]) > mt) | (np.abs(rpy[:, 1]) > mt)
+            terminated = wire | down | flipped
+            if terminated.any():  # the last named reason wins
+                why[down] = "torso_on_floor"
+                why[flipped] = "flipped"
+                why[wire] = "wire_limit"
+            return terminated, why
         why[wire] = "wire_limit"
-        return why != None, why  # noqa: E711  (element-wise on an object array)
+        return wire, why
 
     def _observe(self, rows, rngs, ol) -> tuple[np.ndarray, np.ndarray]:
         """(obs (n, dim) float32 clipped to the Box, non-finite (n,) bool) for ``rows``."""

@@ -208,15 +208,8 @@ def _row(info: dict, i: int = 0) -> dict:
     """Row ``i`` of a batched info dict, with Python scalars where a value is one number."""
     out = {}
     for k, v in info.items():
-        x = v[i]
-        if isinstance(x, np.ndarray):
-            out[k] = x.copy()
-        elif isinstance(x, np.bool_):
-            out[k] = bool(x)
-        elif isinstance(x, np.integer):
-            out[k] = int(x)
-        elif isinstance(x, np.floating):
-            out[k] = float(x)
-        else:
-            out[k] = x
+        if v.ndim > 1:
+            out[k] = v[i].copy()
+        else:  # .item(): numpy bool, int and float become Python's; objects stay
+            out[k] = v[i].item() if v.dtype != object else v[i]
     return out
