@@ -246,17 +246,23 @@ def main() -> int:
     logging.getLogger("rwd_env.mujoco").addHandler(warn)
     t_start = time.time()
     runs = {}
-    for name in names:
+    for name in names:  # fidelity and stability first, then every cost figure together
         p = physics_of(name)
         t0 = time.time()
-        r = {"params": CANDIDATES[name], "substeps": int(round(CONTROL_DT / p.sim_dt)),
-             "episodes": episodes(p, a.episodes, warn),
-             "resets": short_resets(p, a.resets, warn), **throughput(p)}
-        r["train_steps_per_s"] = train_throughput(p, a.train_steps) if a.train_steps else None
-        r["wall_s"] = time.time() - t0
-        runs[name] = r
-        print(f"{name}: {r['wall_s']:.0f} s, N=32 {r['vector32_steps_per_s']:.0f}/s, "
-              f"N=1 {r['single_env_steps_per_s']:.0f}/s, train {r['train_steps_per_s']}",
+        runs[name] = {"params": CANDIDATES[name], "substeps": int(round(CONTROL_DT / p.sim_dt)),
+                      "episodes": episodes(p, a.episodes, warn),
+                      "resets": short_resets(p, a.resets, warn)}
+        runs[name]["fidelity_wall_s"] = time.time() - t0
+        print(f"{name}: fidelity and stability in {time.time() - t0:.0f} s", flush=True)
+    print("cost figures: keep the machine quiet now", flush=True)
+    for name in names:
+        p = physics_of(name)
+        runs[name].update(throughput(p))
+        runs[name]["train_steps_per_s"] = (train_throughput(p, a.train_steps)
+                                           if a.train_steps else None)
+        r = runs[name]
+        print(f"{name}: N=32 {r['vector32_steps_per_s']:.0f}/s, N=1 "
+              f"{r['single_env_steps_per_s']:.0f}/s, train {r['train_steps_per_s']}",
               flush=True)
     ref = runs[REFERENCE]
     table = {}

@@ -56,9 +56,9 @@ def true_q0(design: GaitDesign, params: PhysicsParams) -> dict[str, np.ndarray]:
     return {leg: base[leg.split("_")[0]] + err[i] for i, leg in enumerate(names.LEGS)}
 
 
-# every MjModel field ``apply_params`` writes, besides opt.timestep (which must be one value
-# per batch); a backend that copies models (MuJoCo Warp) copies these, and a test checks
-# that two different params differ in no other field
+# every MjModel field ``apply_params`` writes, besides opt.timestep, opt.iterations and
+# opt.tolerance (which must be one value per batch); a backend that copies models (MuJoCo
+# Warp) copies these, and a test checks that two different params differ in no other field
 PARAM_FIELDS = ("wrap_prm", "eq_data", "actuator_gainprm", "actuator_biasprm",
                 "actuator_forcerange", "actuator_forcelimited", "tendon_stiffness",
                 "tendon_lengthspring", "tendon_frictionloss", "dof_damping", "dof_armature",
@@ -71,6 +71,8 @@ def apply_params(
     """Write ``params`` and ``design`` into ``model`` in place; returns it."""
     m = model
     m.opt.timestep = params.sim_dt
+    m.opt.iterations = params.solver_iterations
+    m.opt.tolerance = params.solver_tolerance
     q0 = true_q0(design, params)
     G = {"front": design.G_front, "back": design.G_back}
     k = params.series_stiffness

@@ -101,8 +101,12 @@ class PhysicsParams:
     Each field: unit, then the reason for the default.
     """
 
-    # time
+    # time and solver
     sim_dt: float = 0.002  # s; 2 ms keeps stiff wires stable with implicitfast (measured)
+    # the constraint solver's iteration cap and tolerance (MuJoCo's defaults); the Newton
+    # solver converges in 1-3 iterations on this model, so the cap rarely binds
+    solver_iterations: int = 100
+    solver_tolerance: float = 1e-8
     # wires and drums
     wire_stiffness: float = WIRE_STIFFNESS  # N/m; Vectran estimate above
     # Servo stiffness seen at the wire: the XM430 position loop saturates its PWM at about
@@ -144,6 +148,8 @@ class PhysicsParams:
     def __post_init__(self) -> None:
         positive = (
             "sim_dt",
+            "solver_iterations",
+            "solver_tolerance",
             "wire_stiffness",
             "servo_stiffness",
             "wire_max_tension",
@@ -178,6 +184,9 @@ class PhysicsParams:
                 raise ValueError(f"{f.name} must be > 0, got {v}")
             if f.name in non_negative and v < 0:
                 raise ValueError(f"{f.name} must be >= 0, got {v}")
+        if isinstance(self.solver_iterations, bool) or not isinstance(self.solver_iterations,
+                                                                       int):
+            raise ValueError(f"solver_iterations must be an int, got {self.solver_iterations!r}")
         if not 0.0 < self.efficiency <= 1.0:
             raise ValueError(f"efficiency must be in (0, 1], got {self.efficiency}")
         if self.wire_max_tension > WIRE_MAX_TENSION:

@@ -215,6 +215,12 @@ class BatchedWireDriveSim:
         if abs(params.sim_dt - self.models[0].opt.timestep) > 1e-12:
             raise ValueError(f"every robot of a batch needs sim_dt "
                              f"{self.models[0].opt.timestep} s, got {params.sim_dt}")
+        opt = self.models[0].opt
+        if (params.solver_iterations, params.solver_tolerance) != (opt.iterations,
+                                                                   opt.tolerance):
+            raise ValueError(f"every robot of a batch needs solver_iterations "
+                             f"{opt.iterations} and solver_tolerance {opt.tolerance}, got "
+                             f"{params.solver_iterations} and {params.solver_tolerance}")
         self.params[i] = params
         self._servo_k[i] = params.servo_stiffness
         self._loss[i] = 1.0 - params.efficiency
