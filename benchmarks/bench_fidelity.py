@@ -1,6 +1,6 @@
 """Cheaper physics per simulated second, judged by measured fidelity: one run, all figures.
 
-    python benchmarks/bench_fidelity.py [--episodes 100] [--resets 1000] [--train-steps 32768]
+    python benchmarks/bench_fidelity.py [--episodes 100] [--resets 1000] [--train-steps 65536]
 
 For each candidate physics setting (``CANDIDATES``: the timestep with the substep count
 that keeps the 20 ms control period, and the solver's iteration cap and tolerance), on
@@ -14,8 +14,9 @@ the randomisation ranges around the candidate's base):
   reference (difference with its 95 % interval);
 * stability: simulation errors, MuJoCo warnings and wire tensions at the 200 N limit over
   those episodes and over ``--resets`` short (1 s) randomised episodes with random actions;
-* cost: env steps/s of the single env (N = 1) and of the vector env at N = 32, and
-  ``train.py`` steps/s on ``training/configs/floor.yaml`` (``--train-steps``).
+* cost: env steps/s of the single env (N = 1) and of the vector env at N = 32 (best of 3),
+  and ``train.py`` steps/s on ``training/configs/floor.yaml`` (``--train-steps``), in two
+  passes over all settings after the fidelity runs, the faster of the two kept.
 
 The tolerances (``TOLERANCES``) were fixed before any candidate was run, from what the
 evaluation resolves; the fastest candidate that meets all of them is the one to make the
@@ -54,6 +55,8 @@ CANDIDATES = {
     "2ms": {"sim_dt": 0.002},
     "2ms_it20_tol1e-6": {"sim_dt": 0.002, "solver_iterations": 20, "solver_tolerance": 1e-6},
     "2.5ms": {"sim_dt": 0.0025},
+    "2.5ms_it20_tol1e-6": {"sim_dt": 0.0025, "solver_iterations": 20,
+                           "solver_tolerance": 1e-6},
     "4ms": {"sim_dt": 0.004},
     "4ms_it20": {"sim_dt": 0.004, "solver_iterations": 20},
     "4ms_tol1e-6": {"sim_dt": 0.004, "solver_tolerance": 1e-6},
@@ -236,7 +239,7 @@ def main() -> int:
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--episodes", type=int, default=100, help="randomised robots per task")
     ap.add_argument("--resets", type=int, default=1000, help="short randomised episodes")
-    ap.add_argument("--train-steps", type=int, default=32768, help="train.py steps (0: skip)")
+    ap.add_argument("--train-steps", type=int, default=65536, help="train.py steps (0: skip)")
     ap.add_argument("--candidates", nargs="+", default=list(CANDIDATES),
                     choices=list(CANDIDATES), help="settings to measure (the reference first)")
     ap.add_argument("--out", type=Path, default=REPO / "results/benchmarks")
@@ -255,15 +258,20 @@ def main() -> int:
         runs[name]["fidelity_wall_s"] = time.time() - t0
         print(f"{name}: fidelity and stability in {time.time() - t0:.0f} s", flush=True)
     print("cost figures: keep the machine quiet now", flush=True)
-    for name in names:
-        p = physics_of(name)
-        runs[name].update(throughput(p))
-        runs[name]["train_steps_per_s"] = (train_throughput(p, a.train_steps)
-                                           if a.train_steps else None)
-        r = runs[name]
-        print(f"{name}: N=32 {r['vector32_steps_per_s']:.0f}/s, N=1 "
-              f"{r['single_env_steps_per_s']:.0f}/s, train {r['train_steps_per_s']}",
-              flush=True)
+    for rep in range(2):  # two interleaved passes, the faster of each figure kept
+        for name in names:
+            p = physics_of(name)
+            r = runs[name]
+            for k, v in throughput(p).items():
+                r[k] = max(r.get(k, 0.0), v)
+            if a.train_steps:
+                r["train_steps_per_s"] = max(r.get("train_steps_per_s") or 0.0,
+                                             train_throughput(p, a.train_steps))
+            else:
+                r["train_steps_per_s"] = None
+            print(f"pass {rep + 1} {name}: N=32 {r['vector32_steps_per_s']:.0f}/s, N=1 "
+                  f"{r['single_env_steps_per_s']:.0f}/s, train {r['train_steps_per_s']}",
+                  flush=True)
     ref = runs[REFERENCE]
     table = {}
     for name, r in runs.items():
