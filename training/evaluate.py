@@ -62,7 +62,12 @@ from rwd_env.evaluation import (  # noqa: E402, F401  (re-exported for scripts a
 
 
 def evaluate(env_id: str, policies: list[Path], episodes: int, out: Path, split: str,
-             conditions: list[str], video: bool) -> dict:
+             conditions: list[str], video: bool, physics: Path | None = None) -> dict:
+    """Every controller on the same seeds; ``physics``: a PhysicsParams JSON for every
+    controller instead of the default (the base of the randomised draws too)."""
+    from rwd_env.params import load_physics
+
+    extra = {"physics": load_physics(physics)} if physics else {}
     ctrls = [Controller(None)] + [Controller(p) for p in policies]
     names = [c.name for c in ctrls]
     if len(set(names)) != len(names):  # results are keyed by name: two would overwrite
@@ -76,7 +81,7 @@ def evaluate(env_id: str, policies: list[Path], episodes: int, out: Path, split:
             eps, pth = [], []
             for b in range(0, episodes, MAX_BATCH):
                 seeds = start + np.arange(b, min(episodes, b + MAX_BATCH))
-                r = run_episodes(env_id, c, seeds, cond == "randomized")
+                r = run_episodes(env_id, c, seeds, cond == "randomized", **extra)
                 eps += r["episodes"]
                 pth += r["paths"] or []
             results[f"{c.name}/{cond}"] = eps
@@ -94,7 +99,8 @@ def evaluate(env_id: str, policies: list[Path], episodes: int, out: Path, split:
     cmd = (f"python training/evaluate.py --env {env_id} "
            + " ".join(f"--policy {p}" for p in policies)
            + f" --split {split} --episodes {episodes} --conditions {' '.join(conditions)}"
-           + f" --out {out}" + (" --video" if video else ""))
+           + f" --out {out}" + (" --video" if video else "")
+           + (f" --physics {physics}" if physics else ""))
     lines = [f"Regenerate: `{cmd}`",
              f"Machine: {platform.platform()}, {os.cpu_count()} cores. Split `{split}`: "
              f"seeds {start}..{start + episodes - 1}, the same for every controller; "
@@ -125,7 +131,7 @@ def evaluate(env_id: str, policies: list[Path], episodes: int, out: Path, split:
     if any(paths.values()):
         _plot_paths(paths, conditions, ctrls, out)
     if video and policies:
-        _video(env_id, ctrls[0], ctrls[1], start, out)
+        _video(env_id, ctrls[0], ctrls[1], start, out, extra)
     print(table)
     return {"summary": summary, "paired": pairs}
 
@@ -178,7 +184,8 @@ def _plot_paths(paths: dict, conditions, ctrls, out: Path) -> None:
     plt.close(fig)
 
 
-def _video(env_id, open_loop: Controller, policy: Controller, seed: int, out: Path) -> None:
+def _video(env_id, open_loop: Controller, policy: Controller, seed: int, out: Path,
+           extra: dict) -> None:
     """Labelled side-by-side MP4, 640 x 480 per view, of one randomised episode."""
     try:
         import gymnasium as gym
@@ -191,7 +198,8 @@ def _video(env_id, open_loop: Controller, policy: Controller, seed: int, out: Pa
         views = []
         limit = gym.spec(env_id).max_episode_steps  # the episode's length, floor or midair
         for ctrl in (open_loop, policy):
-            env = gym.make(env_id, domain_randomization=True, **ctrl.env_kwargs()).unwrapped
+            env = gym.make(env_id, domain_randomization=True, **ctrl.env_kwargs(),
+                           **extra).unwrapped
             obs, _ = env.reset(seed=seed)
             r = mujoco.Renderer(env.model, 480, 640)
             cam = mujoco.MjvCamera()
@@ -237,6 +245,8 @@ def main(argv=None) -> int:
                     choices=["nominal", "randomized"], help="physics conditions")
     ap.add_argument("--out", type=Path, default=REPO / "results/eval", help="output folder")
     ap.add_argument("--video", action="store_true", help="write a side-by-side MP4")
+    ap.add_argument("--physics", type=Path, default=None,
+                    help="PhysicsParams JSON for every controller (default: PhysicsParams())")
     a = ap.parse_args(argv)
     import gymnasium as gym
 
@@ -250,7 +260,8 @@ def main(argv=None) -> int:
         print(f"error: --episodes must be >= 1, got {a.episodes}", file=sys.stderr)
         return 2
     try:
-        evaluate(a.env, a.policy, a.episodes, a.out, a.split, a.conditions, a.video)
+        evaluate(a.env, a.policy, a.episodes, a.out, a.split, a.conditions, a.video,
+                 a.physics)
     except (PolicyFileError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
