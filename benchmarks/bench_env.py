@@ -6,7 +6,7 @@ For N = 1, 8, 32, 64 robots of ``RemoteWireDrive-v0`` with randomised physics (e
 its own MjModel, as in training): env steps/s of the native vector env
 (``gymnasium.make_vec(..., vectorization_mode="vector_entry_point")``, zero residual), and
 beside it two physics-only ceilings measured in the same run: ``mujoco.rollout`` of the
-same models, same N, same 10 substeps, same number of threads, persistent thread pool,
+same models, same N, same substeps, same number of threads, persistent thread pool,
 from one state with its controls held (``ceiling``), and replaying the walk's own states
 and controls period by period (``walk_ceiling``). Then the
 single env and SB3's ``SubprocVecEnv`` (2 workers), and ``training/train.py`` on
@@ -44,6 +44,7 @@ from _report import write_report
 from mujoco import rollout
 
 import rwd_env  # noqa: F401
+from rwd_env.params import CONTROL_DT, PhysicsParams
 
 ENV_ID = "RemoteWireDrive-v0"
 REPO = Path(__file__).resolve().parents[1]
@@ -88,8 +89,7 @@ def walk_ceiling(n: int, steps: int) -> float:
     """Seconds per control period of ``mujoco.rollout`` replaying the walk itself: the
     vector env's own states and per-substep drum controls of ``steps`` periods of a zero-
     residual walk (recorded in a separate run, untimed), one rollout call per period, on
-    the same models, N, substeps and threads. ``ceiling`` holds one state's controls
-    still, which the robot standing on its drums makes cheaper than walking."""
+    the same models, N, substeps and threads (``ceiling`` holds one state's controls)."""
     venv = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point",
                         domain_randomization=True)
     venv.reset(seed=0)
@@ -296,6 +296,7 @@ def main() -> int:
                      "walk_ceiling_env_steps_per_s": n / w, "walk_ratio": w / e})
         print(rows[-1], flush=True)
     one = min(single_env(a.steps * 5) for _ in range(3))
+    substeps = int(round(CONTROL_DT / PhysicsParams().sim_dt))
     sub = subproc(a.steps * 3)
     train = train_throughput(a.train_steps) if a.train_steps else None
     info = {
@@ -317,12 +318,12 @@ def main() -> int:
         lines.append(f"| {r['n']} | {r['threads']} | {r['env_steps_per_s']:.0f} | "
                      f"{r['ceiling_env_steps_per_s']:.0f} | {r['ratio']:.2f} | "
                      f"{r['walk_ceiling_env_steps_per_s']:.0f} | {r['walk_ratio']:.2f} |")
-    lines += ["", "Physics ceiling: `mujoco.rollout` of the same models, N, 10 substeps and "
-              "threads, from the env's state after the measurement with its drum controls "
-              "held (the robot standing: cheaper than walking). Walk ceiling: "
-              "`mujoco.rollout` replaying the env's own states and per-substep controls of "
-              "a zero-residual walk of as many periods, one call per period: the physics "
-              "of the walk itself. Targets: ratio >= 0.8 at N = 32, >= 0.5 at N = 1.", "",
+    lines += ["", f"Physics ceiling: `mujoco.rollout` of the same models, N, {substeps} "
+              "substeps and threads, from the env's state after the measurement with its "
+              "drum controls held. Walk ceiling: `mujoco.rollout` replaying the env's own "
+              "states and per-substep controls of a zero-residual walk of as many periods, "
+              "one call per period: the physics of the walk itself. Targets: ratio >= 0.8 "
+              "at N = 32, >= 0.5 at N = 1.", "",
               "| other | env steps/s |", "|---|---:|",
               f"| single env (`gymnasium.make`) | {1 / one:.0f} |",
               f"| SB3 SubprocVecEnv, 2 workers of single envs | {1 / sub:.0f} |"]

@@ -49,19 +49,21 @@ from rwd_env.params import CONTROL_DT, PhysicsParams
 
 REPO = Path(__file__).resolve().parents[1]
 FLOOR, MIDAIR = "RemoteWireDrive-v0", "RemoteWireDriveMidair-v0"
-# name: PhysicsParams changes from the default. 3 ms is not among them: 20 ms is no whole
-# number of 3 ms substeps (the control period is fixed by the hardware runner).
+# name: the setting's time step and solver, the rest of PhysicsParams at its default. 3 ms
+# is not among them: 20 ms is no whole number of 3 ms substeps (the control period is fixed
+# by the hardware runner). MuJoCo's own solver defaults are 100 iterations, tolerance 1e-8.
+MJ = {"solver_iterations": 100, "solver_tolerance": 1e-8}
+LOOSE = {"solver_iterations": 20, "solver_tolerance": 1e-6}
 CANDIDATES = {
-    "2ms": {"sim_dt": 0.002},
-    "2ms_it20_tol1e-6": {"sim_dt": 0.002, "solver_iterations": 20, "solver_tolerance": 1e-6},
-    "2.5ms": {"sim_dt": 0.0025},
-    "2.5ms_it20_tol1e-6": {"sim_dt": 0.0025, "solver_iterations": 20,
-                           "solver_tolerance": 1e-6},
-    "4ms": {"sim_dt": 0.004},
-    "4ms_it20": {"sim_dt": 0.004, "solver_iterations": 20},
-    "4ms_tol1e-6": {"sim_dt": 0.004, "solver_tolerance": 1e-6},
-    "5ms": {"sim_dt": 0.005},
-    "5ms_it20_tol1e-6": {"sim_dt": 0.005, "solver_iterations": 20, "solver_tolerance": 1e-6},
+    "2ms": {"sim_dt": 0.002, **MJ},
+    "2ms_it20_tol1e-6": {"sim_dt": 0.002, **LOOSE},
+    "2.5ms": {"sim_dt": 0.0025, **MJ},
+    "2.5ms_it20_tol1e-6": {"sim_dt": 0.0025, **LOOSE},
+    "4ms": {"sim_dt": 0.004, **MJ},
+    "4ms_it20": {"sim_dt": 0.004, **MJ, "solver_iterations": 20},
+    "4ms_tol1e-6": {"sim_dt": 0.004, **MJ, "solver_tolerance": 1e-6},
+    "5ms": {"sim_dt": 0.005, **MJ},
+    "5ms_it20_tol1e-6": {"sim_dt": 0.005, **LOOSE},
 }
 REFERENCE = "2ms"
 # Fidelity tolerances, each on the mean paired difference candidate - reference over the

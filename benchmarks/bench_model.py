@@ -80,7 +80,7 @@ def main() -> int:
                      "real_time_factor": sps * PhysicsParams().sim_dt})
     stab = []
     for integ in ("implicitfast", "discrete"):
-        for dt in (0.002, 0.005):
+        for dt in (0.002, 0.0025, 0.005):
             for k in (1.2e4, 1e5, 3e5):
                 stab.append({"integrator": integ, "dt_s": dt, "series_stiffness_N_m": k,
                              **stability(integ, dt, k)})

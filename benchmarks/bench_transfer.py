@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 from _report import write_report
-from bench_fidelity import bootstrap_ratio
+from bench_fidelity import CANDIDATES, bootstrap_ratio
 
 from rwd_env.evaluation import (
     FLOOR_METRICS,
@@ -37,8 +37,7 @@ from rwd_env.evaluation import (
 from rwd_env.params import PhysicsParams
 
 REPO = Path(__file__).resolve().parents[1]
-SETTINGS = {"2ms": {"sim_dt": 0.002, "solver_iterations": 100, "solver_tolerance": 1e-8},
-            "default": {}}
+SETTINGS = {"2ms": CANDIDATES["2ms"], "default": {}}  # 2 ms and MuJoCo's solver; PhysicsParams()
 KEYS = {"floor": ("progress_m", "free_speed_cm_s", "abs_lateral_m", "heading_error_rad",
                   "roll_rms_rad", "pitch_rms_rad", "drag_fraction", "fell"),
         "midair": ("foot_rms_mm",)}

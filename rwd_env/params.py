@@ -101,12 +101,17 @@ class PhysicsParams:
     Each field: unit, then the reason for the default.
     """
 
-    # time and solver
-    sim_dt: float = 0.002  # s; 2 ms keeps stiff wires stable with implicitfast (measured)
-    # the constraint solver's iteration cap and tolerance (MuJoCo's defaults); the Newton
-    # solver converges in 1-3 iterations on this model, so the cap rarely binds
-    solver_iterations: int = 100
-    solver_tolerance: float = 1e-8
+    # time and solver: the fastest setting that met every fidelity tolerance against 2 ms
+    # and MuJoCo's default solver on 100 randomised robots (open-loop floor walk and midair
+    # foot error, the committed policies' ratios, stability over 1000 short randomised
+    # episodes; benchmarks/bench_fidelity.py, results/benchmarks/fidelity.md): 1.13x the
+    # vector env's steps/s at N = 32. 4 ms (1.49x) added a fall and slowed the committed
+    # floor policy's walk out of its interval; 3 ms does not divide the 20 ms period.
+    sim_dt: float = 0.0025  # s; 8 substeps of the 20 ms control period
+    # the constraint solver's iteration cap and tolerance; its Newton iterations converge in
+    # 1-3 iterations on this model, so a cap of 20 rarely binds (MuJoCo's: 100 and 1e-8)
+    solver_iterations: int = 20
+    solver_tolerance: float = 1e-6
     # wires and drums
     wire_stiffness: float = WIRE_STIFFNESS  # N/m; Vectran estimate above
     # Servo stiffness seen at the wire: the XM430 position loop saturates its PWM at about

@@ -186,7 +186,7 @@ def test_single_env_gymnasium_conventions():
     env.step(np.zeros(4, np.float32))
     u = env.unwrapped
     assert isinstance(u.model, mujoco.MjModel) and isinstance(u.data, mujoco.MjData)
-    assert u.dt == 0.02 and u.frame_skip == 10
+    assert u.dt == 0.02 and u.frame_skip == round(0.02 / u.params.sim_dt)
     assert u.data.time == pytest.approx(0.02)
     np.testing.assert_array_equal(u.data.qpos, u.core.sim.fields["qpos"][0])
 

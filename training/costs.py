@@ -34,7 +34,9 @@ def main() -> int:
                      f"{m['seed']} | {m['n_envs']} | {m['machine']}, {m['cpu_count']} cores |")
     lines += ["", "Each run: `python training/train.py --config training/configs/<run config>"
               " --run-name <run>` (the command is in its metadata.json).", ""]
-    for name, title in (("model", "Physics"), ("env", "Env throughput"),
+    for name, title in (("model", "Physics"), ("fidelity", "Physics settings by fidelity"),
+                        ("transfer", "Policies across physics settings"),
+                        ("env", "Env throughput"),
                         ("env_warp", "Env throughput on the MuJoCo Warp backend"),
                         ("deploy", "Hardware runner")):
         md = REPO / "results/benchmarks" / f"{name}.md"

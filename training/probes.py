@@ -157,6 +157,11 @@ def midair_oracle(out: Path, episodes: int) -> dict:
         runs[o.name] = run_episodes("RemoteWireDriveMidair-v0", o, seeds, True)["episodes"]
         clipped[o.name] = o.clipped
     base = np.array([e["foot_rms_mm"] for e in runs["open_loop"]])
+    import gymnasium as gym
+
+    from rwd_env.params import CONTROL_DT
+
+    seconds = gym.spec("RemoteWireDriveMidair-v0").max_episode_steps * CONTROL_DT
     res = {"episodes": episodes, "first_seed": int(seeds[0]), "wall_s": time.time() - t0,
            "controllers": {}}
     for name, eps in runs.items():
@@ -173,7 +178,7 @@ def midair_oracle(out: Path, episodes: int) -> dict:
              f"Regenerate: `python training/probes.py midair-oracle --episodes {episodes} "
              f"--out results/probes`. RemoteWireDriveMidair-v0, randomised physics, "
              f"validation seeds {seeds[0]}..{seeds[-1]} (the same for every controller), "
-             f"foot RMS after the first fifth of each 30 s episode as in "
+             f"foot RMS after the first fifth of each {seconds:g} s episode as in "
              f"`training/evaluate.py`; {res['wall_s']:.0f} s on {platform.platform()}, "
              f"{os.cpu_count()} cores.", "",
              "| controller | foot RMS mm | − open loop (paired) | ratio | front_left | "

@@ -2,7 +2,7 @@
      rwd_env.model after compile; the values here are the nominal ones. -->
 <mujoco>
   <compiler angle="radian" autolimits="true"/>
-  <option timestep="0.002" integrator="implicitfast" cone="pyramidal"/>
+  <option timestep="0.0025" iterations="20" tolerance="1e-6" integrator="implicitfast" cone="pyramidal"/>
   <size memory="4M"/>
   <visual>
     <global offwidth="1280" offheight="960"/>

@@ -56,6 +56,16 @@ class Trace:
     wall_s: float
 
 
+def _solver(m: mujoco.MjModel) -> str:
+    """The model's solver settings in words, as both backends run them."""
+    o = m.opt
+    return (f"{mujoco.mjtSolver(o.solver).name.removeprefix('mjSOL_').title()}, "
+            f"{mujoco.mjtIntegrator(o.integrator).name.removeprefix('mjINT_').lower()}, "
+            f"{mujoco.mjtCone(o.cone).name.removeprefix('mjCONE_').lower()} cone, "
+            f"{o.iterations} iterations, tolerance {o.tolerance:g}, {o.ls_iterations} "
+            f"line-search iterations, dt {o.timestep * 1e3:g} ms (PhysicsParams)")
+
+
 def robots(n_random: int, seed: int = 0) -> tuple[list[PhysicsParams], np.ndarray]:
     """The nominal robot and ``n_random`` randomised ones (params, start qpos (N, nq))."""
     rng = np.random.default_rng(seed)
@@ -160,8 +170,7 @@ def check(out: Path, duration: float, n_random: int, horizons: tuple[float, ...]
         "failed": {name: r.failed.tolist() for name, r in runs.items()},
         "wall_s": {name: r.wall_s for name, r in runs.items()},
         "rows": rows,
-        "solver": "both: Newton, implicitfast, pyramidal cone, 100 iterations, 50 line-search "
-                  "iterations, dt 2 ms (the model's <option>); C float64, Warp float32",
+        "solver": f"both: {_solver(load_model('floor', params[0]))}; C float64, Warp float32",
     }
     out.mkdir(parents=True, exist_ok=True)
     (out / "equivalence.json").write_text(json.dumps(res, indent=2))

@@ -1,0 +1,32 @@
+checkpoint_freq: 250000
+env:
+  domain_randomization: true
+  gait_modulation: true
+  rewards:
+    attitude: 10.0
+    lateral: 20.0
+    yaw: 2.0
+env_id: RemoteWireDrive-v0
+eval:
+  episodes: 8
+  freq: 100000
+  seed_offset: 10000
+n_envs: 32
+ppo:
+  batch_size: 1024
+  clip_range: 0.2
+  ent_coef: 0.0
+  gae_lambda: 0.95
+  gamma: 0.99
+  learning_rate: 0.0003
+  max_grad_norm: 0.5
+  n_epochs: 10
+  n_steps: 128
+  policy_kwargs:
+    log_std_init: -1.5
+    net_arch:
+    - 128
+    - 128
+  vf_coef: 0.5
+seed: 11
+total_timesteps: 1500000
