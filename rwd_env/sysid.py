@@ -12,7 +12,8 @@ can reveal, in two stages:
    candidate latency (whole sim steps) the logged positions minus the replayed targets are
    regressed on the logged tensions through the origin; the latency with the smallest
    residual wins and the slope is 1 / k_servo (standard error from the regression).
-2. **wire stiffness, transmission efficiency and the 8 tying errors, by replay.**
+2. **wire stiffness, transmission efficiency, the thigh and shank mass scales and the 8
+   tying errors, by replay.**
    Levenberg-Marquardt on the logged tensions: each iteration replays the log on a batch of
    robots (the current estimate and one finite-difference step per parameter, then the
    trial steps) in one ``BatchedWireDriveSim``. The uncertainty of each value is from the
@@ -50,19 +51,30 @@ from rwd_env.params import MOTOR_NO_LOAD_SPEED, SYSID_KEY, PhysicsParams, load_p
 LOG = logging.getLogger(__name__)
 MIN_CYCLES = 100  # a log shorter than this (2 s at 50 Hz) cannot separate the parameters
 MAX_LATENCY = 0.06  # s, the longest command latency considered
-STAGE2 = ("wire_stiffness", "efficiency", *(f"tying_error_{i}" for i in range(8)))
+# the thigh's and the shank's mass scales are fitted beside the tying errors: midair both
+# act on the wires through the legs' weight, and with the masses held at nominal a robot
+# 10 % off in link mass had every tying error wrong by up to 0.16 rad (issue 19)
+STAGE2 = ("wire_stiffness", "efficiency", "thigh_mass_scale", "shank_mass_scale",
+          *(f"tying_error_{i}" for i in range(8)))
+LOG_SCALED = ("wire_stiffness", "thigh_mass_scale", "shank_mass_scale")  # as logarithms
 # plausible range of each fitted value; a standard deviation above a quarter of it means
 # the log does not determine the value
 PLAUSIBLE = {"command_latency": 0.04, "servo_stiffness": 3.0e4, "wire_stiffness": 3.0e4,
-             "efficiency": 0.2, **{f"tying_error_{i}": 0.16 for i in range(8)}}
+             "efficiency": 0.2, "thigh_mass_scale": 0.3, "shank_mass_scale": 0.3,
+             **{f"tying_error_{i}": 0.16 for i in range(8)}}
 FD_STEP = {"wire_stiffness": 0.02, "efficiency": 0.005,  # log-stiffness, efficiency
+           "thigh_mass_scale": 0.02, "shank_mass_scale": 0.02,  # log-scale
            **{f"tying_error_{i}": 0.003 for i in range(8)}}  # rad
 # prior standard deviation of each stage-2 value around its base (the randomisation ranges
 # as spreads): the fit is the maximum a posteriori estimate, so a direction the log does
 # not inform stays at the base instead of wandering to a bound
 PRIOR_STD = {"wire_stiffness": 0.5, "efficiency": 0.05,  # log-stiffness, efficiency
+             # log-scale: the std of the +-15 % uniform range, 0.15 / sqrt(3)
+             "thigh_mass_scale": 0.087, "shank_mass_scale": 0.087,
              **{f"tying_error_{i}": 0.05 for i in range(8)}}  # rad
 BOUNDS = {"wire_stiffness": (np.log(3.0e3), np.log(3.0e5)), "efficiency": (0.5, 1.0),
+          "thigh_mass_scale": (np.log(0.5), np.log(1.5)),
+          "shank_mass_scale": (np.log(0.5), np.log(1.5)),
           **{f"tying_error_{i}": (-0.25, 0.25) for i in range(8)}}
 
 
@@ -119,12 +131,17 @@ def fit_latency_and_servo(log: RunLog, sim_dt: float, k_guess: float) -> dict:
 
 # ---- stage 2: replay ---------------------------------------------------------------------
 def _params_from(base: PhysicsParams, theta: np.ndarray) -> PhysicsParams:
+    """``base`` with stage 2's values: theta = (log wire stiffness, efficiency, log of the
+    thigh's and of the shank's mass over ``base``'s, 8 tying errors)."""
     return replace(base, wire_stiffness=float(np.exp(theta[0])), efficiency=float(theta[1]),
-                   tying_error=tuple(float(v) for v in theta[2:10]))
+                   thigh_mass=base.thigh_mass * float(np.exp(theta[2])),
+                   shank_mass=base.shank_mass * float(np.exp(theta[3])),
+                   tying_error=tuple(float(v) for v in theta[4:12]))
 
 
 def _theta_of(p: PhysicsParams) -> np.ndarray:
-    return np.array([np.log(p.wire_stiffness), p.efficiency, *p.tying_error])
+    """theta of ``p`` itself (its link masses are the scales' 1)."""
+    return np.array([np.log(p.wire_stiffness), p.efficiency, 0.0, 0.0, *p.tying_error])
 
 
 def replay(log: RunLog, params: list[PhysicsParams], nthread: int | None = None) -> dict:
@@ -161,9 +178,10 @@ def _residuals(log: RunLog, sim_tension: np.ndarray, skip: int) -> np.ndarray:
 def fit_replay(log: RunLog, base: PhysicsParams, iterations: int = 8, skip: int = 25,
                verbose: bool = True, noise_N: float | None = None) -> dict:
     """Stage 2: Levenberg-Marquardt (maximum a posteriori, prior ``PRIOR_STD`` about
-    ``base``) over (log wire stiffness, efficiency, tying errors). ``noise_N``: the tension
-    measurement noise; by default the RMS residual of a first fit without the prior's
-    weight is not known, so the current-sensor resolution from the log is used."""
+    ``base``) over (log wire stiffness, efficiency, log thigh and shank mass scales, tying
+    errors). ``noise_N``: the tension measurement noise; by default the RMS residual of a
+    first fit without the prior's weight is not known, so the current-sensor resolution
+    from the log is used."""
     theta0 = theta = _theta_of(base)
     prior = np.array([PRIOR_STD[n] for n in STAGE2])
     if noise_N is None:  # the finest nonzero step between logged tensions: the resolution
@@ -275,9 +293,12 @@ def identify(log: RunLog, base: PhysicsParams | None = None, iterations: int = 8
     values = {"command_latency": (lat["command_latency"], lat["command_latency_std"]),
               "servo_stiffness": (s1["servo_stiffness"], s1["servo_stiffness_std"]),
               "wire_stiffness": (float(np.exp(th[0])), float(np.exp(th[0]) * sd[0])),
-              "efficiency": (float(th[1]), float(sd[1]))}
+              "efficiency": (float(th[1]), float(sd[1])),
+              # over the base's link masses: the fit's thigh and shank are base x these
+              "thigh_mass_scale": (float(np.exp(th[2])), float(np.exp(th[2]) * sd[2])),
+              "shank_mass_scale": (float(np.exp(th[3])), float(np.exp(th[3]) * sd[3]))}
     for i in range(8):
-        values[f"tying_error_{i}"] = (float(th[2 + i]), float(sd[2 + i]))
+        values[f"tying_error_{i}"] = (float(th[4 + i]), float(sd[4 + i]))
     report = {"log": str(log.path), "task": log.task, "cycles": len(log.command),
               "fitted": {k: {"value": v, "std": s, "determined": _determined(k, s, s2),
                              "base": _base_value(base, k)} for k, (v, s) in values.items()},
@@ -290,9 +311,9 @@ def identify(log: RunLog, base: PhysicsParams | None = None, iterations: int = 8
                                         "sse": lat["tension_sse"]},
               "iterations": s2["history"], "tension_noise_N": s2["noise_N"],
               "information_eigenvalues": s2["information_eigenvalues"],
-              "not_fitted": "masses, friction, damping, antagonist and the tether: held at "
-                            "the base params (the motor side sees them only mixed into the "
-                            "tensions)",
+              "not_fitted": "the body mass, friction, damping, antagonist and the tether: "
+                            "held at the base params (the motor side sees them only mixed "
+                            "into the tensions)",
               "wall_time_s": time.time() - t0}
     return fitted, report
 
@@ -304,12 +325,15 @@ def _determined(key: str, std: float, s2: dict) -> bool:
         return False
     if key in STAGE2:
         j = STAGE2.index(key)
-        prior = s2["prior_std"][j] * (np.exp(s2["theta"][0]) if j == 0 else 1.0)
+        # a log-scaled value's std is reported in its own unit: the prior's too
+        prior = s2["prior_std"][j] * (np.exp(s2["theta"][j]) if key in LOG_SCALED else 1.0)
         return bool(std < 0.5 * prior)
     return True
 
 
 def _base_value(base: PhysicsParams, key: str) -> float:
+    if key.endswith("_mass_scale"):
+        return 1.0
     if key.startswith("tying_error_"):
         return float(base.tying_error[int(key.rsplit("_", 1)[1])])
     return float(getattr(base, key))

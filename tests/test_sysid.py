@@ -150,3 +150,44 @@ def test_training_config_physics_file_key(tmp_path):
     assert rc == 0
     env_cfg = json.loads((tmp_path / "p/phys/env_config.json").read_text())
     assert env_cfg["physics"]["wire_stiffness"] == 3.3e4
+
+
+# ---- the validation over robots drawn from the randomisation ranges -------------------
+def test_validation_scores_each_tying_error_against_its_own_tolerance():
+    """A tying error counts as met within 0.5 |truth| or 0.01 rad, joint by joint."""
+    from dataclasses import replace
+
+    from rwd_env.experiments.sysid_validation import errors
+
+    truth = replace(PhysicsParams(), tying_error=(0.1, -0.1, 0.004, 0.0, 0.02, 0.02, 0, 0))
+    fit = replace(PhysicsParams(), tying_error=(0.149, -0.16, 0.013, -0.011, 0.031, 0.02, 0, 0))
+    report = {"fitted": {k: {"determined": True} for k in
+                         ("command_latency", "wire_stiffness", "efficiency",
+                          *(f"tying_error_{i}" for i in range(8)))}}
+    e = errors(truth, fit, report)["tying_error"]
+    assert e["met_per_joint"] == [True, False, True, False, False, True, True, True]
+
+
+@pytest.fixture(scope="module")
+def drawn_fit(tmp_path_factory):
+    """The first robot of the validation's draw, identified from its 12 s midair log."""
+    from rwd_env.experiments.sysid_validation import draw_truths, errors, identify_truth
+
+    name, truth = draw_truths(1, 2026)[0]
+    fit, report = identify_truth(truth, tmp_path_factory.mktemp("validation"))
+    return errors(truth, fit, report)
+
+
+def test_drawn_robot_latency_stiffness_and_efficiency_are_identified(drawn_fit):
+    """On a robot drawn from the ranges (masses, friction, damping unknown to the fit) the
+    latency, series stiffness and efficiency are within the issue's tolerances."""
+    from rwd_env.experiments.sysid_validation import TOLERANCE
+
+    for k, tol in TOLERANCE.items():
+        assert drawn_fit[k]["error"] <= tol, (k, drawn_fit[k])
+
+
+def test_drawn_robot_tying_errors_are_identified(drawn_fit):
+    """Every tying error within max(0.5 |truth|, 0.01 rad) of the truth, now that the leg
+    masses are fitted beside them (held at nominal, this robot's were all wrong)."""
+    assert all(drawn_fit["tying_error"]["met_per_joint"])
