@@ -169,13 +169,10 @@ class TrainConfig:
             raise ConfigError("stagger_episodes needs vec_env: native")
         if self.policy not in POLICIES:
             raise ConfigError(f"policy must be one of {POLICIES}, got {self.policy!r}")
-        for key, known in (("env", None), ("ppo", PPO_KEYS), ("eval", EVAL_KEYS)):
+        for key in ("env", "ppo", "eval"):  # their keys: load_config, with the file named
             v = getattr(self, key)
             if not isinstance(v, dict):
                 raise ConfigError(f"{key} must be a mapping, got {v!r}")
-            unknown = sorted(set(v) - known) if known else []
-            if unknown:
-                raise ConfigError(f"unknown {key} key(s) {unknown}; known: {sorted(known)}")
 
     @classmethod
     def from_mapping(cls, cfg: dict) -> TrainConfig:

@@ -32,16 +32,6 @@ class WireCommand(NamedTuple):
     clamped: np.ndarray  # (N, 4) bool, where the clamp changed the command
 
 
-def check_actions(a, shape: tuple[int, ...]) -> np.ndarray:
-    """``a`` as float64 of ``shape``, finite; ValueError naming the value otherwise."""
-    a = np.asarray(a, dtype=np.float64)
-    if a.shape != shape:
-        raise ValueError(f"action must have shape {shape}, got {a.shape}")
-    if not np.all(np.isfinite(a)):
-        raise ValueError(f"action must be finite, got {a.tolist()}")
-    return a
-
-
 def modulation(config: EnvConfig, a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(walking scale (n,), turn (n,)) of clipped actions ``a`` (n, act_dim)."""
     c, n = config, len(a)

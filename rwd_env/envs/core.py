@@ -151,10 +151,7 @@ class WireDriveCore:
         qpos = np.tile(self.home, (len(rows), 1))
         given = params
         for k, i in enumerate(rows):
-            if given is not None:
-                if given[k].sim_dt != c.physics.sim_dt:
-                    raise ValueError(f"robot {i}: sim_dt {given[k].sim_dt} s differs from "
-                                     f"the batch's {c.physics.sim_dt} s")
+            if given is not None:  # set_params refuses another timestep or solver
                 self.sim.set_params(i, given[k])
             elif c.domain_randomization:
                 drawn, rwd_offset = sample_params(rngs[k], c.physics, c.ranges)
@@ -203,7 +200,8 @@ class WireDriveCore:
             want = (self.act_dim,) if self.n == 1 else (len(rows), self.act_dim)
             got = a.shape[1:] if self.n == 1 and a.ndim == 2 else a.shape
             raise ValueError(f"action must have shape {want}, got {got}")
-        a = act.check_actions(a, (len(rows), self.act_dim))
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"action must be finite, got {a.tolist()}")
         self.n_steps[rows] += 1
         wc = act.command(c, self.plan, a, self.obs.mirrored[rows], self.tau[rows],
                          self.n_steps[rows], self.wire_low, self.wire_high,
@@ -300,20 +298,18 @@ class WireDriveCore:
         )
         return {k: terms[k] for k in self.terms}
 
-    def _leg_errors(self, rows) -> np.ndarray:
-        """(n, 4) m, each foot's distance from its planned position (torso frame)."""
+    def _leg_error_sq(self, rows) -> np.ndarray:
+        """(n, 4) m^2, each foot's squared distance from its planned position (torso
+        frame); once a step."""
         v = self._step_values(rows)
-        e = v.get("leg_error")
-        if e is None:
+        if "leg_error_sq" not in v:
             err = self.sim.feet_in_body()[rows] - v["feet"]
-            e = v["leg_error_sq"] = (err**2).sum(axis=2)
-            e = v["leg_error"] = np.sqrt(e)
-        return e
+            v["leg_error_sq"] = (err**2).sum(axis=2)
+        return v["leg_error_sq"]
 
     def _foot_error(self, rows) -> np.ndarray:
         """(n,) m, the RMS over the four feet of their distance from the plan."""
-        self._leg_errors(rows)
-        return np.sqrt(self._memo["leg_error_sq"].mean(axis=1))
+        return np.sqrt(self._leg_error_sq(rows).mean(axis=1))
 
     def _failure(self, rows) -> tuple[np.ndarray, np.ndarray]:
         """(terminated (n,), reason (n,) object: None, wire_limit, flipped, torso_on_floor)."""
@@ -372,7 +368,7 @@ class WireDriveCore:
         pos, rpy, swing = v["pos"], v["rpy"], v["swing"]
         info = {"x_position": pos[:, 0], "y_position": pos[:, 1],
                 "foot_error": self._foot_error(rows),
-                "leg_foot_error": self._leg_errors(rows).copy(),
+                "leg_foot_error": np.sqrt(self._leg_error_sq(rows)),
                 "feet": sim.feet_in_body()[rows],  # (n, 4, 2) m, (x, z) from each shoulder
                 "planned_feet": v["feet"],  # (n, 4, 2) m, the plan's, no turn
                 "wire_tension": sim.wire_tension()[rows],

@@ -121,7 +121,6 @@ class ObservationBuilder:
         self._action_hist = np.zeros((n, h, self.act_dim))
         self.prev_action = np.zeros((n, self.act_dim))
         self.mirrored = np.zeros(n, dtype=bool)  # the last observation was mirrored
-        self._names = [p["name"] for p in self.layout]
 
     def reset(self, rows: np.ndarray) -> None:
         """Robots ``rows`` start an episode: nothing measured, no action taken."""
