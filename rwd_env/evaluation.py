@@ -25,22 +25,24 @@ from pathlib import Path
 import numpy as np
 
 from rwd_env import names
-from rwd_env.envs.config import EnvConfig, action_dim, policy_options
+from rwd_env.envs.config import TAUT_SLACK, EnvConfig, action_dim, policy_options
 from rwd_env.params import PhysicsParams
 
 VALIDATION_SEED = 500_000  # first seed of the validation range
 TEST_SEED = 900_000  # first seed of the test range
 SPLITS = {"validation": VALIDATION_SEED, "test": TEST_SEED}
 MAX_BATCH = 128  # episodes stepped side by side
-TETHER_END_SLACK = 0.04  # m: the chain counts as straight below this slack (97 % of it)
+TETHER_END_SLACK = TAUT_SLACK  # m: the chain counts as straight below this slack
 MIDAIR_SKIP = 0.2  # fraction of a midair episode left out of the foot RMS (start transient)
 
 FLOOR_METRICS = [  # key, label, unit, better
-    ("progress_m", "progress along start heading", "m", "higher"),
-    # the tether lets the torso get only about 0.4 m from its start (training/probes.py
-    # tether-reach): the speed until the chain is straight, and how often it ended so
-    ("free_speed_cm_s", "speed until the tether is straight", "cm/s", "higher"),
-    ("tether_end", "ended with the tether straight", "fraction", "context: progress capped"),
+    # the walk ends where the chain is straight (EnvConfig.tether_taut_slack; the room,
+    # rwd_env.tether.walking_room) or at 30 s: the speed along the start heading until
+    # then, how often the walk reached the chain's end, and the rest over the walk
+    ("free_speed_cm_s", "speed along start heading over the walk", "cm/s", "higher"),
+    ("progress_m", "progress along start heading", "m", "context: capped by the room"),
+    ("reached_chain", "walks that reached the chain's end", "fraction",
+     "context: the room"),
     ("lateral_m", "signed lateral offset", "m", "closer to 0"),
     ("abs_lateral_m", "abs lateral offset", "m", "lower"),
     ("heading_error_rad", "abs final heading error", "rad", "lower"),
@@ -142,6 +144,7 @@ class EpisodeMetrics:
     n: int
     task: str
     control_dt: float
+    taut_slack: float = TETHER_END_SLACK  # floor: the chain counts as straight below this
     skip_steps: int = 0  # midair: steps left out of the foot RMS
     paths: bool = False  # floor: keep each torso path (progress, lateral) in the frame
     steps: np.ndarray = field(init=False)
@@ -187,7 +190,7 @@ class EpisodeMetrics:
         if self.task == "floor":
             slack = info["tether_slack"]
             self.last_slack[ok] = slack[ok]
-            new = ok & (self.bound_at == 0) & (slack < TETHER_END_SLACK)
+            new = ok & (self.bound_at == 0) & (slack < self.taut_slack)
             self.bound_at[new] = t + 1
             self.bound_progress[new] = info["progress"][new]
             ang = info["tether_angles"]
@@ -224,7 +227,8 @@ class EpisodeMetrics:
                 steps = max(self.steps[i], 1)
                 e.update(progress_m=float(self.last["progress"][i]),
                          free_speed_cm_s=float(100 * p_free / max(k_free * dt, dt)),
-                         tether_end=float(self.last_slack[i] < TETHER_END_SLACK),
+                         tether_end=float(self.last_slack[i] < self.taut_slack),
+                         reached_chain=float(self.bound_at[i] > 0),
                          lateral_m=float(self.last["lateral"][i]),
                          abs_lateral_m=abs(float(self.last["lateral"][i])),
                          heading_error_rad=abs(float(self.last["heading_error"][i])),
@@ -275,7 +279,9 @@ def rollout(config: EnvConfig, steps: int, *, seeds: Sequence[int] | None = None
     rows = np.arange(n)
     obs, info = core.reset(rows, rngs, params=params)
     skip = int(steps * MIDAIR_SKIP) if config.task == "midair" else 0
-    m = EpisodeMetrics(n, config.task, config.control_dt, skip_steps=skip, paths=paths)
+    m = EpisodeMetrics(n, config.task, config.control_dt,
+                       taut_slack=config.tether_taut_slack or TETHER_END_SLACK,
+                       skip_steps=skip, paths=paths)
     m.start(info)
     act_dim = action_dim(config)
     full = {}
@@ -296,6 +302,8 @@ def rollout(config: EnvConfig, steps: int, *, seeds: Sequence[int] | None = None
         truncated = np.zeros(n, dtype=bool)
         if t == steps - 1:
             truncated[live] = True
+        if "tether_taut" in inf:  # the env truncates there too
+            truncated[live] |= inf["tether_taut"] & ~term
         m.update(t, full, terminated, truncated, full["sim_error"])
         if on_step is not None:
             on_step(t, full, m.done)

@@ -29,6 +29,7 @@ from rwd_env import kinematics as kin
 from rwd_env import names
 from rwd_env.gait import PAPER_FINAL_DESIGN, GaitDesign, plan_gait
 from rwd_env.params import PhysicsParams, RandomizationRanges
+from rwd_env.tether import DEFAULT_LAYOUT, apply_layout, get_layout
 
 ASSET_DIR = Path(str(resources.files("rwd_env") / "assets"))
 RWD_IS_YAW = (True, False, False, True, True, False, True)  # joint axes z y y z z y z
@@ -144,11 +145,18 @@ def load_model(
     variant: str = "floor",
     params: PhysicsParams | None = None,
     design: GaitDesign = PAPER_FINAL_DESIGN,
+    tether_layout: str = DEFAULT_LAYOUT,
 ) -> mujoco.MjModel:
-    """Compile the ``variant`` scene and apply ``params`` and ``design``."""
+    """Compile the ``variant`` scene and apply ``params`` and ``design``; the floor scene's
+    chain laid as ``tether_layout`` (``rwd_env.tether``; ValueError naming it if unknown,
+    outside the joint range or inside the robot)."""
     params = params or PhysicsParams()
+    layout = get_layout(tether_layout)
     model = mujoco.MjModel.from_xml_path(str(scene_path(variant)))
-    return apply_params(model, params, design)
+    apply_params(model, params, design)
+    if variant == "floor":
+        apply_layout(model, layout)
+    return model
 
 
 def home_qpos(model: mujoco.MjModel, design: GaitDesign = PAPER_FINAL_DESIGN,

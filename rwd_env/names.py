@@ -10,6 +10,7 @@ RWD_JOINTS = tuple(f"rwd_joint_{i}" for i in range(1, 8))
 RWD_LINKS = tuple(f"rwd_link_{i}" for i in range(1, 8))
 FEET = tuple(f"{leg}_foot" for leg in LEGS)  # geom, site and touch sensor names
 TORSO = "torso"
+MOTOR_UNIT = "motor_unit"  # body: the outlet, joint 1's parent
 TORSO_GEOM = "torso_box"
 FLOOR = "floor"
 FOOT_FLOOR_SENSORS = tuple(f"{f}_floor" for f in FEET)  # contact sensors, foot vs floor

@@ -313,4 +313,8 @@ CALIBRATION_RANGES: dict[str, Interval] = {
     "efficiency": Interval(RWD_EFFICIENCY_MIN, RWD_EFFICIENCY_MAX),
     # the elastic antagonist of the Type 2 drive: rubber or coil spring [est]
     "antagonist_stiffness": Interval(200.0, 800.0),
+    # +- travel of one decoupled tether joint: the paper gives no figure; a printed link
+    # pair with its pulleys clears each other over 45-90 deg [est]. Below the layout's
+    # start plus START_MARGIN the start lies scaled into the range (rwd_env.tether)
+    "rwd_joint_range": Interval(0.8, 1.5707963267948966),
 }

@@ -7,7 +7,8 @@
 The vector env runs in ``SAME_STEP`` autoreset mode, which is SB3's contract: ``step_wait``
 returns the first observation of the new episode for a sub-env that just ended, with the
 last one in ``infos[i]["terminal_observation"]`` and ``infos[i]["TimeLimit.truncated"]``
-set for a time-limit end. Other infos are empty dicts unless ``full_info=True`` (building
+set for a time-limit end (not for the chain's end, floor: ``infos[i]["tether_taut"]``,
+where the walk ends and nothing is bootstrapped). Other infos are empty dicts unless ``full_info=True`` (building
 N dicts of every key each step costs more than the env logic itself); the env's own
 ``info`` arrays of the last step are in ``last_info``.
 """
@@ -70,9 +71,15 @@ class RwdVecEnv(VecEnv):
                       and k not in ("final_obs", "final_info")} for i in range(self.num_envs)]
         else:
             infos = [{} for _ in range(self.num_envs)]
+        final = info.get("final_info", {})
         for i in np.flatnonzero(dones):
             infos[i]["terminal_observation"] = info["final_obs"][i]
-            infos[i]["TimeLimit.truncated"] = bool(trunc[i] and not term[i])
+            # the chain's end (floor) is the end of the walk: no value beyond it is
+            # bootstrapped, so the return is what the walk earned before the chain was
+            # straight (a time-limit end is bootstrapped as usual)
+            taut = bool(final["tether_taut"][i]) if "tether_taut" in final else False
+            infos[i]["tether_taut"] = taut
+            infos[i]["TimeLimit.truncated"] = bool(trunc[i] and not term[i] and not taut)
             infos[i]["termination"] = info["final_info"]["termination"][i] \
                 if "termination" in info["final_info"] else None
         return obs, rew.astype(np.float32), dones, infos

@@ -436,7 +436,7 @@ def test_mirror_leaves_the_privileged_slice_physical():
 def test_tether_slack_is_the_chain_length_minus_the_span():
     """info['tether_slack'] (floor): the chain's length from joint 1 to the torso frame
     (7 links: 6 x 174 mm + the torso's 334 mm offset) minus the distance between them;
-    0.389 m in the home pose, shrinking as the robot walks away."""
+    0.462 m in the default layout's home pose (s_curve_wide; 0.389 m in s_curve)."""
     import mujoco
 
     env = gym.make(IDS[0]).unwrapped
@@ -446,7 +446,9 @@ def test_tether_slack_is_the_chain_length_minus_the_span():
     first = mujoco.mj_name2id(env.model, mujoco.mjtObj.mjOBJ_BODY, "rwd_link_1")
     span = np.linalg.norm(d.xpos[env.sim.torso_id] - d.xpos[first])
     assert info["tether_slack"] == pytest.approx(env.sim.batch.tether_length - span, abs=1e-9)
-    assert info["tether_slack"] == pytest.approx(0.389, abs=1e-3)
+    assert info["tether_slack"] == pytest.approx(0.462, abs=1e-3)
+    s_curve = gym.make(IDS[0], tether_layout="s_curve").unwrapped
+    assert s_curve.reset(seed=0)[1]["tether_slack"] == pytest.approx(0.389, abs=1e-3)
     assert "tether_slack" not in gym.make(IDS[1]).unwrapped.reset(seed=0)[1]
 
 

@@ -19,6 +19,10 @@ from rwd_env.params import (
     check_keys,
 )
 from rwd_env.seam import BACKENDS
+from rwd_env.tether import DEFAULT_LAYOUT, check_range, get_layout
+
+# m: the chain counts as straight below this slack (98 % of its 1.55 m stretched out)
+TAUT_SLACK = 0.03
 
 N_RESIDUALS = 4  # action entries that are wire residuals: left_1, left_2, right_1, right_2
 N_MODULATION = 2  # with gait_modulation: walking scale and turn
@@ -89,6 +93,11 @@ class EnvConfig:
     # so (training/probes.py mirror). A privileged slice is not mirrored (the critic's).
     mirror_half_cycle: bool = False
     max_tilt: float = 1.0  # rad; |roll| or |pitch| beyond it terminates (flipped)
+    # floor: the chain's start lay (rwd_env.tether.TETHER_LAYOUTS), and the slack, m, below
+    # which the chain counts as straight: the walk's end, a truncation with
+    # info["tether_taut"] (0 turns it off: the episode runs on, leaning on the chain)
+    tether_layout: str = DEFAULT_LAYOUT
+    tether_taut_slack: float = TAUT_SLACK
     # physics backend (rwd_env.physics): "mujoco" (MuJoCo C on CPU threads) or "warp"
     # (MuJoCo Warp, the optional extra .[gpu]); backend_device is Warp's device ("cuda",
     # "cuda:1", "cpu"; None: Warp's default). Neither changes what a policy sees.
@@ -125,6 +134,12 @@ class EnvConfig:
             raise ValueError(f"turn must be in [-1, 1], got {self.turn}")
         if self.modulation_scale >= 1:
             raise ValueError(f"modulation_scale must be < 1, got {self.modulation_scale}")
+        check_range(get_layout(self.tether_layout), self.physics.rwd_joint_range)
+        if not (isinstance(self.tether_taut_slack, int | float) and not
+                isinstance(self.tether_taut_slack, bool) and
+                0 <= self.tether_taut_slack < 1.0):
+            raise ValueError(f"tether_taut_slack must be a number in [0, 1) m, got "
+                             f"{self.tether_taut_slack!r}")
         if self.backend not in BACKENDS:
             raise ValueError(f"backend must be one of {BACKENDS}, got {self.backend!r}")
         if self.backend_device is not None and not (isinstance(self.backend_device, str)
@@ -165,8 +180,9 @@ POLICY_KEYS = ("control_dt", "residual_scale", "gait_modulation", "modulation_sc
                "obs_noise_drum_vel", "obs_noise_tension", "obs_latency_steps",
                "history_steps", "mirror_half_cycle")
 EVALUATION_KEYS = ("task", "domain_randomization", "safe_tension_fraction",
-                   "drum_speed_penalty_limit", "max_tilt", "backend", "backend_device",
-                   "rewards", "physics", "ranges")
+                   "drum_speed_penalty_limit", "max_tilt", "tether_layout",
+                   "tether_taut_slack", "backend", "backend_device", "rewards", "physics",
+                   "ranges")
 
 
 def policy_options(config: EnvConfig) -> dict:

@@ -31,6 +31,7 @@ from rwd_env.model import home_qpos, load_model, sample_params
 from rwd_env.params import GROUND_DEPTH, SWING_MARGIN, PhysicsParams
 from rwd_env.physics import make_backend
 from rwd_env.sim import BatchedWireDriveSim
+from rwd_env.tether import start_offsets
 
 # re-exported: the mirror functions and the physics features belong to the observation
 # contract (rwd_env.envs.observation) and are imported from here too
@@ -49,7 +50,8 @@ class WireDriveCore:
         c = self.config = config
         self.n = n = int(num_envs)
         self.variant = "floor" if c.task == "floor" else "midair"
-        self.models = [load_model(self.variant, c.physics) for _ in range(n)]
+        self.models = [load_model(self.variant, c.physics, tether_layout=c.tether_layout)
+                       for _ in range(n)]
         self.plan = plan_gait(PAPER_FINAL_DESIGN, walking_scale=1.0, turn=0.0)
         self.wire_low, self.wire_high = self.plan.wire_envelope(c.wire_margin)
         self.act_dim = action_dim(c)
@@ -156,8 +158,12 @@ class WireDriveCore:
             elif c.domain_randomization:
                 drawn, rwd_offset = sample_params(rngs[k], c.physics, c.ranges)
                 self.sim.set_params(i, drawn)
-                if self.variant == "floor":
-                    qpos[k, self.sim.rwd_qadr] += rwd_offset
+                if self.variant == "floor":  # inside each joint's range (rwd_env.tether)
+                    qa = self.sim.rwd_qadr
+                    iv = c.ranges.rwd_start_angle
+                    qpos[k, qa] += start_offsets(self.home[qa], rwd_offset,
+                                                 max(abs(iv.low), abs(iv.high)),
+                                                 drawn.rwd_joint_range)
             elif self.sim.params[i] is not c.physics:
                 self.sim.set_params(i, c.physics)
             p = self.sim.params[i]
@@ -187,7 +193,9 @@ class WireDriveCore:
         in [-1, 1] (clipped; ``info["action_clipped"]`` says where).
 
         Returns obs (n, dim) float32, reward (n,), terminated (n,) bool and info, a dict of
-        (n, ...) arrays. A robot whose physics fails terminates with the fall penalty, a
+        (n, ...) arrays; floor, ``info["tether_taut"]`` (n,) bool says the chain is straight
+        (slack below ``tether_taut_slack``): the envs truncate the episode there. A robot
+        whose physics fails terminates with the fall penalty, a
         zero observation and NaN positions, and must be reset before it steps again.
         """
         c = self.config
@@ -379,5 +387,7 @@ class WireDriveCore:
                 "swing_feet_planned": swing.sum(axis=1)}
         if self.variant == "floor":
             info["tether_angles"] = sim.rwd_angles()[rows]
-            info["tether_slack"] = sim.tether_slack()[rows]
+            info["tether_slack"] = slack = sim.tether_slack()[rows]
+            # the walk's end: the env truncates there (EnvConfig.tether_taut_slack)
+            info["tether_taut"] = slack < self.config.tether_taut_slack
         return info

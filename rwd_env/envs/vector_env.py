@@ -124,6 +124,8 @@ class RemoteWireDriveVectorEnv(VectorEnv):
             obs[step_rows], reward[step_rows], terminated[step_rows] = o, r, term
             if self.max_episode_steps is not None:
                 truncated[step_rows] = self.core.n_steps[step_rows] >= self._limit[step_rows]
+            if "tether_taut" in inf:  # the chain's end is the end of the walk (floor)
+                truncated[step_rows] |= inf["tether_taut"] & ~term
             info = _with_masks(inf, n, step_rows)
         done = terminated | truncated
         if self.autoreset_mode == AutoresetMode.SAME_STEP and done.any():

@@ -150,7 +150,9 @@ class RemoteWireDriveEnv(gym.Env):
             del info["sim_error"]
         if self.render_mode == "human":
             self.render()
-        return obs[0], float(reward[0]), bool(terminated[0]), False, info
+        # the chain's end is the end of the walk (floor): a truncation, not a failure
+        truncated = bool(info.get("tether_taut", False)) and not bool(terminated[0])
+        return obs[0], float(reward[0]), bool(terminated[0]), truncated, info
 
     # ---- rendering ------------------------------------------------------------------
     def render(self):

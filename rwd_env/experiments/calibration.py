@@ -28,6 +28,7 @@ import numpy as np
 from rwd_env.envs.config import EnvConfig
 from rwd_env.evaluation import rollout
 from rwd_env.params import CALIBRATION_RANGES, CONTROL_DT, PhysicsParams
+from rwd_env.tether import DEFAULT_LAYOUT, fitted_layout, get_layout
 
 PAPER_PROGRESS_M = 0.30  # m in 30 s on the floor [paper, Sec. IV]
 ACCEPT_PROGRESS_M = (0.21, 0.39)  # the accepted band around it (issue: calibration)
@@ -35,13 +36,23 @@ TETHER_CHANGE_RAD = 0.2  # a tether joint "changed configuration" beyond this
 
 
 def open_loop_walks(params: list[PhysicsParams], duration: float = 30.0,
-                    nthread: int | None = None) -> dict:
+                    nthread: int | None = None, tether_layout: str = DEFAULT_LAYOUT) -> dict:
     """The open loop on the floor, robot i on ``params[i]``, measured from the env's info
     by ``rwd_env.evaluation``; (N,)-arrays of measures. A walk ends where it fails (flips,
     the torso on the floor, a wire at its limit)."""
     steps = int(round(duration / CONTROL_DT))
-    config = EnvConfig(task="floor", physics=params[0])
-    eps = rollout(config, steps, params=params, num_threads=nthread)["episodes"]
+    # robots whose joint range cannot hold the layout's start lie on it scaled into their
+    # range (rwd_env.tether.fitted_layout); one batch per lay
+    lays = [fitted_layout(get_layout(tether_layout), p.rwd_joint_range).name for p in params]
+    eps: list = [None] * len(params)
+    for lay in dict.fromkeys(lays):
+        idx = [i for i, n in enumerate(lays) if n == lay]
+        # the paper's 30 s walk: the episode runs on past the chain's end (no truncation)
+        config = EnvConfig(task="floor", physics=params[idx[0]], tether_layout=lay,
+                           tether_taut_slack=0.0)
+        for i, e in zip(idx, rollout(config, steps, params=[params[i] for i in idx],
+                                     num_threads=nthread)["episodes"], strict=True):
+            eps[i] = e
 
     def col(key):
         return np.array([e[key] for e in eps])

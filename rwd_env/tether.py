@@ -1,0 +1,281 @@
+"""The tether's layout: where the motor unit's outlet stands and how the chain lies at start.
+
+A ``TetherLayout`` is the seven tether joints' start angles; the floor scene is built so
+that the torso starts at the same pose for every layout (at the world origin, facing +x,
+0.212 m up), with the motor unit (joint 1, the outlet) placed where that chain puts it.
+So a layout changes the outlet's position and the chain's lay, never the robot's start.
+
+The paper states neither the outlet's position nor the joints' range (our estimate,
+``PhysicsParams.rwd_joint_range``): every layout here is ours. ``walking_room`` measures
+what a layout gives the walk: how far the torso can go along its start heading, within
+the joint ranges, before the chain is straight (``python -m rwd_env.experiments.floor_room``).
+
+Randomised starts (``RandomizationRanges.rwd_start_angle``, yaw joints only) are scaled
+down joint by joint by ``start_offsets`` where they would leave the joint's range less
+``START_MARGIN``, so no start commands a joint beyond its limit.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from rwd_env import names
+
+START_MARGIN = 0.05  # rad kept between every tether joint's start and its limit
+# rad: the least outward start randomisation a searched layout must leave (a lay folded to
+# the margin would start every robot at the same angles)
+MIN_START_DRAW = 0.05
+ROOM_LATERAL = 0.02  # m, how far the torso may leave its start line in the room probe
+N_JOINTS = len(names.RWD_JOINTS)
+
+
+@dataclass(frozen=True)
+class TetherLayout:
+    """A named start lay of the chain: the seven tether joints' angles, rad."""
+
+    name: str
+    start_angles: tuple[float, ...]
+    description: str
+
+    def __post_init__(self) -> None:
+        a = np.asarray(self.start_angles, dtype=float)
+        if a.shape != (N_JOINTS,) or not np.all(np.isfinite(a)):
+            raise ValueError(f"tether layout {self.name!r}: start_angles must be "
+                             f"{N_JOINTS} finite angles in rad, got {self.start_angles!r}")
+
+
+# Joint axes z y y z z y z (rwd_env.model.RWD_IS_YAW): the yaw joints 1, 4, 5, 7 lay the
+# chain on the floor plane; the pitch joints start at 0 (the chain at the outlet's height).
+TETHER_LAYOUTS: dict[str, TetherLayout] = {
+    layout.name: layout
+    for layout in (
+        TetherLayout("s_curve", (1.0, 0.0, 0.0, -1.0, -1.0, 0.0, 1.0),
+                     "the first layout (issue 1): an S-curve with the yaw joints at +-1.0 "
+                     "rad, outlet 0.99 m behind and 0.15 m right of the torso"),
+        TetherLayout("s_curve_wide", (1.1, 0.0, 0.0, -1.1, -1.1, 0.0, 1.1),
+                     "the S-curve folded to +-1.1 rad, outlet 0.92 m behind and 0.16 m "
+                     "right: the most room (0.44 m against 0.36 m) of the layouts searched "
+                     "whose open loop walks and that leave MIN_START_DRAW of start "
+                     "randomisation (python -m rwd_env.experiments.floor_room room)"),
+    )
+}
+DEFAULT_LAYOUT = "s_curve_wide"  # the floor task's, since issue 18
+
+
+def get_layout(name: str) -> TetherLayout:
+    """The layout named ``name``; ValueError naming it and the known ones otherwise."""
+    if not isinstance(name, str) or name not in TETHER_LAYOUTS:
+        raise ValueError(f"unknown tether_layout {name!r}; expected one of "
+                         f"{sorted(TETHER_LAYOUTS)}")
+    return TETHER_LAYOUTS[name]
+
+
+def register_layout(layout: TetherLayout) -> TetherLayout:
+    """Add ``layout`` to ``TETHER_LAYOUTS`` (an experiment's candidate); a name already
+    taken by another lay is a ValueError."""
+    have = TETHER_LAYOUTS.get(layout.name)
+    if have is not None and have.start_angles != layout.start_angles:
+        raise ValueError(f"tether layout {layout.name!r} exists with other start angles")
+    TETHER_LAYOUTS[layout.name] = layout
+    return layout
+
+
+def fitted_layout(layout: TetherLayout, joint_range: float) -> TetherLayout:
+    """``layout`` itself if its start fits +-(``joint_range`` - margin); else its angles
+    scaled into that range, registered as "<name>@<range>" (the sweeps over the range)."""
+    a = np.asarray(layout.start_angles)
+    lim = joint_range - START_MARGIN
+    top = float(np.abs(a).max())
+    if top <= lim + 1e-12:
+        return layout
+    if lim <= 0:
+        raise ValueError(f"joint range {joint_range} rad leaves no start lay")
+    return register_layout(TetherLayout(
+        f"{layout.name}@{joint_range:.3f}", tuple(float(x) for x in a * (lim / top)),
+        f"{layout.name} scaled into a +-{joint_range:.3f} rad joint range"))
+
+
+def check_range(layout: TetherLayout, joint_range: float) -> None:
+    """ValueError naming ``layout`` if a start angle is not inside +-(range - margin)."""
+    a = np.asarray(layout.start_angles)
+    bad = np.flatnonzero(np.abs(a) > joint_range - START_MARGIN + 1e-12)
+    if len(bad):
+        raise ValueError(f"tether layout {layout.name!r} starts tether joint(s) "
+                         f"{(bad + 1).tolist()} at {a[bad].tolist()} rad, outside the joint "
+                         f"range +-{joint_range} rad less the {START_MARGIN} rad start margin")
+
+
+def start_offsets(layout_angles: np.ndarray, draws: np.ndarray, draw_bound: float,
+                  joint_range: float) -> np.ndarray:
+    """Start-angle offsets (7,) rad drawn in +-``draw_bound``, each scaled down where its
+    joint's start would otherwise leave +-(range - margin): by (range - margin - |start|)
+    / draw_bound, so every start stays inside the range and the draws keep their shape
+    and their mean (the layout's own lay)."""
+    a = np.abs(np.asarray(layout_angles, dtype=float))
+    d = np.asarray(draws, dtype=float)
+    if draw_bound <= 0:
+        return np.zeros_like(d)
+    scale = np.clip((joint_range - START_MARGIN - a) / draw_bound, 0.0, 1.0)
+    return d * scale
+
+
+def _body(model: mujoco.MjModel, name: str) -> int:
+    i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
+    if i < 0:
+        raise KeyError(f"model has no body named {name!r}")
+    return i
+
+
+def _rwd_qadr(model: mujoco.MjModel) -> np.ndarray:
+    return np.array([model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j)]
+                     for j in names.RWD_JOINTS])
+
+
+def _key(model: mujoco.MjModel) -> int:
+    k = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, names.HOME_KEY)
+    if k < 0:
+        raise KeyError(f"model has no keyframe named {names.HOME_KEY!r}")
+    return k
+
+
+def apply_layout(model: mujoco.MjModel, layout: TetherLayout) -> mujoco.MjModel:
+    """Lay the floor model's chain as ``layout`` in place: the home keyframe's tether
+    angles, and the motor unit moved so that the torso's home pose is the scene's. A
+    layout equal to the scene's own is left untouched (bit for bit). ValueError naming
+    the layout if its start violates a joint range or puts a link inside the robot."""
+    qadr = _rwd_qadr(model)
+    key = _key(model)
+    rng_ = model.jnt_range[[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j)
+                            for j in names.RWD_JOINTS]]
+    check_range(layout, float(np.min(rng_[:, 1])))
+    angles = np.asarray(layout.start_angles, dtype=float)
+    if not np.array_equal(model.key_qpos[key, qadr], angles):
+        mu = _body(model, names.MOTOR_UNIT)
+        if model.body_parentid[mu] != 0:
+            raise KeyError("the motor unit must be a child of the world")
+        torso = _body(model, names.TORSO)
+        d = mujoco.MjData(model)
+        d.qpos[:] = model.key_qpos[key]
+        mujoco.mj_kinematics(model, d)
+        ref_pos, ref_mat = d.xpos[torso].copy(), d.xmat[torso].reshape(3, 3).copy()
+        # the torso's pose in the motor unit's frame with the new angles
+        d.qpos[qadr] = angles
+        mujoco.mj_kinematics(model, d)
+        mu_mat = d.xmat[mu].reshape(3, 3)
+        rel_mat = mu_mat.T @ d.xmat[torso].reshape(3, 3)
+        rel_pos = mu_mat.T @ (d.xpos[torso] - d.xpos[mu])
+        # motor unit pose so that (motor unit) o (rel) = (reference torso pose)
+        new_mat = ref_mat @ rel_mat.T
+        new_pos = ref_pos - new_mat @ rel_pos
+        quat = np.zeros(4)
+        mujoco.mju_mat2Quat(quat, new_mat.ravel())
+        model.body_pos[mu] = new_pos
+        model.body_quat[mu] = quat
+        model.key_qpos[key, qadr] = angles
+    _check_links_clear(model, layout)
+    return model
+
+
+def _check_links_clear(model: mujoco.MjModel, layout: TetherLayout) -> None:
+    """ValueError if a tether link's geom overlaps a geom of the robot at home (the torso
+    and the legs; link 7 is fixed to the torso's rear and exempt)."""
+    d = mujoco.MjData(model)
+    d.qpos[:] = model.key_qpos[_key(model)]
+    mujoco.mj_kinematics(model, d)
+    torso = _body(model, names.TORSO)
+    robot = [g for g in range(model.ngeom) if _descends(model, model.geom_bodyid[g], torso)]
+    for ln in names.RWD_LINKS[:-1]:
+        g = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, ln)
+        for r in robot:
+            dist = mujoco.mj_geomDistance(model, d, g, r, 0.05, None)
+            if dist < 0:
+                raise ValueError(f"tether layout {layout.name!r} puts {ln} inside the robot "
+                                 f"(geom {model.geom(r).name or r}, {dist * 1e3:.1f} mm deep)")
+
+
+def _descends(model: mujoco.MjModel, body: int, root: int) -> bool:
+    while body > 0:
+        if body == root:
+            return True
+        body = model.body_parentid[body]
+    return False
+
+
+def walking_room(model: mujoco.MjModel, taut_slack: float,
+                 lateral: float = ROOM_LATERAL, starts: int = 8,
+                 seed: int = 0) -> dict:
+    """How far the torso can go along its start heading from the home pose before the
+    chain is straight (slack below ``taut_slack``): the largest progress over tether
+    angles inside the joint ranges with the torso at its start height, level, heading
+    held and within ``lateral`` m of its start line. A kinematic bound (no dynamics):
+    local optimisation (SLSQP) from the start lay and ``starts`` - 1 perturbed ones.
+
+    Returns {"room_m", "angles_rad" (7,) at the best, "slack_m" there, "start_slack_m",
+    "start_angles_rad", "feasible_starts"}."""
+    from scipy.optimize import minimize
+
+    m = model
+    d = mujoco.MjData(m)
+    key = _key(m)
+    qadr = _rwd_qadr(m)
+    jids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, j) for j in names.RWD_JOINTS]
+    bounds = [tuple(m.jnt_range[j]) for j in jids]
+    torso, first = _body(m, names.TORSO), _body(m, names.RWD_LINKS[0])
+    length = 0.0
+    b = torso
+    while b != first:
+        length += float(np.linalg.norm(m.body_pos[b]))
+        b = m.body_parentid[b]
+    q0 = m.key_qpos[key].copy()
+    a0 = q0[qadr].copy()
+
+    def pose(a):
+        d.qpos[:] = q0
+        d.qpos[qadr] = a
+        mujoco.mj_kinematics(m, d)
+        return d.xpos[torso].copy(), d.xmat[torso].reshape(3, 3).copy(), d.xpos[first].copy()
+
+    p0, r0, _ = pose(a0)
+    h = np.array([r0[0, 0], r0[1, 0]]) / np.hypot(r0[0, 0], r0[1, 0])
+
+    def frame(a):
+        p, r, f = pose(a)
+        dp = p - p0
+        prog = dp[0] * h[0] + dp[1] * h[1]
+        lat = -dp[0] * h[1] + dp[1] * h[0]
+        rel = r0.T @ r  # rotation from the start attitude
+        slack = length - float(np.linalg.norm(p - f))
+        return prog, lat, dp[2], rel, slack
+
+    cons = [
+        {"type": "ineq", "fun": lambda a: lateral - abs(frame(a)[1])},
+        {"type": "eq", "fun": lambda a: frame(a)[2]},  # height held
+        {"type": "eq", "fun": lambda a: frame(a)[3][1, 0]},  # heading held
+        {"type": "eq", "fun": lambda a: frame(a)[3][2, 0]},  # level: pitch
+        {"type": "eq", "fun": lambda a: frame(a)[3][2, 1]},  # level: roll
+        {"type": "ineq", "fun": lambda a: frame(a)[4] - taut_slack},
+    ]
+    rng = np.random.default_rng(seed)
+    best = None
+    feasible = 0
+    for k in range(starts):
+        x0 = a0 if k == 0 else np.clip(a0 + rng.uniform(-0.2, 0.2, len(a0)),
+                                       [lo for lo, _ in bounds], [hi for _, hi in bounds])
+        res = minimize(lambda a: -frame(a)[0], x0, method="SLSQP", bounds=bounds,
+                       constraints=cons, options={"maxiter": 300, "ftol": 1e-10})
+        prog, lat, dz, rel, slack = frame(res.x)
+        ok = (abs(lat) <= lateral + 1e-6 and abs(dz) < 1e-5 and abs(rel[1, 0]) < 1e-5
+              and abs(rel[2, 0]) < 1e-5 and abs(rel[2, 1]) < 1e-5 and slack >= taut_slack - 1e-6)
+        if not ok:
+            continue
+        feasible += 1
+        if best is None or prog > best[0]:
+            best = (prog, res.x.copy(), slack)
+    if best is None:
+        raise RuntimeError("the room probe found no feasible lay of the chain")
+    return {"room_m": float(best[0]), "angles_rad": best[1].tolist(),
+            "slack_m": float(best[2]), "start_slack_m": float(frame(a0)[4]),
+            "start_angles_rad": a0.tolist(), "feasible_starts": feasible}
