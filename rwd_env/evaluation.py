@@ -133,7 +133,10 @@ class EpisodeMetrics:
     ``start(info)`` with the reset's info, ``update(t, info, terminated, truncated)`` after
     step t (0-based) with the info of all n robots; ``episodes()`` then gives one dict per
     robot: floor (start-heading frame) progress, the speed until the tether was first
-    straight, whether it ended straight, signed and absolute lateral offset, signed and
+    straight (slack below ``taut_slack``; ``free_speed_cm_s``), whether it got there
+    (``reached_chain``) and whether it ended so (``tether_end``; the env's
+    ``tether_taut_slack`` ends the episode there, so the episode is the walk and every
+    figure is over the walk), signed and absolute lateral offset, signed and
     absolute heading error, roll and pitch RMS, swing-drag fraction, falls (terminated:
     flipped, torso down, a wire at its limit, or a simulation error, also counted apart),
     peak tension, how far each tether joint moved from its start (most, and at the end);

@@ -218,13 +218,14 @@ class PhysicsParams:
 
     @classmethod
     def from_dict(cls, d: dict) -> PhysicsParams:
-        """Build from a dict, rejecting unknown keys by name. A ``sysid`` entry (the fit
-        report that ``rwd_env.sysid`` writes beside the values) is not a parameter and is
-        left out, so its output file loads as it is."""
+        """Build from a dict, rejecting unknown keys by name. The ``sysid`` and
+        ``retie_mm`` entries (the fit report and the re-tying advice that ``rwd_env.sysid``
+        writes beside the values) are not parameters and are left out, so its output file
+        loads as it is."""
         if not isinstance(d, dict):
             raise ValueError(f"physics must be a dict of PhysicsParams fields, got "
                              f"{type(d).__name__}")
-        d = check_keys(cls, {k: v for k, v in d.items() if k != SYSID_KEY})
+        d = check_keys(cls, {k: v for k, v in d.items() if k not in (SYSID_KEY, RETIE_KEY)})
         if "tying_error" in d:
             te = d["tying_error"]
             if not isinstance(te, list | tuple):
@@ -234,6 +235,7 @@ class PhysicsParams:
 
 
 SYSID_KEY = "sysid"  # the fit report inside a rwd_env.sysid params file
+RETIE_KEY = "retie_mm"  # its re-tying advice (rwd_env.corrections.retie_advice)
 
 
 def read_json_file(path, what: str):

@@ -8,9 +8,9 @@ The vector env runs in ``SAME_STEP`` autoreset mode, which is SB3's contract: ``
 returns the first observation of the new episode for a sub-env that just ended, with the
 last one in ``infos[i]["terminal_observation"]`` and ``infos[i]["TimeLimit.truncated"]``
 set for a time-limit end (not for the chain's end, floor: ``infos[i]["tether_taut"]``,
-where the walk ends and nothing is bootstrapped). Other infos are empty dicts unless ``full_info=True`` (building
-N dicts of every key each step costs more than the env logic itself); the env's own
-``info`` arrays of the last step are in ``last_info``.
+where the walk ends and nothing is bootstrapped). Other infos are empty dicts unless
+``full_info=True`` (building N dicts of every key each step costs more than the env logic
+itself); the env's own ``info`` arrays of the last step are in ``last_info``.
 """
 
 from __future__ import annotations

@@ -22,10 +22,12 @@ can reveal, in two stages:
    flagged ``determined: false`` (the log does not pin it down).
 
 The output is a ``PhysicsParams`` JSON: every field (the base params with the fitted values
-written in), plus a ``sysid`` entry with the fit report, which ``PhysicsParams.from_dict``
-ignores; it loads wherever physics does (``gymnasium.make(..., physics=...)``, a training
-config's ``physics:`` key, ``python -m rwd_env.deploy sim --physics``). A figure of logged
-against simulated drum positions and tensions, before and after the fit, goes beside it.
+written in), plus a ``sysid`` entry with the fit report and ``retie_mm``: per wire end, the
+mm to shorten (+) or lengthen (-) it by for the part of the identified tying errors the
+drums cannot correct (``rwd_env.corrections``), both ignored by ``PhysicsParams.from_dict``;
+it loads wherever physics does (``gymnasium.make(..., physics=...)``, a training config's
+``physics:`` key, ``python -m rwd_env.deploy sim --physics``). A figure of logged against
+simulated drum positions and tensions, before and after the fit, goes beside it.
 Nothing is written unless the whole fit succeeds.
 """
 
@@ -43,10 +45,17 @@ from pathlib import Path
 
 import numpy as np
 
+from rwd_env.corrections import retie_advice
 from rwd_env.deploy import runlog
 from rwd_env.deploy.config import MotorConfig
 from rwd_env.deploy.runlog import RunLog
-from rwd_env.params import MOTOR_NO_LOAD_SPEED, SYSID_KEY, PhysicsParams, load_physics
+from rwd_env.params import (
+    MOTOR_NO_LOAD_SPEED,
+    RETIE_KEY,
+    SYSID_KEY,
+    PhysicsParams,
+    load_physics,
+)
 
 LOG = logging.getLogger(__name__)
 MIN_CYCLES = 100  # a log shorter than this (2 s at 50 Hz) cannot separate the parameters
@@ -401,7 +410,8 @@ def main(argv=None) -> int:
         a.out.parent.mkdir(parents=True, exist_ok=True)
         plot_fit(log, base, fitted, fig)
         report["figure"] = str(fig)
-        out = {**fitted.to_dict(), SYSID_KEY: report}
+        retie = retie_advice(fitted.tying_error)
+        out = {**fitted.to_dict(), RETIE_KEY: retie, SYSID_KEY: report}
         tmp = a.out.with_name(f".{a.out.stem}.tmp{a.out.suffix}")
         tmp.write_text(json.dumps(out, indent=2))
         os.replace(tmp, a.out)
@@ -411,6 +421,10 @@ def main(argv=None) -> int:
     for k, v in report["fitted"].items():
         flag = "" if v["determined"] else "   (not determined by this log)"
         print(f"  {k:>18s} = {v['value']:.6g} ± {v['std']:.2g}{flag}")
+    print("re-tying advice, mm to shorten (+) or lengthen (-) each wire end, for the part "
+          "of the tying errors the drums cannot correct:")
+    for k, v in retie.items():
+        print(f"  {k:>22s}: {v:+.1f} mm")
     print(f"wrote {a.out} and {fig}")
     return 0
 

@@ -80,6 +80,17 @@ def _bad(tmp_path: Path, text: str) -> tuple[int, Path]:
     return sysid.main([str(log), "--out", str(out)]), out
 
 
+def test_output_gives_the_retie_advice_of_the_fitted_tying_errors(fitted):
+    """robot.json's retie_mm: one entry per wire end, the advice for the fitted tying
+    errors (rwd_env.corrections.retie_advice)."""
+    from rwd_env.corrections import retie_advice, wire_ends
+
+    fit, _, d = fitted
+    raw = json.loads((d / "params.json").read_text())
+    assert sorted(raw["retie_mm"]) == sorted(wire_ends())
+    assert raw["retie_mm"] == pytest.approx(retie_advice(fit.tying_error), abs=1e-12)
+
+
 def test_empty_log_refused(tmp_path, capsys):
     """An empty log: exit 2 naming the file, nothing written."""
     rc, out = _bad(tmp_path, "")

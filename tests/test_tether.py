@@ -185,3 +185,19 @@ def test_discounted_return_over_a_fixed_room_pays_for_speed():
     assert all(b > a for a, b in zip(disc, disc[1:], strict=False))
     assert all(b < a for a, b in zip(flat[2:], flat[3:], strict=False))
     assert flat[2] == pytest.approx(200 * 0.44 / 0.02 + 1100, rel=1e-12)
+
+
+def test_forward_term_is_capped_at_the_speed_cap():
+    """forward_speed_cap: each step's forward reward is weight x min(speed, cap), the
+    speed along the start heading over the step."""
+    cap = 0.004
+    env = gym.make(FLOOR, forward_speed_cap=cap).unwrapped
+    _, info = env.reset(seed=0)
+    prev, capped = info["progress"], 0
+    for _ in range(150):
+        _, _, _, _, info = env.step(np.zeros(env.act_dim))
+        v = (info["progress"] - prev) / env.dt
+        prev = info["progress"]
+        assert info["reward_forward"] == pytest.approx(200.0 * min(v, cap), abs=1e-9)
+        capped += v > cap
+    assert capped > 0

@@ -12,14 +12,15 @@ randomised physics, tether start and observation noise; the table gives each mea
 its 95 % interval and, per policy, the paired difference policy - open loop with its 95 %
 interval. All episodes of one controller run side by side in the native vector env.
 
-Metrics (floor), in the start-heading frame: progress along the start heading; the speed
-until the tether is first straight (the Remote Wire Drive lets the torso get only about
-0.4 m from its start, so the 30 s progress is capped, and a policy can get there by
-lunging in the first seconds and then stand) and the fraction of episodes that ended with
-it straight (slack under 4 cm); signed and
-absolute lateral offset at the end, absolute final heading error, roll and pitch RMS,
-swing-drag fraction (planned-swing feet on the floor over planned-swing foot-steps), falls
-(terminated before the time limit), peak wire tension. Midair: foot RMS per leg and over
+Metrics (floor), in the start-heading frame, over the walk: an episode ends where the
+chain is straight (slack under ``EnvConfig.tether_taut_slack``, 3 cm: the room, ``python -m
+rwd_env.experiments.floor_room room``), at a fall or at 30 s. The speed along the start
+heading over the walk, the progress (capped by the room), the fraction of walks that
+reached the chain's end; signed and absolute lateral offset where the walk ends, absolute
+heading error there, roll and pitch RMS, swing-drag fraction (planned-swing feet on the
+floor over planned-swing foot-steps), falls (terminated: flipped, torso down, a wire at its
+limit), peak wire tension. With randomised physics the floor table ends with issue 18's
+targets, each met or not by the paired figures. Midair: foot RMS per leg and over
 all legs (after the first fifth of the episode), peak tension.
 
 Writes ``<out>/eval.md``, ``<out>/eval.json`` (every episode), ``<out>/eval.png`` (means
@@ -120,6 +121,10 @@ def evaluate(env_id: str, policies: list[Path], episodes: int, out: Path, split:
                           f"{p['ratio_of_means']:.2f}"]
             lines.append(f"| {label} [{unit}] ({better}) | " + " | ".join(cells) + " |")
         lines.append("")
+        if metrics is FLOOR_METRICS and cond == "randomized":
+            for c in ctrls[1:]:
+                lines += floor_targets(c.name, summary[f"open_loop/{cond}"],
+                                       summary[f"{c.name}/{cond}"], pairs[f"{c.name}/{cond}"])
     table = "\n".join(lines)
     out.mkdir(parents=True, exist_ok=True)
     (out / "eval.md").write_text(table + "\n")
@@ -134,6 +139,38 @@ def evaluate(env_id: str, policies: list[Path], episodes: int, out: Path, split:
         _video(env_id, ctrls[0], ctrls[1], start, out, extra)
     print(table)
     return {"summary": summary, "paired": pairs}
+
+
+def floor_targets(name: str, base: dict, pol: dict, pair: dict) -> list[str]:
+    """Issue 18's floor targets for policy ``name`` from the summary of the open loop and
+    the policy and their paired differences: a markdown list, each met or not."""
+    def mean(s, k):
+        return s[k]["mean"]
+
+    speed = pair["free_speed_cm_s"]
+    checks = [
+        ("speed >= 3x the open loop's, paired interval above 0",
+         speed["ratio_of_means"] >= 3 and speed["diff_mean"] - speed["diff_ci95"] > 0,
+         f"{speed['ratio_of_means']:.2f}x, {speed['diff_mean']:+.2f} ± "
+         f"{speed['diff_ci95']:.2f} cm/s"),
+        ("|lateral| where the walk ends <= open loop's + 0.02 m",
+         mean(pol, "abs_lateral_m") <= mean(base, "abs_lateral_m") + 0.02,
+         f"{mean(pol, 'abs_lateral_m'):.3f} vs {mean(base, 'abs_lateral_m'):.3f} m"),
+        ("|heading error| there <= open loop's + 0.05 rad",
+         mean(pol, "heading_error_rad") <= mean(base, "heading_error_rad") + 0.05,
+         f"{mean(pol, 'heading_error_rad'):.3f} vs {mean(base, 'heading_error_rad'):.3f} rad"),
+        ("roll RMS <= 0.8x", pair["roll_rms_rad"]["ratio_of_means"] <= 0.8,
+         f"{pair['roll_rms_rad']['ratio_of_means']:.2f}x"),
+        ("pitch RMS <= 0.8x", pair["pitch_rms_rad"]["ratio_of_means"] <= 0.8,
+         f"{pair['pitch_rms_rad']['ratio_of_means']:.2f}x"),
+        ("swing-drag <= 0.5x", pair["drag_fraction"]["ratio_of_means"] <= 0.5,
+         f"{pair['drag_fraction']['ratio_of_means']:.2f}x"),
+        ("falls <= open loop's", mean(pol, "fell") <= mean(base, "fell"),
+         f"{mean(pol, 'fell'):.2f} vs {mean(base, 'fell'):.2f}"),
+    ]
+    out = [f"Targets (issue 18), `{name}` against the open loop, randomised physics:", ""]
+    out += [f"- {'met' if ok else '**not met**'}: {what} ({fig})" for what, ok, fig in checks]
+    return out + [""]
 
 
 def _plot(summary: dict, metrics, out: Path) -> None:

@@ -118,21 +118,18 @@ class Oracle(Controller):
         """(4,) m wire correction for one robot's 8 tying errors (rad).
 
         Leg joint angles follow the wire: q = q0 + e + G^-1 (l + delta) for each leg of a
-        side, so the joint error from the tying error e is e + G^-1 delta."""
+        side, so the joint error from the tying error e is e + G^-1 delta: "front" and
+        "back" cancel one leg's, "least_squares" is ``rwd_env.corrections``'."""
+        from rwd_env.corrections import drum_correction
         from rwd_env.gait import PAPER_FINAL_DESIGN
 
+        if self.kind == "least_squares":
+            return drum_correction(tying_error)
         e = np.asarray(tying_error, dtype=float).reshape(4, 2)  # names.LEGS order
         out = np.zeros(4)
         for side, (front, back) in enumerate(((0, 1), (2, 3))):
             gf, gb = PAPER_FINAL_DESIGN.G_front, PAPER_FINAL_DESIGN.G_back
-            if self.kind == "front":
-                delta = -gf @ e[front]
-            elif self.kind == "back":
-                delta = -gb @ e[back]
-            else:
-                a = np.vstack([np.linalg.inv(gf), np.linalg.inv(gb)])
-                delta = -np.linalg.lstsq(a, np.concatenate([e[front], e[back]]),
-                                         rcond=None)[0]
+            delta = -gf @ e[front] if self.kind == "front" else -gb @ e[back]
             out[2 * side:2 * side + 2] = delta
         return out
 
@@ -215,7 +212,8 @@ def tether_reach(out: Path, episodes: int = 100) -> dict:
                                   "first_seed": int(VALIDATION_SEED)}}
     lines = ["# How far the tether lets the floor robot go", "",
              "Regenerate: `python training/probes.py tether-reach --out results/probes`. "
-             "Nominal model, home pose (`rwd_env.model.home_qpos`); "
+             f"Layout `{nominal.config.tether_layout}` (the default), nominal model, home "
+             "pose (`rwd_env.model.home_qpos`); "
              f"machine {platform.platform()}.", "",
              f"Joint 1 to torso frame along the chain: {chain:.3f} m; straight-line distance "
              f"in the home pose: {span:.3f} m; so the torso can get at most "

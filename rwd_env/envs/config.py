@@ -32,7 +32,8 @@ N_MODULATION = 2  # with gait_modulation: walking scale and turn
 class RewardWeights:
     """Weight of each unweighted reward term (reward = sum of weight x term)."""
 
-    forward: float = 200.0  # x torso speed along the heading, m/s (0.005 m/s -> +1/step)
+    forward: float = 200.0  # x torso speed along the heading, m/s (0.005 m/s -> +1/step),
+    # at most EnvConfig.forward_speed_cap where that is set
     lateral: float = 2.0  # x -|lateral offset from the start heading line|, m
     alive: float = 1.0  # x 1 on every step that does not end in a failure
     fall: float = 50.0  # x -1 on the step that ends in a failure (flip, torso down, wire)
@@ -98,6 +99,10 @@ class EnvConfig:
     # info["tether_taut"] (0 turns it off: the episode runs on, leaning on the chain)
     tether_layout: str = DEFAULT_LAYOUT
     tether_taut_slack: float = TAUT_SLACK
+    # m/s; floor: the forward term pays for speed up to this (0: no cap). Over a fixed
+    # room the discount pays for speed (python -m rwd_env.experiments.floor_room reward),
+    # and without a cap it pays more for a lunge than any balance term can take back
+    forward_speed_cap: float = 0.0
     # physics backend (rwd_env.physics): "mujoco" (MuJoCo C on CPU threads) or "warp"
     # (MuJoCo Warp, the optional extra .[gpu]); backend_device is Warp's device ("cuda",
     # "cuda:1", "cpu"; None: Warp's default). Neither changes what a policy sees.
@@ -115,7 +120,7 @@ class EnvConfig:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ValueError(f"{name} must be a finite number > 0, got {v!r}")
-        for name in ("wire_margin", "obs_noise_drum_pos", "obs_noise_drum_vel",
+        for name in ("wire_margin", "forward_speed_cap", "obs_noise_drum_pos", "obs_noise_drum_vel",
                      "obs_noise_tension", "modulation_scale"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
@@ -181,8 +186,8 @@ POLICY_KEYS = ("control_dt", "residual_scale", "gait_modulation", "modulation_sc
                "history_steps", "mirror_half_cycle")
 EVALUATION_KEYS = ("task", "domain_randomization", "safe_tension_fraction",
                    "drum_speed_penalty_limit", "max_tilt", "tether_layout",
-                   "tether_taut_slack", "backend", "backend_device", "rewards", "physics",
-                   "ranges")
+                   "tether_taut_slack", "forward_speed_cap", "backend", "backend_device",
+                   "rewards", "physics", "ranges")
 
 
 def policy_options(config: EnvConfig) -> dict:

@@ -294,9 +294,11 @@ class WireDriveCore:
             return {k: terms[k] for k in self.terms}
         v = self._step_values(rows)
         pos, rpy, hx, hy = v["pos"], v["rpy"], v["hx"], v["hy"]
+        speed = ((pos[:, 0] - pos0[:, 0]) * hx + (pos[:, 1] - pos0[:, 1]) * hy) / c.control_dt
+        if c.forward_speed_cap > 0:
+            speed = np.minimum(speed, c.forward_speed_cap)
         terms.update(
-            forward=((pos[:, 0] - pos0[:, 0]) * hx + (pos[:, 1] - pos0[:, 1]) * hy)
-            / c.control_dt,
+            forward=speed,
             lateral=-np.abs(v["lateral"]),
             yaw=-np.abs(v["heading_error"]),
             attitude=-(rpy[:, 0] ** 2 + rpy[:, 1] ** 2),

@@ -54,6 +54,7 @@ from rwd_env.tether import (
 STEPS = int(round(30.0 / CONTROL_DT))  # the paper's 30 s walk
 MIN_JOINTS_MOVED = 4  # tether joints moving > TETHER_CHANGE_RAD (the paper's Fig. 12 shows 6)
 SEARCH_FOLDS = (0.8, 0.9, 1.0, 1.05, 1.1, 1.15)  # rad, the S-curve's yaw-joint angle
+RANGE_SWEEP = (0.8, 1.0, 1.1, 1.2, 1.3, 1.4, 1.5707963267948966)  # rad, tether joint range
 
 
 def candidates() -> list[TetherLayout]:
@@ -80,7 +81,7 @@ def _layout_figure(path: Path, rows: list[dict], params: PhysicsParams) -> None:
     import matplotlib.pyplot as plt
 
     show = [r for r in rows if r["shown"]]
-    fig, axes = plt.subplots(1, len(show), figsize=(5.2 * len(show), 4.2), squeeze=False)
+    fig, axes = plt.subplots(1, len(show), figsize=(6.0 * len(show), 3.3), squeeze=False)
     for ax, r in zip(axes[0], show, strict=True):
         m = load_model("floor", params, tether_layout=r["layout"])
         for angles, style, label in ((r["start_angles_rad"], "-", "start"),
@@ -300,13 +301,13 @@ def tether_share(out: Path, episodes: int = 20) -> dict:
              "ideal + damping": ("damping",), "ideal + friction": ("friction",),
              "ideal + limits": ("limits",)}
     rng_seeds = list(range(VALIDATION_SEED, VALIDATION_SEED + episodes))
+    # randomised robots: drawn from the ranges with the validation seeds, each made ideal
+    # in the same way as the nominal one
+    drawn = [sample_params(np.random.default_rng(s), base)[0] for s in rng_seeds]
     rows = {}
     traces = {}
     for name, keep in cases.items():
         nominal = base if keep is None else ideal_chain(base, keep)
-        # randomised robots: the env's draws (seeded as the validation split), each made
-        # ideal in the same way
-        drawn = [sample_params(np.random.default_rng(s), base)[0] for s in rng_seeds]
         robots = [nominal] + [p if keep is None else ideal_chain(p, keep) for p in drawn]
         roll: list = []
 
@@ -329,6 +330,25 @@ def tether_share(out: Path, episodes: int = 20) -> dict:
             "random_mean_fall_s": float(np.mean(fell_t)) if fell_t else None,
         }
         print(name, rows[name], flush=True)
+    # the joint range, our estimate: the open loop over it (a layout that does not fit
+    # a range lies scaled into it, rwd_env.tether.fitted_layout)
+    from rwd_env.experiments.calibration import open_loop_walks
+
+    ranges = {}
+    for r in RANGE_SWEEP:
+        robots = [replace(p, rwd_joint_range=r) for p in [base] + drawn]
+        w = open_loop_walks(robots, STEPS * CONTROL_DT)
+        fell = w["flipped"] | w["failed"]
+        ranges[f"{r:.3f}"] = {
+            "range_rad": r, "nominal_progress_m": float(w["progress_m"][0]),
+            "nominal_roll_rms_rad": float(w["roll_rms_rad"][0]),
+            "nominal_pitch_rms_rad": float(w["pitch_rms_rad"][0]),
+            "nominal_fell": bool(fell[0]),
+            "random_progress_m": float(w["progress_m"][1:].mean()),
+            "random_roll_rms_rad": float(w["roll_rms_rad"][1:].mean()),
+            "random_pitch_rms_rad": float(w["pitch_rms_rad"][1:].mean()),
+            "random_falls": int(fell[1:].sum())}
+        print(f"range {r:.3f}", ranges[f"{r:.3f}"], flush=True)
     out.mkdir(parents=True, exist_ok=True)
     _share_figure(out / "tether_share.png", traces)
     cmd = f"python -m rwd_env.experiments.floor_room tether-share --out {out}"
@@ -336,12 +356,13 @@ def tether_share(out: Path, episodes: int = 20) -> dict:
         f"Regenerate: `{cmd}`",
         f"Machine: {platform.platform()}, {os.cpu_count()} cores; {time.time() - t0:.0f} s. "
         f"Layout `{DEFAULT_LAYOUT}`, 30 s open loop, no truncation at the chain's end; "
-        f"randomised: the env's draws for validation seeds {rng_seeds[0]}..{rng_seeds[-1]}, "
+        f"randomised: robots drawn by `sample_params` with numpy seeds {rng_seeds[0]}.."
+        f"{rng_seeds[-1]}, "
         f"made ideal in the same way. Ideal chain: links of 1 mg, no joint damping or "
         f"friction, joint range +-3.1 rad (the pulleys' armature stays).",
         "",
         "| chain | nominal: roll RMS [rad] | pitch RMS [rad] | 30 s [m] | fell at [s] | "
-        f"randomised: roll RMS [rad] | pitch RMS [rad] | falls | mean time to fall [s] |",
+        "randomised: roll RMS [rad] | pitch RMS [rad] | falls | mean time to fall [s] |",
         "|---|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for name, r in rows.items():
@@ -351,12 +372,24 @@ def tether_share(out: Path, episodes: int = 20) -> dict:
                      f"{r['nominal_pitch_rms_rad']:.3f} | {r['nominal_progress_m']:.3f} | {fa} "
                      f"| {r['random_roll_rms_rad']:.3f} | {r['random_pitch_rms_rad']:.3f} | "
                      f"{r['random_falls']}/{episodes} | {mf} |")
-    lines += ["", "Roll and pitch RMS are over each walk until it ends (a fall ends it)."]
+    lines += ["", "Roll and pitch RMS are over each walk until it ends (a fall ends it).", "",
+              "The tether joint range (our estimate, +-1.2 rad nominal), the chain otherwise "
+              "as modelled, the same robots; below 1.15 rad the layout's start lies scaled "
+              "into the range (`rwd_env.tether.fitted_layout`):", "",
+              "| range [rad] | nominal: 30 s [m] | roll RMS [rad] | pitch RMS [rad] | fell | "
+              "randomised: 30 s [m] | roll RMS [rad] | pitch RMS [rad] | falls |",
+              "|---:|---:|---:|---:|---|---:|---:|---:|---:|"]
+    for r in ranges.values():
+        lines.append(f"| {r['range_rad']:.2f} | {r['nominal_progress_m']:.3f} | "
+                     f"{r['nominal_roll_rms_rad']:.3f} | {r['nominal_pitch_rms_rad']:.3f} | "
+                     f"{'yes' if r['nominal_fell'] else 'no'} | {r['random_progress_m']:.3f} | "
+                     f"{r['random_roll_rms_rad']:.3f} | {r['random_pitch_rms_rad']:.3f} | "
+                     f"{r['random_falls']}/{episodes} |")
     table = "\n".join(lines)
     print(table)
     (out / "tether_share.md").write_text(table + "\n")
     info = {"command": cmd, "machine": platform.platform(), "cpu_count": os.cpu_count(),
-            "seeds": rng_seeds, "cases": rows}
+            "seeds": rng_seeds, "cases": rows, "joint_range": ranges}
     (out / "tether_share.json").write_text(json.dumps(info, indent=2))
     return info
 
@@ -373,8 +406,8 @@ def _share_figure(path: Path, traces: dict) -> None:
         ax.plot(t, roll, lw=1.2 if name == "as modelled" else 0.9, label=name)
     ax.set_xlabel("time [s]")
     ax.set_ylabel("torso roll [rad]")
-    ax.set_title("Open loop, nominal physics: torso roll with the chain as modelled and "
-                 "ideal (a line ends where the robot falls)")
+    ax.set_title("Open loop, nominal physics: torso roll, chain as modelled and ideal\n"
+                 "(a line ends where the robot falls)", fontsize=10)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, ncol=3)
     fig.tight_layout()

@@ -1,0 +1,95 @@
+"""What the drums correct of the tying errors, and the re-tying advice for the rest."""
+
+import numpy as np
+import pytest
+
+from rwd_env.corrections import (
+    apply_retie,
+    drum_correction,
+    residual_joint_error,
+    retie_advice,
+    wire_ends,
+)
+from rwd_env.envs.config import EnvConfig
+from rwd_env.evaluation import Controller, rollout
+from rwd_env.gait import PAPER_FINAL_DESIGN as D
+from rwd_env.params import PhysicsParams
+
+E = tuple(np.random.default_rng(77).uniform(-0.06, 0.06, 8))  # issue 19's tying errors
+
+
+def test_a_drum_correctable_error_is_cancelled_exactly():
+    """Tying errors that one offset per wire explains (e = -G^-1 delta on both legs of a
+    side) give back that delta and leave no joint error."""
+    delta = np.array([0.002, -0.001, 0.0015, 0.0005])
+    e = np.zeros((4, 2))
+    for side, (f, b) in enumerate(((0, 1), (2, 3))):
+        d = delta[2 * side:2 * side + 2]
+        e[f], e[b] = -np.linalg.solve(D.G_front, d), -np.linalg.solve(D.G_back, d)
+    np.testing.assert_allclose(drum_correction(e.ravel()), delta, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(residual_joint_error(e.ravel(), delta), 0, atol=1e-15)
+
+
+def test_drum_correction_is_the_least_squares_over_both_legs():
+    """No other offset leaves a smaller joint error (perturbations of each wire)."""
+    best = drum_correction(E)
+    norm = np.linalg.norm(residual_joint_error(E, best))
+    for k in range(4):
+        for s in (-1e-5, 1e-5):
+            d = best.copy()
+            d[k] += s
+            assert np.linalg.norm(residual_joint_error(E, d)) > norm
+
+
+def test_retie_advice_leaves_only_what_the_drums_correct():
+    """After re-tying as advised, the drum correction cancels every tying error."""
+    advice = retie_advice(E)
+    assert list(advice) == wire_ends()
+    after = apply_retie(E, advice)
+    np.testing.assert_allclose(residual_joint_error(after, drum_correction(after)), 0,
+                               atol=1e-15)
+
+
+def test_apply_retie_rounds_to_the_given_step():
+    """Rounded to 0.5 mm, each end is re-tied by a multiple of 0.5 mm."""
+    advice = {k: 0.7 for k in wire_ends()}
+    a = np.asarray(apply_retie(np.zeros(8), advice, round_mm=0.5))
+    b = np.asarray(apply_retie(np.zeros(8), {k: 0.5 for k in wire_ends()}))
+    np.testing.assert_allclose(a, b, rtol=0, atol=1e-15)
+    with pytest.raises(ValueError, match="lacks wire end"):
+        apply_retie(np.zeros(8), {"left_1@front_left": 1.0})
+
+
+def test_bad_tying_error_is_refused():
+    with pytest.raises(ValueError, match="8 finite angles"):
+        drum_correction([0.0] * 7)
+
+
+class _Constant(Controller):
+    def __init__(self, delta):
+        super().__init__(None)
+        self.delta = np.asarray(delta)
+
+    def act(self, obs, act_dim):
+        a = self.delta / EnvConfig().residual_scale
+        return np.tile(a, (len(obs), 1)).astype(np.float32)
+
+
+def _foot_rms(tying, delta=None):
+    cfg = EnvConfig(task="midair")
+    ctrl = None if delta is None else _Constant(delta)
+    p = PhysicsParams(tying_error=tuple(float(x) for x in tying))
+    return rollout(cfg, 600, params=[p], controller=ctrl)["episodes"][0]["foot_rms_mm"]
+
+
+def test_in_simulation_the_correction_and_the_retie_remove_the_tying_errors():
+    """Midair, nominal physics with issue 19's tying errors: the drum correction lowers
+    the open loop's foot RMS; re-tied as advised and corrected, the robot moves as one
+    without tying errors (within 2 %)."""
+    clean = _foot_rms(np.zeros(8))
+    raw = _foot_rms(E)
+    corrected = _foot_rms(E, drum_correction(E))
+    after = apply_retie(E, retie_advice(E))
+    fixed = _foot_rms(after, drum_correction(after))
+    assert corrected < raw
+    assert fixed == pytest.approx(clean, rel=0.02)
