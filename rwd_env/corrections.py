@@ -13,15 +13,22 @@ eight joint offsets:
   remaining joint error of a leg being e + G^-1 delta;
 * ``retie_advice``: for that remaining error, how many mm to shorten (+) or lengthen (-)
   each wire end; applied, what is left of the tying errors is exactly what the drum
-  correction cancels.
+  correction cancels;
+* ``plan_correction``: the corrected plan's offsets for a believed robot (a ``rwd_env.sysid``
+  result): the drum correction plus its wires' stretch under the plan's tensions, wound
+  in ahead of time. The env (``EnvConfig.robot``) and the hardware runner (``deploy
+  --robot``) add it to the open loop, under any residual policy.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from rwd_env import names
-from rwd_env.gait import PAPER_FINAL_DESIGN, GaitDesign
+from rwd_env.gait import PAPER_FINAL_DESIGN, GaitDesign, plan_gait
+from rwd_env.params import PhysicsParams
 
 SIDES = ((0, 1), (2, 3))  # (front, back) leg indices of each side in names.LEGS
 
@@ -104,3 +111,108 @@ def apply_retie(tying_error, retie_mm: dict[str, float], round_mm: float = 0.0,
             s = np.round(s / round_mm) * round_mm
         e[i] = e[i] - np.linalg.solve(g[i], s * 1e-3)
     return e.ravel()
+
+
+# ---- the corrected plan ---------------------------------------------------------------
+STRETCH_SAMPLES = 256  # entries of the stretch table over one gait period
+STRETCH_PERIODS = 3  # gait periods simulated per iteration; the last one is tabulated
+STRETCH_ITERATIONS = 2  # simulate, tabulate, command, simulate again
+
+
+@dataclass(frozen=True)
+class PlanCorrection:
+    """Wire offsets (m) added to the open-loop plan for a believed robot: a constant per
+    wire (the drum-correctable part of its tying errors) and a periodic table by gait
+    time (its wires' and servos' stretch under the tension the plan pulls above the
+    preload, (T - P0) / k_series, wound in ahead of time)."""
+
+    constant: np.ndarray  # (4,) m, names.WIRES order
+    period: float  # s, the plan's gait period (walking scale 1)
+    stretch: np.ndarray  # (STRETCH_SAMPLES, 4) m at gait times k period / samples
+
+    def at(self, tau) -> np.ndarray:
+        """(n, 4) m of offsets at gait times ``tau`` (n,) s (periodic, linear between the
+        table's entries)."""
+        tau = np.atleast_1d(np.asarray(tau, dtype=float))
+        k = len(self.stretch)
+        x = np.mod(tau / self.period, 1.0) * k
+        i0 = np.floor(x).astype(np.int64) % k
+        f = (x - np.floor(x))[:, None]
+        return self.constant + (1 - f) * self.stretch[i0] + f * self.stretch[(i0 + 1) % k]
+
+
+def plan_correction(robot: PhysicsParams, task: str, control_dt: float,
+                    stretch: bool = True) -> PlanCorrection:
+    """The corrected plan's offsets for ``robot`` (what the controller believes: a
+    ``rwd_env.sysid`` result) on ``task`` ("floor" or "midair"): the drum correction of
+    its tying errors, and (``stretch``) the stretch it shows under the plan's tensions,
+    found by simulating the robot on the corrected plan ``STRETCH_ITERATIONS`` times (the
+    tensions change as the commands do), each time ``STRETCH_PERIODS`` gait periods from
+    home and tabulating the last."""
+    from rwd_env.model import home_qpos, load_model
+    from rwd_env.sim import WireDriveSim
+
+    if task not in ("floor", "midair"):
+        raise ValueError(f"task must be 'floor' or 'midair', got {task!r}")
+    plan = plan_gait(PAPER_FINAL_DESIGN)
+    const = drum_correction(robot.tying_error)
+    table = np.zeros((STRETCH_SAMPLES, 4))
+    corr = PlanCorrection(const, plan.period, table)
+    if not stretch:
+        return corr
+    model = load_model(task, robot)
+    sim = WireDriveSim(model, robot, control_dt)
+    steps = int(round(STRETCH_PERIODS * plan.period / control_dt))
+    tau = np.arange(steps + 1) * control_dt
+    cmd = plan.wire_length_at(tau)
+    last = tau >= (STRETCH_PERIODS - 1) * plan.period
+    grid = np.arange(STRETCH_SAMPLES) * plan.period / STRETCH_SAMPLES
+    for _ in range(STRETCH_ITERATIONS):
+        off = corr.at(tau)
+        sim.reset(home_qpos(model), cmd[0] + off[0])
+        tension = np.zeros((steps + 1, 4))
+        tension[0] = sim.wire_tension()
+        for k in range(1, steps + 1):
+            sim.step(cmd[k] + off[k])
+            tension[k] = sim.wire_tension()
+        # the plan's wire lengths assume the preload's tension (the actuator's pre-stretch
+        # holds it at the tied state): above it the wire and servo give (T - P0) / k_s,
+        # which the drum winds in ahead (a smaller command pays out less)
+        stretch_m = -(tension[last] - robot.antagonist_preload) / robot.series_stiffness
+        phase = np.mod(tau[last], plan.period)
+        order = np.argsort(phase)
+        table = np.stack([np.interp(grid, phase[order], stretch_m[order, w],
+                                    period=plan.period) for w in range(4)], axis=1)
+        corr = PlanCorrection(const, plan.period, table)
+    return corr
+
+
+def outside_ranges(robot: PhysicsParams, ranges, base: PhysicsParams | None = None
+                   ) -> list[str]:
+    """Where ``robot`` lies outside the randomisation ``ranges`` a policy was trained on
+    (around ``base``, the training physics): one line per parameter naming it, its value
+    and the range; empty if inside."""
+    base = base or PhysicsParams()
+    out = []
+    direct = {"wire_stiffness": "wire_stiffness", "efficiency": "efficiency",
+              "command_latency": "command_latency", "floor_friction": "floor_friction"}
+    scaled = {"body_mass": ("body_mass_scale", base.body_mass),
+              "thigh_mass": ("link_mass_scale", base.thigh_mass),
+              "shank_mass": ("link_mass_scale", base.shank_mass),
+              "servo_stiffness": ("servo_gain_scale", base.servo_stiffness)}
+    for field, rng_name in direct.items():
+        iv, v = getattr(ranges, rng_name), getattr(robot, field)
+        if not iv.low - 1e-12 <= v <= iv.high + 1e-12:
+            out.append(f"{field} = {v:.6g} outside the trained range [{iv.low:.6g}, "
+                       f"{iv.high:.6g}]")
+    for field, (rng_name, b) in scaled.items():
+        iv, v = getattr(ranges, rng_name), getattr(robot, field)
+        if not iv.low * b - 1e-12 <= v <= iv.high * b + 1e-12:
+            out.append(f"{field} = {v:.6g} outside the trained range [{iv.low * b:.6g}, "
+                       f"{iv.high * b:.6g}]")
+    iv = ranges.tying_error
+    for i, v in enumerate(robot.tying_error):
+        if not iv.low - 1e-12 <= v <= iv.high + 1e-12:
+            out.append(f"tying_error[{i}] = {v:.4g} rad outside the trained range "
+                       f"[{iv.low:.4g}, {iv.high:.4g}]")
+    return out

@@ -93,3 +93,83 @@ def test_in_simulation_the_correction_and_the_retie_remove_the_tying_errors():
     fixed = _foot_rms(after, drum_correction(after))
     assert corrected < raw
     assert fixed == pytest.approx(clean, rel=0.02)
+
+
+def test_plan_correction_table_is_periodic_and_linear_between_entries():
+    """PlanCorrection.at: the constant plus the table, exact at its entries, linear
+    between them, periodic in the gait period."""
+    from rwd_env.corrections import PlanCorrection
+
+    table = np.arange(16, dtype=float).reshape(4, 4)
+    c = PlanCorrection(np.array([1.0, 2.0, 3.0, 4.0]), 2.0, table)
+    np.testing.assert_array_equal(c.at([0.0, 0.5, 2.5]), [table[0] + c.constant,
+                                                         table[1] + c.constant,
+                                                         table[1] + c.constant])
+    np.testing.assert_allclose(c.at([0.25])[0], 0.5 * (table[0] + table[1]) + c.constant)
+    np.testing.assert_allclose(c.at([1.75])[0], 0.5 * (table[3] + table[0]) + c.constant)
+
+
+def _drawn(seed=3):
+    from rwd_env.model import sample_params
+
+    return sample_params(np.random.default_rng(seed))[0]
+
+
+def test_env_robot_option_takes_params_a_dict_or_a_file(tmp_path):
+    """EnvConfig(robot=...) accepts PhysicsParams, its dict or a JSON path; anything else
+    is refused by name."""
+    import json
+
+    p = _drawn()
+    path = tmp_path / "robot.json"
+    path.write_text(json.dumps({**p.to_dict(), "retie_mm": {}, "sysid": {}}))
+    assert EnvConfig(robot=p.to_dict()).robot == p
+    assert EnvConfig(robot=str(path)).robot == p
+    assert EnvConfig.from_dict(EnvConfig(robot=p).to_dict()).robot == p
+    with pytest.raises(ValueError, match="robot must be PhysicsParams"):
+        EnvConfig(robot=3)
+
+
+def test_corrected_plan_for_the_true_robot_lowers_the_midair_foot_rms():
+    """Midair, a drawn robot (numpy seed 3): the open loop on the plan corrected for that
+    very robot (its tying errors and its stretch) leaves under 0.6x the foot RMS of the
+    paper's plan (measured 0.45x)."""
+    p = _drawn()
+    base = rollout(EnvConfig(task="midair", physics=p), 1500, params=[p])["episodes"][0]
+    corr = rollout(EnvConfig(task="midair", physics=p, robot=p), 1500,
+                   params=[p])["episodes"][0]
+    assert corr["foot_rms_mm"] < 0.6 * base["foot_rms_mm"]
+
+
+def test_deploy_sim_runs_the_corrected_plan_as_the_env_does(tmp_path):
+    """deploy sim --robot: the runner over the emulated bus adds the same correction; its
+    foot_rms_m is the env's foot RMS of the same 12 s within 3 %."""
+    import json
+
+    from rwd_env.deploy import cli
+
+    p = _drawn()
+    (tmp_path / "truth.json").write_text(json.dumps(p.to_dict()))
+    out = tmp_path / "s.json"
+    assert cli.main(["sim", "--open-loop", "--duration", "12", "--task", "midair",
+                     "--physics", str(tmp_path / "truth.json"), "--robot",
+                     str(tmp_path / "truth.json"), "--out", str(out)]) == 0
+    s = json.loads(out.read_text())
+    env = rollout(EnvConfig(task="midair", physics=p, robot=p), 600, params=[p])
+    assert s["foot_rms_m"] * 1e3 == pytest.approx(env["episodes"][0]["foot_rms_mm"], rel=0.03)
+
+
+def test_robot_outside_the_training_ranges_is_named():
+    """outside_ranges names each parameter outside the trained ranges with its range."""
+    from dataclasses import replace
+
+    from rwd_env.corrections import outside_ranges
+    from rwd_env.params import RandomizationRanges
+
+    r = RandomizationRanges()
+    assert outside_ranges(_drawn(), r) == []
+    bad = replace(_drawn(), wire_stiffness=5e4, tying_error=(0.2,) + (0.0,) * 7)
+    lines = outside_ranges(bad, r)
+    assert len(lines) == 2
+    assert lines[0].startswith("wire_stiffness = 50000 outside the trained range [10000")
+    assert lines[1].startswith("tying_error[0] = 0.2 rad outside")

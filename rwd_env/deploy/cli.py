@@ -41,6 +41,10 @@ def _mode(p: argparse.ArgumentParser) -> None:
     p.add_argument("--duration", type=float, required=True, help="seconds of gait")
     p.add_argument("--walking-scale", type=float, default=None, help="walking scale command")
     p.add_argument("--log", type=Path, default=None, help="JSON-lines log of every cycle")
+    p.add_argument("--robot", type=Path, default=None,
+                   help="the identified robot (robot.json from rwd_env.sysid): run the "
+                        "corrected plan for it (its tying errors' drum correction and its "
+                        "wires' stretch) under the policy or as the open loop")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -96,8 +100,9 @@ def main(argv=None) -> int:
             from rwd_env.params import load_physics
 
             physics = load_physics(a.physics).to_dict() if a.physics else None
+            robot = load_physics(a.robot) if a.robot else None
             s = run_over_emulated_bus(a.policy, a.duration, cfg, a.seed, a.log, a.ramp_time,
-                                      a.walking_scale, a.task, physics)
+                                      a.walking_scale, a.task, physics, robot=robot)
             s.pop("runner"), s.pop("coupling")
             s["command"] = "python -m rwd_env.deploy " + " ".join(argv or sys.argv[1:])
             print(json.dumps(s, indent=2))
@@ -105,9 +110,12 @@ def main(argv=None) -> int:
                 a.out.parent.mkdir(parents=True, exist_ok=True)
                 a.out.write_text(json.dumps(s, indent=2))
             return 0
-        policy = None
+        policy = robot = None
         if a.cmd == "run":
+            from rwd_env.params import load_physics
+
             cal = Calibration.load(a.calibration, cfg)
+            robot = load_physics(a.robot) if a.robot else None  # before torque
             policy = PolicyController(a.policy, cfg) if a.policy else None  # before torque
         with DynamixelBus(a.port, a.baud) as bus:
             if a.cmd == "scan":
@@ -124,7 +132,7 @@ def main(argv=None) -> int:
                 print(f"wrote {a.out}: zeros {c.zeros}")
                 return 0
             runner = Runner(bus, cfg, cal, policy, a.walking_scale, a.log, a.dry_run,
-                            task=a.task)
+                            task=a.task, robot=robot)
             s = runner.run(a.duration)
             print(json.dumps(s, indent=2))
             return 0

@@ -278,6 +278,7 @@ class SimCoupling:
         self.tension_trip = tension_trip_N
         self.steps = 0
         self.wire_commands: list[np.ndarray] = []
+        self.feet: list[np.ndarray] = []  # (4, 2) m after each step, torso frame
 
     def attach(self, bus: EmulatedBus) -> None:
         """Install on ``bus`` and write the drums' start positions into the motors."""
@@ -299,6 +300,7 @@ class SimCoupling:
         self.sim.step(cmd)
         self.steps += 1
         self.wire_commands.append(cmd)
+        self.feet.append(self.sim.feet_in_body())
         self._write_state(motors)
         T = self.sim.wire_tension()
         for w, pair in enumerate(self.cfg.pairs):

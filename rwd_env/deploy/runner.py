@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from rwd_env import names
+from rwd_env.corrections import outside_ranges, plan_correction
 from rwd_env.deploy import control_table as ct
 from rwd_env.deploy.bus import MotorError
 from rwd_env.deploy.config import MotorConfig
@@ -32,6 +33,7 @@ from rwd_env.envs import action as contract_action
 from rwd_env.envs.config import N_RESIDUALS, EnvConfig
 from rwd_env.envs.observation import ObservationBuilder, observation_layout
 from rwd_env.gait import PAPER_FINAL_DESIGN, open_loop_command, plan_gait
+from rwd_env.params import PhysicsParams
 
 log = logging.getLogger(__name__)
 _ROW0 = np.zeros(1, dtype=np.int64)  # the one robot of the contract's batched functions
@@ -147,7 +149,7 @@ class Runner:
     def __init__(self, bus, cfg: MotorConfig, calibration: Calibration,
                  policy: PolicyController | None = None, walking_scale: float | None = None,
                  log_path: Path | None = None, dry_run: bool = False, pace: bool = True,
-                 task: str | None = None):
+                 task: str | None = None, robot: PhysicsParams | None = None):
         if task not in (None, "floor", "midair"):
             raise ValueError(f"task must be 'floor', 'midair' or None, got {task!r}")
         self.bus, self.cfg, self.cal, self.policy = bus, cfg, calibration, policy
@@ -162,6 +164,16 @@ class Runner:
         self.turn = self.env_cfg.turn
         self.dt = self.env_cfg.control_dt
         self.plan = plan_gait(PAPER_FINAL_DESIGN)
+        # the corrected plan for the robot identified (deploy --robot, else the policy's
+        # EnvConfig.robot): the env's open loop for it, rwd_env.corrections
+        self.robot = robot if robot is not None else self.env_cfg.robot
+        self.env_cfg = replace(self.env_cfg, robot=self.robot)
+        self.correction = (plan_correction(self.robot, task or "floor", self.dt)
+                           if self.robot is not None else None)
+        if policy and self.robot is not None:  # a robot the policy never met in training
+            for line in outside_ranges(self.robot, policy.env_cfg.ranges,
+                                       policy.env_cfg.physics):
+                log.warning("robot: %s", line)
         if policy:
             self.low, self.high = policy.clamp_low, policy.clamp_high
             # the deployable observation, built as the env builds it, for one robot; the
@@ -180,6 +192,7 @@ class Runner:
         self._log: RunLogWriter | None = None
         self.sent: list[dict[int, int]] = []
         self.wire_commands: list[np.ndarray] = []
+        self.gait_times: list[float | None] = []  # s per cycle, None while ramping
         self.cycle_times: list[float] = []
         self.retries = 0  # bus transactions tried again, over the run
         self._cycle_retries = 0
@@ -294,6 +307,8 @@ class Runner:
             state = self._setup()
             pos0, _, _ = self.wire_state(state)
             start = open_loop_command(self.plan, 0.0, self.turn)
+            if self.correction is not None:
+                start = start + self.correction.at(0.0)[0]
             n_ramp = int(round(self.cfg.ramp_time / self.dt))
             n_gait = int(round(duration / self.dt))
             if self.obs is not None:
@@ -324,8 +339,10 @@ class Runner:
                             raise SafetyStop(f"policy returned a non-finite action "
                                              f"{action.tolist()}")
                         mirrored = self.obs.mirrored[_ROW0]
-                    wc = contract_action.command(self.env_cfg, self.plan, action[None],
-                                                 mirrored, tau, g, self.low, self.high)
+                    wc = contract_action.command(
+                        self.env_cfg, self.plan, action[None], mirrored, tau, g, self.low,
+                        self.high, correction=None if self.correction is None
+                        else self.correction.at)
                     action, tau, ol, wire = wc.action[0], wc.tau, wc.open_loop[0], wc.wire[0]
                     if self.obs is not None:
                         self.obs.act(_ROW0, wc.action)
@@ -336,6 +353,7 @@ class Runner:
                 expected = base + np.clip(wire - base, -slew, slew)
                 self.sent.append(goals)
                 self.wire_commands.append(wire)
+                self.gait_times.append(None if k < n_ramp else float(tau[0]))
                 if self._log:
                     self._log.cycle(k, "ramp" if k < n_ramp else "gait",
                                     0.0 if k < n_ramp else float(tau[0]), state, ten, pos, vel,

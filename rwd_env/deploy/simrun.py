@@ -10,6 +10,7 @@ from rwd_env.deploy import control_table as ct
 from rwd_env.deploy.config import MotorConfig
 from rwd_env.deploy.emulator import EmulatedBus, SimCoupling
 from rwd_env.deploy.runner import Calibration, PolicyController, Runner
+from rwd_env.params import PhysicsParams
 
 # s: the emulated motors answer once the simulation has stepped, on this same host; a busy
 # host can take far longer than a real bus's few ms, and the emulated bus's clock is the
@@ -45,9 +46,13 @@ def emulated_robot(cfg: MotorConfig, seed: int = 0, task: str = "floor",
 def run_over_emulated_bus(policy_dir: Path | None, duration: float, cfg: MotorConfig,
                           seed: int = 0, log_path: Path | None = None, ramp_time: float = 0.0,
                           walking_scale: float | None = None, task: str = "floor",
-                          physics: dict | None = None, drop_every: int | None = None) -> dict:
+                          physics: dict | None = None, drop_every: int | None = None,
+                          robot: PhysicsParams | None = None) -> dict:
     """Run the runner for ``duration`` s over the emulated bus; returns a summary.
-    ``drop_every``: the bus loses one status packet in this many."""
+    ``drop_every``: the bus loses one status packet in this many; ``robot``: what the
+    controller believes (the corrected plan, ``deploy --robot``), ``physics`` the truth.
+    Midair the summary has ``foot_rms_m``, the simulated feet against the plan as
+    ``training/evaluate.py`` measures it (after the first fifth of the gait)."""
     from rwd_env.deploy.bus import DynamixelBus
 
     cfg = MotorConfig(**{**cfg.to_dict(), "ramp_time": ramp_time})
@@ -59,7 +64,7 @@ def run_over_emulated_bus(policy_dir: Path | None, duration: float, cfg: MotorCo
             policy = PolicyController(policy_dir, cfg) if policy_dir else None
             runner = Runner(dxl, cfg, Calibration(zeros, cfg.drum_radius), policy,
                             walking_scale=walking_scale, log_path=log_path, pace=False,
-                            task=task)
+                            task=task, robot=robot)
             x0 = env.sim.torso_pos()
             summary = runner.run(duration)
             x1 = env.sim.torso_pos()
@@ -70,6 +75,28 @@ def run_over_emulated_bus(policy_dir: Path | None, duration: float, cfg: MotorCo
                    cycle_time_ms_median=float(np.median(runner.cycle_times) * 1e3),
                    torque_enabled_after=[i for i, m in bus_emu.motors.items() if m.torque_on],
                    goal_limit_counts=ct.POSITION_LIMIT_COUNTS)
+    summary["foot_rms_m"] = (_foot_rms(runner, coupling) if task == "midair" else None)
     summary["runner"] = runner
     summary["coupling"] = coupling
     return summary
+
+
+def _foot_rms(runner, coupling) -> float | None:
+    """RMS over the gait's cycles after its first fifth (``rwd_env.evaluation``'s
+    ``MIDAIR_SKIP``) and over the four feet of each foot's distance from the plan's at the
+    runner's gait time; None if the run stepped the robot on other cycles than it ran."""
+    from rwd_env import kinematics as kin
+    from rwd_env.evaluation import MIDAIR_SKIP
+
+    taus = runner.gait_times
+    if len(coupling.feet) != len(taus):
+        return None
+    gait = [k for k, t in enumerate(taus) if t is not None]
+    gait = gait[int(len(gait) * MIDAIR_SKIP):]
+    if not gait:
+        return None
+    tau = np.array([taus[k] for k in gait])
+    plan = runner.plan
+    planned = kin.fk(plan.joint_angles_from_wire(plan.wire_length_at(tau)))
+    err = np.stack([coupling.feet[k] for k in gait]) - planned
+    return float(np.sqrt((err**2).sum(axis=2).mean()))

@@ -55,12 +55,15 @@ def gait_clock(config: EnvConfig, tau: np.ndarray, steps: np.ndarray,
 
 def command(config: EnvConfig, plan: GaitPlan, actions: np.ndarray, mirrored: np.ndarray,
             tau: np.ndarray, steps: np.ndarray, low: np.ndarray, high: np.ndarray,
-            plan_wire: Callable[[np.ndarray], np.ndarray] | None = None) -> WireCommand:
+            plan_wire: Callable[[np.ndarray], np.ndarray] | None = None,
+            correction: Callable[[np.ndarray], np.ndarray] | None = None) -> WireCommand:
     """The wire commands of N robots for finite ``actions`` (N, act_dim), given as the
     policy produced them (``mirrored`` (N,) bool: the policy saw the mirrored observation);
     ``tau`` (N,) the gait time before this period, ``steps`` (N,) the periods since reset
     with this one; ``low``, ``high`` the clamp (4,) m. ``plan_wire(tau)`` gives the
-    turn-free plan's wires (default ``plan.wire_length_at``; the env core caches it)."""
+    turn-free plan's wires (default ``plan.wire_length_at``; the env core caches it);
+    ``correction(tau)`` (n, 4) m, the corrected plan's offsets (``EnvConfig.robot``), is
+    part of the open loop."""
     clipped = np.any(np.abs(actions) > 1.0, axis=1)
     a = np.minimum(np.maximum(actions, -1.0), 1.0)
     if config.mirror_half_cycle and mirrored.any():  # a mirrored observation acts mirrored
@@ -69,6 +72,8 @@ def command(config: EnvConfig, plan: GaitPlan, actions: np.ndarray, mirrored: np
     tau = gait_clock(config, tau, steps, s)
     wire = plan_wire(tau) if plan_wire is not None else None
     ol = open_loop_commands(plan, tau, turn, wire)
+    if correction is not None:
+        ol = ol + correction(tau)
     raw = ol + config.residual_scale * a[:, :N_RESIDUALS]
     cmd = np.minimum(np.maximum(raw, low), high)
     return WireCommand(a, clipped, s, turn, tau, ol, cmd, raw != cmd)

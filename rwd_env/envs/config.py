@@ -8,6 +8,7 @@ it from here.
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import asdict, dataclass, field, fields
 
 from rwd_env.params import (
@@ -17,6 +18,7 @@ from rwd_env.params import (
     PhysicsParams,
     RandomizationRanges,
     check_keys,
+    load_physics,
 )
 from rwd_env.seam import BACKENDS
 from rwd_env.tether import DEFAULT_LAYOUT, check_range, get_layout
@@ -108,6 +110,11 @@ class EnvConfig:
     # "cuda:1", "cpu"; None: Warp's default). Neither changes what a policy sees.
     backend: str = "mujoco"
     backend_device: str | None = None
+    # the robot the controller believes it drives (a rwd_env.sysid result: PhysicsParams,
+    # its dict or a JSON path): the open loop becomes the corrected plan for it (its tying
+    # errors' drum correction and its wires' stretch, rwd_env.corrections), under any
+    # residual. None: the paper's plan. Not the simulated physics (that is `physics`).
+    robot: PhysicsParams | None = None
     rewards: RewardWeights = field(default_factory=RewardWeights)
     physics: PhysicsParams = field(default_factory=PhysicsParams)
     ranges: RandomizationRanges = field(default_factory=RandomizationRanges)
@@ -145,6 +152,15 @@ class EnvConfig:
                 0 <= self.tether_taut_slack < 1.0):
             raise ValueError(f"tether_taut_slack must be a number in [0, 1) m, got "
                              f"{self.tether_taut_slack!r}")
+        if self.robot is not None and not isinstance(self.robot, PhysicsParams):
+            if isinstance(self.robot, dict):
+                robot = PhysicsParams.from_dict(self.robot)
+            elif isinstance(self.robot, str | os.PathLike):
+                robot = load_physics(self.robot)
+            else:
+                raise ValueError(f"robot must be PhysicsParams, a dict of its fields or a "
+                                 f"JSON path, or None, got {type(self.robot).__name__}")
+            object.__setattr__(self, "robot", robot)
         if self.backend not in BACKENDS:
             raise ValueError(f"backend must be one of {BACKENDS}, got {self.backend!r}")
         if self.backend_device is not None and not (isinstance(self.backend_device, str)
@@ -162,8 +178,9 @@ class EnvConfig:
         d = check_keys(cls, d)
         if isinstance(d.get("rewards"), dict):
             d["rewards"] = RewardWeights(**check_keys(RewardWeights, d["rewards"]))
-        if isinstance(d.get("physics"), dict):
-            d["physics"] = PhysicsParams.from_dict(d["physics"])
+        for k in ("physics", "robot"):
+            if isinstance(d.get(k), dict):
+                d[k] = PhysicsParams.from_dict(d[k])
         if isinstance(d.get("ranges"), dict):
             d["ranges"] = RandomizationRanges(**{k: Interval(**v) if isinstance(v, dict)
                                                  else Interval(*v) for k, v in
@@ -183,7 +200,7 @@ def action_dim(config: EnvConfig) -> int:
 POLICY_KEYS = ("control_dt", "residual_scale", "gait_modulation", "modulation_scale",
                "walking_scale", "turn", "privileged", "wire_margin", "obs_noise_drum_pos",
                "obs_noise_drum_vel", "obs_noise_tension", "obs_latency_steps",
-               "history_steps", "mirror_half_cycle")
+               "history_steps", "mirror_half_cycle", "robot")
 EVALUATION_KEYS = ("task", "domain_randomization", "safe_tension_fraction",
                    "drum_speed_penalty_limit", "max_tilt", "tether_layout",
                    "tether_taut_slack", "forward_speed_cap", "backend", "backend_device",

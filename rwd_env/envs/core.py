@@ -14,6 +14,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from rwd_env import kinematics as kin
+from rwd_env.corrections import plan_correction
 from rwd_env.envs import action as act
 from rwd_env.envs.config import FLOOR_TERMS, MIDAIR_TERMS, EnvConfig, action_dim
 from rwd_env.envs.observation import (
@@ -54,6 +55,9 @@ class WireDriveCore:
                        for _ in range(n)]
         self.plan = plan_gait(PAPER_FINAL_DESIGN, walking_scale=1.0, turn=0.0)
         self.wire_low, self.wire_high = self.plan.wire_envelope(c.wire_margin)
+        # the corrected plan for the robot the controller believes in (EnvConfig.robot)
+        self.correction = (plan_correction(c.robot, c.task, c.control_dt)
+                           if c.robot is not None else None)
         self.act_dim = action_dim(c)
         self.obs = ObservationBuilder(c, n, self.plan.period)
         self.layout = self.obs.layout
@@ -105,9 +109,13 @@ class WireDriveCore:
 
     # ---- gait clock -----------------------------------------------------------------
     def open_loop(self, rows: np.ndarray) -> np.ndarray:
-        """Open-loop commands (n, 4) m of robots ``rows`` at their gait times and turns."""
-        return open_loop_commands(self.plan, self.tau[rows], self.turn_now[rows],
-                                  self.plan_wire(rows))
+        """Open-loop commands (n, 4) m of robots ``rows`` at their gait times and turns
+        (the corrected plan, with ``EnvConfig.robot``)."""
+        ol = open_loop_commands(self.plan, self.tau[rows], self.turn_now[rows],
+                                self.plan_wire(rows))
+        if self.correction is not None:
+            ol = ol + self.correction.at(self.tau[rows])
+        return ol
 
     def plan_wire(self, rows: np.ndarray) -> np.ndarray:
         """The turn-free plan's wires (n, 4) m at the gait times of ``rows``."""
@@ -213,7 +221,8 @@ class WireDriveCore:
         self.n_steps[rows] += 1
         wc = act.command(c, self.plan, a, self.obs.mirrored[rows], self.tau[rows],
                          self.n_steps[rows], self.wire_low, self.wire_high,
-                         lambda tau: self._plan_at(tau, self.n_steps[rows])[0])
+                         lambda tau: self._plan_at(tau, self.n_steps[rows])[0],
+                         None if self.correction is None else self.correction.at)
         a = wc.action
         self.tau[rows] = wc.tau
         self.turn_now[rows] = wc.turn
