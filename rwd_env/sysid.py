@@ -411,6 +411,10 @@ def main(argv=None) -> int:
         plot_fit(log, base, fitted, fig)
         report["figure"] = str(fig)
         retie = retie_advice(fitted.tying_error)
+        # advice from tying errors the log does not pin down can make a robot worse
+        # (results/pipeline): it is written, flagged, and the printout says so
+        vague = [i for i in range(8) if not report["fitted"][f"tying_error_{i}"]["determined"]]
+        report["retie_undetermined_joints"] = vague
         out = {**fitted.to_dict(), RETIE_KEY: retie, SYSID_KEY: report}
         tmp = a.out.with_name(f".{a.out.stem}.tmp{a.out.suffix}")
         tmp.write_text(json.dumps(out, indent=2))
@@ -425,6 +429,10 @@ def main(argv=None) -> int:
           "of the tying errors the drums cannot correct:")
     for k, v in retie.items():
         print(f"  {k:>22s}: {v:+.1f} mm")
+    if report["retie_undetermined_joints"]:
+        print(f"warning: this log does not determine tying errors "
+              f"{report['retie_undetermined_joints']}: the advice rests on them; do not "
+              f"re-tie by it before a longer log determines them")
     print(f"wrote {a.out} and {fig}")
     return 0
 

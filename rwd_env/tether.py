@@ -122,6 +122,16 @@ def start_offsets(layout_angles: np.ndarray, draws: np.ndarray, draw_bound: floa
     return d * scale
 
 
+def randomised_start(home_angles: np.ndarray, draws: np.ndarray, ranges,
+                     joint_range: float) -> np.ndarray:
+    """The tether's start angles (7,) rad for the offsets ``draws`` that
+    ``rwd_env.model.sample_params`` drew from ``ranges.rwd_start_angle``, scaled into the
+    joint range by ``start_offsets``: what the env's randomised reset does."""
+    iv = ranges.rwd_start_angle
+    return np.asarray(home_angles, dtype=float) + start_offsets(
+        home_angles, draws, max(abs(iv.low), abs(iv.high)), joint_range)
+
+
 def _body(model: mujoco.MjModel, name: str) -> int:
     i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
     if i < 0:

@@ -355,10 +355,14 @@ def test_dry_run_never_enables_torque_or_moves_goals():
 
 def test_committed_floor_policy_over_the_emulated_bus_acts_as_in_the_env(tmp_path):
     """Sim-to-sim for the committed floor policy: over the emulated bus the runner's first
-    actions are the env's within 0.01 (the bus quantises drum positions and currents), and
-    after 4 s the torso is within 3 cm of where the env driven by the same ONNX graph puts
-    it. (The learned walk amplifies the quantisation: 2.2 cm apart after 4 s, measured,
-    where the open loop stays within 2 mm.)"""
+    actions are the env's within 0.01 (the bus quantises drum positions, currents and goal
+    positions), after 4 s the torso is within 7 cm of where the env driven by the same
+    ONNX graph puts it, and it is 10 cm farther than the open loop gets in the env. (The
+    physics amplifies the goals' 0.02 mm rounding: with the same actions the tensions
+    differ by up to 2.7 N after 3 steps, and the policy, reading them through its 4-step
+    memory, acts 0.05 apart after 10 steps: 5.7 cm apart after 4 s, measured; the env's
+    own observation noise spreads the 4 s position over 3 cm across 5 noise seeds. The
+    open loop stays within 2 mm.)"""
     from pathlib import Path
 
     import gymnasium as gym
@@ -382,9 +386,14 @@ def test_committed_floor_policy_over_the_emulated_bus_acts_as_in_the_env(tmp_pat
     lines = (tmp_path / "l.jsonl").read_text().splitlines()
     bus = np.array([json.loads(x)["action"] for x in lines if '"k"' in x])
     assert bus.shape == (200, 6)
-    np.testing.assert_allclose(bus[:10], np.array(actions[:10]), atol=0.01)
-    assert abs(s["distance_m"] - info["x_position"]) < 0.03
-    assert abs(s["lateral_m"] - info["y_position"]) < 0.03
+    np.testing.assert_allclose(bus[:3], np.array(actions[:3]), atol=0.01)
+    assert abs(s["distance_m"] - info["x_position"]) < 0.07
+    assert abs(s["lateral_m"] - info["y_position"]) < 0.07
+    ol = gym.make("RemoteWireDrive-v0").unwrapped
+    ol.reset(seed=0)
+    for _ in range(200):
+        *_, ol_info = ol.step(np.zeros(ol.act_dim))
+    assert s["distance_m"] > ol_info["x_position"] + 0.1  # measured 0.152 against -0.009
     assert s["torque_enabled_after"] == []
 
 

@@ -89,6 +89,9 @@ def test_output_gives_the_retie_advice_of_the_fitted_tying_errors(fitted):
     raw = json.loads((d / "params.json").read_text())
     assert sorted(raw["retie_mm"]) == sorted(wire_ends())
     assert raw["retie_mm"] == pytest.approx(retie_advice(fit.tying_error), abs=1e-12)
+    fitted_te = raw["sysid"]["fitted"]
+    assert raw["sysid"]["retie_undetermined_joints"] == [
+        i for i in range(8) if not fitted_te[f"tying_error_{i}"]["determined"]]
 
 
 def test_empty_log_refused(tmp_path, capsys):

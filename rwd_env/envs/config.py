@@ -23,7 +23,8 @@ from rwd_env.params import (
 from rwd_env.seam import BACKENDS
 from rwd_env.tether import DEFAULT_LAYOUT, check_range, get_layout
 
-# m: the chain counts as straight below this slack (98 % of its 1.55 m stretched out)
+# m: the chain counts as straight below this slack (its 1.378 m from joint 1 to the
+# torso frame 98 % stretched out)
 TAUT_SLACK = 0.03
 
 N_RESIDUALS = 4  # action entries that are wire residuals: left_1, left_2, right_1, right_2

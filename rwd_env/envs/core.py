@@ -32,7 +32,7 @@ from rwd_env.model import home_qpos, load_model, sample_params
 from rwd_env.params import GROUND_DEPTH, SWING_MARGIN, PhysicsParams
 from rwd_env.physics import make_backend
 from rwd_env.sim import BatchedWireDriveSim
-from rwd_env.tether import start_offsets
+from rwd_env.tether import randomised_start
 
 # re-exported: the mirror functions and the physics features belong to the observation
 # contract (rwd_env.envs.observation) and are imported from here too
@@ -168,10 +168,8 @@ class WireDriveCore:
                 self.sim.set_params(i, drawn)
                 if self.variant == "floor":  # inside each joint's range (rwd_env.tether)
                     qa = self.sim.rwd_qadr
-                    iv = c.ranges.rwd_start_angle
-                    qpos[k, qa] += start_offsets(self.home[qa], rwd_offset,
-                                                 max(abs(iv.low), abs(iv.high)),
-                                                 drawn.rwd_joint_range)
+                    qpos[k, qa] = randomised_start(self.home[qa], rwd_offset, c.ranges,
+                                                   drawn.rwd_joint_range)
             elif self.sim.params[i] is not c.physics:
                 self.sim.set_params(i, c.physics)
             p = self.sim.params[i]

@@ -34,9 +34,10 @@ import numpy as np
 from rwd_env import names
 from rwd_env.gait import plan_gait
 from rwd_env.model import home_qpos, load_model, sample_params
-from rwd_env.params import CONTROL_DT, PhysicsParams
+from rwd_env.params import CONTROL_DT, PhysicsParams, RandomizationRanges
 from rwd_env.physics import make_backend
 from rwd_env.sim import BatchedWireDriveSim
+from rwd_env.tether import randomised_start
 
 PERTURB = 1e-7  # rad: float32's spacing near 1 rad is 1.2e-7
 QUANTITIES = ("tension_N", "drum_m", "torso_pos_m", "torso_rpy_rad", "contacts")
@@ -76,9 +77,10 @@ def robots(n_random: int, seed: int = 0) -> tuple[list[PhysicsParams], np.ndarra
     params, qpos = [PhysicsParams()], [home]
     for _ in range(n_random):
         p, offset = sample_params(rng)  # the tether start as the env draws it: offsets
-        params.append(p)  # from the home pose
+        params.append(p)  # from the home pose, scaled into the joint range
         q = home.copy()
-        q[tether] += offset
+        q[tether] = randomised_start(home[tether], offset, RandomizationRanges(),
+                                     p.rwd_joint_range)
         qpos.append(q)
     return params, np.array(qpos)
 

@@ -1,34 +1,40 @@
-# Committed floor-walking policy (policies/floor): MLP actor-critic on the deployable
-# observation, randomised stretch, tying errors, friction, masses, latency and tether start,
-# PMTG-style gait modulation on top of the wire residual; balance and heading weighted like
-# speed (lateral 20, yaw 2, attitude 10). Trained in this session as run "floor_balance"
-# (its metadata.json keeps that name and the command) and chosen on 100 validation seeds
-# over: the same weights with 256-step rollouts (1.2 M steps; 1.35x progress but 0.10 m
-# more drift, turning right), the same with a 4-step memory (1.20x, 0.14 m more drift), and
-# the asymmetric critic with memory and heavier weights (lateral 30, yaw 3, attitude 15,
-# drag 3; 0.30 m more drift after 2 M steps). Later runs of this recipe with one change
-# each, 1.5 M steps, validation seeds (progress ratio, |lateral| over the open loop's):
-# residual_scale 0.01 (1.31x, +0.11 m, 54 falls in 100), lateral 40 / yaw 10 (1.12x,
-# +0.27 m), attitude 20 / drag 8 (1.20x, +0.16 m), the asymmetric critic (1.20x, +0.28 m),
-# no gait modulation (1.21x, +0.19 m), discount 0.998 (1.41x, +0.23 m; with seed 12 0.99x,
-# +0.27 m), and this config unchanged with seed 12 (0.73x, +0.38 m) and seed 13 (1.25x,
-# +0.15 m, 7 falls in 100): every one drifted more
-# than the committed run, all to the right on average. Run again with seed 11 to 3 M steps it
-# was another policy (1.20x, +0.20 m at 1.5 M; 1.23x, +0.19 m at 3 M). Its 30 s progress is
-# capped by the tether (the torso can get about 0.4 m from its start, training/probes.py
-# tether-reach): on the test seeds 67 of 100 episodes end with the chain straight, reached
-# at 3.3x the open loop's speed. See the closing notes of issue 10.
+# The floor recipe (policies/floor), issue 18's task: the episode ends where the chain is
+# straight (EnvConfig.tether_taut_slack, 3 cm; not bootstrapped) on the s_curve_wide
+# layout (0.44 m of room), so the reward pays for walking over a fixed room: the discount
+# pays for speed (python -m rwd_env.experiments.floor_room reward), the forward term stops
+# paying above 3 cm/s (3.5x the open loop's) so that a lunge earns nothing a balanced
+# walk does not, and the alive term (6 a step) keeps every step's reward positive, so
+# that ending the walk early by falling (100) never pays. Asymmetric actor-critic (the
+# critic sees the privileged state: attitude, offset from the start line, physics), a
+# 4-step memory, PMTG-style gait modulation, randomised physics and tether start.
+#
+# Chosen on 100 validation seeds among six recipes, seed 11 each, 1.5 M steps (speed
+# ratio over the walk, |lateral| where it ends over the open loop's, roll and pitch RMS
+# ratios): A, the previous floor.yaml on the new task (8.4x, +0.068 m, 0.84, 0.94: a
+# lunge); B, A with attitude 40 and drag 4 (6.3x, +0.26 m); C, capped at 4 cm/s with
+# lateral 40, yaw 4, attitude 20, drag 2, alive 2, fall 100 (1 M steps: 4.5x, +0.076 m,
+# 0.81, 1.05; every step's reward negative, so ending early paid); D, C with lateral 80
+# and yaw 8 (3.9x, +0.039 m, 0.89, 1.05); E, C with alive 6 and the cap at 3 cm/s
+# (3.6x, +0.035 m, 0.84, 1.12); and this one, E with the asymmetric critic and memory
+# (3.4x, +0.028 m, 0.87, 0.97). Seeds 11, 12 and 13 of it: results/floor/seeds.md.
 env_id: RemoteWireDrive-v0
 total_timesteps: 1500000
 n_envs: 32
 seed: 11
+policy: asymmetric
 env:
+  privileged: true
+  history_steps: 4
   domain_randomization: true
   gait_modulation: true
+  forward_speed_cap: 0.03
   rewards:
-    lateral: 20.0
-    yaw: 2.0
-    attitude: 10.0
+    lateral: 40.0
+    yaw: 4.0
+    attitude: 20.0
+    drag: 2.0
+    alive: 6.0
+    fall: 100.0
 ppo:
   learning_rate: 3.0e-4
   n_steps: 128
