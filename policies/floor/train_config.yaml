@@ -1,17 +1,24 @@
 checkpoint_freq: 250000
 env:
   domain_randomization: true
+  forward_speed_cap: 0.03
   gait_modulation: true
+  history_steps: 4
+  privileged: true
   rewards:
-    attitude: 10.0
-    lateral: 20.0
-    yaw: 2.0
+    alive: 6.0
+    attitude: 20.0
+    drag: 2.0
+    fall: 100.0
+    lateral: 40.0
+    yaw: 4.0
 env_id: RemoteWireDrive-v0
 eval:
   episodes: 8
   freq: 100000
   seed_offset: 10000
 n_envs: 32
+policy: asymmetric
 ppo:
   batch_size: 1024
   clip_range: 0.2
