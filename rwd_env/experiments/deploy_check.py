@@ -16,7 +16,6 @@ Writes ``<out>/deploy_check.{md,json}``.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import platform
 import time
@@ -25,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from rwd_env.evaluation import mean_ci
+from rwd_env.experiments.report import write_report
 
 
 def run(policy: Path, robots: int, duration: float, seed: int) -> dict:
@@ -94,13 +94,9 @@ def main(argv=None) -> int:
         f"({l_p.mean():.3f} vs {l_ol.mean():.3f} m). Motors left with torque on after a "
         f"run: {torque}.",
     ]
-    table = "\n".join(lines)
-    print(table)
-    a.out.mkdir(parents=True, exist_ok=True)
-    (a.out / "deploy_check.md").write_text(table + "\n")
-    (a.out / "deploy_check.json").write_text(json.dumps(
-        {"command": cmd, "machine": platform.platform(), "seed": a.seed,
-         "duration_s": a.duration, "policy": str(a.policy), **res}, indent=2))
+    write_report(a.out, "deploy_check", "\n".join(lines),
+                 {"command": cmd, "machine": platform.platform(), "seed": a.seed,
+                  "duration_s": a.duration, "policy": str(a.policy), **res})
     return 0
 
 

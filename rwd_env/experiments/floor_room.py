@@ -25,7 +25,6 @@ Writes ``reward.{md,json}``.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import platform
 import time
@@ -39,6 +38,7 @@ from rwd_env import names
 from rwd_env.envs.config import TAUT_SLACK, EnvConfig
 from rwd_env.evaluation import VALIDATION_SEED, rollout
 from rwd_env.experiments.calibration import ACCEPT_PROGRESS_M, TETHER_CHANGE_RAD
+from rwd_env.experiments.report import write_report
 from rwd_env.model import load_model, sample_params
 from rwd_env.params import CONTROL_DT, PhysicsParams
 from rwd_env.tether import (
@@ -206,13 +206,10 @@ def room(out: Path, episodes: int = 20) -> dict:
     lines += ["", f"Most room among the layouts that walk and leave the start draw: "
               f"**{best['layout'] if best else 'none'}**"
               + (f" ({best['room_m']:.3f} m)." if best else ".")]
-    table = "\n".join(lines)
-    print(table)
-    (out / "room.md").write_text(table + "\n")
     info = {"command": cmd, "machine": platform.platform(), "cpu_count": os.cpu_count(),
             "seeds": seeds, "taut_slack_m": TAUT_SLACK, "layouts": rows,
             "best": best["layout"] if best else None}
-    (out / "room.json").write_text(json.dumps(info, indent=2))
+    write_report(out, "room", "\n".join(lines), info)
     return info
 
 
@@ -271,13 +268,9 @@ def reward(out: Path, gamma: float = 0.99) -> dict:
               "does not bootstrap (`rwd_env.sb3`: `TimeLimit.truncated` is False there), "
               "and relies on the discount to pay for speed; a time cost (a negative alive "
               "term) would also pay for speed but pays a fall for ending the episode."]
-    table = "\n".join(lines)
-    print(table)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "reward.md").write_text(table + "\n")
     info = {"command": cmd, "room_m": r, "open_loop_speed_cm_s": 100 * v0, "gamma": gamma,
             "rows": rows}
-    (out / "reward.json").write_text(json.dumps(info, indent=2))
+    write_report(out, "reward", "\n".join(lines), info)
     return info
 
 
@@ -385,12 +378,9 @@ def tether_share(out: Path, episodes: int = 20) -> dict:
                      f"{'yes' if r['nominal_fell'] else 'no'} | {r['random_progress_m']:.3f} | "
                      f"{r['random_roll_rms_rad']:.3f} | {r['random_pitch_rms_rad']:.3f} | "
                      f"{r['random_falls']}/{episodes} |")
-    table = "\n".join(lines)
-    print(table)
-    (out / "tether_share.md").write_text(table + "\n")
     info = {"command": cmd, "machine": platform.platform(), "cpu_count": os.cpu_count(),
             "seeds": rng_seeds, "cases": rows, "joint_range": ranges}
-    (out / "tether_share.json").write_text(json.dumps(info, indent=2))
+    write_report(out, "tether_share", "\n".join(lines), info)
     return info
 
 

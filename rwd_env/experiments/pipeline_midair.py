@@ -23,7 +23,6 @@ robot against the uncorrected open loop. Writes ``<out>/pipeline_midair.{md,json
 from __future__ import annotations
 
 import argparse
-import json
 import logging
 import os
 import platform
@@ -35,6 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from rwd_env.evaluation import mean_ci
+from rwd_env.experiments.report import write_report
 
 STEPS = 1500  # the midair env's 30 s episode
 LOG_S = 12.0  # the identification log's length, s
@@ -156,13 +156,9 @@ def main(argv=None) -> int:
               f"{summary['corrected_identified']['ratio']:.2f}x with the corrected plan "
               f"alone; after re-tying <= 0.4x: "
               f"{summary['retied_corrected_identified']['ratio']:.2f}x."]
-    table = "\n".join(lines)
-    print(table)
-    a.out.mkdir(parents=True, exist_ok=True)
-    (a.out / "pipeline_midair.md").write_text(table + "\n")
-    (a.out / "pipeline_midair.json").write_text(json.dumps(
-        {"command": cmd, "machine": platform.platform(), "seed": a.seed,
-         "summary": summary, "robots": rows}, indent=2))
+    write_report(a.out, "pipeline_midair", "\n".join(lines),
+                 {"command": cmd, "machine": platform.platform(), "seed": a.seed,
+                  "summary": summary, "robots": rows})
     return 0
 
 
