@@ -142,13 +142,14 @@ class PlanCorrection:
 
 
 def plan_correction(robot: PhysicsParams, task: str, control_dt: float,
-                    stretch: bool = True) -> PlanCorrection:
+                    stretch: bool = True, tether_layout: str | None = None) -> PlanCorrection:
     """The corrected plan's offsets for ``robot`` (what the controller believes: a
     ``rwd_env.sysid`` result) on ``task`` ("floor" or "midair"): the drum correction of
     its tying errors, and (``stretch``) the stretch it shows under the plan's tensions,
     found by simulating the robot on the corrected plan ``STRETCH_ITERATIONS`` times (the
     tensions change as the commands do), each time ``STRETCH_PERIODS`` gait periods from
-    home and tabulating the last."""
+    home and tabulating the last (floor: with the chain laid as ``tether_layout``, default
+    the default layout)."""
     from rwd_env.model import home_qpos, load_model
     from rwd_env.sim import WireDriveSim
 
@@ -160,7 +161,8 @@ def plan_correction(robot: PhysicsParams, task: str, control_dt: float,
     corr = PlanCorrection(const, plan.period, table)
     if not stretch:
         return corr
-    model = load_model(task, robot)
+    model = (load_model(task, robot, tether_layout=tether_layout) if tether_layout
+             else load_model(task, robot))
     sim = WireDriveSim(model, robot, control_dt)
     steps = int(round(STRETCH_PERIODS * plan.period / control_dt))
     tau = np.arange(steps + 1) * control_dt

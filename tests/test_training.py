@@ -333,3 +333,22 @@ def test_training_config_values_are_checked_by_name(tmp_path, text, match):
     cfg.write_text("env_id: RemoteWireDrive-v0\ntotal_timesteps: 10\n" + text)
     with pytest.raises(train.ConfigError, match=match):
         train.TrainConfig.from_mapping(train.load_config(cfg))
+
+
+def test_floor_targets_are_judged_from_the_paired_figures():
+    """evaluate.floor_targets: each of issue 18's targets met or not, from the summary and
+    the paired differences; a speed ratio of 3 with an interval above 0 meets it, a roll
+    ratio of 0.81 does not."""
+    import evaluate
+
+    def s(**kw):
+        return {k: {"mean": v} for k, v in kw.items()}
+
+    base = s(abs_lateral_m=0.03, heading_error_rad=0.1, fell=0.0)
+    pol = s(abs_lateral_m=0.05, heading_error_rad=0.2, fell=0.0)
+    pair = {"free_speed_cm_s": {"ratio_of_means": 3.0, "diff_mean": 2.0, "diff_ci95": 0.5},
+            "roll_rms_rad": {"ratio_of_means": 0.81}, "pitch_rms_rad": {"ratio_of_means": 0.8},
+            "drag_fraction": {"ratio_of_means": 0.5}}
+    lines = [x for x in evaluate.floor_targets("p", base, pol, pair) if x.startswith("- ")]
+    met = [x.startswith("- met") for x in lines]
+    assert met == [True, True, False, False, True, True, True]

@@ -168,7 +168,8 @@ class Runner:
         # EnvConfig.robot): the env's open loop for it, rwd_env.corrections
         self.robot = robot if robot is not None else self.env_cfg.robot
         self.env_cfg = replace(self.env_cfg, robot=self.robot)
-        self.correction = (plan_correction(self.robot, task or "floor", self.dt)
+        self.correction = (plan_correction(self.robot, task or "floor", self.dt,
+                                           tether_layout=self.env_cfg.tether_layout)
                            if self.robot is not None else None)
         if policy and self.robot is not None:  # a robot the policy never met in training
             for line in outside_ranges(self.robot, policy.env_cfg.ranges,

@@ -56,7 +56,8 @@ class WireDriveCore:
         self.plan = plan_gait(PAPER_FINAL_DESIGN, walking_scale=1.0, turn=0.0)
         self.wire_low, self.wire_high = self.plan.wire_envelope(c.wire_margin)
         # the corrected plan for the robot the controller believes in (EnvConfig.robot)
-        self.correction = (plan_correction(c.robot, c.task, c.control_dt)
+        self.correction = (plan_correction(c.robot, c.task, c.control_dt,
+                                           tether_layout=c.tether_layout)
                            if c.robot is not None else None)
         self.act_dim = action_dim(c)
         self.obs = ObservationBuilder(c, n, self.plan.period)
@@ -201,8 +202,8 @@ class WireDriveCore:
         Returns obs (n, dim) float32, reward (n,), terminated (n,) bool and info, a dict of
         (n, ...) arrays; floor, ``info["tether_taut"]`` (n,) bool says the chain is straight
         (slack below ``tether_taut_slack``): the envs truncate the episode there. A robot
-        whose physics fails terminates with the fall penalty, a
-        zero observation and NaN positions, and must be reset before it steps again.
+        whose physics fails terminates with the fall penalty, a zero observation and NaN
+        positions, and must be reset before it steps again.
         """
         c = self.config
         rows = np.asarray(rows, dtype=np.int64)
