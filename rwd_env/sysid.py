@@ -18,7 +18,9 @@ can reveal, in two stages:
    robots (the current estimate and one finite-difference step per parameter, then the
    trial steps) in one ``BatchedWireDriveSim``. The uncertainty of each value is from the
    Gauss-Newton covariance sigma^2 (J^T J)^-1 at the optimum, sigma the RMS tension
-   residual; a value whose standard deviation exceeds a quarter of its plausible range is
+   residual. Stage 2 runs at the latency found and one sim step either side (the latency
+   and the stage-2 values trade off into local minima) and keeps the lowest posterior
+   cost; a value whose standard deviation exceeds a quarter of its plausible range is
    flagged ``determined: false`` (the log does not pin it down).
 
 The output is a ``PhysicsParams`` JSON: every field (the base params with the fitted values
@@ -291,7 +293,25 @@ def identify(log: RunLog, base: PhysicsParams | None = None, iterations: int = 8
     current = replace(current, command_latency=lat["command_latency"])
     if verbose:
         LOG.info("latency from the tensions: %.0f ms", lat["command_latency"] * 1e3)
-    s2 = fit_replay(log, current, iterations, verbose=verbose)
+    # the latency and the stage-2 values trade off: one substep off, the others settle
+    # in a local minimum (issue 19's validation: a 28 ms robot fitted at 30 ms left 4x the
+    # truth's tension residual and 2 of 8 tying errors met; at 27.5 ms, 1x and 6 of 8).
+    # So stage 2 runs at the latency found and one substep either side, and the one with
+    # the lowest objective (posterior cost) is kept.
+    candidates = []
+    for k in (0, -1, 1):
+        lat_k = current.command_latency + k * base.sim_dt
+        if not 0 <= lat_k <= MAX_LATENCY + 1e-12:
+            continue
+        start = replace(current, command_latency=lat_k)
+        s2_k = fit_replay(log, start, iterations, verbose=verbose and k == 0)
+        cost_k = s2_k["history"][-1]["objective"] if s2_k["history"] else math.inf
+        candidates.append({"command_latency": lat_k, "objective": cost_k,
+                           "rms_tension_N": s2_k["rms_after_N"], "_fit": (start, s2_k)})
+    best = min(candidates, key=lambda c: c["objective"])
+    current, s2 = best["_fit"]
+    for c in candidates:
+        del c["_fit"]
     fitted = _params_from(current, s2["theta"])
     lat = refine_latency(log, fitted, fitted.command_latency, span_steps=3)
     if abs(lat["command_latency"] - fitted.command_latency) > 1e-12:  # moved: fit again
@@ -319,6 +339,7 @@ def identify(log: RunLog, base: PhysicsParams | None = None, iterations: int = 8
               "latency_curve_tension": {"latency_s": lat["latency_s"],
                                         "sse": lat["tension_sse"]},
               "iterations": s2["history"], "tension_noise_N": s2["noise_N"],
+              "latency_candidates": candidates,
               "information_eigenvalues": s2["information_eigenvalues"],
               "not_fitted": "the body mass, friction, damping, antagonist and the tether: "
                             "held at the base params (the motor side sees them only mixed "

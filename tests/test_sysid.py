@@ -94,6 +94,20 @@ def test_output_gives_the_retie_advice_of_the_fitted_tying_errors(fitted):
         i for i in range(8) if not fitted_te[f"tying_error_{i}"]["determined"]]
 
 
+def test_stage_2_keeps_the_latency_with_the_lowest_posterior_cost(fitted):
+    """Stage 2 ran at the latency found and one sim step either side; the fit kept the
+    candidate with the lowest objective (before the final latency refinement)."""
+    fit, _, d = fitted
+    rep = json.loads((d / "params.json").read_text())["sysid"]
+    cands = rep["latency_candidates"]
+    lats = sorted(c["command_latency"] for c in cands)
+    assert len(cands) >= 2
+    assert np.allclose(np.diff(lats), fit.sim_dt)
+    best = min(cands, key=lambda c: c["objective"])
+    assert rep["fitted"]["command_latency"]["value"] == pytest.approx(
+        best["command_latency"], abs=3 * fit.sim_dt + 1e-12)
+
+
 def test_empty_log_refused(tmp_path, capsys):
     """An empty log: exit 2 naming the file, nothing written."""
     rc, out = _bad(tmp_path, "")

@@ -14,7 +14,9 @@ seed (never a training or validation seed), as a user of the real robot would:
    as the sysid printout advises, the same only where the first log determined every
    tying error (the corrected plan of step 2 otherwise).
 
-Beside them, the same corrections from the true parameters (what a perfect identification
+With ``--policy`` (default ``policies/midair``) the policy runs on the paper's plan and on
+the plan corrected for the identified robot too. Beside them, the same corrections from
+the true parameters (what a perfect identification
 would give; not the trajectory oracle of issue 19, which is not built). Foot RMS as
 ``training/evaluate.py`` measures it (30 s episode, after the first fifth), paired per
 robot against the uncorrected open loop. Writes ``<out>/pipeline_midair.{md,json}``.
@@ -41,12 +43,15 @@ LOG_S = 12.0  # the identification log's length, s
 RETIE_ROUND_MM = 0.5
 
 
-def _foot_rms(truth, robot) -> float:
-    from rwd_env.envs.config import EnvConfig
+def _foot_rms(truth, robot, policy=None) -> float:
+    """Foot RMS of the open loop (or ``policy``, a ``Controller``) on the plan corrected
+    for ``robot`` (None: the paper's plan), the simulated robot being ``truth``."""
+    from rwd_env.envs.config import EnvConfig, policy_options
     from rwd_env.evaluation import rollout
 
-    cfg = EnvConfig(task="midair", physics=truth, robot=robot)
-    return rollout(cfg, STEPS, params=[truth])["episodes"][0]["foot_rms_mm"]
+    opts = policy_options(policy.cfg) if policy is not None else {}
+    cfg = EnvConfig(**{**opts, "robot": robot}, task="midair", physics=truth)
+    return rollout(cfg, STEPS, params=[truth], controller=policy)["episodes"][0]["foot_rms_mm"]
 
 
 def _identify(truth, work: Path, name: str):
@@ -62,10 +67,14 @@ def _identify(truth, work: Path, name: str):
     return fitted, vague
 
 
-def run(robots: int, seed: int) -> list[dict]:
-    """Every robot's foot RMS under each stage of the workflow."""
+def run(robots: int, seed: int, policy: Path | None = None) -> list[dict]:
+    """Every robot's foot RMS under each stage of the workflow (and with ``policy``, a
+    midair policy directory, on the paper's and on the corrected plan)."""
     from rwd_env.corrections import apply_retie, retie_advice
+    from rwd_env.evaluation import Controller
     from rwd_env.model import sample_params
+
+    ctrl = Controller(policy) if policy is not None else None
 
     rng = np.random.default_rng(seed)
     rows = []
@@ -94,6 +103,9 @@ def run(robots: int, seed: int) -> list[dict]:
                     np.subtract(fit.tying_error, truth.tying_error))),
                 "retie_mm": advice,
             }
+            if ctrl is not None:
+                row["policy"] = _foot_rms(truth, None, ctrl)
+                row["policy_corrected_identified"] = _foot_rms(truth, fit, ctrl)
             # as the sysid printout advises: re-tie only when every tying error is
             # determined, else stay on the corrected plan
             row["retied_if_determined"] = (row["corrected_identified"] if vague
@@ -121,15 +133,18 @@ def main(argv=None) -> int:
     ap.add_argument("--robots", type=int, default=20)
     ap.add_argument("--seed", type=int, default=1919, help="the robots' draw")
     ap.add_argument("--out", type=Path, default=Path("results/pipeline"))
+    ap.add_argument("--policy", type=Path, default=Path("policies/midair"),
+                    help="midair policy run on top of the plans ('' for none)")
     a = ap.parse_args(argv)
+    policy = a.policy if str(a.policy) else None
     if a.robots < 2:
         ap.error(f"--robots must be >= 2, got {a.robots}")
     logging.basicConfig(level=logging.WARNING)
     t0 = time.time()
-    rows = run(a.robots, a.seed)
+    rows = run(a.robots, a.seed, policy)
     base = np.array([r["open_loop"] for r in rows])
     cmd = (f"python -m rwd_env.experiments.pipeline_midair --robots {a.robots} --seed "
-           f"{a.seed} --out {a.out}")
+           f"{a.seed} --out {a.out}" + (f" --policy {policy}" if policy else " --policy ''"))
     lines = [f"Regenerate: `{cmd}`",
              f"Machine: {platform.platform()}, {os.cpu_count()} cores; {time.time() - t0:.0f} "
              f"s. {a.robots} robots drawn from `RandomizationRanges` (numpy seed {a.seed}); "
@@ -140,7 +155,11 @@ def main(argv=None) -> int:
              "|---|---:|---:|---:|",
              f"| open loop, paper's plan | {base.mean():.2f} ± {mean_ci(base)[1]:.2f} | | 1.00 |"]
     summary = {}
-    for key, label in STAGES:
+    stages = STAGES + ([("policy", f"`{policy}` on the paper's plan"),
+                        ("policy_corrected_identified",
+                         f"`{policy}` on the corrected plan, identified robot")]
+                       if policy else [])
+    for key, label in stages:
         x = np.array([r[key] for r in rows])
         m, ci = mean_ci(x)
         d, dci = mean_ci(x - base)
@@ -151,11 +170,14 @@ def main(argv=None) -> int:
     n_vague = sum(bool(r["undetermined_tying_errors"]) for r in rows)
     lines += ["", f"The first identification left some tying error undetermined on {n_vague} "
               f"of {len(rows)} robots (the sysid printout warns not to re-tie then)."]
-    lines += ["", "Targets (issue 19, with the better policy on top, which this table does "
-              "not include): identified pipeline <= 0.7x the open loop: "
-              f"{summary['corrected_identified']['ratio']:.2f}x with the corrected plan "
-              f"alone; after re-tying <= 0.4x: "
-              f"{summary['retied_corrected_identified']['ratio']:.2f}x."]
+    best = min(("corrected_identified", "policy_corrected_identified") if policy
+               else ("corrected_identified",), key=lambda k: summary[k]["ratio"])
+    lines += ["", "Targets (issue 19): identified pipeline (corrected plan, the better of "
+              f"open loop and policy on it) <= 0.7x the open loop: "
+              f"{summary[best]['ratio']:.2f}x ({best}); after re-tying <= 0.4x: "
+              f"{summary['retied_corrected_identified']['ratio']:.2f}x (re-tied only where "
+              f"determined: {summary['retied_if_determined']['ratio']:.2f}x). The policy "
+              f"was trained on the paper's plan; none was trained on the corrected one."]
     write_report(a.out, "pipeline_midair", "\n".join(lines),
                  {"command": cmd, "machine": platform.platform(), "seed": a.seed,
                   "summary": summary, "robots": rows})
