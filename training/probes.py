@@ -3,6 +3,10 @@
     python training/probes.py mirror --out results/probes
     python training/probes.py midair-oracle --episodes 100 --out results/probes
     python training/probes.py tether-reach --out results/probes
+    python training/probes.py midair-stretch --episodes 100 --out results/probes
+
+``midair-stretch``: issue 19's stretch-only case, the midair policy against the open loop
+with the tying errors held at zero and the rest randomised (test seeds).
 
 ``tether-reach``: how far the floor robot can get from its start at all: the Remote Wire
 Drive is a fixed 7-link chain from the motor unit, laid in an S-curve at the start; once
@@ -191,6 +195,41 @@ def midair_oracle(out: Path, episodes: int) -> dict:
     return res
 
 
+def midair_stretch(out: Path, episodes: int = 100, policy: Path = REPO / "policies/midair"
+                   ) -> dict:
+    """Issue 19's stretch-only case: midair, randomised physics with the tying errors
+    held at zero (``RandomizationRanges.tying_error`` = [0, 0]), the committed midair
+    policy against the open loop on the test seeds, paired."""
+    from rwd_env.evaluation import TEST_SEED
+    from rwd_env.params import Interval, RandomizationRanges
+
+    ranges = RandomizationRanges(tying_error=Interval(0.0, 0.0))
+    seeds = TEST_SEED + np.arange(episodes)
+    t0 = time.time()
+    runs = {c.name: run_episodes("RemoteWireDriveMidair-v0", c, seeds, True,
+                                 ranges=ranges)["episodes"]
+            for c in (Controller(None), Controller(policy))}
+    base = np.array([e["foot_rms_mm"] for e in runs["open_loop"]])
+    pol = np.array([e["foot_rms_mm"] for e in runs[Path(policy).name]])
+    d, dci = mean_ci(pol - base)
+    res = {"episodes": episodes, "first_seed": int(seeds[0]), "wall_s": time.time() - t0,
+           "open_loop_mm": mean_ci(base), "policy_mm": mean_ci(pol), "diff_mm": [d, dci],
+           "ratio": float(pol.mean() / base.mean()), "policy": str(policy)}
+    lines = ["# Midair, stretch only: the policy with the tying errors held at zero", "",
+             f"Regenerate: `python training/probes.py midair-stretch --episodes {episodes} "
+             f"--out results/probes`. RemoteWireDriveMidair-v0, randomised physics with "
+             f"`tying_error` drawn from [0, 0], test seeds {seeds[0]}..{seeds[-1]}, paired; "
+             f"{res['wall_s']:.0f} s on {platform.platform()}, {os.cpu_count()} cores.", "",
+             "| controller | foot RMS mm | − open loop (paired) | ratio |", "|---|---:|---:|---:|",
+             f"| open loop | {base.mean():.2f} ± {res['open_loop_mm'][1]:.2f} | | 1.00 |",
+             f"| `{Path(policy).name}` | {pol.mean():.2f} ± {res['policy_mm'][1]:.2f} | "
+             f"{d:+.2f} ± {dci:.2f} | {res['ratio']:.2f} |", "",
+             f"Issue 19's target, policy <= 0.5x the open loop: "
+             f"{'met' if res['ratio'] <= 0.5 else 'not met'} ({res['ratio']:.2f}x)."]
+    _write(out, "midair_stretch", res, lines)
+    return res
+
+
 def tether_reach(out: Path, episodes: int = 100) -> dict:
     """How far the robot can get from its start before the Remote Wire Drive is straight:
     the chain's length from joint 1 to the torso frame against the distance there at the
@@ -236,9 +275,11 @@ def _write(out: Path, name: str, res: dict, lines: list[str]) -> None:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("probe", choices=["mirror", "midair-oracle", "tether-reach"])
+    ap.add_argument("probe", choices=["mirror", "midair-oracle", "tether-reach",
+                                      "midair-stretch"])
     ap.add_argument("--episodes", type=int, default=100,
-                    help="midair-oracle, tether-reach: episodes (validation seeds)")
+                    help="midair-oracle, tether-reach: episodes (validation seeds); "
+                         "midair-stretch: episodes (test seeds)")
     ap.add_argument("--out", type=Path, default=REPO / "results/probes")
     a = ap.parse_args(argv)
     if a.episodes < 1:
@@ -248,6 +289,8 @@ def main(argv=None) -> int:
         mirror(a.out)
     elif a.probe == "tether-reach":
         tether_reach(a.out, a.episodes)
+    elif a.probe == "midair-stretch":
+        midair_stretch(a.out, a.episodes)
     else:
         midair_oracle(a.out, a.episodes)
     return 0
