@@ -4,7 +4,6 @@ import json
 import os
 import re
 import signal
-import threading
 
 import numpy as np
 import pytest
@@ -261,19 +260,28 @@ def _runner_on_emulated(fault_at=None, fault=None, fault_id=3, sigint_at=None):
                     bus_emu.set_fault(fault_id, fault)
             coupling.on_goals = on_goals
         if sigint_at is not None:
-            orig2 = coupling.on_goals
+            # Ctrl-C as the terminal sends it: SIGINT to this process, raised from the main
+            # thread inside the runner's goal write of cycle `sigint_at` (a timer thread's
+            # signal can land after an unpaced run has ended), under Python's default
+            # handler (an earlier test in the same process may have replaced it)
+            orig_write = dxl.sync_write
+            writes = [0]
 
-            def on_goals2(motors):
-                orig2(motors)
-                if coupling.steps == sigint_at:
-                    threading.Timer(0.0, os.kill, (os.getpid(), signal.SIGINT)).start()
-            coupling.on_goals = on_goals2
+            def sync_write(*args, **kw):
+                writes[0] += 1
+                if writes[0] == sigint_at:
+                    signal.raise_signal(signal.SIGINT)
+                return orig_write(*args, **kw)
+            dxl.sync_write = sync_write
+            previous_sigint = signal.signal(signal.SIGINT, signal.default_int_handler)
         err = None
         try:
             runner.run(3.0)
         except BaseException as e:  # noqa: BLE001  (KeyboardInterrupt included)
             err = e
         finally:
+            if sigint_at is not None:
+                signal.signal(signal.SIGINT, previous_sigint)
             for m in bus_emu.motors.values():
                 m.fault = None
             torque = {i: m.torque_on for i, m in bus_emu.motors.items()}
