@@ -24,6 +24,7 @@ from rwd_env import names
 from rwd_env.model import apply_params
 from rwd_env.params import MOTOR_NO_LOAD_SPEED, PhysicsParams
 from rwd_env.physics import make_backend
+from rwd_env.tether import chain_length
 
 
 class SimulationError(RuntimeError):
@@ -179,12 +180,7 @@ class BatchedWireDriveSim:
         # the tether: its first link (joint 1, fixed at the motor unit's outlet) and the
         # chain's length from there to the torso frame (the most the two can be apart)
         self.rwd_first_id = mujoco.mj_name2id(m, obj.mjOBJ_BODY, names.RWD_LINKS[0])
-        self.tether_length = 0.0
-        if self.rwd_first_id >= 0:
-            b = self.torso_id
-            while b != self.rwd_first_id:
-                self.tether_length += float(np.linalg.norm(m.body_pos[b]))
-                b = m.body_parentid[b]
+        self.tether_length = chain_length(m)
         self.backend = backend or make_backend("mujoco", models, nthread)
         self.nu = m.nu
         self.params: list[PhysicsParams] = [None] * self.n  # type: ignore[list-item]

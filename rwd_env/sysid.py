@@ -328,9 +328,14 @@ def identify(log: RunLog, base: PhysicsParams | None = None, iterations: int = 8
               "shank_mass_scale": (float(np.exp(th[3])), float(np.exp(th[3]) * sd[3]))}
     for i in range(8):
         values[f"tying_error_{i}"] = (float(th[4 + i]), float(sd[4 + i]))
+    fitted_report = {k: {"value": v, "std": s, "determined": _determined(k, s, s2),
+                         "base": _base_value(base, k)} for k, (v, s) in values.items()}
     report = {"log": str(log.path), "task": log.task, "cycles": len(log.command),
-              "fitted": {k: {"value": v, "std": s, "determined": _determined(k, s, s2),
-                             "base": _base_value(base, k)} for k, (v, s) in values.items()},
+              "fitted": fitted_report,
+              # re-tying advice from tying errors the log does not pin down can make a
+              # robot worse (results/pipeline): the CLI warns when this is not empty
+              "retie_undetermined_joints": [i for i in range(8) if not
+                                            fitted_report[f"tying_error_{i}"]["determined"]],
               "series_stiffness_N_per_m": fitted.series_stiffness,
               "rms_drum_error_mm_stage1": s1["drum_rms_mm"],
               "rms_tension_error_N": {"base": s2["rms_before_N"], "fitted": s2["rms_after_N"]},
@@ -432,10 +437,6 @@ def main(argv=None) -> int:
         plot_fit(log, base, fitted, fig)
         report["figure"] = str(fig)
         retie = retie_advice(fitted.tying_error)
-        # advice from tying errors the log does not pin down can make a robot worse
-        # (results/pipeline): it is written, flagged, and the printout says so
-        vague = [i for i in range(8) if not report["fitted"][f"tying_error_{i}"]["determined"]]
-        report["retie_undetermined_joints"] = vague
         out = {**fitted.to_dict(), RETIE_KEY: retie, SYSID_KEY: report}
         tmp = a.out.with_name(f".{a.out.stem}.tmp{a.out.suffix}")
         tmp.write_text(json.dumps(out, indent=2))

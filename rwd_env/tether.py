@@ -132,6 +132,19 @@ def randomised_start(home_angles: np.ndarray, draws: np.ndarray, ranges,
         home_angles, draws, max(abs(iv.low), abs(iv.high)), joint_range)
 
 
+def chain_length(model: mujoco.MjModel) -> float:
+    """m, the chain's length from its first link (joint 1, at the outlet) to the torso
+    frame: the most the two can be apart; 0 for a model without a tether."""
+    first = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, names.RWD_LINKS[0])
+    if first < 0:
+        return 0.0
+    length, b = 0.0, _body(model, names.TORSO)
+    while b != first:
+        length += float(np.linalg.norm(model.body_pos[b]))
+        b = model.body_parentid[b]
+    return length
+
+
 def _body(model: mujoco.MjModel, name: str) -> int:
     i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)
     if i < 0:
@@ -234,11 +247,7 @@ def walking_room(model: mujoco.MjModel, taut_slack: float,
     jids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, j) for j in names.RWD_JOINTS]
     bounds = [tuple(m.jnt_range[j]) for j in jids]
     torso, first = _body(m, names.TORSO), _body(m, names.RWD_LINKS[0])
-    length = 0.0
-    b = torso
-    while b != first:
-        length += float(np.linalg.norm(m.body_pos[b]))
-        b = m.body_parentid[b]
+    length = chain_length(m)
     q0 = m.key_qpos[key].copy()
     a0 = q0[qadr].copy()
 

@@ -37,9 +37,9 @@ import numpy as np
 
 from rwd_env.evaluation import mean_ci
 from rwd_env.experiments.report import write_report
+from rwd_env.experiments.sysid_validation import DURATION, identify_truth
 
 STEPS = 1500  # the midair env's 30 s episode
-LOG_S = 12.0  # the identification log's length, s
 RETIE_ROUND_MM = 0.5
 
 
@@ -55,16 +55,12 @@ def _foot_rms(truth, robot, policy=None) -> float:
 
 
 def _identify(truth, work: Path, name: str):
-    from rwd_env import sysid
-    from rwd_env.deploy.config import MotorConfig
-    from rwd_env.deploy.simrun import run_over_emulated_bus
-
-    log = work / f"{name}.jsonl"
-    run_over_emulated_bus(None, LOG_S, MotorConfig(), seed=0, log_path=log, task="midair",
-                          physics=truth.to_dict())
-    fitted, report = sysid.identify(sysid.read_log(log, "midair"), verbose=False)
-    vague = [i for i in range(8) if not report["fitted"][f"tying_error_{i}"]["determined"]]
-    return fitted, vague
+    """(fitted params, the tying errors the log left undetermined): the 12 s midair log
+    over the emulated bus and its identification, as the validation does them."""
+    d = work / name
+    d.mkdir()
+    fitted, report = identify_truth(truth, d)
+    return fitted, report["retie_undetermined_joints"]
 
 
 def run(robots: int, seed: int, policy: Path | None = None) -> list[dict]:
@@ -148,7 +144,7 @@ def main(argv=None) -> int:
     lines = [f"Regenerate: `{cmd}`",
              f"Machine: {platform.platform()}, {os.cpu_count()} cores; {time.time() - t0:.0f} "
              f"s. {a.robots} robots drawn from `RandomizationRanges` (numpy seed {a.seed}); "
-             f"identification from a {LOG_S:g} s midair open-loop log over the emulated bus; "
+             f"identification from a {DURATION:g} s midair open-loop log over the emulated bus; "
              f"foot RMS over the 30 s midair episode after its first fifth; re-tying "
              f"rounded to {RETIE_ROUND_MM} mm.", "",
              "| stage | foot RMS [mm] | − open loop (paired) [mm] | ratio |",
