@@ -85,7 +85,6 @@ def _foot_rms(runner, coupling) -> float | None:
     """RMS over the gait's cycles after its first fifth (``rwd_env.evaluation``'s
     ``MIDAIR_SKIP``) and over the four feet of each foot's distance from the plan's at the
     runner's gait time; None if the run stepped the robot on other cycles than it ran."""
-    from rwd_env import kinematics as kin
     from rwd_env.evaluation import MIDAIR_SKIP
 
     taus = runner.gait_times
@@ -95,8 +94,6 @@ def _foot_rms(runner, coupling) -> float | None:
     gait = gait[int(len(gait) * MIDAIR_SKIP):]
     if not gait:
         return None
-    tau = np.array([taus[k] for k in gait])
-    plan = runner.plan
-    planned = kin.fk(plan.joint_angles_from_wire(plan.wire_length_at(tau)))
+    planned = runner.plan.feet_at(np.array([taus[k] for k in gait]))
     err = np.stack([coupling.feet[k] for k in gait]) - planned
     return float(np.sqrt((err**2).sum(axis=2).mean()))
