@@ -22,13 +22,13 @@ eight joint offsets:
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from rwd_env import names
 from rwd_env.gait import PAPER_FINAL_DESIGN, GaitDesign, plan_gait
-from rwd_env.params import PhysicsParams
+from rwd_env.params import IdentificationError, PhysicsParams
 
 SIDES = ((0, 1), (2, 3))  # (front, back) leg indices of each side in names.LEGS
 
@@ -134,11 +134,21 @@ class PlanCorrection:
         """(n, 4) m of offsets at gait times ``tau`` (n,) s (periodic, linear between the
         table's entries)."""
         tau = np.atleast_1d(np.asarray(tau, dtype=float))
-        k = len(self.stretch)
-        x = np.mod(tau / self.period, 1.0) * k
-        i0 = np.floor(x).astype(np.int64) % k
-        f = (x - np.floor(x))[:, None]
-        return self.constant + (1 - f) * self.stretch[i0] + f * self.stretch[(i0 + 1) % k]
+        return offsets_at(self.constant[None], self.stretch[None], self.period, tau,
+                          np.zeros(len(tau), dtype=np.int64))
+
+
+def offsets_at(constant: np.ndarray, stretch: np.ndarray, period: float, tau: np.ndarray,
+               which: np.ndarray) -> np.ndarray:
+    """(n, 4) m: ``PlanCorrection.at`` for n robots with their own corrections, robot k's
+    being ``constant[which[k]]`` (4,) and ``stretch[which[k]]`` (samples, 4), at gait
+    times ``tau`` (n,) s."""
+    k = stretch.shape[1]
+    x = np.mod(tau / period, 1.0) * k
+    i0 = np.floor(x).astype(np.int64) % k
+    f = (x - np.floor(x))[:, None]
+    return (constant[which] + (1 - f) * stretch[which, i0]
+            + f * stretch[which, (i0 + 1) % k])
 
 
 def plan_correction(robot: PhysicsParams, task: str, control_dt: float,
@@ -187,6 +197,33 @@ def plan_correction(robot: PhysicsParams, task: str, control_dt: float,
                                     period=plan.period) for w in range(4)], axis=1)
         corr = PlanCorrection(const, plan.period, table)
     return corr
+
+
+def believed_robot(truth: PhysicsParams, base: PhysicsParams, rng: np.random.Generator,
+                   error: IdentificationError | None = None) -> PhysicsParams:
+    """What ``rwd_env.sysid`` would report for ``truth``, drawn: ``base`` with the values
+    the motor log reveals taken from ``truth`` (command latency, servo and wire stiffness,
+    efficiency, the leg link masses, the tying errors), each but the masses and the servo
+    stiffness (their errors not measured) off by a Gaussian of ``error``'s size (default
+    ``IdentificationError()``, the validation's); everything else stays ``base``'s, as the
+    identification holds it. Latency clipped to [0, 0.06] s, efficiency to [0.5, 1],
+    tying errors to +-0.25 rad (the identification's own limits)."""
+    from rwd_env.sysid import BOUNDS, MAX_LATENCY
+
+    e = error or IdentificationError()
+    lo, hi = BOUNDS["tying_error_0"]
+    elo, ehi = BOUNDS["efficiency"]
+    z = rng.standard_normal(11)
+    return replace(
+        base,
+        command_latency=float(np.clip(truth.command_latency + e.command_latency * z[0],
+                                      0.0, MAX_LATENCY)),
+        servo_stiffness=truth.servo_stiffness,
+        wire_stiffness=float(truth.wire_stiffness * np.exp(e.wire_stiffness * z[1])),
+        efficiency=float(np.clip(truth.efficiency + e.efficiency * z[2], elo, ehi)),
+        thigh_mass=truth.thigh_mass, shank_mass=truth.shank_mass,
+        tying_error=tuple(float(x) for x in np.clip(np.asarray(truth.tying_error)
+                                                    + e.tying_error * z[3:], lo, hi)))
 
 
 def outside_ranges(robot: PhysicsParams, ranges, base: PhysicsParams | None = None

@@ -320,3 +320,27 @@ CALIBRATION_RANGES: dict[str, Interval] = {
     # start plus START_MARGIN the start lies scaled into the range (rwd_env.tether)
     "rwd_joint_range": Interval(0.8, 1.5707963267948966),
 }
+
+
+@dataclass(frozen=True)
+class IdentificationError:
+    """How far ``rwd_env.sysid`` misses a robot from a 12 s midair log: the standard
+    deviation of each fitted value's error, the RMS over the 21 truths of
+    ``python -m rwd_env.experiments.sysid_validation --out results/sysid --truths 20
+    --seed 2026`` (``results/sysid/validation.json``; the errors are heavy-tailed: median
+    |error| 0.8 ms, 0.13 %, 0.009 rad). Training a policy that reads the identified robot
+    (``EnvConfig.identified_robot``) draws its belief as the truth plus Gaussian errors of
+    these sizes, so that it learns how far to trust the file."""
+
+    command_latency: float = 0.0043  # s (RMS 4.3 ms; one fit 20 ms off)
+    wire_stiffness: float = 0.052  # log of the series stiffness' ratio (RMS 5.2 %)
+    efficiency: float = 0.0045  # -
+    tying_error: float = 0.035  # rad per joint (RMS over 168 joint fits)
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, bool) or not isinstance(v, int | float) or not (
+                    math.isfinite(v) and v >= 0):
+                raise ValueError(f"identification error {f.name} must be a finite number "
+                                 f">= 0, got {v!r}")

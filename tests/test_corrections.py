@@ -173,3 +173,67 @@ def test_robot_outside_the_training_ranges_is_named():
     assert len(lines) == 2
     assert lines[0].startswith("wire_stiffness = 50000 outside the trained range [10000")
     assert lines[1].startswith("tying_error[0] = 0.2 rad outside")
+
+
+def test_believed_robot_without_error_is_what_the_log_reveals_of_the_truth():
+    """With zero identification error the belief is the base with the truth's identified
+    values (latency, servo and wire stiffness, efficiency, link masses, tying errors)
+    written in, exactly, and the base's everything else."""
+    from dataclasses import replace
+
+    from rwd_env.corrections import believed_robot
+    from rwd_env.params import IdentificationError
+
+    truth = _drawn()
+    base = PhysicsParams()
+    b = believed_robot(truth, base, np.random.default_rng(0), IdentificationError(0, 0, 0, 0))
+    revealed = ("command_latency", "servo_stiffness", "wire_stiffness", "efficiency",
+                "thigh_mass", "shank_mass", "tying_error")
+    assert b == replace(base, **{k: getattr(truth, k) for k in revealed})
+    assert b.body_mass == base.body_mass != truth.body_mass
+
+
+def test_believed_robot_errors_have_the_identification_s_size():
+    """Over 2000 draws the belief's tying errors miss the truth by the given standard
+    deviation (within 5 %), centred (mean within 4 standard errors)."""
+    from rwd_env.corrections import believed_robot
+    from rwd_env.params import IdentificationError
+
+    truth, err = PhysicsParams(), IdentificationError(tying_error=0.03)
+    rng = np.random.default_rng(1)
+    d = np.array([believed_robot(truth, truth, rng, err).tying_error for _ in range(2000)])
+    assert d.std() == pytest.approx(0.03, rel=0.05)
+    assert abs(d.mean()) < 4 * 0.03 / np.sqrt(d.size)
+
+
+def test_identified_robot_runs_each_episode_s_corrected_plan_and_shows_its_belief():
+    """identified_robot: each reset draws a belief, the open loop is the plan corrected
+    for it (the env's offsets are plan_correction's for that belief, exactly) and the
+    robot_params slice is its features; a given robot beside it is refused."""
+    import gymnasium as gym
+
+    import rwd_env  # noqa: F401
+    from rwd_env.corrections import plan_correction
+    from rwd_env.envs.observation import robot_features
+
+    env = gym.make("RemoteWireDriveMidair-v0", domain_randomization=True,
+                   identified_robot=True, robot_features=True)
+    core = env.unwrapped.core
+    lay = {p["name"]: p for p in env.unwrapped.layout}["robot_params"]
+    beliefs = []
+    for seed in (0, 1):
+        obs, _ = env.reset(seed=seed)
+        b = core.believed[0]
+        beliefs.append(b)
+        assert b != core.params[0] and b.tying_error != core.params[0].tying_error
+        np.testing.assert_array_equal(obs[lay["start"]:lay["stop"]],
+                                      robot_features(b).astype(np.float32))
+        _, _, _, _, info = env.step(np.zeros(4))
+        corr = plan_correction(b, "midair", core.config.control_dt)
+        tau = info["gait_time"]
+        np.testing.assert_array_equal(info["open_loop_command"],
+                                      core.plan.wire_length_at(np.atleast_1d(tau))[0]
+                                      + corr.at(tau)[0])
+    assert beliefs[0] != beliefs[1]
+    with pytest.raises(ValueError, match="identified_robot"):
+        EnvConfig(identified_robot=True, robot=PhysicsParams())

@@ -150,9 +150,10 @@ def test_walk_over_bus_matches_env_walk():
 
 
 def _policy_dir(tmp_path, act_value, obs_dim_override=None, period=None,
-                residual_scale=0.05, phase_gain=0.0, **env_kw):
+                residual_scale=0.05, phase_gain=0.0, robot_gain=0.0, **env_kw):
     """A minimal exported policy whose ONNX graph outputs a constant action (4,) plus
-    ``phase_gain`` x the observed sin of the gait phase on the first wire."""
+    ``phase_gain`` x the observed sin of the gait phase on the first wire (and, with
+    ``robot_features``, ``robot_gain`` x the first observed tying error on the second)."""
     import onnx
     from onnx import TensorProto, helper
 
@@ -166,6 +167,8 @@ def _policy_dir(tmp_path, act_value, obs_dim_override=None, period=None,
     y = helper.make_tensor_value_info("action", TensorProto.FLOAT, [1, 4])
     weights = np.zeros((obs_dim, 4))
     weights[{p["name"]: p for p in lay}["gait_phase"]["start"] + 1, 0] = phase_gain
+    if cfg.robot_features:
+        weights[{p["name"]: p for p in lay}["robot_params"]["start"] + 3, 1] = robot_gain
     w = helper.make_tensor("w", TensorProto.FLOAT, [obs_dim, 4], weights.ravel().tolist())
     b = helper.make_tensor("b", TensorProto.FLOAT, [4], np.broadcast_to(
         np.asarray(act_value, dtype=float), 4).tolist())
@@ -225,6 +228,46 @@ def test_mirrored_policy_sends_the_env_commands_over_the_bus(tmp_path):
     assert np.all(second[:, 2] > 0.05) and np.allclose(second[:, 0], 0, atol=1e-6)
     np.testing.assert_allclose(first[:, 1], 0.3, atol=1e-6)
     np.testing.assert_allclose(second[:, 3], 0.3, atol=1e-6)
+
+
+def test_robot_aware_policy_reads_the_robot_file_as_the_env_does(tmp_path, capsys):
+    """A ``robot_features`` policy whose action reads the believed robot's first tying
+    error: run with a robot file (deploy --robot), the runner sends the wire commands of
+    the env given that robot (float32 rounding); without a robot file it is refused before
+    the bus is opened."""
+    import gymnasium as gym
+
+    import rwd_env  # noqa: F401
+    from rwd_env.deploy import cli
+    from rwd_env.deploy.runner import PolicyController, Runner
+    from rwd_env.params import PhysicsParams
+
+    robot = PhysicsParams(tying_error=(0.04, -0.02, 0.0, 0.01, 0.0, 0.0, -0.03, 0.0))
+    d = _policy_dir(tmp_path, [0.0, 0.1, 0.0, 0.0], residual_scale=0.005, robot_gain=1.0,
+                    robot_features=True)
+    s = run_over_emulated_bus(d, 3.0, CFG, seed=0, task="midair", robot=robot)
+    sent = np.array(s["runner"].wire_commands)
+    ctrl = PolicyController(d, CFG)
+    env = gym.make("RemoteWireDriveMidair-v0", robot=robot, robot_features=True,
+                   residual_scale=0.005)
+    obs, _ = env.reset(seed=0)
+    cmd = []
+    for _ in range(len(sent)):
+        obs, *_, info = env.step(ctrl(obs))
+        cmd.append(info["wire_command"])
+        # the residual on left_2 is 0.1 + the tying error over its scale (0.08 rad)
+        assert info["wire_command"][1] - info["open_loop_command"][1] == pytest.approx(
+            0.005 * (0.1 + 0.04 / 0.08), abs=1e-8)
+    np.testing.assert_allclose(sent, np.array(cmd), atol=1e-8)
+    with pytest.raises(PolicyMismatch, match="robot_features"):
+        Runner(None, CFG, None, ctrl, task="midair")
+    cal = tmp_path / "cal.json"
+    cal.write_text(json.dumps({"zeros": {str(i): 0 for i in CFG.ids},
+                               "drum_radius": CFG.drum_radius}))
+    # the port does not exist: refused before opening it, with the reason
+    assert cli.main(["run", "--policy", str(d), "--calibration", str(cal), "--port",
+                     str(tmp_path / "no_such_port"), "--duration", "1"]) == 2
+    assert "--robot robot.json" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("kw,match", [({"obs_dim_override": 99}, "observation size"),

@@ -345,9 +345,11 @@ def test_mirror_observation_is_an_involution_that_moves_half_a_period():
     from rwd_env.gait import open_loop_command
 
     cfg = EnvConfig(gait_modulation=True, history_steps=3)
+    for c in (cfg, EnvConfig(gait_modulation=True, history_steps=3, robot_features=True)):
+        lay = observation_layout(c)
+        x = np.random.default_rng(0).normal(size=(7, lay[-1]["stop"]))
+        np.testing.assert_array_equal(mirror_observation(lay, mirror_observation(lay, x)), x)
     lay = observation_layout(cfg)
-    x = np.random.default_rng(0).normal(size=(7, lay[-1]["stop"]))
-    np.testing.assert_array_equal(mirror_observation(lay, mirror_observation(lay, x)), x)
     plan = plan_gait()
     rng = np.random.default_rng(1)
     row = np.zeros(1, dtype=np.int64)
@@ -461,3 +463,16 @@ def test_every_config_field_is_the_policys_or_the_evaluations():
 
     names = [f.name for f in fields(EnvConfig)]
     assert sorted(POLICY_KEYS + EVALUATION_KEYS) == sorted(names)
+
+
+def test_mirror_swaps_the_believed_robot_s_left_and_right_tying_errors():
+    """robot_params mirrored: the drive values stay, the left legs' four tying errors and
+    the right legs' four change places (names.LEG_JOINTS order), exactly."""
+    from rwd_env.envs import mirror_observation
+
+    lay = observation_layout(EnvConfig(robot_features=True))
+    p = {q["name"]: q for q in lay}["robot_params"]
+    x = np.zeros(lay[-1]["stop"])
+    x[p["start"]:p["stop"]] = np.arange(11.0)
+    m = mirror_observation(lay, x)[p["start"]:p["stop"]]
+    np.testing.assert_array_equal(m, [0, 1, 2, 7, 8, 9, 10, 3, 4, 5, 6])

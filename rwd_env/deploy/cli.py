@@ -117,6 +117,10 @@ def main(argv=None) -> int:
             cal = Calibration.load(a.calibration, cfg)
             robot = load_physics(a.robot) if a.robot else None  # before torque
             policy = PolicyController(a.policy, cfg) if a.policy else None  # before torque
+            if policy and policy.env_cfg.robot_features and robot is None:  # before the bus
+                raise PolicyMismatch("policy reads the identified robot's parameters "
+                                     "(robot_features): give --robot robot.json (python -m "
+                                     "rwd_env.sysid)")
         with DynamixelBus(a.port, a.baud) as bus:
             if a.cmd == "scan":
                 found = bus.scan(range(0, a.max_id + 1))

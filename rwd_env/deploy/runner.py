@@ -31,7 +31,7 @@ from rwd_env.deploy.config import MotorConfig
 from rwd_env.deploy.runlog import LOG_FORMAT, LOG_VERSION, RunLogWriter  # noqa: F401
 from rwd_env.envs import action as contract_action
 from rwd_env.envs.config import N_RESIDUALS, EnvConfig
-from rwd_env.envs.observation import ObservationBuilder, observation_layout
+from rwd_env.envs.observation import ObservationBuilder, observation_layout, robot_features
 from rwd_env.gait import PAPER_FINAL_DESIGN, open_loop_command, plan_gait
 from rwd_env.params import PhysicsParams
 
@@ -167,7 +167,14 @@ class Runner:
         # the corrected plan for the robot identified (deploy --robot, else the policy's
         # EnvConfig.robot): the env's open loop for it, rwd_env.corrections
         self.robot = robot if robot is not None else self.env_cfg.robot
-        self.env_cfg = replace(self.env_cfg, robot=self.robot)
+        # (a policy trained on drawn beliefs, identified_robot, believes this one)
+        self.env_cfg = replace(self.env_cfg, robot=self.robot, identified_robot=False)
+        if policy and self.env_cfg.robot_features and self.robot is None:
+            raise PolicyMismatch("policy reads the identified robot's parameters "
+                                 "(robot_features): give the robot file (--robot "
+                                 "robot.json, from python -m rwd_env.sysid)")
+        self._robot_obs = (robot_features(self.robot)[None] if self.env_cfg.robot_features
+                           else None)
         self.correction = (plan_correction(self.robot, task or "floor", self.dt,
                                            tether_layout=self.env_cfg.tether_layout)
                            if self.robot is not None else None)
@@ -334,7 +341,7 @@ class Runner:
                     mirrored = np.zeros(1, dtype=bool)
                     if self.policy:  # the env's observation of this robot, then its policy
                         obs, _ = self.obs.observe(_ROW0, np.concatenate([pos, vel, ten])[None],
-                                                  tau, ol[None])
+                                                  tau, ol[None], robot=self._robot_obs)
                         action = np.asarray(self.policy(obs[0]), dtype=np.float64)
                         if not np.all(np.isfinite(action)):
                             raise SafetyStop(f"policy returned a non-finite action "

@@ -14,6 +14,7 @@ from dataclasses import asdict, dataclass, field, fields
 from rwd_env.params import (
     CONTROL_DT,
     MOTOR_NO_LOAD_SPEED,
+    IdentificationError,
     Interval,
     PhysicsParams,
     RandomizationRanges,
@@ -116,6 +117,16 @@ class EnvConfig:
     # errors' drum correction and its wires' stretch, rwd_env.corrections), under any
     # residual. None: the paper's plan. Not the simulated physics (that is `physics`).
     robot: PhysicsParams | None = None
+    # the actor also reads the believed robot's identified parameters (wire stiffness,
+    # efficiency, latency, the 8 tying errors; observation piece "robot_params"): those of
+    # `robot`, of the episode's belief with identified_robot, else the nominal robot's
+    robot_features: bool = False
+    # training and evaluation without a log: each episode the controller believes the
+    # episode's physics as rwd_env.sysid would identify it, drawn with the identification's
+    # measured error (identification_error, rwd_env.corrections.believed_robot), and runs
+    # the corrected plan for that belief. Needs robot None.
+    identified_robot: bool = False
+    identification_error: IdentificationError = field(default_factory=IdentificationError)
     rewards: RewardWeights = field(default_factory=RewardWeights)
     physics: PhysicsParams = field(default_factory=PhysicsParams)
     ranges: RandomizationRanges = field(default_factory=RandomizationRanges)
@@ -162,6 +173,12 @@ class EnvConfig:
                 raise ValueError(f"robot must be PhysicsParams, a dict of its fields or a "
                                  f"JSON path, or None, got {type(self.robot).__name__}")
             object.__setattr__(self, "robot", robot)
+        if self.identified_robot and self.robot is not None:
+            raise ValueError("identified_robot draws the believed robot each episode; it "
+                             "cannot be combined with a given robot (robot must be None)")
+        if not isinstance(self.identification_error, IdentificationError):
+            raise ValueError(f"identification_error must be an IdentificationError, got "
+                             f"{self.identification_error!r}")
         if self.backend not in BACKENDS:
             raise ValueError(f"backend must be one of {BACKENDS}, got {self.backend!r}")
         if self.backend_device is not None and not (isinstance(self.backend_device, str)
@@ -182,6 +199,9 @@ class EnvConfig:
         for k in ("physics", "robot"):
             if isinstance(d.get(k), dict):
                 d[k] = PhysicsParams.from_dict(d[k])
+        if isinstance(d.get("identification_error"), dict):
+            d["identification_error"] = IdentificationError(
+                **check_keys(IdentificationError, d["identification_error"]))
         if isinstance(d.get("ranges"), dict):
             d["ranges"] = RandomizationRanges(**{k: Interval(**v) if isinstance(v, dict)
                                                  else Interval(*v) for k, v in
@@ -201,11 +221,12 @@ def action_dim(config: EnvConfig) -> int:
 POLICY_KEYS = ("control_dt", "residual_scale", "gait_modulation", "modulation_scale",
                "walking_scale", "turn", "privileged", "wire_margin", "obs_noise_drum_pos",
                "obs_noise_drum_vel", "obs_noise_tension", "obs_latency_steps",
-               "history_steps", "mirror_half_cycle", "robot")
+               "history_steps", "mirror_half_cycle", "robot", "robot_features")
 EVALUATION_KEYS = ("task", "domain_randomization", "safe_tension_fraction",
                    "drum_speed_penalty_limit", "max_tilt", "tether_layout",
                    "tether_taut_slack", "forward_speed_cap", "backend", "backend_device",
-                   "rewards", "physics", "ranges")
+                   "identified_robot", "identification_error", "rewards", "physics",
+                   "ranges")
 
 
 def policy_options(config: EnvConfig) -> dict:

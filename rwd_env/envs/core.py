@@ -14,7 +14,12 @@ from collections.abc import Sequence
 import numpy as np
 
 from rwd_env import kinematics as kin
-from rwd_env.corrections import plan_correction
+from rwd_env.corrections import (
+    STRETCH_SAMPLES,
+    believed_robot,
+    offsets_at,
+    plan_correction,
+)
 from rwd_env.envs import action as act
 from rwd_env.envs.config import FLOOR_TERMS, MIDAIR_TERMS, EnvConfig, action_dim
 from rwd_env.envs.observation import (
@@ -26,6 +31,7 @@ from rwd_env.envs.observation import (
     mirror_action,
     mirror_observation,
     physics_features,
+    robot_features,
 )
 from rwd_env.gait import PAPER_FINAL_DESIGN, open_loop_commands, plan_gait
 from rwd_env.model import home_qpos, load_model, sample_params
@@ -55,10 +61,20 @@ class WireDriveCore:
                        for _ in range(n)]
         self.plan = plan_gait(PAPER_FINAL_DESIGN, walking_scale=1.0, turn=0.0)
         self.wire_low, self.wire_high = self.plan.wire_envelope(c.wire_margin)
-        # the corrected plan for the robot the controller believes in (EnvConfig.robot)
+        # the robot each controller believes it drives (EnvConfig.robot; drawn each episode
+        # with identified_robot; else the nominal robot, uncorrected) and the corrected
+        # plan's offsets for it, per robot (rwd_env.corrections)
         self.correction = (plan_correction(c.robot, c.task, c.control_dt,
                                            tether_layout=c.tether_layout)
                            if c.robot is not None else None)
+        self.corrected = c.robot is not None or c.identified_robot
+        self.believed = [c.robot or PhysicsParams()] * n
+        self._corr_const = np.zeros((n, 4))
+        self._corr_stretch = np.zeros((n, STRETCH_SAMPLES, 4))
+        if self.correction is not None:
+            self._corr_const[:] = self.correction.constant
+            self._corr_stretch[:] = self.correction.stretch
+        self._robot_obs = np.tile(robot_features(self.believed[0]), (n, 1))
         self.act_dim = action_dim(c)
         self.obs = ObservationBuilder(c, n, self.plan.period)
         self.layout = self.obs.layout
@@ -114,9 +130,14 @@ class WireDriveCore:
         (the corrected plan, with ``EnvConfig.robot``)."""
         ol = open_loop_commands(self.plan, self.tau[rows], self.turn_now[rows],
                                 self.plan_wire(rows))
-        if self.correction is not None:
-            ol = ol + self.correction.at(self.tau[rows])
+        if self.corrected:
+            ol = ol + self.correction_at(rows, self.tau[rows])
         return ol
+
+    def correction_at(self, rows: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """(n, 4) m, the corrected plan's offsets of robots ``rows`` at gait times ``tau``
+        (each robot's own, for the robot it believes in)."""
+        return offsets_at(self._corr_const, self._corr_stretch, self.plan.period, tau, rows)
 
     def plan_wire(self, rows: np.ndarray) -> np.ndarray:
         """The turn-free plan's wires (n, 4) m at the gait times of ``rows``."""
@@ -176,6 +197,13 @@ class WireDriveCore:
             p = self.sim.params[i]
             self._tmax[i], self._radius[i] = p.wire_max_tension, p.drum_radius
             self._force_limit[i] = p.drum_force_limit
+            if c.identified_robot:  # what identifying this robot would have reported
+                b = self.believed[i] = believed_robot(p, c.physics, rngs[k],
+                                                      c.identification_error)
+                corr = plan_correction(b, c.task, c.control_dt,
+                                       tether_layout=c.tether_layout)
+                self._corr_const[i], self._corr_stretch[i] = corr.constant, corr.stretch
+                self._robot_obs[i] = robot_features(b)
         self.tau[rows] = 0.0
         self.n_steps[rows] = 0
         self.turn_now[rows] = c.turn
@@ -221,7 +249,8 @@ class WireDriveCore:
         wc = act.command(c, self.plan, a, self.obs.mirrored[rows], self.tau[rows],
                          self.n_steps[rows], self.wire_low, self.wire_high,
                          lambda tau: self._plan_at(tau, self.n_steps[rows])[0],
-                         None if self.correction is None else self.correction.at)
+                         (lambda tau: self.correction_at(rows, tau)) if self.corrected
+                         else None)
         a = wc.action
         self.tau[rows] = wc.tau
         self.turn_now[rows] = wc.turn
@@ -366,7 +395,8 @@ class WireDriveCore:
                 leg_joint_angles=sim.leg_angles()[rows],
                 start_frame=np.stack([v["lateral"], v["heading_error"]], axis=1),
                 physics_params=self._physics[rows])
-        return self.obs.observe(rows, motor, self.tau[rows], ol, privileged)
+        return self.obs.observe(rows, motor, self.tau[rows], ol, privileged,
+                                self._robot_obs[rows] if c.robot_features else None)
 
     def _noise(self, rows, rngs) -> np.ndarray:
         """(n, 12) standard normal draws, this step's, from each robot's own generator."""

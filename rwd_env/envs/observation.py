@@ -39,6 +39,20 @@ def physics_features(p: PhysicsParams) -> np.ndarray:
                     + [t / TYING_ERROR_SCALE for t in p.tying_error])
 
 
+# what a robot-aware actor reads of the believed (identified) robot, each over the same
+# scale as the critic's slice: what rwd_env.sysid identifies that the motor side depends on
+ROBOT_FEATURES = (("wire_stiffness", _NOMINAL.wire_stiffness), ("efficiency", 1.0),
+                  ("command_latency", _RANGES.command_latency.high / 2))
+N_ROBOT_OBS = len(ROBOT_FEATURES) + len(_NOMINAL.tying_error)
+
+
+def robot_features(p: PhysicsParams) -> np.ndarray:
+    """(N_ROBOT_OBS,) the believed robot ``p``'s identified parameters, each over its
+    scale (the observation piece "robot_params")."""
+    return np.array([getattr(p, k) / s for k, s in ROBOT_FEATURES]
+                    + [t / TYING_ERROR_SCALE for t in p.tying_error])
+
+
 def observation_layout(config: EnvConfig) -> list[dict]:
     """Names, slices and units of the observation vector (the hardware runner uses it).
 
@@ -58,6 +72,9 @@ def observation_layout(config: EnvConfig) -> list[dict]:
         # the previous one; oldest first, each step as drum pos (4), vel (4), tension (4)
         pieces += [("motor_history", N_MOTOR_OBS * h, "m, m/s, N", True, (-300.0, 300.0)),
                    ("action_history", act_dim * h, "1", True, (-1.0, 1.0))]
+    if config.robot_features:  # the believed robot (robot.json): ROBOT_FEATURES, then the
+        # 8 tying errors (names.LEG_JOINTS order), each over its scale
+        pieces += [("robot_params", N_ROBOT_OBS, "1", True, (-20.0, 20.0))]
     if config.privileged:
         pieces += [
             ("torso_height", 1, "m", False, (-1.0, 2.0)),
@@ -140,12 +157,14 @@ class ObservationBuilder:
         self.prev_action[rows] = a
 
     def observe(self, rows: np.ndarray, motor: np.ndarray, tau: np.ndarray,
-                open_loop: np.ndarray, privileged: dict | None = None
-                ) -> tuple[np.ndarray, np.ndarray]:
+                open_loop: np.ndarray, privileged: dict | None = None,
+                robot: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """(obs (n, dim) float32 clipped to the Box, non-finite (n,) bool) of robots
         ``rows`` after measuring ``motor`` (n, 12: drum position, velocity, tension) at gait
         time ``tau`` (n,) s with the open-loop command ``open_loop`` (n, 4) m in force;
-        ``privileged``: the simulation-only pieces by layout name (with ``privileged``)."""
+        ``privileged``: the simulation-only pieces by layout name (with ``privileged``);
+        ``robot`` (n, N_ROBOT_OBS): the believed robots' ``robot_features`` (with
+        ``robot_features``)."""
         n = len(rows)
         L = self.latency
         if L:  # the measurement L steps ago, or the first one since reset
@@ -171,6 +190,11 @@ class ObservationBuilder:
             mh[:, -1] = motor
             self._motor_hist[rows] = mh
             pieces["action_history"] = self._action_hist[rows].reshape(n, -1)
+        if self.config.robot_features:
+            if robot is None:
+                raise ValueError("this observation reads the believed robot's parameters "
+                                 "(robot_features): pass robot=")
+            pieces["robot_params"] = robot
         if privileged:
             pieces.update(privileged)
         obs = np.empty((n, self.dim), np.float32)
@@ -185,6 +209,9 @@ class ObservationBuilder:
 
 
 WIRE_MIRROR = [2, 3, 0, 1]  # left_1, left_2, right_1, right_2 -> right_1, right_2, left_1, ..
+# robot_params: the three drive values stay, the tying errors of the left legs (joints 0-3:
+# front_left, back_left) and the right legs (4-7) swap
+ROBOT_MIRROR = [0, 1, 2] + [len(ROBOT_FEATURES) + j for j in (4, 5, 6, 7, 0, 1, 2, 3)]
 
 
 def in_mirrored_half(period: float, tau) -> np.ndarray:
@@ -222,6 +249,8 @@ def mirror_observation(layout: list[dict], obs: np.ndarray) -> np.ndarray:
         elif name == "motor_history":  # steps of drum pos (4), vel (4), tension (4)
             y = x.reshape(*x.shape[:-1], x.shape[-1] // N_MOTOR_OBS, 3, 4)
             out[..., sl] = y[..., WIRE_MIRROR].reshape(x.shape)
+        elif name == "robot_params":  # the tying errors' legs swapped side for side
+            out[..., sl] = x[..., ROBOT_MIRROR]
         elif name == "action_history":
             k = _action_dim(layout)
             y = x.reshape(*x.shape[:-1], x.shape[-1] // k, k)

@@ -1,0 +1,35 @@
+# A midair policy that knows its robot (issue 19, item 2c): the actor also reads the
+# identified robot's parameters (observation piece "robot_params": wire stiffness,
+# efficiency, latency, 8 tying errors) and runs on top of the plan corrected for that
+# robot. In training each episode's belief is the randomised truth plus a draw of the
+# identification's measured error (EnvConfig.identified_robot, rwd_env.params.
+# IdentificationError); deployed, it reads robot.json (deploy run|sim --robot). Otherwise
+# the recipe of midair.yaml, unchanged, so that midair_corrected.yaml (the same without
+# the robot's parameters) is its plain-policy control.
+env_id: RemoteWireDriveMidair-v0
+total_timesteps: 400000
+n_envs: 2
+seed: 2
+env:
+  domain_randomization: true
+  identified_robot: true
+  robot_features: true
+ppo:
+  learning_rate: 3.0e-4
+  n_steps: 1000
+  batch_size: 500
+  n_epochs: 10
+  gamma: 0.98
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.0
+  vf_coef: 0.5
+  max_grad_norm: 0.5
+  policy_kwargs:
+    net_arch: [128, 128]
+    log_std_init: -1.5
+eval:
+  freq: 40000
+  episodes: 4
+  seed_offset: 10000
+checkpoint_freq: 100000
