@@ -253,13 +253,19 @@ class EpisodeMetrics:
 
 def rollout(config: EnvConfig, steps: int, *, seeds: Sequence[int] | None = None,
             params: Sequence[PhysicsParams] | None = None, controller: Controller | None = None,
-            on_step=None, paths: bool = False, num_threads: int | None = None) -> dict:
+            on_step=None, paths: bool = False, num_threads: int | None = None,
+            corrections: Sequence | None = None,
+            robots: Sequence[PhysicsParams] | None = None) -> dict:
     """``steps`` control periods (or until every episode ended) of robots of ``config``
     from reset, side by side in one ``WireDriveCore``: one robot per seed of ``seeds``
     (its generator seeded as the vector env's sub-env, so robot i is ``gymnasium.make``'s
     episode with ``seeds[i]``), or one per ``params`` (each robot on its own physics, no
-    randomisation), acting by ``controller`` (default: the open loop). A robot whose
-    episode ended (terminated or a simulation error) steps no more.
+    randomisation), acting by ``controller`` (default: the open loop) on the open loop
+    corrected by ``corrections`` (one ``rwd_env.corrections.PlanCorrection`` per robot, in
+    place of ``config.robot``'s), where given; ``robots``: what each robot's controller
+    believes (``EnvConfig.robot`` per robot: its corrected plan and, for a robot-aware
+    policy, its parameters). A robot whose episode ended (terminated or a simulation
+    error) steps no more.
 
     ``on_step(t, info, ended)`` is called after every step with the info of all robots.
     Returns {"episodes": per-robot metrics (``EpisodeMetrics``), "paths": torso paths
@@ -277,6 +283,10 @@ def rollout(config: EnvConfig, steps: int, *, seeds: Sequence[int] | None = None
         raise ValueError(f"steps must be an int >= 1, got {steps!r}")
     ctrl = controller or Controller(None)
     core = WireDriveCore(config, n, num_threads)
+    if robots is not None:
+        core.set_believed(np.arange(n), robots)
+    if corrections is not None:
+        core.set_corrections(np.arange(n), corrections)
     ctrl.bind(core)
     rngs = [seeding.np_random(int(s))[0] for s in (seeds if seeds is not None else range(n))]
     rows = np.arange(n)

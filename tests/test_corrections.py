@@ -237,3 +237,34 @@ def test_identified_robot_runs_each_episode_s_corrected_plan_and_shows_its_belie
     assert beliefs[0] != beliefs[1]
     with pytest.raises(ValueError, match="identified_robot"):
         EnvConfig(identified_robot=True, robot=PhysicsParams())
+
+
+def test_rollout_with_a_believed_robot_per_robot_is_the_env_given_that_robot():
+    """rollout(robots=[...]): two robots side by side, each believing its own robot, walk
+    exactly as two envs given EnvConfig.robot each (the same bits)."""
+    a, b = _drawn(3), _drawn(4)
+    both = rollout(EnvConfig(task="midair"), 200, params=[a, b], robots=[b, a])["episodes"]
+    for truth, belief, got in ((a, b, both[0]), (b, a, both[1])):
+        one = rollout(EnvConfig(task="midair", robot=belief), 200,
+                      params=[truth])["episodes"][0]
+        assert got["foot_rms_mm"] == one["foot_rms_mm"]
+
+
+def test_trajectory_oracle_beats_the_corrected_plan_and_no_small_step_beats_it():
+    """On a drawn robot the oracle (true physics, true foot error) leaves no more foot RMS
+    than the plan corrected for the true robot, and no constant 0.5 mm step of one wire
+    from it lowers the 30 s foot RMS by more than 1 % (a local optimum: measured 0 of 8)."""
+    from rwd_env.corrections import PlanCorrection
+    from rwd_env.oracle import trajectory_oracle
+
+    p = _drawn(5)
+    o = trajectory_oracle([p], iterations=4)
+    assert np.all(np.diff(o["history"][:, 0])[:2] < 0)  # the first iterations improve
+    c = o["corrections"][0]
+    cands = [c] + [PlanCorrection(s * 0.0005 * np.eye(4)[w], c.period, c.stretch)
+                   for w in range(4) for s in (-1, 1)]
+    r = [e["foot_rms_mm"] for e in rollout(EnvConfig(task="midair"), 1500, params=[p] * 9,
+                                           corrections=cands)["episodes"]]
+    true_corr = rollout(EnvConfig(task="midair", robot=p), 1500, params=[p])["episodes"][0]
+    assert r[0] <= true_corr["foot_rms_mm"]
+    assert min(r[1:]) > 0.99 * r[0]

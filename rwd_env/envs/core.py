@@ -134,6 +134,52 @@ class WireDriveCore:
             ol = ol + self.correction_at(rows, self.tau[rows])
         return ol
 
+    def _believe(self, i: int, robot: PhysicsParams) -> None:
+        """Robot ``i``'s controller believes ``robot``: its corrected plan and features."""
+        c = self.config
+        self.believed[i] = robot
+        corr = plan_correction(robot, c.task, c.control_dt, tether_layout=c.tether_layout)
+        self._corr_const[i], self._corr_stretch[i] = corr.constant, corr.stretch
+        self._robot_obs[i] = robot_features(robot)
+
+    def set_believed(self, rows: Sequence[int], robots: Sequence[PhysicsParams]) -> None:
+        """Robots ``rows``' controllers believe ``robots`` (one each, e.g. each its own
+        ``rwd_env.sysid`` result) from now on, kept over resets: the corrected plan for it
+        and, with ``robot_features``, its parameters in the observation; ``EnvConfig.robot``
+        for each robot its own. Refused with ``identified_robot``."""
+        if self.config.identified_robot:
+            raise ValueError("identified_robot draws each episode's belief; it cannot be set")
+        rows = np.asarray(rows, dtype=np.int64)
+        if len(robots) != len(rows):
+            raise ValueError(f"need one believed robot per robot, got {len(robots)} for "
+                             f"{len(rows)}")
+        for i, b in zip(rows, robots, strict=True):
+            if not isinstance(b, PhysicsParams):
+                raise ValueError(f"believed robot {i} must be PhysicsParams, got "
+                                 f"{type(b).__name__}")
+            self._believe(int(i), b)
+        self.corrected = True
+
+    def set_corrections(self, rows: Sequence[int], corrections: Sequence) -> None:
+        """Robots ``rows`` run the open loop with these ``PlanCorrection`` offsets from now
+        on (kept over resets; e.g. the trajectory oracle's, ``rwd_env.oracle``), in place
+        of ``EnvConfig.robot``'s. Refused with ``identified_robot``, whose resets draw
+        their own."""
+        if self.config.identified_robot:
+            raise ValueError("identified_robot draws each episode's correction; it cannot "
+                             "be set")
+        rows = np.asarray(rows, dtype=np.int64)
+        if len(corrections) != len(rows):
+            raise ValueError(f"need one correction per robot, got {len(corrections)} for "
+                             f"{len(rows)}")
+        for i, corr in zip(rows, corrections, strict=True):
+            if corr.stretch.shape != (STRETCH_SAMPLES, 4) or not np.isclose(
+                    corr.period, self.plan.period):
+                raise ValueError(f"correction for robot {i} must tabulate {STRETCH_SAMPLES} "
+                                 f"x 4 offsets over the plan's period {self.plan.period} s")
+            self._corr_const[i], self._corr_stretch[i] = corr.constant, corr.stretch
+        self.corrected = True
+
     def correction_at(self, rows: np.ndarray, tau: np.ndarray) -> np.ndarray:
         """(n, 4) m, the corrected plan's offsets of robots ``rows`` at gait times ``tau``
         (each robot's own, for the robot it believes in)."""
@@ -198,12 +244,8 @@ class WireDriveCore:
             self._tmax[i], self._radius[i] = p.wire_max_tension, p.drum_radius
             self._force_limit[i] = p.drum_force_limit
             if c.identified_robot:  # what identifying this robot would have reported
-                b = self.believed[i] = believed_robot(p, c.physics, rngs[k],
-                                                      c.identification_error)
-                corr = plan_correction(b, c.task, c.control_dt,
-                                       tether_layout=c.tether_layout)
-                self._corr_const[i], self._corr_stretch[i] = corr.constant, corr.stretch
-                self._robot_obs[i] = robot_features(b)
+                self._believe(i, believed_robot(p, c.physics, rngs[k],
+                                                c.identification_error))
         self.tau[rows] = 0.0
         self.n_steps[rows] = 0
         self.turn_now[rows] = c.turn
