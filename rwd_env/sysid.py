@@ -20,8 +20,10 @@ can reveal, in two stages:
    Gauss-Newton covariance sigma^2 (J^T J)^-1 at the optimum, sigma the RMS tension
    residual. Stage 2 runs at the latency found and one sim step either side (the latency
    and the stage-2 values trade off into local minima) and keeps the lowest posterior
-   cost; a value whose standard deviation exceeds a quarter of its plausible range is
-   flagged ``determined: false`` (the log does not pin it down).
+   cost; a value whose standard deviation exceeds a quarter of its plausible range or
+   half its prior's, or that ends on its bound (``at_bound``), is flagged ``determined:
+   false`` (the log does not pin it down); each value's ``posterior`` is the Gaussian of
+   its MAP value and standard deviation.
 
 The output is a ``PhysicsParams`` JSON: every field (the base params with the fitted values
 written in), plus a ``sysid`` entry with the fit report and ``retie_mm``: per wire end, the
@@ -328,8 +330,7 @@ def identify(log: RunLog, base: PhysicsParams | None = None, iterations: int = 8
               "shank_mass_scale": (float(np.exp(th[3])), float(np.exp(th[3]) * sd[3]))}
     for i in range(8):
         values[f"tying_error_{i}"] = (float(th[4 + i]), float(sd[4 + i]))
-    fitted_report = {k: {"value": v, "std": s, "determined": _determined(k, s, s2),
-                         "base": _base_value(base, k)} for k, (v, s) in values.items()}
+    fitted_report = report_values(values, s2, base)
     report = {"log": str(log.path), "task": log.task, "cycles": len(log.command),
               "fitted": fitted_report,
               # re-tying advice from tying errors the log does not pin down can make a
@@ -351,6 +352,27 @@ def identify(log: RunLog, base: PhysicsParams | None = None, iterations: int = 8
                             "into the tensions)",
               "wall_time_s": time.time() - t0}
     return fitted, report
+
+
+def report_values(values: dict, s2: dict, base: PhysicsParams) -> dict:
+    """Per fitted value (``values``: key -> (value, std)): the value, its standard
+    deviation, its posterior (Gaussian about the MAP value with the Laplace standard
+    deviation from the posterior cost's curvature: the prior's where the log is silent),
+    whether it lies on its bound (stage 2, ``s2["theta"]`` against ``BOUNDS``: where the
+    fit stopped, not what the log says) and whether the log determines it (never on a
+    bound)."""
+    th = np.asarray(s2["theta"])
+    lo = np.array([BOUNDS[n][0] for n in STAGE2])
+    hi = np.array([BOUNDS[n][1] for n in STAGE2])
+    on = np.isclose(th, lo, rtol=0, atol=1e-9) | np.isclose(th, hi, rtol=0, atol=1e-9)
+    on_bound = dict(zip(STAGE2, on.tolist(), strict=True))
+    out = {}
+    for k, (v, sd) in values.items():
+        b = bool(on_bound.get(k, False))
+        out[k] = {"value": v, "std": sd, "determined": _determined(k, sd, s2) and not b,
+                  "at_bound": b, "posterior": {"kind": "gaussian", "mean": v, "std": sd},
+                  "base": _base_value(base, k)}
+    return out
 
 
 def _determined(key: str, std: float, s2: dict) -> bool:
@@ -445,7 +467,8 @@ def main(argv=None) -> int:
         print(f"error: {e}", file=sys.stderr)
         return 2
     for k, v in report["fitted"].items():
-        flag = "" if v["determined"] else "   (not determined by this log)"
+        flag = ("" if v["determined"] else "   (at the fit's bound: not determined by this "
+                "log)" if v["at_bound"] else "   (not determined by this log)")
         print(f"  {k:>18s} = {v['value']:.6g} ± {v['std']:.2g}{flag}")
     print("re-tying advice, mm to shorten (+) or lengthen (-) each wire end, for the part "
           "of the tying errors the drums cannot correct:")

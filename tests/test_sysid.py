@@ -219,3 +219,19 @@ def test_drawn_robot_tying_errors_are_identified(drawn_fit):
     """Every tying error within max(0.5 |truth|, 0.01 rad) of the truth, now that the leg
     masses are fitted beside them (held at nominal, this robot's were all wrong)."""
     assert all(drawn_fit["tying_error"]["met_per_joint"])
+
+
+def test_a_value_on_its_bound_is_reported_undetermined_with_its_posterior():
+    """A tying error the fit left on its +-0.25 rad bound is at_bound and determined:
+    false even with a small standard deviation; a value inside is determined; each
+    carries its Gaussian posterior."""
+    from rwd_env import sysid
+
+    theta = sysid._theta_of(PhysicsParams())
+    theta[sysid.STAGE2.index("tying_error_3")] = sysid.BOUNDS["tying_error_3"][1]
+    s2 = {"theta": theta, "prior_std": np.array([sysid.PRIOR_STD[n] for n in sysid.STAGE2])}
+    values = {"tying_error_2": (0.01, 0.002), "tying_error_3": (0.25, 0.002)}
+    r = sysid.report_values(values, s2, PhysicsParams())
+    assert r["tying_error_2"]["determined"] and not r["tying_error_2"]["at_bound"]
+    assert r["tying_error_3"]["at_bound"] and not r["tying_error_3"]["determined"]
+    assert r["tying_error_3"]["posterior"] == {"kind": "gaussian", "mean": 0.25, "std": 0.002}

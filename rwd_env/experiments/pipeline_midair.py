@@ -1,6 +1,7 @@
 """The real-robot workflow midair, in simulation: log, identify, correct, re-tie.
 
-    python -m rwd_env.experiments.pipeline_midair --robots 20 --seed 1919 --out results/pipeline
+    python -m rwd_env.experiments.pipeline_midair --robots 100 --seed 7300 --workers 2 \
+        --policies policies/midair_robot --out results/pipeline
 
 For each of ``--robots`` robots drawn from ``RandomizationRanges`` with this script's own
 seed (never a training or validation seed), as a user of the real robot would:
@@ -8,24 +9,32 @@ seed (never a training or validation seed), as a user of the real robot would:
 1. hang it and log 12 s of the open loop over the emulated bus (``deploy sim --open-loop
    --task midair --log``), identify it (``rwd_env.sysid``);
 2. run the corrected plan for the identified robot (``EnvConfig.robot``: the drum
-   correction of its tying errors and its stretch);
+   correction of its tying errors and its stretch), with and without each policy on top;
 3. re-tie each wire end by the advice (``retie_mm``, rounded to 0.5 mm as a hand would),
-   log and identify again, and run the corrected plan for the new identification; and,
-   as the sysid printout advises, the same only where the first log determined every
-   tying error (the corrected plan of step 2 otherwise).
+   log and identify again, and run the corrected plan for the new identification (with
+   each policy on top); and, as the sysid printout advises, the same only where the first
+   log determined every tying error (the corrected plan of step 2 otherwise).
 
-With ``--policy`` (default ``policies/midair``) the policy runs on the paper's plan and on
-the plan corrected for the identified robot too. Beside them, the same corrections from
-the true parameters (what a perfect identification
-would give; not the trajectory oracle of issue 19, which is not built). Foot RMS as
-``training/evaluate.py`` measures it (30 s episode, after the first fifth), paired per
-robot against the uncorrected open loop. Writes ``<out>/pipeline_midair.{md,json}``.
+Beside them: the same corrections from the true parameters (a perfect identification),
+``--policy`` (default ``policies/midair``, trained on the paper's plan) on the paper's
+plan, and the trajectory oracle (``rwd_env.oracle``: the best periodic four-drum command
+with the true physics and the true foot error) on the robot as it is and as re-tied: the
+bound every row is set against. Foot RMS as ``training/evaluate.py`` measures it (30 s
+episode, after the first fifth), paired per robot against the uncorrected open loop.
+
+The identifications (the slow part, ~40 s a robot) run in ``--workers`` processes and are
+kept in ``<out>/identified.json`` as each robot finishes, so an interrupted run resumes
+where it stopped. Writes ``<out>/pipeline_midair.{md,json}``.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
+import json
 import logging
+import multiprocessing
 import os
 import platform
 import tempfile
@@ -38,88 +47,139 @@ import numpy as np
 from rwd_env.evaluation import mean_ci
 from rwd_env.experiments.report import write_report
 from rwd_env.experiments.sysid_validation import DURATION, identify_truth
+from rwd_env.params import PhysicsParams
 
 STEPS = 1500  # the midair env's 30 s episode
 RETIE_ROUND_MM = 0.5
 
 
-def _foot_rms(truth, robot, policy=None) -> float:
-    """Foot RMS of the open loop (or ``policy``, a ``Controller``) on the plan corrected
-    for ``robot`` (None: the paper's plan), the simulated robot being ``truth``."""
+def draw_robots(robots: int, seed: int) -> list[PhysicsParams]:
+    """The robots' true physics, drawn from ``RandomizationRanges`` with ``seed``."""
+    from rwd_env.model import sample_params
+
+    rng = np.random.default_rng(seed)
+    return [sample_params(rng)[0] for _ in range(robots)]
+
+
+def identify_robot(job: tuple[int, dict]) -> dict:
+    """One robot through the workflow's two identifications: (k, truth dict) -> its
+    fits, the re-tied truths (by the identified and by the true advice) and what the
+    first log left undetermined."""
+    from rwd_env.corrections import apply_retie, retie_advice
+
+    k, td = job
+    truth = PhysicsParams.from_dict(td)
+    t0 = time.time()
+    with tempfile.TemporaryDirectory() as tmp, contextlib.redirect_stdout(io.StringIO()):
+        work = Path(tmp)  # (deploy sim prints its summary: not wanted here)
+        (work / "a").mkdir()
+        fit, report = identify_truth(truth, work / "a")
+        advice = retie_advice(fit.tying_error)
+        retied = replace(truth, tying_error=tuple(float(x) for x in apply_retie(
+            truth.tying_error, advice, RETIE_ROUND_MM)))
+        (work / "b").mkdir()
+        fit2, _ = identify_truth(retied, work / "b")
+    retied_true = replace(truth, tying_error=tuple(float(x) for x in apply_retie(
+        truth.tying_error, retie_advice(truth.tying_error), RETIE_ROUND_MM)))
+    return {"robot": k, "truth": td, "fit": fit.to_dict(), "retie_mm": advice,
+            "undetermined_tying_errors": report["retie_undetermined_joints"],
+            "retied": retied.to_dict(), "fit_retied": fit2.to_dict(),
+            "retied_true": retied_true.to_dict(), "wall_s": time.time() - t0}
+
+
+def identify_all(truths: list[PhysicsParams], cache: Path, workers: int) -> list[dict]:
+    """Every robot's ``identify_robot``, from ``cache`` where it holds that robot (the
+    same truth), else computed in ``workers`` processes and added to ``cache`` as each
+    finishes."""
+    done = {}
+    if cache.is_file():
+        for e in json.loads(cache.read_text()):
+            k = e["robot"]
+            if k < len(truths) and PhysicsParams.from_dict(e["truth"]) == truths[k]:
+                done[k] = e
+    jobs = [(k, t.to_dict()) for k, t in enumerate(truths) if k not in done]
+    print(f"{len(done)} of {len(truths)} robots identified already; {len(jobs)} to go",
+          flush=True)
+
+    def keep(e: dict) -> None:
+        done[e["robot"]] = e
+        tmp = cache.with_suffix(".tmp")
+        tmp.write_text(json.dumps([done[k] for k in sorted(done)]))
+        tmp.replace(cache)
+        print(f"robot {e['robot']}: identified in {e['wall_s']:.0f} s ({len(done)} of "
+              f"{len(truths)})", flush=True)
+
+    cache.parent.mkdir(parents=True, exist_ok=True)
+    if workers > 1 and len(jobs) > 1:
+        with multiprocessing.get_context("spawn").Pool(workers) as pool:
+            for e in pool.imap_unordered(identify_robot, jobs):
+                keep(e)
+    else:
+        for j in jobs:
+            keep(identify_robot(j))
+    return [done[k] for k in range(len(truths))]
+
+
+def _foot(physics, robots=None, ctrl=None, corrections=None) -> np.ndarray:
+    """(n,) foot RMS mm of the robots ``physics`` (truths) on the plan corrected for
+    ``robots`` (each's belief; None: the paper's plan) or by ``corrections``, under
+    ``ctrl`` (a ``Controller``; None: the open loop), in one batch."""
     from rwd_env.envs.config import EnvConfig, policy_options
     from rwd_env.evaluation import rollout
 
-    opts = policy_options(policy.cfg) if policy is not None else {}
-    cfg = EnvConfig(**{**opts, "robot": robot}, task="midair", physics=truth)
-    return rollout(cfg, STEPS, params=[truth], controller=policy)["episodes"][0]["foot_rms_mm"]
+    opts = policy_options(ctrl.cfg) if ctrl is not None else {}
+    cfg = EnvConfig(**{**opts, "robot": None}, task="midair")
+    r = rollout(cfg, STEPS, params=physics, controller=ctrl, robots=robots,
+                corrections=corrections)
+    return np.array([e["foot_rms_mm"] for e in r["episodes"]])
 
 
-def _identify(truth, work: Path, name: str):
-    """(fitted params, the tying errors the log left undetermined): the 12 s midair log
-    over the emulated bus and its identification, as the validation does them."""
-    d = work / name
-    d.mkdir()
-    fitted, report = identify_truth(truth, d)
-    return fitted, report["retie_undetermined_joints"]
-
-
-def run(robots: int, seed: int, policy: Path | None = None) -> list[dict]:
-    """Every robot's foot RMS under each stage of the workflow (and with ``policy``, a
-    midair policy directory, on the paper's and on the corrected plan)."""
-    from rwd_env.corrections import apply_retie, retie_advice
+def evaluate(entries: list[dict], policy: Path | None, policies: list[Path]) -> dict:
+    """Every stage's foot RMS per robot (mm), by stage key; and the oracle's history."""
     from rwd_env.evaluation import Controller
-    from rwd_env.model import sample_params
+    from rwd_env.oracle import trajectory_oracle
 
-    ctrl = Controller(policy) if policy is not None else None
-
-    rng = np.random.default_rng(seed)
-    rows = []
-    with tempfile.TemporaryDirectory() as tmp:
-        work = Path(tmp)
-        for k in range(robots):
-            truth = sample_params(rng)[0]
-            fit, vague = _identify(truth, work, f"r{k}")
-            advice = retie_advice(fit.tying_error)
-            retied = replace(truth, tying_error=tuple(float(x) for x in apply_retie(
-                truth.tying_error, advice, RETIE_ROUND_MM)))
-            fit2, _ = _identify(retied, work, f"r{k}_retied")
-            true_advice = retie_advice(truth.tying_error)
-            retied_true = replace(truth, tying_error=tuple(float(x) for x in apply_retie(
-                truth.tying_error, true_advice, RETIE_ROUND_MM)))
-            row = {
-                "robot": k,
-                "open_loop": _foot_rms(truth, None),
-                "corrected_identified": _foot_rms(truth, fit),
-                "corrected_true": _foot_rms(truth, truth),
-                "retied_corrected_identified": _foot_rms(retied, fit2),
-                "undetermined_tying_errors": vague,
-                "retied_corrected_true": _foot_rms(retied_true, retied_true),
-                "tying_error_norm_rad": float(np.linalg.norm(truth.tying_error)),
-                "fit_tying_error_error_rad": float(np.linalg.norm(
-                    np.subtract(fit.tying_error, truth.tying_error))),
-                "retie_mm": advice,
-            }
-            if ctrl is not None:
-                row["policy"] = _foot_rms(truth, None, ctrl)
-                row["policy_corrected_identified"] = _foot_rms(truth, fit, ctrl)
-            # as the sysid printout advises: re-tie only when every tying error is
-            # determined, else stay on the corrected plan
-            row["retied_if_determined"] = (row["corrected_identified"] if vague
-                                           else row["retied_corrected_identified"])
-            rows.append(row)
-            print(f"robot {k}: open loop {row['open_loop']:.2f} mm, corrected "
-                  f"{row['corrected_identified']:.2f} (true params "
-                  f"{row['corrected_true']:.2f}), re-tied {row['retied_corrected_identified']:.2f}",
-                  flush=True)
-    return rows
+    P = PhysicsParams.from_dict
+    truth = [P(e["truth"]) for e in entries]
+    fit = [P(e["fit"]) for e in entries]
+    retied = [P(e["retied"]) for e in entries]
+    fit2 = [P(e["fit_retied"]) for e in entries]
+    retied_true = [P(e["retied_true"]) for e in entries]
+    out = {"open_loop": _foot(truth),
+           "corrected_identified": _foot(truth, fit),
+           "corrected_true": _foot(truth, truth),
+           "retied_corrected_identified": _foot(retied, fit2),
+           "retied_corrected_true": _foot(retied_true, retied_true)}
+    vague = np.array([bool(e["undetermined_tying_errors"]) for e in entries])
+    out["retied_if_determined"] = np.where(vague, out["corrected_identified"],
+                                           out["retied_corrected_identified"])
+    t0 = time.time()
+    orc = trajectory_oracle(truth)
+    out["oracle"] = _foot(truth, corrections=orc["corrections"])
+    orc2 = trajectory_oracle(retied)
+    out["oracle_retied"] = _foot(retied, corrections=orc2["corrections"])
+    oracle_s = time.time() - t0
+    if policy is not None:
+        ctrl = Controller(policy)
+        out["policy"] = _foot(truth, None, ctrl)
+        out["policy_corrected_identified"] = _foot(truth, fit, ctrl)
+        out["policy_retied_identified"] = _foot(retied, fit2, ctrl)
+    for d in policies:
+        ctrl = Controller(d)
+        out[f"{d.name}_corrected_identified"] = _foot(truth, fit, ctrl)
+        out[f"{d.name}_retied_identified"] = _foot(retied, fit2, ctrl)
+    return {"foot_rms_mm": out, "oracle_history_mm": orc["history"].tolist(),
+            "oracle_retied_history_mm": orc2["history"].tolist(), "oracle_s": oracle_s}
 
 
 STAGES = [("corrected_identified", "corrected plan, identified robot"),
           ("corrected_true", "corrected plan, true parameters"),
+          ("oracle", "trajectory oracle (true physics, true foot error)"),
           ("retied_corrected_identified", "re-tied by the advice, identified again, corrected"),
           ("retied_if_determined", "the same, re-tied only where the log determined every "
                                    "tying error (else the corrected plan)"),
-          ("retied_corrected_true", "re-tied by the true advice, corrected, true parameters")]
+          ("retied_corrected_true", "re-tied by the true advice, corrected, true parameters"),
+          ("oracle_retied", "trajectory oracle on the robot re-tied by the advice")]
 
 
 def main(argv=None) -> int:
@@ -130,53 +190,96 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=1919, help="the robots' draw")
     ap.add_argument("--out", type=Path, default=Path("results/pipeline"))
     ap.add_argument("--policy", type=Path, default=Path("policies/midair"),
-                    help="midair policy run on top of the plans ('' for none)")
+                    help="midair policy run on the paper's and the corrected plans ('' for "
+                         "none)")
+    ap.add_argument("--policies", type=Path, nargs="*", default=[],
+                    help="more midair policy directories, run on the corrected plans (a "
+                         "robot-aware one reads the identified robot)")
+    ap.add_argument("--workers", type=int, default=1, help="identification processes")
+    ap.add_argument("--identify-only", action="store_true",
+                    help="identify every robot (into <out>/identified.json) and stop")
     a = ap.parse_args(argv)
     policy = a.policy if str(a.policy) else None
     if a.robots < 2:
         ap.error(f"--robots must be >= 2, got {a.robots}")
+    if a.workers < 1:
+        ap.error(f"--workers must be >= 1, got {a.workers}")
+    for d in ([policy] if policy else []) + list(a.policies):
+        if not (d / "model.zip").is_file():
+            ap.error(f"policy directory {d} has no model.zip")
     logging.basicConfig(level=logging.WARNING)
     t0 = time.time()
-    rows = run(a.robots, a.seed, policy)
-    base = np.array([r["open_loop"] for r in rows])
+    truths = draw_robots(a.robots, a.seed)
+    entries = identify_all(truths, a.out / f"identified_seed{a.seed}.json", a.workers)
+    if a.identify_only:
+        return 0
+    ev = evaluate(entries, policy, list(a.policies))
+    res = ev["foot_rms_mm"]
+    base, orc = res["open_loop"], res["oracle"]
     cmd = (f"python -m rwd_env.experiments.pipeline_midair --robots {a.robots} --seed "
-           f"{a.seed} --out {a.out}" + (f" --policy {policy}" if policy else " --policy ''"))
-    lines = [f"Regenerate: `{cmd}`",
-             f"Machine: {platform.platform()}, {os.cpu_count()} cores; {time.time() - t0:.0f} "
-             f"s. {a.robots} robots drawn from `RandomizationRanges` (numpy seed {a.seed}); "
-             f"identification from a {DURATION:g} s midair open-loop log over the emulated bus; "
-             f"foot RMS over the 30 s midair episode after its first fifth; re-tying "
-             f"rounded to {RETIE_ROUND_MM} mm.", "",
-             "| stage | foot RMS [mm] | − open loop (paired) [mm] | ratio |",
-             "|---|---:|---:|---:|",
-             f"| open loop, paper's plan | {base.mean():.2f} ± {mean_ci(base)[1]:.2f} | | 1.00 |"]
+           f"{a.seed} --out {a.out}" + (f" --policy {policy}" if policy else " --policy ''")
+           + (" --policies " + " ".join(map(str, a.policies)) if a.policies else ""))
+    wall = sum(e["wall_s"] for e in entries)
+    lines = [f"Regenerate: `{cmd}` (add `--workers 2` for two identification processes)",
+             f"Machine: {platform.platform()}, {os.cpu_count()} cores; identifications "
+             f"{wall:.0f} s of process time in all, the rest {time.time() - t0:.0f} s of "
+             f"this run (the oracles {ev['oracle_s']:.0f} s). {a.robots} robots drawn from "
+             f"`RandomizationRanges` (numpy seed {a.seed}); identification from a "
+             f"{DURATION:g} s midair open-loop log over the emulated bus; foot RMS over the "
+             f"30 s midair episode after its first fifth; re-tying rounded to "
+             f"{RETIE_ROUND_MM} mm. Oracle: `rwd_env.oracle.trajectory_oracle` (defaults).",
+             "", "| stage | foot RMS [mm] | − open loop (paired) [mm] | ratio to open loop "
+             "| ratio to its oracle |", "|---|---:|---:|---:|---:|",
+             f"| open loop, paper's plan | {base.mean():.2f} ± {mean_ci(base)[1]:.2f} | | 1.00 "
+             f"| {base.mean() / orc.mean():.2f} |"]
     summary = {}
-    stages = STAGES + ([("policy", f"`{policy}` on the paper's plan"),
-                        ("policy_corrected_identified",
-                         f"`{policy}` on the corrected plan, identified robot")]
-                       if policy else [])
+    stages = list(STAGES)
+    if policy:
+        stages += [("policy", f"`{policy}` on the paper's plan"),
+                   ("policy_corrected_identified",
+                    f"`{policy}` on the corrected plan, identified robot"),
+                   ("policy_retied_identified",
+                    f"`{policy}` on the re-tied robot's corrected plan")]
+    for d in a.policies:
+        stages += [(f"{d.name}_corrected_identified",
+                    f"`{d}` on the corrected plan, identified robot"),
+                   (f"{d.name}_retied_identified",
+                    f"`{d}` on the re-tied robot's corrected plan")]
     for key, label in stages:
-        x = np.array([r[key] for r in rows])
+        x = res[key]
+        bound = res["oracle_retied"] if "retied" in key else orc
         m, ci = mean_ci(x)
         d, dci = mean_ci(x - base)
         summary[key] = {"mean_mm": m, "ci95_mm": ci, "diff_mm": d, "diff_ci95_mm": dci,
-                        "ratio": float(x.mean() / base.mean())}
+                        "ratio": float(x.mean() / base.mean()),
+                        "ratio_to_oracle": float(x.mean() / bound.mean())}
         lines.append(f"| {label} | {m:.2f} ± {ci:.2f} | {d:+.2f} ± {dci:.2f} | "
-                     f"{x.mean() / base.mean():.2f} |")
-    n_vague = sum(bool(r["undetermined_tying_errors"]) for r in rows)
-    lines += ["", f"The first identification left some tying error undetermined on {n_vague} "
-              f"of {len(rows)} robots (the sysid printout warns not to re-tie then)."]
-    best = min(("corrected_identified", "policy_corrected_identified") if policy
-               else ("corrected_identified",), key=lambda k: summary[k]["ratio"])
+                     f"{x.mean() / base.mean():.2f} | {x.mean() / bound.mean():.2f} |")
+    n_vague = sum(bool(e["undetermined_tying_errors"]) for e in entries)
+    lines += ["", "± is the 95 % interval; the re-tied rows' oracle is the oracle on the "
+              "re-tied robot. The first identification left some tying error undetermined "
+              f"on {n_vague} of {len(entries)} robots (the sysid printout warns not to re-tie "
+              "then)."]
+    names = (["policy"] if policy else []) + [d.name for d in a.policies]
+    best = min(["corrected_identified"] + [f"{n}_corrected_identified" for n in names],
+               key=lambda k: summary[k]["ratio"])
+    best_r = min(["retied_corrected_identified"] + [f"{n}_retied_identified" for n in names],
+                 key=lambda k: summary[k]["ratio"])
     lines += ["", "Targets (issue 19): identified pipeline (corrected plan, the better of "
-              f"open loop and policy on it) <= 0.7x the open loop: "
-              f"{summary[best]['ratio']:.2f}x ({best}); after re-tying <= 0.4x: "
-              f"{summary['retied_corrected_identified']['ratio']:.2f}x (re-tied only where "
-              f"determined: {summary['retied_if_determined']['ratio']:.2f}x). The policy "
-              f"was trained on the paper's plan; none was trained on the corrected one."]
+              f"open loop and policies on it) <= 0.7x the open loop and within 1.25x of the "
+              f"oracle: {summary[best]['ratio']:.2f}x and {summary[best]['ratio_to_oracle']:.2f}x "
+              f"({best}; the oracle itself {orc.mean() / base.mean():.2f}x); after re-tying "
+              f"<= 0.4x: {summary[best_r]['ratio']:.2f}x ({best_r}). The best row is picked "
+              "here on these test robots: for the choice itself see the validation in the "
+              "closing note."]
+    rows = [{**{k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in e.items()},
+             "foot_rms_mm": {k: float(v[i]) for k, v in res.items()}}
+            for i, e in enumerate(entries)]
     write_report(a.out, "pipeline_midair", "\n".join(lines),
                  {"command": cmd, "machine": platform.platform(), "seed": a.seed,
-                  "summary": summary, "robots": rows})
+                  "summary": summary, "oracle_history_mm": ev["oracle_history_mm"],
+                  "oracle_retied_history_mm": ev["oracle_retied_history_mm"],
+                  "robots": rows})
     return 0
 
 
