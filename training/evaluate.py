@@ -63,12 +63,18 @@ from rwd_env.evaluation import (  # noqa: E402, F401  (re-exported for scripts a
 
 
 def evaluate(env_id: str, policies: list[Path], episodes: int, out: Path, split: str,
-             conditions: list[str], video: bool, physics: Path | None = None) -> dict:
+             conditions: list[str], video: bool, physics: Path | None = None,
+             identified_robot: bool = False) -> dict:
     """Every controller on the same seeds; ``physics``: a PhysicsParams JSON for every
-    controller instead of the default (the base of the randomised draws too)."""
+    controller instead of the default (the base of the randomised draws too);
+    ``identified_robot``: every controller believes each episode's robot as identified
+    (``EnvConfig.identified_robot``: the same drawn belief per seed for all), the open loop
+    being the plan corrected for that belief."""
     from rwd_env.params import load_physics
 
     extra = {"physics": load_physics(physics)} if physics else {}
+    if identified_robot:
+        extra["identified_robot"] = True
     ctrls = [Controller(None)] + [Controller(p) for p in policies]
     names = [c.name for c in ctrls]
     if len(set(names)) != len(names):  # results are keyed by name: two would overwrite
@@ -101,7 +107,8 @@ def evaluate(env_id: str, policies: list[Path], episodes: int, out: Path, split:
            + " ".join(f"--policy {p}" for p in policies)
            + f" --split {split} --episodes {episodes} --conditions {' '.join(conditions)}"
            + f" --out {out}" + (" --video" if video else "")
-           + (f" --physics {physics}" if physics else ""))
+           + (f" --physics {physics}" if physics else "")
+           + (" --identified-robot" if identified_robot else ""))
     lines = [f"Regenerate: `{cmd}`",
              f"Machine: {platform.platform()}, {os.cpu_count()} cores. Split `{split}`: "
              f"seeds {start}..{start + episodes - 1}, the same for every controller; "
@@ -284,6 +291,10 @@ def main(argv=None) -> int:
     ap.add_argument("--video", action="store_true", help="write a side-by-side MP4")
     ap.add_argument("--physics", type=Path, default=None,
                     help="PhysicsParams JSON for every controller (default: PhysicsParams())")
+    ap.add_argument("--identified-robot", action="store_true",
+                    help="every controller runs on the plan corrected for each episode's "
+                         "robot as identified, drawn with the identification's measured "
+                         "error (EnvConfig.identified_robot); a robot-aware policy reads it")
     a = ap.parse_args(argv)
     import gymnasium as gym
 
@@ -298,7 +309,7 @@ def main(argv=None) -> int:
         return 2
     try:
         evaluate(a.env, a.policy, a.episodes, a.out, a.split, a.conditions, a.video,
-                 a.physics)
+                 a.physics, a.identified_robot)
     except (PolicyFileError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
