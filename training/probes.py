@@ -195,6 +195,9 @@ def midair_oracle(out: Path, episodes: int) -> dict:
     return res
 
 
+STEPS_MIDAIR = 1500  # the midair env's 30 s episode
+
+
 def midair_stretch(out: Path, episodes: int = 100, policy: Path = REPO / "policies/midair"
                    ) -> dict:
     """Issue 19's stretch-only case: midair, randomised physics with the tying errors
@@ -212,9 +215,29 @@ def midair_stretch(out: Path, episodes: int = 100, policy: Path = REPO / "polici
     base = np.array([e["foot_rms_mm"] for e in runs["open_loop"]])
     pol = np.array([e["foot_rms_mm"] for e in runs[Path(policy).name]])
     d, dci = mean_ci(pol - base)
+    # the bound: the trajectory oracle on each episode's physics (the same draw)
+    from gymnasium.utils import seeding
+
+    from rwd_env.envs.config import EnvConfig
+    from rwd_env.envs.core import WireDriveCore
+    from rwd_env.evaluation import rollout
+    from rwd_env.oracle import trajectory_oracle
+
+    core = WireDriveCore(EnvConfig(task="midair", domain_randomization=True, ranges=ranges),
+                         episodes)
+    core.reset(np.arange(episodes), [seeding.np_random(int(x))[0] for x in seeds])
+    truths = core.params
+    t1 = time.time()
+    corr = trajectory_oracle(truths)["corrections"]
+    orc = np.array([e["foot_rms_mm"] for e in rollout(
+        EnvConfig(task="midair"), STEPS_MIDAIR, params=truths,
+        corrections=corr)["episodes"]])
     res = {"episodes": episodes, "first_seed": int(seeds[0]), "wall_s": time.time() - t0,
+           "oracle_s": time.time() - t1,
            "open_loop_mm": mean_ci(base), "policy_mm": mean_ci(pol), "diff_mm": [d, dci],
-           "ratio": float(pol.mean() / base.mean()), "policy": str(policy)}
+           "ratio": float(pol.mean() / base.mean()), "policy": str(policy),
+           "oracle_mm": mean_ci(orc), "oracle_ratio": float(orc.mean() / base.mean()),
+           "policy_to_oracle": float(pol.mean() / orc.mean())}
     lines = ["# Midair, stretch only: the policy with the tying errors held at zero", "",
              f"Regenerate: `python training/probes.py midair-stretch --episodes {episodes} "
              f"--out results/probes`. RemoteWireDriveMidair-v0, randomised physics with "
@@ -223,9 +246,15 @@ def midair_stretch(out: Path, episodes: int = 100, policy: Path = REPO / "polici
              "| controller | foot RMS mm | − open loop (paired) | ratio |", "|---|---:|---:|---:|",
              f"| open loop | {base.mean():.2f} ± {res['open_loop_mm'][1]:.2f} | | 1.00 |",
              f"| `{Path(policy).name}` | {pol.mean():.2f} ± {res['policy_mm'][1]:.2f} | "
-             f"{d:+.2f} ± {dci:.2f} | {res['ratio']:.2f} |", "",
+             f"{d:+.2f} ± {dci:.2f} | {res['ratio']:.2f} |",
+             f"| trajectory oracle (`rwd_env.oracle`: true physics, true foot error) | "
+             f"{orc.mean():.2f} ± {res['oracle_mm'][1]:.2f} | {mean_ci(orc - base)[0]:+.2f} ± "
+             f"{mean_ci(orc - base)[1]:.2f} | {res['oracle_ratio']:.2f} |", "",
              f"Issue 19's target, policy <= 0.5x the open loop: "
-             f"{'met' if res['ratio'] <= 0.5 else 'not met'} ({res['ratio']:.2f}x)."]
+             f"{'met' if res['ratio'] <= 0.5 else 'not met'} ({res['ratio']:.2f}x; the "
+             f"policy leaves {res['policy_to_oracle']:.2f}x the oracle's foot RMS; the "
+             f"oracle, {res['oracle_s']:.0f} s, runs each episode's physics from the home "
+             f"pose as the episodes do)."]
     _write(out, "midair_stretch", res, lines)
     return res
 
