@@ -28,7 +28,13 @@ import numpy as np
 
 from rwd_env import names
 from rwd_env.gait import PAPER_FINAL_DESIGN, GaitDesign, plan_gait
-from rwd_env.params import IdentificationError, PhysicsParams
+from rwd_env.params import (
+    SYSID_EFFICIENCY_BOUNDS,
+    SYSID_MAX_LATENCY,
+    SYSID_TYING_BOUND,
+    IdentificationError,
+    PhysicsParams,
+)
 
 SIDES = ((0, 1), (2, 3))  # (front, back) leg indices of each side in names.LEGS
 
@@ -208,16 +214,14 @@ def believed_robot(truth: PhysicsParams, base: PhysicsParams, rng: np.random.Gen
     ``IdentificationError()``, the validation's); everything else stays ``base``'s, as the
     identification holds it. Latency clipped to [0, 0.06] s, efficiency to [0.5, 1],
     tying errors to +-0.25 rad (the identification's own limits)."""
-    from rwd_env.sysid import BOUNDS, MAX_LATENCY
-
     e = error or IdentificationError()
-    lo, hi = BOUNDS["tying_error_0"]
-    elo, ehi = BOUNDS["efficiency"]
+    lo, hi = -SYSID_TYING_BOUND, SYSID_TYING_BOUND
+    elo, ehi = SYSID_EFFICIENCY_BOUNDS
     z = rng.standard_normal(11)
     return replace(
         base,
         command_latency=float(np.clip(truth.command_latency + e.command_latency * z[0],
-                                      0.0, MAX_LATENCY)),
+                                      0.0, SYSID_MAX_LATENCY)),
         servo_stiffness=truth.servo_stiffness,
         wire_stiffness=float(truth.wire_stiffness * np.exp(e.wire_stiffness * z[1])),
         efficiency=float(np.clip(truth.efficiency + e.efficiency * z[2], elo, ehi)),

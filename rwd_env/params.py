@@ -322,6 +322,14 @@ CALIBRATION_RANGES: dict[str, Interval] = {
 }
 
 
+# what rwd_env.sysid can report: the longest command latency it considers (s), the bound
+# of each fitted tying error (rad) and of the efficiency (-); a robot believed from a
+# drawn identification error (rwd_env.corrections.believed_robot) stays inside them too
+SYSID_MAX_LATENCY = 0.06
+SYSID_TYING_BOUND = 0.25
+SYSID_EFFICIENCY_BOUNDS = (0.5, 1.0)
+
+
 @dataclass(frozen=True)
 class IdentificationError:
     """How far ``rwd_env.sysid`` misses a robot from a 12 s midair log: the standard

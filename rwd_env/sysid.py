@@ -56,14 +56,17 @@ from rwd_env.deploy.runlog import RunLog
 from rwd_env.params import (
     MOTOR_NO_LOAD_SPEED,
     RETIE_KEY,
+    SYSID_EFFICIENCY_BOUNDS,
     SYSID_KEY,
+    SYSID_MAX_LATENCY,
+    SYSID_TYING_BOUND,
     PhysicsParams,
     load_physics,
 )
 
 LOG = logging.getLogger(__name__)
 MIN_CYCLES = 100  # a log shorter than this (2 s at 50 Hz) cannot separate the parameters
-MAX_LATENCY = 0.06  # s, the longest command latency considered
+MAX_LATENCY = SYSID_MAX_LATENCY  # s, the longest command latency considered
 # the thigh's and the shank's mass scales are fitted beside the tying errors: midair both
 # act on the wires through the legs' weight, and with the masses held at nominal a robot
 # 10 % off in link mass had every tying error wrong by up to 0.16 rad (issue 19)
@@ -85,10 +88,11 @@ PRIOR_STD = {"wire_stiffness": 0.5, "efficiency": 0.05,  # log-stiffness, effici
              # log-scale: the std of the +-15 % uniform range, 0.15 / sqrt(3)
              "thigh_mass_scale": 0.087, "shank_mass_scale": 0.087,
              **{f"tying_error_{i}": 0.05 for i in range(8)}}  # rad
-BOUNDS = {"wire_stiffness": (np.log(3.0e3), np.log(3.0e5)), "efficiency": (0.5, 1.0),
+BOUNDS = {"wire_stiffness": (np.log(3.0e3), np.log(3.0e5)),
+          "efficiency": SYSID_EFFICIENCY_BOUNDS,
           "thigh_mass_scale": (np.log(0.5), np.log(1.5)),
           "shank_mass_scale": (np.log(0.5), np.log(1.5)),
-          **{f"tying_error_{i}": (-0.25, 0.25) for i in range(8)}}
+          **{f"tying_error_{i}": (-SYSID_TYING_BOUND, SYSID_TYING_BOUND) for i in range(8)}}
 
 
 def read_log(path: Path, task: str | None = None,

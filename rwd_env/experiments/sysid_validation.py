@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from rwd_env.params import PhysicsParams
+from rwd_env.params import SYSID_TYING_BOUND, PhysicsParams
 
 TOLERANCE = {"command_latency_s": 0.010, "series_stiffness_rel": 0.25, "efficiency": 0.05}
 TYING_REL, TYING_ABS = 0.5, 0.01  # |fit - truth| <= max(0.5 |truth|, 0.01 rad) per joint
@@ -69,7 +69,7 @@ def errors(truth: PhysicsParams, fit: PhysicsParams, report: dict) -> dict:
         "tying_error": {"truth": te_t.tolist(), "fit": te_f.tolist(), "error": te_err.tolist(),
                         "tolerance": te_tol.tolist(), "met_per_joint": (te_err <= te_tol).tolist(),
                         "determined": [f[f"tying_error_{i}"]["determined"] for i in range(8)],
-                        "at_bound": [bool(abs(v) >= 0.25 - 1e-9) for v in te_f]},
+                        "at_bound": [bool(abs(v) >= SYSID_TYING_BOUND - 1e-9) for v in te_f]},
     }
 
 
