@@ -268,3 +268,26 @@ def test_trajectory_oracle_beats_the_corrected_plan_and_no_small_step_beats_it()
     true_corr = rollout(EnvConfig(task="midair", robot=p), 1500, params=[p])["episodes"][0]
     assert r[0] <= true_corr["foot_rms_mm"]
     assert min(r[1:]) > 0.99 * r[0]
+
+
+def test_committed_robot_aware_policy_drives_the_emulated_bus_with_its_robot_file(tmp_path):
+    """policies/midair_robot (ONNX, robot_params in its layout) runs over the emulated bus
+    with a robot file and leaves every motor's torque off; without one it is refused."""
+    import json
+    from pathlib import Path
+
+    from rwd_env.deploy import cli
+
+    pol = Path(__file__).resolve().parents[1] / "policies" / "midair_robot"
+    meta = json.loads((pol / "metadata.json").read_text())
+    assert "robot_params" in [p["name"] for p in meta["observation_layout"]]
+    p = _drawn()
+    (tmp_path / "robot.json").write_text(json.dumps(p.to_dict()))
+    out = tmp_path / "s.json"
+    assert cli.main(["sim", "--policy", str(pol), "--duration", "3", "--task", "midair",
+                     "--physics", str(tmp_path / "robot.json"), "--robot",
+                     str(tmp_path / "robot.json"), "--out", str(out)]) == 0
+    s = json.loads(out.read_text())
+    assert s["torque_enabled_after"] == [] and np.isfinite(s["foot_rms_m"])
+    assert cli.main(["sim", "--policy", str(pol), "--duration", "3", "--task",
+                     "midair"]) == 2
