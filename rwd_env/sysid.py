@@ -66,6 +66,12 @@ from rwd_env.params import (
 
 LOG = logging.getLogger(__name__)
 MIN_CYCLES = 100  # a log shorter than this (2 s at 50 Hz) cannot separate the parameters
+# the walking scale to log the midair open loop at (deploy run --walking-scale): the
+# fastest the runner accepts. At the gait's own 1.0 the leg's inertia hardly shows beside
+# its weight, and the fit trades the leg link masses against an equal offset of every
+# joint of a side: on the hardest 7 validation robots (seed 2026) 22 of 56 tying errors
+# met their tolerance at 1.0, 44 at 1.5 and 52 at 2.0 (a 12 s log each)
+CALIBRATION_WALKING_SCALE = 2.0
 MAX_LATENCY = SYSID_MAX_LATENCY  # s, the longest command latency considered
 # the thigh's and the shank's mass scales are fitted beside the tying errors: midair both
 # act on the wires through the legs' weight, and with the masses held at nominal a robot
@@ -336,6 +342,7 @@ def identify(log: RunLog, base: PhysicsParams | None = None, iterations: int = 8
         values[f"tying_error_{i}"] = (float(th[4 + i]), float(sd[4 + i]))
     fitted_report = report_values(values, s2, base)
     report = {"log": str(log.path), "task": log.task, "cycles": len(log.command),
+              "log_walking_scale": log.walking_scale,
               "fitted": fitted_report,
               # re-tying advice from tying errors the log does not pin down can make a
               # robot worse (results/pipeline): the CLI warns when this is not empty
@@ -478,6 +485,11 @@ def main(argv=None) -> int:
           "of the tying errors the drums cannot correct:")
     for k, v in retie.items():
         print(f"  {k:>22s}: {v:+.1f} mm")
+    if log.task == "midair" and (log.walking_scale or 0.0) < CALIBRATION_WALKING_SCALE:
+        ws = "not recorded" if log.walking_scale is None else f"{log.walking_scale:g}"
+        print(f"warning: this log's walking scale is {ws}: below "
+              f"{CALIBRATION_WALKING_SCALE:g} the tying errors trade against the leg masses; "
+              f"log at --walking-scale {CALIBRATION_WALKING_SCALE:g} for the re-tying advice")
     if report["retie_undetermined_joints"]:
         print(f"warning: this log does not determine tying errors "
               f"{report['retie_undetermined_joints']}: the advice rests on them; do not "

@@ -5,6 +5,7 @@ import json
 
 from rwd_env.experiments import pipeline_floor, pipeline_midair
 from rwd_env.params import PhysicsParams
+from rwd_env.sysid import CALIBRATION_WALKING_SCALE
 
 
 def test_identify_all_resumes_from_its_cache_and_redoes_a_changed_robot(tmp_path,
@@ -15,7 +16,8 @@ def test_identify_all_resumes_from_its_cache_and_redoes_a_changed_robot(tmp_path
 
     def fake(job):
         calls.append(job[0])
-        return {"robot": job[0], "truth": job[1], "wall_s": 0.0}
+        return {"robot": job[0], "truth": job[1], "wall_s": 0.0,
+                "log_walking_scale": CALIBRATION_WALKING_SCALE}
 
     monkeypatch.setattr(pipeline_midair, "identify_robot", fake)
     truths = pipeline_midair.draw_robots(3, seed=1)

@@ -12,6 +12,7 @@ counts, whether they were sent, and the bus retries it took); the last line is
 from __future__ import annotations
 
 import json
+import math
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -37,13 +38,15 @@ class RunLogWriter:
         self._f.write(json.dumps(entry) + "\n")
 
     def header(self, task: str | None, control_period_s: float, motor_config: MotorConfig,
-               zeros: dict[int, int], policy: str | None, dry_run: bool) -> None:
+               zeros: dict[int, int], policy: str | None, dry_run: bool,
+               walking_scale: float | None = None) -> None:
         """What a reader needs to interpret the cycles (``read_log`` checks it)."""
         self._write({"header": {
             "format": LOG_FORMAT, "version": LOG_VERSION, "task": task,
             "control_period_s": control_period_s, "motor_config": motor_config.to_dict(),
             "zeros": {str(i): z for i, z in zeros.items()}, "policy": policy,
-            "dry_run": dry_run, "written": time.strftime("%Y-%m-%dT%H:%M:%S")}})
+            "dry_run": dry_run, "walking_scale": walking_scale,
+            "written": time.strftime("%Y-%m-%dT%H:%M:%S")}})
 
     def cycle(self, k: int, phase: str, tau: float, present: dict, tension, drum, velocity,
               action, open_loop, wire, goals: dict[int, int], sent: bool,
@@ -81,6 +84,7 @@ class RunLog:
     command: np.ndarray  # (K, 4) m, wire commands as the motors received them (from goals)
     drum: np.ndarray  # (K, 4) m, present drum positions
     tension: np.ndarray  # (K, 4) N, tensions from present currents
+    walking_scale: float | None = None  # the gait's walking scale (None: not recorded)
 
 
 def _cfg_mismatch(a: MotorConfig, b: MotorConfig) -> list[str]:
@@ -155,4 +159,7 @@ def read_log(path: Path, task: str | None = None, motor_config: MotorConfig | No
     arr = [np.asarray(x, dtype=float) for x in (cmd, drum, ten)]
     if any(a.shape != (len(cmd), 4) or not np.all(np.isfinite(a)) for a in arr):
         raise LogError(f"{path}: cycle records must hold 4 finite values per wire")
-    return RunLog(path, task, dt, cfg, *arr)
+    ws = h.get("walking_scale")
+    if ws is not None and not (isinstance(ws, int | float) and math.isfinite(ws) and ws > 0):
+        raise LogError(f"{path}:{n0}: header walking_scale {ws!r} is not a number > 0")
+    return RunLog(path, task, dt, cfg, *arr, walking_scale=None if ws is None else float(ws))

@@ -309,7 +309,8 @@ class Runner:
         if self.log_path:
             self._log = RunLogWriter(self.log_path)
             self._log.header(self.task, self.dt, self.cfg, self.cal.zeros,
-                             str(self.policy.run_dir) if self.policy else None, self.dry_run)
+                             str(self.policy.run_dir) if self.policy else None, self.dry_run,
+                             self.walking_scale)
         summary = {"stopped_by": "duration", "cycles": 0}
         try:
             state = self._setup()

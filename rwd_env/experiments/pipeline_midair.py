@@ -81,7 +81,8 @@ def identify_robot(job: tuple[int, dict]) -> dict:
         fit2, _ = identify_truth(retied, work / "b")
     retied_true = replace(truth, tying_error=tuple(float(x) for x in apply_retie(
         truth.tying_error, retie_advice(truth.tying_error), RETIE_ROUND_MM)))
-    return {"robot": k, "truth": td, "fit": fit.to_dict(), "retie_mm": advice,
+    return {"robot": k, "truth": td, "log_walking_scale": report["log_walking_scale"],
+            "fit": fit.to_dict(), "retie_mm": advice,
             "undetermined_tying_errors": report["retie_undetermined_joints"],
             "retied": retied.to_dict(), "fit_retied": fit2.to_dict(),
             "retied_true": retied_true.to_dict(), "wall_s": time.time() - t0}
@@ -91,11 +92,14 @@ def identify_all(truths: list[PhysicsParams], cache: Path, workers: int) -> list
     """Every robot's ``identify_robot``, from ``cache`` where it holds that robot (the
     same truth), else computed in ``workers`` processes and added to ``cache`` as each
     finishes."""
+    from rwd_env.sysid import CALIBRATION_WALKING_SCALE
+
     done = {}
-    if cache.is_file():
+    if cache.is_file():  # the same truth, logged as the identification logs now
         for e in json.loads(cache.read_text()):
             k = e["robot"]
-            if k < len(truths) and PhysicsParams.from_dict(e["truth"]) == truths[k]:
+            if (k < len(truths) and PhysicsParams.from_dict(e["truth"]) == truths[k]
+                    and e.get("log_walking_scale") == CALIBRATION_WALKING_SCALE):
                 done[k] = e
     jobs = [(k, t.to_dict()) for k, t in enumerate(truths) if k not in done]
     print(f"{len(done)} of {len(truths)} robots identified already; {len(jobs)} to go",

@@ -74,7 +74,8 @@ def errors(truth: PhysicsParams, fit: PhysicsParams, report: dict) -> dict:
 
 
 def identify_truth(truth: PhysicsParams, workdir: Path) -> tuple[PhysicsParams, dict]:
-    """Log 12 s of the open loop midair on ``truth`` over the emulated bus, identify it."""
+    """Log 12 s of the open loop midair on ``truth`` over the emulated bus at the
+    calibration walking scale (``rwd_env.sysid.CALIBRATION_WALKING_SCALE``), identify it."""
     from rwd_env import sysid
     from rwd_env.deploy import cli
 
@@ -82,7 +83,8 @@ def identify_truth(truth: PhysicsParams, workdir: Path) -> tuple[PhysicsParams, 
     path.write_text(json.dumps(truth.to_dict()))
     log = workdir / "log.jsonl"
     rc = cli.main(["sim", "--open-loop", "--duration", str(DURATION), "--task", "midair",
-                   "--physics", str(path), "--log", str(log)])
+                   "--physics", str(path), "--log", str(log), "--walking-scale",
+                   str(sysid.CALIBRATION_WALKING_SCALE)])
     if rc:
         raise RuntimeError(f"deploy sim exited {rc}")
     return sysid.identify(sysid.read_log(log), PhysicsParams(), verbose=False)
