@@ -19,8 +19,8 @@ can reveal, in two stages:
    trial steps) in one ``BatchedWireDriveSim``. The uncertainty of each value is from the
    Gauss-Newton covariance sigma^2 (J^T J)^-1 at the optimum, sigma the RMS tension
    residual. Stage 2 runs at the latency found and one sim step either side (the latency
-   and the stage-2 values trade off into local minima) and keeps the lowest posterior
-   cost; a value whose standard deviation exceeds a quarter of its plausible range or
+   and the stage-2 values trade off into local minima), one step further while the best
+   is at an edge, and keeps the lowest posterior cost; a value whose standard deviation exceeds a quarter of its plausible range or
    half its prior's, or that ends on its bound (``at_bound``), is flagged ``determined:
    false`` (the log does not pin it down); each value's ``posterior`` is the Gaussian of
    its MAP value and standard deviation.
@@ -72,6 +72,7 @@ MIN_CYCLES = 100  # a log shorter than this (2 s at 50 Hz) cannot separate the p
 # joint of a side: on the hardest 7 validation robots (seed 2026) 22 of 56 tying errors
 # met their tolerance at 1.0, 44 at 1.5 and 52 at 2.0 (a 12 s log each)
 CALIBRATION_WALKING_SCALE = 2.0
+MAX_LATENCY_FITS = 9  # stage-2 fits at most, over the latency steps tried
 MAX_LATENCY = SYSID_MAX_LATENCY  # s, the longest command latency considered
 # the thigh's and the shank's mass scales are fitted beside the tying errors: midair both
 # act on the wires through the legs' weight, and with the masses held at nominal a robot
@@ -221,12 +222,17 @@ def fit_replay(log: RunLog, base: PhysicsParams, iterations: int = 8, skip: int 
     r0 = _residuals(log, replay(log, [_params_from(base, theta)])["tension"], skip)[0]
     cost = total(r0, theta)
     rms_before = math.sqrt(float(r0 @ r0) / len(r0))
+    def fd(t: np.ndarray) -> np.ndarray:
+        """Finite-difference steps at ``t``, each away from a bound it would cross."""
+        return np.where(t + steps > hi, -steps, steps)
+
     for it in range(iterations):
-        thetas = [theta] + [theta + np.eye(len(theta))[j] * steps[j] for j in range(len(theta))]
+        h = fd(theta)
+        thetas = [theta] + [theta + np.eye(len(theta))[j] * h[j] for j in range(len(theta))]
         res = _residuals(log, replay(log, [_params_from(base, t) for t in thetas])["tension"],
                          skip)
         r = res[0]
-        J = ((res[1:] - r) / steps[:, None]).T  # (R, P)
+        J = ((res[1:] - r) / h[:, None]).T  # (R, P)
         A = J.T @ J / noise_N**2 + np.diag(1.0 / prior**2)
         g = J.T @ r / noise_N**2 + (theta - theta0) / prior**2
         trials, lams = [], [lam * f for f in (0.1, 1.0, 10.0, 100.0)]
@@ -253,10 +259,11 @@ def fit_replay(log: RunLog, base: PhysicsParams, iterations: int = 8, skip: int 
         else:
             lam *= 10.0
     # covariance at the optimum
-    thetas = [theta] + [theta + np.eye(len(theta))[j] * steps[j] for j in range(len(theta))]
+    h = fd(theta)
+    thetas = [theta] + [theta + np.eye(len(theta))[j] * h[j] for j in range(len(theta))]
     res = _residuals(log, replay(log, [_params_from(base, t) for t in thetas])["tension"], skip)
     r = res[0]
-    J = ((res[1:] - r) / steps[:, None]).T
+    J = ((res[1:] - r) / h[:, None]).T
     # posterior covariance, the noise taken as the larger of the resolution and the RMS
     # residual (model error counts as noise)
     sigma2 = max(noise_N**2, float(r @ r) / max(len(r) - len(theta), 1))
@@ -310,16 +317,32 @@ def identify(log: RunLog, base: PhysicsParams | None = None, iterations: int = 8
     # truth's tension residual and 2 of 8 tying errors met; at 27.5 ms, 1x and 6 of 8).
     # So stage 2 runs at the latency found and one substep either side, and the one with
     # the lowest objective (posterior cost) is kept.
-    candidates = []
-    for k in (0, -1, 1):
+    # If the best is at the edge of the steps tried, the next step beyond it is tried too,
+    # until the best has a worse neighbour on both sides (or a latency limit): at walking
+    # scale 2 the soft-wire robot's stage-1 latency was two steps off.
+    by_step: dict[int, dict] = {}
+
+    def fit_at(k: int) -> None:
         lat_k = current.command_latency + k * base.sim_dt
-        if not 0 <= lat_k <= MAX_LATENCY + 1e-12:
-            continue
-        start = replace(current, command_latency=lat_k)
+        if k in by_step or not -1e-12 <= lat_k <= MAX_LATENCY + 1e-12:
+            return
+        start = replace(current, command_latency=max(lat_k, 0.0))
         s2_k = fit_replay(log, start, iterations, verbose=verbose and k == 0)
         cost_k = s2_k["history"][-1]["objective"] if s2_k["history"] else math.inf
-        candidates.append({"command_latency": lat_k, "objective": cost_k,
-                           "rms_tension_N": s2_k["rms_after_N"], "_fit": (start, s2_k)})
+        by_step[k] = {"command_latency": start.command_latency, "objective": cost_k,
+                      "rms_tension_N": s2_k["rms_after_N"], "_fit": (start, s2_k)}
+
+    for k in (0, -1, 1):
+        fit_at(k)
+    while True:
+        kb = min(by_step, key=lambda k: by_step[k]["objective"])
+        edge = [k for k in (kb - 1, kb + 1) if k not in by_step]
+        n_before = len(by_step)
+        for k in edge:
+            fit_at(k)
+        if len(by_step) == n_before or len(by_step) > MAX_LATENCY_FITS:
+            break
+    candidates = [by_step[k] for k in sorted(by_step)]
     best = min(candidates, key=lambda c: c["objective"])
     current, s2 = best["_fit"]
     for c in candidates:
