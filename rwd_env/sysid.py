@@ -20,8 +20,8 @@ can reveal, in two stages:
    Gauss-Newton covariance sigma^2 (J^T J)^-1 at the optimum, sigma the RMS tension
    residual. Stage 2 runs at the latency found and one sim step either side (the latency
    and the stage-2 values trade off into local minima), one step further while the best
-   is at an edge, and keeps the lowest posterior cost; a value whose standard deviation exceeds a quarter of its plausible range or
-   half its prior's, or that ends on its bound (``at_bound``), is flagged ``determined:
+   is at an edge, and keeps the lowest posterior cost; a value whose standard deviation
+   exceeds a quarter of its plausible range or half its prior's, or that ends on its bound (``at_bound``), is flagged ``determined:
    false`` (the log does not pin it down); each value's ``posterior`` is the Gaussian of
    its MAP value and standard deviation.
 

@@ -9,6 +9,7 @@ each robot has its own ``MjModel`` (the efficiency friction, in ``rwd_env.sim``)
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 
 import numpy as np
@@ -45,6 +46,15 @@ from rwd_env.tether import randomised_start
 __all__ = ["N_MOTOR_OBS", "N_PHYSICS_OBS", "WireDriveCore", "gait_phase", "in_mirrored_half",
            "mirror_action", "mirror_observation", "physics_features"]
 NOISE_BLOCK = 50  # control steps of observation noise drawn per call of a generator
+
+
+@functools.lru_cache(maxsize=256)
+def _plan_correction(robot: PhysicsParams, task: str, control_dt: float,
+                     tether_layout: str):
+    """``plan_correction``, remembered: an evaluation runs the same believed robots under
+    every controller (two simulations of ~0.4 s each per robot otherwise). Its arrays are
+    copied out, never written."""
+    return plan_correction(robot, task, control_dt, tether_layout=tether_layout)
 PLAN_BLOCK = 512  # steps of the plan tabulated at once (without gait modulation)
 
 
@@ -138,7 +148,7 @@ class WireDriveCore:
         """Robot ``i``'s controller believes ``robot``: its corrected plan and features."""
         c = self.config
         self.believed[i] = robot
-        corr = plan_correction(robot, c.task, c.control_dt, tether_layout=c.tether_layout)
+        corr = _plan_correction(robot, c.task, c.control_dt, c.tether_layout)
         self._corr_const[i], self._corr_stretch[i] = corr.constant, corr.stretch
         self._robot_obs[i] = robot_features(robot)
 
