@@ -21,9 +21,9 @@ can reveal, in two stages:
    residual. Stage 2 runs at the latency found and one sim step either side (the latency
    and the stage-2 values trade off into local minima), one step further while the best
    is at an edge, and keeps the lowest posterior cost; a value whose standard deviation
-   exceeds a quarter of its plausible range or half its prior's, or that ends on its bound (``at_bound``), is flagged ``determined:
-   false`` (the log does not pin it down); each value's ``posterior`` is the Gaussian of
-   its MAP value and standard deviation.
+   exceeds a quarter of its plausible range or half its prior's, or that ends on its
+   bound (``at_bound``), is flagged ``determined: false`` (the log does not pin it down);
+   each value's ``posterior`` is the Gaussian of its MAP value and standard deviation.
 
 The output is a ``PhysicsParams`` JSON: every field (the base params with the fitted values
 written in), plus a ``sysid`` entry with the fit report and ``retie_mm``: per wire end, the
