@@ -332,18 +332,20 @@ SYSID_EFFICIENCY_BOUNDS = (0.5, 1.0)
 
 @dataclass(frozen=True)
 class IdentificationError:
-    """How far ``rwd_env.sysid`` misses a robot from a 12 s midair log: the standard
-    deviation of each fitted value's error, the RMS over the 21 truths of
+    """How far ``rwd_env.sysid`` misses a robot from a 12 s midair log at walking scale 2:
+    the standard deviation of each fitted value's error, the RMS over the 21 truths of
     ``python -m rwd_env.experiments.sysid_validation --out results/sysid --truths 20
-    --seed 2026`` (``results/sysid/validation.json``; the errors are heavy-tailed: median
-    |error| 0.8 ms, 0.13 %, 0.009 rad). Training a policy that reads the identified robot
-    (``EnvConfig.identified_robot``) draws its belief as the truth plus Gaussian errors of
-    these sizes, so that it learns how far to trust the file."""
+    --seed 2026`` (``results/sysid/validation.json``). These are simulated truths in the
+    model the fit replays (no model error): a lower bound for a real robot's. Training a
+    policy that reads the identified robot (``EnvConfig.identified_robot``) draws its belief
+    as the truth plus Gaussian errors of these sizes. (Before the log's walking scale 2 and
+    the widened latency search: 4.3 ms, 5.2 %, 0.0045 and 0.035 rad, which
+    ``training/configs/midair_robot.yaml`` and ``midair_corrected.yaml`` name.)"""
 
-    command_latency: float = 0.0043  # s (RMS 4.3 ms; one fit 20 ms off)
-    wire_stiffness: float = 0.052  # log of the series stiffness' ratio (RMS 5.2 %)
-    efficiency: float = 0.0045  # -
-    tying_error: float = 0.035  # rad per joint (RMS over 168 joint fits)
+    command_latency: float = 0.0008  # s (RMS 0.77 ms)
+    wire_stiffness: float = 0.0011  # log of the series stiffness' ratio (RMS 0.11 %)
+    efficiency: float = 0.0003  # - (RMS 0.00023)
+    tying_error: float = 0.0075  # rad per joint (RMS over 168 joint fits; max 0.020)
 
     def __post_init__(self) -> None:
         for f in fields(self):

@@ -7,7 +7,8 @@ with this experiment's own seed (soft and stiff wires, small and large tying err
 latency 0-40 ms, and the masses, friction and damping the identification does not fit),
 plus the soft-wire robot a user reported (wire stiffness 12 kN/m, latency 20 ms,
 efficiency 0.78, tying errors ``np.random.default_rng(77).uniform(-0.06, 0.06, 8)``). For
-each: a 12 s open-loop midair log over the emulated bus (``deploy sim --physics``), then
+each: a 12 s open-loop midair log over the emulated bus at the calibration walking scale
+(``deploy sim --physics --walking-scale 2``), then
 ``rwd_env.sysid.identify`` on it. Per parameter: the error against the truth and whether
 it is within the tolerance (latency <= 10 ms, series stiffness <= 25 %, efficiency <=
 0.05, each tying error |fit - truth| <= 0.5 |truth| or <= 0.01 rad), and whether the fit
@@ -28,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from rwd_env.params import SYSID_TYING_BOUND, PhysicsParams
+from rwd_env.sysid import CALIBRATION_WALKING_SCALE
 
 TOLERANCE = {"command_latency_s": 0.010, "series_stiffness_rel": 0.25, "efficiency": 0.05}
 TYING_REL, TYING_ABS = 0.5, 0.01  # |fit - truth| <= max(0.5 |truth|, 0.01 rad) per joint
@@ -117,7 +119,9 @@ def run(out: Path, n: int, seed: int) -> dict:
     lines = [f"Regenerate: `{cmd}` on {info['machine']}, {info['cpu_count']} cores; "
              f"{len(rows)} truths ({n} drawn from `RandomizationRanges` with seed {seed}, and "
              f"the soft-wire robot of issue 19), each a {DURATION:.0f} s open-loop midair log "
-             f"over the emulated bus; {info['wall_time_s'] / 60:.0f} min.", "",
+             f"over the emulated bus at walking scale {CALIBRATION_WALKING_SCALE:g} "
+             f"(`rwd_env.sysid.CALIBRATION_WALKING_SCALE`); "
+             f"{info['wall_time_s'] / 60:.0f} min.", "",
              "| tolerance | success rate |", "|---|---:|"]
     labels = {"command_latency_s": "latency <= 10 ms", "series_stiffness_rel":
               "series stiffness <= 25 %", "efficiency": "efficiency <= 0.05",

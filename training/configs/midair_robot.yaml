@@ -13,6 +13,10 @@ seed: 2
 env:
   domain_randomization: true
   identified_robot: true
+  # the identification's error as first measured (12 s log at walking scale 1), which the
+  # committed policies were trained with; rwd_env.params.IdentificationError is now smaller
+  identification_error: {command_latency: 0.0043, wire_stiffness: 0.052, efficiency: 0.0045,
+                         tying_error: 0.035}
   robot_features: true
 ppo:
   learning_rate: 3.0e-4
