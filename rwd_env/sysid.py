@@ -69,8 +69,9 @@ MIN_CYCLES = 100  # a log shorter than this (2 s at 50 Hz) cannot separate the p
 # the walking scale to log the midair open loop at (deploy run --walking-scale): the
 # fastest the runner accepts. At the gait's own 1.0 the leg's inertia hardly shows beside
 # its weight, and the fit trades the leg link masses against an equal offset of every
-# joint of a side: on the hardest 7 validation robots (seed 2026) 22 of 56 tying errors
-# met their tolerance at 1.0, 44 at 1.5 and 52 at 2.0 (a 12 s log each)
+# joint of a side: on the hardest 7 validation robots (seed 2026) 30 of 56 tying errors
+# met their tolerance at 1.0, 39 at 1.5 and 45 at 2.0 (a 12 s log each; 53 at 2.0 with the
+# latency search widened below; the runner refuses a walking scale above 2)
 CALIBRATION_WALKING_SCALE = 2.0
 MAX_LATENCY_FITS = 9  # stage-2 fits at most, over the latency steps tried
 MAX_LATENCY = SYSID_MAX_LATENCY  # s, the longest command latency considered
@@ -222,6 +223,7 @@ def fit_replay(log: RunLog, base: PhysicsParams, iterations: int = 8, skip: int 
     r0 = _residuals(log, replay(log, [_params_from(base, theta)])["tension"], skip)[0]
     cost = total(r0, theta)
     rms_before = math.sqrt(float(r0 @ r0) / len(r0))
+
     def fd(t: np.ndarray) -> np.ndarray:
         """Finite-difference steps at ``t``, each away from a bound it would cross."""
         return np.where(t + steps > hi, -steps, steps)
