@@ -1,7 +1,8 @@
 """The real-robot workflow midair, in simulation: log, identify, correct, re-tie.
 
     python -m rwd_env.experiments.pipeline_midair --robots 100 --seed 7300 --workers 2 \
-        --policies policies/midair_robot --out results/pipeline
+        --policies policies/midair_robot policies/midair_corrected \
+        --chosen midair_corrected --out results/pipeline
 
 For each of ``--robots`` robots drawn from ``RandomizationRanges`` with this script's own
 seed (never a training or validation seed), as a user of the real robot would:
@@ -200,6 +201,9 @@ def main(argv=None) -> int:
                     help="more midair policy directories, run on the corrected plans (a "
                          "robot-aware one reads the identified robot)")
     ap.add_argument("--workers", type=int, default=1, help="identification processes")
+    ap.add_argument("--chosen", default="",
+                    help="the --policies directory name chosen on validation seeds to run on "
+                         "top of the corrected plan in the targets (default: none)")
     ap.add_argument("--identify-only", action="store_true",
                     help="identify every robot (into <out>/identified.json) and stop")
     a = ap.parse_args(argv)
@@ -211,6 +215,8 @@ def main(argv=None) -> int:
     for d in ([policy] if policy else []) + list(a.policies):
         if not (d / "model.zip").is_file():
             ap.error(f"policy directory {d} has no model.zip")
+    if a.chosen and a.chosen not in [d.name for d in a.policies]:
+        ap.error(f"--chosen {a.chosen!r} is not among --policies")
     logging.basicConfig(level=logging.WARNING)
     t0 = time.time()
     truths = draw_robots(a.robots, a.seed)
@@ -222,7 +228,8 @@ def main(argv=None) -> int:
     base, orc = res["open_loop"], res["oracle"]
     cmd = (f"python -m rwd_env.experiments.pipeline_midair --robots {a.robots} --seed "
            f"{a.seed} --out {a.out}" + (f" --policy {policy}" if policy else " --policy ''")
-           + (" --policies " + " ".join(map(str, a.policies)) if a.policies else ""))
+           + (" --policies " + " ".join(map(str, a.policies)) if a.policies else "")
+           + (f" --chosen {a.chosen}" if a.chosen else ""))
     wall = sum(e["wall_s"] for e in entries)
     lines = [f"Regenerate: `{cmd}` (add `--workers 2` for two identification processes)",
              f"Machine: {platform.platform()}, {os.cpu_count()} cores; identifications "
@@ -265,17 +272,21 @@ def main(argv=None) -> int:
               f"on {n_vague} of {len(entries)} robots (the sysid printout warns not to re-tie "
               "then)."]
     names = (["policy"] if policy else []) + [d.name for d in a.policies]
-    best = min(["corrected_identified"] + [f"{n}_corrected_identified" for n in names],
-               key=lambda k: summary[k]["ratio"])
-    best_r = min(["retied_corrected_identified"] + [f"{n}_retied_identified" for n in names],
-                 key=lambda k: summary[k]["ratio"])
-    lines += ["", "Targets (issue 19): identified pipeline (corrected plan, the better of "
-              f"open loop and policies on it) <= 0.7x the open loop and within 1.25x of the "
-              f"oracle: {summary[best]['ratio']:.2f}x and {summary[best]['ratio_to_oracle']:.2f}x "
-              f"({best}; the oracle itself {orc.mean() / base.mean():.2f}x); after re-tying "
-              f"<= 0.4x: {summary[best_r]['ratio']:.2f}x ({best_r}). The best row is picked "
-              "here on these test robots: for the choice itself see the validation in the "
-              "closing note."]
+    if a.chosen:  # chosen on validation seeds, never here
+        best, best_r = f"{a.chosen}_corrected_identified", f"{a.chosen}_retied_identified"
+        how = (f"`{a.chosen}` on top, chosen on the validation seeds (`results/midair_robot/"
+               f"seeds.md`)")
+    else:
+        best, best_r = "corrected_identified", "retied_corrected_identified"
+        how = "no policy on top"
+    on_test = min(["corrected_identified"] + [f"{n}_corrected_identified" for n in names],
+                  key=lambda k: summary[k]["ratio"])
+    lines += ["", f"Targets (issue 19), the identified pipeline being the corrected plan with "
+              f"{how}: <= 0.7x the open loop and within 1.25x of the oracle: "
+              f"{summary[best]['ratio']:.2f}x and {summary[best]['ratio_to_oracle']:.2f}x (the "
+              f"oracle itself {orc.mean() / base.mean():.2f}x); after re-tying <= 0.4x: "
+              f"{summary[best_r]['ratio']:.2f}x. (The lowest row on these test robots, not a "
+              f"choice: {on_test}, {summary[on_test]['ratio']:.2f}x.)"]
     rows = [{**{k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in e.items()},
              "foot_rms_mm": {k: float(v[i]) for k, v in res.items()}}
             for i, e in enumerate(entries)]
