@@ -47,7 +47,8 @@ def _legs(tying_error) -> np.ndarray:
     return e.reshape(4, 2)
 
 
-def _jacobians(design: GaitDesign) -> list[np.ndarray]:
+def leg_jacobians(design: GaitDesign = PAPER_FINAL_DESIGN) -> list[np.ndarray]:
+    """The 2 x 2 tendon Jacobian G (m/rad) of each leg, ``names.LEGS`` order."""
     return [design.G_front if names.LEGS[i].startswith("front") else design.G_back
             for i in range(4)]
 
@@ -57,7 +58,7 @@ def drum_correction(tying_error, design: GaitDesign = PAPER_FINAL_DESIGN) -> np.
     least-squares cancellation of the tying errors' joint errors over both legs a drum
     moves."""
     e = _legs(tying_error)
-    g = _jacobians(design)
+    g = leg_jacobians(design)
     out = np.zeros(4)
     for side, (front, back) in enumerate(SIDES):
         a = np.vstack([np.linalg.inv(g[front]), np.linalg.inv(g[back])])
@@ -71,7 +72,7 @@ def residual_joint_error(tying_error, delta: np.ndarray,
     """(8,) rad, the joint errors left with the wire offsets ``delta`` (4,) m applied:
     e + G^-1 delta per leg."""
     e = _legs(tying_error)
-    g = _jacobians(design)
+    g = leg_jacobians(design)
     d = np.asarray(delta, dtype=float)
     out = e.copy()
     for side, (front, back) in enumerate(SIDES):
@@ -91,7 +92,7 @@ def retie_advice(tying_error, design: GaitDesign = PAPER_FINAL_DESIGN) -> dict[s
     error the drum correction leaves."""
     left = residual_joint_error(tying_error, drum_correction(tying_error, design),
                                 design).reshape(4, 2)
-    g = _jacobians(design)
+    g = leg_jacobians(design)
     out = {}
     for w in names.WIRES:
         row = names.wire_row(w)
@@ -106,7 +107,7 @@ def apply_retie(tying_error, retie_mm: dict[str, float], round_mm: float = 0.0,
     """(8,) rad, the tying errors after each wire end is shortened by ``retie_mm`` (each
     rounded to ``round_mm`` first, as a hand would: 0 keeps them exact)."""
     e = _legs(tying_error).copy()
-    g = _jacobians(design)
+    g = leg_jacobians(design)
     missing = sorted(set(wire_ends()) - set(retie_mm))
     if missing:
         raise ValueError(f"retie_mm lacks wire end(s) {missing}")

@@ -17,7 +17,8 @@ kinematic Jacobian and the legs' tendon Jacobians, ``rwd_env.corrections``); the
 the robot's command latency plus one control period, the update smoothed over
 ``SMOOTH_SAMPLES`` table entries. It starts from the plan corrected for the true robot
 (``rwd_env.corrections.plan_correction``) and keeps, per robot, the correction of the
-iteration with the lowest foot RMS (so it is never worse than its start).
+iteration with the lowest foot RMS over its measured periods (by that measure never worse
+than its start; the 30 s evaluation measures it again).
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ from rwd_env.corrections import (
     SIDES,
     STRETCH_SAMPLES,
     PlanCorrection,
-    _jacobians,
+    leg_jacobians,
     plan_correction,
 )
 from rwd_env.gait import PAPER_FINAL_DESIGN, plan_gait
@@ -57,7 +58,7 @@ def foot_to_wire(samples: int = STRETCH_SAMPLES) -> np.ndarray:
         dq = np.zeros(2)
         dq[j] = FD
         jac[..., j] = (kin.fk(q + dq) - kin.fk(q - dq)) / (2 * FD)
-    g = _jacobians(PAPER_FINAL_DESIGN)
+    g = leg_jacobians(PAPER_FINAL_DESIGN)
     out = np.empty((samples, 2, 2, 4))
     for side, (front, back) in enumerate(SIDES):
         m = np.concatenate([jac[:, front] @ np.linalg.inv(g[front]),
