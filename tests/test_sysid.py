@@ -235,3 +235,13 @@ def test_a_value_on_its_bound_is_reported_undetermined_with_its_posterior():
     assert r["tying_error_2"]["determined"] and not r["tying_error_2"]["at_bound"]
     assert r["tying_error_3"]["at_bound"] and not r["tying_error_3"]["determined"]
     assert r["tying_error_3"]["posterior"] == {"kind": "gaussian", "mean": 0.25, "std": 0.002}
+
+
+def test_the_log_records_its_walking_scale_and_the_fit_reports_it(fitted):
+    """The runner log's header carries the gait's walking scale (here the default 1.0) and
+    the identification reports it beside the fit (below CALIBRATION_WALKING_SCALE the CLI
+    warns that the tying errors trade against the leg masses)."""
+    _, _, d = fitted
+    assert sysid.read_log(d / "log.jsonl").walking_scale == 1.0
+    report = json.loads((d / "params.json").read_text())["sysid"]
+    assert report["log_walking_scale"] == 1.0 < sysid.CALIBRATION_WALKING_SCALE
