@@ -70,6 +70,14 @@ def env_id_task(env_id: str) -> str:
     return gym.spec(env_id).kwargs["task"]
 
 
+def episode_steps(env_id: str) -> int:
+    """Control periods of one whole episode of a registered env id (its time limit)."""
+    import gymnasium as gym
+
+    env_id_task(env_id)  # registers the ids, names an unknown one
+    return int(gym.spec(env_id).max_episode_steps)
+
+
 class Controller:
     """What acts on the robots during a rollout: the open loop (``run_dir`` None), a
     trained policy (``policies/<run>``) or a checkpoint zip in its ``checkpoints/``."""
@@ -355,11 +363,10 @@ def run_episodes(env_id: str, ctrl: Controller, seeds: Sequence[int], randomized
     """One whole episode of ``env_id`` per seed (its time limit), side by side, acted on
     by ``ctrl`` with the env options it brings; randomised physics or nominal. Returns
     {"episodes": per-episode metrics, "paths": floor torso paths}."""
-    import gymnasium as gym
 
     task = env_id_task(env_id)
     config = EnvConfig(task=task, domain_randomization=randomized,
                        **{**ctrl.env_kwargs(), **env_options})
-    r = rollout(config, gym.spec(env_id).max_episode_steps, seeds=list(seeds),
+    r = rollout(config, episode_steps(env_id), seeds=list(seeds),
                 controller=ctrl, paths=task == "floor")
     return {"episodes": r["episodes"], "paths": r["paths"]}

@@ -46,6 +46,7 @@ from rwd_env.tether import randomised_start
 __all__ = ["N_MOTOR_OBS", "N_PHYSICS_OBS", "WireDriveCore", "gait_phase", "in_mirrored_half",
            "mirror_action", "mirror_observation", "physics_features"]
 NOISE_BLOCK = 50  # control steps of observation noise drawn per call of a generator
+PLAN_BLOCK = 512  # steps of the plan tabulated at once (without gait modulation)
 
 
 @functools.lru_cache(maxsize=256)
@@ -55,7 +56,6 @@ def _plan_correction(robot: PhysicsParams, task: str, control_dt: float,
     every controller (two simulations of ~0.4 s each per robot otherwise). Its arrays are
     copied out, never written."""
     return plan_correction(robot, task, control_dt, tether_layout=tether_layout)
-PLAN_BLOCK = 512  # steps of the plan tabulated at once (without gait modulation)
 
 
 class WireDriveCore:
@@ -74,17 +74,14 @@ class WireDriveCore:
         # the robot each controller believes it drives (EnvConfig.robot; drawn each episode
         # with identified_robot; else the nominal robot, uncorrected) and the corrected
         # plan's offsets for it, per robot (rwd_env.corrections)
-        self.correction = (plan_correction(c.robot, c.task, c.control_dt,
-                                           tether_layout=c.tether_layout)
-                           if c.robot is not None else None)
         self.corrected = c.robot is not None or c.identified_robot
         self.believed = [c.robot or PhysicsParams()] * n
         self._corr_const = np.zeros((n, 4))
         self._corr_stretch = np.zeros((n, STRETCH_SAMPLES, 4))
-        if self.correction is not None:
-            self._corr_const[:] = self.correction.constant
-            self._corr_stretch[:] = self.correction.stretch
         self._robot_obs = np.tile(robot_features(self.believed[0]), (n, 1))
+        if c.robot is not None:  # one plan correction, cached, for every robot
+            for i in range(n):
+                self._believe(i, c.robot)
         self.act_dim = action_dim(c)
         self.obs = ObservationBuilder(c, n, self.plan.period)
         self.layout = self.obs.layout

@@ -39,21 +39,20 @@ from rwd_env.evaluation import FLOOR_METRICS, mean_ci
 from rwd_env.experiments.report import write_report
 from rwd_env.params import PhysicsParams
 
-STEPS = 1500  # the floor env's 30 s episode
-
 
 def env_walks(truths, fits, policy: Path) -> dict:
     """Per stage, the floor metrics of every robot (``EpisodeMetrics`` dicts)."""
     from rwd_env.envs.config import EnvConfig, policy_options
-    from rwd_env.evaluation import Controller, rollout
+    from rwd_env.evaluation import Controller, episode_steps, rollout
 
     ctrl = Controller(policy)
     pol = EnvConfig(**policy_options(ctrl.cfg), task="floor")
     ol = EnvConfig(task="floor")
-    return {"open_loop": rollout(ol, STEPS, params=truths)["episodes"],
-            "open_loop_corrected": rollout(ol, STEPS, params=truths, robots=fits)["episodes"],
-            "policy": rollout(pol, STEPS, params=truths, controller=ctrl)["episodes"],
-            "pipeline": rollout(pol, STEPS, params=truths, controller=Controller(policy),
+    steps = episode_steps("RemoteWireDrive-v0")
+    return {"open_loop": rollout(ol, steps, params=truths)["episodes"],
+            "open_loop_corrected": rollout(ol, steps, params=truths, robots=fits)["episodes"],
+            "policy": rollout(pol, steps, params=truths, controller=ctrl)["episodes"],
+            "pipeline": rollout(pol, steps, params=truths, controller=ctrl,
                                 robots=fits)["episodes"]}
 
 

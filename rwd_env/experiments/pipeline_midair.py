@@ -20,8 +20,9 @@ Beside them: the same corrections from the true parameters (a perfect identifica
 ``--policy`` (default ``policies/midair``, trained on the paper's plan) on the paper's
 plan, and the trajectory oracle (``rwd_env.oracle``: the best periodic four-drum command
 with the true physics and the true foot error) on the robot as it is and as re-tied: the
-bound every row is set against. Foot RMS as ``training/evaluate.py`` measures it (30 s
-episode, after the first fifth), paired per robot against the uncorrected open loop.
+bound every row is set against. Foot RMS as ``training/evaluate.py`` measures it (after
+the first fifth) over 30 s runs (the midair env's episode is 20 s), paired per robot
+against the uncorrected open loop.
 
 The identifications (the slow part, ~40 s a robot) run in ``--workers`` processes and are
 kept in ``<out>/identified.json`` as each robot finishes, so an interrupted run resumes
@@ -49,8 +50,11 @@ from rwd_env.evaluation import mean_ci
 from rwd_env.experiments.report import write_report
 from rwd_env.experiments.sysid_validation import DURATION, identify_truth
 from rwd_env.params import PhysicsParams
+from rwd_env.sysid import CALIBRATION_WALKING_SCALE
 
-STEPS = 1500  # the midair env's 30 s episode
+# 30 s midair runs: longer than the midair env's 20 s episode (evaluate.py's), the same
+# measure (foot RMS after the first fifth)
+STEPS = 1500
 RETIE_ROUND_MM = 0.5
 
 
@@ -93,8 +97,6 @@ def identify_all(truths: list[PhysicsParams], cache: Path, workers: int) -> list
     """Every robot's ``identify_robot``, from ``cache`` where it holds that robot (the
     same truth), else computed in ``workers`` processes and added to ``cache`` as each
     finishes."""
-    from rwd_env.sysid import CALIBRATION_WALKING_SCALE
-
     done = {}
     if cache.is_file():  # the same truth, logged as the identification logs now
         for e in json.loads(cache.read_text()):
@@ -236,8 +238,9 @@ def main(argv=None) -> int:
              f"{wall:.0f} s of process time in all, the rest {time.time() - t0:.0f} s of "
              f"this run (the oracles {ev['oracle_s']:.0f} s). {a.robots} robots drawn from "
              f"`RandomizationRanges` (numpy seed {a.seed}); identification from a "
-             f"{DURATION:g} s midair open-loop log over the emulated bus; foot RMS over the "
-             f"30 s midair episode after its first fifth; re-tying rounded to "
+             f"{DURATION:g} s midair open-loop log over the emulated bus at walking scale "
+             f"{CALIBRATION_WALKING_SCALE:g}; foot RMS over 30 s midair runs after their "
+             f"first fifth; re-tying rounded to "
              f"{RETIE_ROUND_MM} mm. Oracle: `rwd_env.oracle.trajectory_oracle` (defaults).",
              "", "| stage | foot RMS [mm] | − open loop (paired) [mm] | ratio to open loop "
              "| ratio to its oracle |", "|---|---:|---:|---:|---:|",
