@@ -195,9 +195,6 @@ def midair_oracle(out: Path, episodes: int) -> dict:
     return res
 
 
-STEPS_MIDAIR = 1500  # the midair env's 30 s episode
-
-
 def midair_stretch(out: Path, episodes: int = 100, policy: Path = REPO / "policies/midair"
                    ) -> dict:
     """Issue 19's stretch-only case: midair, randomised physics with the tying errors
@@ -220,7 +217,7 @@ def midair_stretch(out: Path, episodes: int = 100, policy: Path = REPO / "polici
 
     from rwd_env.envs.config import EnvConfig
     from rwd_env.envs.core import WireDriveCore
-    from rwd_env.evaluation import rollout
+    from rwd_env.evaluation import episode_steps, rollout
     from rwd_env.oracle import trajectory_oracle
 
     core = WireDriveCore(EnvConfig(task="midair", domain_randomization=True, ranges=ranges),
@@ -230,7 +227,7 @@ def midair_stretch(out: Path, episodes: int = 100, policy: Path = REPO / "polici
     t1 = time.time()
     corr = trajectory_oracle(truths)["corrections"]
     orc = np.array([e["foot_rms_mm"] for e in rollout(
-        EnvConfig(task="midair"), STEPS_MIDAIR, params=truths,
+        EnvConfig(task="midair"), episode_steps("RemoteWireDriveMidair-v0"), params=truths,
         corrections=corr)["episodes"]])
     res = {"episodes": episodes, "first_seed": int(seeds[0]), "wall_s": time.time() - t0,
            "oracle_s": time.time() - t1,
