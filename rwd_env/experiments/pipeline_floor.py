@@ -82,9 +82,7 @@ def _worse(better: str, lo: float, hi: float) -> bool:
         return hi < 0
     if better == "lower":
         return lo > 0
-    if better == "closer to 0":
-        return False  # judged on the absolute figure
-    return False
+    return False  # context figures, and the signed lateral (judged on its absolute)
 
 
 def main(argv=None) -> int:
