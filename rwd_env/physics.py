@@ -122,6 +122,30 @@ class MujocoBackend:
         """Robot ``i``'s whole ``MjData`` (a copy), to render it or call any mj_ function."""
         return self._b.get_data(i, out)
 
+    def get_state(self, rows: np.ndarray) -> dict:
+        """Copies of robots ``rows``' integration state (MuJoCo's mjSTATE_INTEGRATION rows:
+        time, qpos, qvel, act, warm start, ctrl, ...) and of the derived fields last read,
+        for ``set_state``."""
+        rows = np.asarray(rows, dtype=np.int64)
+        return {"state": np.array(self._b.state[rows], copy=True),
+                "read": {f: np.array(self.fields[f][rows], copy=True) for f in READ_FIELDS}}
+
+    def set_state(self, rows: np.ndarray, saved: dict) -> None:
+        """Robots ``rows`` continue from ``saved`` (``get_state`` of as many robots, of this
+        or another backend over models of the same layout) exactly as the saved robots
+        would: the state rows, the warning counters cleared (a failed planning rollout
+        must not mark the restored robot failed), and the derived fields as they were
+        read (they describe the state before the last substep, so recomputing them at the
+        restored state would shift them by one substep; the next call reads live ones)."""
+        rows = np.asarray(rows, dtype=np.int64)
+        self._b.state[rows] = saved["state"]
+        self._b.warning[rows] = 0
+        if not self._stale:  # patched copies of the live fields until the next call
+            self.fields.update({f: np.array(self.fields[f], copy=True) for f in READ_FIELDS})
+            self._stale = True
+        for f in READ_FIELDS:
+            self.fields[f][rows] = saved["read"][f]
+
     def __getstate__(self):
         """Models, thread count, each robot's integration state and the derived fields
         last read (the thread pool itself does not pickle)."""

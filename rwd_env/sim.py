@@ -94,6 +94,22 @@ class DrumPath:
         self._hist[rows] = 0.0
         self._issued[rows] = 0
 
+    def get_state(self, rows: np.ndarray) -> dict:
+        """Copies of drums ``rows``' command state: the commands issued and not yet
+        reached (newest last), how many were issued, and the drum targets."""
+        return {"hist": self._hist[rows].copy(), "issued": self._issued[rows].copy(),
+                "drum_target": self.drum_target[rows].copy()}
+
+    def set_state(self, rows: np.ndarray, saved: dict) -> None:
+        """Drums ``rows`` continue from ``saved`` (``get_state`` of as many drums,
+        configured alike, of this path or another: the newest commands are kept where the
+        two keep histories of different lengths, each long enough for its latency)."""
+        k = min(saved["hist"].shape[1], self._hist.shape[1])
+        self._hist[rows] = 0.0
+        self._hist[rows, -k:] = saved["hist"][:, -k:]
+        self._issued[rows] = saved["issued"]
+        self.drum_target[rows] = saved["drum_target"]
+
     def advance(self, cmd: np.ndarray, rows: np.ndarray) -> np.ndarray:
         """Issue ``cmd`` (n, 4) m to drums ``rows``; (n, nsub, 4) targets of the period."""
         hist = self._hist[rows]
@@ -238,6 +254,42 @@ class BatchedWireDriveSim:
         self.failed[ids] = False
         self._refresh_efficiency(ids)
         self.prev_drum_pos[ids] = self.drum_position()[ids]
+
+    def get_state(self, rows) -> dict:
+        """Everything robots ``rows`` need to continue exactly where they are: physics
+        state (``MujocoBackend.get_state``), drum command path, last drum positions,
+        failure flags and each robot's ``PhysicsParams``; for ``set_state``, e.g. of a
+        planner's copies (``rwd_env.mpc``). MuJoCo C backend only."""
+        rows = np.asarray(rows, dtype=np.int64)
+        if not hasattr(self.backend, "get_state"):
+            raise NotImplementedError(f"saving and restoring a state needs the 'mujoco' "
+                                      f"backend, not {self.backend.name!r}")
+        return {"physics": self.backend.get_state(rows), "path": self.path.get_state(rows),
+                "prev_drum_pos": self.prev_drum_pos[rows].copy(),
+                "failed": self.failed[rows].copy(),
+                "params": [self.params[i] for i in rows]}
+
+    def set_state(self, rows, saved: dict) -> None:
+        """Robots ``rows`` continue from ``saved`` (``get_state`` of as many robots, of this
+        batch or another over the same scene): bit for bit as the saved robots would, from
+        their next step. A robot whose ``PhysicsParams`` differ from the saved robot's takes
+        the saved ones (written into its model)."""
+        rows = np.asarray(rows, dtype=np.int64)
+        if len(saved["params"]) != len(rows):
+            raise ValueError(f"need a saved state per robot, got {len(saved['params'])} for "
+                             f"{len(rows)}")
+        changed = [i for i, p in zip(rows, saved["params"], strict=True)
+                   if self.params[i] is not p and self.params[i] != p]
+        for i, p in zip(rows, saved["params"], strict=True):
+            if i in changed:
+                self.set_params(int(i), p)
+        if changed:
+            self.backend.refresh_models(np.asarray(changed, dtype=np.int64))
+        self.backend.set_state(rows, saved["physics"])
+        self.path.set_state(rows, saved["path"])
+        self.prev_drum_pos[rows] = saved["prev_drum_pos"]
+        self.failed[rows] = saved["failed"]
+        self._memo.clear()
 
     def step(self, wire_cmd: np.ndarray, ids=None) -> np.ndarray:
         """Advance one control period with drum commands ``wire_cmd`` (n, 4) m for robots

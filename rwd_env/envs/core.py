@@ -270,6 +270,51 @@ class WireDriveCore:
             raise RuntimeError(f"robots {rows[bad].tolist()} start in a non-finite state")
         return obs, self._info(rows)
 
+    # ---- saved states ---------------------------------------------------------------
+    # the core's own per-robot state (gait clock, start frame, limits, corrected plan);
+    # the observation builder's (memory, previous action) goes with it between cores of
+    # the same observation layout
+    _STATE = ("tau", "n_steps", "turn_now", "start_pos", "heading", "alive", "_tmax",
+              "_radius", "_force_limit", "_corr_const", "_corr_stretch", "_robot_obs",
+              "_physics")
+    _OBS_STATE = ("_lag", "_count", "_motor_hist", "_action_hist", "prev_action", "mirrored")
+
+    def get_state(self, rows: Sequence[int]) -> dict:
+        """Copies of everything robots ``rows`` need to continue exactly where they are
+        (the simulation's state, ``BatchedWireDriveSim.get_state``, and the core's), for
+        ``set_state`` here or in another core of the same task and scene: a planner's copies
+        of a robot (``rwd_env.mpc``). MuJoCo C backend only."""
+        rows = np.asarray(rows, dtype=np.int64)
+        return {"sim": self.sim.get_state(rows),
+                "core": {k: getattr(self, k)[rows].copy() for k in self._STATE},
+                "obs": {k: getattr(self.obs, k)[rows].copy() for k in self._OBS_STATE},
+                "layout": self.layout, "believed": [self.believed[i] for i in rows]}
+
+    def set_state(self, rows: Sequence[int], saved: dict) -> None:
+        """Robots ``rows`` continue from ``saved`` (``get_state`` of as many robots): their
+        next step is the saved robots' next step, bit for bit, given the same action (its
+        physics, info and reward). The observation memory is taken where both cores observe
+        alike (the same layout); otherwise it starts afresh, but for the previous action
+        (the reward's action_rate term) where both act alike."""
+        rows = np.asarray(rows, dtype=np.int64)
+        width = saved["sim"]["physics"]["state"].shape[1]
+        if width != self.sim.backend.get_state(rows[:1])["state"].shape[1]:
+            raise ValueError(f"a saved state restores into a core of the same scene (its "
+                             f"state rows have {width} numbers)")
+        self.sim.set_state(rows, saved["sim"])
+        for k in self._STATE:
+            getattr(self, k)[rows] = saved["core"][k]
+        if saved["layout"] == self.layout:
+            for k in self._OBS_STATE:
+                getattr(self.obs, k)[rows] = saved["obs"][k]
+        else:
+            self.obs.reset(rows)
+            if saved["obs"]["prev_action"].shape[1] == self.act_dim:  # the action_rate term
+                self.obs.prev_action[rows] = saved["obs"]["prev_action"]
+        for i, b in zip(rows, saved["believed"], strict=True):
+            self.believed[i] = b
+        self._memo.clear()
+
     # ---- step -----------------------------------------------------------------------
     def step(self, actions: np.ndarray, rows: Sequence[int],
              rngs: Sequence[np.random.Generator]):
@@ -473,7 +518,8 @@ class WireDriveCore:
                 "lateral": v["lateral"], "heading_error": v["heading_error"],
                 "roll": rpy[:, 0], "pitch": rpy[:, 1], "yaw": rpy[:, 2],
                 "swing_feet_on_floor": (swing & sim.foot_contacts()[rows]).sum(axis=1),
-                "swing_feet_planned": swing.sum(axis=1)}
+                "swing_feet_planned": swing.sum(axis=1),
+                "foot_contacts": sim.foot_contacts()[rows].copy()}  # (n, 4) bool, names.FEET
         if self.variant == "floor":
             info["tether_angles"] = sim.rwd_angles()[rows]
             info["tether_slack"] = slack = sim.tether_slack()[rows]

@@ -1,0 +1,207 @@
+"""The floor bound: saved states, the cost, the planner and the periodic optimum."""
+
+import json
+
+import numpy as np
+import pytest
+from gymnasium.utils import seeding
+
+from rwd_env.envs.config import EnvConfig
+from rwd_env.envs.core import WireDriveCore
+from rwd_env.evaluation import Controller, rollout
+from rwd_env.mpc import (
+    OPEN_LOOP_REFS,
+    FloorCost,
+    PeriodicResidual,
+    PredictiveSampling,
+    periodic_search,
+    repeat_state,
+    shift_knots,
+    spline_actions,
+    walk_cost,
+)
+
+SEEDS = [900000, 900001]
+
+
+def _rngs(seeds):
+    return [seeding.np_random(s)[0] for s in seeds]
+
+
+def _ol_figures(**over):
+    """Figures equal to the open loop's references, with ``over`` changed."""
+    f = {k: v for k, v in OPEN_LOOP_REFS.items()}
+    f.update(fell=0.0, peak_tension_N=60.0)
+    f.update(over)
+    return f
+
+
+def test_a_saved_state_continues_bit_for_bit_in_another_core():
+    """Robot 1 of a randomised core, saved after 20 steps and restored into two rows of a
+    core of another observation config, walks the same next 40 steps to the last bit."""
+    a = WireDriveCore(EnvConfig(domain_randomization=True, gait_modulation=True), 3)
+    b = WireDriveCore(EnvConfig(gait_modulation=True, history_steps=2), 4)
+    ra = _rngs([7, 8, 9])
+    a.reset(np.arange(3), ra)
+    b.reset(np.arange(4), _rngs(range(4)))
+    acts = np.random.default_rng(0).uniform(-1, 1, (60, 6))
+    for t in range(20):
+        a.step(np.tile(acts[t], (3, 1)), np.arange(3), ra)
+    b.set_state([0, 3], repeat_state(a.get_state([1]), [0, 0]))
+    for t in range(20, 60):
+        _, ra_, _, ia = a.step(np.tile(acts[t], (3, 1)), np.arange(3), ra)
+        _, rb_, _, ib = b.step(np.tile(acts[t], (2, 1)), np.array([0, 3]), _rngs([0, 0]))
+        for k in ("x_position", "y_position", "roll", "pitch", "wire_tension", "feet",
+                  "tether_slack", "progress"):
+            assert np.array_equal(ib[k][0], ia[k][1]) and np.array_equal(ib[k][1], ia[k][1]), k
+        assert rb_[0] == ra_[1]
+
+
+def test_restoring_a_state_clears_a_failed_planning_rollout():
+    """A row whose physics failed steps again, exactly as its source, once restored."""
+    a = WireDriveCore(EnvConfig(), 1)
+    a.reset([0], _rngs([0]))
+    saved = a.get_state([0])
+    b = WireDriveCore(EnvConfig(), 1)
+    b.reset([0], _rngs([0]))
+    b.sim.backend.fields["qvel"][0, :] = np.nan  # break it
+    b.step(np.zeros((1, 4)), [0], _rngs([0]))
+    assert not b.alive[0]
+    b.set_state([0], saved)
+    _, _, _, ia = a.step(np.zeros((1, 4)), [0], _rngs([0]))
+    _, _, term, ib = b.step(np.zeros((1, 4)), [0], _rngs([0]))
+    assert not term[0] and not ib["sim_error"][0]
+    assert np.array_equal(ia["x_position"], ib["x_position"])
+
+
+def test_the_cost_of_the_open_loop_s_reference_figures_is_the_sum_of_unit_terms():
+    """At the open loop's reference figures every balance term is 1 and speed -1."""
+    c = FloorCost()
+    t = c.terms(_ol_figures())
+    for k in ("roll", "pitch", "drag", "lateral", "heading"):
+        assert t[k] == pytest.approx(1.0)
+    assert t["speed"] == pytest.approx(-1.0)
+    assert t["tension"] == 0.0 and t["fall"] == 0.0
+    assert c.total(_ol_figures()) == pytest.approx(-0.5 + 1 + 1 + 1 + 0.5 + 0.5)
+
+
+def test_speed_above_the_cap_earns_nothing():
+    """Walking faster than speed_cap x the open loop's speed lowers the cost no further."""
+    c = FloorCost()
+    v = OPEN_LOOP_REFS["speed_cm_s"]
+    assert c.total(_ol_figures(speed_cm_s=4 * v)) == c.total(_ol_figures(speed_cm_s=9 * v))
+    assert c.total(_ol_figures(speed_cm_s=3 * v)) > c.total(_ol_figures(speed_cm_s=4 * v))
+
+
+def test_a_walk_ended_early_costs_what_its_steps_cost():
+    """The cost is over the steps a walk had: ending a steady walk at half its length
+    (at the chain's end) leaves it where it was; ending it by a fall costs the fall."""
+    full = dict(_ol_figures(), steps=1500)
+    half = dict(_ol_figures(), steps=750)
+    assert walk_cost(full) == walk_cost(half)
+    assert walk_cost(dict(half, fell=1.0)) >= walk_cost(full) + 1000
+
+
+def test_any_step_over_the_safe_tension_costs_more_than_any_balance_gains():
+    """Just over 120 N costs more than the whole balance at the open loop."""
+    c = FloorCost()
+    assert c.total(_ol_figures(peak_tension_N=121.0, roll_rms_rad=0.0, pitch_rms_rad=0.0,
+                               drag_fraction=0.0)) > c.total(_ol_figures()) + 90
+
+
+def test_bad_cost_weights_are_refused_by_name():
+    with pytest.raises(ValueError, match="FloorCost.roll"):
+        FloorCost(roll=-1.0)
+
+
+def test_the_spline_passes_through_its_knots_and_shifts_on():
+    """Linear spline: the first and last steps are the end knots; a shift by the whole
+    horizon holds the last value."""
+    v = np.array([[[0.0], [1.0], [-1.0], [0.5]]])
+    a = spline_actions(v, 10)
+    assert a.shape == (1, 10, 1)
+    assert a[0, 0, 0] == 0.0 and a[0, -1, 0] == 0.5 and a[0, 3, 0] == pytest.approx(1.0)
+    assert np.array_equal(shift_knots(v, 10, 10), np.full((1, 4, 1), 0.5))
+
+
+def test_a_zero_periodic_pattern_is_the_open_loop_exactly():
+    """All-zero Fourier coefficients walk the open loop's walk to the last bit."""
+    cfg = EnvConfig(domain_randomization=True, gait_modulation=True)
+    ol = rollout(cfg, 60, seeds=SEEDS)["episodes"]
+    pr = rollout(cfg, 60, seeds=SEEDS,
+                 controller=PeriodicResidual(np.zeros((2, 6, 5))))["episodes"]
+    for a, b in zip(ol, pr, strict=True):
+        for k in ("progress_m", "roll_rms_rad", "peak_tension_N", "lateral_m"):
+            assert a[k] == b[k]
+
+
+def test_the_periodic_search_never_ends_above_the_open_loop():
+    """Its first round walks the zero pattern, so each robot's best is no costlier."""
+    cfg = EnvConfig(domain_randomization=True)
+    ps = periodic_search(cfg, SEEDS, 80, samples=4, rounds=2)
+    ol = rollout(dataclass_replace(cfg, gait_modulation=True), 80, seeds=SEEDS)["episodes"]
+    assert ps["coeffs"].shape == (2, 6, 5)
+    for c, e in zip(ps["cost"], ol, strict=True):
+        assert c <= walk_cost(e) + 1e-12
+
+
+def dataclass_replace(cfg, **kw):
+    import dataclasses
+
+    return dataclasses.replace(cfg, **kw)
+
+
+def test_mpc_beats_the_open_loop_on_its_own_cost():
+    """Over 3 s on two randomised robots the bound's walk costs less than the open loop's
+    on each (it plans from the true state with the open loop among its candidates)."""
+    mpc = PredictiveSampling(samples=6, horizon=20, replan_every=5)
+    cfg = EnvConfig(domain_randomization=True, **mpc.env_kwargs())
+    m = rollout(cfg, 150, seeds=SEEDS, controller=mpc)["episodes"]
+    ol = rollout(EnvConfig(domain_randomization=True), 150, seeds=SEEDS)["episodes"]
+    for a, b in zip(m, ol, strict=True):
+        assert walk_cost(a) < walk_cost(b)
+    assert mpc.planner_steps > 0
+
+
+def test_a_robot_s_mpc_walk_does_not_depend_on_its_neighbours():
+    """Robot 0 plans from its own sampling stream: alone or beside another robot, the
+    same walk to the last bit."""
+    kw = dict(samples=4, horizon=10, replan_every=5)
+    cfg = EnvConfig(domain_randomization=True, gait_modulation=True)
+    two = rollout(cfg, 40, seeds=SEEDS, controller=PredictiveSampling(**kw))["episodes"]
+    one = rollout(cfg, 40, seeds=SEEDS[:1], controller=PredictiveSampling(**kw))["episodes"]
+    for k in ("progress_m", "roll_rms_rad", "pitch_rms_rad", "peak_tension_N"):
+        assert one[0][k] == two[0][k]
+
+
+def test_mpc_refuses_bad_settings_by_name():
+    with pytest.raises(ValueError, match="samples"):
+        PredictiveSampling(samples=2)
+    with pytest.raises(ValueError, match="replan_every"):
+        PredictiveSampling(horizon=5, replan_every=6)
+
+
+def test_floor_bound_writes_every_controller_s_figures_per_robot(tmp_path):
+    """The experiment's JSON has one entry per robot with the open loop, periodic, mpc and
+    the policy, each with the issue's figure keys."""
+    from rwd_env.experiments.floor_bound import main
+
+    rc = main(["--robots", "2", "--steps", "40", "--samples", "4", "--horizon", "10",
+               "--periodic-rounds", "1", "--periodic-samples", "4", "--no-video",
+               "--policy", "policies/floor", "--out", str(tmp_path)])
+    assert rc == 0
+    d = json.loads((tmp_path / "floor_bound.json").read_text())
+    assert [r["seed"] for r in d["robots"]] == [900000, 900001]
+    keys = {"speed_cm_s", "abs_lateral_m", "heading_error_rad", "roll_rms_rad",
+            "pitch_rms_rad", "drag_fraction", "fell", "peak_tension_N"}
+    for r in d["robots"]:
+        for nm in ("open_loop", "periodic", "mpc", "floor"):
+            assert keys <= set(r[nm]), nm
+    assert (tmp_path / "floor_bound.md").is_file()
+    assert (tmp_path / "floor_bound_paths.png").is_file()
+
+
+def test_controllers_bring_their_action_contract():
+    assert PredictiveSampling(residual_scale=0.01, gait_modulation=False).env_kwargs() == {
+        "residual_scale": 0.01, "gait_modulation": False}
+    assert Controller(None).env_kwargs() == {}
