@@ -205,3 +205,31 @@ def test_controllers_bring_their_action_contract():
     assert PredictiveSampling(residual_scale=0.01, gait_modulation=False).env_kwargs() == {
         "residual_scale": 0.01, "gait_modulation": False}
     assert Controller(None).env_kwargs() == {}
+
+
+def test_reward_search_starts_from_the_base_recipe_and_resumes(tmp_path):
+    """Trial 0 is the base recipe's weights; a second call with one more trial adds one
+    trial to the same stored study and keeps the first ones."""
+    import sys
+
+    repo = __import__("pathlib").Path(__file__).resolve().parents[1]
+    sys.path.insert(0, str(repo / "training"))
+    import reward_search
+
+    base = tmp_path / "tiny.yaml"
+    base.write_text((repo / "training/configs/default.yaml").read_text()
+                    .replace("n_envs: 16", "n_envs: 4").replace("n_steps: 256", "n_steps: 32")
+                    .replace("batch_size: 1024", "batch_size: 64")
+                    .replace("freq: 10000", "freq: 1000000"))
+    common = ["--config", str(base), "--timesteps", "128", "--episodes", "1",
+              "--out", str(tmp_path / "out"), "--runs-dir", str(tmp_path / "runs")]
+    assert reward_search.main(["--trials", "1", *common]) == 0
+    d = json.loads((tmp_path / "out/reward_search.json").read_text())
+    assert [t["number"] for t in d["trials"]] == [0]
+    assert d["trials"][0]["params"] == reward_search.base_params(
+        reward_search.train_script.load_config(base))
+    assert reward_search.main(["--trials", "2", *common]) == 0
+    d = json.loads((tmp_path / "out/reward_search.json").read_text())
+    assert sorted(t["number"] for t in d["trials"]) == [0, 1]
+    assert d["trials"][0]["figures"]["cost"] == pytest.approx(
+        next(t for t in d["trials"] if t["number"] == 0)["value"])

@@ -1,0 +1,198 @@
+"""Search the floor recipe's reward weights on Optuna, scored by the bound's own cost.
+
+    python training/reward_search.py --trials 8 --timesteps 400000 --out results/reward_search
+
+Each trial takes the base recipe (``--config``, default ``training/configs/floor.yaml``),
+sets the weights Optuna proposes (the search space is written in ``suggest``), trains it
+for ``--timesteps`` env steps with ``training/train.py`` (seed ``--seed``; the run in
+``--runs-dir``), and walks the trained policy on ``--episodes`` randomised validation
+robots (seeds 500000 + i: never a test seed) with the floor bound's measurement
+(``rwd_env.experiments.floor_bound.walks``). Its value is the mean ``rwd_env.mpc.walk_cost``
+over those walks: the cost the MPC bound minimises (speed along the start heading up to
+4x the open loop's, roll, pitch, swing-drag, |lateral|, heading, and the safe tension and
+falls as hard limits), so the search asks which recipe comes closest to the bound on the
+bound's own terms. Lower is better; the open loop scores about 3.5 on it.
+
+The study lives in ``--storage`` (default a SQLite file in ``--out``): a killed search
+restarts where it stopped (finished trials are kept; one that was running is marked
+failed and proposed again), and another process naming the same storage and study joins
+it. The first trial of a new study is the base recipe itself. Writes
+``<out>/reward_search.{md,json}`` after every trial.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO / "training"))
+import train as train_script  # noqa: E402  (training/train.py, beside this file)
+
+
+def suggest(trial, base: dict) -> dict:
+    """The trial's recipe: the base config with the proposed reward weights and cap."""
+    cfg = json.loads(json.dumps(base))
+    env = cfg.setdefault("env", {})
+    rw = env.setdefault("rewards", {})
+    rw["attitude"] = trial.suggest_float("attitude", 5.0, 200.0, log=True)
+    rw["drag"] = trial.suggest_float("drag", 0.5, 40.0, log=True)
+    rw["tension"] = trial.suggest_float("tension", 1.0, 100.0, log=True)
+    rw["lateral"] = trial.suggest_float("lateral", 10.0, 160.0, log=True)
+    env["forward_speed_cap"] = trial.suggest_float("forward_speed_cap", 0.02, 0.04)
+    return cfg
+
+
+def base_params(base: dict) -> dict:
+    """The base recipe's values of the searched parameters (the first trial)."""
+    from rwd_env.envs.config import RewardWeights
+
+    rw = {**vars(RewardWeights()), **base.get("env", {}).get("rewards", {})}
+    return {"attitude": rw["attitude"], "drag": rw["drag"], "tension": rw["tension"],
+            "lateral": rw["lateral"],
+            "forward_speed_cap": base.get("env", {}).get("forward_speed_cap", 0.03)}
+
+
+FIGS = ("speed_cm_s", "roll_rms_rad", "pitch_rms_rad", "drag_fraction", "abs_lateral_m",
+        "heading_error_rad", "fell", "peak_tension_N")
+
+
+def evaluate(policy_dir: Path, seeds) -> dict:
+    """Mean walk cost and figures of a policy on ``seeds``, and its ratios to the open
+    loop's on the same seeds."""
+    from rwd_env.evaluation import Controller
+    from rwd_env.experiments.floor_bound import walks
+
+    pol = walks(Controller(policy_dir), seeds)["episodes"]
+    ol = walks(Controller(None), seeds)["episodes"]
+    out = {"cost": float(np.mean([e["cost"] for e in pol])),
+           "open_loop_cost": float(np.mean([e["cost"] for e in ol])),
+           "over_safe_tension": int(sum(e["peak_tension_N"] > 120 for e in pol))}
+    for k in FIGS:
+        out[k] = float(np.mean([e[k] for e in pol]))
+        b = float(np.mean([e[k] for e in ol]))
+        out[f"{k}_ratio"] = out[k] / b if b else float("nan")
+    return out
+
+
+def report(study, out: Path, args) -> None:
+    """``reward_search.{md,json}``: every finished trial with its params and figures."""
+    import optuna
+
+    done = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
+    rows = []
+    for t in sorted(done, key=lambda t: t.value):
+        a = t.user_attrs
+        rows.append(f"| {t.number} | {t.value:.3f} | " + " | ".join(
+            f"{t.params[k]:.3g}" for k in ("attitude", "drag", "tension", "lateral",
+                                            "forward_speed_cap"))
+            + f" | {a['speed_cm_s_ratio']:.2f}x | {a['roll_rms_rad_ratio']:.2f}x | "
+            f"{a['pitch_rms_rad_ratio']:.2f}x | {a['drag_fraction_ratio']:.2f}x | "
+            f"{a['abs_lateral_m']:.3f} | {a['over_safe_tension']} | {a['minutes']:.1f} |")
+    cmd = (f"python training/reward_search.py --trials {args.trials} --timesteps "
+           f"{args.timesteps} --episodes {args.episodes} --seed {args.seed} --out {args.out}")
+    md = "\n".join([
+        "# Reward weights of the floor recipe, searched on Optuna", "",
+        f"Regenerate (resumes the study in `{args.storage}`): `{cmd}`", "",
+        f"Machine: {platform.platform()}, {os.cpu_count()} cores. Base recipe "
+        f"`{args.config}`; each trial trained {args.timesteps} env steps at seed "
+        f"{args.seed}, then walked on {args.episodes} randomised validation robots (seeds "
+        f"500000..{500000 + args.episodes - 1}); value: the mean walk cost "
+        f"(`rwd_env.mpc.walk_cost`, lower is better; the open loop's on the same robots "
+        f"{done[0].user_attrs['open_loop_cost']:.2f} where a trial finished). Ratios are "
+        f"to the open loop on the same robots; `> 120 N`: robots whose peak tension passed "
+        f"the safe limit. Trial 0 is the base recipe. TPE sampler, seed {args.sampler_seed}.",
+        "", "| trial | cost | attitude | drag | tension | lateral | speed cap [m/s] | speed | "
+        "roll | pitch | drag | abs lateral [m] | > 120 N | min |",
+        "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|", *rows])
+    info = {"trials": [{"number": t.number, "params": t.params, "value": t.value,
+                        "figures": t.user_attrs} for t in done],
+            "best": ({"number": study.best_trial.number, "params": study.best_trial.params,
+                      "value": study.best_value} if done else None),
+            "command": cmd, "storage": args.storage, "study": args.study}
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "reward_search.md").write_text(md + "\n")
+    (out / "reward_search.json").write_text(json.dumps(info, indent=2))
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--config", type=Path, default=REPO / "training/configs/floor.yaml",
+                    help="the base recipe")
+    ap.add_argument("--trials", type=int, default=8, help="trials to finish in the study")
+    ap.add_argument("--timesteps", type=int, default=400_000, help="env steps per trial")
+    ap.add_argument("--episodes", type=int, default=32, help="validation robots per trial")
+    ap.add_argument("--seed", type=int, default=11, help="training seed of every trial")
+    ap.add_argument("--sampler-seed", type=int, default=0, help="TPE's seed")
+    ap.add_argument("--out", type=Path, default=REPO / "results/reward_search")
+    ap.add_argument("--runs-dir", type=Path, default=REPO / "runs/reward_search",
+                    help="where the trials' runs go (not committed)")
+    ap.add_argument("--storage", default=None,
+                    help="Optuna storage URL (default: sqlite:///<out>/study.db)")
+    ap.add_argument("--study", default="floor_balance")
+    args = ap.parse_args(argv)
+    for k in ("trials", "timesteps", "episodes"):
+        if getattr(args, k) < 1:
+            ap.error(f"--{k} must be >= 1, got {getattr(args, k)}")
+    import optuna
+
+    from rwd_env.evaluation import VALIDATION_SEED
+
+    args.out.mkdir(parents=True, exist_ok=True)
+    args.storage = args.storage or f"sqlite:///{args.out / 'study.db'}"
+    base = train_script.load_config(args.config)
+    study = optuna.create_study(study_name=args.study, storage=args.storage,
+                                direction="minimize", load_if_exists=True,
+                                sampler=optuna.samplers.TPESampler(seed=args.sampler_seed))
+    if not study.trials:
+        study.enqueue_trial(base_params(base))
+    for t in study.trials:  # a trial killed mid-run: tried again
+        if t.state == optuna.trial.TrialState.RUNNING:
+            study.tell(t.number, state=optuna.trial.TrialState.FAIL)
+            study.enqueue_trial(t.params)
+    seeds = list(range(VALIDATION_SEED, VALIDATION_SEED + args.episodes))
+
+    def objective(trial) -> float:
+        t0 = time.time()
+        cfg = suggest(trial, base)
+        name = f"trial_{trial.number}"
+        path = args.runs_dir / f"{name}.yaml"
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(yaml.safe_dump(cfg, sort_keys=False))
+        rc = train_script.main(["--config", str(path), "--total-timesteps",
+                                str(args.timesteps), "--seed", str(args.seed), "--run-name",
+                                name, "--results-dir", str(args.runs_dir / "results"),
+                                "--policies-dir", str(args.runs_dir / "policies"),
+                                "--overwrite", "--no-progress"])
+        if rc != 0:
+            raise RuntimeError(f"training trial {trial.number} exited {rc}")
+        figs = evaluate(args.runs_dir / "policies" / name, seeds)
+        figs["minutes"] = (time.time() - t0) / 60
+        for k, v in figs.items():
+            trial.set_user_attr(k, v)
+        return figs["cost"]
+
+    def after(study, trial) -> None:
+        report(study, args.out, args)
+        print(f"trial {trial.number}: {trial.value}  best so far {study.best_value:.3f} "
+              f"(trial {study.best_trial.number})", flush=True)
+
+    left = args.trials - len([t for t in study.trials
+                              if t.state == optuna.trial.TrialState.COMPLETE])
+    if left > 0:
+        study.optimize(objective, n_trials=left, callbacks=[after])
+    report(study, args.out, args)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
