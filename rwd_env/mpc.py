@@ -35,7 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 from gymnasium.utils import seeding
 
-from rwd_env.envs.config import EnvConfig, action_dim
+from rwd_env.envs.config import FLOOR_RESIDUAL_SCALE, EnvConfig, action_dim
 from rwd_env.evaluation import Controller, rollout
 
 # The open loop's floor figures over the walk on 100 randomised validation seeds
@@ -208,8 +208,9 @@ class PredictiveSampling(Controller):
     (a stream per robot of the batch).
     """
 
-    def __init__(self, residual_scale: float = 0.005, gait_modulation: bool = True,
-                 samples: int = 16, horizon: int = 50, knots: int = 4, noise: float = 0.3,
+    def __init__(self, residual_scale: float = FLOOR_RESIDUAL_SCALE,
+                 gait_modulation: bool = True, samples: int = 16, horizon: int = 50,
+                 knots: int = 4, noise: float = 0.3,
                  replan_every: int = 5, cost: FloorCost | None = None, seed: int = 0,
                  num_threads: int | None = None, name: str = "mpc"):
         for k, v, lo in (("samples", samples, 3), ("horizon", horizon, 2), ("knots", knots, 2),
@@ -315,7 +316,7 @@ class PeriodicResidual(Controller):
     phase phi (the left side's, in cycles) is ``coeffs[i, j, 0] + sum_h coeffs[i, j, 2h-1]
     cos(2 pi h phi) + coeffs[i, j, 2h] sin(2 pi h phi)``, clipped to [-1, 1]."""
 
-    def __init__(self, coeffs: np.ndarray, residual_scale: float = 0.005,
+    def __init__(self, coeffs: np.ndarray, residual_scale: float = FLOOR_RESIDUAL_SCALE,
                  gait_modulation: bool = True, name: str = "periodic"):
         coeffs = np.asarray(coeffs, dtype=float)
         d = 6 if gait_modulation else 4
@@ -355,7 +356,8 @@ def periodic_actions(coeffs: np.ndarray, phi: np.ndarray) -> np.ndarray:
 
 
 def periodic_search(config: EnvConfig, seeds: Sequence[int], steps: int, *,
-                    residual_scale: float = 0.005, gait_modulation: bool = True,
+                    residual_scale: float = FLOOR_RESIDUAL_SCALE,
+                    gait_modulation: bool = True,
                     harmonics: int = 2, samples: int = 16, rounds: int = 8,
                     elite: int | None = None, init_std: float = 0.4, cost: FloorCost | None = None,
                     seed: int = 0, num_threads: int | None = None,

@@ -38,10 +38,13 @@ sys.path.insert(0, str(REPO / "training"))
 import train as train_script  # noqa: E402  (training/train.py, beside this file)
 
 
-def suggest(trial, base: dict) -> dict:
-    """The trial's recipe: the base config with the proposed reward weights and cap."""
+def suggest(trial, base: dict, residual_scale: float | None = None) -> dict:
+    """The trial's recipe: the base config with the proposed reward weights and cap (and
+    ``residual_scale`` m, where given, for every trial)."""
     cfg = json.loads(json.dumps(base))
     env = cfg.setdefault("env", {})
+    if residual_scale is not None:
+        env["residual_scale"] = residual_scale
     rw = env.setdefault("rewards", {})
     rw["attitude"] = trial.suggest_float("attitude", 5.0, 200.0, log=True)
     rw["drag"] = trial.suggest_float("drag", 0.5, 40.0, log=True)
@@ -83,6 +86,12 @@ def evaluate(policy_dir: Path, seeds) -> dict:
     return out
 
 
+def _shown(path: Path) -> str:
+    """A path as a reader of the repository names it."""
+    p = Path(path).resolve()
+    return str(p.relative_to(REPO)) if p.is_relative_to(REPO) else str(path)
+
+
 def report(study, out: Path, args) -> None:
     """``reward_search.{md,json}``: every finished trial with its params and figures."""
     import optuna
@@ -97,13 +106,18 @@ def report(study, out: Path, args) -> None:
             + f" | {a['speed_cm_s_ratio']:.2f}x | {a['roll_rms_rad_ratio']:.2f}x | "
             f"{a['pitch_rms_rad_ratio']:.2f}x | {a['drag_fraction_ratio']:.2f}x | "
             f"{a['abs_lateral_m']:.3f} | {a['over_safe_tension']} | {a['minutes']:.1f} |")
-    cmd = (f"python training/reward_search.py --trials {args.trials} --timesteps "
-           f"{args.timesteps} --episodes {args.episodes} --seed {args.seed} --out {args.out}")
+    cmd = (f"python training/reward_search.py --config {_shown(args.config)} --trials "
+           f"{args.trials} --timesteps "
+           f"{args.timesteps} --episodes {args.episodes} --seed {args.seed}"
+           + ("" if args.residual_scale_mm is None else
+              f" --residual-scale-mm {args.residual_scale_mm:g}") + f" --out {_shown(args.out)}")
     md = "\n".join([
         "# Reward weights of the floor recipe, searched on Optuna", "",
         f"Regenerate (resumes the study in `{args.storage}`): `{cmd}`", "",
         f"Machine: {platform.platform()}, {os.cpu_count()} cores. Base recipe "
-        f"`{args.config}`; each trial trained {args.timesteps} env steps at seed "
+        f"`{_shown(args.config)}`" + ("" if args.residual_scale_mm is None else
+                                      f" at residual scale {args.residual_scale_mm:g} mm")
+        + f"; each trial trained {args.timesteps} env steps at seed "
         f"{args.seed}, then walked on {args.episodes} randomised validation robots (seeds "
         f"500000..{500000 + args.episodes - 1}); value: the mean walk cost "
         f"(`rwd_env.mpc.walk_cost`, lower is better; the open loop's on the same robots "
@@ -132,6 +146,8 @@ def main(argv=None) -> int:
     ap.add_argument("--timesteps", type=int, default=400_000, help="env steps per trial")
     ap.add_argument("--episodes", type=int, default=32, help="validation robots per trial")
     ap.add_argument("--seed", type=int, default=11, help="training seed of every trial")
+    ap.add_argument("--residual-scale-mm", type=float, default=None,
+                    help="every trial's residual scale, mm (default: the base recipe's)")
     ap.add_argument("--sampler-seed", type=int, default=0, help="TPE's seed")
     ap.add_argument("--out", type=Path, default=REPO / "results/reward_search")
     ap.add_argument("--runs-dir", type=Path, default=REPO / "runs/reward_search",
@@ -163,7 +179,8 @@ def main(argv=None) -> int:
 
     def objective(trial) -> float:
         t0 = time.time()
-        cfg = suggest(trial, base)
+        cfg = suggest(trial, base, None if args.residual_scale_mm is None
+                      else args.residual_scale_mm / 1000)
         name = f"trial_{trial.number}"
         path = args.runs_dir / f"{name}.yaml"
         path.parent.mkdir(parents=True, exist_ok=True)

@@ -28,6 +28,22 @@ from rwd_env.tether import DEFAULT_LAYOUT, check_range, get_layout
 # torso frame 98 % stretched out)
 TAUT_SLACK = 0.03
 
+# m of wire per unit action, by task (EnvConfig.residual_scale's default). The floor's is
+# chosen by the floor bound (python -m rwd_env.experiments.floor_bound authority, on 10
+# randomised validation robots, results/bound/authority.md): sampling MPC on the true
+# simulator, gait modulation on, cost 1.11 / 0.43 / 0.36 at 5 / 10 / 15 mm (the open
+# loop's about 3.5), roll 0.46x / 0.41x / 0.38x, pitch 0.77x / 0.65x / 0.53x, swing-drag
+# 0.86x / 0.74x / 0.65x the open loop's, each within the 120 N safe tension. 10 mm buys 91 %
+# of the cost that 15 mm buys over 5 mm; at 15 mm the wire envelope (the planned range
+# +- wire_margin, 15 mm) starts to clamp commands and the bound walks 7.7x the open loop's
+# speed (4.5x at 10 mm), so that a walk over the chain's 0.44 m room is a few seconds
+# long. Each unit of action is a larger step on the real wires at a larger scale, so the
+# smallest scale that keeps most of what the bound can do: 10 mm, with the clamp left at
+# 15 mm (it binds on no step of the bound at 10 mm). Midair keeps 5 mm: the midair
+# policies were trained with it and the trajectory oracle's corrections are within it.
+FLOOR_RESIDUAL_SCALE = 0.010
+MIDAIR_RESIDUAL_SCALE = 0.005
+
 N_RESIDUALS = 4  # action entries that are wire residuals: left_1, left_2, right_1, right_2
 N_MODULATION = 2  # with gait_modulation: walking scale and turn
 
@@ -69,7 +85,9 @@ class EnvConfig:
 
     task: str = "floor"  # "floor" or "midair"
     control_dt: float = CONTROL_DT  # s; 50 Hz, see rwd_env.params.CONTROL_DT
-    residual_scale: float = 0.005  # m of wire per unit action
+    # m of wire per unit action; None: the task's (FLOOR_RESIDUAL_SCALE, 10 mm, chosen by
+    # the floor bound; MIDAIR_RESIDUAL_SCALE, 5 mm)
+    residual_scale: float | None = None
     gait_modulation: bool = False  # add 2 action dims: walking scale and turn (PMTG)
     modulation_scale: float = 0.5  # walking scale = base (1 + 0.5 a4), turn = 0.5 a5
     walking_scale: float = 1.0  # base walking-scale command
@@ -134,6 +152,9 @@ class EnvConfig:
     def __post_init__(self) -> None:
         if self.task not in ("floor", "midair"):
             raise ValueError(f"task must be 'floor' or 'midair', got {self.task!r}")
+        if self.residual_scale is None:
+            object.__setattr__(self, "residual_scale", FLOOR_RESIDUAL_SCALE if
+                               self.task == "floor" else MIDAIR_RESIDUAL_SCALE)
         for name in ("control_dt", "residual_scale", "walking_scale", "max_tilt",
                      "drum_speed_penalty_limit"):
             v = getattr(self, name)

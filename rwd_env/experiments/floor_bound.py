@@ -2,11 +2,12 @@
 
     MUJOCO_GL=egl python -m rwd_env.experiments.floor_bound --robots 20 --seed 900000 \
         --policy policies/floor --out results/bound
-    python -m rwd_env.experiments.floor_bound authority --robots 10 --seed 900000 \
+    python -m rwd_env.experiments.floor_bound authority --robots 10 --seed 500000 \
         --scales 5 10 15 --out results/bound
     python -m rwd_env.experiments.floor_bound refs
 
-On ``--robots`` randomised robots (seeds ``--seed`` + i; the test split's by default), the
+On ``--robots`` randomised robots (seeds ``--seed`` + i; the test split's by default: the
+authority, which chooses the floor task's residual scale, runs on validation seeds), the
 whole floor walk (until the chain is straight, a fall, or 30 s) of: the open loop; the
 best periodic residual per robot (``rwd_env.mpc.periodic_search``); the MPC bound
 (``rwd_env.mpc.PredictiveSampling`` on the true simulator); each ``--policy``. Every
@@ -37,6 +38,7 @@ from pathlib import Path
 
 import numpy as np
 
+from rwd_env.envs.config import FLOOR_RESIDUAL_SCALE
 from rwd_env.evaluation import TEST_SEED, VALIDATION_SEED, Controller, mean_ci, rollout
 from rwd_env.experiments.report import write_report
 from rwd_env.params import GROUND_DEPTH, SWING_MARGIN
@@ -490,8 +492,9 @@ def _common(ap: argparse.ArgumentParser, robots: int) -> None:
     ap.add_argument("--plan-seed", type=int, default=0, help="the planners' sampling seed")
     ap.add_argument("--steps", type=int, default=STEPS,
                     help="control steps a walk may last (default: the episode's 30 s)")
-    ap.add_argument("--residual-scale-mm", type=float, default=5.0,
-                    help="the bound's residual scale, mm of wire per unit action")
+    ap.add_argument("--residual-scale-mm", type=float, default=FLOOR_RESIDUAL_SCALE * 1000,
+                    help="the bound's residual scale, mm of wire per unit action (default: "
+                         "the floor task's)")
     ap.add_argument("--no-modulation", action="store_true",
                     help="the bound without the gait modulation (4 action entries, not 6)")
 
