@@ -183,14 +183,20 @@ def test_mpc_refuses_bad_settings_by_name():
 
 def test_floor_bound_writes_every_controller_s_figures_per_robot(tmp_path):
     """The experiment's JSON has one entry per robot with the open loop, periodic, mpc and
-    the policy, each with the issue's figure keys."""
+    the policy, each with the issue's figure keys; a rerun with a policy more walks only
+    the policy (the others come from its cache)."""
     from rwd_env.experiments.floor_bound import main
 
-    rc = main(["--robots", "2", "--steps", "40", "--samples", "4", "--horizon", "10",
-               "--periodic-rounds", "1", "--periodic-samples", "4", "--no-video",
-               "--policy", "policies/floor", "--out", str(tmp_path)])
-    assert rc == 0
+    args = ["--robots", "2", "--steps", "40", "--samples", "4", "--horizon", "10",
+            "--periodic-rounds", "1", "--periodic-samples", "4", "--no-video",
+            "--out", str(tmp_path)]
+    assert main(args) == 0
+    first = json.loads((tmp_path / "floor_bound.json").read_text())
+    assert main([*args, "--policy", "policies/floor"]) == 0  # walks only the policy
     d = json.loads((tmp_path / "floor_bound.json").read_text())
+    for nm in ("open_loop", "periodic", "mpc"):
+        assert d["seconds"][nm] == first["seconds"][nm]
+        assert d["robots"][0][nm] == first["robots"][0][nm]
     assert [r["seed"] for r in d["robots"]] == [900000, 900001]
     keys = {"speed_cm_s", "abs_lateral_m", "heading_error_rad", "roll_rms_rad",
             "pitch_rms_rad", "drag_fraction", "fell", "peak_tension_N"}

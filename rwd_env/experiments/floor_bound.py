@@ -277,6 +277,32 @@ def video(ctrls: list[Controller], seed: int, out: Path, name: str,
         print(f"video skipped: {e}")
 
 
+class _Cache:
+    """Each controller's walks in ``<out>/floor_bound_cache.json``, by a key naming all they
+    depend on (controller, its settings, seeds, steps): a rerun of the same command with
+    another ``--policy`` walks only what is new (``--fresh`` ignores it). Not committed."""
+
+    def __init__(self, path: Path, fresh: bool):
+        self.path = path
+        self.data = {} if fresh or not path.is_file() else json.loads(path.read_text())
+
+    def get(self, key: str, fn):
+        if key not in self.data:
+            self.data[key] = fn()
+            tmp = self.path.with_suffix(".tmp")
+            tmp.write_text(json.dumps(self.data))
+            tmp.replace(self.path)
+        return self.data[key]
+
+
+def _policy_key(p: Path) -> str:
+    """A policy by its directory and the hash of its weights."""
+    import hashlib
+
+    f = p / "model.zip"
+    return f"{p}:{hashlib.sha256(f.read_bytes()).hexdigest()[:16] if f.is_file() else '-'}"
+
+
 def _machine() -> str:
     return f"{platform.platform()}, {os.cpu_count()} cores"
 
@@ -301,27 +327,48 @@ def run_bound(args) -> int:
     t0 = time.time()
     scale = args.residual_scale_mm / 1000
     mod = not args.no_modulation
-    results = {"open_loop": walks(Controller(None), seeds, args.steps)}
+    cache = _Cache(out / "floor_bound_cache.json", args.fresh)
+    where = f"seeds {seeds[0]}+{len(seeds)} steps {args.steps}"
+    mpc_key = (f"{where} scale {scale} mod {mod} K {{}} H {{}} every {args.replan_every} "
+               f"noise {args.noise} seed {args.plan_seed}")
+    results = {"open_loop": cache.get(f"open_loop {where}",
+                                      lambda: walks(Controller(None), seeds, args.steps))}
     print(f"open loop: {results['open_loop']['seconds']:.0f} s")
-    ps = periodic_search(EnvConfig(task="floor", domain_randomization=True), seeds, args.steps,
-                         residual_scale=scale, gait_modulation=mod,
-                         samples=args.periodic_samples, rounds=args.periodic_rounds,
-                         seed=args.plan_seed, log=print)
-    results["periodic"] = walks(PeriodicResidual(ps["coeffs"], scale, mod), seeds, args.steps)
-    print(f"periodic: {ps['robot_steps']} robot-steps searched")
-    mpc = _mpc(args)
-    results["mpc"] = walks(mpc, seeds, args.steps)
-    print(f"mpc: {results['mpc']['seconds']:.0f} s, {mpc.planner_steps} planner robot-steps")
+
+    def periodic():
+        ps = periodic_search(EnvConfig(task="floor", domain_randomization=True), seeds,
+                             args.steps, residual_scale=scale, gait_modulation=mod,
+                             samples=args.periodic_samples, rounds=args.periodic_rounds,
+                             seed=args.plan_seed, log=print)
+        w = walks(PeriodicResidual(ps["coeffs"], scale, mod), seeds, args.steps)
+        return {**w, "coeffs": ps["coeffs"].tolist(), "history": ps["history"],
+                "robot_steps": ps["robot_steps"]}
+
+    results["periodic"] = cache.get(f"periodic {where} scale {scale} mod {mod} K "
+                                    f"{args.periodic_samples} rounds {args.periodic_rounds} "
+                                    f"seed {args.plan_seed}", periodic)
+    coeffs = np.asarray(results["periodic"]["coeffs"])
+    print(f"periodic: {results['periodic']['robot_steps']} robot-steps searched")
+
+    def mpc_walks(**kw):
+        m = _mpc(args, **kw)
+        return {**walks(m, seeds, args.steps), "planner_steps": m.planner_steps}
+
+    results["mpc"] = cache.get(mpc_key.format(args.samples, args.horizon), mpc_walks)
+    print(f"mpc: {results['mpc']['seconds']:.0f} s, {results['mpc']['planner_steps']} "
+          f"planner robot-steps")
     names = ["open_loop", "periodic", "mpc"]
     for p in args.policy:
-        results[p.name] = walks(Controller(p), seeds, args.steps)
+        results[p.name] = cache.get(f"policy {_policy_key(p)} {where}",
+                                    lambda p=p: walks(Controller(p), seeds, args.steps))
         names.append(p.name)
     conv = {}
     if args.convergence:
         for label, kw in (("mpc_2x_samples", {"samples": 2 * args.samples}),
                           ("mpc_2x_horizon", {"horizon": 2 * args.horizon})):
-            m2 = _mpc(args, **kw)
-            results[label] = walks(m2, seeds, args.steps)
+            results[label] = cache.get(
+                mpc_key.format(kw.get("samples", args.samples), kw.get("horizon", args.horizon)),
+                lambda kw=kw: mpc_walks(**kw))
             print(f"{label}: {results[label]['seconds']:.0f} s")
             conv[label] = {}
             for key, *_ in FIGURES[:8]:
@@ -370,7 +417,8 @@ def run_bound(args) -> int:
                                                                      "contact_by_phase"]}
                                       for nm in shown}} for i, s in enumerate(seeds)],
             "summary": summary, "convergence": conv, "bound_checks": checks,
-            "periodic_coeffs": ps["coeffs"].tolist(), "periodic_history": ps["history"],
+            "periodic_coeffs": coeffs.tolist(), "periodic_history": results["periodic"]["history"],
+            "seconds": {nm: results[nm]["seconds"] for nm in shown},
             "config": {k: v for k, v in vars(args).items() if k != "func"} | {
                 "policy": [str(p) for p in args.policy], "out": str(out)},
             "machine": _machine(), "minutes": wall / 60, "command": cmd}
@@ -378,7 +426,7 @@ def run_bound(args) -> int:
     plot_paths(results, shown, out, "floor_bound")
     plot_contacts(results, shown, out, "floor_bound")
     if not args.no_video:
-        video([Controller(None), PeriodicResidual(ps["coeffs"][:1], scale, mod), _mpc(args)],
+        video([Controller(None), PeriodicResidual(coeffs[:1], scale, mod), _mpc(args)],
               seeds[0], out, "floor_bound.mp4", args.steps)
     return 0
 
@@ -511,6 +559,8 @@ def main(argv=None) -> int:
     ap.add_argument("--convergence", action="store_true",
                     help="also run the MPC with twice the samples and twice the horizon")
     ap.add_argument("--no-video", action="store_true")
+    ap.add_argument("--fresh", action="store_true",
+                    help="walk everything again (ignore <out>/floor_bound_cache.json)")
     sub = ap.add_subparsers(dest="cmd")
     au = sub.add_parser("authority", help="the bound at several residual scales")
     _common(au, 10)
