@@ -38,8 +38,8 @@ TAUT_SLACK = 0.03
 # 0.68x; its cost, 1.57 / -0.14 / 0.19, is not monotonic in the scale through the
 # |lateral| and heading where the short walks end: the bound is not converged in those
 # two). 10 mm buys 91 % of the cost that 15 mm buys over 5 mm; at 15 mm the wire
-# envelope (the planned range +- wire_margin, 15 mm) starts to clamp commands and the bound walks 7.7x the open loop's
-# speed (4.5x at 10 mm), so that a walk over the chain's 0.44 m room is a few seconds
+# envelope (the planned range +- wire_margin, 15 mm) starts to clamp commands and the
+# bound walks 7.7x the open loop's speed (4.5x at 10 mm), so that a walk over the chain's 0.44 m room is a few seconds
 # long. Each unit of action is a larger step on the real wires at a larger scale, so the
 # smallest scale that keeps most of what the bound can do: 10 mm, with the clamp left at
 # 15 mm (it binds on no step of the bound at 10 mm). Midair keeps 5 mm: the midair
