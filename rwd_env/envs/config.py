@@ -29,21 +29,22 @@ from rwd_env.tether import DEFAULT_LAYOUT, check_range, get_layout
 TAUT_SLACK = 0.03
 
 # m of wire per unit action, by task (EnvConfig.residual_scale's default). The floor's is
-# chosen by the floor bound (python -m rwd_env.experiments.floor_bound authority, on 10
+# chosen by the floor bound (python -m rwd_env.experiments.floor_bound authority, 10
 # randomised validation robots, results/bound/authority.md): sampling MPC on the true
 # simulator, gait modulation on, cost 1.11 / 0.43 / 0.36 at 5 / 10 / 15 mm (the open
-# loop's about 3.5), roll 0.46x / 0.41x / 0.38x, pitch 0.77x / 0.65x / 0.53x, swing-drag
+# loop's 3.19), roll 0.46x / 0.41x / 0.38x, pitch 0.77x / 0.65x / 0.53x, swing-drag
 # 0.86x / 0.74x / 0.65x the open loop's, each within the 120 N safe tension (modulation
 # off: roll 0.58x / 0.43x / 0.42x, pitch 0.87x / 0.72x / 0.58x, drag 0.86x / 0.74x /
 # 0.68x; its cost, 1.57 / -0.14 / 0.19, is not monotonic in the scale through the
 # |lateral| and heading where the short walks end: the bound is not converged in those
 # two). 10 mm buys 91 % of the cost that 15 mm buys over 5 mm; at 15 mm the wire
 # envelope (the planned range +- wire_margin, 15 mm) starts to clamp commands and the
-# bound walks 7.7x the open loop's speed (4.5x at 10 mm), so that a walk over the chain's 0.44 m room is a few seconds
-# long. Each unit of action is a larger step on the real wires at a larger scale, so the
-# smallest scale that keeps most of what the bound can do: 10 mm, with the clamp left at
-# 15 mm (it binds on no step of the bound at 10 mm). Midair keeps 5 mm: the midair
-# policies were trained with it and the trajectory oracle's corrections are within it.
+# bound walks 7.7x the open loop's speed (4.5x at 10 mm): a walk over the chain's
+# 0.44 m room of a few seconds. A unit of action is a larger step on the real wires at a
+# larger scale, so the smallest scale that keeps most of what the bound can do: 10 mm,
+# with the clamp left at 15 mm (it cuts no step of the bound at 10 mm). Midair keeps
+# 5 mm: the midair policies were trained with it and the trajectory oracle's corrections
+# are within it.
 FLOOR_RESIDUAL_SCALE = 0.010
 MIDAIR_RESIDUAL_SCALE = 0.005
 
