@@ -14,8 +14,9 @@ falls as hard limits), so the search asks which recipe comes closest to the boun
 bound's own terms. Lower is better; the open loop scores about 3.5 on it.
 
 The study lives in ``--storage`` (default a SQLite file in ``--out``): a killed search
-restarts where it stopped (finished trials are kept; one that was running is marked
-failed and proposed again), and another process naming the same storage and study joins
+restarts where it stopped (finished trials are kept; one that was running or failed is
+proposed again once, and a run that had finished training is reused: runs are named by
+the hash of what they train), and another process naming the same storage and study joins
 it. The first trial of a new study is the base recipe itself. Writes
 ``<out>/reward_search.{md,json}`` after every trial.
 """
@@ -171,27 +172,44 @@ def main(argv=None) -> int:
                                 sampler=optuna.samplers.TPESampler(seed=args.sampler_seed))
     if not study.trials:
         study.enqueue_trial(base_params(base))
-    for t in study.trials:  # a trial killed mid-run: tried again
-        if t.state == optuna.trial.TrialState.RUNNING:
-            study.tell(t.number, state=optuna.trial.TrialState.FAIL)
+    states = optuna.trial.TrialState
+    for t in study.trials:  # a trial killed mid-run is marked failed
+        if t.state == states.RUNNING:
+            study.tell(t.number, state=states.FAIL)
+    study = optuna.load_study(study_name=args.study, storage=args.storage,
+                              sampler=optuna.samplers.TPESampler(seed=args.sampler_seed))
+    tried = [t.params for t in study.trials if t.state in (states.COMPLETE, states.WAITING)]
+    for t in study.trials:  # ... and proposed again, once (its finished run is reused)
+        if t.state == states.FAIL and t.params and t.params not in tried:
             study.enqueue_trial(t.params)
+            tried.append(t.params)
     seeds = list(range(VALIDATION_SEED, VALIDATION_SEED + args.episodes))
 
     def objective(trial) -> float:
         t0 = time.time()
         cfg = suggest(trial, base, None if args.residual_scale_mm is None
                       else args.residual_scale_mm / 1000)
-        name = f"trial_{trial.number}"
+        # a run is named by what it trains, so a trial proposed again after a crash (or
+        # the same recipe in another study) reuses its finished run
+        text = yaml.safe_dump(cfg, sort_keys=False)
+        name = "trial_" + train_script.config_hash(
+            {"cfg": cfg, "steps": args.timesteps, "seed": args.seed})[:12]
         path = args.runs_dir / f"{name}.yaml"
         path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(yaml.safe_dump(cfg, sort_keys=False))
-        rc = train_script.main(["--config", str(path), "--total-timesteps",
-                                str(args.timesteps), "--seed", str(args.seed), "--run-name",
-                                name, "--results-dir", str(args.runs_dir / "results"),
-                                "--policies-dir", str(args.runs_dir / "policies"),
-                                "--overwrite", "--no-progress"])
-        if rc != 0:
-            raise RuntimeError(f"training trial {trial.number} exited {rc}")
+        meta = args.runs_dir / "policies" / name / "metadata.json"
+        done = (meta.is_file() and path.is_file() and path.read_text() == text
+                and not json.loads(meta.read_text())["interrupted"])
+        trial.set_user_attr("run", name)
+        if not done:
+            path.write_text(text)
+            rc = train_script.main(["--config", str(path), "--total-timesteps",
+                                    str(args.timesteps), "--seed", str(args.seed),
+                                    "--run-name", name, "--results-dir",
+                                    str(args.runs_dir / "results"), "--policies-dir",
+                                    str(args.runs_dir / "policies"), "--overwrite",
+                                    "--no-progress"])
+            if rc != 0:
+                raise RuntimeError(f"training trial {trial.number} exited {rc}")
         figs = evaluate(args.runs_dir / "policies" / name, seeds)
         figs["minutes"] = (time.time() - t0) / 60
         for k, v in figs.items():
