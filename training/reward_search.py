@@ -49,7 +49,11 @@ def suggest(trial, base: dict, residual_scale: float | None = None) -> dict:
     rw = env.setdefault("rewards", {})
     rw["attitude"] = trial.suggest_float("attitude", 5.0, 200.0, log=True)
     rw["drag"] = trial.suggest_float("drag", 0.5, 40.0, log=True)
-    rw["tension"] = trial.suggest_float("tension", 1.0, 100.0, log=True)
+    # the tension term pays from safe_tension_fraction x 200 N up; a threshold below the
+    # evaluation's 120 N leaves the policy a margin to it (the first trials, with 120 N,
+    # passed it on most robots)
+    rw["tension"] = trial.suggest_float("tension", 1.0, 500.0, log=True)
+    env["safe_tension_fraction"] = trial.suggest_float("safe_tension_fraction", 0.4, 0.6)
     rw["lateral"] = trial.suggest_float("lateral", 10.0, 160.0, log=True)
     env["forward_speed_cap"] = trial.suggest_float("forward_speed_cap", 0.02, 0.04)
     return cfg
@@ -60,9 +64,10 @@ def base_params(base: dict) -> dict:
     from rwd_env.envs.config import RewardWeights
 
     rw = {**vars(RewardWeights()), **base.get("env", {}).get("rewards", {})}
+    env = base.get("env", {})
     return {"attitude": rw["attitude"], "drag": rw["drag"], "tension": rw["tension"],
-            "lateral": rw["lateral"],
-            "forward_speed_cap": base.get("env", {}).get("forward_speed_cap", 0.03)}
+            "lateral": rw["lateral"], "forward_speed_cap": env.get("forward_speed_cap", 0.03),
+            "safe_tension_fraction": env.get("safe_tension_fraction", 0.6)}
 
 
 FIGS = ("speed_cm_s", "roll_rms_rad", "pitch_rms_rad", "drag_fraction", "abs_lateral_m",
@@ -102,8 +107,9 @@ def report(study, out: Path, args) -> None:
     for t in sorted(done, key=lambda t: t.value):
         a = t.user_attrs
         rows.append(f"| {t.number} | {t.value:.3f} | " + " | ".join(
-            f"{t.params[k]:.3g}" for k in ("attitude", "drag", "tension", "lateral",
-                                            "forward_speed_cap"))
+            f"{t.params.get(k, 0.6):.3g}" for k in ("attitude", "drag", "tension", "lateral",
+                                                    "forward_speed_cap",
+                                                    "safe_tension_fraction"))
             + f" | {a['speed_cm_s_ratio']:.2f}x | {a['roll_rms_rad_ratio']:.2f}x | "
             f"{a['pitch_rms_rad_ratio']:.2f}x | {a['drag_fraction_ratio']:.2f}x | "
             f"{a['abs_lateral_m']:.3f} | {a['over_safe_tension']} | {a['minutes']:.1f} |")
@@ -125,9 +131,10 @@ def report(study, out: Path, args) -> None:
         f"{done[0].user_attrs['open_loop_cost']:.2f} where a trial finished). Ratios are "
         f"to the open loop on the same robots; `> 120 N`: robots whose peak tension passed "
         f"the safe limit. Trial 0 is the base recipe. TPE sampler, seed {args.sampler_seed}.",
-        "", "| trial | cost | attitude | drag | tension | lateral | speed cap [m/s] | speed | "
+        "", "| trial | cost | attitude | drag | tension | lateral | speed cap [m/s] | tension from "
+        "[x 200 N] | speed | "
         "roll | pitch | drag | abs lateral [m] | > 120 N | min |",
-        "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|", *rows])
+        "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|", *rows])
     info = {"trials": [{"number": t.number, "params": t.params, "value": t.value,
                         "figures": t.user_attrs} for t in done],
             "best": ({"number": study.best_trial.number, "params": study.best_trial.params,
