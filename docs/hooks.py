@@ -27,44 +27,45 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 
 # ---- reading comments beside the code ------------------------------------------------
-def _trailing_comments(source: str) -> dict[str, str]:
-    """``name -> comment`` of assignments ``name[: type] = value  # comment`` in
-    ``source``, with the comment lines that directly follow (a continued comment)."""
-    out: dict[str, str] = {}
+def _comments(source: str) -> tuple[dict[str, str], dict[str, str]]:
+    """(``name -> trailing comment``, ``name -> comment block above``) of the assignments
+    ``name[: type] = value`` in ``source``. A trailing comment on a line filled to the
+    wrap (85 characters or more), its sentence unfinished, goes on in the comment lines
+    below it at the same indent; any other comment block belongs to the assignment under
+    it."""
     lines = source.splitlines()
     pat = re.compile(r"^\s*(\w+)\s*(?::[^=]+)?=\s*.+?\s+#\s?(.*)$")
+    after: dict[str, str] = {}
+    used: set[int] = set()
     for i, line in enumerate(lines):
         m = pat.match(line)
         if not m:
             continue
         text = [m.group(2).strip()]
         indent = len(line) - len(line.lstrip())
-        for nxt in lines[i + 1:]:
-            s = nxt.strip()
-            if s.startswith("#") and len(nxt) - len(nxt.lstrip()) == indent:
-                text.append(s.lstrip("# ").strip())
-            else:
-                break
-        out[m.group(1)] = " ".join(text)
-    return out
-
-
-def _leading_comments(source: str) -> dict[str, str]:
-    """``name -> comment`` of the comment block right above each assignment."""
-    out: dict[str, str] = {}
+        j = i + 1
+        open_end = not text[0].endswith((".", ")", "]"))  # the sentence goes on below
+        while (open_end and len(lines[j - 1]) >= 85 and j < len(lines)
+               and lines[j].strip().startswith("#")
+               and len(lines[j]) - len(lines[j].lstrip()) == indent):
+            text.append(lines[j].strip().lstrip("# ").strip())
+            used.add(j)
+            j += 1
+        after[m.group(1)] = " ".join(text)
+    above: dict[str, str] = {}
     block: list[str] = []
-    for line in source.splitlines():
+    for i, line in enumerate(lines):
         s = line.strip()
-        if s.startswith("#"):
+        if s.startswith("#") and i not in used:
             text = s.lstrip("# ").strip()
             if not text.startswith("---"):  # a section rule, not this value's comment
                 block.append(text)
             continue
         m = re.match(r"^\s*(\w+)\s*(?::[^=]+)?=", line)
         if m and block:
-            out[m.group(1)] = " ".join(block)
+            above[m.group(1)] = " ".join(block)
         block = []
-    return out
+    return after, above
 
 
 def _cell(x) -> str:
@@ -88,8 +89,7 @@ def constants() -> str:
     import rwd_env.params as params
 
     src = inspect.getsource(params)
-    after = _trailing_comments(src)
-    above = _leading_comments(src)
+    after, above = _comments(src)
     rows = []
     for node in ast.parse(src).body:
         if isinstance(node, ast.Assign | ast.AnnAssign):
@@ -108,8 +108,7 @@ def _dataclass_table(cls, instance=None, extra=None) -> str:
     import dataclasses
 
     src = inspect.getsource(cls)
-    after = _trailing_comments(src)
-    above = _leading_comments(src)
+    after, above = _comments(src)
     inst = instance if instance is not None else cls()
     rows = []
     for f in dataclasses.fields(cls):
@@ -144,8 +143,7 @@ def rewards(task: str = "floor") -> str:
     default and formula."""
     from rwd_env.envs.config import FLOOR_TERMS, MIDAIR_TERMS, RewardWeights
 
-    src = inspect.getsource(RewardWeights)
-    after = _trailing_comments(src)
+    after, _ = _comments(inspect.getsource(RewardWeights))
     w = RewardWeights()
     terms = FLOOR_TERMS if task == "floor" else MIDAIR_TERMS
     return _table(["term (`info[\"reward_<term>\"]`)", "weight", "weight x"],
@@ -269,6 +267,43 @@ def cli(cmd: str) -> str:
     return f"```text\n$ {shown} --help\n{p.stdout.rstrip()}\n```"
 
 
+def experiments_cli() -> str:
+    """``--help`` of every experiment module (``python -m rwd_env.experiments.<name>``),
+    read in this process from each module's ``main``."""
+    import contextlib
+    import io
+
+    import rwd_env.experiments as ex
+
+    parts = []
+    for m in sorted(pkgutil.iter_modules(ex.__path__), key=lambda m: m.name):
+        mod = importlib.import_module(f"rwd_env.experiments.{m.name}")
+        if not hasattr(mod, "main"):
+            continue
+        buf = io.StringIO()
+        old = os.environ.get("COLUMNS")
+        os.environ["COLUMNS"] = "100"
+        try:
+            with contextlib.redirect_stdout(buf), contextlib.suppress(SystemExit):
+                mod.main(["--help"])
+        finally:
+            if old is None:
+                os.environ.pop("COLUMNS")
+            else:
+                os.environ["COLUMNS"] = old
+        parts.append(f"### `python -m rwd_env.experiments.{m.name}`\n\n```text\n"
+                     f"{buf.getvalue().rstrip()}\n```")
+    return "\n\n".join(parts)
+
+
+def motor_config() -> str:
+    """The runner's motor configuration and safety limits (``MotorConfig``, the JSON file
+    ``--motors`` reads), defaults and reasons."""
+    from rwd_env.deploy.config import MotorConfig
+
+    return _table(["field", "default", "meaning"], _dataclass_table(MotorConfig))
+
+
 def configs() -> str:
     """Every training config in ``training/configs`` with its header comment."""
     parts = []
@@ -327,7 +362,8 @@ def api() -> str:
 GENERATORS = {"constants": constants, "physics_params": physics_params,
               "env_args": env_args, "rewards": rewards, "observation": observation,
               "actions": actions, "info_keys": info_keys, "registered": registered,
-              "cli": cli, "configs": configs, "results": results, "results_file": results_file,
+              "cli": cli, "experiments_cli": experiments_cli, "motor_config": motor_config,
+              "configs": configs, "results": results, "results_file": results_file,
               "api": api}
 
 

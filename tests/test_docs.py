@@ -184,3 +184,15 @@ def test_a_generated_table_replaces_its_marker():
 def test_an_unknown_generated_table_is_refused_by_name():
     with pytest.raises(KeyError, match="nope"):
         _hooks().expand("<!-- gen: nope -->")
+
+
+def test_the_runner_limits_table_has_every_motor_config_field_with_its_comment():
+    """Each MotorConfig field is a row; the tension limit's row says what it does."""
+    import dataclasses
+
+    from rwd_env.deploy.config import MotorConfig
+
+    table = _hooks().motor_config()
+    for f in dataclasses.fields(MotorConfig):
+        assert f"| `{f.name}` |" in table
+    assert "| `tension_limit` | 180 | N; above it the runner stops |" in table
