@@ -378,7 +378,7 @@ def run_bound(args) -> int:
                                     "relative_change": (b - a) / abs(a) if a else float("nan")}
     shown = names + list(conv)
     tab, summary = table(results, shown)
-    checks = bound_checks(results, shown)
+    checks = bound_checks(results, names)  # the convergence runs are the bound's own
     conv_lines = []
     for label, d in conv.items():
         worst = max((abs(v["relative_change"]) for v in d.values()
