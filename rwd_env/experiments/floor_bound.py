@@ -218,13 +218,17 @@ def plot_contacts(results: dict, names: list[str], out: Path, stem: str) -> None
               for nm in names]
     panels.append(("plan (stance)", np.mean([e["planned_stance_by_phase"] for e in
                                              results["open_loop"]["episodes"]], axis=0)))
-    fig, axes = plt.subplots(1, len(panels), figsize=(2.6 * len(panels), 2.4), squeeze=False)
-    for ax, (nm, m) in zip(axes[0], panels, strict=True):
-        ax.imshow(m, vmin=0, vmax=1, cmap="Greys", aspect="auto")
+    fig, axes = plt.subplots(1, len(panels), figsize=(2.3 * len(panels) + 1, 2.8),
+                             squeeze=False)
+    for c, (ax, (nm, m)) in enumerate(zip(axes[0], panels, strict=True)):
+        im = ax.imshow(m, vmin=0, vmax=1, cmap="Greys", aspect="auto")
         ax.set_title(nm, fontsize=8)
-        ax.set_yticks(range(4), model_names.LEGS, fontsize=6)
+        ax.set_yticks(range(4), model_names.LEGS if c == 0 else [""] * 4, fontsize=7)
         ax.set_xlabel("gait phase [1/8 cycle]", fontsize=7)
-    fig.tight_layout()
+    fig.suptitle("fraction of steps each foot touches the floor, by eighth of the gait cycle "
+                 "(black: always), mean over the robots", fontsize=8)
+    fig.subplots_adjust(left=0.08, right=0.92, top=0.78, bottom=0.2, wspace=0.12)
+    fig.colorbar(im, cax=fig.add_axes([0.94, 0.2, 0.01, 0.58]))
     fig.savefig(out / f"{stem}_contacts.png", dpi=110)
     plt.close(fig)
 
