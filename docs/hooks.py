@@ -349,6 +349,28 @@ def public_modules() -> list[str]:
     return sorted(mods)
 
 
+def _summary(doc: str | None) -> str:
+    """The first paragraph of a docstring, on one line."""
+    para = []
+    for line in (doc or "").strip().splitlines():
+        if not line.strip():
+            break
+        para.append(line.strip())
+    return " ".join(para)
+
+
+def modules() -> str:
+    """Every public module of ``rwd_env`` and every script of ``training/`` and
+    ``benchmarks/``, with the first paragraph of its docstring: the layout as it is."""
+    rows = [[f"`{m}`", _summary(importlib.import_module(m).__doc__)]
+            for m in public_modules()]
+    for folder in ("training", "benchmarks"):
+        for f in sorted((REPO / folder).glob("*.py")):
+            doc = ast.get_docstring(ast.parse(f.read_text()))
+            rows.append([f"`{folder}/{f.name}`", _summary(doc)])
+    return _table(["module or script", "what it is"], rows)
+
+
 def api() -> str:
     """The API reference: every public module, from its docstrings (mkdocstrings)."""
     parts = []
@@ -364,7 +386,7 @@ GENERATORS = {"constants": constants, "physics_params": physics_params,
               "actions": actions, "info_keys": info_keys, "registered": registered,
               "cli": cli, "experiments_cli": experiments_cli, "motor_config": motor_config,
               "configs": configs, "results": results, "results_file": results_file,
-              "api": api}
+              "modules": modules, "api": api}
 
 
 def expand(markdown: str) -> str:
