@@ -427,6 +427,7 @@ def test_committed_floor_policy_over_the_emulated_bus_acts_as_in_the_env(tmp_pat
     ctrl = PolicyController(pdir, MotorConfig())
     cfg = ctrl.env_cfg
     env = gym.make("RemoteWireDrive-v0", gait_modulation=cfg.gait_modulation,
+                   residual_scale=cfg.residual_scale, wire_margin=cfg.wire_margin,
                    history_steps=cfg.history_steps, obs_noise_drum_pos=0.0,
                    obs_noise_drum_vel=0.0, obs_noise_tension=0.0)
     obs, _ = env.reset(seed=0)
