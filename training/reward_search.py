@@ -103,6 +103,9 @@ def report(study, out: Path, args) -> None:
     import optuna
 
     done = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
+    first = base_params(train_script.load_config(args.config))
+    base_no = next((t.number for t in done if all(
+        abs(t.params.get(k, v) - v) < 1e-12 for k, v in first.items())), "none")
     rows = []
     for t in sorted(done, key=lambda t: t.value):
         a = t.user_attrs
@@ -130,7 +133,9 @@ def report(study, out: Path, args) -> None:
         f"(`rwd_env.mpc.walk_cost`, lower is better; the open loop's on the same robots "
         f"{done[0].user_attrs['open_loop_cost']:.2f} where a trial finished). Ratios are "
         f"to the open loop on the same robots; `> 120 N`: robots whose peak tension passed "
-        f"the safe limit. Trial 0 is the base recipe. TPE sampler, seed {args.sampler_seed}.",
+        f"the safe limit. The base recipe is trial {base_no}; trials that crashed or were "
+        f"killed are not shown (each was proposed again once, and a finished run reused: "
+        f"its minutes count the evaluation only). TPE sampler, seed {args.sampler_seed}.",
         "", "| trial | cost | attitude | drag | tension | lateral | speed cap [m/s] | tension from "
         "[x 200 N] | speed | "
         "roll | pitch | drag | abs lateral [m] | > 120 N | min |",
