@@ -1,6 +1,7 @@
 """Search the floor recipe's reward weights on Optuna, scored by the bound's own cost.
 
-    python training/reward_search.py --trials 8 --timesteps 400000 --out results/reward_search
+    python training/reward_search.py --trials 7 --timesteps 500000 --residual-scale-mm 10 \
+        --out results/reward_search
 
 Each trial takes the base recipe (``--config``, default ``training/configs/floor.yaml``),
 sets the weights Optuna proposes (the search space is written in ``suggest``), trains it
@@ -156,7 +157,7 @@ def main(argv=None) -> int:
     ap.add_argument("--config", type=Path, default=REPO / "training/configs/floor.yaml",
                     help="the base recipe")
     ap.add_argument("--trials", type=int, default=8, help="trials to finish in the study")
-    ap.add_argument("--timesteps", type=int, default=400_000, help="env steps per trial")
+    ap.add_argument("--timesteps", type=int, default=500_000, help="env steps per trial")
     ap.add_argument("--episodes", type=int, default=32, help="validation robots per trial")
     ap.add_argument("--seed", type=int, default=11, help="training seed of every trial")
     ap.add_argument("--residual-scale-mm", type=float, default=None,
