@@ -155,11 +155,19 @@ def table(results: dict, names: list[str]) -> tuple[str, dict]:
     return "\n".join(rows), summary
 
 
-def bound_checks(results: dict, names: list[str], bound: str = "mpc") -> list[str]:
-    """Lines: on how many robots the bound's cost is below each controller's, and on how
-    many it rolls less and drags no more than the open loop."""
+def bound_checks(results: dict, names: list[str], bound: str = "mpc",
+                 runs: list[str] = ()) -> list[str]:
+    """Lines: on how many robots the bound's cost is below each controller's (and where it
+    is not, the cost term that makes the difference), the same for the best of the bound's
+    own ``runs`` (its convergence runs) on each robot, and on how many robots it rolls
+    less and drags no more than the open loop."""
+    from rwd_env.mpc import FloorCost
+
+    cost = FloorCost()
     mp = results[bound]["episodes"]
     n = len(mp)
+    best = [min((results[r]["episodes"][i] for r in (bound, *runs)), key=lambda e: e["cost"])
+            for i in range(n)]
     lines = []
     for nm in names:
         if nm == bound:
@@ -167,8 +175,18 @@ def bound_checks(results: dict, names: list[str], bound: str = "mpc") -> list[st
         other = results[nm]["episodes"]
         beats = sum(a["cost"] < b["cost"] for a, b in zip(mp, other, strict=True))
         worst = max(a["cost"] - b["cost"] for a, b in zip(mp, other, strict=True))
-        lines.append(f"- the bound's cost is below `{nm}`'s on {beats} of {n} robots "
-                     f"(largest bound − {nm}: {worst:+.3f})")
+        line = (f"- the bound's cost is below `{nm}`'s on {beats} of {n} robots (largest "
+                f"bound − {nm}: {worst:+.3f})")
+        for a, b in zip(mp, other, strict=True):
+            if a["cost"] >= b["cost"]:
+                ta, tb = cost.terms(a), cost.terms(b)
+                k = max(ta, key=lambda t: getattr(cost, t) * (ta[t] - tb[t]))
+                line += (f"; on seed {a['seed']} through `{k}` ({getattr(cost, k) * ta[k]:.3f} "
+                         f"against {getattr(cost, k) * tb[k]:.3f})")
+        if runs:
+            b2 = sum(a["cost"] < b["cost"] for a, b in zip(best, other, strict=True))
+            line += f"; the best of the bound's runs on each robot: {b2} of {n}"
+        lines.append(line)
     ol = results["open_loop"]["episodes"]
     less_roll = sum(a["roll_rms_rad"] < b["roll_rms_rad"] for a, b in zip(mp, ol, strict=True))
     no_more_drag = sum(a["drag_fraction"] <= b["drag_fraction"] for a, b in
@@ -340,13 +358,15 @@ def run_bound(args) -> int:
     print(f"open loop: {results['open_loop']['seconds']:.0f} s")
 
     def periodic():
+        t_search = time.time()
         ps = periodic_search(EnvConfig(task="floor", domain_randomization=True), seeds,
                              args.steps, residual_scale=scale, gait_modulation=mod,
                              samples=args.periodic_samples, rounds=args.periodic_rounds,
                              seed=args.plan_seed, log=print)
         w = walks(PeriodicResidual(ps["coeffs"], scale, mod), seeds, args.steps)
         return {**w, "coeffs": ps["coeffs"].tolist(), "history": ps["history"],
-                "robot_steps": ps["robot_steps"]}
+                "robot_steps": ps["robot_steps"],
+                "search_seconds": time.time() - t_search - w["seconds"]}
 
     results["periodic"] = cache.get(f"periodic {where} scale {scale} mod {mod} K "
                                     f"{args.periodic_samples} rounds {args.periodic_rounds} "
@@ -382,7 +402,8 @@ def run_bound(args) -> int:
                                     "relative_change": (b - a) / abs(a) if a else float("nan")}
     shown = names + list(conv)
     tab, summary = table(results, shown)
-    checks = bound_checks(results, names)  # the convergence runs are the bound's own
+    checks = bound_checks(results, names, runs=list(conv))  # the convergence runs are
+    # the bound's own: each is a bound too, so the best of them per robot is one
     conv_lines = []
     for label, d in conv.items():
         worst = max((abs(v["relative_change"]) for v in d.values()
@@ -392,15 +413,26 @@ def run_bound(args) -> int:
                           + ", ".join(f"{k} {100 * v['relative_change']:+.1f} %"
                                       for k, v in d.items()) + ")")
     wall = time.time() - t0
-    cmd = (f"MUJOCO_GL=egl python -m rwd_env.experiments.floor_bound --robots {args.robots} --seed "
-           f"{args.seed} --residual-scale-mm {args.residual_scale_mm:g}"
+    cmd = (f"MUJOCO_GL=egl python -m rwd_env.experiments.floor_bound --robots {args.robots} "
+           f"--seed {args.seed} --residual-scale-mm {args.residual_scale_mm:g} --samples "
+           f"{args.samples} --horizon {args.horizon} --replan-every {args.replan_every} "
+           f"--noise {args.noise:g} --periodic-rounds {args.periodic_rounds} "
+           f"--periodic-samples {args.periodic_samples}"
+           + (f" --steps {args.steps}" if args.steps != STEPS else "")
            + (" --no-modulation" if args.no_modulation else "")
            + "".join(f" --policy {p}" for p in args.policy)
            + (" --convergence" if args.convergence else "") + f" --out {out}")
     md = "\n".join([
         "# The floor bound beside the open loop, the periodic optimum and the policies", "",
         f"Regenerate: `{cmd}`", "",
-        f"Machine: {_machine()}; {wall / 60:.1f} min. Robots: seeds {seeds[0]}..{seeds[-1]} "
+        f"Machine: {_machine()}; this run {wall / 60:.1f} min, the walks it read from its "
+        f"cache took (when walked, with other jobs sharing the cores) "
+        + ", ".join(f"{nm} {results[nm]['seconds'] / 60:.1f} min" for nm in shown)
+        + (f" (the periodic search before its walk: "
+           f"{results['periodic']['search_seconds'] / 60:.1f} min)"
+           if "search_seconds" in results["periodic"] else " (the periodic search's own time "
+           "was not recorded)")
+        + f". Robots: seeds {seeds[0]}..{seeds[-1]} "
         f"(randomised physics and chain start), the same for every controller; each walk "
         f"until the chain is straight, a fall or 30 s. Mean ± 95 % CI over {len(seeds)} "
         f"robots; in brackets the paired difference with the open loop and the ratio of "
