@@ -239,3 +239,21 @@ def test_reward_search_starts_from_the_base_recipe_and_resumes(tmp_path):
     assert sorted(t["number"] for t in d["trials"]) == [0, 1]
     assert d["trials"][0]["figures"]["cost"] == pytest.approx(
         next(t for t in d["trials"] if t["number"] == 0)["value"])
+
+
+def test_each_task_s_env_gets_its_own_residual_scale():
+    """gym.make of the midair id is the midair task's 5 mm, the floor id the floor's 10 mm
+    (the floor's chosen by the bound), the vector env too; an explicit value wins."""
+    import gymnasium as gym
+
+    from rwd_env.envs.config import FLOOR_RESIDUAL_SCALE, MIDAIR_RESIDUAL_SCALE
+
+    assert gym.make("RemoteWireDriveMidair-v0").unwrapped.config.residual_scale == \
+        MIDAIR_RESIDUAL_SCALE == 0.005
+    assert gym.make("RemoteWireDrive-v0").unwrapped.config.residual_scale == \
+        FLOOR_RESIDUAL_SCALE == 0.010
+    v = gym.make_vec("RemoteWireDriveMidair-v0", num_envs=2,
+                     vectorization_mode="vector_entry_point")
+    assert v.unwrapped.config.residual_scale == MIDAIR_RESIDUAL_SCALE
+    assert gym.make("RemoteWireDriveMidair-v0", residual_scale=0.007).unwrapped.config \
+        .residual_scale == 0.007

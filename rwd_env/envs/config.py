@@ -260,14 +260,18 @@ def policy_options(config: EnvConfig) -> dict:
 
 
 def config_from(config: EnvConfig | None, overrides: dict) -> EnvConfig:
-    """``config`` (default ``EnvConfig()``) with keyword overrides of its fields; unknown
-    keywords raise ValueError by name."""
-    config = config or EnvConfig()
+    """``config`` (default: the defaults of the task the overrides name) with keyword
+    overrides of its fields; unknown keywords raise ValueError by name. Without a config,
+    the defaults that depend on the task (``residual_scale``) are the overridden task's:
+    ``gym.make("RemoteWireDriveMidair-v0")`` is the midair task's 5 mm, not the floor's."""
     if overrides:
         known = {f.name for f in fields(EnvConfig)}
         bad = sorted(set(overrides) - known)
         if bad:
             raise ValueError(f"unknown env option(s) {bad}; known: {sorted(known)}")
+    if config is None:
+        config = EnvConfig(task=overrides.get("task", "floor"))
+    if overrides:
         # through from_dict, so nested dicts (rewards, physics, ranges from a YAML
         # config) become their dataclasses
         config = EnvConfig.from_dict({**config.to_dict(), **overrides})
