@@ -107,8 +107,13 @@ def report(study, out: Path, args) -> None:
     first = base_params(train_script.load_config(args.config))
     base_no = next((t.number for t in done if all(
         abs(t.params.get(k, v) - v) < 1e-12 for k, v in first.items())), "none")
-    rows = []
+    rows, seen = [], {}
+    for t in sorted(done, key=lambda t: t.number):  # a recipe tried again: named once
+        seen.setdefault(json.dumps(t.params, sort_keys=True), t.number)
     for t in sorted(done, key=lambda t: t.value):
+        first_no = seen[json.dumps(t.params, sort_keys=True)]
+        if first_no != t.number:
+            continue
         a = t.user_attrs
         rows.append(f"| {t.number} | {t.value:.3f} | " + " | ".join(
             f"{t.params.get(k, 0.6):.3g}" for k in ("attitude", "drag", "tension", "lateral",
@@ -136,7 +141,9 @@ def report(study, out: Path, args) -> None:
         f"to the open loop on the same robots; `> 120 N`: robots whose peak tension passed "
         f"the safe limit. The base recipe is trial {base_no}; trials that crashed or were "
         f"killed are not shown (each was proposed again once, and a finished run reused: "
-        f"its minutes count the evaluation only). TPE sampler, seed {args.sampler_seed}.",
+        f"its minutes count the evaluation only; a recipe proposed twice is shown once, "
+        f"under its first trial: {len(done) - len(rows)} such repeats). TPE sampler, seed "
+        f"{args.sampler_seed} plus the trials before each process.",
         "", "| trial | cost | attitude | drag | tension | lateral | speed cap [m/s] | tension from "
         "[x 200 N] | speed | "
         "roll | pitch | drag | abs lateral [m] | > 120 N | min |",
@@ -189,8 +196,11 @@ def main(argv=None) -> int:
     for t in study.trials:  # a trial killed mid-run is marked failed
         if t.state == states.RUNNING:
             study.tell(t.number, state=states.FAIL)
+    # the sampler's seed moves on with the study: a resumed process seeded as the first
+    # one would propose the first one's random start-up recipes again
     study = optuna.load_study(study_name=args.study, storage=args.storage,
-                              sampler=optuna.samplers.TPESampler(seed=args.sampler_seed))
+                              sampler=optuna.samplers.TPESampler(
+                                  seed=args.sampler_seed + len(study.trials)))
     tried = [t.params for t in study.trials if t.state in (states.COMPLETE, states.WAITING)]
     for t in study.trials:  # ... and proposed again, once (its finished run is reused)
         if t.state == states.FAIL and t.params and t.params not in tried:
