@@ -37,6 +37,7 @@ from gymnasium.utils import seeding
 
 from rwd_env.envs.config import FLOOR_RESIDUAL_SCALE, EnvConfig, action_dim
 from rwd_env.evaluation import Controller, rollout
+from rwd_env.params import WIRE_MAX_TENSION
 
 # The open loop's floor figures over the walk on 100 randomised validation seeds
 # (500000-500099; the paper's plan, layout s_curve_wide, measured with rollout): each
@@ -50,7 +51,8 @@ OPEN_LOOP_REFS = {
     "abs_lateral_m": 0.025,  # (sd 0.021)
     "heading_error_rad": 0.098,  # (sd 0.076)
 }
-SAFE_TENSION_N = 120.0  # N: the safe limit, EnvConfig.safe_tension_fraction (0.6) x 200 N
+# N: the safe limit, the env's tension term's threshold (120 N)
+SAFE_TENSION_N = EnvConfig().safe_tension_fraction * WIRE_MAX_TENSION
 
 
 @dataclass(frozen=True)

@@ -138,6 +138,11 @@ class MujocoBackend:
         read (they describe the state before the last substep, so recomputing them at the
         restored state would shift them by one substep; the next call reads live ones)."""
         rows = np.asarray(rows, dtype=np.int64)
+        width = saved["state"].shape[1]
+        if width != self._b.state.shape[1]:
+            raise ValueError(f"a saved state restores into a batch of the same scene: its "
+                             f"rows have {width} numbers, this batch's "
+                             f"{self._b.state.shape[1]}")
         self._b.state[rows] = saved["state"]
         self._b.warning[rows] = 0
         if not self._stale:  # patched copies of the live fields until the next call

@@ -278,6 +278,7 @@ class BatchedWireDriveSim:
         if len(saved["params"]) != len(rows):
             raise ValueError(f"need a saved state per robot, got {len(saved['params'])} for "
                              f"{len(rows)}")
+        self.backend.set_state(rows, saved["physics"])  # first: it refuses another scene
         changed = [i for i, p in zip(rows, saved["params"], strict=True)
                    if self.params[i] is not p and self.params[i] != p]
         for i, p in zip(rows, saved["params"], strict=True):
@@ -285,7 +286,6 @@ class BatchedWireDriveSim:
                 self.set_params(int(i), p)
         if changed:
             self.backend.refresh_models(np.asarray(changed, dtype=np.int64))
-        self.backend.set_state(rows, saved["physics"])
         self.path.set_state(rows, saved["path"])
         self.prev_drum_pos[rows] = saved["prev_drum_pos"]
         self.failed[rows] = saved["failed"]

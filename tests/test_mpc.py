@@ -257,3 +257,14 @@ def test_each_task_s_env_gets_its_own_residual_scale():
     assert v.unwrapped.config.residual_scale == MIDAIR_RESIDUAL_SCALE
     assert gym.make("RemoteWireDriveMidair-v0", residual_scale=0.007).unwrapped.config \
         .residual_scale == 0.007
+
+
+def test_a_saved_state_of_another_scene_is_refused_by_its_size():
+    """A midair robot's state does not restore into a floor core: ValueError, naming the
+    row sizes."""
+    a = WireDriveCore(EnvConfig(task="midair"), 1)
+    a.reset([0], _rngs([0]))
+    b = WireDriveCore(EnvConfig(), 1)
+    b.reset([0], _rngs([0]))
+    with pytest.raises(ValueError, match="same scene"):
+        b.set_state([0], a.get_state([0]))

@@ -25,6 +25,7 @@ it. The first trial of a new study is the base recipe itself. Writes
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import os
 import platform
@@ -75,17 +76,27 @@ FIGS = ("speed_cm_s", "roll_rms_rad", "pitch_rms_rad", "drag_fraction", "abs_lat
         "heading_error_rad", "fell", "peak_tension_N")
 
 
+@functools.lru_cache(maxsize=4)
+def _open_loop(seeds: tuple) -> list[dict]:
+    """The open loop's walks on ``seeds``: the same for every trial, walked once a process."""
+    from rwd_env.evaluation import Controller
+    from rwd_env.experiments.floor_bound import walks
+
+    return walks(Controller(None), list(seeds))["episodes"]
+
+
 def evaluate(policy_dir: Path, seeds) -> dict:
     """Mean walk cost and figures of a policy on ``seeds``, and its ratios to the open
     loop's on the same seeds."""
     from rwd_env.evaluation import Controller
     from rwd_env.experiments.floor_bound import walks
+    from rwd_env.mpc import SAFE_TENSION_N
 
     pol = walks(Controller(policy_dir), seeds)["episodes"]
-    ol = walks(Controller(None), seeds)["episodes"]
+    ol = _open_loop(tuple(seeds))
     out = {"cost": float(np.mean([e["cost"] for e in pol])),
            "open_loop_cost": float(np.mean([e["cost"] for e in ol])),
-           "over_safe_tension": int(sum(e["peak_tension_N"] > 120 for e in pol))}
+           "over_safe_tension": int(sum(e["peak_tension_N"] > SAFE_TENSION_N for e in pol))}
     for k in FIGS:
         out[k] = float(np.mean([e[k] for e in pol]))
         b = float(np.mean([e[k] for e in ol]))

@@ -49,6 +49,13 @@ NOISE_BLOCK = 50  # control steps of observation noise drawn per call of a gener
 PLAN_BLOCK = 512  # steps of the plan tabulated at once (without gait modulation)
 
 
+def planned_swing(feet: np.ndarray) -> np.ndarray:
+    """(..., 4) bool: the plan has each foot in swing, its planned height above the
+    ground plane by more than the swing margin; ``feet`` (..., 4, 2) m, (x, z) from each
+    shoulder (``info["planned_feet"]``). The rest is planned stance."""
+    return feet[..., 1] > -GROUND_DEPTH + SWING_MARGIN
+
+
 @functools.lru_cache(maxsize=256)
 def _plan_correction(robot: PhysicsParams, task: str, control_dt: float,
                      tether_layout: str):
@@ -297,10 +304,6 @@ class WireDriveCore:
         alike (the same layout); otherwise it starts afresh, but for the previous action
         (the reward's action_rate term) where both act alike."""
         rows = np.asarray(rows, dtype=np.int64)
-        width = saved["sim"]["physics"]["state"].shape[1]
-        if width != self.sim.backend.get_state(rows[:1])["state"].shape[1]:
-            raise ValueError(f"a saved state restores into a core of the same scene (its "
-                             f"state rows have {width} numbers)")
         self.sim.set_state(rows, saved["sim"])
         for k in self._STATE:
             getattr(self, k)[rows] = saved["core"][k]
@@ -402,7 +405,7 @@ class WireDriveCore:
         m.update(rows=rows, pos=pos, rpy=rpy, hx=hx, hy=hy, progress=dx * hx + dy * hy,
                  lateral=-dx * hy + dy * hx,
                  heading_error=(rpy[:, 2] - h + np.pi) % (2 * np.pi) - np.pi,
-                 feet=feet, swing=feet[:, :, 1] > -GROUND_DEPTH + SWING_MARGIN)
+                 feet=feet, swing=planned_swing(feet))
         return m
 
     def _reward_terms(self, rows, a, prev, pos0, failed) -> dict:

@@ -38,10 +38,20 @@ from pathlib import Path
 
 import numpy as np
 
+from rwd_env import FLOOR_ENV_ID
 from rwd_env.envs.config import FLOOR_RESIDUAL_SCALE
-from rwd_env.evaluation import TEST_SEED, VALIDATION_SEED, Controller, mean_ci, rollout
+from rwd_env.envs.core import planned_swing
+from rwd_env.evaluation import (
+    TEST_SEED,
+    VALIDATION_SEED,
+    Controller,
+    episode_steps,
+    mean_ci,
+    rollout,
+)
 from rwd_env.experiments.report import write_report
-from rwd_env.params import GROUND_DEPTH, SWING_MARGIN
+from rwd_env.gait import PAPER_FINAL_DESIGN, plan_gait
+from rwd_env.mpc import SAFE_TENSION_N, walk_cost
 
 # the figures each controller's JSON entry carries (the issue's names)
 FIGURES = [  # key, label, unit, better
@@ -59,7 +69,7 @@ FIGURES = [  # key, label, unit, better
     ("cost", "the bound's cost (walk_cost)", "-", "lower"),
 ]
 PHASE_BINS = 8
-STEPS = 1500  # the floor episode's 30 s at 50 Hz (evaluation.episode_steps)
+STEPS = episode_steps(FLOOR_ENV_ID)  # the floor episode: its registered time limit
 
 
 class _Recorder(Controller):
@@ -83,12 +93,9 @@ def walks(ctrl: Controller, seeds, steps: int = STEPS, on_step=None) -> dict:
     """Each robot's walk under ``ctrl``: its ``EpisodeMetrics`` figures with the clamp
     fraction, the contact pattern per gait phase and the walk cost; and the paths."""
     from rwd_env.envs.config import EnvConfig
-    from rwd_env.mpc import walk_cost
 
     n = len(seeds)
     cfg = EnvConfig(task="floor", domain_randomization=True, **ctrl.env_kwargs())
-    from rwd_env.gait import PAPER_FINAL_DESIGN, plan_gait
-
     period = plan_gait(PAPER_FINAL_DESIGN).period
     clamp = np.zeros(n)
     contact = np.zeros((n, 4, PHASE_BINS))
@@ -101,11 +108,10 @@ def walks(ctrl: Controller, seeds, steps: int = STEPS, on_step=None) -> dict:
         b = (np.floor(info["gait_time"] / period * PHASE_BINS).astype(int)) % PHASE_BINS
         idx = np.flatnonzero(live)
         clamp[idx] += info["clamped"][idx].any(axis=1)
-        planned_stance = info["planned_feet"][:, :, 1] <= -GROUND_DEPTH + SWING_MARGIN
-        for i in idx:
-            contact[i, :, b[i]] += info["foot_contacts"][i]
-            stance[i, :, b[i]] += planned_stance[i]
-            count[i, b[i]] += 1
+        stance_now = ~planned_swing(info["planned_feet"])
+        np.add.at(contact, (idx, slice(None), b[idx]), info["foot_contacts"][idx])
+        np.add.at(stance, (idx, slice(None), b[idx]), stance_now[idx])
+        np.add.at(count, (idx, b[idx]), 1)
         prev_done[:] = done
         if on_step is not None:
             on_step(t, info, done)
@@ -494,7 +500,7 @@ def run_authority(args) -> int:
                         f"{r['roll_rms_rad_ratio']:.2f}x | {r['pitch_rms_rad_ratio']:.2f}x | "
                         f"{r['drag_fraction_ratio']:.2f}x | "
                         f"{int(sum(e['fell'] for e in eps))} | {max(peak):.0f} | "
-                        f"{sum(p > 120 for p in peak)} | "
+                        f"{sum(p > SAFE_TENSION_N for p in peak)} | "
                         f"{np.mean([e['clamp_fraction'] for e in eps]):.3f} | "
                         f"{np.mean([e['trot_match'] for e in eps]):.3f} | "
                         f"{np.mean([e['cost'] for e in eps]):.2f} |")
@@ -539,7 +545,8 @@ def _plot_authority(info: dict, out: Path) -> None:
     axes[0].set_ylabel("bound / open loop (mean over the robots)")
     axes[0].set_ylim(0, 1.1)
     axes[0].legend(fontsize=6)
-    axes[1].axhline(120, color="k", lw=0.8, ls=":", label="safe limit (0.6 x 200 N)")
+    axes[1].axhline(SAFE_TENSION_N, color="k", lw=0.8, ls=":",
+                    label=f"safe limit ({SAFE_TENSION_N:g} N)")
     axes[1].set_ylim(0, 140)
     axes[1].set_xlabel("residual scale [mm]")
     axes[1].set_ylabel("peak tension over the robots [N]")
