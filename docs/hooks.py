@@ -208,7 +208,7 @@ INFO_DOC = {
     "wire_command": "(4,) the wire command sent, m", "open_loop_command": "(4,) the plan's, m",
     "walking_scale": "the gait clock's rate this period", "turn": "the turn command",
     "termination": "None, or why the episode terminated (flipped, torso_on_floor, "
-                   "wire_limit, simulation_error)",
+                   "wire_limit, tension_limit, simulation_error)",
     "sim_error": "the physics failed (the robot must be reset)",
 }
 

@@ -142,7 +142,9 @@ def test_malformed_action_raises_and_env_recovers(bad):
 
 
 @pytest.mark.parametrize("bad", [{"residual_scale": -1.0}, {"task": "swim"},
-                                 {"control_dt": 0.0}, {"obs_latency_steps": -1}])
+                                 {"control_dt": 0.0}, {"obs_latency_steps": -1},
+                                 {"tension_termination": 1.5},
+                                 {"tension_termination": True}])
 def test_invalid_config_raises(bad):
     """Bad config values raise ValueError naming the field."""
     with pytest.raises(ValueError, match=next(iter(bad)) if "task" not in bad else "task"):
@@ -206,6 +208,40 @@ def test_rgb_array_render_returns_frame():
     assert frame.shape == (240, 320, 3) and frame.dtype == np.uint8
     assert frame.std() > 0  # not a blank image
     env.close()
+
+
+def _pull_all_wires(env, steps=50):
+    """Step ``env`` with every wire residual at -1 (the shortest wires) until it ends."""
+    a = np.zeros(env.action_space.shape, np.float32)
+    a[:4] = -1.0
+    peak = 0.0
+    for _ in range(steps):
+        _, r, term, trunc, info = env.step(a)
+        peak = max(peak, float(info["wire_tension"].max()))
+        if term or trunc:
+            break
+    return r, term, info, peak
+
+
+@pytest.mark.parametrize("env_id,fraction", [(IDS[0], 0.6), (IDS[1], 0.2)])
+def test_tension_termination_ends_the_episode_above_its_fraction(env_id, fraction):
+    """The step where a wire passes tension_termination x 200 N terminates, named
+    tension_limit (floor: with the fall penalty); midair legs pull less (0.2: 40 N)."""
+    env = gym.make(env_id, tension_termination=fraction)
+    env.reset(seed=0)
+    r, term, info, peak = _pull_all_wires(env)
+    assert term and info["termination"] == "tension_limit"
+    assert info["wire_tension"].max() > fraction * 200.0
+    if env_id == IDS[0]:
+        assert info["reward_fall"] == -50.0  # the default fall weight
+
+
+def test_without_tension_termination_the_same_pull_runs_on_past_the_limit():
+    """The same pull with tension_termination 0 (the default) passes 120 N and runs on."""
+    env = gym.make(IDS[0])
+    env.reset(seed=0)
+    r, term, info, peak = _pull_all_wires(env)
+    assert not term and peak > 120.0
 
 
 def test_unstable_physics_terminates_without_nan_and_reset_recovers():

@@ -352,3 +352,39 @@ def test_floor_targets_are_judged_from_the_paired_figures():
     lines = [x for x in evaluate.floor_targets("p", base, pol, pair) if x.startswith("- ")]
     met = [x.startswith("- met") for x in lines]
     assert met == [True, True, False, False, True, True, True]
+
+
+def _balance_inputs(ratios: dict, peaks):
+    """Summaries and pairs for ``evaluate.balance_targets``: open loop 1.0 on every
+    metric, the policy at ``ratios``; one episode per peak tension."""
+    metrics = ("free_speed_cm_s", "roll_rms_rad", "pitch_rms_rad", "drag_fraction")
+    pair = {m: {"ratio_of_means": ratios[m]} for m in metrics}
+    base = {"fell": {"mean": 0.0}}
+    pol = {"fell": {"mean": 0.0}}
+    return base, pol, pair, [{"peak_tension_N": p} for p in peaks]
+
+
+def test_balance_targets_use_the_bound_where_it_misses_a_target():
+    """Drag's target 0.5x becomes 1.25 x the bound's 0.7x = 0.875x where the bound
+    reaches only 0.7x; roll's 0.6x stands where the bound reaches 0.4x."""
+    import evaluate
+
+    ratios = {"free_speed_cm_s": 3.5, "roll_rms_rad": 0.65, "pitch_rms_rad": 0.7,
+              "drag_fraction": 0.85}
+    bound = {"roll_rms_rad": 0.4, "pitch_rms_rad": 0.6, "drag_fraction": 0.7}
+    lines = evaluate.balance_targets("p", *_balance_inputs(ratios, [100.0, 110.0]), bound)
+    text = "\n".join(lines)
+    assert "**not met**: roll RMS <= 0.60x (0.65x; bound 0.40x)" in text
+    assert "- met: drag <= 0.88x (0.85x; bound 0.70x, above 0.5x" in text
+    assert "- met: peak tension < 120 N on every robot (0 of 2 at or above" in text
+
+
+def test_balance_targets_count_every_robot_over_the_safe_tension():
+    """One episode at 121 N fails the tension target and is counted."""
+    import evaluate
+
+    ratios = {"free_speed_cm_s": 3.5, "roll_rms_rad": 0.5, "pitch_rms_rad": 0.7,
+              "drag_fraction": 0.4}
+    lines = evaluate.balance_targets("p", *_balance_inputs(ratios, [100.0, 121.0]), None)
+    assert any(line.startswith("- **not met**: peak tension < 120 N") and "1 of 2" in line
+               for line in lines)

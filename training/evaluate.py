@@ -129,9 +129,13 @@ def evaluate(env_id: str, policies: list[Path], episodes: int, out: Path, split:
             lines.append(f"| {label} [{unit}] ({better}) | " + " | ".join(cells) + " |")
         lines.append("")
         if metrics is FLOOR_METRICS and cond == "randomized":
+            bound = bound_ratios()
             for c in ctrls[1:]:
                 lines += floor_targets(c.name, summary[f"open_loop/{cond}"],
                                        summary[f"{c.name}/{cond}"], pairs[f"{c.name}/{cond}"])
+                lines += balance_targets(c.name, summary[f"open_loop/{cond}"],
+                                         summary[f"{c.name}/{cond}"], pairs[f"{c.name}/{cond}"],
+                                         results[f"{c.name}/{cond}"], bound)
     table = "\n".join(lines)
     out.mkdir(parents=True, exist_ok=True)
     (out / "eval.md").write_text(table + "\n")
@@ -176,6 +180,52 @@ def floor_targets(name: str, base: dict, pol: dict, pair: dict) -> list[str]:
          f"{mean(pol, 'fell'):.2f} vs {mean(base, 'fell'):.2f}"),
     ]
     out = [f"Targets (issue 18), `{name}` against the open loop, randomised physics:", ""]
+    out += [f"- {'met' if ok else '**not met**'}: {what} ({fig})" for what, ok, fig in checks]
+    return out + [""]
+
+
+BOUND_JSON = REPO / "results/bound/floor_bound.json"
+# issue 27's targets, ratios to the open loop: speed at least, the balance figures at most
+BALANCE_TARGETS = {"roll_rms_rad": 0.6, "pitch_rms_rad": 0.8, "drag_fraction": 0.5}
+BOUND_SLACK = 1.25  # where the bound misses a target, the policy's is 1.25x the bound's
+
+
+def bound_ratios(path: Path = BOUND_JSON) -> dict | None:
+    """The floor bound's (MPC's) ratios to the open loop on its test robots, by metric,
+    from the committed run (``rwd_env.experiments.floor_bound``); None without it."""
+    if not path.is_file():
+        return None
+    summary = json.loads(path.read_text())["summary"]["mpc"]
+    return {m: summary[m]["ratio"] for m in BALANCE_TARGETS}
+
+
+def balance_targets(name: str, base: dict, pol: dict, pair: dict, episodes: list[dict],
+                    bound: dict | None) -> list[str]:
+    """Issue 27's floor targets for policy ``name``: speed >= 3x, falls <= the open loop's,
+    roll <= 0.6x, pitch <= 0.8x and swing-drag <= 0.5x the open loop's, each target that
+    the floor bound misses replaced by 1.25x the bound's ratio (the bound's beside it),
+    and every episode's peak tension under the safe limit. A markdown list."""
+    from rwd_env.mpc import SAFE_TENSION_N
+
+    speed = pair["free_speed_cm_s"]
+    checks = [("speed >= 3x the open loop's", speed["ratio_of_means"] >= 3,
+               f"{speed['ratio_of_means']:.2f}x")]
+    for m, target in BALANCE_TARGETS.items():
+        r = pair[m]["ratio_of_means"]
+        b = None if bound is None else bound[m]
+        t = target if b is None or b <= target else BOUND_SLACK * b
+        why = "" if b is None else (f"; bound {b:.2f}x" + ("" if b <= target else
+                                    f", above {target}x: target {BOUND_SLACK} x bound"))
+        checks.append((f"{m.replace('_rms_rad', ' RMS').replace('_fraction', '')} <= "
+                       f"{t:.2f}x", r <= t, f"{r:.2f}x{why}"))
+    checks.append(("falls <= open loop's", pol["fell"]["mean"] <= base["fell"]["mean"],
+                   f"{pol['fell']['mean']:.2f} vs {base['fell']['mean']:.2f}"))
+    peaks = np.array([e["peak_tension_N"] for e in episodes])
+    checks.append((f"peak tension < {SAFE_TENSION_N:.0f} N on every robot",
+                   bool(np.all(peaks < SAFE_TENSION_N)),
+                   f"{int((peaks >= SAFE_TENSION_N).sum())} of {len(peaks)} at or above; "
+                   f"max {peaks.max():.1f} N"))
+    out = [f"Targets (issue 27), `{name}` against the open loop, randomised physics:", ""]
     out += [f"- {'met' if ok else '**not met**'}: {what} ({fig})" for what, ok, fig in checks]
     return out + [""]
 

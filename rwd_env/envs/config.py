@@ -120,6 +120,11 @@ class EnvConfig:
     # so (training/probes.py mirror). A privileged slice is not mirrored (the critic's).
     mirror_half_cycle: bool = False
     max_tilt: float = 1.0  # rad; |roll| or |pitch| beyond it terminates (flipped)
+    # > 0: a wire above this fraction of its tension limit terminates the episode with the
+    # fall penalty (termination "tension_limit"), as a watchdog stops the robot; 0: off. A
+    # training option (0.6, the safe tension, in the floor recipe); an evaluation measures
+    # the peak instead
+    tension_termination: float = 0.0
     # floor: the chain's start lay (rwd_env.tether.TETHER_LAYOUTS), and the slack, m, below
     # which the chain counts as straight: the walk's end, a truncation with
     # info["tether_taut"] (0 turns it off: the episode runs on, leaning on the chain)
@@ -169,6 +174,10 @@ class EnvConfig:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
                 raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
+        if not (isinstance(self.tension_termination, int | float) and not
+                isinstance(self.tension_termination, bool) and 0 <= self.tension_termination <= 1):
+            raise ValueError(f"tension_termination must be a fraction of the wire's tension "
+                             f"limit in [0, 1] (0: off), got {self.tension_termination!r}")
         if not 0 < self.safe_tension_fraction <= 1:
             raise ValueError(f"safe_tension_fraction must be in (0, 1], got "
                              f"{self.safe_tension_fraction}")
@@ -248,6 +257,7 @@ POLICY_KEYS = ("control_dt", "residual_scale", "gait_modulation", "modulation_sc
                "obs_noise_drum_vel", "obs_noise_tension", "obs_latency_steps",
                "history_steps", "mirror_half_cycle", "robot", "robot_features")
 EVALUATION_KEYS = ("task", "domain_randomization", "safe_tension_fraction",
+                   "tension_termination",
                    "drum_speed_penalty_limit", "max_tilt", "tether_layout",
                    "tether_taut_slack", "forward_speed_cap", "backend", "backend_device",
                    "identified_robot", "identification_error", "rewards", "physics",

@@ -456,23 +456,30 @@ class WireDriveCore:
         return np.sqrt(self._leg_error_sq(rows).mean(axis=1))
 
     def _failure(self, rows) -> tuple[np.ndarray, np.ndarray]:
-        """(terminated (n,), reason (n,) object: None, wire_limit, flipped, torso_on_floor)."""
-        sim = self.sim
-        wire = np.any(sim.wire_tension()[rows] >= self._force_limit[rows, None] - 1e-6, axis=1)
+        """(terminated (n,), reason (n,) object: None, wire_limit, tension_limit, flipped,
+        torso_on_floor; where several hold, the last of these named wins)."""
+        sim, c = self.sim, self.config
+        tension = sim.wire_tension()[rows]
+        wire = np.any(tension >= self._force_limit[rows, None] - 1e-6, axis=1)
+        over = np.zeros(len(rows), dtype=bool)
+        if c.tension_termination > 0:  # as a watchdog would stop the robot
+            over = np.any(tension > c.tension_termination * self._tmax[rows, None], axis=1)
         why = np.full(len(rows), None, dtype=object)
-        if self.config.task == "floor":
+        if c.task == "floor":
             rpy = self._step_values(rows)["rpy"]
-            mt = self.config.max_tilt
+            mt = c.max_tilt
             down = sim.torso_on_floor()[rows]
             flipped = (np.abs(rpy[:, 0]) > mt) | (np.abs(rpy[:, 1]) > mt)
-            terminated = wire | down | flipped
+            terminated = wire | over | down | flipped
             if terminated.any():  # the last named reason wins
                 why[down] = "torso_on_floor"
                 why[flipped] = "flipped"
+                why[over] = "tension_limit"
                 why[wire] = "wire_limit"
             return terminated, why
+        why[over] = "tension_limit"
         why[wire] = "wire_limit"
-        return wire, why
+        return wire | over, why
 
     def _observe(self, rows, rngs, ol) -> tuple[np.ndarray, np.ndarray]:
         """(obs (n, dim) float32 clipped to the Box, non-finite (n,) bool) for ``rows``."""
