@@ -142,11 +142,14 @@ def test_walk_over_bus_matches_env_walk():
     s = run_over_emulated_bus(None, 10.0, CFG, seed=0)
     env = gym.make("RemoteWireDrive-v0").unwrapped
     env.reset(seed=0)
+    peak = 0.0
     for _ in range(500):
         info = env.step(np.zeros(4, np.float32))[4]
+        peak = max(peak, float(info["wire_tension"].max()))
     assert abs(s["distance_m"] - info["x_position"]) < 2e-3
     assert abs(s["lateral_m"] - info["y_position"]) < 2e-3
     assert s["torque_enabled_after"] == []
+    assert abs(s["peak_tension_N"] - peak) < 2.0  # the run's peak, as the env measures it
 
 
 def _policy_dir(tmp_path, act_value, obs_dim_override=None, period=None,

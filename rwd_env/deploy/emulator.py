@@ -279,6 +279,7 @@ class SimCoupling:
         self.steps = 0
         self.wire_commands: list[np.ndarray] = []
         self.feet: list[np.ndarray] = []  # (4, 2) m after each step, torso frame
+        self.peak_tension = 0.0  # N, the highest simulated wire tension after a step
 
     def attach(self, bus: EmulatedBus) -> None:
         """Install on ``bus`` and write the drums' start positions into the motors."""
@@ -303,6 +304,7 @@ class SimCoupling:
         self.feet.append(self.sim.feet_in_body())
         self._write_state(motors)
         T = self.sim.wire_tension()
+        self.peak_tension = max(self.peak_tension, float(T.max()))
         for w, pair in enumerate(self.cfg.pairs):
             if T[w] >= self.tension_trip:
                 for i in pair:

@@ -72,6 +72,7 @@ def run_over_emulated_bus(policy_dir: Path | None, duration: float, cfg: MotorCo
             dxl.close()
     summary.update(task=task, distance_m=float(x1[0] - x0[0]), lateral_m=float(x1[1] - x0[1]),
                    sim_steps=coupling.steps, status_packets_dropped=bus_emu.dropped,
+                   peak_tension_N=coupling.peak_tension,
                    cycle_time_ms_median=float(np.median(runner.cycle_times) * 1e3),
                    torque_enabled_after=[i for i, m in bus_emu.motors.items() if m.torque_on],
                    goal_limit_counts=ct.POSITION_LIMIT_COUNTS)

@@ -8,7 +8,8 @@ What ``python -m rwd_env.deploy sim --physics robot.json`` does for one robot, f
 Protocol 2.0 packets, retries) against emulated motors coupled to the simulator, the
 open loop and the policy on the same robot, each for ``--duration`` s from the home pose.
 Distance along the start heading (+x: every layout starts the torso facing +x) and lateral
-offset at the end, paired per robot. The run is shorter than an episode so that neither
+offset at the end, paired per robot, and the peak simulated wire tension of each run
+against the safe limit (``rwd_env.mpc.SAFE_TENSION_N``). The run is shorter than an episode so that neither
 reaches the chain's end (the runner does not stop there; the room is 0.44 m).
 Writes ``<out>/deploy_check.{md,json}``.
 """
@@ -42,6 +43,7 @@ def run(policy: Path, robots: int, duration: float, seed: int) -> dict:
         for name, pol in (("open_loop", None), ("policy", policy)):
             s = run_over_emulated_bus(pol, duration, cfg, seed=k, physics=p)
             row[name] = {"distance_m": s["distance_m"], "lateral_m": s["lateral_m"],
+                         "peak_tension_N": s["peak_tension_N"],
                          "bus_retries": s.get("bus_retries"),
                          "torque_enabled_after": s["torque_enabled_after"]}
         rows.append(row)
@@ -71,7 +73,11 @@ def main(argv=None) -> int:
 
     d_ol, d_p = col("open_loop", "distance_m"), col("policy", "distance_m")
     l_ol, l_p = np.abs(col("open_loop", "lateral_m")), np.abs(col("policy", "lateral_m"))
-    dd, dl = mean_ci(d_p - d_ol), mean_ci(l_p - l_ol)
+    from rwd_env.mpc import SAFE_TENSION_N
+
+    t_ol, t_p = col("open_loop", "peak_tension_N"), col("policy", "peak_tension_N")
+    over = int((t_p >= SAFE_TENSION_N).sum())
+    dd, dl, dt = mean_ci(d_p - d_ol), mean_ci(l_p - l_ol), mean_ci(t_p - t_ol)
     ratio = float(d_p.mean() / d_ol.mean())
     cmd = (f"python -m rwd_env.experiments.deploy_check --policy {a.policy} --robots "
            f"{a.robots} --duration {a.duration:g} --seed {a.seed} --out {a.out}")
@@ -87,12 +93,16 @@ def main(argv=None) -> int:
         f"| distance along the start heading [m] | {d_ol.mean():.3f} | {d_p.mean():.3f} | "
         f"{dd[0]:+.3f} ± {dd[1]:.3f} | {ratio:.2f} |",
         f"| abs lateral offset [m] | {l_ol.mean():.3f} | {l_p.mean():.3f} | "
-        f"{dl[0]:+.3f} ± {dl[1]:.3f} | {l_p.mean() / l_ol.mean():.2f} |", "",
+        f"{dl[0]:+.3f} ± {dl[1]:.3f} | {l_p.mean() / l_ol.mean():.2f} |",
+        f"| peak wire tension [N] | {t_ol.mean():.1f} | {t_p.mean():.1f} | "
+        f"{dt[0]:+.1f} ± {dt[1]:.1f} | {t_p.mean() / t_ol.mean():.2f} |", "",
         f"Targets (issue 18): distance >= 2x the open loop's: "
         f"{'met' if ratio >= 2 else '**not met**'} ({ratio:.2f}x); |lateral| <= open loop's "
         f"+ 0.03 m: {'met' if l_p.mean() <= l_ol.mean() + 0.03 else '**not met**'} "
-        f"({l_p.mean():.3f} vs {l_ol.mean():.3f} m). Motors left with torque on after a "
-        f"run: {torque}.",
+        f"({l_p.mean():.3f} vs {l_ol.mean():.3f} m). Target (issue 27): the policy's peak "
+        f"tension under the {SAFE_TENSION_N:.0f} N safe limit on every robot: "
+        f"{'met' if over == 0 else '**not met**'} ({over} of {a.robots} at or above; max "
+        f"{t_p.max():.1f} N). Motors left with torque on after a run: {torque}.",
     ]
     write_report(a.out, "deploy_check", "\n".join(lines),
                  {"command": cmd, "machine": platform.platform(), "seed": a.seed,
