@@ -62,6 +62,18 @@ from rwd_env.evaluation import (  # noqa: E402, F401  (re-exported for scripts a
 )
 
 
+# floor: the floor bound's cost of each walk (rwd_env.mpc.walk_cost), the one number the
+# bound, the reward search and the choice of a floor policy minimise
+COST_METRIC = (("walk_cost", "walk cost (the bound's)", "-", "lower"),)
+
+
+def with_walk_cost(episode: dict) -> dict:
+    """A floor episode's figures with its ``walk_cost``."""
+    from rwd_env.mpc import walk_cost
+
+    return dict(episode, walk_cost=walk_cost(dict(episode, speed_cm_s=episode["free_speed_cm_s"])))
+
+
 def evaluate(env_id: str, policies: list[Path], episodes: int, out: Path, split: str,
              conditions: list[str], video: bool, physics: Path | None = None,
              identified_robot: bool = False) -> dict:
@@ -79,7 +91,8 @@ def evaluate(env_id: str, policies: list[Path], episodes: int, out: Path, split:
     names = [c.name for c in ctrls]
     if len(set(names)) != len(names):  # results are keyed by name: two would overwrite
         raise ValueError(f"policies must have distinct directory names, got {names}")
-    metrics = FLOOR_METRICS if "Midair" not in env_id else MIDAIR_METRICS
+    floor = "Midair" not in env_id
+    metrics = FLOOR_METRICS + COST_METRIC if floor else MIDAIR_METRICS
     start = SPLITS[split]
     results, paths = {}, {}
     t0 = time.time()
@@ -89,7 +102,7 @@ def evaluate(env_id: str, policies: list[Path], episodes: int, out: Path, split:
             for b in range(0, episodes, MAX_BATCH):
                 seeds = start + np.arange(b, min(episodes, b + MAX_BATCH))
                 r = run_episodes(env_id, c, seeds, cond == "randomized", **extra)
-                eps += r["episodes"]
+                eps += [with_walk_cost(e) for e in r["episodes"]] if floor else r["episodes"]
                 pth += r["paths"] or []
             results[f"{c.name}/{cond}"] = eps
             paths[f"{c.name}/{cond}"] = pth
@@ -128,7 +141,7 @@ def evaluate(env_id: str, policies: list[Path], episodes: int, out: Path, split:
                           f"{p['ratio_of_means']:.2f}"]
             lines.append(f"| {label} [{unit}] ({better}) | " + " | ".join(cells) + " |")
         lines.append("")
-        if metrics is FLOOR_METRICS and cond == "randomized":
+        if floor and cond == "randomized":
             bound = bound_ratios()
             for c in ctrls[1:]:
                 lines += floor_targets(c.name, summary[f"open_loop/{cond}"],
