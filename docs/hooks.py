@@ -204,6 +204,8 @@ INFO_DOC = {
     "tether_slack": "how much farther the torso can get from the chain's first joint, m",
     "tether_taut": "the chain is straight (slack below `tether_taut_slack`): the walk's end",
     "clamped": "(4,) bool, the wire envelope cut the command",
+    "command": "(2,) the walking command this step walked to: forward m/s, yaw rate rad/s "
+               "(with `commands`)",
     "action_clipped": "an action entry was outside [-1, 1]",
     "wire_command": "(4,) the wire command sent, m", "open_loop_command": "(4,) the plan's, m",
     "walking_scale": "the gait clock's rate this period", "turn": "the turn command",

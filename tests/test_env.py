@@ -512,3 +512,92 @@ def test_mirror_swaps_the_believed_robot_s_left_and_right_tying_errors():
     x[p["start"]:p["stop"]] = np.arange(11.0)
     m = mirror_observation(lay, x)[p["start"]:p["stop"]]
     np.testing.assert_array_equal(m, [0, 1, 2, 7, 8, 9, 10, 3, 4, 5, 6])
+
+
+# ---- commands (issue 28) ---------------------------------------------------------------
+def test_commands_add_a_deployable_command_piece_the_observation_shows():
+    """commands=True appends the deployable 2-entry piece "command" holding the robot's
+    command (forward m/s, yaw rate rad/s), the one info["command"] reports."""
+    from rwd_env.envs import observation_layout
+
+    env = gym.make(IDS[0], commands=True).unwrapped
+    piece = {p["name"]: p for p in observation_layout(env.config)}["command"]
+    assert piece["deployable"] and piece["stop"] - piece["start"] == 2
+    obs, info = env.reset(seed=5)
+    np.testing.assert_allclose(obs[piece["start"]:piece["stop"]], info["command"], atol=1e-7)
+
+
+def test_drawn_commands_lie_in_their_ranges_and_change_on_the_period():
+    """Drawn commands have forward in [0, max] and |yaw rate| <= max; the command changes
+    only on steps that are multiples of command_period / control_dt."""
+    env = gym.make(IDS[0], commands=True, command_period=0.2,
+                   command_zero_probability=0.0).unwrapped
+    env.reset(seed=1)
+    c = env.config
+    seen, prev = [], env.core.command[0].copy()
+    for t in range(1, 41):
+        env.step(np.zeros(4, np.float32))
+        now = env.core.command[0].copy()
+        if not np.array_equal(now, prev):
+            seen.append(t)
+        assert 0 <= now[0] <= c.command_forward_max
+        assert abs(now[1]) <= c.command_yaw_rate_max
+        prev = now
+    assert seen == [10, 20, 30, 40]
+
+
+def test_a_set_command_holds_and_out_of_range_is_refused():
+    """set_command fixes a robot's command over resamplings; one outside the ranges is a
+    ValueError naming them; an env without commands refuses any."""
+    env = gym.make(IDS[0], commands=True, command_period=0.1).unwrapped
+    env.reset(seed=0)
+    env.core.set_command([0], np.array([[0.01, -0.02]]))
+    for _ in range(12):
+        *_, info = env.step(np.zeros(4, np.float32))
+    np.testing.assert_array_equal(info["command"], [0.01, -0.02])
+    with pytest.raises(ValueError, match="forward in"):
+        env.core.set_command([0], np.array([[0.5, 0.0]]))
+    plain = gym.make(IDS[0]).unwrapped
+    plain.reset(seed=0)
+    with pytest.raises(ValueError, match="commands=True"):
+        plain.core.set_command([0], np.array([[0.01, 0.0]]))
+
+
+def test_tracking_terms_pay_for_the_walk_that_the_command_asks():
+    """After a gait period, the open loop commanded its own speed earns more track_forward
+    than commanded 4 cm/s, and commanded no turn more track_yaw than the 0.05 rad/s it
+    does not turn (its own yaw rate over a period wanders by about 0.03 rad/s: measured)."""
+    def mean_terms(cmd):
+        env = gym.make(IDS[0], commands=True,
+                       rewards={"track_forward": 1.0, "track_yaw": 1.0}).unwrapped
+        env.reset(seed=0)
+        env.core.set_command([0], np.array([cmd]))
+        f, y = [], []
+        for t in range(900):
+            *_, info = env.step(np.zeros(4, np.float32))
+            if t >= 225:
+                f.append(info["reward_track_forward"])
+                y.append(info["reward_track_yaw"])
+        return np.mean(f), np.mean(y)
+
+    own, fast, turning = mean_terms([0.0086, 0.0]), mean_terms([0.04, 0.0]), \
+        mean_terms([0.0086, 0.05])
+    assert own[0] > 0.5 > fast[0]
+    assert own[1] > turning[1] + 0.2
+
+
+def test_commands_are_a_floor_option():
+    """commands on the midair task is a ValueError naming the task."""
+    with pytest.raises(ValueError, match="floor option"):
+        EnvConfig(task="midair", commands=True)
+
+
+def test_without_commands_the_walk_is_unchanged_by_the_tracking_terms():
+    """The tracking terms weigh 0 by default: a floor walk's rewards equal the sum of the
+    other terms, and the command piece is absent."""
+    env = gym.make(IDS[0])
+    env.reset(seed=2)
+    for _ in range(5):
+        obs, r, *_, info = env.step(np.zeros(4, np.float32))
+    assert info["reward_track_forward"] == 0.0 and info["reward_track_yaw"] == 0.0
+    assert "command" not in info

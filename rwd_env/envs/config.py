@@ -48,6 +48,15 @@ TAUT_SLACK = 0.03
 FLOOR_RESIDUAL_SCALE = 0.010
 MIDAIR_RESIDUAL_SCALE = 0.005
 
+# Commands (EnvConfig.commands): a forward speed along the torso's heading in
+# [0, command_forward_max] m/s and a yaw rate in [-command_yaw_rate_max, +max] rad/s,
+# ROS cmd_vel's pair. The defaults are what the gait reaches (python -m
+# rwd_env.experiments.command_range, results/commands/range.md): the floor policies
+# walk 3.5-10 cm/s; the open loop's full turn input yaws it 0.03-0.05 rad/s
+COMMAND_FORWARD_MAX = 0.04  # m/s
+COMMAND_YAW_RATE_MAX = 0.05  # rad/s
+COMMAND_SIGMA = 0.25  # the tracking kernels' width, a fraction of each command's range
+
 N_RESIDUALS = 4  # action entries that are wire residuals: left_1, left_2, right_1, right_2
 N_MODULATION = 2  # with gait_modulation: walking scale and turn
 
@@ -70,6 +79,11 @@ class RewardWeights:
     drum_speed: float = 1.0  # x -sum(max(0, |v_drum| - limit)) / limit, drum rad/s, with
     # limit = EnvConfig.drum_speed_penalty_limit
     tracking: float = 100.0  # midair only: x -foot_error, m
+    # floor, with commands: exp(-(e / (COMMAND_SIGMA x range))^2) of the forward-speed
+    # error (along the torso's heading) and of the yaw-rate error, each in (0, 1], both
+    # over the last gait period (the trot's sway averages out over it)
+    track_forward: float = 0.0
+    track_yaw: float = 0.0
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -79,7 +93,7 @@ class RewardWeights:
 
 
 FLOOR_TERMS = ("forward", "lateral", "yaw", "attitude", "drag", "tension", "residual",
-               "action_rate", "drum_speed", "alive", "fall")
+               "action_rate", "drum_speed", "alive", "fall", "track_forward", "track_yaw")
 MIDAIR_TERMS = ("tracking", "tension", "residual", "action_rate", "drum_speed")
 
 
@@ -148,6 +162,16 @@ class EnvConfig:
     # efficiency, latency, the 8 tying errors; observation piece "robot_params"): those of
     # `robot`, of the episode's belief with identified_robot, else the nominal robot's
     robot_features: bool = False
+    # commanded walking (issue 28): each robot walks to a command (forward m/s, yaw rate
+    # rad/s; ranges below) that the observation shows as the deployable piece "command"
+    # and the track_forward / track_yaw terms reward; drawn at reset and every
+    # command_period s (zero with command_zero_probability), or set from outside
+    # (WireDriveCore.set_command: an operator, the hardware runner's command source)
+    commands: bool = False
+    command_forward_max: float = COMMAND_FORWARD_MAX
+    command_yaw_rate_max: float = COMMAND_YAW_RATE_MAX
+    command_period: float = 10.0
+    command_zero_probability: float = 0.2
     # training and evaluation without a log: each episode the controller believes the
     # episode's physics as rwd_env.sysid would identify it, drawn with the identification's
     # measured error (identification_error, rwd_env.corrections.believed_robot), and runs
@@ -165,7 +189,8 @@ class EnvConfig:
             object.__setattr__(self, "residual_scale", FLOOR_RESIDUAL_SCALE if
                                self.task == "floor" else MIDAIR_RESIDUAL_SCALE)
         for name in ("control_dt", "residual_scale", "walking_scale", "max_tilt",
-                     "drum_speed_penalty_limit"):
+                     "drum_speed_penalty_limit", "command_forward_max", "command_yaw_rate_max",
+                     "command_period"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ValueError(f"{name} must be a finite number > 0, got {v!r}")
@@ -174,6 +199,12 @@ class EnvConfig:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
                 raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
+        if self.commands and self.task != "floor":
+            raise ValueError(f"commands are a floor option (a walking command), got task "
+                             f"{self.task!r}")
+        if not 0 <= self.command_zero_probability <= 1:
+            raise ValueError(f"command_zero_probability must be in [0, 1], got "
+                             f"{self.command_zero_probability}")
         if not (isinstance(self.tension_termination, int | float) and not
                 isinstance(self.tension_termination, bool) and 0 <= self.tension_termination <= 1):
             raise ValueError(f"tension_termination must be a fraction of the wire's tension "
@@ -255,9 +286,10 @@ def action_dim(config: EnvConfig) -> int:
 POLICY_KEYS = ("control_dt", "residual_scale", "gait_modulation", "modulation_scale",
                "walking_scale", "turn", "privileged", "wire_margin", "obs_noise_drum_pos",
                "obs_noise_drum_vel", "obs_noise_tension", "obs_latency_steps",
-               "history_steps", "mirror_half_cycle", "robot", "robot_features")
+               "history_steps", "mirror_half_cycle", "robot", "robot_features", "commands",
+               "command_forward_max", "command_yaw_rate_max")
 EVALUATION_KEYS = ("task", "domain_randomization", "safe_tension_fraction",
-                   "tension_termination",
+                   "tension_termination", "command_period", "command_zero_probability",
                    "drum_speed_penalty_limit", "max_tilt", "tether_layout",
                    "tether_taut_slack", "forward_speed_cap", "backend", "backend_device",
                    "identified_robot", "identification_error", "rewards", "physics",

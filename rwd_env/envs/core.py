@@ -22,7 +22,13 @@ from rwd_env.corrections import (
     plan_correction,
 )
 from rwd_env.envs import action as act
-from rwd_env.envs.config import FLOOR_TERMS, MIDAIR_TERMS, EnvConfig, action_dim
+from rwd_env.envs.config import (
+    COMMAND_SIGMA,
+    FLOOR_TERMS,
+    MIDAIR_TERMS,
+    EnvConfig,
+    action_dim,
+)
 from rwd_env.envs.observation import (
     N_MOTOR_OBS,
     N_PHYSICS_OBS,
@@ -122,6 +128,16 @@ class WireDriveCore:
         self._tmax = np.full(n, p.wire_max_tension)
         self._radius = np.full(n, p.drum_radius)
         self._force_limit = np.full(n, p.drum_force_limit)
+        # the walking command of each robot (EnvConfig.commands): forward m/s, yaw rate
+        # rad/s; drawn every command_period unless set from outside (set_command)
+        self.command = np.zeros((n, 2))
+        self._command_set = np.zeros(n, dtype=bool)
+        self._command_every = max(1, int(round(c.command_period / c.control_dt)))
+        # the torso's pose (x, y, yaw unwrapped) over the last gait period, for the
+        # tracking terms' speeds; oldest first
+        self._track_len = max(1, int(round(self.plan.period / c.control_dt)))
+        self._track_buf = np.zeros((n, self._track_len + 1, 3))
+        self._track_count = np.zeros(n, dtype=np.int64)
 
     @property
     def params(self) -> list[PhysicsParams]:
@@ -263,11 +279,16 @@ class WireDriveCore:
         self.tau[rows] = 0.0
         self.n_steps[rows] = 0
         self.turn_now[rows] = c.turn
+        if c.commands:
+            self._draw_commands(rows, rngs)
         ol = self.open_loop(rows)
         self.sim.reset(rows, qpos, ol)
         self._memo.clear()
         self.start_pos[rows] = self.sim.torso_pos()[rows]
         self.heading[rows] = self.sim.torso_rpy()[rows, 2]  # commanded heading: where it faces
+        self._track_buf[rows] = np.concatenate([self.start_pos[rows, :2],
+                                                self.heading[rows, None]], axis=1)[:, None]
+        self._track_count[rows] = 0
         self.alive[rows] = True
         self._noise_pos[rows] = NOISE_BLOCK
         self.obs.reset(rows)
@@ -275,7 +296,51 @@ class WireDriveCore:
         obs, bad = self._observe(rows, rngs, ol)
         if bad.any():
             raise RuntimeError(f"robots {rows[bad].tolist()} start in a non-finite state")
-        return obs, self._info(rows)
+        info = self._info(rows)
+        if c.commands:
+            info["command"] = self.command[rows].copy()
+        return obs, info
+
+    # ---- commands ---------------------------------------------------------------------
+    def _draw_commands(self, rows: np.ndarray, rngs, mask: np.ndarray | None = None) -> None:
+        """New commands for ``rows`` (where ``mask``) not set from outside: zero with
+        ``command_zero_probability``, else uniform over the ranges, from each robot's own
+        generator."""
+        c = self.config
+        for k, i in enumerate(rows):
+            if self._command_set[i] or (mask is not None and not mask[k]):
+                continue
+            g = rngs[k]
+            if g.random() < c.command_zero_probability:
+                self.command[i] = 0.0
+            else:
+                self.command[i] = (g.uniform(0.0, c.command_forward_max),
+                                   g.uniform(-c.command_yaw_rate_max, c.command_yaw_rate_max))
+
+    def set_command(self, rows: Sequence[int], command: np.ndarray | None) -> None:
+        """Robots ``rows`` walk to ``command`` (n, 2: forward m/s in [0, command_forward_max],
+        yaw rate rad/s within +-command_yaw_rate_max) from the next step on, and no longer
+        draw their own (an operator steers them); None gives them back their draws (from
+        the next reset or resampling)."""
+        c = self.config
+        if not c.commands:
+            raise ValueError("this env takes no command: make it with commands=True")
+        rows = np.asarray(rows, dtype=np.int64)
+        if command is None:
+            self._command_set[rows] = False
+            return
+        cmd = np.asarray(command, dtype=np.float64)
+        if cmd.shape != (len(rows), 2) or not np.all(np.isfinite(cmd)):
+            raise ValueError(f"command must be finite with shape ({len(rows)}, 2), got "
+                             f"{cmd.tolist()}")
+        fwd, yaw = cmd[:, 0], cmd[:, 1]
+        if np.any(fwd < 0) or np.any(fwd > c.command_forward_max) or \
+                np.any(np.abs(yaw) > c.command_yaw_rate_max):
+            raise ValueError(f"command must have forward in [0, {c.command_forward_max}] m/s "
+                             f"and |yaw rate| <= {c.command_yaw_rate_max} rad/s, got "
+                             f"{cmd.tolist()}")
+        self.command[rows] = cmd
+        self._command_set[rows] = True
 
     # ---- saved states ---------------------------------------------------------------
     # the core's own per-robot state (gait clock, start frame, limits, corrected plan);
@@ -283,7 +348,7 @@ class WireDriveCore:
     # the same observation layout
     _STATE = ("tau", "n_steps", "turn_now", "start_pos", "heading", "alive", "_tmax",
               "_radius", "_force_limit", "_corr_const", "_corr_stretch", "_robot_obs",
-              "_physics")
+              "_physics", "command", "_command_set", "_track_buf", "_track_count")
     _OBS_STATE = ("_lag", "_count", "_motor_hist", "_action_hist", "prev_action", "mirrored")
 
     def get_state(self, rows: Sequence[int]) -> dict:
@@ -352,18 +417,24 @@ class WireDriveCore:
         self.tau[rows] = wc.tau
         self.turn_now[rows] = wc.turn
         pos0 = self.sim.torso_pos()[rows]
+        yaw0 = self.sim.torso_rpy()[rows, 2]
+        tracked = self.command[rows].copy()  # the command this step walks to
         step_rows = None if len(rows) == self.n and np.array_equal(rows, np.arange(self.n)) \
             else rows
         failed = self.sim.step(wc.wire, step_rows)[rows]
         self._memo.clear()
         prev = self.obs.prev_action[rows].copy()
         self.obs.act(rows, a)  # the observation after this step shows this action
+        if c.commands:  # resampled on the period; the next observation shows the new one
+            self._draw_commands(rows, rngs, self.n_steps[rows] % self._command_every == 0)
         with np.errstate(invalid="ignore", over="ignore"):
             obs, bad_obs = self._observe(rows, rngs, wc.open_loop)
             failed |= bad_obs
             terminated, why = self._failure(rows)
-            terms = self._reward_terms(rows, a, prev, pos0, terminated | failed)
+            terms = self._reward_terms(rows, a, prev, pos0, terminated | failed, yaw0, tracked)
             info = self._info(rows)
+            if c.commands:
+                info["command"] = tracked
         if failed.any():  # never hand out a NaN state: zero obs, fall penalty, reset needed
             self.alive[rows[failed]] = False
             obs[failed] = 0.0
@@ -408,7 +479,7 @@ class WireDriveCore:
                  feet=feet, swing=planned_swing(feet))
         return m
 
-    def _reward_terms(self, rows, a, prev, pos0, failed) -> dict:
+    def _reward_terms(self, rows, a, prev, pos0, failed, yaw0, command) -> dict:
         """Unweighted terms, (n,) each; see ``RewardWeights`` for each formula."""
         c, sim = self.config, self.sim
         tmax = self._tmax[rows]
@@ -440,7 +511,29 @@ class WireDriveCore:
             alive=np.where(failed, 0.0, 1.0),
             fall=np.where(failed, -1.0, 0.0),
         )
+        along, yaw_rate = self._tracked_velocity(rows, pos, rpy[:, 2], yaw0)
+        sf = COMMAND_SIGMA * c.command_forward_max
+        sy = COMMAND_SIGMA * 2 * c.command_yaw_rate_max
+        terms.update(track_forward=np.exp(-((along - command[:, 0]) / sf) ** 2),
+                     track_yaw=np.exp(-((yaw_rate - command[:, 1]) / sy) ** 2))
         return {k: terms[k] for k in self.terms}
+
+    def _tracked_velocity(self, rows, pos, yaw, yaw0) -> tuple[np.ndarray, np.ndarray]:
+        """(forward speed m/s along the heading at the window's start, yaw rate rad/s) of
+        ``rows`` over the last gait period (since reset, while shorter), after this
+        step moved the torso to ``pos``, ``yaw`` from ``yaw0``."""
+        buf = self._track_buf[rows]
+        last = buf[:, -1]
+        cum = last[:, 2] + (yaw - yaw0 + np.pi) % (2 * np.pi) - np.pi
+        buf[:, :-1] = buf[:, 1:]
+        buf[:, -1] = np.stack([pos[:, 0], pos[:, 1], cum], axis=1)
+        self._track_buf[rows] = buf
+        k = self._track_count[rows] = np.minimum(self._track_count[rows] + 1, self._track_len)
+        first = buf[np.arange(len(rows)), self._track_len - k]
+        span = k * self.config.control_dt
+        along = ((pos[:, 0] - first[:, 0]) * np.cos(first[:, 2])
+                 + (pos[:, 1] - first[:, 1]) * np.sin(first[:, 2])) / span
+        return along, (cum - first[:, 2]) / span
 
     def _leg_error_sq(self, rows) -> np.ndarray:
         """(n, 4) m^2, each foot's squared distance from its planned position (torso
@@ -500,7 +593,8 @@ class WireDriveCore:
                 start_frame=np.stack([v["lateral"], v["heading_error"]], axis=1),
                 physics_params=self._physics[rows])
         return self.obs.observe(rows, motor, self.tau[rows], ol, privileged,
-                                self._robot_obs[rows] if c.robot_features else None)
+                                self._robot_obs[rows] if c.robot_features else None,
+                                self.command[rows] if c.commands else None)
 
     def _noise(self, rows, rngs) -> np.ndarray:
         """(n, 12) standard normal draws, this step's, from each robot's own generator."""

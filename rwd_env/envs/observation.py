@@ -75,6 +75,8 @@ def observation_layout(config: EnvConfig) -> list[dict]:
     if config.robot_features:  # the believed robot (robot.json): ROBOT_FEATURES, then the
         # 8 tying errors (names.LEG_JOINTS order), each over its scale
         pieces += [("robot_params", N_ROBOT_OBS, "1", True, (-20.0, 20.0))]
+    if config.commands:  # the walking command: forward speed m/s, yaw rate rad/s
+        pieces += [("command", 2, "m/s, rad/s", True, (-1.0, 1.0))]
     if config.privileged:
         pieces += [
             ("torso_height", 1, "m", False, (-1.0, 2.0)),
@@ -158,13 +160,15 @@ class ObservationBuilder:
 
     def observe(self, rows: np.ndarray, motor: np.ndarray, tau: np.ndarray,
                 open_loop: np.ndarray, privileged: dict | None = None,
-                robot: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+                robot: np.ndarray | None = None,
+                command: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """(obs (n, dim) float32 clipped to the Box, non-finite (n,) bool) of robots
         ``rows`` after measuring ``motor`` (n, 12: drum position, velocity, tension) at gait
         time ``tau`` (n,) s with the open-loop command ``open_loop`` (n, 4) m in force;
         ``privileged``: the simulation-only pieces by layout name (with ``privileged``);
         ``robot`` (n, N_ROBOT_OBS): the believed robots' ``robot_features`` (with
-        ``robot_features``)."""
+        ``robot_features``); ``command`` (n, 2): the walking commands, forward m/s and yaw
+        rate rad/s (with ``commands``)."""
         n = len(rows)
         L = self.latency
         if L:  # the measurement L steps ago, or the first one since reset
@@ -195,6 +199,11 @@ class ObservationBuilder:
                 raise ValueError("this observation reads the believed robot's parameters "
                                  "(robot_features): pass robot=")
             pieces["robot_params"] = robot
+        if self.config.commands:
+            if command is None:
+                raise ValueError("this observation shows the walking command (commands): "
+                                 "pass command=")
+            pieces["command"] = command
         if privileged:
             pieces.update(privileged)
         obs = np.empty((n, self.dim), np.float32)
@@ -251,6 +260,8 @@ def mirror_observation(layout: list[dict], obs: np.ndarray) -> np.ndarray:
             out[..., sl] = y[..., WIRE_MIRROR].reshape(x.shape)
         elif name == "robot_params":  # the tying errors' legs swapped side for side
             out[..., sl] = x[..., ROBOT_MIRROR]
+        elif name == "command":  # forward speed stays, the yaw rate turns the other way
+            out[..., sl] = x * np.array([1.0, -1.0])
         elif name == "action_history":
             k = _action_dim(layout)
             y = x.reshape(*x.shape[:-1], x.shape[-1] // k, k)
