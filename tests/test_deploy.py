@@ -526,3 +526,57 @@ def test_runner_under_cpu_load_sends_the_quiet_commands():
     assert busy["stopped_by"] == "duration"
     np.testing.assert_array_equal(np.array(busy["runner"].wire_commands),
                                   np.array(quiet["runner"].wire_commands))
+
+
+# ---- walking commands (issue 28) ------------------------------------------------------
+def test_command_policy_over_the_bus_reads_the_csv_command_and_logs_it(tmp_path):
+    """A policy trained with commands, steered by a CSV schedule over the emulated bus:
+    each gait cycle's log carries the command in force, the observation's command piece
+    holds it, and the summary counts what was received."""
+    from rwd_env.envs import observation_layout
+
+    pdir = _policy_dir(tmp_path, 0.0, commands=True)
+    csv = tmp_path / "cmd.csv"
+    csv.write_text("t,forward,yaw_rate\n0,0.01,0\n0.5,0.02,-0.01\n")
+    s = run_over_emulated_bus(pdir, 1.0, CFG, seed=0, log_path=tmp_path / "l.jsonl",
+                              commands=str(csv))
+    assert s["commands_received"] == 2 and s["commands_rejected"] == 0
+    recs = [json.loads(x) for x in (tmp_path / "l.jsonl").read_text().splitlines()]
+    cmds = [r["command"] for r in recs if r.get("phase") == "gait"]
+    assert cmds[0] == [0.01, 0.0] and cmds[-1] == [0.02, -0.01] and len(cmds) == 50
+    from rwd_env.envs.config import EnvConfig
+
+    assert "command" in {p["name"] for p in observation_layout(EnvConfig(commands=True))}
+    assert s["torque_enabled_after"] == []
+
+
+def test_commands_refused_for_a_policy_without_them_and_needed_by_one_with(tmp_path):
+    """--commands for the open loop or a command-free policy, and a command policy
+    without --commands, are refused before torque on, each saying why."""
+    from rwd_env.deploy.runner import PolicyMismatch
+
+    csv = tmp_path / "cmd.csv"
+    csv.write_text("t,forward,yaw_rate\n0,0.01,0\n")
+    with pytest.raises(PolicyMismatch, match="trained with commands"):
+        run_over_emulated_bus(None, 0.1, CFG, commands=str(csv))
+    (tmp_path / "a").mkdir()
+    (tmp_path / "b").mkdir()
+    plain = _policy_dir(tmp_path / "a", 0.0)
+    with pytest.raises(PolicyMismatch, match="trained with commands"):
+        run_over_emulated_bus(plain, 0.1, CFG, commands=str(csv))
+    cmd_pol = _policy_dir(tmp_path / "b", 0.0, commands=True)
+    with pytest.raises(PolicyMismatch, match="give --commands"):
+        run_over_emulated_bus(cmd_pol, 0.1, CFG)
+
+
+def test_tracker_poses_over_a_real_udp_socket_steer_toward_the_goal(tmp_path):
+    """The simulated tracker sends the torso pose at 10 Hz over UDP; the runner's operator
+    turns each into a command toward --goal: ~10 poses a second arrive and count as
+    received commands, none rejected, none stale, no motor left torqued."""
+    pdir = _policy_dir(tmp_path, 0.0, commands=True)
+    s = run_over_emulated_bus(pdir, 2.0, CFG, seed=0, commands="udp:0", goal=(0.3, 0.0),
+                              tracker=True)
+    assert 19 <= s["tracker_poses_sent"] <= 21
+    assert s["commands_received"] >= s["tracker_poses_sent"] - 2
+    assert s["commands_rejected"] == 0 and s["command_stale_events"] == 0
+    assert s["torque_enabled_after"] == []

@@ -4,8 +4,9 @@
     python -m rwd_env.deploy calibrate --port PORT --baud BAUD --out CALIB.json
     python -m rwd_env.deploy run --port PORT --baud BAUD --calibration CALIB.json \
         (--policy DIR | --open-loop) --duration SECONDS [--walking-scale S] [--log FILE] \
-        [--dry-run]
+        [--dry-run] [--commands keyboard|udp:PORT|FILE.csv [--goal X Y]]
     python -m rwd_env.deploy sim (--policy DIR | --open-loop) --duration SECONDS [--log FILE]
+        [--commands SOURCE [--goal X Y] [--tracker]]
 
 ``sim`` runs the same runner against emulated motors coupled to the MuJoCo model.
 Motor IDs 1-8 by default (``--ids``); pairing, signs and limits from ``--motor-config``
@@ -45,6 +46,12 @@ def _mode(p: argparse.ArgumentParser) -> None:
                    help="the identified robot (robot.json from rwd_env.sysid): run the "
                         "corrected plan for it (its tying errors' drum correction and its "
                         "wires' stretch) under the policy or as the open loop")
+    p.add_argument("--commands", default=None, metavar="SOURCE",
+                   help="walking commands for a policy trained with them: keyboard, "
+                        "udp:PORT (JSON commands or tracker poses) or a CSV file "
+                        "(t,forward,yaw_rate); see rwd_env.deploy.commands")
+    p.add_argument("--goal", type=float, nargs=2, default=None, metavar=("X", "Y"),
+                   help="m: the goal the runner's operator steers to from tracker poses")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -75,7 +82,32 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the experiment: walking on the floor or suspended midair")
     m.add_argument("--physics", type=Path, default=None,
                    help="PhysicsParams JSON for the simulated robot (e.g. from rwd_env.sysid)")
+    m.add_argument("--tracker", action="store_true",
+                   help="a simulated overhead tracker sends the torso pose to the "
+                        "--commands udp:PORT (rwd_env.operator.Tracker: 10 Hz, 100 ms, "
+                        "5 mm, 0.02 rad)")
     return ap
+
+
+def command_gate(spec: str | None, goal, policy):
+    """The runner's CommandGate for ``--commands spec`` (None without), in the ranges of
+    ``policy`` (a PolicyController); ``goal`` (x, y) gives it the operator for poses."""
+    if spec is None:
+        if goal is not None:
+            raise ValueError("--goal steers from tracker poses: give --commands udp:PORT")
+        return None
+    from rwd_env.deploy.commands import CommandGate, open_source
+    from rwd_env.deploy.runner import PolicyMismatch
+    from rwd_env.operator import GoalOperator
+
+    if policy is None or not policy.env_cfg.commands:
+        raise PolicyMismatch("--commands steers a policy trained with commands "
+                             "(EnvConfig.commands)")
+    c = policy.env_cfg
+    op = (GoalOperator(tuple(goal), c.command_forward_max, c.command_yaw_rate_max)
+          if goal is not None else None)
+    return CommandGate(open_source(spec, c.command_forward_max, c.command_yaw_rate_max),
+                       c.command_forward_max, c.command_yaw_rate_max, operator=op)
 
 
 def main(argv=None) -> int:
@@ -101,8 +133,11 @@ def main(argv=None) -> int:
 
             physics = load_physics(a.physics).to_dict() if a.physics else None
             robot = load_physics(a.robot) if a.robot else None
+            if a.tracker and not (a.commands or "").startswith("udp:"):
+                raise ValueError("--tracker sends poses to --commands udp:PORT")
             s = run_over_emulated_bus(a.policy, a.duration, cfg, a.seed, a.log, a.ramp_time,
-                                      a.walking_scale, a.task, physics, robot=robot)
+                                      a.walking_scale, a.task, physics, robot=robot,
+                                      commands=a.commands, goal=a.goal, tracker=a.tracker)
             s.pop("runner"), s.pop("coupling")
             s["command"] = "python -m rwd_env.deploy " + " ".join(argv or sys.argv[1:])
             print(json.dumps(s, indent=2))
@@ -110,13 +145,14 @@ def main(argv=None) -> int:
                 a.out.parent.mkdir(parents=True, exist_ok=True)
                 a.out.write_text(json.dumps(s, indent=2))
             return 0
-        policy = robot = None
+        policy = robot = gate = None
         if a.cmd == "run":
             from rwd_env.params import load_physics
 
             cal = Calibration.load(a.calibration, cfg)
             robot = load_physics(a.robot) if a.robot else None  # before torque
             policy = PolicyController(a.policy, cfg) if a.policy else None  # before torque
+            gate = command_gate(a.commands, a.goal, policy)
             if policy and policy.env_cfg.robot_features and robot is None:  # before the bus
                 raise PolicyMismatch("policy reads the identified robot's parameters "
                                      "(robot_features): give --robot robot.json (python -m "
@@ -136,8 +172,12 @@ def main(argv=None) -> int:
                 print(f"wrote {a.out}: zeros {c.zeros}")
                 return 0
             runner = Runner(bus, cfg, cal, policy, a.walking_scale, a.log, a.dry_run,
-                            task=a.task, robot=robot)
-            s = runner.run(a.duration)
+                            task=a.task, robot=robot, commands=gate)
+            try:
+                s = runner.run(a.duration)
+            finally:
+                if gate is not None:
+                    gate.source.close()  # the terminal back to how it was
             print(json.dumps(s, indent=2))
             return 0
     except (PolicyMismatch, ValueError) as e:

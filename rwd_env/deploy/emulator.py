@@ -280,6 +280,7 @@ class SimCoupling:
         self.wire_commands: list[np.ndarray] = []
         self.feet: list[np.ndarray] = []  # (4, 2) m after each step, torso frame
         self.peak_tension = 0.0  # N, the highest simulated wire tension after a step
+        self.after_step: list = []  # called (steps so far, control period s) after a step
 
     def attach(self, bus: EmulatedBus) -> None:
         """Install on ``bus`` and write the drums' start positions into the motors."""
@@ -305,6 +306,8 @@ class SimCoupling:
         self._write_state(motors)
         T = self.sim.wire_tension()
         self.peak_tension = max(self.peak_tension, float(T.max()))
+        for f in self.after_step:
+            f(self.steps, self.sim.control_dt)
         for w, pair in enumerate(self.cfg.pairs):
             if T[w] >= self.tension_trip:
                 for i in pair:

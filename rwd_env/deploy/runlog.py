@@ -50,9 +50,11 @@ class RunLogWriter:
 
     def cycle(self, k: int, phase: str, tau: float, present: dict, tension, drum, velocity,
               action, open_loop, wire, goals: dict[int, int], sent: bool,
-              retries: int = 0) -> None:
-        """One control cycle: what was read, decided and sent."""
-        self._write({"k": k, "phase": phase, "tau": tau,
+              retries: int = 0, command=None) -> None:
+        """One control cycle: what was read, decided and sent (with a command source, the
+        walking command in force: forward m/s, yaw rate rad/s)."""
+        extra = {} if command is None else {"command": list(map(float, command))}
+        self._write({"k": k, "phase": phase, "tau": tau, **extra,
                      "present": {str(i): list(v) for i, v in present.items()},
                      "tension_N": list(map(float, tension)), "drum_m": list(map(float, drum)),
                      "drum_velocity_m_s": list(map(float, velocity)),

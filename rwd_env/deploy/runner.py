@@ -149,7 +149,8 @@ class Runner:
     def __init__(self, bus, cfg: MotorConfig, calibration: Calibration,
                  policy: PolicyController | None = None, walking_scale: float | None = None,
                  log_path: Path | None = None, dry_run: bool = False, pace: bool = True,
-                 task: str | None = None, robot: PhysicsParams | None = None):
+                 task: str | None = None, robot: PhysicsParams | None = None,
+                 commands=None):
         if task not in (None, "floor", "midair"):
             raise ValueError(f"task must be 'floor', 'midair' or None, got {task!r}")
         self.bus, self.cfg, self.cal, self.policy = bus, cfg, calibration, policy
@@ -195,6 +196,19 @@ class Runner:
             self.low, self.high = self.plan.wire_envelope(self.env_cfg.wire_margin)
             self.obs = None
         self.act_dim = policy.act_dim if policy else N_RESIDUALS
+        # the walking command (a rwd_env.deploy.commands.CommandGate) of a policy trained
+        # with commands; one for a policy without, or none for one with, is refused
+        takes = bool(policy and self.env_cfg.commands)
+        if commands is not None and not takes:
+            raise PolicyMismatch("--commands steers a policy trained with commands "
+                                 "(EnvConfig.commands); " + (
+                                     f"{policy.run_dir} takes none" if policy else
+                                     "the open loop takes none"))
+        if takes and commands is None:
+            raise PolicyMismatch(f"{policy.run_dir} walks to a command: give --commands "
+                                 f"(keyboard, udp:PORT or a CSV file)")
+        self.commands = commands
+        self.command_log: list[list[float]] = []  # the command of each gait cycle
         self.dry_run, self.pace = dry_run, pace
         self.log_path = Path(log_path) if log_path else None
         self._log: RunLogWriter | None = None
@@ -340,9 +354,15 @@ class Runner:
                 else:
                     g = np.array([k - n_ramp + 1])  # gait periods so far, this one included
                     mirrored = np.zeros(1, dtype=bool)
+                    command = None
+                    if self.commands is not None:  # at the gait's clock, s since it began
+                        command = self.commands.update((k - n_ramp) * self.dt)
+                        self.command_log.append(command.tolist())
                     if self.policy:  # the env's observation of this robot, then its policy
                         obs, _ = self.obs.observe(_ROW0, np.concatenate([pos, vel, ten])[None],
-                                                  tau, ol[None], robot=self._robot_obs)
+                                                  tau, ol[None], robot=self._robot_obs,
+                                                  command=None if command is None
+                                                  else command[None])
                         action = np.asarray(self.policy(obs[0]), dtype=np.float64)
                         if not np.all(np.isfinite(action)):
                             raise SafetyStop(f"policy returned a non-finite action "
@@ -367,7 +387,9 @@ class Runner:
                     self._log.cycle(k, "ramp" if k < n_ramp else "gait",
                                     0.0 if k < n_ramp else float(tau[0]), state, ten, pos, vel,
                                     action, start if k < n_ramp else ol, wire, goals,
-                                    not self.dry_run, self._cycle_retries)
+                                    not self.dry_run, self._cycle_retries,
+                                    command=None if k < n_ramp or self.commands is None
+                                    else self.command_log[-1])
                 self.cycle_times.append(time.perf_counter() - t0)
                 summary["cycles"] = k + 1
                 if self.pace:
@@ -383,6 +405,8 @@ class Runner:
             off = self.bus.torque_off_all(self.cfg.ids)
             summary["torque_off_confirmed"] = off
             summary["bus_retries"] = self.retries
+            if self.commands is not None:
+                summary.update(self.commands.counts())
             log.info("torque off on motors %s (%s)", off, summary["stopped_by"])
             if self._log:
                 self._log.end(summary)

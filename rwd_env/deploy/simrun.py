@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -10,6 +11,7 @@ from rwd_env.deploy import control_table as ct
 from rwd_env.deploy.config import MotorConfig
 from rwd_env.deploy.emulator import EmulatedBus, SimCoupling
 from rwd_env.deploy.runner import Calibration, PolicyController, Runner
+from rwd_env.operator import PoseTracker, Tracker
 from rwd_env.params import PhysicsParams
 
 # s: the emulated motors answer once the simulation has stepped, on this same host; a busy
@@ -43,16 +45,46 @@ def emulated_robot(cfg: MotorConfig, seed: int = 0, task: str = "floor",
     return bus, env, zeros, coupling
 
 
+class PoseFeed:
+    """The simulated robot's torso pose as an overhead tracker reports it (``Tracker``),
+    sent as JSON ``{"x", "y", "yaw"}`` over UDP to ``address`` after each control step of
+    the emulated robot (the tracker's clock is the simulation's)."""
+
+    def __init__(self, tracker: Tracker, sim, address, cfg: MotorConfig, seed: int):
+        import socket
+
+        self.sim, self.address = sim, address
+        self.tracker = PoseTracker(tracker, 1, np.random.default_rng(10_000 + seed))
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sent = 0
+
+    def __call__(self, steps: int, dt: float) -> None:
+        x, y, _ = self.sim.torso_pos()
+        yaw = self.sim.torso_rpy()[2]
+        seen, new = self.tracker.observe(steps * dt, np.array([[x, y, yaw]]))
+        if new:
+            self.sock.sendto(json.dumps({"x": float(seen[0, 0]), "y": float(seen[0, 1]),
+                                         "yaw": float(seen[0, 2])}).encode(), self.address)
+            self.sent += 1
+
+    def close(self) -> None:
+        self.sock.close()
+
+
 def run_over_emulated_bus(policy_dir: Path | None, duration: float, cfg: MotorConfig,
                           seed: int = 0, log_path: Path | None = None, ramp_time: float = 0.0,
                           walking_scale: float | None = None, task: str = "floor",
                           physics: dict | None = None, drop_every: int | None = None,
-                          robot: PhysicsParams | None = None) -> dict:
+                          robot: PhysicsParams | None = None, commands: str | None = None,
+                          goal=None, tracker: bool | Tracker = False) -> dict:
     """Run the runner for ``duration`` s over the emulated bus; returns a summary.
     ``drop_every``: the bus loses one status packet in this many; ``robot``: what the
     controller believes (the corrected plan, ``deploy --robot``), ``physics`` the truth.
     Midair the summary has ``foot_rms_m``, the simulated feet against the plan as
-    ``training/evaluate.py`` measures it (after the first fifth of the gait)."""
+    ``training/evaluate.py`` measures it (after the first fifth of the gait). ``commands``
+    (a ``--commands`` source) and ``goal`` steer a policy trained with commands;
+    ``tracker`` (True: ``Tracker()``) sends the simulated torso's pose, as an overhead
+    tracker would, to the ``udp:PORT`` source over a real socket."""
     from rwd_env.deploy.bus import DynamixelBus
 
     cfg = MotorConfig(**{**cfg.to_dict(), "ramp_time": ramp_time})
@@ -60,16 +92,30 @@ def run_over_emulated_bus(policy_dir: Path | None, duration: float, cfg: MotorCo
                                                    drop_every=drop_every)
     with bus_emu:
         dxl = DynamixelBus(bus_emu.port, 1_000_000, EMULATED_PACKET_TIMEOUT_S)
+        gate = feed = None
         try:
             policy = PolicyController(policy_dir, cfg) if policy_dir else None
+            from rwd_env.deploy.cli import command_gate
+
+            gate = command_gate(commands, goal, policy)
+            if tracker:
+                if gate is None or not hasattr(gate.source, "address"):
+                    raise ValueError("the simulated tracker sends poses to a udp:PORT source")
+                feed = PoseFeed(Tracker() if tracker is True else tracker, env.sim,
+                                gate.source.address, cfg, seed)
+                coupling.after_step.append(feed)
             runner = Runner(dxl, cfg, Calibration(zeros, cfg.drum_radius), policy,
                             walking_scale=walking_scale, log_path=log_path, pace=False,
-                            task=task, robot=robot)
+                            task=task, robot=robot, commands=gate)
             x0 = env.sim.torso_pos()
             summary = runner.run(duration)
             x1 = env.sim.torso_pos()
         finally:
             dxl.close()
+            if gate is not None:
+                gate.source.close()
+            if feed is not None:
+                feed.close()
     summary.update(task=task, distance_m=float(x1[0] - x0[0]), lateral_m=float(x1[1] - x0[1]),
                    sim_steps=coupling.steps, status_packets_dropped=bus_emu.dropped,
                    peak_tension_N=coupling.peak_tension,
@@ -77,6 +123,8 @@ def run_over_emulated_bus(policy_dir: Path | None, duration: float, cfg: MotorCo
                    torque_enabled_after=[i for i, m in bus_emu.motors.items() if m.torque_on],
                    goal_limit_counts=ct.POSITION_LIMIT_COUNTS)
     summary["foot_rms_m"] = (_foot_rms(runner, coupling) if task == "midair" else None)
+    if feed is not None:
+        summary["tracker_poses_sent"] = feed.sent
     summary["runner"] = runner
     summary["coupling"] = coupling
     return summary

@@ -1,0 +1,128 @@
+"""Steering from outside: an overhead tracker's view of the torso and an operator that
+turns it into walking commands toward a goal.
+
+The robot carries no sensor, so nothing on board knows where it heads. On the real robot
+an overhead camera (an AprilTag on the body, motion capture) reports the torso's pose at
+a few hertz, late and noisy; ``PoseTracker`` simulates that report from the simulator's
+true pose (``Tracker``: rate, latency, noise). ``GoalOperator`` is what a person with a
+gamepad would do, written down: turn toward the goal at a yaw rate proportional to the
+heading error (a P law on the bearing, saturated at the command range), walk forward at
+a speed that falls with the heading error (cos, none while facing away) and near the goal
+(linearly inside ``slow_radius``), and stop inside ``stop_radius``. Commands are the env's
+(``EnvConfig.commands``): forward m/s along the torso's heading, yaw rate rad/s.
+
+The hardware runner uses the same ``GoalOperator`` on the poses a tracker sends it over
+UDP (``python -m rwd_env.deploy run --commands udp:PORT --goal X Y``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+
+
+def wrap(angle):
+    """Angle(s) in rad wrapped to [-pi, pi)."""
+    return (np.asarray(angle, dtype=float) + np.pi) % (2 * np.pi) - np.pi
+
+
+@dataclass(frozen=True)
+class Tracker:
+    """An overhead camera's report of the torso pose: ``rate_hz`` reports a second, each
+    ``latency_s`` old when it arrives, with Gaussian noise of ``position_noise_m`` on x and
+    y and ``yaw_noise_rad`` on the yaw (an AprilTag at ~1 m: a few mm and ~1 deg) [est]."""
+
+    rate_hz: float = 10.0
+    latency_s: float = 0.1
+    position_noise_m: float = 0.005
+    yaw_noise_rad: float = 0.02
+
+    def __post_init__(self) -> None:
+        for name in ("rate_hz",):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise ValueError(f"{name} must be > 0, got {v}")
+        for name in ("latency_s", "position_noise_m", "yaw_noise_rad"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0):
+                raise ValueError(f"{name} must be >= 0, got {v}")
+
+
+class PoseTracker:
+    """``Tracker`` reports of N robots, simulated from their true poses: call ``observe``
+    every control step with the time and the true poses (n, 3: x, y, yaw); it returns the
+    newest report that has arrived by then per robot (None before the first) and whether
+    a new one arrived this step."""
+
+    def __init__(self, tracker: Tracker, n: int, rng: np.random.Generator):
+        self.tracker, self.n, self.rng = tracker, int(n), rng
+        self._pending: deque = deque()  # (arrival time, poses (n, 3))
+        self._next_sample = 0.0
+        self.latest: np.ndarray | None = None
+
+    def observe(self, t: float, poses: np.ndarray) -> tuple[np.ndarray | None, bool]:
+        tr = self.tracker
+        poses = np.asarray(poses, dtype=float)
+        if t >= self._next_sample - 1e-9:  # the camera takes a frame now
+            noise = self.rng.standard_normal((self.n, 3)) * [tr.position_noise_m,
+                                                             tr.position_noise_m,
+                                                             tr.yaw_noise_rad]
+            seen = poses + noise
+            seen[:, 2] = wrap(seen[:, 2])
+            self._pending.append((t + tr.latency_s, seen))
+            self._next_sample += 1.0 / tr.rate_hz
+        new = False
+        while self._pending and self._pending[0][0] <= t + 1e-9:
+            self.latest = self._pending.popleft()[1]
+            new = True
+        return self.latest, new
+
+
+@dataclass(frozen=True)
+class GoalOperator:
+    """Walking commands toward ``goal`` (x, y) m from a torso pose (x, y, yaw).
+
+    Yaw rate: ``yaw_gain`` x the bearing error, saturated at +-``yaw_rate_max``. Forward:
+    ``forward_max`` x max(0, cos(bearing error)) x min(1, distance / ``slow_radius``);
+    zero (and no turn) inside ``stop_radius``: arrived."""
+
+    goal: tuple[float, float]
+    forward_max: float
+    yaw_rate_max: float
+    yaw_gain: float = 0.2  # rad/s per rad of bearing error
+    slow_radius: float = 0.05  # m
+    stop_radius: float = 0.01  # m
+
+    def __post_init__(self) -> None:
+        g = tuple(float(v) for v in self.goal)
+        if len(g) != 2 or not all(math.isfinite(v) for v in g):
+            raise ValueError(f"goal must be two finite numbers (x, y) m, got {self.goal!r}")
+        object.__setattr__(self, "goal", g)
+        for name in ("forward_max", "yaw_rate_max", "yaw_gain", "slow_radius"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise ValueError(f"{name} must be > 0, got {v}")
+        if not 0 <= self.stop_radius < self.slow_radius:
+            raise ValueError(f"stop_radius must be in [0, slow_radius), got {self.stop_radius}")
+
+    def distance(self, pose) -> np.ndarray:
+        """(n,) m from the pose(s) (n, 3) to the goal."""
+        p = np.atleast_2d(np.asarray(pose, dtype=float))
+        return np.hypot(self.goal[0] - p[:, 0], self.goal[1] - p[:, 1])
+
+    def command(self, pose) -> np.ndarray:
+        """(n, 2) commands (forward m/s, yaw rate rad/s) for pose(s) (n, 3) or (3,)."""
+        p = np.atleast_2d(np.asarray(pose, dtype=float))
+        if p.shape[1] != 3 or not np.all(np.isfinite(p)):
+            raise ValueError(f"pose must be finite (x, y, yaw), got {p.tolist()}")
+        d = self.distance(p)
+        bearing = np.arctan2(self.goal[1] - p[:, 1], self.goal[0] - p[:, 0])
+        err = wrap(bearing - p[:, 2])
+        yaw = np.clip(self.yaw_gain * err, -self.yaw_rate_max, self.yaw_rate_max)
+        fwd = self.forward_max * np.maximum(np.cos(err), 0.0) * np.minimum(d / self.slow_radius,
+                                                                           1.0)
+        arrived = d <= self.stop_radius
+        return np.stack([np.where(arrived, 0.0, fwd), np.where(arrived, 0.0, yaw)], axis=1)

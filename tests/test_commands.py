@@ -1,0 +1,192 @@
+"""Walking commands: the operator, the tracker model, the runner's command sources."""
+
+from __future__ import annotations
+
+import json
+import socket
+import time
+
+import numpy as np
+import pytest
+
+from rwd_env.deploy.commands import (
+    STALE_AFTER_S,
+    CommandGate,
+    CsvSource,
+    KeyboardSource,
+    Message,
+    UdpSource,
+    open_source,
+    parse_packet,
+)
+from rwd_env.operator import GoalOperator, PoseTracker, Tracker
+
+FMAX, YMAX = 0.04, 0.05
+
+
+class ListSource:
+    """A live source delivering given messages at given times."""
+
+    live = True
+
+    def __init__(self, timed):
+        self.timed = list(timed)
+
+    def poll(self, t):
+        out = [m for s, m in self.timed if s <= t]
+        self.timed = [(s, m) for s, m in self.timed if s > t]
+        return out
+
+    def close(self):
+        pass
+
+
+# ---- operator --------------------------------------------------------------------------
+def test_operator_walks_straight_at_a_goal_ahead():
+    """A goal straight ahead, beyond the slow radius: full forward speed, no turn."""
+    op = GoalOperator((1.0, 0.0), FMAX, YMAX)
+    np.testing.assert_allclose(op.command([0.0, 0.0, 0.0]), [[FMAX, 0.0]], atol=1e-15)
+
+
+def test_operator_turns_toward_a_goal_to_the_left_without_walking_away():
+    """A goal behind on the left: a left (positive) turn at the limit, no forward speed."""
+    op = GoalOperator((-1.0, 0.1), FMAX, YMAX)
+    f, y = op.command([0.0, 0.0, 0.0])[0]
+    assert f == 0.0 and y == YMAX
+
+
+def test_operator_slows_inside_the_slow_radius_and_stops_at_the_goal():
+    """Half the slow radius away: half speed; inside the stop radius: zero command."""
+    op = GoalOperator((0.0, 0.0), FMAX, YMAX, slow_radius=0.05, stop_radius=0.01)
+    np.testing.assert_allclose(op.command([-0.025, 0.0, 0.0])[0], [FMAX / 2, 0.0], atol=1e-15)
+    np.testing.assert_array_equal(op.command([-0.005, 0.0, 1.0])[0], [0.0, 0.0])
+
+
+@pytest.mark.parametrize("bad", [dict(goal=(np.nan, 0.0)), dict(forward_max=0.0),
+                                 dict(stop_radius=0.2)])
+def test_operator_refuses_bad_settings_by_name(bad):
+    kw = dict(goal=(0.0, 0.0), forward_max=FMAX, yaw_rate_max=YMAX) | bad
+    with pytest.raises(ValueError, match=next(iter(bad))):
+        GoalOperator(**kw)
+
+
+def test_tracker_reports_late_at_its_rate():
+    """10 Hz, 100 ms late: the first report arrives at 0.1 s and shows the pose at 0 s;
+    one report a tenth of a second after that."""
+    pt = PoseTracker(Tracker(position_noise_m=0.0, yaw_noise_rad=0.0), 1,
+                     np.random.default_rng(0))
+    arrivals = []
+    for k in range(31):
+        t = k * 0.02
+        seen, new = pt.observe(t, np.array([[t, 0.0, 0.0]]))
+        if new:
+            arrivals.append((round(t, 3), round(float(seen[0, 0]), 3)))
+    assert arrivals[:3] == [(0.1, 0.0), (0.2, 0.1), (0.3, 0.2)]
+    assert len(arrivals) == 6
+
+
+# ---- packets and sources ---------------------------------------------------------------
+def test_packets_parse_as_commands_poses_or_errors():
+    assert parse_packet(b'{"forward": 0.01, "yaw_rate": -0.02}').command == (0.01, -0.02)
+    assert parse_packet(b'{"x": 1, "y": 2, "yaw": 0.5}').pose == (1.0, 2.0, 0.5)
+    for bad in (b"not json", b"[1, 2]", b'{"forward": 0.01}', b'{"forward": "a", "yaw_rate": 0}'):
+        assert parse_packet(bad).error
+
+
+def test_csv_source_holds_each_row_from_its_time(tmp_path):
+    p = tmp_path / "c.csv"
+    p.write_text("t,forward,yaw_rate\n0,0.01,0\n1.0,0.02,0.01\n")
+    gate = CommandGate(CsvSource(p), FMAX, YMAX)
+    assert gate.update(0.0).tolist() == [0.01, 0.0]
+    assert gate.update(0.98).tolist() == [0.01, 0.0]
+    assert gate.update(5.0).tolist() == [0.02, 0.01]  # a schedule is never stale
+    assert gate.counts() == {"commands_received": 2, "commands_rejected": 0,
+                             "command_stale_events": 0}
+
+
+def test_csv_source_refuses_a_bad_file_by_line(tmp_path):
+    p = tmp_path / "c.csv"
+    p.write_text("t,forward,yaw_rate\n0,0.01,x\n")
+    with pytest.raises(ValueError, match="line 2"):
+        CsvSource(p)
+    p.write_text("time,v\n0,1\n")
+    with pytest.raises(ValueError, match="header"):
+        CsvSource(p)
+
+
+def test_open_source_refuses_an_unknown_spec():
+    with pytest.raises(ValueError, match="keyboard, udp:PORT or a CSV"):
+        open_source("gamepad", FMAX, YMAX)
+    with pytest.raises(ValueError, match="port"):
+        open_source("udp:x", FMAX, YMAX)
+
+
+def test_keyboard_arrows_step_the_command_and_space_stops():
+    """Through a pipe: up twice, left once -> (2/10 of forward max, 1/10 of yaw max); a
+    space -> stop; keys are clamped to the ranges."""
+    import os
+
+    r, w = os.pipe()
+    with os.fdopen(r, "rb", buffering=0) as rf:
+        src = KeyboardSource(FMAX, YMAX, stream=rf)
+        os.write(w, b"\x1b[A\x1b[A\x1b[D")
+        assert src.poll(0.0)[0].command == pytest.approx((0.2 * FMAX, 0.1 * YMAX))
+        os.write(w, b" ")
+        assert src.poll(0.0)[0].command == (0.0, 0.0)
+        os.write(w, b"\x1b[B" * 3 + b"\x1b[C" * 30)
+        assert src.poll(0.0)[0].command == pytest.approx((0.0, -YMAX))
+        os.close(w)
+
+
+# ---- the gate ---------------------------------------------------------------------------
+def test_gate_rejects_out_of_range_and_malformed_then_stops():
+    src = ListSource([(0.0, Message(command=(0.02, 0.0))), (0.1, Message(command=(0.5, 0.0))),
+                      (0.2, Message(command=(0.02, 0.01))), (0.3, Message(error="not JSON"))])
+    g = CommandGate(src, FMAX, YMAX)
+    assert g.update(0.0).tolist() == [0.02, 0.0]
+    assert g.update(0.1).tolist() == [0.0, 0.0]  # out of range: stop
+    assert g.update(0.2).tolist() == [0.02, 0.01]
+    assert g.update(0.3).tolist() == [0.0, 0.0]  # malformed: stop
+    assert g.counts() == {"commands_received": 2, "commands_rejected": 2,
+                          "command_stale_events": 0}
+
+
+def test_gate_falls_to_stop_once_per_silence_of_a_live_source():
+    """A live source silent for more than 0.5 s: a stale event and stop, until it speaks
+    (at 2 s); silent again after it, a second event."""
+    src = ListSource([(0.0, Message(command=(0.02, 0.0))), (2.0, Message(command=(0.03, 0.0)))])
+    g = CommandGate(src, FMAX, YMAX)
+    out = [g.update(k * 0.02).tolist() for k in range(150)]
+    assert out[int(STALE_AFTER_S / 0.02)] == [0.02, 0.0]
+    assert out[int(STALE_AFTER_S / 0.02) + 2] == [0.0, 0.0]
+    assert out[100] == [0.03, 0.0]
+    assert out[149] == [0.0, 0.0]
+    assert g.counts()["command_stale_events"] == 2
+
+
+def test_gate_turns_poses_into_commands_with_a_goal_and_rejects_them_without():
+    pose = Message(pose=(0.0, 0.0, 0.0))
+    with_goal = CommandGate(ListSource([(0.0, pose)]), FMAX, YMAX,
+                            operator=GoalOperator((1.0, 0.0), FMAX, YMAX))
+    assert with_goal.update(0.0).tolist() == [FMAX, 0.0]
+    without = CommandGate(ListSource([(0.0, pose)]), FMAX, YMAX)
+    assert without.update(0.0).tolist() == [0.0, 0.0]
+    assert without.counts()["commands_rejected"] == 1
+
+
+def test_udp_source_reads_packets_from_a_real_socket():
+    src = UdpSource("127.0.0.1", 0)
+    tx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        tx.sendto(json.dumps({"forward": 0.01, "yaw_rate": 0.0}).encode(), src.address)
+        tx.sendto(b"garbage", src.address)
+        msgs = []
+        for _ in range(50):
+            msgs += src.poll(0.0)
+            if len(msgs) == 2:
+                break
+            time.sleep(0.01)
+        assert msgs[0].command == (0.01, 0.0) and msgs[1].error
+    finally:
+        tx.close()
+        src.close()
