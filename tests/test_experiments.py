@@ -3,6 +3,9 @@ floor check's verdict."""
 
 import json
 
+import numpy as np
+import pytest
+
 from rwd_env.experiments import pipeline_floor, pipeline_midair
 from rwd_env.params import PhysicsParams
 from rwd_env.sysid import CALIBRATION_WALKING_SCALE
@@ -42,3 +45,54 @@ def test_floor_check_calls_worse_only_an_interval_wholly_on_the_worse_side():
     assert w("higher", -0.3, -0.1) and not w("higher", -0.3, 0.1)
     assert w("lower", 0.1, 0.3) and not w("lower", -0.1, 0.3)
     assert not w("closer to 0", 1.0, 2.0) and not w("context: the room", 1.0, 2.0)
+
+
+# ---- goal walk (issue 28) -------------------------------------------------------------
+class _CommandedOpenLoop:
+    """A stand-in for a command-conditioned policy: the env options of one, zero action;
+    it records the command slot of every observation it is given."""
+
+    def __new__(cls):
+        from rwd_env.envs.config import EnvConfig
+        from rwd_env.evaluation import Controller
+
+        class C(Controller):
+            def __init__(self):
+                super().__init__(None)
+                self.name = "commanded_open_loop"
+                self.cfg = EnvConfig(commands=True)
+                self.seen = []
+
+            def act(self, obs, act_dim):
+                self.seen.append(obs[:, -2:].copy())
+                return np.zeros((len(obs), act_dim), np.float32)
+
+        return C()
+
+
+def test_goal_walk_feeds_the_operators_command_to_the_policy_and_records_each_robot():
+    """Two robots for 3 s: goals lie ahead inside the room, the policy's observation
+    carries the operator's command (zero before the tracker's first report at 0.1 s, then
+    toward the goal: forward > 0), and each robot's row has the issue's keys."""
+    from rwd_env.experiments import goal_walk as gw
+    from rwd_env.operator import Tracker
+
+    pol = _CommandedOpenLoop()
+    res = gw.run(pol, 2, seed=500000, goal_seed=1, tracker=Tracker(), steps=150)
+    rows = res["robots"]
+    assert {"seed", "goal", "end", "error_m", "heading_error_rad", "fell",
+            "time_s"} <= set(rows[0])
+    for r in rows:
+        assert gw.GOAL_NEAR * res["room_m"] <= r["goal"][0] <= gw.GOAL_FAR * res["room_m"]
+        assert abs(r["goal"][1]) <= gw.GOAL_LATERAL
+    seen = np.array(pol.seen)  # (steps, robots, 2)
+    assert np.all(seen[:5] == 0.0) and np.all(seen[10:, :, 0] > 0.0)
+
+
+def test_goal_walk_refuses_a_policy_without_commands():
+    from rwd_env.evaluation import Controller
+    from rwd_env.experiments import goal_walk as gw
+    from rwd_env.operator import Tracker
+
+    with pytest.raises(ValueError, match="takes no command"):
+        gw.run(Controller(None), 2, 500000, 1, Tracker(), steps=5)

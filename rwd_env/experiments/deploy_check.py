@@ -9,8 +9,9 @@ Protocol 2.0 packets, retries) against emulated motors coupled to the simulator,
 open loop and the policy on the same robot, each for ``--duration`` s from the home pose.
 Distance along the start heading (+x: every layout starts the torso facing +x) and lateral
 offset at the end, paired per robot, and the peak simulated wire tension of each run
-against the safe limit (``rwd_env.mpc.SAFE_TENSION_N``). The run is shorter than an episode so that neither
-reaches the chain's end (the runner does not stop there; the room is 0.44 m).
+against the safe limit (``rwd_env.mpc.SAFE_TENSION_N``). The run is shorter than an
+episode so that neither reaches the chain's end (the runner does not stop there; the
+room is 0.44 m).
 Writes ``<out>/deploy_check.{md,json}``.
 """
 

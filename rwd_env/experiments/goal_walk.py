@@ -1,0 +1,247 @@
+"""Walking to a goal: a command-conditioned floor policy steered by a simulated operator.
+
+    python -m rwd_env.experiments.goal_walk --policy policies/floor_command --robots 100 \
+        --seed 900000 --out results/goal_walk
+
+Each robot (randomised physics, env seed ``--seed`` + i: test seeds by default) gets one
+goal on the floor, drawn (numpy seed ``--goal-seed``) over what the chain lets it reach:
+ahead of it between ``GOAL_NEAR`` and ``GOAL_FAR`` of the walking room
+(``rwd_env.tether.walking_room`` with ``GOAL_LATERAL`` of side room), and up to
+``GOAL_LATERAL`` to either side. An overhead tracker (``rwd_env.operator.Tracker``:
+10 Hz, 100 ms late, 5 mm and 0.02 rad of noise) reports the torso pose to a
+``GoalOperator``, whose command the policy reads each step (as the hardware runner's
+``--commands udp:PORT --goal X Y`` does). The walk runs 30 s, or until the chain is
+straight, a fall, or the robot has stood within the operator's stop radius for a second.
+
+Per robot (``"robots"`` in the JSON): the goal and where the walk ended (world frame, m,
+the start at the origin facing +x), the distance between them (``error_m``), the heading
+error there (``heading_error_rad``: the torso's yaw against the bearing from the start
+to the goal, the way it was sent), ``fell``, ``time_s`` (when it first came within
+``ARRIVED_M`` of the goal; None if never) and the speed along the straight path to it.
+The open loop walks the same robots unsteered, for its speed. Writes
+``<out>/goal_walk.{md,json}`` and ``goal_walk.png`` (the paths from above).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import os
+import platform
+import time
+from pathlib import Path
+
+import numpy as np
+
+from rwd_env.evaluation import TEST_SEED, Controller, mean_ci, rollout
+from rwd_env.experiments.report import write_report
+from rwd_env.operator import GoalOperator, PoseTracker, Tracker, wrap
+from rwd_env.params import CONTROL_DT
+
+STEPS = int(round(30.0 / CONTROL_DT))
+GOAL_NEAR, GOAL_FAR = 0.3, 0.8  # of the walking room ahead
+GOAL_LATERAL = 0.05  # m to either side
+ARRIVED_M = 0.03  # the issue's target radius
+SETTLE_S = 1.0  # s inside the stop radius that end a walk
+
+
+def room_ahead() -> float:
+    """m the chain lets the torso walk ahead within GOAL_LATERAL of its start line."""
+    from rwd_env.envs.config import TAUT_SLACK
+    from rwd_env.model import load_model
+    from rwd_env.tether import walking_room
+
+    return float(walking_room(load_model("floor"), TAUT_SLACK, lateral=GOAL_LATERAL)["room_m"])
+
+
+def draw_goals(n: int, room: float, seed: int) -> np.ndarray:
+    """(n, 2) goals relative to the start (+x ahead), m."""
+    rng = np.random.default_rng(seed)
+    return np.stack([rng.uniform(GOAL_NEAR * room, GOAL_FAR * room, n),
+                     rng.uniform(-GOAL_LATERAL, GOAL_LATERAL, n)], axis=1)
+
+
+class SteeredController(Controller):
+    """``policy`` (a Controller of a command-conditioned policy) walking to a command that
+    a ``GoalOperator`` per robot sets from ``Tracker`` reports of the true torso pose."""
+
+    def __init__(self, policy: Controller, goals: np.ndarray, tracker: Tracker, seed: int):
+        self.inner, self.goals, self.tracker_cfg, self.seed = policy, goals, tracker, seed
+        self.name, self.run_dir, self.cfg = policy.name, policy.run_dir, policy.cfg
+        if self.cfg is None or not self.cfg.commands:
+            raise ValueError(f"{policy.name} takes no command: the goal walk steers a "
+                             f"policy trained with commands (EnvConfig.commands)")
+
+    def env_kwargs(self) -> dict:
+        return self.inner.env_kwargs()
+
+    def bind(self, core) -> None:
+        from rwd_env.envs.observation import observation_layout
+
+        self.core, n, c = core, core.n, self.cfg
+        self.start = np.concatenate([core.start_pos[:, :2], core.heading[:, None]], axis=1)
+        self.ops = [GoalOperator(tuple(self.start[i, :2] + self.goals[i]),
+                                 c.command_forward_max, c.command_yaw_rate_max)
+                    for i in range(n)]
+        self.tracker = PoseTracker(self.tracker_cfg, n, np.random.default_rng(self.seed))
+        piece = {p["name"]: p for p in observation_layout(core.config)}["command"]
+        self.slot = slice(piece["start"], piece["stop"])
+        self.t = 0
+        self.commands = np.zeros((n, 2))
+
+    def act(self, obs: np.ndarray, act_dim: int) -> np.ndarray:
+        sim = self.core.sim
+        pose = np.concatenate([sim.torso_pos()[:, :2], sim.torso_rpy()[:, 2:3]], axis=1)
+        seen, _ = self.tracker.observe(self.t * CONTROL_DT, pose)
+        if seen is not None:  # before the first report the command stays zero
+            self.commands = np.concatenate([op.command(seen[i]) for i, op in
+                                            enumerate(self.ops)])
+        alive = np.flatnonzero(self.core.alive)
+        self.core.set_command(alive, self.commands[alive])
+        self.t += 1
+        obs = obs.copy()
+        obs[:, self.slot] = self.commands  # the runner builds its observation so
+        return self.inner.act(obs, act_dim)
+
+
+def run(policy: Controller, robots: int, seed: int, goal_seed: int, tracker: Tracker,
+        steps: int = STEPS) -> dict:
+    """``policy`` (a command-conditioned ``Controller``) steered to one goal per robot."""
+    from rwd_env.envs.config import EnvConfig
+
+    seeds = [seed + i for i in range(robots)]
+    room = room_ahead()
+    goals = draw_goals(robots, room, goal_seed)
+    ctrl = SteeredController(policy, goals, tracker, goal_seed)
+    cfg = EnvConfig(task="floor", domain_randomization=True, **ctrl.env_kwargs())
+    n = robots
+    inside = np.zeros(n)
+    first = np.full(n, np.nan)
+    track = []
+    yaw = np.zeros(n)
+
+    def on_step(t, info, done):
+        if t == 0:
+            track.append(ctrl.start[:, :2].copy())
+        # a robot's info stays at its last step once its walk has ended
+        pos = np.stack([info["x_position"], info["y_position"]], axis=1)
+        track.append(pos.copy())
+        yaw[:] = info["yaw"]
+        d = np.hypot(*(ctrl.start[:, :2] + goals - pos).T)
+        new = np.isnan(first) & (d <= ARRIVED_M) & ~done
+        first[new] = (t + 1) * CONTROL_DT
+        stop = np.array([op.stop_radius for op in ctrl.ops])
+        inside[:] = np.where(d <= stop, inside + 1, 0)
+        done |= inside * CONTROL_DT >= SETTLE_S  # the walk ends: arrived and stood there
+
+    t0 = time.time()
+    r = rollout(cfg, steps, seeds=seeds, controller=ctrl, on_step=on_step)
+    paths = np.stack(track, axis=1)  # (n, T, 2) world frame; held at each walk's end
+    ol = rollout(EnvConfig(task="floor", domain_randomization=True), steps, seeds=seeds)
+    rows = []
+    for i, e in enumerate(r["episodes"]):
+        steps = e["steps"]
+        end = paths[i, -1] - ctrl.start[i, :2]
+        g = goals[i]
+        rows.append({
+            "seed": seeds[i], "goal": g.round(4).tolist(), "end": end.round(4).tolist(),
+            "error_m": float(np.hypot(*(end - g))),
+            "heading_error_rad": float(abs(wrap(yaw[i] - ctrl.start[i, 2]
+                                                - np.arctan2(g[1], g[0])))),
+            "fell": bool(e["fell"]), "time_s": None if np.isnan(first[i]) else float(first[i]),
+            "walk_s": steps * CONTROL_DT,
+            "path_speed_cm_s": None if np.isnan(first[i]) else
+            float(100 * np.hypot(*g) / first[i]),
+            "open_loop_speed_cm_s": float(ol["episodes"][i]["free_speed_cm_s"]),
+            "open_loop_fell": bool(ol["episodes"][i]["fell"])})
+    return {"robots": rows, "room_m": room, "paths": paths, "seconds": time.time() - t0}
+
+
+def _plot(res: dict, out: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for i, row in enumerate(res["robots"]):
+        p = res["paths"][i] - res["paths"][i, 0]
+        ok = row["error_m"] <= ARRIVED_M
+        ax.plot(p[:, 0], p[:, 1], lw=0.7, color="C0" if ok else "C3", alpha=0.7)
+        ax.plot(*row["goal"], "k+", ms=5)
+    ax.axvline(res["room_m"], color="0.5", ls="--", lw=0.8, label="room ahead")
+    ax.set_xlabel("x [m] (start heading)")
+    ax.set_ylabel("y [m]")
+    ax.set_aspect("equal")
+    ax.set_title(f"goal walks from above: blue ended within {ARRIVED_M * 100:.0f} cm, "
+                 f"red did not; + goals", fontsize=8)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(out / "goal_walk.png", dpi=120)
+    plt.close(fig)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m rwd_env.experiments.goal_walk",
+                                 description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--policy", type=Path, required=True,
+                    help="a floor policy trained with commands (policies/floor_command)")
+    ap.add_argument("--robots", type=int, default=100)
+    ap.add_argument("--seed", type=int, default=TEST_SEED, help="first env seed")
+    ap.add_argument("--goal-seed", type=int, default=2828, help="the goals' draw")
+    ap.add_argument("--out", type=Path, default=Path("results/goal_walk"))
+    a = ap.parse_args(argv)
+    if a.robots < 2:
+        ap.error(f"need --robots >= 2, got {a.robots}")
+    tracker = Tracker()
+    try:
+        res = run(Controller(a.policy), a.robots, a.seed, a.goal_seed, tracker)
+    except ValueError as e:
+        ap.error(str(e))
+    rows = res["robots"]
+    err = np.array([r["error_m"] for r in rows])
+    hd = np.array([r["heading_error_rad"] for r in rows], dtype=float)
+    fell = np.array([r["fell"] for r in rows])
+    ol_fell = np.mean([r["open_loop_fell"] for r in rows])
+    reached = err <= ARRIVED_M
+    sp = np.array([r["path_speed_cm_s"] for r in rows if r["path_speed_cm_s"] is not None])
+    ol = np.array([r["open_loop_speed_cm_s"] for r in rows])
+    cmd = (f"python -m rwd_env.experiments.goal_walk --policy {a.policy} --robots {a.robots} "
+           f"--seed {a.seed} --goal-seed {a.goal_seed} --out {a.out}")
+    e_m, e_ci = mean_ci(err)
+    h_m, h_ci = mean_ci(hd[reached]) if reached.any() else (float("nan"), float("nan"))
+    ratio = float(sp.mean() / ol.mean()) if len(sp) else float("nan")
+    lines = [
+        f"Regenerate: `{cmd}`",
+        f"Machine: {platform.platform()}, {os.cpu_count()} cores; {res['seconds']:.0f} s. "
+        f"{a.robots} randomised robots (env seeds {a.seed}..{a.seed + a.robots - 1}), one "
+        f"goal each (numpy seed {a.goal_seed}) {GOAL_NEAR}-{GOAL_FAR} of the "
+        f"{res['room_m']:.3f} m room ahead and within {GOAL_LATERAL} m to either side; "
+        f"tracker {tracker.rate_hz:g} Hz, {tracker.latency_s * 1e3:.0f} ms, "
+        f"{tracker.position_noise_m * 1e3:g} mm, {tracker.yaw_noise_rad} rad.", "",
+        "| figure | value |", "|---|---:|",
+        f"| ended within {ARRIVED_M * 100:.0f} cm of the goal | {reached.mean():.0%} |",
+        f"| distance to the goal at the end [m] | {e_m:.3f} ± {e_ci:.3f} |",
+        f"| heading error there, robots that arrived [rad] | {h_m:.3f} ± {h_ci:.3f} |",
+        f"| speed along the straight path, robots that arrived [cm/s] | "
+        f"{sp.mean() if len(sp) else float('nan'):.2f} |",
+        f"| open loop's speed on the same robots, unsteered [cm/s] | {ol.mean():.2f} |",
+        f"| falls (policy, open loop) | {fell.mean():.2f}, {ol_fell:.2f} |", "",
+        "Targets (issue 28): "
+        f">= 90 % within 3 cm: {'met' if reached.mean() >= 0.9 else '**not met**'} "
+        f"({reached.mean():.0%}); heading error at the goal <= 0.05 rad: "
+        f"{'met' if h_m <= 0.05 else '**not met**'} ({h_m:.3f}); >= 3x the open loop's "
+        f"speed: {'met' if ratio >= 3 else '**not met**'} ({ratio:.2f}x); falls <= the "
+        f"open loop's: {'met' if fell.mean() <= ol_fell else '**not met**'}.",
+    ]
+    write_report(a.out, "goal_walk", "\n".join(lines),
+                 {"command": cmd, "machine": platform.platform(), "robots": rows,
+                  "room_m": res["room_m"], "goal_seed": a.goal_seed,
+                  "tracker": dataclasses.asdict(tracker)})
+    _plot(res, a.out)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
