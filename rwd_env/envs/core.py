@@ -511,11 +511,14 @@ class WireDriveCore:
             alive=np.where(failed, 0.0, 1.0),
             fall=np.where(failed, -1.0, 0.0),
         )
-        along, yaw_rate = self._tracked_velocity(rows, pos, rpy[:, 2], yaw0)
-        sf = COMMAND_SIGMA * c.command_forward_max
-        sy = COMMAND_SIGMA * 2 * c.command_yaw_rate_max
-        terms.update(track_forward=np.exp(-((along - command[:, 0]) / sf) ** 2),
-                     track_yaw=np.exp(-((yaw_rate - command[:, 1]) / sy) ** 2))
+        if c.commands:
+            along, yaw_rate = self._tracked_velocity(rows, pos, rpy[:, 2], yaw0)
+            sf = COMMAND_SIGMA * c.command_forward_max
+            sy = COMMAND_SIGMA * 2 * c.command_yaw_rate_max
+            terms.update(track_forward=np.exp(-((along - command[:, 0]) / sf) ** 2),
+                         track_yaw=np.exp(-((yaw_rate - command[:, 1]) / sy) ** 2))
+        else:  # no command to track: the terms are 0 (and weigh 0 by default)
+            terms.update(track_forward=np.zeros(len(rows)), track_yaw=np.zeros(len(rows)))
         return {k: terms[k] for k in self.terms}
 
     def _tracked_velocity(self, rows, pos, yaw, yaw0) -> tuple[np.ndarray, np.ndarray]:
@@ -550,7 +553,7 @@ class WireDriveCore:
 
     def _failure(self, rows) -> tuple[np.ndarray, np.ndarray]:
         """(terminated (n,), reason (n,) object: None, wire_limit, tension_limit, flipped,
-        torso_on_floor; where several hold, the last of these named wins)."""
+        torso_on_floor; where several hold, the first of these four named)."""
         sim, c = self.sim, self.config
         tension = sim.wire_tension()[rows]
         wire = np.any(tension >= self._force_limit[rows, None] - 1e-6, axis=1)
