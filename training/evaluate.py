@@ -61,10 +61,9 @@ from rwd_env.evaluation import (  # noqa: E402, F401  (re-exported for scripts a
     run_episodes,
 )
 
-
 # floor: the floor bound's cost of each walk (rwd_env.mpc.walk_cost), the one number the
 # bound, the reward search and the choice of a floor policy minimise
-COST_METRIC = (("walk_cost", "walk cost (the bound's)", "-", "lower"),)
+COST_METRIC = [("walk_cost", "walk cost (the bound's)", "-", "lower")]
 
 
 def with_walk_cost(episode: dict) -> dict:

@@ -43,7 +43,7 @@ def sweep(robots: int, seconds: float, scales=SCALES, turns=TURNS) -> list[dict]
             cfg = EnvConfig(task="floor", domain_randomization=True, walking_scale=s,
                             turn=turn)
             r = rollout(cfg, steps, seeds=seeds,
-                        on_step=lambda t, info, done: yaw.append(info["yaw"].copy()))
+                        on_step=lambda t, info, done, y=yaw: y.append(info["yaw"].copy()))
             y = np.unwrap(np.array(yaw), axis=0)
             n = np.array([e["steps"] for e in r["episodes"]])
             rate = np.array([(y[k - 1, i] - y[0, i]) / ((k - 1) * CONTROL_DT)
