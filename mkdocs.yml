@@ -18,6 +18,7 @@ nav:
   - Training: training.md
   - The floor bound: bound.md
   - The real robot: real-robot.md
+  - Steering: steering.md
   - Results: results.md
   - Scaling: scaling.md
   - Contributing: contributing.md

@@ -50,9 +50,11 @@ MIDAIR_RESIDUAL_SCALE = 0.005
 
 # Commands (EnvConfig.commands): a forward speed along the torso's heading in
 # [0, command_forward_max] m/s and a yaw rate in [-command_yaw_rate_max, +max] rad/s,
-# ROS cmd_vel's pair. The defaults are what the gait reaches (python -m
-# rwd_env.experiments.command_range, results/commands/range.md): the floor policies
-# walk 3.5-10 cm/s; the open loop's full turn input yaws it 0.03-0.05 rad/s
+# ROS cmd_vel's pair. Against what the gait reaches (python -m
+# rwd_env.experiments.command_range, results/commands/range.md): the open loop's inputs
+# walk it at most 0.85 cm/s and yaw it at most 0.034 rad/s (a full turn input; half of
+# it barely turns it), the residual floor policies walk 3.5-11 cm/s; so forward up to
+# 4 cm/s, and the yaw rate up to 1.5x the open loop's full turn
 COMMAND_FORWARD_MAX = 0.04  # m/s
 COMMAND_YAW_RATE_MAX = 0.05  # rad/s
 COMMAND_SIGMA = 0.25  # the tracking kernels' width, a fraction of each command's range
