@@ -7,8 +7,9 @@
 The vector env runs in ``SAME_STEP`` autoreset mode, which is SB3's contract: ``step_wait``
 returns the first observation of the new episode for a sub-env that just ended, with the
 last one in ``infos[i]["terminal_observation"]`` and ``infos[i]["TimeLimit.truncated"]``
-set for a time-limit end (not for the chain's end, floor: ``infos[i]["tether_taut"]``,
-where the walk ends and nothing is bootstrapped). Other infos are empty dicts unless
+set for a time-limit end (and, floor, for the chain's end, ``infos[i]["tether_taut"]``,
+only with ``EnvConfig.chain_end_bootstrap``; without it the walk ends there and nothing is
+bootstrapped). Other infos are empty dicts unless
 ``full_info=True`` (building N dicts of every key each step costs more than the env logic
 itself); the env's own ``info`` arrays of the last step are in ``last_info``.
 """
@@ -76,10 +77,12 @@ class RwdVecEnv(VecEnv):
             infos[i]["terminal_observation"] = info["final_obs"][i]
             # the chain's end (floor) is the end of the walk: no value beyond it is
             # bootstrapped, so the return is what the walk earned before the chain was
-            # straight (a time-limit end is bootstrapped as usual)
+            # straight; with chain_end_bootstrap it is a truncation like a time limit, the
+            # room an artefact of the tether (a time-limit end is bootstrapped as usual)
             taut = bool(final["tether_taut"][i]) if "tether_taut" in final else False
             infos[i]["tether_taut"] = taut
-            infos[i]["TimeLimit.truncated"] = bool(trunc[i] and not term[i] and not taut)
+            infos[i]["TimeLimit.truncated"] = bool(trunc[i] and not term[i] and (
+                not taut or self.venv.config.chain_end_bootstrap))
             infos[i]["termination"] = info["final_info"]["termination"][i] \
                 if "termination" in info["final_info"] else None
         return obs, rew.astype(np.float32), dones, infos

@@ -154,22 +154,24 @@ def test_the_chain_end_truncates_the_episode():
     assert info["tether_slack"] < thr
 
 
-def test_sb3_does_not_bootstrap_the_chain_end():
-    """RwdVecEnv: at the chain's end infos[i] has tether_taut True and
-    TimeLimit.truncated False (the walk's return ends there)."""
+@pytest.mark.parametrize("bootstrap", [False, True])
+def test_sb3_bootstraps_the_chain_end_only_with_chain_end_bootstrap(bootstrap):
+    """RwdVecEnv: at the chain's end infos[i] has tether_taut True, and
+    TimeLimit.truncated False (the walk's return ends there) unless chain_end_bootstrap
+    makes it a truncation the learner bootstraps."""
     from rwd_env.sb3 import RwdVecEnv
 
     slack = _slack_after(40)
     thr = float(slack[29]) + 1e-9
     first = int(np.flatnonzero(slack < thr)[0])
-    venv = RwdVecEnv(FLOOR, 1, {"tether_taut_slack": thr})
+    venv = RwdVecEnv(FLOOR, 1, {"tether_taut_slack": thr, "chain_end_bootstrap": bootstrap})
     venv.seed(0)
     venv.reset()
     for t in range(first + 1):
         _, _, done, infos = venv.step(np.zeros((1, venv.action_space.shape[0])))
         assert bool(done[0]) == (t == first)
     assert infos[0]["tether_taut"] is True
-    assert infos[0]["TimeLimit.truncated"] is False
+    assert infos[0]["TimeLimit.truncated"] is bootstrap
 
 
 def test_discounted_return_over_a_fixed_room_pays_for_speed():

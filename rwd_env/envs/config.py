@@ -146,6 +146,14 @@ class EnvConfig:
     # info["tether_taut"] (0 turns it off: the episode runs on, leaning on the chain)
     tether_layout: str = DEFAULT_LAYOUT
     tether_taut_slack: float = TAUT_SLACK
+    # training (rwd_env.sb3): the chain's end as a truncation the learner bootstraps, like
+    # a time limit, instead of the walk's end with nothing beyond it. Unbootstrapped, a
+    # policy that can stop short of it (10 mm residuals can) earns the alive term by
+    # hovering just before the chain is straight: the first 10 mm recipe's three seeds
+    # reach the chain's room in a few seconds and then hover and slide along its arc,
+    # 0.1-0.5 m sideways, for the rest of the 30 s (validation paths: results/floor/
+    # candidates/seeds_D_paths.png)
+    chain_end_bootstrap: bool = False
     # m/s; floor: the forward term pays for speed up to this (0: no cap). Over a fixed
     # room the discount pays for speed (python -m rwd_env.experiments.floor_room reward),
     # and without a cap it pays more for a lunge than any balance term can take back
@@ -291,7 +299,7 @@ POLICY_KEYS = ("control_dt", "residual_scale", "gait_modulation", "modulation_sc
                "history_steps", "mirror_half_cycle", "robot", "robot_features", "commands",
                "command_forward_max", "command_yaw_rate_max")
 EVALUATION_KEYS = ("task", "domain_randomization", "safe_tension_fraction",
-                   "tension_termination", "command_period", "command_zero_probability",
+                   "tension_termination", "chain_end_bootstrap", "command_period", "command_zero_probability",
                    "drum_speed_penalty_limit", "max_tilt", "tether_layout",
                    "tether_taut_slack", "forward_speed_cap", "backend", "backend_device",
                    "identified_robot", "identification_error", "rewards", "physics",
