@@ -414,9 +414,9 @@ def test_committed_floor_policy_over_the_emulated_bus_acts_as_in_the_env(tmp_pat
     ONNX graph puts it, and it is 10 cm farther than the open loop gets in the env. (The
     physics amplifies the goals' 0.02 mm rounding: with the same actions the tensions
     differ by up to 2.7 N after 3 steps, and the policy, reading them through its 4-step
-    memory, acts 0.05 apart after 10 steps: 5.7 cm apart after 4 s, measured; the env's
-    own observation noise spreads the 4 s position over 3 cm across 5 noise seeds. The
-    open loop stays within 2 mm.)"""
+    memory, drifts apart: issue 27's policy ends 0.7 cm ahead and 2.6 cm aside of the env's
+    after 4 s, its first actions 0.002 apart, measured; issue 18's 5 mm policy ended 5.7 cm
+    apart. The open loop stays within 2 mm.)"""
     from pathlib import Path
 
     import gymnasium as gym
@@ -448,7 +448,7 @@ def test_committed_floor_policy_over_the_emulated_bus_acts_as_in_the_env(tmp_pat
     ol.reset(seed=0)
     for _ in range(200):
         *_, ol_info = ol.step(np.zeros(ol.act_dim))
-    assert s["distance_m"] > ol_info["x_position"] + 0.1  # measured 0.152 against -0.009
+    assert s["distance_m"] > ol_info["x_position"] + 0.1  # measured 0.452 against -0.009
     assert s["torque_enabled_after"] == []
 
 
