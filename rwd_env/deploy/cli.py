@@ -89,31 +89,11 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
-def command_gate(spec: str | None, goal, policy):
-    """The runner's CommandGate for ``--commands spec`` (None without), in the ranges of
-    ``policy`` (a PolicyController); ``goal`` (x, y) gives it the operator for poses."""
-    if spec is None:
-        if goal is not None:
-            raise ValueError("--goal steers from tracker poses: give --commands udp:PORT")
-        return None
-    from rwd_env.deploy.commands import CommandGate, open_source
-    from rwd_env.deploy.runner import PolicyMismatch
-    from rwd_env.operator import GoalOperator
-
-    if policy is None or not policy.env_cfg.commands:
-        raise PolicyMismatch("--commands steers a policy trained with commands "
-                             "(EnvConfig.commands)")
-    c = policy.env_cfg
-    op = (GoalOperator(tuple(goal), c.command_forward_max, c.command_yaw_rate_max)
-          if goal is not None else None)
-    return CommandGate(open_source(spec, c.command_forward_max, c.command_yaw_rate_max),
-                       c.command_forward_max, c.command_yaw_rate_max, operator=op)
-
-
 def main(argv=None) -> int:
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
     a = build_parser().parse_args(argv)
     from rwd_env.deploy.bus import DynamixelBus, MotorError
+    from rwd_env.deploy.commands import command_gate
     from rwd_env.deploy.runner import (
         Calibration,
         PolicyController,

@@ -95,7 +95,7 @@ def run_over_emulated_bus(policy_dir: Path | None, duration: float, cfg: MotorCo
         gate = feed = None
         try:
             policy = PolicyController(policy_dir, cfg) if policy_dir else None
-            from rwd_env.deploy.cli import command_gate
+            from rwd_env.deploy.commands import command_gate
 
             gate = command_gate(commands, goal, policy)
             if tracker:

@@ -299,7 +299,8 @@ POLICY_KEYS = ("control_dt", "residual_scale", "gait_modulation", "modulation_sc
                "history_steps", "mirror_half_cycle", "robot", "robot_features", "commands",
                "command_forward_max", "command_yaw_rate_max")
 EVALUATION_KEYS = ("task", "domain_randomization", "safe_tension_fraction",
-                   "tension_termination", "chain_end_bootstrap", "command_period", "command_zero_probability",
+                   "tension_termination", "chain_end_bootstrap", "command_period",
+                   "command_zero_probability",
                    "drum_speed_penalty_limit", "max_tilt", "tether_layout",
                    "tether_taut_slack", "forward_speed_cap", "backend", "backend_device",
                    "identified_robot", "identification_error", "rewards", "physics",
