@@ -96,3 +96,45 @@ def test_goal_walk_refuses_a_policy_without_commands():
 
     with pytest.raises(ValueError, match="takes no command"):
         gw.run(Controller(None), 2, 500000, 1, Tracker(), steps=5)
+
+
+def test_goal_walk_goals_are_relative_to_each_robots_start():
+    """The operators steer to start + goal, the start read after the reset (bind comes
+    before it)."""
+    from rwd_env.experiments import goal_walk as gw
+    from rwd_env.operator import Tracker
+
+    pol = _CommandedOpenLoop()
+    ctrl = gw.SteeredController(pol, np.array([[0.2, 0.0], [0.1, 0.05]]), Tracker(), 0)
+    from rwd_env.evaluation import rollout
+    from rwd_env.envs.config import EnvConfig
+
+    rollout(EnvConfig(commands=True), 2, seeds=[1, 2], controller=ctrl)
+    for i, op in enumerate(ctrl.ops):
+        np.testing.assert_allclose(op.goal, ctrl.start[i, :2] + ctrl.goals[i])
+    np.testing.assert_array_equal(ctrl.start[:, :2], ctrl.core.start_pos[:, :2])
+
+
+def test_windowed_speeds_of_a_steady_path_are_its_speed_and_yaw_rate():
+    from rwd_env.experiments.command_tracking import windowed
+    from rwd_env.params import CONTROL_DT
+
+    t = np.arange(400) * CONTROL_DT
+    path = np.stack([0.01 * t, np.zeros_like(t), 0.02 * t], axis=1)  # 1 cm/s, 0.02 rad/s
+    f, y = windowed(path, 400, 200)
+    np.testing.assert_allclose(y, 0.02, atol=1e-12)
+    assert np.all(np.abs(f - 0.01) < 0.01 * (1 - np.cos(0.02 * 4.0)) + 1e-12)
+
+
+def test_command_tracking_walks_each_robot_to_its_bins_command():
+    """Nine robots, three bins a side: each robot's row carries its bin's command, and
+    the policy's observation shows it from the first step."""
+    from rwd_env.experiments import command_tracking as ct
+
+    pol = _CommandedOpenLoop()
+    res = ct.run(pol, 9, seed=500000, bins=3, steps=250)
+    cmds = {tuple(np.round(r["command"], 6)) for r in res["rows"]}
+    assert len(cmds) == 9
+    seen = np.array(pol.seen)
+    np.testing.assert_allclose(seen[0], [r["command"] for r in res["rows"]])
+    assert all(r["forward_rms_error"] is not None for r in res["rows"])

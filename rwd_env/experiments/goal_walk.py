@@ -76,20 +76,28 @@ class SteeredController(Controller):
         return self.inner.env_kwargs()
 
     def bind(self, core) -> None:
+        """Called before the robots are reset: their start is read at the first step."""
         from rwd_env.envs.observation import observation_layout
 
-        self.core, n, c = core, core.n, self.cfg
-        self.start = np.concatenate([core.start_pos[:, :2], core.heading[:, None]], axis=1)
-        self.ops = [GoalOperator(tuple(self.start[i, :2] + self.goals[i]),
-                                 c.command_forward_max, c.command_yaw_rate_max)
-                    for i in range(n)]
+        self.core, n = core, core.n
+        self.start = None
         self.tracker = PoseTracker(self.tracker_cfg, n, np.random.default_rng(self.seed))
         piece = {p["name"]: p for p in observation_layout(core.config)}["command"]
         self.slot = slice(piece["start"], piece["stop"])
         self.t = 0
         self.commands = np.zeros((n, 2))
 
+    def _start(self) -> None:
+        """Each robot's start pose (x, y, heading) and its operator, after the reset."""
+        core, c = self.core, self.cfg
+        self.start = np.concatenate([core.start_pos[:, :2], core.heading[:, None]], axis=1)
+        self.ops = [GoalOperator(tuple(self.start[i, :2] + self.goals[i]),
+                                 c.command_forward_max, c.command_yaw_rate_max)
+                    for i in range(core.n)]
+
     def act(self, obs: np.ndarray, act_dim: int) -> np.ndarray:
+        if self.start is None:
+            self._start()
         sim = self.core.sim
         pose = np.concatenate([sim.torso_pos()[:, :2], sim.torso_rpy()[:, 2:3]], axis=1)
         seen, _ = self.tracker.observe(self.t * CONTROL_DT, pose)

@@ -1,0 +1,156 @@
+"""How well a command-conditioned floor policy walks to a fixed command, per command bin.
+
+    python -m rwd_env.experiments.command_tracking --policy policies/floor_command \
+        --robots 100 --seed 900000 --out results/goal_walk
+
+Robot i (randomised physics, env seed ``--seed`` + i) walks to one fixed command for the
+whole walk (30 s, or to the chain's end or a fall), the commands spread evenly over a
+grid of ``--bins`` x ``--bins`` bins of the policy's ranges (forward [0, max] m/s, yaw
+rate [-max, max] rad/s; the robots of a bin take its centre). From the torso's path, the
+speed along its heading and the yaw rate over each gait period (as the env's tracking
+terms measure them), after the first period; per bin, the RMS over the walk of their
+errors against the command, as a fraction of each range (issue 28's target: <= 0.3).
+Writes ``<out>/command_tracking.{md,json}``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import time
+from pathlib import Path
+
+import numpy as np
+
+from rwd_env.evaluation import TEST_SEED, Controller, rollout
+from rwd_env.experiments.report import write_report
+from rwd_env.params import CONTROL_DT
+
+STEPS = int(round(30.0 / CONTROL_DT))
+
+
+class FixedCommand(Controller):
+    """``policy`` walking to one command per robot, set on the core and shown in its
+    observation."""
+
+    def __init__(self, policy: Controller, commands: np.ndarray):
+        self.inner, self.commands = policy, commands
+        self.name, self.run_dir, self.cfg = policy.name, policy.run_dir, policy.cfg
+        if self.cfg is None or not self.cfg.commands:
+            raise ValueError(f"{policy.name} takes no command (EnvConfig.commands)")
+
+    def env_kwargs(self) -> dict:
+        return self.inner.env_kwargs()
+
+    def bind(self, core) -> None:
+        from rwd_env.envs.observation import observation_layout
+
+        self.core = core
+        core.set_command(np.arange(core.n), self.commands)
+        piece = {p["name"]: p for p in observation_layout(core.config)}["command"]
+        self.slot = slice(piece["start"], piece["stop"])
+
+    def act(self, obs, act_dim):
+        obs = obs.copy()
+        obs[:, self.slot] = self.commands  # the reset's observation showed a drawn one
+        return self.inner.act(obs, act_dim)
+
+
+def windowed(path: np.ndarray, steps: int, period_steps: int):
+    """(forward m/s, yaw rate rad/s) arrays over each full gait period of a path (T, 3:
+    x, y, yaw unwrapped) ending at steps period_steps .. steps - 1."""
+    p = path[:steps]
+    if len(p) <= period_steps:
+        return np.zeros(0), np.zeros(0)
+    a, b = p[:-period_steps], p[period_steps:]
+    span = period_steps * CONTROL_DT
+    fwd = ((b[:, 0] - a[:, 0]) * np.cos(a[:, 2]) + (b[:, 1] - a[:, 1]) * np.sin(a[:, 2])) / span
+    return fwd, (b[:, 2] - a[:, 2]) / span
+
+
+def run(policy: Controller, robots: int, seed: int, bins: int, steps: int = STEPS) -> dict:
+    from rwd_env.envs.config import EnvConfig
+    from rwd_env.gait import PAPER_FINAL_DESIGN, plan_gait
+
+    c = policy.cfg
+    fcen = (np.arange(bins) + 0.5) / bins * c.command_forward_max
+    ycen = -c.command_yaw_rate_max + (np.arange(bins) + 0.5) / bins * 2 * c.command_yaw_rate_max
+    grid = np.array([(f, y) for f in fcen for y in ycen])
+    cmds = grid[np.arange(robots) % len(grid)]
+    ctrl = FixedCommand(policy, cmds)
+    cfg = EnvConfig(task="floor", domain_randomization=True, **ctrl.env_kwargs())
+    rec = []
+    r = rollout(cfg, steps, seeds=[seed + i for i in range(robots)], controller=ctrl,
+                on_step=lambda t, info, done: rec.append(
+                    np.stack([info["x_position"], info["y_position"], info["yaw"]], axis=1)))
+    path = np.array(rec).transpose(1, 0, 2)  # (robots, T, 3)
+    path[:, :, 2] = np.unwrap(path[:, :, 2], axis=1)
+    period = int(round(plan_gait(PAPER_FINAL_DESIGN).period / CONTROL_DT))
+    rows = []
+    for i, e in enumerate(r["episodes"]):
+        f, y = windowed(path[i], e["steps"], period)
+        rows.append({"seed": seed + i, "command": cmds[i].tolist(), "fell": bool(e["fell"]),
+                     "steps": int(e["steps"]), "forward_mean": float(f.mean()) if len(f) else None,
+                     "yaw_rate_mean": float(y.mean()) if len(y) else None,
+                     "forward_rms_error": float(np.sqrt(np.mean((f - cmds[i, 0]) ** 2)))
+                     if len(f) else None,
+                     "yaw_rms_error": float(np.sqrt(np.mean((y - cmds[i, 1]) ** 2)))
+                     if len(y) else None})
+    return {"rows": rows, "forward_bins": fcen.tolist(), "yaw_bins": ycen.tolist()}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m rwd_env.experiments.command_tracking",
+                                 description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--policy", type=Path, required=True)
+    ap.add_argument("--robots", type=int, default=100)
+    ap.add_argument("--seed", type=int, default=TEST_SEED)
+    ap.add_argument("--bins", type=int, default=3, help="bins per command axis")
+    ap.add_argument("--out", type=Path, default=Path("results/goal_walk"))
+    a = ap.parse_args(argv)
+    if a.robots < a.bins ** 2 or a.bins < 1:
+        ap.error(f"need --bins >= 1 and --robots >= bins^2, got {a.bins}, {a.robots}")
+    t0 = time.time()
+    pol = Controller(a.policy)
+    try:
+        res = run(pol, a.robots, a.seed, a.bins)
+    except ValueError as e:
+        ap.error(str(e))
+    c = pol.cfg
+    fr, yr = c.command_forward_max, 2 * c.command_yaw_rate_max
+    cmd = (f"python -m rwd_env.experiments.command_tracking --policy {a.policy} --robots "
+           f"{a.robots} --seed {a.seed} --bins {a.bins} --out {a.out}")
+    lines = [f"Regenerate: `{cmd}`",
+             f"Machine: {platform.platform()}, {os.cpu_count()} cores; {time.time() - t0:.0f} s. "
+             f"{a.robots} randomised robots (env seeds {a.seed}..{a.seed + a.robots - 1}), one "
+             f"fixed command each at a bin's centre; speeds over each gait period after the "
+             f"first; RMS errors as a fraction of each range (forward {fr * 100:g} cm/s, yaw "
+             f"rate {yr:g} rad/s).", "",
+             "| forward [cm/s] | yaw rate [rad/s] | robots | forward walked [cm/s] | "
+             "yaw rate walked [rad/s] | forward RMS error / range | yaw RMS error / range | "
+             "falls |", "|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    worst = 0.0
+    for f in res["forward_bins"]:
+        for y in res["yaw_bins"]:
+            rs = [r for r in res["rows"] if np.allclose(r["command"], [f, y])
+                  and r["forward_rms_error"] is not None]
+            if not rs:
+                continue
+            fe = np.sqrt(np.mean([r["forward_rms_error"] ** 2 for r in rs])) / fr
+            ye = np.sqrt(np.mean([r["yaw_rms_error"] ** 2 for r in rs])) / yr
+            worst = max(worst, fe, ye)
+            lines.append(f"| {f * 100:.2f} | {y:+.4f} | {len(rs)} | "
+                         f"{100 * np.mean([r['forward_mean'] for r in rs]):.2f} | "
+                         f"{np.mean([r['yaw_rate_mean'] for r in rs]):+.4f} | {fe:.2f} | "
+                         f"{ye:.2f} | {np.mean([r['fell'] for r in rs]):.2f} |")
+    lines += ["", f"Target (issue 28): every bin's errors <= 0.30 of the range: "
+                  f"{'met' if worst <= 0.3 else '**not met**'} (worst {worst:.2f})."]
+    write_report(a.out, "command_tracking", "\n".join(lines),
+                 {"command": cmd, "machine": platform.platform(), **res})
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
