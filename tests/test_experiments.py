@@ -106,8 +106,8 @@ def test_goal_walk_goals_are_relative_to_each_robots_start():
 
     pol = _CommandedOpenLoop()
     ctrl = gw.SteeredController(pol, np.array([[0.2, 0.0], [0.1, 0.05]]), Tracker(), 0)
-    from rwd_env.evaluation import rollout
     from rwd_env.envs.config import EnvConfig
+    from rwd_env.evaluation import rollout
 
     rollout(EnvConfig(commands=True), 2, seeds=[1, 2], controller=ctrl)
     for i, op in enumerate(ctrl.ops):
