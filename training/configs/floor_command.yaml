@@ -7,6 +7,14 @@
 # pay over the last gait period for the torso's speed along its heading and its yaw rate
 # against the command's; their weights (3 + 3) keep the 6 a step that the forward term
 # paid at its cap, so that the balance terms weigh as they did.
+#
+# NOT YET A WORKING RECIPE (issue 28, measured): three seeds stopped at 1.0-1.4 M steps
+# walk backward and to the side whatever the command (a seed-12 checkpoint at 1 M steps,
+# 8 validation robots, fixed commands of 0-3 cm/s: -1 to -13 cm along x in 12 s). Walking
+# away from the chain never reaches its end, and the unbootstrapped end makes the alive
+# term (6 a step, ~9000 over 30 s) worth more than the narrow tracking kernels (1 cm/s
+# and 0.025 rad/s wide) pay; the next try: chain_end_bootstrap, wider kernels or
+# tracking weights above the alive term, chosen on validation goal walks.
 env_id: RemoteWireDrive-v0
 total_timesteps: 1500000
 n_envs: 32
