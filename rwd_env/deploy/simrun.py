@@ -50,7 +50,7 @@ class PoseFeed:
     sent as JSON ``{"x", "y", "yaw"}`` over UDP to ``address`` after each control step of
     the emulated robot (the tracker's clock is the simulation's)."""
 
-    def __init__(self, tracker: Tracker, sim, address, cfg: MotorConfig, seed: int):
+    def __init__(self, tracker: Tracker, sim, address, seed: int):
         import socket
 
         self.sim, self.address = sim, address
@@ -102,7 +102,7 @@ def run_over_emulated_bus(policy_dir: Path | None, duration: float, cfg: MotorCo
                 if gate is None or not hasattr(gate.source, "address"):
                     raise ValueError("the simulated tracker sends poses to a udp:PORT source")
                 feed = PoseFeed(Tracker() if tracker is True else tracker, env.sim,
-                                gate.source.address, cfg, seed)
+                                gate.source.address, seed)
                 coupling.after_step.append(feed)
             runner = Runner(dxl, cfg, Calibration(zeros, cfg.drum_radius), policy,
                             walking_scale=walking_scale, log_path=log_path, pace=False,
