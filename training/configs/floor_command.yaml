@@ -10,11 +10,14 @@
 #
 # NOT YET A WORKING RECIPE (issue 28, measured): three seeds stopped at 1.0-1.4 M steps
 # walk backward and to the side whatever the command (a seed-12 checkpoint at 1 M steps,
-# 8 validation robots, fixed commands of 0-3 cm/s: -1 to -13 cm along x in 12 s). Walking
-# away from the chain never reaches its end, and the unbootstrapped end makes the alive
-# term (6 a step, ~9000 over 30 s) worth more than the narrow tracking kernels (1 cm/s
-# and 0.025 rad/s wide) pay; the next try: chain_end_bootstrap, wider kernels or
-# tracking weights above the alive term, chosen on validation goal walks.
+# 8 validation robots, fixed commands of 0-3 cm/s: -13 to +4 cm along x in 12 s). The
+# same with chain_end_bootstrap (the chain's end bootstrapped), and with it and tracking
+# weights of 10 + 10, seed 11, 1.5 M steps each: the same backward walk (-5 to -10 cm in
+# 12 s on 16 validation robots). It is not a reward the policy exploits: commanded
+# 3 cm/s, the zero action (the open loop) earns about 10 a step on this reward, the
+# trained policy less, its episodes ending at the 90 N tension limit within 4-90 steps on
+# half of 8 validation robots. An optimisation failure; the next try: start from
+# policies/floor's weights, wider kernels, the start-line terms kept for zero yaw.
 env_id: RemoteWireDrive-v0
 total_timesteps: 1500000
 n_envs: 32
