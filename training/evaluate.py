@@ -19,9 +19,11 @@ heading over the walk, the progress (capped by the room), the fraction of walks 
 reached the chain's end; signed and absolute lateral offset where the walk ends, absolute
 heading error there, roll and pitch RMS, swing-drag fraction (planned-swing feet on the
 floor over planned-swing foot-steps), falls (terminated: flipped, torso down, a wire at its
-limit), peak wire tension. With randomised physics the floor table ends with issue 18's
-targets, each met or not by the paired figures. Midair: foot RMS per leg and over
-all legs (after the first fifth of the episode), peak tension.
+limit), peak wire tension, and the walk's cost on the floor bound's own terms
+(``rwd_env.mpc.walk_cost``). With randomised physics the floor table ends with issue 18's
+and issue 27's targets (the latter beside the bound's ratios, from
+``results/bound/floor_bound.json``), each met or not by the paired figures. Midair: foot
+RMS per leg and over all legs (after the first fifth of the episode), peak tension.
 
 Writes ``<out>/eval.md``, ``<out>/eval.json`` (every episode), ``<out>/eval.png`` (means
 with intervals), ``<out>/paths.png`` (floor: torso paths of every test episode in the
