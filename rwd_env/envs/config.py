@@ -138,8 +138,8 @@ class EnvConfig:
     max_tilt: float = 1.0  # rad; |roll| or |pitch| beyond it terminates (flipped)
     # > 0: a wire above this fraction of its tension limit terminates the episode with the
     # fall penalty (termination "tension_limit"), as a watchdog stops the robot; 0: off. A
-    # training option (0.6, the safe tension, in the floor recipe); an evaluation measures
-    # the peak instead
+    # training option (0.45, 90 N, in the floor recipe: results/floor/candidates); an
+    # evaluation measures the peak instead
     tension_termination: float = 0.0
     # floor: the chain's start lay (rwd_env.tether.TETHER_LAYOUTS), and the slack, m, below
     # which the chain counts as straight: the walk's end, a truncation with
@@ -147,12 +147,12 @@ class EnvConfig:
     tether_layout: str = DEFAULT_LAYOUT
     tether_taut_slack: float = TAUT_SLACK
     # training (rwd_env.sb3): the chain's end as a truncation the learner bootstraps, like
-    # a time limit, instead of the walk's end with nothing beyond it. Unbootstrapped, a
-    # policy that can stop short of it (10 mm residuals can) earns the alive term by
-    # hovering just before the chain is straight: the first 10 mm recipe's three seeds
-    # reach the chain's room in a few seconds and then hover and slide along its arc,
-    # 0.1-0.5 m sideways, for the rest of the 30 s (validation paths: results/floor/
-    # candidates/seeds_D_paths.png)
+    # a time limit, instead of the walk's end with nothing beyond it. Tried against the
+    # hovering of the 10 mm floor policies (they reach the chain's room in seconds, then
+    # hover short of the straight chain and slide 0.1-0.5 m along its arc:
+    # results/floor/candidates/seeds_D_paths.png), on the guess that the unbootstrapped
+    # end lets the alive term pay for it: candidate E trained with it hovers as well
+    # (seeds_E_paths.png), so the recipe leaves it off
     chain_end_bootstrap: bool = False
     # m/s; floor: the forward term pays for speed up to this (0: no cap). Over a fixed
     # room the discount pays for speed (python -m rwd_env.experiments.floor_room reward),
