@@ -6,6 +6,7 @@ import json
 import numpy as np
 import pytest
 
+from rwd_env.evaluation import Controller
 from rwd_env.experiments import pipeline_floor, pipeline_midair
 from rwd_env.params import PhysicsParams
 from rwd_env.sysid import CALIBRATION_WALKING_SCALE
@@ -48,26 +49,21 @@ def test_floor_check_calls_worse_only_an_interval_wholly_on_the_worse_side():
 
 
 # ---- goal walk (issue 28) -------------------------------------------------------------
-class _CommandedOpenLoop:
+class _CommandedOpenLoop(Controller):
     """A stand-in for a command-conditioned policy: the env options of one, zero action;
     it records the command slot of every observation it is given."""
 
-    def __new__(cls):
+    def __init__(self):
         from rwd_env.envs.config import EnvConfig
-        from rwd_env.evaluation import Controller
 
-        class C(Controller):
-            def __init__(self):
-                super().__init__(None)
-                self.name = "commanded_open_loop"
-                self.cfg = EnvConfig(commands=True)
-                self.seen = []
+        super().__init__(None)
+        self.name = "commanded_open_loop"
+        self.cfg = EnvConfig(commands=True)
+        self.seen = []
 
-            def act(self, obs, act_dim):
-                self.seen.append(obs[:, -2:].copy())
-                return np.zeros((len(obs), act_dim), np.float32)
-
-        return C()
+    def act(self, obs, act_dim):
+        self.seen.append(obs[:, -2:].copy())
+        return np.zeros((len(obs), act_dim), np.float32)
 
 
 def test_goal_walk_feeds_the_operators_command_to_the_policy_and_records_each_robot():

@@ -24,37 +24,27 @@ from pathlib import Path
 import numpy as np
 
 from rwd_env.evaluation import TEST_SEED, Controller, rollout
+from rwd_env.experiments.goal_walk import CommandedController
 from rwd_env.experiments.report import write_report
 from rwd_env.params import CONTROL_DT
 
 STEPS = int(round(30.0 / CONTROL_DT))
 
 
-class FixedCommand(Controller):
-    """``policy`` walking to one command per robot, set on the core and shown in its
-    observation."""
+class FixedCommand(CommandedController):
+    """``policy`` walking to one fixed command per robot (``commands`` (n, 2)), set on the
+    core before the reset so that no command is drawn."""
 
     def __init__(self, policy: Controller, commands: np.ndarray):
-        self.inner, self.commands = policy, commands
-        self.name, self.run_dir, self.cfg = policy.name, policy.run_dir, policy.cfg
-        if self.cfg is None or not self.cfg.commands:
-            raise ValueError(f"{policy.name} takes no command (EnvConfig.commands)")
-
-    def env_kwargs(self) -> dict:
-        return self.inner.env_kwargs()
+        super().__init__(policy)
+        self.commands = commands
 
     def bind(self, core) -> None:
-        from rwd_env.envs.observation import observation_layout
-
-        self.core = core
+        super().bind(core)
         core.set_command(np.arange(core.n), self.commands)
-        piece = {p["name"]: p for p in observation_layout(core.config)}["command"]
-        self.slot = slice(piece["start"], piece["stop"])
 
     def act(self, obs, act_dim):
-        obs = obs.copy()
-        obs[:, self.slot] = self.commands  # the reset's observation showed a drawn one
-        return self.inner.act(obs, act_dim)
+        return self.walk_to(obs, self.commands, act_dim)
 
 
 def windowed(path: np.ndarray, steps: int, period_steps: int):

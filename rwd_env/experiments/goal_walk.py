@@ -61,31 +61,52 @@ def draw_goals(n: int, room: float, seed: int) -> np.ndarray:
                      rng.uniform(-GOAL_LATERAL, GOAL_LATERAL, n)], axis=1)
 
 
-class SteeredController(Controller):
-    """``policy`` (a Controller of a command-conditioned policy) walking to a command that
-    a ``GoalOperator`` per robot sets from ``Tracker`` reports of the true torso pose."""
+class CommandedController(Controller):
+    """A command-conditioned policy (a ``Controller``) walking to commands set from
+    outside: ``walk_to`` puts them on the core (reward, info) and into the observation's
+    ``command`` piece, as the hardware runner builds it, before the policy acts."""
 
-    def __init__(self, policy: Controller, goals: np.ndarray, tracker: Tracker, seed: int):
-        self.inner, self.goals, self.tracker_cfg, self.seed = policy, goals, tracker, seed
+    def __init__(self, policy: Controller):
+        self.inner = policy
         self.name, self.run_dir, self.cfg = policy.name, policy.run_dir, policy.cfg
         if self.cfg is None or not self.cfg.commands:
-            raise ValueError(f"{policy.name} takes no command: the goal walk steers a "
-                             f"policy trained with commands (EnvConfig.commands)")
+            raise ValueError(f"{policy.name} takes no command: this steers a policy trained "
+                             f"with commands (EnvConfig.commands)")
 
     def env_kwargs(self) -> dict:
         return self.inner.env_kwargs()
 
     def bind(self, core) -> None:
-        """Called before the robots are reset: their start is read at the first step."""
         from rwd_env.envs.observation import observation_layout
 
-        self.core, n = core, core.n
-        self.start = None
-        self.tracker = PoseTracker(self.tracker_cfg, n, np.random.default_rng(self.seed))
+        self.core = core
         piece = {p["name"]: p for p in observation_layout(core.config)}["command"]
         self.slot = slice(piece["start"], piece["stop"])
+
+    def walk_to(self, obs: np.ndarray, commands: np.ndarray, act_dim: int) -> np.ndarray:
+        """The policy's actions for ``obs`` with ``commands`` (n, 2) in force."""
+        alive = np.flatnonzero(self.core.alive)
+        self.core.set_command(alive, commands[alive])
+        obs = obs.copy()
+        obs[:, self.slot] = commands
+        return self.inner.act(obs, act_dim)
+
+
+class SteeredController(CommandedController):
+    """``policy`` walking to a command that a ``GoalOperator`` per robot sets from
+    ``Tracker`` reports of the true torso pose."""
+
+    def __init__(self, policy: Controller, goals: np.ndarray, tracker: Tracker, seed: int):
+        super().__init__(policy)
+        self.goals, self.tracker_cfg, self.seed = goals, tracker, seed
+
+    def bind(self, core) -> None:
+        """Called before the robots are reset: their start is read at the first step."""
+        super().bind(core)
+        self.start = None
+        self.tracker = PoseTracker(self.tracker_cfg, core.n, np.random.default_rng(self.seed))
         self.t = 0
-        self.commands = np.zeros((n, 2))
+        self.commands = np.zeros((core.n, 2))
 
     def _start(self) -> None:
         """Each robot's start pose (x, y, heading) and its operator, after the reset."""
@@ -104,12 +125,8 @@ class SteeredController(Controller):
         if seen is not None:  # before the first report the command stays zero
             self.commands = np.concatenate([op.command(seen[i]) for i, op in
                                             enumerate(self.ops)])
-        alive = np.flatnonzero(self.core.alive)
-        self.core.set_command(alive, self.commands[alive])
         self.t += 1
-        obs = obs.copy()
-        obs[:, self.slot] = self.commands  # the runner builds its observation so
-        return self.inner.act(obs, act_dim)
+        return self.walk_to(obs, self.commands, act_dim)
 
 
 def run(policy: Controller, robots: int, seed: int, goal_seed: int, tracker: Tracker,
