@@ -417,8 +417,9 @@ class WireDriveCore:
         self.tau[rows] = wc.tau
         self.turn_now[rows] = wc.turn
         pos0 = self.sim.torso_pos()[rows]
-        yaw0 = self.sim.torso_rpy()[rows, 2]
-        tracked = self.command[rows].copy()  # the command this step walks to
+        # commands: the yaw before the step and the command this step walks to
+        yaw0 = self.sim.torso_rpy()[rows, 2] if c.commands else None
+        tracked = self.command[rows].copy() if c.commands else None
         step_rows = None if len(rows) == self.n and np.array_equal(rows, np.arange(self.n)) \
             else rows
         failed = self.sim.step(wc.wire, step_rows)[rows]
