@@ -55,6 +55,15 @@ NOISE_BLOCK = 50  # control steps of observation noise drawn per call of a gener
 PLAN_BLOCK = 512  # steps of the plan tabulated at once (without gait modulation)
 
 
+def pose_velocity(first: np.ndarray, last: np.ndarray, span) -> tuple[np.ndarray, np.ndarray]:
+    """(forward speed m/s along the heading at ``first``, yaw rate rad/s) between torso
+    poses ``first`` and ``last`` (..., 3: x, y, yaw unwrapped) ``span`` s apart: what the
+    tracking terms measure over a gait period."""
+    along = ((last[..., 0] - first[..., 0]) * np.cos(first[..., 2])
+             + (last[..., 1] - first[..., 1]) * np.sin(first[..., 2])) / span
+    return along, (last[..., 2] - first[..., 2]) / span
+
+
 def planned_swing(feet: np.ndarray) -> np.ndarray:
     """(..., 4) bool: the plan has each foot in swing, its planned height above the
     ground plane by more than the swing margin; ``feet`` (..., 4, 2) m, (x, z) from each
@@ -534,10 +543,7 @@ class WireDriveCore:
         self._track_buf[rows] = buf
         k = self._track_count[rows] = np.minimum(self._track_count[rows] + 1, self._track_len)
         first = buf[np.arange(len(rows)), self._track_len - k]
-        span = k * self.config.control_dt
-        along = ((pos[:, 0] - first[:, 0]) * np.cos(first[:, 2])
-                 + (pos[:, 1] - first[:, 1]) * np.sin(first[:, 2])) / span
-        return along, (cum - first[:, 2]) / span
+        return pose_velocity(first, buf[:, -1], k * self.config.control_dt)
 
     def _leg_error_sq(self, rows) -> np.ndarray:
         """(n, 4) m^2, each foot's squared distance from its planned position (torso

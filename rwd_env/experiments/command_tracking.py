@@ -53,10 +53,9 @@ def windowed(path: np.ndarray, steps: int, period_steps: int):
     p = path[:steps]
     if len(p) <= period_steps:
         return np.zeros(0), np.zeros(0)
-    a, b = p[:-period_steps], p[period_steps:]
-    span = period_steps * CONTROL_DT
-    fwd = ((b[:, 0] - a[:, 0]) * np.cos(a[:, 2]) + (b[:, 1] - a[:, 1]) * np.sin(a[:, 2])) / span
-    return fwd, (b[:, 2] - a[:, 2]) / span
+    from rwd_env.envs.core import pose_velocity
+
+    return pose_velocity(p[:-period_steps], p[period_steps:], period_steps * CONTROL_DT)
 
 
 def run(policy: Controller, robots: int, seed: int, bins: int, steps: int = STEPS) -> dict:
