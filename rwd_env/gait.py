@@ -23,7 +23,7 @@ from scipy.interpolate import CubicSpline
 from scipy.optimize import minimize
 
 from rwd_env import kinematics as kin
-from rwd_env.params import DRUM_RADIUS, DRUM_SPEED_LIMIT, GROUND_DEPTH
+from rwd_env.params import DRUM_RADIUS, DRUM_SPEED_LIMIT, GROUND_DEPTH, LEG_LINK_LENGTH
 
 WIRE_NAMES = ("left_1", "left_2", "right_1", "right_2")
 MM = 1e-3  # m per mm, for the paper's mm/rad Jacobians
@@ -109,8 +109,12 @@ class FootPathParams:
     n_samples: int = 50  # N: samples per phase (swing and stance each)
     branch_front: int = 1  # elbow branch (sign of q2) of the front-leg IK
     branch_back: int = 1  # elbow branch (sign of q2) of the back-leg IK
+    # the leg the path is planned for (rwd_env.design.RobotDesign): link lengths, m
+    thigh_length: float = LEG_LINK_LENGTH
+    shank_length: float = LEG_LINK_LENGTH
 
     def __post_init__(self) -> None:
+        kin.leg_lengths((self.thigh_length, self.shank_length))
         for name in ("stride_length", "swing_height"):
             v = getattr(self, name)
             if not (math.isfinite(v) and 0 < v < 0.25):
@@ -118,13 +122,18 @@ class FootPathParams:
         for name in ("stride_center", "ground_z"):
             if not math.isfinite(getattr(self, name)):
                 raise ValueError(f"{name} must be finite, got {getattr(self, name)}")
-        if not -0.25 < self.ground_z < 0:
-            raise ValueError(f"ground_z must be in (-0.25, 0) m, got {self.ground_z}")
+        if not -0.5 < self.ground_z < 0:
+            raise ValueError(f"ground_z must be in (-0.5, 0) m, got {self.ground_z}")
         if not isinstance(self.n_samples, int) or self.n_samples < 4:
             raise ValueError(f"n_samples must be an int >= 4, got {self.n_samples!r}")
         for name in ("branch_front", "branch_back"):
             if getattr(self, name) not in kin.BRANCHES:
                 raise ValueError(f"{name} must be +1 or -1, got {getattr(self, name)!r}")
+
+    @property
+    def lengths(self) -> tuple[float, float]:
+        """(thigh, shank) m."""
+        return (self.thigh_length, self.shank_length)
 
 
 @dataclass(frozen=True)
@@ -174,7 +183,7 @@ def target_foot_paths(p: FootPathParams) -> tuple[np.ndarray, np.ndarray]:
 def target_joint_sequences(p: FootPathParams) -> tuple[np.ndarray, np.ndarray]:
     """Q^f, Q^b (2N, 2) rad by IK of the target paths (Fig. target_joint_seq)."""
     ff, fb = target_foot_paths(p)
-    return kin.ik(ff, p.branch_front), kin.ik(fb, p.branch_back)
+    return kin.ik(ff, p.branch_front, p.lengths), kin.ik(fb, p.branch_back, p.lengths)
 
 
 # ---------------------------------------------------------------------------------
@@ -244,13 +253,33 @@ def optimise_design(
     mf, mb = Qf.mean(axis=0), Qb.mean(axis=0)
 
     def objective(x, signs):
+        """Cost and its exact gradient in x = (a, cf, cb, q0f, q0b)."""
         Gf, Gb, q0f, q0b = _design_from_x(x, signs)
+        df, db = Qf - q0f, Qb - q0b
+        r = df @ Gf.T - db @ Gb.T  # (2N, 2) residuals
+        sf1, sf2, sb1, sb2 = signs
+        grad = np.empty(7)
+        grad[0] = 2 * np.sum(r[:, 0] * (sf1 * df[:, 0] - sb1 * db[:, 0])
+                             + r[:, 1] * (sf2 * df[:, 1] - sb2 * db[:, 1]))
+        grad[1] = 2 * np.sum(r[:, 1] * df[:, 0])
+        grad[2] = -2 * np.sum(r[:, 1] * db[:, 0])
+        grad[3:5] = -2 * r.sum(axis=0) @ Gf + 2 * q0_regulariser * (q0f - mf)
+        grad[5:7] = 2 * r.sum(axis=0) @ Gb + 2 * q0_regulariser * (q0b - mb)
         reg = q0_regulariser * (np.sum((q0f - mf) ** 2) + np.sum((q0b - mb) ** 2))
-        return eq3_cost(Gf, Gb, q0f, q0b, Qf, Qb) + reg
+        return float(np.sum(r * r)) + reg, grad
+
+    def norm_jac(k):
+        def jac(x):
+            g = np.zeros(7)
+            g[0], g[k] = 4 * x[0], 2 * x[k]
+            return g
+        return jac
 
     cons = [
-        {"type": "ineq", "fun": lambda x: 2 * x[0] ** 2 + x[1] ** 2 - NORM_2_MIN**2},
-        {"type": "ineq", "fun": lambda x: 2 * x[0] ** 2 + x[2] ** 2 - NORM_2_MIN**2},
+        {"type": "ineq", "fun": lambda x: 2 * x[0] ** 2 + x[1] ** 2 - NORM_2_MIN**2,
+         "jac": norm_jac(1)},
+        {"type": "ineq", "fun": lambda x: 2 * x[0] ** 2 + x[2] ** 2 - NORM_2_MIN**2,
+         "jac": norm_jac(2)},
     ]
     a_bounds = (1.0, NORM_INF_MAX) if diag_fixed is None else (diag_fixed, diag_fixed)
     bounds = [a_bounds, (-NORM_INF_MAX, NORM_INF_MAX), (-NORM_INF_MAX, NORM_INF_MAX)]
@@ -261,8 +290,8 @@ def optimise_design(
         for _ in range(n_starts):
             a0 = rng.uniform(35, 40) if diag_fixed is None else diag_fixed
             x0 = np.concatenate([[a0], rng.uniform(-40, 40, 2), mf, mb])
-            r = minimize(objective, x0, args=(signs,), method="SLSQP", bounds=bounds,
-                         constraints=cons, options={"maxiter": 500, "ftol": 1e-12})
+            r = minimize(objective, x0, args=(signs,), jac=True, method="SLSQP",
+                         bounds=bounds, constraints=cons, options={"maxiter": 500, "ftol": 1e-12})
             feas = all(c["fun"](r.x) >= -1e-6 for c in cons)
             if feas and (best is None or r.fun < best[0]):
                 best = (r.fun, r.x, signs)
@@ -293,15 +322,15 @@ class GaitSamples:
 def stance_halves(design: GaitDesign, p: FootPathParams) -> GaitSamples:
     """Stance leg on the ground by IK, swing leg by coupling, concatenated (Fig. swing_calc)."""
     st = stance_line(p)
-    qf_a = kin.ik(st, p.branch_front)
+    qf_a = kin.ik(st, p.branch_front, p.lengths)
     qb_a = design.back_from_front(qf_a)
-    qb_b = kin.ik(st, p.branch_back)
+    qb_b = kin.ik(st, p.branch_back, p.lengths)
     qf_b = design.front_from_back(qb_b)
     qf = np.concatenate([qf_a, qf_b])
     qb = np.concatenate([qb_a, qb_b])
     wire = np.concatenate([design.wire_from_front(qf_a), design.wire_from_back(qb_b)])
     n = p.n_samples
-    return GaitSamples(qf, qb, kin.fk(qf), kin.fk(qb), wire,
+    return GaitSamples(qf, qb, kin.fk(qf, p.lengths), kin.fk(qb, p.lengths), wire,
                        np.concatenate([np.ones(n, bool), np.zeros(n, bool)]))
 
 
@@ -420,6 +449,7 @@ class GaitPlan:
     turn: float
     side_scale: tuple[float, float]  # amplitude factor (left, right)
     wire_mean: np.ndarray  # (2,) m, cycle mean of left_1, left_2 (turn scaling pivot)
+    foot_path: FootPathParams  # the target path (and the leg it is planned for)
     _spline: CubicSpline = field(repr=False)
     _base_period: float = field(repr=False)
     _g_inv: tuple[np.ndarray, np.ndarray] = field(repr=False)  # G^f^-1, G^b^-1
@@ -482,7 +512,17 @@ class GaitPlan:
 
     def feet_at(self, t) -> np.ndarray:
         """Planned feet (..., 4, 2) m (x, z) relative to each shoulder, same leg order."""
-        return kin.fk(self.joint_angles_at(t))
+        return self.feet_from_angles(self.joint_angles_at(t))
+
+    def feet_from_angles(self, q: np.ndarray) -> np.ndarray:
+        """Feet (..., 2) m (x, z) from each shoulder for leg angles (..., 2) rad, by the
+        forward kinematics of the leg this plan is for."""
+        return kin.fk(q, self.foot_path.lengths)
+
+    @property
+    def ground_z(self) -> float:
+        """m, the planned ground plane relative to the shoulder axes."""
+        return self.foot_path.ground_z
 
     def wire_velocity_at(self, t) -> np.ndarray:
         """Time derivative (..., 4) m/s of ``wire_length_at``."""
@@ -580,14 +620,15 @@ def plan_gait(
         wire_lengths=_ro(wl),
         q_front=_ro(qf),
         q_back=_ro(qb),
-        foot_front=_ro(kin.fk(qf)),
-        foot_back=_ro(kin.fk(qb)),
+        foot_front=_ro(kin.fk(qf, p.lengths)),
+        foot_back=_ro(kin.fk(qb, p.lengths)),
         front_in_stance=_ro(s.front_in_stance[src] & exact, bool),
         design=design,
         walking_scale=walking_scale,
         turn=turn,
         side_scale=side,
         wire_mean=_ro(mean),
+        foot_path=p,
         _spline=sp,
         _base_period=base_period,
         _g_inv=(np.linalg.inv(design.G_front), np.linalg.inv(design.G_back)),

@@ -35,28 +35,50 @@ def _finite(name: str, a: np.ndarray) -> np.ndarray:
     return a
 
 
-def fk(q: np.ndarray) -> np.ndarray:
-    """Foot (x, z) in m relative to the shoulder axis for joint angles q (..., 2) in rad."""
+PAPER_LENGTHS = (L_THIGH, L_SHANK)  # m, (thigh, shank) of the paper's leg
+
+
+def leg_lengths(lengths) -> tuple[float, float]:
+    """(thigh, shank) m as floats; ``None`` is the paper's leg. ValueError unless both are
+    finite and > 0."""
+    if lengths is None:
+        return PAPER_LENGTHS
+    try:
+        l1, l2 = (float(x) for x in lengths)
+    except (TypeError, ValueError):
+        raise ValueError(f"leg lengths must be (thigh, shank) in m, got {lengths!r}") from None
+    if not (np.isfinite(l1) and np.isfinite(l2) and l1 > 0 and l2 > 0):
+        raise ValueError(f"leg lengths must be finite and > 0 m, got {lengths!r}")
+    return l1, l2
+
+
+def fk(q: np.ndarray, lengths=None) -> np.ndarray:
+    """Foot (x, z) in m relative to the shoulder axis for joint angles q (..., 2) in rad;
+    ``lengths`` (thigh, shank) m, default the paper's."""
     q = _finite("q", q)
     if q.shape[-1] != 2:
         raise ValueError(f"q must have shape (..., 2), got {q.shape}")
+    l1, l2 = leg_lengths(lengths)
     q1, q2 = q[..., 0], q[..., 1]
-    x = L_THIGH * np.cos(q1) + L_SHANK * np.cos(q1 - q2)
-    z = -L_THIGH * np.sin(q1) - L_SHANK * np.sin(q1 - q2)
+    x = l1 * np.cos(q1) + l2 * np.cos(q1 - q2)
+    z = -l1 * np.sin(q1) - l2 * np.sin(q1 - q2)
     return np.stack([x, z], axis=-1)
 
 
-def knee_position(q: np.ndarray) -> np.ndarray:
+def knee_position(q: np.ndarray, lengths=None) -> np.ndarray:
     """Knee (x, z) in m for joint angles q (..., 2)."""
     q = _finite("q", q)
-    return np.stack([L_THIGH * np.cos(q[..., 0]), -L_THIGH * np.sin(q[..., 0])], axis=-1)
+    l1 = leg_lengths(lengths)[0]
+    return np.stack([l1 * np.cos(q[..., 0]), -l1 * np.sin(q[..., 0])], axis=-1)
 
 
-def ik(foot: np.ndarray, branch: int = 1) -> np.ndarray:
-    """Joint angles (..., 2) placing the foot at (..., 2) = (x, z) m; branch = sign of q2.
+def ik(foot: np.ndarray, branch: int = 1, lengths=None) -> np.ndarray:
+    """Joint angles (..., 2) placing the foot at (..., 2) = (x, z) m; branch = sign of q2;
+    ``lengths`` (thigh, shank) m, default the paper's.
 
     Raises ValueError if any target is outside the annulus the leg can reach.
     """
+    l1, l2 = leg_lengths(lengths)
     p = _finite("foot", foot)
     if p.shape[-1] != 2:
         raise ValueError(f"foot must have shape (..., 2), got {p.shape}")
@@ -64,8 +86,8 @@ def ik(foot: np.ndarray, branch: int = 1) -> np.ndarray:
         raise ValueError(f"branch must be +1 or -1, got {branch!r}")
     x, z = p[..., 0], p[..., 1]
     r2 = x * x + z * z
-    reach_max = L_THIGH + L_SHANK
-    reach_min = abs(L_THIGH - L_SHANK)
+    reach_max = l1 + l2
+    reach_min = abs(l1 - l2)
     r = np.sqrt(r2)
     bad = (r > reach_max + 1e-12) | (r < reach_min - 1e-12)
     if np.any(bad):
@@ -75,10 +97,10 @@ def ik(foot: np.ndarray, branch: int = 1) -> np.ndarray:
             f"{float(np.hypot(*worst)):.4f} m from the shoulder, accepted "
             f"[{reach_min:.3f}, {reach_max:.3f}] m"
         )
-    c2 = np.clip((r2 - L_THIGH**2 - L_SHANK**2) / (2 * L_THIGH * L_SHANK), -1.0, 1.0)
+    c2 = np.clip((r2 - l1**2 - l2**2) / (2 * l1 * l2), -1.0, 1.0)
     q2 = branch * np.arccos(c2)
     beta = np.arctan2(-z, x)  # foot direction below the forward horizontal
-    q1 = beta + np.arctan2(L_SHANK * np.sin(q2), L_THIGH + L_SHANK * np.cos(q2))
+    q1 = beta + np.arctan2(l2 * np.sin(q2), l1 + l2 * np.cos(q2))
     return np.stack([q1, q2], axis=-1)
 
 

@@ -160,9 +160,11 @@ def load_model(
 
 
 def home_qpos(model: mujoco.MjModel, design: GaitDesign = PAPER_FINAL_DESIGN,
-              rwd_angles: np.ndarray | None = None) -> np.ndarray:
-    """qpos with the legs in the gait's pose at t = 0 and the tether at ``rwd_angles``."""
-    plan = plan_gait(design)
+              rwd_angles: np.ndarray | None = None, plan=None) -> np.ndarray:
+    """qpos with the legs in the gait's pose at t = 0 and the tether at ``rwd_angles``;
+    ``plan`` the gait's plan (default ``plan_gait(design)``: the paper's leg)."""
+    plan = plan if plan is not None else plan_gait(design)
+    design = plan.design
     qpos = model.qpos0.copy()
     key = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, names.HOME_KEY)
     if key >= 0:
@@ -186,6 +188,9 @@ def home_qpos(model: mujoco.MjModel, design: GaitDesign = PAPER_FINAL_DESIGN,
     return qpos
 
 
+_NOMINAL_FLOOR_FRICTION = PhysicsParams().floor_friction
+
+
 def sample_params(
     rng: np.random.Generator,
     base: PhysicsParams | None = None,
@@ -203,7 +208,10 @@ def sample_params(
         wire_stiffness=float(u(r.wire_stiffness)),
         tying_error=tuple(float(x) for x in u(r.tying_error, 8)),
         efficiency=float(u(r.efficiency)),
-        floor_friction=float(u(r.floor_friction)),
+        # the range is the paper's foot's; a design's foot (nominal friction other than
+        # 0.8) scales it (x 1.0 for the paper's: the same bits)
+        floor_friction=float(u(r.floor_friction)) * (base.floor_friction
+                                                     / _NOMINAL_FLOOR_FRICTION),
         body_mass=base.body_mass * float(u(r.body_mass_scale)),
         thigh_mass=base.thigh_mass * float(u(r.link_mass_scale)),
         shank_mass=base.shank_mass * float(u(r.link_mass_scale)),

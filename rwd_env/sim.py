@@ -21,6 +21,7 @@ import mujoco
 import numpy as np
 
 from rwd_env import names
+from rwd_env.gait import PAPER_FINAL_DESIGN, GaitDesign
 from rwd_env.model import apply_params
 from rwd_env.params import MOTOR_NO_LOAD_SPEED, PhysicsParams
 from rwd_env.physics import make_backend
@@ -147,9 +148,11 @@ class BatchedWireDriveSim:
     """N robots, robot ``i`` on ``models[i]`` with ``params[i]``; indices resolved once."""
 
     def __init__(self, models: Sequence[mujoco.MjModel], params: Sequence[PhysicsParams],
-                 control_dt: float, nthread: int | None = None, backend=None):
+                 control_dt: float, nthread: int | None = None, backend=None,
+                 design: GaitDesign = PAPER_FINAL_DESIGN):
         """``backend``: a physics backend over ``models`` (``rwd_env.physics.make_backend``),
-        or None for MuJoCo C on ``nthread`` threads."""
+        or None for MuJoCo C on ``nthread`` threads. ``design``: the gait design the
+        robots are tied with (their G and q0, written with each new ``params``)."""
         models = list(models)
         if len(models) != len(params) or not models:
             raise ValueError(f"need one PhysicsParams per model, got {len(params)} for "
@@ -164,6 +167,7 @@ class BatchedWireDriveSim:
                 f"{m.opt.timestep} s"
             )
         self.models, self.n = models, len(models)
+        self.gait_design = design
         self.control_dt = float(control_dt)
         self.n_substeps = int(round(n))
         obj = mujoco.mjtObj
@@ -223,7 +227,7 @@ class BatchedWireDriveSim:
     def set_params(self, i: int, params: PhysicsParams, write_model: bool = True) -> None:
         """Robot ``i`` runs on ``params`` from its next reset (written into its model)."""
         if write_model:
-            apply_params(self.models[i], params)
+            apply_params(self.models[i], params, self.gait_design)
         if abs(params.sim_dt - self.models[0].opt.timestep) > 1e-12:
             raise ValueError(f"every robot of a batch needs sim_dt "
                              f"{self.models[0].opt.timestep} s, got {params.sim_dt}")
@@ -399,8 +403,10 @@ class BatchedWireDriveSim:
 class WireDriveSim:
     """One robot: ``BatchedWireDriveSim`` with N = 1 and (4,)-shaped results."""
 
-    def __init__(self, model: mujoco.MjModel, params: PhysicsParams, control_dt: float):
-        self._bind(BatchedWireDriveSim([model], [params], control_dt, nthread=1))
+    def __init__(self, model: mujoco.MjModel, params: PhysicsParams, control_dt: float,
+                 design: GaitDesign = PAPER_FINAL_DESIGN):
+        self._bind(BatchedWireDriveSim([model], [params], control_dt, nthread=1,
+                                       design=design))
 
     @classmethod
     def view(cls, batch: BatchedWireDriveSim) -> WireDriveSim:

@@ -11,6 +11,7 @@ import math
 import os
 from dataclasses import asdict, dataclass, field, fields
 
+from rwd_env.design import RobotDesign, load_design, merged_physics
 from rwd_env.params import (
     CONTROL_DT,
     MOTOR_NO_LOAD_SPEED,
@@ -146,6 +147,11 @@ class EnvConfig:
     # info["tether_taut"] (0 turns it off: the episode runs on, leaning on the chain)
     tether_layout: str = DEFAULT_LAYOUT
     tether_taut_slack: float = TAUT_SLACK
+    # the robot (rwd_env.design.RobotDesign, a dict of its fields or a JSON path): its
+    # geometry, masses, drum, tether and gait design; None is the paper's robot from the
+    # scene files. It owns the physics fields of the same meaning (masses, floor
+    # friction, drum radius, tether joint range: rwd_env.design.OWNED_PHYSICS)
+    design: RobotDesign | None = None
     # training (rwd_env.sb3): the chain's end as a truncation the learner bootstraps, like
     # a time limit, instead of the walk's end with nothing beyond it. Tried against the
     # hovering of the 10 mm floor policies (they reach the chain's room in seconds, then
@@ -182,6 +188,9 @@ class EnvConfig:
     command_yaw_rate_max: float = COMMAND_YAW_RATE_MAX
     command_period: float = 10.0
     command_zero_probability: float = 0.2
+    # the tracking kernels' width, a fraction of each command's range (COMMAND_SIGMA): a
+    # wider kernel still pays, and still has a slope, for a walk far from the command
+    command_sigma: float = COMMAND_SIGMA
     # training and evaluation without a log: each episode the controller believes the
     # episode's physics as rwd_env.sysid would identify it, drawn with the identification's
     # measured error (identification_error, rwd_env.corrections.believed_robot), and runs
@@ -200,7 +209,7 @@ class EnvConfig:
                                self.task == "floor" else MIDAIR_RESIDUAL_SCALE)
         for name in ("control_dt", "residual_scale", "walking_scale", "max_tilt",
                      "drum_speed_penalty_limit", "command_forward_max", "command_yaw_rate_max",
-                     "command_period"):
+                     "command_period", "command_sigma"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ValueError(f"{name} must be a finite number > 0, got {v!r}")
@@ -233,6 +242,12 @@ class EnvConfig:
             raise ValueError(f"turn must be in [-1, 1], got {self.turn}")
         if self.modulation_scale >= 1:
             raise ValueError(f"modulation_scale must be < 1, got {self.modulation_scale}")
+        if self.design is not None:
+            object.__setattr__(self, "design", load_design(self.design))
+            object.__setattr__(self, "physics", merged_physics(self.design, self.physics))
+            if self.robot is not None or self.identified_robot:
+                raise ValueError("the corrected plan (robot, identified_robot) is the paper "
+                                 "design's; it cannot be combined with a design")
         check_range(get_layout(self.tether_layout), self.physics.rwd_joint_range)
         if not (isinstance(self.tether_taut_slack, int | float) and not
                 isinstance(self.tether_taut_slack, bool) and
@@ -274,6 +289,8 @@ class EnvConfig:
         for k in ("physics", "robot"):
             if isinstance(d.get(k), dict):
                 d[k] = PhysicsParams.from_dict(d[k])
+        if isinstance(d.get("design"), dict):
+            d["design"] = RobotDesign.from_dict(d["design"])
         if isinstance(d.get("identification_error"), dict):
             d["identification_error"] = IdentificationError(
                 **check_keys(IdentificationError, d["identification_error"]))
@@ -297,10 +314,10 @@ POLICY_KEYS = ("control_dt", "residual_scale", "gait_modulation", "modulation_sc
                "walking_scale", "turn", "privileged", "wire_margin", "obs_noise_drum_pos",
                "obs_noise_drum_vel", "obs_noise_tension", "obs_latency_steps",
                "history_steps", "mirror_half_cycle", "robot", "robot_features", "commands",
-               "command_forward_max", "command_yaw_rate_max")
+               "command_forward_max", "command_yaw_rate_max", "design")
 EVALUATION_KEYS = ("task", "domain_randomization", "safe_tension_fraction",
                    "tension_termination", "chain_end_bootstrap", "command_period",
-                   "command_zero_probability",
+                   "command_zero_probability", "command_sigma",
                    "drum_speed_penalty_limit", "max_tilt", "tether_layout",
                    "tether_taut_slack", "forward_speed_cap", "backend", "backend_device",
                    "identified_robot", "identification_error", "rewards", "physics",

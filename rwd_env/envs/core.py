@@ -14,16 +14,16 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from rwd_env import kinematics as kin
 from rwd_env.corrections import (
     STRETCH_SAMPLES,
     believed_robot,
     offsets_at,
     plan_correction,
 )
+from rwd_env.design import check as check_design
+from rwd_env.design import design_model
 from rwd_env.envs import action as act
 from rwd_env.envs.config import (
-    COMMAND_SIGMA,
     FLOOR_TERMS,
     MIDAIR_TERMS,
     EnvConfig,
@@ -64,11 +64,12 @@ def pose_velocity(first: np.ndarray, last: np.ndarray, span) -> tuple[np.ndarray
     return along, (last[..., 2] - first[..., 2]) / span
 
 
-def planned_swing(feet: np.ndarray) -> np.ndarray:
+def planned_swing(feet: np.ndarray, ground_z: float = -GROUND_DEPTH) -> np.ndarray:
     """(..., 4) bool: the plan has each foot in swing, its planned height above the
-    ground plane by more than the swing margin; ``feet`` (..., 4, 2) m, (x, z) from each
-    shoulder (``info["planned_feet"]``). The rest is planned stance."""
-    return feet[..., 1] > -GROUND_DEPTH + SWING_MARGIN
+    ground plane (``ground_z`` m from the shoulder axes, the plan's) by more than the
+    swing margin; ``feet`` (..., 4, 2) m, (x, z) from each shoulder
+    (``info["planned_feet"]``). The rest is planned stance."""
+    return feet[..., 1] > ground_z + SWING_MARGIN
 
 
 @functools.lru_cache(maxsize=256)
@@ -89,9 +90,14 @@ class WireDriveCore:
         c = self.config = config
         self.n = n = int(num_envs)
         self.variant = "floor" if c.task == "floor" else "midair"
-        self.models = [load_model(self.variant, c.physics, tether_layout=c.tether_layout)
-                       for _ in range(n)]
-        self.plan = plan_gait(PAPER_FINAL_DESIGN, walking_scale=1.0, turn=0.0)
+        if c.design is None:  # the paper's robot, from the scene files
+            self.models = [load_model(self.variant, c.physics, tether_layout=c.tether_layout)
+                           for _ in range(n)]
+            self.plan = plan_gait(PAPER_FINAL_DESIGN, walking_scale=1.0, turn=0.0)
+        else:  # checked (ValueError naming the field) before anything is built
+            self.plan = check_design(c.design)
+            self.models = [design_model(c.design, self.variant, c.physics, c.tether_layout)
+                           for _ in range(n)]
         self.wire_low, self.wire_high = self.plan.wire_envelope(c.wire_margin)
         # the robot each controller believes it drives (EnvConfig.robot; drawn each episode
         # with identified_robot; else the nominal robot, uncorrected) and the corrected
@@ -112,8 +118,8 @@ class WireDriveCore:
         self.terms = FLOOR_TERMS if c.task == "floor" else MIDAIR_TERMS
         backend = make_backend(c.backend, self.models, num_threads, c.backend_device)
         self.sim = BatchedWireDriveSim(self.models, [c.physics] * n, c.control_dt,
-                                       backend=backend)
-        self.home = home_qpos(self.models[0])
+                                       backend=backend, design=self.plan.design)
+        self.home = home_qpos(self.models[0], plan=self.plan)
         self.tau = np.zeros(n)
         self.n_steps = np.zeros(n, dtype=np.int64)
         self.turn_now = np.full(n, c.turn)
@@ -238,7 +244,7 @@ class WireDriveCore:
         c = self.config
         if c.gait_modulation:  # the clock's rate changes step to step: evaluate at tau
             w = self.plan.wire_length_at(tau)
-            return w, kin.fk(self.plan.joint_angles_from_wire(w))
+            return w, self.plan.feet_from_angles(self.plan.joint_angles_from_wire(w))
         # without modulation tau is steps x control_dt x walking_scale (action.gait_clock),
         # the same gait times in every episode: the plan is tabulated by step, PLAN_BLOCK
         # steps at a time, with that formula (the plan is evaluated element-wise, so a
@@ -248,7 +254,7 @@ class WireDriveCore:
             k = np.arange(len(self._plan_wire), len(self._plan_wire) + PLAN_BLOCK)
             w = self.plan.wire_length_at(k * c.control_dt * np.full(PLAN_BLOCK,
                                                                      c.walking_scale))
-            f = kin.fk(self.plan.joint_angles_from_wire(w))
+            f = self.plan.feet_from_angles(self.plan.joint_angles_from_wire(w))
             self._plan_wire = np.concatenate([self._plan_wire, w])
             self._plan_feet = np.concatenate([self._plan_feet, f])
         return self._plan_wire[steps], self._plan_feet[steps]
@@ -486,7 +492,7 @@ class WireDriveCore:
         m.update(rows=rows, pos=pos, rpy=rpy, hx=hx, hy=hy, progress=dx * hx + dy * hy,
                  lateral=-dx * hy + dy * hx,
                  heading_error=(rpy[:, 2] - h + np.pi) % (2 * np.pi) - np.pi,
-                 feet=feet, swing=planned_swing(feet))
+                 feet=feet, swing=planned_swing(feet, self.plan.ground_z))
         return m
 
     def _reward_terms(self, rows, a, prev, pos0, failed, yaw0, command) -> dict:
@@ -523,8 +529,8 @@ class WireDriveCore:
         )
         if c.commands:
             along, yaw_rate = self._tracked_velocity(rows, pos, rpy[:, 2], yaw0)
-            sf = COMMAND_SIGMA * c.command_forward_max
-            sy = COMMAND_SIGMA * 2 * c.command_yaw_rate_max
+            sf = c.command_sigma * c.command_forward_max
+            sy = c.command_sigma * 2 * c.command_yaw_rate_max
             terms.update(track_forward=np.exp(-((along - command[:, 0]) / sf) ** 2),
                          track_yaw=np.exp(-((yaw_rate - command[:, 1]) / sy) ** 2))
         else:  # no command to track: the terms are 0 (and weigh 0 by default)

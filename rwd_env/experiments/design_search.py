@@ -1,0 +1,550 @@
+"""Search robot designs on Optuna: each trial a design, its re-planned open loop scored.
+
+    python -m rwd_env.experiments.design_search --trials 240 --robots 8 --workers 2 \\
+        --out results/design
+    python -m rwd_env.experiments.design_search --report --out results/design
+
+Each trial proposes a ``rwd_env.design.RobotDesign`` inside ``SEARCH_SPACE`` (below, each
+range with its reason), checks and builds it (``rwd_env.design.build``: a design that
+cannot be built is a failed trial with the reason in its ``infeasible`` attribute),
+re-plans its gait (and re-optimises G, q0 by Eq. 3 where the trial says so) and walks
+its open loop on ``--robots`` randomised robots of the validation seeds (a design is a
+choice: the test seeds are kept for the report of the chosen one). Three objectives:
+speed along the start heading (maximised), swing-drag and roll RMS (minimised); the peak
+wire tension over the robots is a constraint (at most the safe 120 N), and so is a fall.
+The sampler is Optuna's TPE (multi-objective, with constraints) or NSGA-II
+(``--sampler``); the paper's design is the study's first trial, so it sits in the study.
+
+Storage: a SQLite file in ``--out`` by default; ``--storage`` takes any Optuna database
+URL (PostgreSQL, MySQL), and every process on any machine that runs this with the same
+``--storage`` and ``--study`` joins the same study (Optuna's own distributed mode).
+``--workers K`` runs K processes here. ``--trials N`` is the study's total of finished
+trials: a restarted command runs only what is missing, so killing it loses no finished
+trial (a trial killed while running is marked failed by its missed heartbeat and run
+again).
+
+The report (``--report``, also written at the end of a search): ``design_search.md`` and
+``.json`` (``"trials"``: number, params, values, state and figures of every finished
+trial; ``"pareto"``: the numbers of the front's trials), ``pareto.png``, and the five best
+designs by the walk cost (``rwd_env.mpc.FloorCost``, the floor bound's cost), their
+paths and one video.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import multiprocessing as mp
+import os
+import platform
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from rwd_env.design import BOUNDS, RobotDesign, build
+
+# The searched ranges, each inside rwd_env.design.BOUNDS. Reasons: legs and ground plane
+# within +-30 % of the paper's 125 mm links and 200 mm plane (printable links on the
+# same pulleys); body 0.2-0.36 m long (below 0.2 m front and back legs collide) and
+# 0.12-0.26 m wide; feet 8-20 mm; printed body 0.4-0.9 kg (rwd_env.params
+# CALIBRATION_RANGES); drums 20-45 mm (the pair's stall pull 300-133 N); tether links
+# 120-240 mm (the chain's length, so the room, scales with them) and joint range
+# 0.9-1.5 rad (CALIBRATION_RANGES' span, less the layouts' start margin); feet's friction
+# 0.5-1.1 (rubber to printed: the randomisation's range); with or without Eq. 3's G, q0.
+SEARCH_SPACE: dict[str, tuple[float, float]] = {
+    "thigh_length": (0.09, 0.16),
+    "shank_length": (0.09, 0.16),
+    "ground_depth": (0.15, 0.25),
+    "body_length": (0.20, 0.36),
+    "body_width": (0.12, 0.26),
+    "foot_radius": (0.008, 0.020),
+    "foot_friction": (0.5, 1.1),
+    "body_mass": (0.4, 0.9),
+    "drum_radius": (0.020, 0.045),
+    "tether_link_length": (0.12, 0.24),
+    "tether_joint_range": (0.9, 1.5),
+}
+CATEGORICAL = {"reoptimise_gait": (False, True)}
+for _k, (_lo, _hi) in SEARCH_SPACE.items():
+    assert BOUNDS[_k][0] <= _lo < _hi <= BOUNDS[_k][1], _k
+
+OBJECTIVES = (("speed_cm_s", "maximize"), ("drag_fraction", "minimize"),
+              ("roll_rms_rad", "minimize"))
+TENSION_LIMIT_N = 120.0  # the safe tension, 0.6 x 200 N (EnvConfig.safe_tension_fraction)
+ENV_ID = "RemoteWireDrive-v0"
+STUDY = "design"
+HEARTBEAT_S = 20  # a running trial's heartbeat; missed for GRACE_S it counts as failed
+GRACE_S = 60
+
+
+def paper_params() -> dict:
+    """The paper's design as search parameters."""
+    d = RobotDesign()
+    return {**{k: getattr(d, k) for k in SEARCH_SPACE}, "reoptimise_gait": False}
+
+
+def design_from_params(params: dict) -> RobotDesign:
+    """The design a trial's parameters describe (the rest: the paper's)."""
+    return RobotDesign(**params)
+
+
+def score(design: RobotDesign, seeds, num_threads: int | None = 1,
+          steps: int | None = None) -> dict:
+    """Open-loop figures of ``design`` on the randomised robots ``seeds``: the means of
+    every floor metric, the peak tension's maximum, the falls' fraction and the walk
+    cost; and the per-robot episodes."""
+    from rwd_env.envs.config import EnvConfig
+    from rwd_env.evaluation import episode_steps, rollout
+    from rwd_env.mpc import walk_cost
+
+    cfg = EnvConfig(task="floor", domain_randomization=True, design=design)
+    r = rollout(cfg, steps or episode_steps(ENV_ID), seeds=list(seeds),
+                num_threads=num_threads, paths=True)
+    eps = r["episodes"]
+    for e in eps:
+        e["walk_cost"] = walk_cost(dict(e, speed_cm_s=e["free_speed_cm_s"]))
+    keys = ("free_speed_cm_s", "progress_m", "abs_lateral_m", "heading_error_rad",
+            "roll_rms_rad", "pitch_rms_rad", "drag_fraction", "fell", "walk_cost")
+    out = {k: float(np.mean([e[k] for e in eps])) for k in keys}
+    out["speed_cm_s"] = out.pop("free_speed_cm_s")
+    out["peak_tension_N"] = float(max(e["peak_tension_N"] for e in eps))
+    out["robots_over_limit"] = int(sum(e["peak_tension_N"] > TENSION_LIMIT_N for e in eps))
+    return {"figures": out, "episodes": eps, "paths": r["paths"]}
+
+
+def _objective(robots: int, seed0: int):
+    import optuna
+
+    def objective(trial: optuna.Trial):
+        params = {k: trial.suggest_float(k, lo, hi) for k, (lo, hi) in SEARCH_SPACE.items()}
+        params.update({k: trial.suggest_categorical(k, list(v))
+                       for k, v in CATEGORICAL.items()})
+        t0 = time.perf_counter()
+        try:
+            design = design_from_params(params)
+            built = build(design)
+        except ValueError as e:
+            trial.set_user_attr("infeasible", str(e))
+            raise
+        t1 = time.perf_counter()
+        fig = score(design, range(seed0, seed0 + robots))["figures"]
+        fig.update(period_s=built.plan.period, walking_room_m=built.walking_room,
+                   build_s=t1 - t0, score_s=time.perf_counter() - t1)
+        for k, v in fig.items():
+            trial.set_user_attr(k, v)
+        # feasible when every value is <= 0 (Optuna's convention)
+        trial.set_constraint("peak_tension_over_limit_N", fig["peak_tension_N"] - TENSION_LIMIT_N)
+        trial.set_constraint("falls", fig["fell"])
+        return tuple(fig[k] for k, _ in OBJECTIVES)
+
+    return objective
+
+
+def make_sampler(name: str, seed: int | None):
+    import optuna
+
+    if name == "tpe":
+        return optuna.samplers.TPESampler(seed=seed, multivariate=True, n_startup_trials=24)
+    if name == "nsga2":
+        return optuna.samplers.NSGAIISampler(seed=seed, population_size=24)
+    raise ValueError(f"unknown sampler {name!r}; expected 'tpe' or 'nsga2'")
+
+
+def storage_of(url: str | None, out: Path):
+    """Optuna storage: ``url`` (any database URL), default a SQLite file in ``out``; with
+    heartbeats, so a killed worker's running trial is failed and retried."""
+    import optuna
+
+    if url is None:
+        out.mkdir(parents=True, exist_ok=True)
+        url = f"sqlite:///{(out / 'study.db').resolve()}"
+    return optuna.storages.RDBStorage(
+        url, heartbeat_interval=HEARTBEAT_S, grace_period=GRACE_S,
+        heartbeat_stale_trial_callback=optuna.storages.RetryHeartbeatStaleTrialCallback(
+            max_retry=1))
+
+
+def open_study(storage, name: str, sampler: str, seed: int | None):
+    """The study ``name`` in ``storage`` (created if new, with the paper's design queued
+    first)."""
+    import optuna
+
+    study = optuna.create_study(study_name=name, storage=storage, load_if_exists=True,
+                                directions=[d for _, d in OBJECTIVES],
+                                sampler=make_sampler(sampler, seed))
+    if not study.trials:
+        study.enqueue_trial(paper_params(), user_attrs={"paper": True})
+    return study
+
+
+def finished(study) -> int:
+    import optuna
+
+    states = (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.FAIL)
+    return sum(t.state in states for t in study.get_trials(deepcopy=False))
+
+
+def _worker(url, out, name, sampler, seed, trials, robots, seed0, quiet=True):
+    import optuna
+
+    if quiet:
+        optuna.logging.set_verbosity(optuna.logging.WARNING)
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    study = open_study(storage_of(url, Path(out)), name, sampler, seed)
+    stop = optuna.study.MaxTrialsCallback(
+        trials, states=(optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.FAIL))
+    if finished(study) < trials:
+        study.optimize(_objective(robots, seed0), callbacks=[stop], catch=(ValueError,))
+
+
+def search(trials: int, robots: int, out: Path, storage: str | None, study_name: str,
+           workers: int, sampler: str, seed: int | None, seed0: int,
+           progress: bool = True, command: str | None = None) -> float:
+    """Run the study until it has ``trials`` finished trials; wall seconds taken."""
+    from tqdm import tqdm
+
+    if not (isinstance(trials, int) and trials >= 1):
+        raise ValueError(f"--trials must be an int >= 1, got {trials!r}")
+    if not (isinstance(workers, int) and workers >= 1):
+        raise ValueError(f"--workers must be an int >= 1, got {workers!r}")
+    if not (isinstance(robots, int) and robots >= 1):
+        raise ValueError(f"--robots must be an int >= 1, got {robots!r}")
+    study = open_study(storage_of(storage, out), study_name, sampler, seed)
+    have = study.user_attrs.get("robots")
+    if have is not None and have != robots:
+        raise ValueError(f"study {study_name!r} scores its trials on {have} robots, not "
+                         f"--robots {robots}: its trials would not compare")
+    study.set_user_attr("robots", robots)
+    if command is not None:
+        study.set_user_attr("command", command)
+    t0 = time.perf_counter()
+    ctx = mp.get_context("spawn")
+    procs = [ctx.Process(target=_worker, args=(storage, str(out), study_name, sampler,
+                                               None if seed is None else seed + k, trials,
+                                               robots, seed0))
+             for k in range(workers)]
+    for p in procs:
+        p.start()
+    bar = tqdm(total=trials, initial=min(finished(study), trials), disable=not progress,
+               desc="design trials", unit="trial")
+    while any(p.is_alive() for p in procs):
+        time.sleep(2.0)
+        done = min(finished(study), trials)
+        bar.update(done - bar.n)
+        try:
+            front = len(study.best_trials)
+        except (ValueError, RuntimeError):
+            front = 0
+        bar.set_postfix(pareto=front)
+    for p in procs:
+        p.join()
+    bar.update(min(finished(study), trials) - bar.n)
+    bar.close()
+    bad = [p.exitcode for p in procs if p.exitcode]
+    if bad:
+        raise RuntimeError(f"design-search worker(s) exited with {bad}")
+    return time.perf_counter() - t0
+
+
+# ---------------------------------------------------------------------------------
+# The report
+# ---------------------------------------------------------------------------------
+def _feasible(t) -> bool:
+    """Completed within the constraints (tension, falls)."""
+    c = t.constraints
+    return bool(c) and all(v <= 0 for v in c.values())
+
+
+def report(study, out: Path, seed0: int, video: bool = True) -> dict:
+    """Write ``design_search.{md,json}`` and ``pareto.png`` for ``study`` into ``out``."""
+    import optuna
+
+    cmd = study.user_attrs.get("command", "python -m rwd_env.experiments.design_search")
+    robots = study.user_attrs.get("robots")
+    done = [t for t in study.get_trials(deepcopy=False)
+            if t.state == optuna.trial.TrialState.COMPLETE]
+    failed = [t for t in study.get_trials(deepcopy=False)
+              if t.state == optuna.trial.TrialState.FAIL]
+    front = [t for t in study.best_trials]
+    paper = next((t for t in done if t.user_attrs.get("paper")), None)
+    feasible = [t for t in done if _feasible(t)]
+    ranked = sorted(feasible, key=lambda t: t.user_attrs["walk_cost"])
+    best = [t for t in ranked if not t.user_attrs.get("paper")][:5]
+    paper_rank = next((i + 1 for i, t in enumerate(ranked) if t.user_attrs.get("paper")), None)
+    trials_json = [{"number": t.number, "params": t.params,
+                    "values": list(t.values) if t.values else None, "state": t.state.name,
+                    "figures": dict(t.user_attrs),
+                    "feasible": t.state.name == "COMPLETE" and _feasible(t)}
+                   for t in study.get_trials(deepcopy=False)
+                   if t.state in (optuna.trial.TrialState.COMPLETE,
+                                  optuna.trial.TrialState.FAIL)]
+    imp = importances(study, done)
+    machine = f"{platform.machine()}, {os.cpu_count()} cores, {platform.system()}"
+    summary = {
+        "command": cmd, "machine": machine, "robots": robots,
+        "seeds": f"validation {seed0}..{seed0 + robots - 1} (randomised physics)",
+        "objectives": [list(o) for o in OBJECTIVES],
+        "constraints": {"peak_tension_N_max": TENSION_LIMIT_N, "falls": 0},
+        "search_space": {**{k: list(v) for k, v in SEARCH_SPACE.items()},
+                         **{k: list(v) for k, v in CATEGORICAL.items()}},
+        "sampler": type(study.sampler).__name__,
+        "n_complete": len(done), "n_failed": len(failed), "n_feasible": len(feasible),
+        "paper_trial": paper.number if paper else None,
+        "paper_on_front": bool(paper and paper.number in {t.number for t in front}),
+        "pareto": [t.number for t in front],
+        "best_by_walk_cost": [t.number for t in best],
+        "paper_rank_by_walk_cost": paper_rank,
+        "importances": imp,
+        "trials": trials_json,
+    }
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "design_search.json").write_text(json.dumps(summary, indent=1) + "\n")
+    _plot_front(done, front, paper, out / "pareto.png")
+    if best:
+        _best_paths(best, paper, out / "best_paths.png", seed0)
+        if video:
+            _video(design_from_params(best[0].params), out / "best_design.gif", seed0)
+    (out / "design_search.md").write_text(_markdown(summary, done, front, paper, best,
+                                                    failed))
+    return summary
+
+
+def importances(study, done) -> dict:
+    """Optuna's parameter importances of each objective, by PED-ANOVA (Optuna's own, no
+    further dependency; fANOVA needs scikit-learn), over the completed trials."""
+    import optuna
+
+    out = {}
+    if len(done) < 8:
+        return out
+    for i, (name, direction) in enumerate(OBJECTIVES):
+        ev = optuna.importance.PedAnovaImportanceEvaluator(
+            target_quantile=0.1, evaluate_on_local=True)
+        sign = -1.0 if direction == "maximize" else 1.0  # PED-ANOVA's top: the lowest
+        try:
+            imp = optuna.importance.get_param_importances(
+                study, evaluator=ev, target=lambda t, i=i, sign=sign: sign * t.values[i])
+        except (ValueError, RuntimeError) as e:
+            print(f"importances of {name} skipped: {e}")
+            continue
+        out[name] = {"evaluator": "PedAnovaImportanceEvaluator (top 10 %)",
+                     "importances": {k: float(v) for k, v in imp.items()}}
+    return out
+
+
+def _plot_front(done, front, paper, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fnum = {t.number for t in front}
+    fig, axes = plt.subplots(1, 2, figsize=(12, 5))
+    for ax, (yk, ylabel) in zip(axes, (("drag_fraction", "swing-drag fraction"),
+                                       ("roll_rms_rad", "roll RMS (rad)")), strict=True):
+        for t in done:
+            a = t.user_attrs
+            ok = _feasible(t)
+            ax.scatter(a["speed_cm_s"], a[yk], s=40 if t.number in fnum else 12,
+                       c="tab:red" if t.number in fnum else ("tab:blue" if ok else "0.7"),
+                       marker="o" if ok else "x", zorder=3 if t.number in fnum else 2)
+        if paper is not None:
+            ax.scatter(paper.user_attrs["speed_cm_s"], paper.user_attrs[yk], s=160,
+                       marker="*", c="gold", edgecolors="k", zorder=4, label="paper design")
+        ax.set_xlabel("open-loop speed along start heading (cm/s)")
+        ax.set_ylabel(ylabel)
+        ax.grid(alpha=0.3)
+    axes[0].scatter([], [], c="tab:red", label="Pareto front (3 objectives)")
+    axes[0].scatter([], [], c="tab:blue", s=12, label="other feasible")
+    axes[0].scatter([], [], c="0.7", marker="x", label="over 120 N or a fall")
+    axes[0].legend(fontsize=8)
+    fig.suptitle(f"design search: {len(done)} completed trials, open loop on randomised "
+                 f"robots")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _best_paths(best, paper, path: Path, seed0: int) -> None:
+    """Torso paths (start-heading frame) of the best designs and the paper's, 4 robots."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(8, 5))
+    rows = ([("paper", RobotDesign(), "k")] if paper is not None else []) + [
+        (f"trial {t.number}", design_from_params(t.params), c)
+        for t, c in zip(best, plt.cm.viridis(np.linspace(0, 0.9, len(best))), strict=True)]
+    for label, d, c in rows:
+        for k, walk in enumerate(score(d, range(seed0, seed0 + 4))["paths"]):
+            xy = np.asarray(walk) * 100
+            ax.plot(xy[:, 0], xy[:, 1], color=c, lw=1, label=label if k == 0 else None)
+    ax.set_xlabel("progress along start heading (cm)")
+    ax.set_ylabel("lateral (cm)")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(f"open-loop torso paths, validation robots {seed0}..{seed0 + 3}")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _video(design: RobotDesign, path: Path, seed: int) -> None:
+    """A GIF of the design's open-loop walk (one randomised robot), or a printed reason."""
+    try:
+        import gymnasium as gym
+        import imageio.v2 as imageio
+        import mujoco
+
+        import rwd_env  # noqa: F401
+        from rwd_env import names
+
+        env = gym.make(ENV_ID, domain_randomization=True, design=design).unwrapped
+        env.reset(seed=seed)
+        r = mujoco.Renderer(env.model, 240, 320)
+        cam = mujoco.MjvCamera()
+        cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
+        cam.trackbodyid = mujoco.mj_name2id(env.model, mujoco.mjtObj.mjOBJ_BODY, names.TORSO)
+        cam.distance, cam.azimuth, cam.elevation = 0.9, 120, -20
+        frames, k = [], 0
+        while True:
+            _, _, term, trunc, _ = env.step(np.zeros(env.act_dim, np.float32))
+            k += 1
+            if k % 10 == 0:
+                r.update_scene(env.data, cam)
+                frames.append(r.render())
+            if term or trunc or k >= 1500:
+                break
+        r.close()
+        imageio.mimsave(path, frames, duration=0.2, loop=0)
+    except Exception as e:  # rendering needs EGL/OSMesa
+        print(f"video skipped: {e}")
+
+
+def _fmt(v) -> str:
+    return f"{v:.4g}" if isinstance(v, float) else str(v)
+
+
+def _markdown(s: dict, done, front, paper, best, failed) -> str:
+    pf = paper.user_attrs if paper else None
+    lines = [
+        "# Design search (issue 29)", "",
+        f"Regenerate: `{s['command']}` (then `python -m rwd_env.experiments.design_search "
+        f"--report --out <dir>` rewrites this report from the study).", "",
+        f"Machine: {s['machine']}. Seeds: {s['seeds']}; every trial the open loop of its "
+        f"design (re-planned; G, q0 re-optimised by Eq. 3 where `reoptimise_gait`), "
+        f"{s['robots']} robots, the floor task's episode (30 s or the chain's end). "
+        f"Sampler: {s['sampler']}. Objectives: speed (max), swing-drag (min), roll RMS "
+        f"(min); constraints: peak tension <= {TENSION_LIMIT_N:.0f} N on every robot, no "
+        f"fall.", "",
+        f"Trials: {s['n_complete']} completed ({s['n_feasible']} within the constraints), "
+        f"{s['n_failed']} refused as unbuildable (the reasons below). Pareto front: "
+        f"{len(front)} trials. The paper's design (trial {s['paper_trial']}) is "
+        f"{'on' if s['paper_on_front'] else 'not on'} the front.", "",
+        "## Searched ranges", "",
+        "| parameter | low | high | paper |", "|---|---:|---:|---:|",
+    ]
+    pp = paper_params()
+    for k, (lo, hi) in SEARCH_SPACE.items():
+        lines.append(f"| {k} | {lo} | {hi} | {pp[k]} |")
+    lines += ["| reoptimise_gait | false | true | false |", ""]
+    cols = ("speed_cm_s", "drag_fraction", "roll_rms_rad", "pitch_rms_rad", "fell",
+            "peak_tension_N", "walk_cost", "period_s")
+
+    def row(label, t):
+        a = t.user_attrs
+        rel = ""
+        if pf:
+            rel = (f" | {a['speed_cm_s'] / pf['speed_cm_s']:.2f}x | "
+                   f"{a['drag_fraction'] / pf['drag_fraction']:.2f}x | "
+                   f"{a['roll_rms_rad'] / pf['roll_rms_rad']:.2f}x")
+        return f"| {label} | " + " | ".join(_fmt(a[c]) for c in cols) + rel + " |"
+
+    head = ("| design | speed cm/s | drag | roll rad | pitch rad | falls | peak N | walk "
+            "cost | period s | speed / paper | drag / paper | roll / paper |")
+    sep = "|---|" + "---:|" * 11
+    lines += ["## The paper's design and the five best by walk cost", "",
+              "Walk cost: `rwd_env.mpc.FloorCost` (the floor bound's cost; speed against "
+              "roll, pitch, drag, lateral and heading, each over the paper open loop's "
+              "figure), the mean over the robots; among the trials within the "
+              f"constraints; the paper's design ranks {s['paper_rank_by_walk_cost']} of "
+              f"{s['n_feasible']}.", "", head, sep]
+    if paper:
+        lines.append(row(f"paper (trial {paper.number})", paper))
+    for t in best:
+        lines.append(row(f"trial {t.number}", t))
+    lines += ["", "Their parameters (changes from the paper's):", ""]
+    for t in best:
+        ch = {k: round(v, 4) if isinstance(v, float) else v
+              for k, v in design_from_params(t.params).changes().items()
+              if k in t.params}
+        lines.append(f"- trial {t.number}: `{json.dumps(ch)}`")
+    lines += ["", "## The Pareto front", "", head, sep]
+    for t in sorted(front, key=lambda t: -t.user_attrs["speed_cm_s"]):
+        lines.append(row(f"trial {t.number}", t))
+    lines += ["", "![Pareto front](pareto.png)", "", "![best designs' paths](best_paths.png)",
+              "", "Best design's open loop: `best_design.gif`.", "",
+              "## Which parameters matter", ""]
+    for obj, v in s["importances"].items():
+        top = sorted(v["importances"].items(), key=lambda kv: -kv[1])
+        lines.append(f"- {obj} ({v['evaluator']}): " + ", ".join(
+            f"{k} {x:.2f}" for k, x in top[:6]))
+    reasons: dict[str, int] = {}
+    for t in failed:
+        why = str(t.user_attrs.get("infeasible", "error")).split(":")[0]
+        reasons[why] = reasons.get(why, 0) + 1
+    lines += ["", "## Refused designs", "", "| reason (field) | trials |", "|---|---:|"]
+    lines += [f"| {k} | {v} |" for k, v in sorted(reasons.items(), key=lambda kv: -kv[1])]
+    lines += ["", "Caveats: the masses, foot, drum radius, tether joint range and the body's "
+              "size are estimates of ours ([est] in `rwd_env/design.py`); contact and solver "
+              "settings were validated for the paper's robot only; the open loop is scored "
+              "on few robots per trial (validation seeds) — the chosen design's figures on "
+              "100 test seeds are in `test.md`.", ""]
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    from rwd_env.evaluation import VALIDATION_SEED
+
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--trials", type=int, default=24, help="the study's total of finished "
+                    "trials (default 24)")
+    ap.add_argument("--robots", type=int, default=8, help="randomised robots per trial")
+    ap.add_argument("--storage", default=None, help="Optuna storage URL (default: SQLite "
+                    "file study.db in --out)")
+    ap.add_argument("--study", default=STUDY, help="study name")
+    ap.add_argument("--out", type=Path, default=Path("results/design"))
+    ap.add_argument("--workers", type=int, default=1, help="local worker processes")
+    ap.add_argument("--sampler", choices=("tpe", "nsga2"), default="tpe")
+    ap.add_argument("--seed", type=int, default=0, help="sampler seed (worker k: seed + k)")
+    ap.add_argument("--report", action="store_true", help="only write the report")
+    ap.add_argument("--no-video", action="store_true")
+    ap.add_argument("--no-progress", action="store_true")
+    a = ap.parse_args(argv)
+    seed0 = VALIDATION_SEED
+    cmd = "python -m rwd_env.experiments.design_search " + " ".join(
+        argv if argv is not None else sys.argv[1:])
+    try:
+        if not a.report:
+            wall = search(a.trials, a.robots, a.out, a.storage, a.study, a.workers,
+                          a.sampler, a.seed, seed0, progress=not a.no_progress,
+                          command=cmd)
+            print(f"search: {wall:.0f} s wall, {a.workers} worker(s)")
+        study = open_study(storage_of(a.storage, a.out), a.study, a.sampler, a.seed)
+    except ValueError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    s = report(study, a.out, seed0, video=not a.no_video)
+    print(f"{s['n_complete']} completed, {s['n_failed']} refused; Pareto front "
+          f"{s['pareto']}; best by walk cost {s['best_by_walk_cost']}; report in "
+          f"{a.out / 'design_search.md'}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,206 @@
+"""The robot as a design (rwd_env.design) and the design search (issue 29)."""
+
+from __future__ import annotations
+
+import json
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+import pytest
+
+import rwd_env  # noqa: F401
+from rwd_env import kinematics as kin
+from rwd_env.design import RobotDesign, build, design_model, load_design
+from rwd_env.envs.config import EnvConfig
+from rwd_env.gait import plan_gait
+from rwd_env.model import load_model
+from rwd_env.params import PhysicsParams
+
+
+def _array_fields(m: mujoco.MjModel) -> dict:
+    out = {}
+    for name in dir(m):
+        if name.startswith("_"):
+            continue
+        try:
+            v = getattr(m, name)
+        except Exception:  # noqa: BLE001 (properties that need more than the model)
+            continue
+        if isinstance(v, np.ndarray):
+            out[name] = v
+    return out
+
+
+def _differing(m0: mujoco.MjModel, m1: mujoco.MjModel) -> list[str]:
+    a, b = _array_fields(m0), _array_fields(m1)
+    assert a.keys() == b.keys()
+    return [k for k in a if a[k].shape != b[k].shape
+            or not np.array_equal(a[k], b[k], equal_nan=True)]
+
+
+@pytest.mark.parametrize("variant", ["floor", "midair", "free"])
+def test_paper_design_builds_the_scene_files_model_bit_for_bit(variant):
+    assert _differing(load_model(variant), design_model(RobotDesign(), variant)) == []
+
+
+def test_paper_design_plans_the_paper_gait_bit_for_bit():
+    a, b = plan_gait(), build(RobotDesign()).plan
+    assert a.period == b.period
+    assert np.array_equal(a.wire_lengths, b.wire_lengths)
+    t = np.linspace(0, 3 * a.period, 200)
+    assert np.array_equal(a.wire_length_at(t), b.wire_length_at(t))
+
+
+def test_env_on_the_paper_design_is_todays_env_bit_for_bit():
+    def walk(**kw):
+        env = gym.make("RemoteWireDrive-v0", domain_randomization=True, **kw)
+        obs, _ = env.reset(seed=11)
+        out, rng = [obs], np.random.default_rng(0)
+        for _ in range(60):
+            obs, r, term, trunc, _ = env.step(rng.uniform(-1, 1, env.action_space.shape))
+            out.append(np.append(obs, r))
+            if term or trunc:
+                break
+        return np.concatenate(out)
+
+    assert np.array_equal(walk(), walk(design=RobotDesign()))
+
+
+def test_design_as_a_dict_or_a_json_file_runs_the_env(tmp_path):
+    d = {"thigh_length": 0.14, "shank_length": 0.14}
+    (tmp_path / "d.json").write_text(json.dumps(d))
+    for given in (d, str(tmp_path / "d.json")):
+        env = gym.make("RemoteWireDrive-v0", design=given)
+        env.reset(seed=0)
+        env.step(np.zeros(env.action_space.shape))
+        assert env.unwrapped.config.design == RobotDesign(**d)
+
+
+def test_longer_legs_are_in_the_model_and_the_plan():
+    d = RobotDesign(thigh_length=0.15, shank_length=0.14)
+    m = design_model(d, "floor")
+    shank = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "front_left_shank")
+    foot = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "front_left_foot")
+    assert m.body_pos[shank, 0] == 0.15
+    assert m.geom_pos[foot, 0] == 0.14
+    plan = d.plan()
+    stance = plan.foot_front[plan.front_in_stance]
+    # the planned stance foot is on the ground plane by the new leg's kinematics
+    assert np.allclose(kin.fk(plan.q_front[plan.front_in_stance], (0.15, 0.14)), stance)
+    assert np.allclose(stance[:, 1], -0.2, atol=1e-9)
+
+
+def test_a_wider_body_moves_the_shoulders_and_the_torso_box():
+    m0, m1 = load_model("floor"), design_model(RobotDesign(body_width=0.23), "floor")
+    b = mujoco.mj_name2id(m0, mujoco.mjtObj.mjOBJ_BODY, "front_left_thigh")
+    assert m1.body_pos[b, 1] - m0.body_pos[b, 1] == pytest.approx(0.03)
+    g = mujoco.mj_name2id(m0, mujoco.mjtObj.mjOBJ_GEOM, "torso_box")
+    assert m1.geom_size[g, 1] - m0.geom_size[g, 1] == pytest.approx(0.03)
+
+
+def test_a_deeper_ground_plane_starts_the_torso_higher():
+    d = RobotDesign(ground_depth=0.22)
+    env = gym.make("RemoteWireDrive-v0", design=d).unwrapped
+    env.reset(seed=0)
+    torso = mujoco.mj_name2id(env.model, mujoco.mjtObj.mjOBJ_BODY, "torso")
+    assert env.data.xpos[torso, 2] == pytest.approx(0.232, abs=1e-6)
+
+
+def test_design_owns_the_masses_and_drum_of_the_physics():
+    cfg = EnvConfig(design=RobotDesign(body_mass=0.7, drum_radius=0.035))
+    assert cfg.physics.body_mass == 0.7 and cfg.physics.drum_radius == 0.035
+
+
+def test_physics_that_contradicts_the_design_is_refused_by_name():
+    with pytest.raises(ValueError, match="body_mass"):
+        EnvConfig(design=RobotDesign(body_mass=0.7), physics=PhysicsParams(body_mass=0.5))
+
+
+def test_design_roundtrips_through_the_env_config():
+    cfg = EnvConfig(design=RobotDesign(tether_link_length=0.2))
+    back = EnvConfig.from_dict(json.loads(json.dumps(cfg.to_dict())))
+    assert back.design == cfg.design and back.physics == cfg.physics
+
+
+def test_legs_that_collide_are_refused_naming_body_length():
+    with pytest.raises(ValueError, match="body_length"):
+        build(RobotDesign(body_length=0.16), room=False)
+
+
+def test_a_ground_plane_out_of_reach_is_refused_naming_ground_depth():
+    with pytest.raises(ValueError, match="ground_depth"):
+        build(RobotDesign(thigh_length=0.09, shank_length=0.09, ground_depth=0.2), room=False)
+
+
+def test_a_swing_foot_through_the_ground_is_refused_naming_the_gait():
+    # the paper's G, q0 on a shallower plane drag the coupled swing foot under it
+    with pytest.raises(ValueError, match="swing foot"):
+        build(RobotDesign(ground_depth=0.15), room=False)
+
+
+def test_a_short_chain_is_refused_naming_tether_link_length():
+    with pytest.raises(ValueError, match="tether_link_length"):
+        build(RobotDesign(tether_link_length=0.09))
+
+
+def test_a_drum_too_large_for_the_spring_is_refused_naming_drum_radius(monkeypatch):
+    import rwd_env.design as design
+
+    monkeypatch.setattr(design, "SAFE_TENSION_FRACTION", 0.05)
+    with pytest.raises(ValueError, match="drum_radius"):
+        design.check(RobotDesign(drum_radius=0.06))
+
+
+def test_another_chain_link_count_is_refused_by_name():
+    with pytest.raises(ValueError, match="tether_link_count"):
+        RobotDesign(tether_link_count=9)
+
+
+@pytest.mark.parametrize("bad", [{"thigh_length": 0.01}, {"body_mass": float("nan")},
+                                 {"G_front": [[1.0, 0.0], [0.0, 0.0]]}, {"wheel": 1}])
+def test_bad_design_fields_are_refused_by_name(bad):
+    with pytest.raises(ValueError, match=next(iter(bad))):
+        load_design(bad)
+
+
+def test_reoptimised_gait_is_eq3s_optimum_for_the_geometry():
+    from rwd_env.gait import optimise_design
+
+    d = RobotDesign(thigh_length=0.14, shank_length=0.14, reoptimise_gait=True)
+    g = d.gait_design()
+    want = optimise_design(d.foot_path()).design
+    assert np.array_equal(g.G_front, want.G_front) and np.array_equal(g.q0_back, want.q0_back)
+
+
+def test_design_changes_lists_only_what_differs():
+    assert RobotDesign().changes() == {}
+    assert RobotDesign(foot_radius=0.015).changes() == {"foot_radius": 0.015}
+
+
+# ---- the search ------------------------------------------------------------------------
+def test_design_search_writes_trials_and_front_and_resumes(tmp_path):
+    from rwd_env.experiments import design_search as ds
+
+    out = tmp_path / "ds"
+    args = ["--robots", "1", "--out", str(out), "--no-video", "--no-progress"]
+    assert ds.main(["--trials", "2", *args]) == 0
+    first = json.loads((out / "design_search.json").read_text())
+    assert len(first["trials"]) == 2
+    assert first["trials"][0]["params"] == ds.paper_params()  # the paper's design first
+    assert ds.main(["--trials", "3", *args]) == 0  # resumed: one more, none lost
+    second = json.loads((out / "design_search.json").read_text())
+    assert len(second["trials"]) == 3
+    assert second["trials"][:2] == first["trials"]
+    done = [t for t in second["trials"] if t["state"] == "COMPLETE"]
+    assert set(second["pareto"]) <= {t["number"] for t in done}
+    assert all(len(t["values"]) == 3 for t in done)
+    assert (out / "pareto.png").is_file() and (out / "design_search.md").is_file()
+
+
+def test_design_search_refuses_another_robot_count_for_a_study(tmp_path):
+    from rwd_env.experiments import design_search as ds
+
+    args = ["--out", str(tmp_path), "--no-video", "--no-progress", "--trials", "1"]
+    assert ds.main(["--robots", "1", *args]) == 0
+    assert ds.main(["--robots", "2", *args]) == 2
