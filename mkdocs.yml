@@ -19,6 +19,7 @@ nav:
   - The floor bound: bound.md
   - The real robot: real-robot.md
   - Steering: steering.md
+  - Designing the robot: design.md
   - Results: results.md
   - Scaling: scaling.md
   - Contributing: contributing.md

@@ -126,6 +126,23 @@ def physics_params() -> str:
     return _table(["field", "default", "unit, source"], _dataclass_table(PhysicsParams))
 
 
+def robot_design() -> str:
+    """``RobotDesign``: every field of a design, the paper's value, the accepted bounds, the
+    searched range and the source."""
+    from rwd_env.design import BOUNDS, RobotDesign
+    from rwd_env.experiments.design_search import CATEGORICAL, SEARCH_SPACE
+
+    def extra(name):
+        b = BOUNDS.get(name)
+        r = SEARCH_SPACE.get(name) or CATEGORICAL.get(name)
+        return [f"[{b[0]:g}, {b[1]:g}]" if b else "",
+                (f"[{r[0]:g}, {r[1]:g}]" if name in SEARCH_SPACE else
+                 " / ".join(str(x).lower() for x in r)) if r else "fixed"]
+
+    return _table(["field", "paper", "accepted", "searched", "unit, source"],
+                  _dataclass_table(RobotDesign, extra=extra))
+
+
 def env_args(task: str = "floor") -> str:
     """``EnvConfig`` fields (the env's keyword arguments): default for ``task``, whether a
     policy brings it (the contract, ``POLICY_KEYS``) or the evaluation sets it."""
@@ -388,7 +405,7 @@ GENERATORS = {"constants": constants, "physics_params": physics_params,
               "actions": actions, "info_keys": info_keys, "registered": registered,
               "cli": cli, "experiments_cli": experiments_cli, "motor_config": motor_config,
               "configs": configs, "results": results, "results_file": results_file,
-              "modules": modules, "api": api}
+              "modules": modules, "api": api, "robot_design": robot_design}
 
 
 def expand(markdown: str) -> str:

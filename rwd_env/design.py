@@ -425,10 +425,16 @@ def design_model(design: RobotDesign, variant: str = "floor",
     nominal physics) written in, the floor's chain laid as ``tether_layout``: what
     ``rwd_env.model.load_model`` gives for the paper's robot."""
     from rwd_env.model import apply_params
-    from rwd_env.tether import DEFAULT_LAYOUT, apply_layout, get_layout
+    from rwd_env.tether import DEFAULT_LAYOUT, apply_layout, check_range, get_layout
 
     params = params or design.physics()
     layout = get_layout(tether_layout or DEFAULT_LAYOUT)
+    if variant == "floor":
+        try:
+            check_range(layout, design.tether_joint_range)
+        except ValueError as e:
+            raise ValueError(f"design tether_joint_range = {design.tether_joint_range} rad: "
+                             f"{e}") from None
     model = design_spec(design, variant).compile()
     apply_params(model, params, design.gait_design())
     if variant == "floor":

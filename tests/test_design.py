@@ -152,6 +152,11 @@ def test_a_drum_too_large_for_the_spring_is_refused_naming_drum_radius(monkeypat
         design.check(RobotDesign(drum_radius=0.06))
 
 
+def test_a_joint_range_the_chain_cannot_start_in_is_refused_by_name():
+    with pytest.raises(ValueError, match="tether_joint_range"):
+        build(RobotDesign(tether_joint_range=1.0), room=False)
+
+
 def test_another_chain_link_count_is_refused_by_name():
     with pytest.raises(ValueError, match="tether_link_count"):
         RobotDesign(tether_link_count=9)
@@ -196,6 +201,18 @@ def test_design_search_writes_trials_and_front_and_resumes(tmp_path):
     assert set(second["pareto"]) <= {t["number"] for t in done}
     assert all(len(t["values"]) == 3 for t in done)
     assert (out / "pareto.png").is_file() and (out / "design_search.md").is_file()
+
+
+def test_design_test_pairs_the_chosen_design_with_the_papers_and_saves_it(tmp_path):
+    from rwd_env.experiments import design_search as ds
+
+    args = ["--robots", "1", "--out", str(tmp_path), "--no-video", "--no-progress"]
+    assert ds.main(["--trials", "2", *args]) == 0
+    assert ds.main(["--test", "0", "--test-robots", "2", "--out", str(tmp_path)]) == 0
+    r = json.loads((tmp_path / "test.json").read_text())
+    # trial 0 is the paper's design: paired with itself, every difference is exactly 0
+    assert r["paired"]["free_speed_cm_s"]["diff_mean"] == 0.0
+    assert load_design(tmp_path / "chosen_design.json") == RobotDesign()
 
 
 def test_design_search_refuses_another_robot_count_for_a_study(tmp_path):

@@ -586,6 +586,38 @@ def test_tracking_terms_pay_for_the_walk_that_the_command_asks():
     assert own[1] > turning[1] + 0.2
 
 
+def test_command_forward_pays_the_command_at_its_speed_and_less_off_it():
+    """command_forward is c - |v - c| of each step's speed along the heading: the open loop
+    (about 0.86 cm/s) commanded its own speed earns near its c, commanded 4 cm/s far less
+    than that c, and commanded 0 pays minus its speed."""
+    def mean_term(cmd):
+        env = gym.make(IDS[0], commands=True, rewards={"command_forward": 1.0}).unwrapped
+        env.reset(seed=0)
+        env.core.set_command([0], np.array([[cmd, 0.0]]))
+        return np.mean([env.step(np.zeros(4, np.float32))[-1]["reward_command_forward"]
+                        for _ in range(440)])
+
+    own, fast, zero = mean_term(0.0086), mean_term(0.04), mean_term(0.0)
+    assert fast < 0.04 - 0.02 and zero < 0 and own - 0.0086 > fast - 0.04
+
+
+def test_command_heading_measures_the_turn_the_yaw_rate_asks_from_its_start():
+    """command_heading is -|heading - reference|, the reference turned at the commanded
+    yaw rate: the open loop, which holds its heading, is about 0 off it commanded no turn,
+    and about the commanded 0.05 rad/s x 8.8 s = 0.44 rad off it commanded to turn."""
+    def last_term(yaw_rate):
+        env = gym.make(IDS[0], commands=True, rewards={"command_heading": 1.0}).unwrapped
+        env.reset(seed=0)
+        env.core.set_command([0], np.array([[0.0086, yaw_rate]]))
+        for _ in range(440):
+            *_, info = env.step(np.zeros(4, np.float32))
+        return info["reward_command_heading"]
+
+    straight, turning = last_term(0.0), last_term(0.05)
+    assert straight > -0.1
+    assert abs(turning + 0.44) < 0.1
+
+
 def test_commands_are_a_floor_option():
     """commands on the midair task is a ValueError naming the task."""
     with pytest.raises(ValueError, match="floor option"):
@@ -600,4 +632,5 @@ def test_without_commands_the_walk_is_unchanged_by_the_tracking_terms():
     for _ in range(5):
         obs, r, *_, info = env.step(np.zeros(4, np.float32))
     assert info["reward_track_forward"] == 0.0 and info["reward_track_yaw"] == 0.0
+    assert info["reward_command_forward"] == 0.0 and info["reward_command_heading"] == 0.0
     assert "command" not in info

@@ -87,6 +87,12 @@ class RewardWeights:
     # over the last gait period (the trot's sway averages out over it)
     track_forward: float = 0.0
     track_yaw: float = 0.0
+    # floor, with commands, per step: x (c - |v - c|) of this step's speed v along the
+    # torso's heading against the commanded c, m/s (the forward term's slope, with the
+    # command as its cap and a penalty above it); and x -|heading - reference|, rad, the
+    # reference turned at the commanded yaw rate since the command began
+    command_forward: float = 0.0
+    command_heading: float = 0.0
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -96,7 +102,8 @@ class RewardWeights:
 
 
 FLOOR_TERMS = ("forward", "lateral", "yaw", "attitude", "drag", "tension", "residual",
-               "action_rate", "drum_speed", "alive", "fall", "track_forward", "track_yaw")
+               "action_rate", "drum_speed", "alive", "fall", "track_forward", "track_yaw",
+               "command_forward", "command_heading")
 MIDAIR_TERMS = ("tracking", "tension", "residual", "action_rate", "drum_speed")
 
 

@@ -153,6 +153,9 @@ class WireDriveCore:
         self._track_len = max(1, int(round(self.plan.period / c.control_dt)))
         self._track_buf = np.zeros((n, self._track_len + 1, 3))
         self._track_count = np.zeros(n, dtype=np.int64)
+        # rad: the heading each robot's yaw-rate command has turned it to since the command
+        # began (the command_heading term's reference)
+        self._heading_ref = np.zeros(n)
 
     @property
     def params(self) -> list[PhysicsParams]:
@@ -304,6 +307,7 @@ class WireDriveCore:
         self._track_buf[rows] = np.concatenate([self.start_pos[rows, :2],
                                                 self.heading[rows, None]], axis=1)[:, None]
         self._track_count[rows] = 0
+        self._heading_ref[rows] = self.heading[rows]
         self.alive[rows] = True
         self._noise_pos[rows] = NOISE_BLOCK
         self.obs.reset(rows)
@@ -331,6 +335,8 @@ class WireDriveCore:
             else:
                 self.command[i] = (g.uniform(0.0, c.command_forward_max),
                                    g.uniform(-c.command_yaw_rate_max, c.command_yaw_rate_max))
+            if mask is not None:  # a new command turns from where the robot faces now
+                self._heading_ref[i] = self.sim.torso_rpy()[i, 2]
 
     def set_command(self, rows: Sequence[int], command: np.ndarray | None) -> None:
         """Robots ``rows`` walk to ``command`` (n, 2: forward m/s in [0, command_forward_max],
@@ -354,6 +360,8 @@ class WireDriveCore:
             raise ValueError(f"command must have forward in [0, {c.command_forward_max}] m/s "
                              f"and |yaw rate| <= {c.command_yaw_rate_max} rad/s, got "
                              f"{cmd.tolist()}")
+        changed = np.any(self.command[rows] != cmd, axis=1)
+        self._heading_ref[rows[changed]] = self.sim.torso_rpy()[rows[changed], 2]
         self.command[rows] = cmd
         self._command_set[rows] = True
 
@@ -363,7 +371,8 @@ class WireDriveCore:
     # the same observation layout
     _STATE = ("tau", "n_steps", "turn_now", "start_pos", "heading", "alive", "_tmax",
               "_radius", "_force_limit", "_corr_const", "_corr_stretch", "_robot_obs",
-              "_physics", "command", "_command_set", "_track_buf", "_track_count")
+              "_physics", "command", "_command_set", "_track_buf", "_track_count",
+              "_heading_ref")
     _OBS_STATE = ("_lag", "_count", "_motor_hist", "_action_hist", "prev_action", "mirrored")
 
     def get_state(self, rows: Sequence[int]) -> dict:
@@ -533,8 +542,18 @@ class WireDriveCore:
             sy = c.command_sigma * 2 * c.command_yaw_rate_max
             terms.update(track_forward=np.exp(-((along - command[:, 0]) / sf) ** 2),
                          track_yaw=np.exp(-((yaw_rate - command[:, 1]) / sy) ** 2))
+            # this step's speed along the torso's heading against the commanded speed, and
+            # the heading against where the commanded yaw rate has turned the reference
+            yaw = rpy[:, 2]
+            v_c = ((pos[:, 0] - pos0[:, 0]) * np.cos(yaw)
+                   + (pos[:, 1] - pos0[:, 1]) * np.sin(yaw)) / c.control_dt
+            self._heading_ref[rows] += command[:, 1] * c.control_dt
+            err = (yaw - self._heading_ref[rows] + np.pi) % (2 * np.pi) - np.pi
+            terms.update(command_forward=command[:, 0] - np.abs(v_c - command[:, 0]),
+                         command_heading=-np.abs(err))
         else:  # no command to track: the terms are 0 (and weigh 0 by default)
-            terms.update(track_forward=np.zeros(len(rows)), track_yaw=np.zeros(len(rows)))
+            z = np.zeros(len(rows))
+            terms.update(track_forward=z, track_yaw=z, command_forward=z, command_heading=z)
         return {k: terms[k] for k in self.terms}
 
     def _tracked_velocity(self, rows, pos, yaw, yaw0) -> tuple[np.ndarray, np.ndarray]:

@@ -43,7 +43,7 @@ from pathlib import Path
 
 import numpy as np
 
-from rwd_env.design import BOUNDS, RobotDesign, build
+from rwd_env.design import BOUNDS, RobotDesign, build, save_design
 
 # The searched ranges, each inside rwd_env.design.BOUNDS. Reasons: legs and ground plane
 # within +-30 % of the paper's 125 mm links and 200 mm plane (printable links on the
@@ -51,7 +51,8 @@ from rwd_env.design import BOUNDS, RobotDesign, build
 # 0.12-0.26 m wide; feet 8-20 mm; printed body 0.4-0.9 kg (rwd_env.params
 # CALIBRATION_RANGES); drums 20-45 mm (the pair's stall pull 300-133 N); tether links
 # 120-240 mm (the chain's length, so the room, scales with them) and joint range
-# 0.9-1.5 rad (CALIBRATION_RANGES' span, less the layouts' start margin); feet's friction
+# 1.15-1.5 rad (the floor layout's 1.1 rad start plus its 0.05 rad margin, to
+# CALIBRATION_RANGES' top less the margin); feet's friction
 # 0.5-1.1 (rubber to printed: the randomisation's range); with or without Eq. 3's G, q0.
 SEARCH_SPACE: dict[str, tuple[float, float]] = {
     "thigh_length": (0.09, 0.16),
@@ -64,7 +65,7 @@ SEARCH_SPACE: dict[str, tuple[float, float]] = {
     "body_mass": (0.4, 0.9),
     "drum_radius": (0.020, 0.045),
     "tether_link_length": (0.12, 0.24),
-    "tether_joint_range": (0.9, 1.5),
+    "tether_joint_range": (1.15, 1.5),
 }
 CATEGORICAL = {"reoptimise_gait": (False, True)}
 for _k, (_lo, _hi) in SEARCH_SPACE.items():
@@ -311,6 +312,84 @@ def report(study, out: Path, seed0: int, video: bool = True) -> dict:
     return summary
 
 
+# issue 29's target for the open loop of a design against the paper's, on the test seeds
+TARGET_DRAG = 0.6  # x the paper design's swing-drag, at most
+TARGET_ROLL = 0.8  # x its roll RMS, at most
+TARGET_SPEED = 1.0  # x its speed, at least
+
+
+def choose(study) -> int | None:
+    """The front's trial to test: among those at >= the paper's speed (validation robots),
+    the one whose worse target ratio (drag / 0.6, roll / 0.8, each against the paper
+    design's) is lowest; ties and a target met by several broken by the walk cost."""
+    front = [t for t in study.best_trials if not t.user_attrs.get("paper")]
+    paper = next((t for t in study.get_trials(deepcopy=False) if t.user_attrs.get("paper")
+                  and t.state.name == "COMPLETE"), None)
+    if paper is None or not front:
+        return None
+    p = paper.user_attrs
+
+    def key(t):
+        a = t.user_attrs
+        worst = max(a["drag_fraction"] / p["drag_fraction"] / TARGET_DRAG,
+                    a["roll_rms_rad"] / p["roll_rms_rad"] / TARGET_ROLL)
+        return (max(worst, 1.0), a["walk_cost"])
+
+    fast = [t for t in front if t.user_attrs["speed_cm_s"] >= TARGET_SPEED * p["speed_cm_s"]]
+    return min(fast or front, key=key).number
+
+
+def test_design(study, number: int, robots: int, out: Path, seed0: int) -> dict:
+    """The open loop of trial ``number``'s design and of the paper's on ``robots`` test
+    robots, paired on the seeds; writes ``test.{md,json}`` in ``out``."""
+    from rwd_env.evaluation import paired
+
+    t = study.trials[number]
+    design = design_from_params(t.params)
+    seeds = range(seed0, seed0 + robots)
+    t0 = time.perf_counter()
+    a, b = score(design, seeds, num_threads=None), score(RobotDesign(), seeds, num_threads=None)
+    keys = ("free_speed_cm_s", "roll_rms_rad", "pitch_rms_rad", "drag_fraction",
+            "abs_lateral_m", "fell", "peak_tension_N", "walk_cost")
+    rows = {k: paired(a["episodes"], b["episodes"], k) for k in keys}
+    mean = {k: (float(np.mean([e[k] for e in a["episodes"]])),
+                float(np.mean([e[k] for e in b["episodes"]]))) for k in keys}
+    over = (sum(e["peak_tension_N"] > TENSION_LIMIT_N for e in a["episodes"]),
+            sum(e["peak_tension_N"] > TENSION_LIMIT_N for e in b["episodes"]))
+    r = {k: rows[k]["ratio_of_means"] for k in keys}
+    met = (r["drag_fraction"] <= TARGET_DRAG and r["roll_rms_rad"] <= TARGET_ROLL
+           and r["free_speed_cm_s"] >= TARGET_SPEED)
+    cmd = (f"python -m rwd_env.experiments.design_search --test {number} --test-robots "
+           f"{robots} --out {out}")
+    res = {"command": cmd, "trial": number, "design": design.to_dict(),
+           "changes": design.changes(), "seeds": f"test {seed0}..{seed0 + robots - 1}",
+           "machine": f"{platform.machine()}, {os.cpu_count()} cores",
+           "paired": rows, "means": mean, "robots_over_120N": over, "target_met": met,
+           "wall_s": time.perf_counter() - t0}
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "test.json").write_text(json.dumps(res, indent=1) + "\n")
+    save_design(design, out / "chosen_design.json")  # what training/configs/floor_design.yaml reads
+    lines = [f"# The chosen design's open loop against the paper's, {robots} test robots", "",
+             f"Regenerate: `{cmd}` ({res['machine']}; seeds {res['seeds']}, randomised "
+             f"physics, the same seeds for both designs; the floor task's episode).", "",
+             f"Trial {number} (chosen by `design_search.choose` from the front on the "
+             f"validation robots); its changes from the paper's robot:", "",
+             f"`{json.dumps(_rounded(design.changes()))}`",
+             "", "| figure | chosen design | paper design | paired difference (95 % CI) | "
+             "ratio |", "|---|---:|---:|---:|---:|"]
+    for k in keys:
+        d = rows[k]
+        lines.append(f"| {k} | {mean[k][0]:.4g} | {mean[k][1]:.4g} | {d['diff_mean']:+.4g} "
+                     f"± {d['diff_ci95']:.2g} | {d['ratio_of_means']:.2f}x |")
+    lines += ["", f"Robots over {TENSION_LIMIT_N:.0f} N: {over[0]} (chosen), {over[1]} (paper).",
+              "", f"Target (issue 29): swing-drag <= {TARGET_DRAG}x and roll <= "
+              f"{TARGET_ROLL}x the paper design's open loop at >= its speed: "
+              f"{'**met**' if met else '**not met**'} (drag {r['drag_fraction']:.2f}x, roll "
+              f"{r['roll_rms_rad']:.2f}x, speed {r['free_speed_cm_s']:.2f}x).", ""]
+    (out / "test.md").write_text("\n".join(lines))
+    return res
+
+
 def importances(study, done) -> dict:
     """Optuna's parameter importances of each objective, by PED-ANOVA (Optuna's own, no
     further dependency; fANOVA needs scikit-learn), over the completed trials."""
@@ -425,6 +504,10 @@ def _video(design: RobotDesign, path: Path, seed: int) -> None:
         print(f"video skipped: {e}")
 
 
+def _rounded(d: dict) -> dict:
+    return {k: round(v, 4) if isinstance(v, float) else v for k, v in d.items()}
+
+
 def _fmt(v) -> str:
     return f"{v:.4g}" if isinstance(v, float) else str(v)
 
@@ -479,9 +562,8 @@ def _markdown(s: dict, done, front, paper, best, failed) -> str:
         lines.append(row(f"trial {t.number}", t))
     lines += ["", "Their parameters (changes from the paper's):", ""]
     for t in best:
-        ch = {k: round(v, 4) if isinstance(v, float) else v
-              for k, v in design_from_params(t.params).changes().items()
-              if k in t.params}
+        ch = _rounded({k: v for k, v in design_from_params(t.params).changes().items()
+                       if k in t.params})
         lines.append(f"- trial {t.number}: `{json.dumps(ch)}`")
     lines += ["", "## The Pareto front", "", head, sep]
     for t in sorted(front, key=lambda t: -t.user_attrs["speed_cm_s"]):
@@ -523,12 +605,27 @@ def main(argv=None) -> int:
     ap.add_argument("--sampler", choices=("tpe", "nsga2"), default="tpe")
     ap.add_argument("--seed", type=int, default=0, help="sampler seed (worker k: seed + k)")
     ap.add_argument("--report", action="store_true", help="only write the report")
+    ap.add_argument("--test", default=None, help="walk trial N's design (or 'choose': the "
+                    "front's closest to issue 29's target) and the paper's on the test "
+                    "seeds; writes test.{md,json}")
+    ap.add_argument("--test-robots", type=int, default=100)
     ap.add_argument("--no-video", action="store_true")
     ap.add_argument("--no-progress", action="store_true")
     a = ap.parse_args(argv)
+    from rwd_env.evaluation import TEST_SEED
+
     seed0 = VALIDATION_SEED
     cmd = "python -m rwd_env.experiments.design_search " + " ".join(
         argv if argv is not None else sys.argv[1:])
+    if a.test is not None:
+        study = open_study(storage_of(a.storage, a.out), a.study, a.sampler, a.seed)
+        number = choose(study) if a.test == "choose" else int(a.test)
+        if number is None:
+            print("error: no front to choose from", file=sys.stderr)
+            return 2
+        r = test_design(study, number, a.test_robots, a.out, TEST_SEED)
+        print((a.out / "test.md").read_text())
+        return 0 if r else 1
     try:
         if not a.report:
             wall = search(a.trials, a.robots, a.out, a.storage, a.study, a.workers,
