@@ -157,7 +157,8 @@ def export(run_dir: Path) -> dict:
     prev = {}
     if (run_dir / META_FILE).is_file():
         prev = json.loads((run_dir / META_FILE).read_text())
-    plan = plan_gait(PAPER_FINAL_DESIGN, walking_scale=cfg.walking_scale, turn=cfg.turn)
+    plan = (cfg.design.plan(cfg.walking_scale, cfg.turn) if cfg.design is not None else
+            plan_gait(PAPER_FINAL_DESIGN, walking_scale=cfg.walking_scale, turn=cfg.turn))
     act_dim = action_dim(cfg)
     action_meaning = [{"index": i, "name": w, "unit": "m", "scale": cfg.residual_scale,
                        "meaning": f"residual on drive wire {w}"}

@@ -209,10 +209,10 @@ def test_design_test_pairs_the_chosen_design_with_the_papers_and_saves_it(tmp_pa
     args = ["--robots", "1", "--out", str(tmp_path), "--no-video", "--no-progress"]
     assert ds.main(["--trials", "2", *args]) == 0
     assert ds.main(["--test", "0", "--test-robots", "2", "--out", str(tmp_path)]) == 0
-    r = json.loads((tmp_path / "test.json").read_text())
+    r = json.loads((tmp_path / "test_0.json").read_text())
     # trial 0 is the paper's design: paired with itself, every difference is exactly 0
     assert r["paired"]["free_speed_cm_s"]["diff_mean"] == 0.0
-    assert load_design(tmp_path / "chosen_design.json") == RobotDesign()
+    assert load_design(tmp_path / "design_0.json") == RobotDesign()
 
 
 def test_design_search_refuses_another_robot_count_for_a_study(tmp_path):

@@ -586,19 +586,23 @@ def test_tracking_terms_pay_for_the_walk_that_the_command_asks():
     assert own[1] > turning[1] + 0.2
 
 
-def test_command_forward_pays_the_command_at_its_speed_and_less_off_it():
-    """command_forward is c - |v - c| of each step's speed along the heading: the open loop
-    (about 0.86 cm/s) commanded its own speed earns near its c, commanded 4 cm/s far less
-    than that c, and commanded 0 pays minus its speed."""
-    def mean_term(cmd):
+def test_command_forward_measures_the_distance_behind_the_commanded_walk():
+    """command_forward is -|s - c t|: the open loop (about 0.86 cm/s) commanded its own
+    speed stays within a few cm of the reference after 8.8 s, and commanded 4 cm/s falls
+    about (4 - 0.86) cm/s x 8.8 s = 28 cm behind, capped at COMMAND_DISTANCE_CAP."""
+    from rwd_env.envs.config import COMMAND_DISTANCE_CAP
+
+    def last_term(cmd):
         env = gym.make(IDS[0], commands=True, rewards={"command_forward": 1.0}).unwrapped
         env.reset(seed=0)
         env.core.set_command([0], np.array([[cmd, 0.0]]))
-        return np.mean([env.step(np.zeros(4, np.float32))[-1]["reward_command_forward"]
-                        for _ in range(440)])
+        for _ in range(440):
+            *_, info = env.step(np.zeros(4, np.float32))
+        return info["reward_command_forward"]
 
-    own, fast, zero = mean_term(0.0086), mean_term(0.04), mean_term(0.0)
-    assert fast < 0.04 - 0.02 and zero < 0 and own - 0.0086 > fast - 0.04
+    own, fast = last_term(0.0086), last_term(0.04)
+    assert own > -0.03
+    assert fast == -COMMAND_DISTANCE_CAP
 
 
 def test_command_heading_measures_the_turn_the_yaw_rate_asks_from_its_start():

@@ -77,15 +77,19 @@ def with_walk_cost(episode: dict) -> dict:
 
 def evaluate(env_id: str, policies: list[Path], episodes: int, out: Path, split: str,
              conditions: list[str], video: bool, physics: Path | None = None,
-             identified_robot: bool = False) -> dict:
+             identified_robot: bool = False, design: Path | None = None) -> dict:
     """Every controller on the same seeds; ``physics``: a PhysicsParams JSON for every
     controller instead of the default (the base of the randomised draws too);
     ``identified_robot``: every controller believes each episode's robot as identified
     (``EnvConfig.identified_robot``: the same drawn belief per seed for all), the open loop
-    being the plan corrected for that belief."""
+    being the plan corrected for that belief; ``design``: a ``RobotDesign`` JSON every
+    controller runs on (the open loop its plan; a policy trained on it brings it too)."""
+    from rwd_env.design import load_design
     from rwd_env.params import load_physics
 
     extra = {"physics": load_physics(physics)} if physics else {}
+    if design:
+        extra["design"] = load_design(design)
     if identified_robot:
         extra["identified_robot"] = True
     ctrls = [Controller(None)] + [Controller(p) for p in policies]
@@ -122,7 +126,8 @@ def evaluate(env_id: str, policies: list[Path], episodes: int, out: Path, split:
            + f" --split {split} --episodes {episodes} --conditions {' '.join(conditions)}"
            + f" --out {out}" + (" --video" if video else "")
            + (f" --physics {physics}" if physics else "")
-           + (" --identified-robot" if identified_robot else ""))
+           + (" --identified-robot" if identified_robot else "")
+           + (f" --design {design}" if design else ""))
     lines = [f"Regenerate: `{cmd}`",
              f"Machine: {platform.platform()}, {os.cpu_count()} cores. Split `{split}`: "
              f"seeds {start}..{start + episodes - 1}, the same for every controller; "
@@ -359,6 +364,9 @@ def main(argv=None) -> int:
                     help="every controller runs on the plan corrected for each episode's "
                          "robot as identified, drawn with the identification's measured "
                          "error (EnvConfig.identified_robot); a robot-aware policy reads it")
+    ap.add_argument("--design", type=Path, default=None,
+                    help="RobotDesign JSON every controller runs on (rwd_env.design; default "
+                         "the paper's robot)")
     a = ap.parse_args(argv)
     import gymnasium as gym
 
@@ -373,7 +381,7 @@ def main(argv=None) -> int:
         return 2
     try:
         evaluate(a.env, a.policy, a.episodes, a.out, a.split, a.conditions, a.video,
-                 a.physics, a.identified_robot)
+                 a.physics, a.identified_robot, a.design)
     except (PolicyFileError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

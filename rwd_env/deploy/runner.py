@@ -164,7 +164,14 @@ class Runner:
         self.env_cfg = replace(env_cfg, walking_scale=self.walking_scale)
         self.turn = self.env_cfg.turn
         self.dt = self.env_cfg.control_dt
-        self.plan = plan_gait(PAPER_FINAL_DESIGN)
+        # the robot's plan: a policy trained on a design (rwd_env.design) runs that design's,
+        # and the motor unit must be built with its drum
+        design = self.env_cfg.design
+        self.plan = design.plan() if design is not None else plan_gait(PAPER_FINAL_DESIGN)
+        if design is not None and design.drum_radius != cfg.drum_radius:
+            raise PolicyMismatch(f"the policy's robot design has {design.drum_radius} m drums, "
+                                 f"the motor config {cfg.drum_radius} m: set drum_radius in "
+                                 f"the --motors file to the robot's")
         # the corrected plan for the robot identified (deploy --robot, else the policy's
         # EnvConfig.robot): the env's open loop for it, rwd_env.corrections
         self.robot = robot if robot is not None else self.env_cfg.robot

@@ -22,10 +22,11 @@ EMULATED_PACKET_TIMEOUT_S = 0.25
 
 def emulated_robot(cfg: MotorConfig, seed: int = 0, task: str = "floor",
                    domain_randomization: bool = False, physics: dict | None = None,
-                   drop_every: int | None = None):
+                   drop_every: int | None = None, design=None):
     """(EmulatedBus coupled to a fresh env's simulator, the env, motor zeros); ``physics``
     a ``PhysicsParams`` dict (e.g. a ``rwd_env.sysid`` result) for the simulated robot;
-    ``drop_every``: the bus loses one status packet in this many."""
+    ``drop_every``: the bus loses one status packet in this many; ``design``: the robot's
+    ``RobotDesign`` (default the paper's)."""
     import gymnasium as gym
 
     import rwd_env  # noqa: F401
@@ -34,6 +35,8 @@ def emulated_robot(cfg: MotorConfig, seed: int = 0, task: str = "floor",
         raise ValueError(f"task must be 'floor' or 'midair', got {task!r}")
     env_id = "RemoteWireDrive-v0" if task == "floor" else "RemoteWireDriveMidair-v0"
     kw = {"physics": physics} if physics is not None else {}
+    if design is not None:
+        kw["design"] = design
     env = gym.make(env_id, domain_randomization=domain_randomization, **kw).unwrapped
     env.reset(seed=seed)
     rng = np.random.default_rng(seed)
@@ -88,13 +91,15 @@ def run_over_emulated_bus(policy_dir: Path | None, duration: float, cfg: MotorCo
     from rwd_env.deploy.bus import DynamixelBus
 
     cfg = MotorConfig(**{**cfg.to_dict(), "ramp_time": ramp_time})
+    policy = PolicyController(policy_dir, cfg) if policy_dir else None
+    # the simulated robot is the one the policy was trained on (its design, if any)
+    design = policy.env_cfg.design if policy else None
     bus_emu, env, zeros, coupling = emulated_robot(cfg, seed, task, physics=physics,
-                                                   drop_every=drop_every)
+                                                   drop_every=drop_every, design=design)
     with bus_emu:
         dxl = DynamixelBus(bus_emu.port, 1_000_000, EMULATED_PACKET_TIMEOUT_S)
         gate = feed = None
         try:
-            policy = PolicyController(policy_dir, cfg) if policy_dir else None
             from rwd_env.deploy.commands import command_gate
 
             gate = command_gate(commands, goal, policy)

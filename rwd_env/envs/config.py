@@ -59,6 +59,9 @@ MIDAIR_RESIDUAL_SCALE = 0.005
 COMMAND_FORWARD_MAX = 0.04  # m/s
 COMMAND_YAW_RATE_MAX = 0.05  # rad/s
 COMMAND_SIGMA = 0.25  # the tracking kernels' width, a fraction of each command's range
+# m: command_forward's distance error is capped here (a robot that cannot keep up is not
+# penalised without bound)
+COMMAND_DISTANCE_CAP = 0.1
 
 N_RESIDUALS = 4  # action entries that are wire residuals: left_1, left_2, right_1, right_2
 N_MODULATION = 2  # with gait_modulation: walking scale and turn
@@ -87,10 +90,10 @@ class RewardWeights:
     # over the last gait period (the trot's sway averages out over it)
     track_forward: float = 0.0
     track_yaw: float = 0.0
-    # floor, with commands, per step: x (c - |v - c|) of this step's speed v along the
-    # torso's heading against the commanded c, m/s (the forward term's slope, with the
-    # command as its cap and a penalty above it); and x -|heading - reference|, rad, the
-    # reference turned at the commanded yaw rate since the command began
+    # floor, with commands, since the command began: x -|s - c t|, m, of the distance s
+    # walked along the torso's heading against the commanded speed c x the time t (at
+    # most COMMAND_DISTANCE_CAP); and x -|heading - reference|, rad, the reference turned
+    # at the commanded yaw rate
     command_forward: float = 0.0
     command_heading: float = 0.0
 

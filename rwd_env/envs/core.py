@@ -24,6 +24,7 @@ from rwd_env.design import check as check_design
 from rwd_env.design import design_model
 from rwd_env.envs import action as act
 from rwd_env.envs.config import (
+    COMMAND_DISTANCE_CAP,
     FLOOR_TERMS,
     MIDAIR_TERMS,
     EnvConfig,
@@ -153,9 +154,12 @@ class WireDriveCore:
         self._track_len = max(1, int(round(self.plan.period / c.control_dt)))
         self._track_buf = np.zeros((n, self._track_len + 1, 3))
         self._track_count = np.zeros(n, dtype=np.int64)
-        # rad: the heading each robot's yaw-rate command has turned it to since the command
-        # began (the command_heading term's reference)
+        # since each robot's command began: the heading its yaw rate has turned the
+        # reference to (rad; command_heading's), the distance walked along the torso's
+        # heading and the time (m, s; command_forward's)
         self._heading_ref = np.zeros(n)
+        self._cmd_walked = np.zeros(n)
+        self._cmd_time = np.zeros(n)
 
     @property
     def params(self) -> list[PhysicsParams]:
@@ -308,6 +312,8 @@ class WireDriveCore:
                                                 self.heading[rows, None]], axis=1)[:, None]
         self._track_count[rows] = 0
         self._heading_ref[rows] = self.heading[rows]
+        self._cmd_walked[rows] = 0.0
+        self._cmd_time[rows] = 0.0
         self.alive[rows] = True
         self._noise_pos[rows] = NOISE_BLOCK
         self.obs.reset(rows)
@@ -335,8 +341,8 @@ class WireDriveCore:
             else:
                 self.command[i] = (g.uniform(0.0, c.command_forward_max),
                                    g.uniform(-c.command_yaw_rate_max, c.command_yaw_rate_max))
-            if mask is not None:  # a new command turns from where the robot faces now
-                self._heading_ref[i] = self.sim.torso_rpy()[i, 2]
+            if mask is not None:  # a new command starts from where the robot is now
+                self._restart_command(np.array([i]))
 
     def set_command(self, rows: Sequence[int], command: np.ndarray | None) -> None:
         """Robots ``rows`` walk to ``command`` (n, 2: forward m/s in [0, command_forward_max],
@@ -360,10 +366,15 @@ class WireDriveCore:
             raise ValueError(f"command must have forward in [0, {c.command_forward_max}] m/s "
                              f"and |yaw rate| <= {c.command_yaw_rate_max} rad/s, got "
                              f"{cmd.tolist()}")
-        changed = np.any(self.command[rows] != cmd, axis=1)
-        self._heading_ref[rows[changed]] = self.sim.torso_rpy()[rows[changed], 2]
+        self._restart_command(rows[np.any(self.command[rows] != cmd, axis=1)])
         self.command[rows] = cmd
         self._command_set[rows] = True
+
+    def _restart_command(self, rows: np.ndarray) -> None:
+        """The command terms' references start again for ``rows``: a new command."""
+        self._heading_ref[rows] = self.sim.torso_rpy()[rows, 2]
+        self._cmd_walked[rows] = 0.0
+        self._cmd_time[rows] = 0.0
 
     # ---- saved states ---------------------------------------------------------------
     # the core's own per-robot state (gait clock, start frame, limits, corrected plan);
@@ -372,7 +383,7 @@ class WireDriveCore:
     _STATE = ("tau", "n_steps", "turn_now", "start_pos", "heading", "alive", "_tmax",
               "_radius", "_force_limit", "_corr_const", "_corr_stretch", "_robot_obs",
               "_physics", "command", "_command_set", "_track_buf", "_track_count",
-              "_heading_ref")
+              "_heading_ref", "_cmd_walked", "_cmd_time")
     _OBS_STATE = ("_lag", "_count", "_motor_hist", "_action_hist", "prev_action", "mirrored")
 
     def get_state(self, rows: Sequence[int]) -> dict:
@@ -542,14 +553,19 @@ class WireDriveCore:
             sy = c.command_sigma * 2 * c.command_yaw_rate_max
             terms.update(track_forward=np.exp(-((along - command[:, 0]) / sf) ** 2),
                          track_yaw=np.exp(-((yaw_rate - command[:, 1]) / sy) ** 2))
-            # this step's speed along the torso's heading against the commanded speed, and
-            # the heading against where the commanded yaw rate has turned the reference
+            # where the torso is against references that the command moves: the distance
+            # walked along the torso's heading against the commanded speed x the time, and
+            # the heading against the commanded yaw rate's turn, both since the command
+            # began (a position, not a per-step speed: the trot's sway moves the torso by
+            # about 4 cm/s within a step, by millimetres over a period)
             yaw = rpy[:, 2]
-            v_c = ((pos[:, 0] - pos0[:, 0]) * np.cos(yaw)
-                   + (pos[:, 1] - pos0[:, 1]) * np.sin(yaw)) / c.control_dt
+            self._cmd_walked[rows] += ((pos[:, 0] - pos0[:, 0]) * np.cos(yaw)
+                                       + (pos[:, 1] - pos0[:, 1]) * np.sin(yaw))
+            self._cmd_time[rows] += c.control_dt
+            behind = self._cmd_walked[rows] - command[:, 0] * self._cmd_time[rows]
             self._heading_ref[rows] += command[:, 1] * c.control_dt
             err = (yaw - self._heading_ref[rows] + np.pi) % (2 * np.pi) - np.pi
-            terms.update(command_forward=command[:, 0] - np.abs(v_c - command[:, 0]),
+            terms.update(command_forward=-np.minimum(np.abs(behind), COMMAND_DISTANCE_CAP),
                          command_heading=-np.abs(err))
         else:  # no command to track: the terms are 0 (and weigh 0 by default)
             z = np.zeros(len(rows))

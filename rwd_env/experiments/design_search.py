@@ -339,7 +339,16 @@ def choose(study) -> int | None:
     return min(fast or front, key=key).number
 
 
-def test_design(study, number: int, robots: int, out: Path, seed0: int) -> dict:
+def best_by_cost(study) -> int | None:
+    """The completed trial within the constraints with the lowest walk cost (validation
+    robots), the paper's design left out."""
+    ok = [t for t in study.get_trials(deepcopy=False) if t.state.name == "COMPLETE"
+          and _feasible(t) and not t.user_attrs.get("paper")]
+    return min(ok, key=lambda t: t.user_attrs["walk_cost"]).number if ok else None
+
+
+def test_design(study, number: int, robots: int, out: Path, seed0: int,
+                how: str = "given") -> dict:
     """The open loop of trial ``number``'s design and of the paper's on ``robots`` test
     robots, paired on the seeds; writes ``test.{md,json}`` in ``out``."""
     from rwd_env.evaluation import paired
@@ -361,19 +370,20 @@ def test_design(study, number: int, robots: int, out: Path, seed0: int) -> dict:
            and r["free_speed_cm_s"] >= TARGET_SPEED)
     cmd = (f"python -m rwd_env.experiments.design_search --test {number} --test-robots "
            f"{robots} --out {out}")
+    if how != "given":
+        cmd = cmd.replace(f"--test {number}", f"--test {how.split(':')[0]}")
     res = {"command": cmd, "trial": number, "design": design.to_dict(),
            "changes": design.changes(), "seeds": f"test {seed0}..{seed0 + robots - 1}",
            "machine": f"{platform.machine()}, {os.cpu_count()} cores",
            "paired": rows, "means": mean, "robots_over_120N": over, "target_met": met,
            "wall_s": time.perf_counter() - t0}
     out.mkdir(parents=True, exist_ok=True)
-    (out / "test.json").write_text(json.dumps(res, indent=1) + "\n")
-    save_design(design, out / "chosen_design.json")  # what training/configs/floor_design.yaml reads
+    (out / f"test_{number}.json").write_text(json.dumps(res, indent=1) + "\n")
+    save_design(design, out / f"design_{number}.json")  # a design file, for training
     lines = [f"# The chosen design's open loop against the paper's, {robots} test robots", "",
              f"Regenerate: `{cmd}` ({res['machine']}; seeds {res['seeds']}, randomised "
              f"physics, the same seeds for both designs; the floor task's episode).", "",
-             f"Trial {number} (chosen by `design_search.choose` from the front on the "
-             f"validation robots); its changes from the paper's robot:", "",
+             f"Trial {number} ({how}); its changes from the paper's robot:", "",
              f"`{json.dumps(_rounded(design.changes()))}`",
              "", "| figure | chosen design | paper design | paired difference (95 % CI) | "
              "ratio |", "|---|---:|---:|---:|---:|"]
@@ -386,7 +396,7 @@ def test_design(study, number: int, robots: int, out: Path, seed0: int) -> dict:
               f"{TARGET_ROLL}x the paper design's open loop at >= its speed: "
               f"{'**met**' if met else '**not met**'} (drag {r['drag_fraction']:.2f}x, roll "
               f"{r['roll_rms_rad']:.2f}x, speed {r['free_speed_cm_s']:.2f}x).", ""]
-    (out / "test.md").write_text("\n".join(lines))
+    (out / f"test_{number}.md").write_text("\n".join(lines))
     return res
 
 
@@ -584,8 +594,9 @@ def _markdown(s: dict, done, front, paper, best, failed) -> str:
     lines += ["", "Caveats: the masses, foot, drum radius, tether joint range and the body's "
               "size are estimates of ours ([est] in `rwd_env/design.py`); contact and solver "
               "settings were validated for the paper's robot only; the open loop is scored "
-              "on few robots per trial (validation seeds) — the chosen design's figures on "
-              "100 test seeds are in `test.md`.", ""]
+              "on few robots per trial (validation seeds): the figures of a chosen design on "
+              "100 test robots are in `test_<trial>.md` (`--test best`: the lowest walk "
+              "cost; `--test closest`: the front's closest to issue 29's target).", ""]
     return "\n".join(lines)
 
 
@@ -605,9 +616,10 @@ def main(argv=None) -> int:
     ap.add_argument("--sampler", choices=("tpe", "nsga2"), default="tpe")
     ap.add_argument("--seed", type=int, default=0, help="sampler seed (worker k: seed + k)")
     ap.add_argument("--report", action="store_true", help="only write the report")
-    ap.add_argument("--test", default=None, help="walk trial N's design (or 'choose': the "
-                    "front's closest to issue 29's target) and the paper's on the test "
-                    "seeds; writes test.{md,json}")
+    ap.add_argument("--test", default=None, help="walk trial N's design ('closest': the "
+                    "front's closest to issue 29's target; 'best': the lowest walk cost) "
+                    "and the paper's on the test seeds; writes test_N.{md,json} and the "
+                    "design as design_N.json")
     ap.add_argument("--test-robots", type=int, default=100)
     ap.add_argument("--no-video", action="store_true")
     ap.add_argument("--no-progress", action="store_true")
@@ -619,13 +631,23 @@ def main(argv=None) -> int:
         argv if argv is not None else sys.argv[1:])
     if a.test is not None:
         study = open_study(storage_of(a.storage, a.out), a.study, a.sampler, a.seed)
-        number = choose(study) if a.test == "choose" else int(a.test)
-        if number is None:
-            print("error: no front to choose from", file=sys.stderr)
+        how = {"closest": "closest: the front's trial closest to issue 29's target on the "
+                          "validation robots (design_search.choose)",
+               "best": "best: the lowest walk cost on the validation robots within the "
+                       "constraints (design_search.best_by_cost)"}.get(a.test, "given")
+        try:
+            number = {"closest": choose, "best": best_by_cost}.get(
+                a.test, lambda _: int(a.test))(study)
+        except ValueError:
+            print(f"error: --test takes a trial number, 'closest' or 'best', got {a.test!r}",
+                  file=sys.stderr)
             return 2
-        r = test_design(study, number, a.test_robots, a.out, TEST_SEED)
-        print((a.out / "test.md").read_text())
-        return 0 if r else 1
+        if number is None:
+            print("error: no trial to choose from", file=sys.stderr)
+            return 2
+        test_design(study, number, a.test_robots, a.out, TEST_SEED, how)
+        print((a.out / f"test_{number}.md").read_text())
+        return 0
     try:
         if not a.report:
             wall = search(a.trials, a.robots, a.out, a.storage, a.study, a.workers,
