@@ -221,3 +221,25 @@ def test_design_search_refuses_another_robot_count_for_a_study(tmp_path):
     args = ["--out", str(tmp_path), "--no-video", "--no-progress", "--trials", "1"]
     assert ds.main(["--robots", "1", *args]) == 0
     assert ds.main(["--robots", "2", *args]) == 2
+
+
+def test_compare_policies_pairs_two_evaluations_on_the_same_seeds(tmp_path):
+    from rwd_env.experiments import design_search as ds
+
+    def ep(seed, speed):
+        return {"seed": seed, **{m: 0.1 for m in ds.COMPARED}, "free_speed_cm_s": speed}
+
+    def write(d, name, speeds, ol):
+        d.mkdir()
+        (d / "eval.json").write_text(json.dumps({
+            "split": "test", "first_seed": 900000, "episodes": 2, "command": f"eval {name}",
+            "per_episode": {"open_loop/randomized": [ep(900000, ol), ep(900001, ol)],
+                            f"{name}/randomized": [ep(900000, speeds[0]),
+                                                   ep(900001, speeds[1])]}}))
+
+    write(tmp_path / "a", "floor_design", (3.0, 5.0), 2.0)
+    write(tmp_path / "b", "floor", (1.0, 2.0), 1.0)
+    r = ds.compare_policies(tmp_path / "a", tmp_path / "b", tmp_path / "out")
+    assert r["paired"]["free_speed_cm_s"]["design_policy"]["diff_mean"] == 2.5
+    assert r["paired"]["free_speed_cm_s"]["design_open_loop"]["ratio_of_means"] == 2.0
+    assert (tmp_path / "out" / "policy.md").is_file()

@@ -586,23 +586,22 @@ def test_tracking_terms_pay_for_the_walk_that_the_command_asks():
     assert own[1] > turning[1] + 0.2
 
 
-def test_command_forward_measures_the_distance_behind_the_commanded_walk():
-    """command_forward is -|s - c t|: the open loop (about 0.86 cm/s) commanded its own
-    speed stays within a few cm of the reference after 8.8 s, and commanded 4 cm/s falls
-    about (4 - 0.86) cm/s x 8.8 s = 28 cm behind, capped at COMMAND_DISTANCE_CAP."""
-    from rwd_env.envs.config import COMMAND_DISTANCE_CAP
-
-    def last_term(cmd):
+def test_command_forward_measures_the_low_passed_speed_against_the_command():
+    """command_forward is -|v - c| of the low-passed speed: the open loop (about 0.86 cm/s)
+    commanded its own speed is about 1.2 cm/s off it on average after the filter settles
+    (the trot's sway at the gait period passes a 1 s filter: measured), commanded 4 cm/s
+    about 3 cm/s off it."""
+    def mean_term(cmd):
         env = gym.make(IDS[0], commands=True, rewards={"command_forward": 1.0}).unwrapped
         env.reset(seed=0)
         env.core.set_command([0], np.array([[cmd, 0.0]]))
-        for _ in range(440):
-            *_, info = env.step(np.zeros(4, np.float32))
-        return info["reward_command_forward"]
+        r = [env.step(np.zeros(4, np.float32))[-1]["reward_command_forward"]
+             for _ in range(440)]
+        return float(np.mean(r[100:]))
 
-    own, fast = last_term(0.0086), last_term(0.04)
-    assert own > -0.03
-    assert fast == -COMMAND_DISTANCE_CAP
+    own, fast = mean_term(0.0086), mean_term(0.04)
+    assert -0.016 < own < -0.008
+    assert fast < own - 0.015
 
 
 def test_command_heading_measures_the_turn_the_yaw_rate_asks_from_its_start():

@@ -388,3 +388,43 @@ def test_balance_targets_count_every_robot_over_the_safe_tension():
     lines = evaluate.balance_targets("p", *_balance_inputs(ratios, [100.0, 121.0]), None)
     assert any(line.startswith("- **not met**: peak tension < 120 N") and "1 of 2" in line
                for line in lines)
+
+
+def test_warm_start_from_a_policy_without_commands_acts_as_it_did():
+    """init_from: a command-conditioned model started from policies/floor (whose observation
+    lacks the command) gives policies/floor's action for any command (the new piece's
+    weights start at zero), and its observation statistics are the run's where they
+    exist."""
+    import train
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    import rwd_env  # noqa: F401
+    from rwd_env.envs import EnvConfig, observation_layout
+    from rwd_env.export import load_policy
+
+    src = REPO / "policies/floor"
+    base = json.loads((src / "env_config.json").read_text())
+    cfg = EnvConfig.from_dict({**base, "commands": True})
+    import gymnasium as gym
+
+    venv = VecNormalize(DummyVecEnv([lambda: gym.make("RemoteWireDrive-v0",
+                                                      **{**base, "commands": True})]))
+    deploy = [p for p in observation_layout(cfg) if p["deployable"]]
+    ppo = train.TrainConfig.from_mapping(train.load_config(
+        REPO / "training/configs/floor.yaml"))
+    from rwd_env.policies import AsymmetricActorCriticPolicy
+
+    model = PPO(AsymmetricActorCriticPolicy, venv, device="cpu",
+                policy_kwargs={**ppo.ppo["policy_kwargs"], "actor_dim": deploy[-1]["stop"]})
+    pieces = train.warm_start(model, venv, src, cfg)
+    assert pieces["command"] == "new" and pieces["wire_tension"] == "copied"
+    old_model, old_vn, old_cfg = load_policy(src)
+    lay = {p["name"]: p for p in observation_layout(cfg)}
+    rng = np.random.default_rng(0)
+    obs_old = rng.normal(size=(5, old_vn.obs_rms.mean.shape[0])).astype(np.float32)
+    c = lay["command"]
+    obs_new = np.insert(obs_old, [c["start"]] * 2, rng.uniform(-1, 1, (5, 2)), axis=1)
+    a_old, _ = old_model.predict(old_vn.normalize_obs(obs_old), deterministic=True)
+    a_new, _ = model.predict(venv.normalize_obs(obs_new), deterministic=True)
+    assert np.allclose(a_old, a_new, atol=1e-6)

@@ -51,7 +51,7 @@ import yaml
 REPO = Path(__file__).resolve().parents[1]
 TOP_KEYS = {"env_id", "total_timesteps", "n_envs", "n_threads", "vec_env", "torch_threads",
             "seed", "env", "ppo", "eval", "checkpoint_freq", "physics", "policy",
-            "stagger_episodes"}
+            "stagger_episodes", "init_from"}
 POLICIES = ("mlp", "asymmetric")  # asymmetric: the critic also sees the privileged slice
 VEC_ENVS = ("native", "subproc")  # native: all envs in one batched core (rwd_env.sb3)
 PPO_KEYS = {"learning_rate", "n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda",
@@ -141,6 +141,10 @@ class TrainConfig:
     physics: str | None = None  # a PhysicsParams JSON, relative to the config file
     policy: str = "mlp"  # mlp, or asymmetric (the critic also sees the privileged slice)
     stagger_episodes: bool = False  # spread the envs over the gait cycle (native only)
+    # a trained run (policies/<run>, relative to the repository root) whose weights start
+    # this one: the same network, its observation the same pieces or fewer (a piece the
+    # new observation adds, e.g. the command, starts with zero weights); see warm_start
+    init_from: str | None = None
 
     def __post_init__(self) -> None:
         import gymnasium as gym
@@ -167,6 +171,9 @@ class TrainConfig:
                               f"{self.stagger_episodes!r}")
         if self.stagger_episodes and self.vec_env != "native":
             raise ConfigError("stagger_episodes needs vec_env: native")
+        if self.init_from is not None and not isinstance(self.init_from, str):
+            raise ConfigError(f"init_from must be a policies/<run> path, got "
+                              f"{self.init_from!r}")
         if self.policy not in POLICIES:
             raise ConfigError(f"policy must be one of {POLICIES}, got {self.policy!r}")
         for key in ("env", "ppo", "eval"):  # their keys: load_config, with the file named
@@ -445,6 +452,70 @@ def _model(cfg: TrainConfig, env_config, venv, device: str):
     return PPO(policy_cls, venv, seed=cfg.seed, device=device, verbose=0, **ppo)
 
 
+def warm_start(model, venv, run_dir: Path, env_config) -> dict:
+    """Start ``model`` (new, on the VecNormalize ``venv``) from the trained run
+    ``run_dir``: every weight copied, the first layers' columns by observation piece (a
+    piece the run did not observe gets zero weights, so the start acts as the run did), and
+    the observation statistics likewise (a new piece: mean 0, variance 1), their count
+    reset so that they follow this env; the return statistics start afresh (the reward is
+    this config's). ConfigError naming what does not match. Returns {piece: "copied" or
+    "new"}."""
+    import pickle
+
+    import torch
+    from stable_baselines3 import PPO
+
+    from rwd_env.envs import EnvConfig, observation_layout
+
+    run_dir = Path(run_dir)
+    files = [run_dir / f for f in ("model.zip", "vecnormalize.pkl", "env_config.json")]
+    missing = [str(f) for f in files if not f.is_file()]
+    if missing:
+        raise ConfigError(f"init_from {run_dir}: missing {missing}")
+    old_cfg = EnvConfig.from_dict(json.loads(files[2].read_text()))
+    old = {p["name"]: p for p in observation_layout(old_cfg)}
+    new = observation_layout(env_config)
+    index = np.full(new[-1]["stop"], -1)
+    pieces = {}
+    for p in new:
+        q = old.get(p["name"])
+        if q is not None and q["stop"] - q["start"] != p["stop"] - p["start"]:
+            raise ConfigError(f"init_from {run_dir}: observation piece {p['name']!r} has "
+                              f"{q['stop'] - q['start']} entries there, "
+                              f"{p['stop'] - p['start']} here")
+        if q is not None:
+            index[p["start"]:p["stop"]] = np.arange(q["start"], q["stop"])
+        pieces[p["name"]] = "copied" if q is not None else "new"
+    gone = sorted(set(old) - {p["name"] for p in new})
+    if gone:
+        raise ConfigError(f"init_from {run_dir}: observation pieces {gone} are not here")
+    src = PPO.load(str(files[0]), device="cpu").policy.state_dict()
+    dst = model.policy.state_dict()
+    first = {"mlp_extractor.policy_net.0.weight", "mlp_extractor.value_net.0.weight"}
+    for k, v in dst.items():
+        if k not in src:
+            raise ConfigError(f"init_from {run_dir}: its network has no {k!r}")
+        w = src[k]
+        if k in first:
+            cols = index[:v.shape[1]]
+            nw = torch.zeros_like(v)
+            nw[:, cols >= 0] = w[:, cols[cols >= 0]].to(v.dtype)
+            w = nw
+        if w.shape != v.shape:
+            raise ConfigError(f"init_from {run_dir}: {k} is {tuple(w.shape)} there, "
+                              f"{tuple(v.shape)} here (net_arch must match)")
+        dst[k] = w.clone()
+    model.policy.load_state_dict(dst)
+    with open(files[1], "rb") as f:
+        vn = pickle.load(f)
+    mean, var = np.zeros(len(index)), np.ones(len(index))
+    mean[index >= 0] = vn.obs_rms.mean[index[index >= 0]]
+    var[index >= 0] = vn.obs_rms.var[index[index >= 0]]
+    venv.obs_rms.mean, venv.obs_rms.var = mean, var
+    venv.obs_rms.count = float(len(index))  # a few steps' weight: they adapt to this env
+    return pieces
+
+
 def build(args: argparse.Namespace, interrupt: Interrupt) -> Run:
     """Check the config, prepare the run's directories, build envs, model and callbacks."""
     from stable_baselines3 import PPO
@@ -495,6 +566,10 @@ def build(args: argparse.Namespace, interrupt: Interrupt) -> Run:
         eval_env = VecNormalize(eval_env, norm_obs=True, norm_reward=False, clip_obs=10.0,
                                 training=False)
         model = _model(cfg, env_config, venv, args.device)
+        if cfg.init_from:
+            pieces = warm_start(model, venv, REPO / cfg.init_from, env_config)
+            print(f"init_from {cfg.init_from}: " + ", ".join(f"{k} {v}"
+                                                          for k, v in pieces.items()))
     # progress.csv of a continued run: this segment is logged beside it and appended at
     # the end (SB3's CSV writer truncates the file it opens)
     progress = results / "progress.csv"

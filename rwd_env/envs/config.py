@@ -59,9 +59,11 @@ MIDAIR_RESIDUAL_SCALE = 0.005
 COMMAND_FORWARD_MAX = 0.04  # m/s
 COMMAND_YAW_RATE_MAX = 0.05  # rad/s
 COMMAND_SIGMA = 0.25  # the tracking kernels' width, a fraction of each command's range
-# m: command_forward's distance error is capped here (a robot that cannot keep up is not
-# penalised without bound)
-COMMAND_DISTANCE_CAP = 0.1
+# s: command_forward low-passes the torso's per-step speed with this time constant: the
+# trot's sway moves it by about 4 cm/s within a 20 ms step, by about 0.5 cm/s over 1 s,
+# and 1 s is half the discount's horizon (gamma 0.99 at 50 Hz), so the term still
+# answers the last second's actions
+COMMAND_FILTER_S = 1.0
 
 N_RESIDUALS = 4  # action entries that are wire residuals: left_1, left_2, right_1, right_2
 N_MODULATION = 2  # with gait_modulation: walking scale and turn
@@ -90,10 +92,10 @@ class RewardWeights:
     # over the last gait period (the trot's sway averages out over it)
     track_forward: float = 0.0
     track_yaw: float = 0.0
-    # floor, with commands, since the command began: x -|s - c t|, m, of the distance s
-    # walked along the torso's heading against the commanded speed c x the time t (at
-    # most COMMAND_DISTANCE_CAP); and x -|heading - reference|, rad, the reference turned
-    # at the commanded yaw rate
+    # floor, with commands, each step: x -|v - c|, m/s, of the torso's speed v along its
+    # heading low-passed over COMMAND_FILTER_S against the commanded c; and x
+    # -|heading - reference|, rad, the reference turned at the commanded yaw rate since
+    # the command began
     command_forward: float = 0.0
     command_heading: float = 0.0
 

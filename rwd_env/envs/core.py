@@ -24,7 +24,7 @@ from rwd_env.design import check as check_design
 from rwd_env.design import design_model
 from rwd_env.envs import action as act
 from rwd_env.envs.config import (
-    COMMAND_DISTANCE_CAP,
+    COMMAND_FILTER_S,
     FLOOR_TERMS,
     MIDAIR_TERMS,
     EnvConfig,
@@ -154,12 +154,11 @@ class WireDriveCore:
         self._track_len = max(1, int(round(self.plan.period / c.control_dt)))
         self._track_buf = np.zeros((n, self._track_len + 1, 3))
         self._track_count = np.zeros(n, dtype=np.int64)
-        # since each robot's command began: the heading its yaw rate has turned the
-        # reference to (rad; command_heading's), the distance walked along the torso's
-        # heading and the time (m, s; command_forward's)
+        # the heading each robot's yaw-rate command has turned the reference to since the
+        # command began (rad; command_heading's), and its speed along its heading
+        # low-passed over COMMAND_FILTER_S (m/s; command_forward's)
         self._heading_ref = np.zeros(n)
-        self._cmd_walked = np.zeros(n)
-        self._cmd_time = np.zeros(n)
+        self._speed_lp = np.zeros(n)
 
     @property
     def params(self) -> list[PhysicsParams]:
@@ -312,8 +311,7 @@ class WireDriveCore:
                                                 self.heading[rows, None]], axis=1)[:, None]
         self._track_count[rows] = 0
         self._heading_ref[rows] = self.heading[rows]
-        self._cmd_walked[rows] = 0.0
-        self._cmd_time[rows] = 0.0
+        self._speed_lp[rows] = 0.0  # it starts at rest
         self.alive[rows] = True
         self._noise_pos[rows] = NOISE_BLOCK
         self.obs.reset(rows)
@@ -371,10 +369,8 @@ class WireDriveCore:
         self._command_set[rows] = True
 
     def _restart_command(self, rows: np.ndarray) -> None:
-        """The command terms' references start again for ``rows``: a new command."""
+        """command_heading's reference starts again for ``rows``: a new command."""
         self._heading_ref[rows] = self.sim.torso_rpy()[rows, 2]
-        self._cmd_walked[rows] = 0.0
-        self._cmd_time[rows] = 0.0
 
     # ---- saved states ---------------------------------------------------------------
     # the core's own per-robot state (gait clock, start frame, limits, corrected plan);
@@ -383,7 +379,7 @@ class WireDriveCore:
     _STATE = ("tau", "n_steps", "turn_now", "start_pos", "heading", "alive", "_tmax",
               "_radius", "_force_limit", "_corr_const", "_corr_stretch", "_robot_obs",
               "_physics", "command", "_command_set", "_track_buf", "_track_count",
-              "_heading_ref", "_cmd_walked", "_cmd_time")
+              "_heading_ref", "_speed_lp")
     _OBS_STATE = ("_lag", "_count", "_motor_hist", "_action_hist", "prev_action", "mirrored")
 
     def get_state(self, rows: Sequence[int]) -> dict:
@@ -553,19 +549,18 @@ class WireDriveCore:
             sy = c.command_sigma * 2 * c.command_yaw_rate_max
             terms.update(track_forward=np.exp(-((along - command[:, 0]) / sf) ** 2),
                          track_yaw=np.exp(-((yaw_rate - command[:, 1]) / sy) ** 2))
-            # where the torso is against references that the command moves: the distance
-            # walked along the torso's heading against the commanded speed x the time, and
-            # the heading against the commanded yaw rate's turn, both since the command
-            # began (a position, not a per-step speed: the trot's sway moves the torso by
-            # about 4 cm/s within a step, by millimetres over a period)
+            # the speed along the torso's heading, low-passed (the trot's sway moves the
+            # torso by about 4 cm/s within a step: measured), against the commanded speed;
+            # the heading against a reference turned at the commanded yaw rate since the
+            # command began
             yaw = rpy[:, 2]
-            self._cmd_walked[rows] += ((pos[:, 0] - pos0[:, 0]) * np.cos(yaw)
-                                       + (pos[:, 1] - pos0[:, 1]) * np.sin(yaw))
-            self._cmd_time[rows] += c.control_dt
-            behind = self._cmd_walked[rows] - command[:, 0] * self._cmd_time[rows]
+            v = ((pos[:, 0] - pos0[:, 0]) * np.cos(yaw)
+                 + (pos[:, 1] - pos0[:, 1]) * np.sin(yaw)) / c.control_dt
+            alpha = min(1.0, c.control_dt / COMMAND_FILTER_S)
+            self._speed_lp[rows] += alpha * (v - self._speed_lp[rows])
             self._heading_ref[rows] += command[:, 1] * c.control_dt
             err = (yaw - self._heading_ref[rows] + np.pi) % (2 * np.pi) - np.pi
-            terms.update(command_forward=-np.minimum(np.abs(behind), COMMAND_DISTANCE_CAP),
+            terms.update(command_forward=-np.abs(self._speed_lp[rows] - command[:, 0]),
                          command_heading=-np.abs(err))
         else:  # no command to track: the terms are 0 (and weigh 0 by default)
             z = np.zeros(len(rows))

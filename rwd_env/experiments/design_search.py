@@ -400,6 +400,68 @@ def test_design(study, number: int, robots: int, out: Path, seed0: int,
     return res
 
 
+COMPARED = ("free_speed_cm_s", "roll_rms_rad", "pitch_rms_rad", "drag_fraction",
+            "abs_lateral_m", "heading_error_rad", "fell", "peak_tension_N", "walk_cost")
+
+
+def compare_policies(design_eval: Path, paper_eval: Path, out: Path) -> dict:
+    """A design's policy against the paper design's, from two ``training/evaluate.py``
+    outputs (``eval.json``) on the same randomised seeds: each controller's mean and the
+    paired differences, open loops and policies; writes ``out/policy.{md,json}``."""
+    from rwd_env.evaluation import paired
+
+    a, b = (json.loads((Path(p) / "eval.json").read_text()) for p in (design_eval, paper_eval))
+    if (a["split"], a["first_seed"], a["episodes"]) != (b["split"], b["first_seed"],
+                                                        b["episodes"]):
+        raise ValueError("the two evaluations must run the same seeds")
+
+    def pick(d, ol):
+        keys = [k for k in d["per_episode"] if k.endswith("/randomized")
+                and k.startswith("open_loop") == ol]
+        if len(keys) != 1:
+            raise ValueError(f"expected one {'open loop' if ol else 'policy'} on randomised "
+                             f"physics, got {keys}")
+        return keys[0].split("/")[0], d["per_episode"][keys[0]]
+
+    (pa, ea), (pb, eb) = pick(a, False), pick(b, False)
+    _, oa = pick(a, True)
+    _, ob = pick(b, True)
+    rows = {m: {"design_policy": paired(ea, eb, m), "design_open_loop": paired(oa, ob, m)}
+            for m in COMPARED}
+    mean = {m: {name: float(np.mean([e[m] for e in eps])) for name, eps in
+                ((pa, ea), (pb, eb), ("design open loop", oa), ("paper open loop", ob))}
+            for m in COMPARED}
+    over = {name: int(sum(e["peak_tension_N"] > TENSION_LIMIT_N for e in eps))
+            for name, eps in ((pa, ea), (pb, eb), ("design open loop", oa),
+                              ("paper open loop", ob))}
+    cmd = (f"python -m rwd_env.experiments.design_search --compare {design_eval} "
+           f"{paper_eval} --out {out}")
+    res = {"command": cmd, "seeds": f"{a['split']} {a['first_seed']}.."
+           f"{a['first_seed'] + a['episodes'] - 1}", "design_eval": a["command"],
+           "paper_eval": b["command"], "means": mean, "paired": rows,
+           "robots_over_120N": over}
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "policy.json").write_text(json.dumps(res, indent=1) + "\n")
+    lines = [f"# {pa} on its design against {pb} on the paper's, {a['episodes']} robots", "",
+             f"Regenerate: `{cmd}` from `{a['command']}` and `{b['command']}` (seeds "
+             f"{res['seeds']}, randomised physics, the same seeds for all four).", "",
+             f"| figure | {pa} | {pb} | design open loop | paper open loop | {pa} − {pb} "
+             f"(paired, 95 % CI) | ratio | open loops: design − paper | ratio |",
+             "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for m in COMPARED:
+        p, o = rows[m]["design_policy"], rows[m]["design_open_loop"]
+        v = mean[m]
+        lines.append(f"| {m} | {v[pa]:.4g} | {v[pb]:.4g} | {v['design open loop']:.4g} | "
+                     f"{v['paper open loop']:.4g} | {p['diff_mean']:+.3g} ± "
+                     f"{p['diff_ci95']:.2g} | {p['ratio_of_means']:.2f}x | "
+                     f"{o['diff_mean']:+.3g} ± {o['diff_ci95']:.2g} | "
+                     f"{o['ratio_of_means']:.2f}x |")
+    lines += ["", "Robots over 120 N: " + ", ".join(f"{k} {v}" for k, v in over.items()) + ".",
+              ""]
+    (out / "policy.md").write_text("\n".join(lines))
+    return res
+
+
 def importances(study, done) -> dict:
     """Optuna's parameter importances of each objective, by PED-ANOVA (Optuna's own, no
     further dependency; fANOVA needs scikit-learn), over the completed trials."""
@@ -621,6 +683,10 @@ def main(argv=None) -> int:
                     "and the paper's on the test seeds; writes test_N.{md,json} and the "
                     "design as design_N.json")
     ap.add_argument("--test-robots", type=int, default=100)
+    ap.add_argument("--compare", nargs=2, type=Path, default=None,
+                    metavar=("DESIGN_EVAL", "PAPER_EVAL"),
+                    help="two training/evaluate.py output folders on the same seeds (a "
+                    "design's policy with --design, the paper's): writes policy.{md,json}")
     ap.add_argument("--no-video", action="store_true")
     ap.add_argument("--no-progress", action="store_true")
     a = ap.parse_args(argv)
@@ -629,6 +695,14 @@ def main(argv=None) -> int:
     seed0 = VALIDATION_SEED
     cmd = "python -m rwd_env.experiments.design_search " + " ".join(
         argv if argv is not None else sys.argv[1:])
+    if a.compare is not None:
+        try:
+            compare_policies(a.compare[0], a.compare[1], a.out)
+        except (ValueError, OSError, KeyError) as e:
+            print(f"error: {e}", file=sys.stderr)
+            return 2
+        print((a.out / "policy.md").read_text())
+        return 0
     if a.test is not None:
         study = open_study(storage_of(a.storage, a.out), a.study, a.sampler, a.seed)
         how = {"closest": "closest: the front's trial closest to issue 29's target on the "
