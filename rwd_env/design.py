@@ -459,8 +459,7 @@ class BuiltDesign:
 def chain_room(model: mujoco.MjModel) -> float:
     """m, the floor model's walking room at the floor task's taut slack (the room probe of
     ``rwd_env.tether.walking_room`` from the home lay only)."""
-    from rwd_env.envs.config import TAUT_SLACK
-    from rwd_env.tether import walking_room
+    from rwd_env.tether import TAUT_SLACK, walking_room
 
     return float(walking_room(model, TAUT_SLACK, starts=1)["room_m"])
 

@@ -30,6 +30,10 @@ START_MARGIN = 0.05  # rad kept between every tether joint's start and its limit
 MIN_START_DRAW = 0.05
 ROOM_LATERAL = 0.02  # m, how far the torso may leave its start line in the room probe
 N_JOINTS = len(names.RWD_JOINTS)
+# m: the chain counts as straight below this slack (its 1.378 m from joint 1 to the
+# torso frame 98 % stretched out): the floor task's walk ends there
+# (EnvConfig.tether_taut_slack)
+TAUT_SLACK = 0.03
 
 
 @dataclass(frozen=True)

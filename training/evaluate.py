@@ -311,8 +311,8 @@ def _video(env_id, open_loop: Controller, policy: Controller, seed: int, out: Pa
         views = []
         limit = gym.spec(env_id).max_episode_steps  # the episode's length, floor or midair
         for ctrl in (open_loop, policy):
-            env = gym.make(env_id, domain_randomization=True, **ctrl.env_kwargs(),
-                           **extra).unwrapped
+            env = gym.make(env_id, domain_randomization=True,
+                           **{**ctrl.env_kwargs(), **extra}).unwrapped
             obs, _ = env.reset(seed=seed)
             r = mujoco.Renderer(env.model, 480, 640)
             cam = mujoco.MjvCamera()

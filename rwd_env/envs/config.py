@@ -23,11 +23,7 @@ from rwd_env.params import (
     load_physics,
 )
 from rwd_env.seam import BACKENDS
-from rwd_env.tether import DEFAULT_LAYOUT, check_range, get_layout
-
-# m: the chain counts as straight below this slack (its 1.378 m from joint 1 to the
-# torso frame 98 % stretched out)
-TAUT_SLACK = 0.03
+from rwd_env.tether import DEFAULT_LAYOUT, TAUT_SLACK, check_range, get_layout  # noqa: F401
 
 # m of wire per unit action, by task (EnvConfig.residual_scale's default). The floor's is
 # chosen by the floor bound (python -m rwd_env.experiments.floor_bound authority, 10

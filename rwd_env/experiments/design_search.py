@@ -640,8 +640,9 @@ def _markdown(s: dict, done, front, paper, best, failed) -> str:
     lines += ["", "## The Pareto front", "", head, sep]
     for t in sorted(front, key=lambda t: -t.user_attrs["speed_cm_s"]):
         lines.append(row(f"trial {t.number}", t))
-    lines += ["", "![Pareto front](pareto.png)", "", "![best designs' paths](best_paths.png)",
-              "", "Best design's open loop: `best_design.gif`.", "",
+    lines += ["", "Figures beside this file: `pareto.png` (the front against speed), "
+              "`best_paths.png` (the five best designs' and the paper's open-loop paths, 4 "
+              "validation robots), `best_design.gif` (the best design's open loop).", "",
               "## Which parameters matter", ""]
     for obj, v in s["importances"].items():
         top = sorted(v["importances"].items(), key=lambda kv: -kv[1])

@@ -8,16 +8,24 @@
 # against the command's; their weights (3 + 3) keep the 6 a step that the forward term
 # paid at its cap, so that the balance terms weigh as they did.
 #
-# NOT YET A WORKING RECIPE (issue 28, measured): three seeds stopped at 1.0-1.4 M steps
-# walk backward and to the side whatever the command (a seed-12 checkpoint at 1 M steps,
-# 8 validation robots, fixed commands of 0-3 cm/s: -13 to +4 cm along x in 12 s). The
-# same with chain_end_bootstrap (the chain's end bootstrapped), and with it and tracking
-# weights of 10 + 10, seed 11, 1.5 M steps each: the same backward walk (-5 to -10 cm in
-# 12 s on 16 validation robots). It is not a reward the policy exploits: commanded
-# 3 cm/s, the zero action (the open loop) earns about 10 a step on this reward, the
-# trained policy less, its episodes ending at the 90 N tension limit within 4-90 steps on
-# half of 8 validation robots. An optimisation failure; the next try: start from
-# policies/floor's weights, wider kernels, the start-line terms kept for zero yaw.
+# NOT YET A WORKING RECIPE (issue 28, measured; runs on seed 11, 1.5 M steps each, judged
+# by python -m rwd_env.experiments.command_tracking on 8-16 validation robots, 2 x 2
+# bins). Every variant below walks at the open loop's speed or backward whatever the
+# command (forward RMS error 0.5-0.8 of the range in the 3 cm/s bins):
+# - this file's tracking kernels (3 + 3); with chain_end_bootstrap; with weights 10 + 10;
+# - the kernels widened to the whole range (command_sigma 1.0), with and without the
+#   tension termination;
+# - per-step terms against the command (command_forward: this step's speed, then the
+#   distance walked against the command x time, capped): the per-step speed's 4 cm/s
+#   sway made every step's reward negative (episodes ended early), the cap removed the
+#   slope past 10 cm;
+# - command_forward on the speed low-passed over 1 s (150) with command_heading (4);
+# - the same started from policies/floor's weights (train.py init_from: it starts walking
+#   as policies/floor does, whatever the command): stopped at 0.7 M steps, its 0.5 M
+#   checkpoint walks 1.2-2.0 cm/s whatever the command, its episodes ending at the
+#   tension limit after about 2 s.
+# On the first, the zero action (the open loop) earned more on the reward than the trained
+# policy (measured): not a reward exploited but an optimisation failure.
 env_id: RemoteWireDrive-v0
 total_timesteps: 1500000
 n_envs: 32
