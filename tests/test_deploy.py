@@ -452,6 +452,55 @@ def test_committed_floor_policy_over_the_emulated_bus_acts_as_in_the_env(tmp_pat
     assert s["torque_enabled_after"] == []
 
 
+def test_design_policy_over_the_emulated_bus_runs_its_own_robot_as_the_env_does(tmp_path):
+    """policies/floor_design (trained on a RobotDesign) over the emulated bus: the runner
+    plans the design's gait and the emulator simulates the design's robot, so its first
+    actions are the env's on that design within 0.01 and after 4 s the torso is within
+    7 cm of the env's; torque is off after the run."""
+    from pathlib import Path
+
+    import gymnasium as gym
+
+    import rwd_env  # noqa: F401
+    from rwd_env.deploy.config import MotorConfig
+    from rwd_env.deploy.runner import PolicyController
+
+    pdir = Path(__file__).resolve().parents[1] / "policies" / "floor_design"
+    ctrl0 = PolicyController(pdir, MotorConfig())
+    motors = MotorConfig(drum_radius=ctrl0.env_cfg.design.drum_radius)
+    s = run_over_emulated_bus(pdir, 4.0, motors, seed=0, log_path=tmp_path / "l.jsonl")
+    ctrl = PolicyController(pdir, motors)
+    cfg = ctrl.env_cfg
+    env = gym.make("RemoteWireDrive-v0", design=cfg.design, gait_modulation=cfg.gait_modulation,
+                   residual_scale=cfg.residual_scale, wire_margin=cfg.wire_margin,
+                   history_steps=cfg.history_steps, obs_noise_drum_pos=0.0,
+                   obs_noise_drum_vel=0.0, obs_noise_tension=0.0)
+    obs, _ = env.reset(seed=0)
+    actions = []
+    for _ in range(200):
+        actions.append(ctrl(obs))
+        obs, *_, info = env.step(actions[-1])
+    lines = (tmp_path / "l.jsonl").read_text().splitlines()
+    bus = np.array([json.loads(x)["action"] for x in lines if '"k"' in x])
+    np.testing.assert_allclose(bus[:3], np.array(actions[:3]), atol=0.01)
+    assert abs(s["distance_m"] - info["x_position"]) < 0.07
+    assert abs(s["lateral_m"] - info["y_position"]) < 0.07
+    assert s["torque_enabled_after"] == []
+
+
+def test_runner_refuses_a_design_policy_on_motors_with_another_drum(tmp_path):
+    """The design's drum radius is the motor unit's: a --motors file with the paper's
+    30 mm drums is refused naming drum_radius, before any motion."""
+    from pathlib import Path
+
+    from rwd_env.deploy.config import MotorConfig
+    from rwd_env.deploy.runner import PolicyMismatch
+
+    pdir = Path(__file__).resolve().parents[1] / "policies" / "floor_design"
+    with pytest.raises(PolicyMismatch, match="drum_radius"):
+        run_over_emulated_bus(pdir, 0.2, MotorConfig(), seed=0)
+
+
 # ---- a missed status packet ----------------------------------------------------------
 def _floor_policy():
     from pathlib import Path

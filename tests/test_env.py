@@ -637,3 +637,16 @@ def test_without_commands_the_walk_is_unchanged_by_the_tracking_terms():
     assert info["reward_track_forward"] == 0.0 and info["reward_track_yaw"] == 0.0
     assert info["reward_command_forward"] == 0.0 and info["reward_command_heading"] == 0.0
     assert "command" not in info
+
+
+def test_airborne_counts_the_steps_with_every_foot_off_the_floor():
+    """The open loop keeps a foot on the floor at every step (airborne 0 throughout);
+    strong random residuals lift all four at times (airborne -1 on those steps)."""
+    def airborne(act):
+        env = gym.make(IDS[0], rewards={"airborne": 1.0}, domain_randomization=True)
+        env.reset(seed=0)
+        env.action_space.seed(0)
+        return [env.step(act(env))[-1]["reward_airborne"] for _ in range(300)]
+
+    assert set(airborne(lambda e: np.zeros(4, np.float32))) == {0.0}
+    assert -1.0 in airborne(lambda e: e.action_space.sample())

@@ -94,6 +94,9 @@ class RewardWeights:
     # the command began
     command_forward: float = 0.0
     command_heading: float = 0.0
+    # floor: x -1 on a step with all four feet off the floor (a flight: the landing after
+    # it loads the wires by 40-75 N within one step, the tension peaks of issue 27)
+    airborne: float = 0.0
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -104,7 +107,7 @@ class RewardWeights:
 
 FLOOR_TERMS = ("forward", "lateral", "yaw", "attitude", "drag", "tension", "residual",
                "action_rate", "drum_speed", "alive", "fall", "track_forward", "track_yaw",
-               "command_forward", "command_heading")
+               "command_forward", "command_heading", "airborne")
 MIDAIR_TERMS = ("tracking", "tension", "residual", "action_rate", "drum_speed")
 
 

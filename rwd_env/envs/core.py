@@ -540,6 +540,7 @@ class WireDriveCore:
             yaw=-np.abs(v["heading_error"]),
             attitude=-(rpy[:, 0] ** 2 + rpy[:, 1] ** 2),
             drag=-(v["swing"] & sim.foot_contacts()[rows]).sum(axis=1) / 4.0,
+            airborne=-(~sim.foot_contacts()[rows].any(axis=1)).astype(float),
             alive=np.where(failed, 0.0, 1.0),
             fall=np.where(failed, -1.0, 0.0),
         )
