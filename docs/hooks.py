@@ -135,6 +135,8 @@ def robot_design() -> str:
     def extra(name):
         b = BOUNDS.get(name)
         r = SEARCH_SPACE.get(name) or CATEGORICAL.get(name)
+        if name == "tether_link_count":
+            return ["7 only (so far)", "fixed"]
         return [f"[{b[0]:g}, {b[1]:g}]" if b else "",
                 (f"[{r[0]:g}, {r[1]:g}]" if name in SEARCH_SPACE else
                  " / ".join(str(x).lower() for x in r)) if r else "fixed"]
