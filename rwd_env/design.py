@@ -48,6 +48,7 @@ from rwd_env.gait import (
     plan_gait,
     stance_halves,
     swing_clearance,
+    target_joint_sequences,
 )
 from rwd_env.params import (
     DRUM_RADIUS,
@@ -303,6 +304,13 @@ def check(design: RobotDesign) -> GaitPlan:
     """The design's plan, after every check that needs no simulation; ValueError naming
     the field and the reason otherwise."""
     fp = design.foot_path()
+    if design.reoptimise_gait:  # Eq. 3 fits the comb target path: in the leg's reach?
+        try:
+            target_joint_sequences(fp)
+        except ValueError as e:
+            raise ValueError(f"design ground_depth / thigh_length / shank_length: the "
+                             f"target foot path that Eq. 3 fits is out of the leg's reach "
+                             f"({e})") from None
     gait = design.gait_design()
     try:
         samples = stance_halves(gait, fp)
