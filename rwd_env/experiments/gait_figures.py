@@ -265,3 +265,7 @@ def main(argv=None) -> int:
                                            "stance_foot_max_error_m")}, indent=2))
     print(f"wrote figures and gait.json to {out}")
     return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
