@@ -4,6 +4,7 @@ import json
 import os
 import re
 import signal
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -407,6 +408,36 @@ def test_dry_run_never_enables_torque_or_moves_goals():
     assert not any(m.torque_on for m in bus_emu.motors.values())
 
 
+POLICIES = Path(__file__).resolve().parents[1] / "policies"
+
+
+def _bus_against_env(pdir, motors, tmp_path, **env_options):
+    """Policy ``pdir`` for 4 s over the emulated bus (seed 0) and the same ONNX graph for
+    200 steps in the env (seed 0, no observation noise; ``env_options`` beside its
+    contract): (the bus run's summary, its logged actions (n, act_dim), the env's actions,
+    the env's last info)."""
+    import gymnasium as gym
+
+    import rwd_env  # noqa: F401
+    from rwd_env.deploy.runner import PolicyController
+
+    s = run_over_emulated_bus(pdir, 4.0, motors, seed=0, log_path=tmp_path / "l.jsonl")
+    ctrl = PolicyController(pdir, motors)
+    cfg = ctrl.env_cfg
+    env = gym.make("RemoteWireDrive-v0", gait_modulation=cfg.gait_modulation,
+                   residual_scale=cfg.residual_scale, wire_margin=cfg.wire_margin,
+                   history_steps=cfg.history_steps, obs_noise_drum_pos=0.0,
+                   obs_noise_drum_vel=0.0, obs_noise_tension=0.0, **env_options)
+    obs, _ = env.reset(seed=0)
+    actions = []
+    for _ in range(200):
+        actions.append(ctrl(obs))
+        obs, *_, info = env.step(actions[-1])
+    lines = (tmp_path / "l.jsonl").read_text().splitlines()
+    bus = np.array([json.loads(x)["action"] for x in lines if '"k"' in x])
+    return s, bus, actions, info
+
+
 def test_committed_floor_policy_over_the_emulated_bus_acts_as_in_the_env(tmp_path):
     """Sim-to-sim for the committed floor policy: over the emulated bus the runner's first
     actions are the env's within 0.01 (the bus quantises drum positions, currents and goal
@@ -417,29 +448,9 @@ def test_committed_floor_policy_over_the_emulated_bus_acts_as_in_the_env(tmp_pat
     memory, drifts apart: issue 27's policy ends 0.7 cm ahead and 2.6 cm aside of the env's
     after 4 s, its first actions 0.002 apart, measured; issue 18's 5 mm policy ended 5.7 cm
     apart. The open loop stays within 2 mm.)"""
-    from pathlib import Path
-
     import gymnasium as gym
 
-    import rwd_env  # noqa: F401
-    from rwd_env.deploy.config import MotorConfig
-    from rwd_env.deploy.runner import PolicyController
-
-    pdir = Path(__file__).resolve().parents[1] / "policies" / "floor"
-    s = run_over_emulated_bus(pdir, 4.0, MotorConfig(), seed=0, log_path=tmp_path / "l.jsonl")
-    ctrl = PolicyController(pdir, MotorConfig())
-    cfg = ctrl.env_cfg
-    env = gym.make("RemoteWireDrive-v0", gait_modulation=cfg.gait_modulation,
-                   residual_scale=cfg.residual_scale, wire_margin=cfg.wire_margin,
-                   history_steps=cfg.history_steps, obs_noise_drum_pos=0.0,
-                   obs_noise_drum_vel=0.0, obs_noise_tension=0.0)
-    obs, _ = env.reset(seed=0)
-    actions = []
-    for _ in range(200):
-        actions.append(ctrl(obs))
-        obs, *_, info = env.step(actions[-1])
-    lines = (tmp_path / "l.jsonl").read_text().splitlines()
-    bus = np.array([json.loads(x)["action"] for x in lines if '"k"' in x])
+    s, bus, actions, info = _bus_against_env(POLICIES / "floor", MotorConfig(), tmp_path)
     assert bus.shape == (200, 6)
     np.testing.assert_allclose(bus[:3], np.array(actions[:3]), atol=0.01)
     assert abs(s["distance_m"] - info["x_position"]) < 0.07
@@ -457,31 +468,12 @@ def test_design_policy_over_the_emulated_bus_runs_its_own_robot_as_the_env_does(
     plans the design's gait and the emulator simulates the design's robot, so its first
     actions are the env's on that design within 0.01 and after 4 s the torso is within
     7 cm of the env's; torque is off after the run."""
-    from pathlib import Path
-
-    import gymnasium as gym
-
-    import rwd_env  # noqa: F401
-    from rwd_env.deploy.config import MotorConfig
     from rwd_env.deploy.runner import PolicyController
 
-    pdir = Path(__file__).resolve().parents[1] / "policies" / "floor_design"
-    ctrl0 = PolicyController(pdir, MotorConfig())
-    motors = MotorConfig(drum_radius=ctrl0.env_cfg.design.drum_radius)
-    s = run_over_emulated_bus(pdir, 4.0, motors, seed=0, log_path=tmp_path / "l.jsonl")
-    ctrl = PolicyController(pdir, motors)
-    cfg = ctrl.env_cfg
-    env = gym.make("RemoteWireDrive-v0", design=cfg.design, gait_modulation=cfg.gait_modulation,
-                   residual_scale=cfg.residual_scale, wire_margin=cfg.wire_margin,
-                   history_steps=cfg.history_steps, obs_noise_drum_pos=0.0,
-                   obs_noise_drum_vel=0.0, obs_noise_tension=0.0)
-    obs, _ = env.reset(seed=0)
-    actions = []
-    for _ in range(200):
-        actions.append(ctrl(obs))
-        obs, *_, info = env.step(actions[-1])
-    lines = (tmp_path / "l.jsonl").read_text().splitlines()
-    bus = np.array([json.loads(x)["action"] for x in lines if '"k"' in x])
+    pdir = POLICIES / "floor_design"
+    design = PolicyController(pdir, MotorConfig()).env_cfg.design
+    s, bus, actions, info = _bus_against_env(pdir, MotorConfig(drum_radius=design.drum_radius),
+                                             tmp_path, design=design)
     np.testing.assert_allclose(bus[:3], np.array(actions[:3]), atol=0.01)
     assert abs(s["distance_m"] - info["x_position"]) < 0.07
     assert abs(s["lateral_m"] - info["y_position"]) < 0.07
@@ -491,12 +483,9 @@ def test_design_policy_over_the_emulated_bus_runs_its_own_robot_as_the_env_does(
 def test_runner_refuses_a_design_policy_on_motors_with_another_drum(tmp_path):
     """The design's drum radius is the motor unit's: a --motors file with the paper's
     30 mm drums is refused naming drum_radius, before any motion."""
-    from pathlib import Path
-
-    from rwd_env.deploy.config import MotorConfig
     from rwd_env.deploy.runner import PolicyMismatch
 
-    pdir = Path(__file__).resolve().parents[1] / "policies" / "floor_design"
+    pdir = POLICIES / "floor_design"
     with pytest.raises(PolicyMismatch, match="drum_radius"):
         run_over_emulated_bus(pdir, 0.2, MotorConfig(), seed=0)
 

@@ -8,6 +8,7 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 import pytest
+from helpers import model_arrays
 
 import rwd_env  # noqa: F401
 from rwd_env import kinematics as kin
@@ -18,22 +19,8 @@ from rwd_env.model import load_model
 from rwd_env.params import PhysicsParams
 
 
-def _array_fields(m: mujoco.MjModel) -> dict:
-    out = {}
-    for name in dir(m):
-        if name.startswith("_"):
-            continue
-        try:
-            v = getattr(m, name)
-        except Exception:  # noqa: BLE001 (properties that need more than the model)
-            continue
-        if isinstance(v, np.ndarray):
-            out[name] = v
-    return out
-
-
 def _differing(m0: mujoco.MjModel, m1: mujoco.MjModel) -> list[str]:
-    a, b = _array_fields(m0), _array_fields(m1)
+    a, b = model_arrays(m0), model_arrays(m1)
     assert a.keys() == b.keys()
     return [k for k in a if a[k].shape != b[k].shape
             or not np.array_equal(a[k], b[k], equal_nan=True)]

@@ -20,9 +20,9 @@ from dataclasses import fields, replace
 from pathlib import Path
 
 import gymnasium as gym
-import mujoco
 import numpy as np
 import pytest
+from helpers import model_arrays
 
 import rwd_env  # noqa: F401  (registers the envs)
 from rwd_env.envs.wire_drive_env import EnvConfig
@@ -46,20 +46,6 @@ TOL = {  # quantity: largest |Warp - nearest C run| over the horizon
 
 
 # ---- without Warp ------------------------------------------------------------------------
-def _model_arrays(m: mujoco.MjModel) -> dict:
-    out = {}
-    for name in dir(m):
-        if name.startswith("_"):
-            continue
-        try:
-            v = getattr(m, name)
-        except Exception:  # noqa: BLE001  (properties that need arguments)
-            continue
-        if isinstance(v, np.ndarray):
-            out[name] = v.copy()
-    return out
-
-
 def test_param_fields_are_every_model_field_apply_params_writes():
     """Two robots as different as the params allow differ in PARAM_FIELDS only, so a
     backend that copies those fields per world simulates each robot's own model."""
@@ -76,7 +62,7 @@ def test_param_fields_are_every_model_field_apply_params_writes():
                 wire_max_tension=150.0)
     apply_params(b, q)
     b.tendon_frictionloss[:] = 0.5  # what the efficiency friction writes every step
-    fa, fb = _model_arrays(a), _model_arrays(b)
+    fa, fb = model_arrays(a), model_arrays(b)
     changed = {k for k in fa if not np.array_equal(fa[k], fb[k])}
     assert changed <= set(PARAM_FIELDS), changed - set(PARAM_FIELDS)
     assert {"eq_data", "actuator_biasprm", "body_mass", "tendon_frictionloss"} <= changed

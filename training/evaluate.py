@@ -72,7 +72,7 @@ def with_walk_cost(episode: dict) -> dict:
     """A floor episode's figures with its ``walk_cost``."""
     from rwd_env.mpc import walk_cost
 
-    return dict(episode, walk_cost=walk_cost(dict(episode, speed_cm_s=episode["free_speed_cm_s"])))
+    return dict(episode, walk_cost=walk_cost(episode))
 
 
 def evaluate(env_id: str, policies: list[Path], episodes: int, out: Path, split: str,

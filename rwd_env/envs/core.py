@@ -330,6 +330,7 @@ class WireDriveCore:
         ``command_zero_probability``, else uniform over the ranges, from each robot's own
         generator."""
         c = self.config
+        drawn = []
         for k, i in enumerate(rows):
             if self._command_set[i] or (mask is not None and not mask[k]):
                 continue
@@ -339,8 +340,9 @@ class WireDriveCore:
             else:
                 self.command[i] = (g.uniform(0.0, c.command_forward_max),
                                    g.uniform(-c.command_yaw_rate_max, c.command_yaw_rate_max))
-            if mask is not None:  # a new command starts from where the robot is now
-                self._restart_command(np.array([i]))
+            drawn.append(i)
+        if mask is not None and drawn:  # a new command starts from where the robot is now
+            self._restart_command(np.array(drawn, dtype=np.int64))
 
     def set_command(self, rows: Sequence[int], command: np.ndarray | None) -> None:
         """Robots ``rows`` walk to ``command`` (n, 2: forward m/s in [0, command_forward_max],

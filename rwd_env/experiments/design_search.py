@@ -105,7 +105,7 @@ def score(design: RobotDesign, seeds, num_threads: int | None = 1,
                 num_threads=num_threads, paths=True)
     eps = r["episodes"]
     for e in eps:
-        e["walk_cost"] = walk_cost(dict(e, speed_cm_s=e["free_speed_cm_s"]))
+        e["walk_cost"] = walk_cost(e)
     keys = ("free_speed_cm_s", "progress_m", "abs_lateral_m", "heading_error_rad",
             "roll_rms_rad", "pitch_rms_rad", "drag_fraction", "fell", "walk_cost")
     out = {k: float(np.mean([e[k] for e in eps])) for k in keys}
