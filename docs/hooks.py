@@ -129,14 +129,15 @@ def physics_params() -> str:
 def robot_design() -> str:
     """``RobotDesign``: every field of a design, the paper's value, the accepted bounds, the
     searched range and the source."""
-    from rwd_env.design import BOUNDS, RobotDesign
+    from rwd_env.design import BOUNDS, LINK_COUNT_BOUNDS, RobotDesign
     from rwd_env.experiments.design_search import CATEGORICAL, SEARCH_SPACE
 
     def extra(name):
         b = BOUNDS.get(name)
         r = SEARCH_SPACE.get(name) or CATEGORICAL.get(name)
         if name == "tether_link_count":
-            return ["7 only (so far)", "fixed"]
+            lo, hi = LINK_COUNT_BOUNDS
+            return [f"{lo} to {hi} links", "fixed"]
         return [f"[{b[0]:g}, {b[1]:g}]" if b else "",
                 (f"[{r[0]:g}, {r[1]:g}]" if name in SEARCH_SPACE else
                  " / ".join(str(x).lower() for x in r)) if r else "fixed"]

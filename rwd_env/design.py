@@ -103,6 +103,11 @@ BOUNDS: dict[str, tuple[float, float]] = {
 }
 
 
+# links the chain may have (its joint axes: rwd_env.tether.tether_axes, the paper's
+# z y y z z y z repeated and cut); the room check refuses a chain too short to walk on
+LINK_COUNT_BOUNDS = (3, 12)
+
+
 def _tuple2(v, name: str) -> tuple[float, float]:
     a = np.asarray(v, dtype=float)
     if a.shape != (2,) or not np.all(np.isfinite(a)):
@@ -136,7 +141,9 @@ class RobotDesign:
     thigh_mass: float = _P.thigh_mass  # kg [est]
     shank_mass: float = _P.shank_mass  # kg [est]
     drum_radius: float = DRUM_RADIUS  # m [est]
-    tether_link_count: int = RWD_LINK_COUNT  # links of the Remote Wire Drive [paper]
+    # links of the Remote Wire Drive [paper]; another count's joint axes: the paper's
+    # z y y z z y z repeated and cut (rwd_env.tether.tether_axes) [est]
+    tether_link_count: int = RWD_LINK_COUNT
     tether_link_length: float = RWD_LINK_LENGTH  # m [paper, Table I]
     tether_joint_range: float = _P.rwd_joint_range  # rad, +- of each tether joint [est]
     # the gait design: tendon Jacobians (m/rad) and tied-state angles (rad) [paper, Eq. 5]
@@ -160,12 +167,10 @@ class RobotDesign:
         n = self.tether_link_count
         if isinstance(n, bool) or not isinstance(n, int | np.integer):
             raise ValueError(f"design tether_link_count must be an int, got {n!r}")
-        if n != RWD_LINK_COUNT:
-            raise ValueError(
-                f"design tether_link_count = {n}: only the paper's {RWD_LINK_COUNT}-link "
-                f"chain can be built so far (its joint names, axes z y y z z y z and the "
-                f"tether layouts are {RWD_LINK_COUNT}-joint); change tether_link_length "
-                f"or tether_joint_range instead")
+        lo, hi = LINK_COUNT_BOUNDS
+        if not lo <= n <= hi:
+            raise ValueError(f"design tether_link_count = {n} is outside the accepted range "
+                             f"[{lo}, {hi}]")
         object.__setattr__(self, "tether_link_count", int(n))
         for name in ("G_front", "G_back"):
             object.__setattr__(self, name, _matrix(getattr(self, name), f"design {name}"))
@@ -374,11 +379,49 @@ def check(design: RobotDesign) -> GaitPlan:
 # ---------------------------------------------------------------------------------
 # Models: the scene files edited through MjSpec
 # ---------------------------------------------------------------------------------
-def design_spec(design: RobotDesign, variant: str) -> mujoco.MjSpec:
-    """The ``variant`` scene's MjSpec with ``design``'s geometry written in."""
+def _chain_scene(n: int) -> mujoco.MjSpec:
+    """The floor scene with an ``n``-link chain (joint axes ``tether_axes(n)``) between
+    the motor unit and the torso, as the scene file nests the paper's seven: each link
+    RWD_LINK_LENGTH long, the torso on the last at the scene's offset; the home key lays
+    the chain straight (the layout lays it: ``design_model``)."""
+    import xml.etree.ElementTree as ET
+
+    from rwd_env.model import ASSET_DIR, scene_path
+    from rwd_env.tether import tether_axes
+
+    root = ET.fromstring(scene_path("floor").read_text())
+    mu = root.find(f".//body[@name='{names.MOTOR_UNIT}']")
+    old = mu.find(f"body[@name='{names.RWD_LINKS[0]}']")
+    torso = old.find(f".//body[@name='{names.TORSO}']")
+    mu.remove(old)
+    parent = mu
+    for i, (link, joint, axis) in enumerate(zip(names.rwd_links(n), names.rwd_joints(n),
+                                                 tether_axes(n), strict=True)):
+        body = ET.SubElement(parent, "body", name=link)
+        if i:
+            body.set("pos", f"{RWD_LINK_LENGTH!r} 0 0")
+        ET.SubElement(body, "joint", {"name": joint,
+                                      "class": "rwd_yaw" if axis == "z" else "rwd_pitch"})
+        ET.SubElement(body, "geom", {"name": link, "class": "rwd_link"})
+        parent = body
+    parent.append(torso)
+    key = root.find(f".//key[@name='{names.HOME_KEY}']")
+    legs = key.get("qpos").split()[RWD_LINK_COUNT:]
+    key.set("qpos", " ".join(["0"] * n + legs))
+    assets = {p.name: p.read_bytes() for p in Path(ASSET_DIR).glob("*.xml")}
+    return mujoco.MjSpec.from_string(ET.tostring(root, encoding="unicode"), assets)
+
+
+def design_spec(design: RobotDesign, variant: str,
+                generated_chain: bool = False) -> mujoco.MjSpec:
+    """The ``variant`` scene's MjSpec with ``design``'s geometry written in; the floor's
+    chain nested by ``_chain_scene`` for a link count other than the paper's (or with
+    ``generated_chain``: the generator's test against the scene file)."""
     from rwd_env.model import scene_path
 
-    spec = mujoco.MjSpec.from_file(str(scene_path(variant)))
+    n = design.tether_link_count
+    generated = variant == "floor" and (n != RWD_LINK_COUNT or generated_chain)
+    spec = _chain_scene(n) if generated else mujoco.MjSpec.from_file(str(scene_path(variant)))
     dl = design.body_length - SCENE_BODY_LENGTH
     dw = design.body_width - SCENE_BODY_WIDTH
     dr = design.foot_radius - SCENE_FOOT_RADIUS
@@ -405,7 +448,7 @@ def design_spec(design: RobotDesign, variant: str) -> mujoco.MjSpec:
     lift = (design.ground_depth - GROUND_DEPTH) + dr  # the torso's start height change
     if variant == "floor":
         dt = design.tether_link_length - RWD_LINK_LENGTH
-        for i, ln in enumerate(names.RWD_LINKS):
+        for i, ln in enumerate(names.rwd_links(n)):
             body = spec.body(ln)
             if i > 0:
                 body.pos = [body.pos[0] + dt, body.pos[1], body.pos[2]]
@@ -416,6 +459,10 @@ def design_spec(design: RobotDesign, variant: str) -> mujoco.MjSpec:
         torso.pos = [torso.pos[0] + dt + dl / 2, torso.pos[1], torso.pos[2]]
         mu = spec.body(names.MOTOR_UNIT)
         mu.pos = [mu.pos[0], mu.pos[1], mu.pos[2] + lift]
+        if generated:  # the straight chain puts the torso where the scene's
+            # lay does (the world origin, facing +x; rwd_env.tether), the layout folds it
+            reach = sum(spec.body(ln).pos[0] for ln in names.rwd_links(n)[1:]) + torso.pos[0]
+            mu.pos = [-reach, 0.0, mu.pos[2]]
     elif variant == "free":
         torso = spec.body(names.TORSO)
         torso.pos = [torso.pos[0], torso.pos[1], torso.pos[2] + lift]
@@ -427,23 +474,32 @@ def design_spec(design: RobotDesign, variant: str) -> mujoco.MjSpec:
 
 
 def design_model(design: RobotDesign, variant: str = "floor",
-                 params: PhysicsParams | None = None, tether_layout: str | None = None
-                 ) -> mujoco.MjModel:
+                 params: PhysicsParams | None = None, tether_layout: str | None = None,
+                 generated_chain: bool = False) -> mujoco.MjModel:
     """The compiled ``variant`` model of ``design`` with ``params`` (default the design's
     nominal physics) written in, the floor's chain laid as ``tether_layout``: what
-    ``rwd_env.model.load_model`` gives for the paper's robot."""
+    ``rwd_env.model.load_model`` gives for the paper's robot. ``generated_chain``: see
+    ``design_spec``."""
     from rwd_env.model import apply_params
-    from rwd_env.tether import DEFAULT_LAYOUT, apply_layout, check_range, get_layout
+    from rwd_env.tether import (
+        DEFAULT_LAYOUT,
+        apply_layout,
+        check_range,
+        get_layout,
+        layout_for,
+        tether_axes,
+    )
 
     params = params or design.physics()
-    layout = get_layout(tether_layout or DEFAULT_LAYOUT)
+    layout = layout_for(get_layout(tether_layout or DEFAULT_LAYOUT),
+                        tether_axes(design.tether_link_count))
     if variant == "floor":
         try:
             check_range(layout, design.tether_joint_range)
         except ValueError as e:
             raise ValueError(f"design tether_joint_range = {design.tether_joint_range} rad: "
                              f"{e}") from None
-    model = design_spec(design, variant).compile()
+    model = design_spec(design, variant, generated_chain).compile()
     apply_params(model, params, design.gait_design())
     if variant == "floor":
         try:
@@ -485,8 +541,9 @@ def build(design: RobotDesign | dict | str | Path | None = None,
     if room:
         r = chain_room(floor)
         if r < MIN_WALKING_ROOM:
-            raise ValueError(f"design tether_link_length = {design.tether_link_length} m: the "
-                             f"chain leaves {r:.3f} m of walking room, less than "
+            raise ValueError(f"design tether_link_length = {design.tether_link_length} m, "
+                             f"tether_link_count = {design.tether_link_count}: the chain "
+                             f"leaves {r:.3f} m of walking room, less than "
                              f"{MIN_WALKING_ROOM} m")
     return BuiltDesign(design, floor, midair, plan, r)
 

@@ -29,7 +29,7 @@ from rwd_env import kinematics as kin
 from rwd_env import names
 from rwd_env.gait import PAPER_FINAL_DESIGN, GaitDesign, plan_gait
 from rwd_env.params import PhysicsParams, RandomizationRanges
-from rwd_env.tether import DEFAULT_LAYOUT, apply_layout, get_layout
+from rwd_env.tether import DEFAULT_LAYOUT, apply_layout, get_layout, joint_names, link_names
 
 ASSET_DIR = Path(str(resources.files("rwd_env") / "assets"))
 RWD_IS_YAW = (True, False, False, True, True, False, True)  # joint axes z y y z z y z
@@ -120,17 +120,14 @@ def apply_params(
     m.geom_friction[floor, 0] = params.floor_friction
     for foot in names.FEET:
         m.geom_friction[_id(m, mujoco.mjtObj.mjOBJ_GEOM, foot), 0] = params.floor_friction
-    for jn in names.RWD_JOINTS:
+    for jn in joint_names(m):  # none in the variants without the tether
         j = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, jn)
-        if j < 0:
-            continue  # variants without the tether
         dof = m.jnt_dofadr[j]
         m.dof_damping[dof] = params.rwd_joint_damping
         m.dof_frictionloss[dof] = params.rwd_joint_frictionloss
         m.jnt_range[j] = [-params.rwd_joint_range, params.rwd_joint_range]
-    for ln in names.RWD_LINKS:
-        if mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, ln) >= 0:
-            _set_mass(m, ln, params.rwd_link_mass)
+    for ln in link_names(m):
+        _set_mass(m, ln, params.rwd_link_mass)
     return m
 
 
@@ -181,9 +178,11 @@ def home_qpos(model: mujoco.MjModel, design: GaitDesign = PAPER_FINAL_DESIGN,
             qpos[model.jnt_qposadr[_id(model, mujoco.mjtObj.mjOBJ_JOINT, f"{leg}_{jn}")]] = v
     if rwd_angles is not None:
         rwd_angles = np.asarray(rwd_angles, dtype=float)
-        if rwd_angles.shape != (len(names.RWD_JOINTS),) or not np.all(np.isfinite(rwd_angles)):
-            raise ValueError(f"rwd_angles must be 7 finite angles, got {rwd_angles!r}")
-        for jn, v in zip(names.RWD_JOINTS, rwd_angles, strict=True):
+        joints = joint_names(model)
+        if rwd_angles.shape != (len(joints),) or not np.all(np.isfinite(rwd_angles)):
+            raise ValueError(f"rwd_angles must be {len(joints)} finite angles (one per tether "
+                             f"joint), got {rwd_angles!r}")
+        for jn, v in zip(joints, rwd_angles, strict=True):
             qpos[model.jnt_qposadr[_id(model, mujoco.mjtObj.mjOBJ_JOINT, jn)]] = v
     return qpos
 
@@ -195,8 +194,11 @@ def sample_params(
     rng: np.random.Generator,
     base: PhysicsParams | None = None,
     ranges: RandomizationRanges | None = None,
+    is_yaw=RWD_IS_YAW,
 ) -> tuple[PhysicsParams, np.ndarray]:
-    """Randomised params and tether start angles (7,) rad, drawn only from ``rng``."""
+    """Randomised params and tether start-angle offsets (n,) rad, drawn only from ``rng``;
+    ``is_yaw`` (n,) marks the chain's yaw joints (default the paper's 7-link chain's; a
+    design's: ``rwd_env.tether.is_yaw(model)``), the only ones perturbed."""
     base = base or PhysicsParams()
     r = ranges or RandomizationRanges()
 
@@ -221,5 +223,6 @@ def sample_params(
         rwd_link_mass=base.rwd_link_mass * float(u(r.rwd_mass_scale)),
     )
     # tether start: perturb only the yaw joints, so the torso starts level on the floor
-    offsets = u(r.rwd_start_angle, len(names.RWD_JOINTS)) * np.array(RWD_IS_YAW, dtype=float)
+    yaw = np.asarray(is_yaw, dtype=float)
+    offsets = u(r.rwd_start_angle, len(yaw)) * yaw
     return params, offsets

@@ -6,7 +6,7 @@ WIRES = ("left_1", "left_2", "right_1", "right_2")  # tendon = actuator = motor 
 SIDES = ("left", "right")
 LEGS = ("front_left", "back_left", "front_right", "back_right")
 LEG_JOINTS = tuple(f"{leg}_{j}" for leg in LEGS for j in ("shoulder", "elbow"))
-RWD_JOINTS = tuple(f"rwd_joint_{i}" for i in range(1, 8))
+RWD_JOINTS = tuple(f"rwd_joint_{i}" for i in range(1, 8))  # the paper's 7-link chain
 RWD_LINKS = tuple(f"rwd_link_{i}" for i in range(1, 8))
 FEET = tuple(f"{leg}_foot" for leg in LEGS)  # geom, site and touch sensor names
 TORSO = "torso"
@@ -19,6 +19,16 @@ TORSO_LINVEL_SENSOR = "torso_linvel"  # framelinvel of the torso's centre of mas
 TORSO_ANGVEL_SENSOR = "torso_angvel"  # frameangvel of the torso
 CAMERA = "track"
 HOME_KEY = "home"
+
+
+def rwd_joints(n: int) -> tuple[str, ...]:
+    """Joint names of an ``n``-link tether (joint i at the start of link i)."""
+    return tuple(f"rwd_joint_{i}" for i in range(1, n + 1))
+
+
+def rwd_links(n: int) -> tuple[str, ...]:
+    """Body (and geom) names of an ``n``-link tether, from the motor unit's outlet."""
+    return tuple(f"rwd_link_{i}" for i in range(1, n + 1))
 
 
 def back_tendon(wire: str) -> str:

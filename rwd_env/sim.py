@@ -25,7 +25,7 @@ from rwd_env.gait import PAPER_FINAL_DESIGN, GaitDesign
 from rwd_env.model import apply_params
 from rwd_env.params import MOTOR_NO_LOAD_SPEED, PhysicsParams
 from rwd_env.physics import make_backend
-from rwd_env.tether import chain_length
+from rwd_env.tether import chain_length, joint_names
 
 
 class SimulationError(RuntimeError):
@@ -194,9 +194,8 @@ class BatchedWireDriveSim:
         if np.any(m.body_parentid[bodies] != self.torso_id):
             raise KeyError("every shoulder joint's body must be a child of the torso")
         self.shoulder_x = m.body_pos[bodies, 0] + m.jnt_pos[shoulders, 0]
-        self.rwd_qadr = np.array([m.jnt_qposadr[j] for j in
-                                  (mujoco.mj_name2id(m, obj.mjOBJ_JOINT, n)
-                                   for n in names.RWD_JOINTS) if j >= 0], dtype=int)
+        self.rwd_qadr = np.array([m.jnt_qposadr[mujoco.mj_name2id(m, obj.mjOBJ_JOINT, n)]
+                                  for n in joint_names(m)], dtype=int)
         # the tether: its first link (joint 1, fixed at the motor unit's outlet) and the
         # chain's length from there to the torso frame (the most the two can be apart)
         self.rwd_first_id = mujoco.mj_name2id(m, obj.mjOBJ_BODY, names.RWD_LINKS[0])
@@ -357,7 +356,7 @@ class BatchedWireDriveSim:
                                                    axis=1)
 
     def rwd_angles(self) -> np.ndarray:
-        """(N, 7) rad of the tether joints ((N, 0) without a tether)."""
+        """(N, n) rad of the n tether joints ((N, 0) without a tether)."""
         return self.fields["qpos"][:, self.rwd_qadr]
 
     def torso_pos(self) -> np.ndarray:

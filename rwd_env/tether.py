@@ -1,8 +1,11 @@
 """The tether's layout: where the motor unit's outlet stands and how the chain lies at start.
 
-A ``TetherLayout`` is the seven tether joints' start angles; the floor scene is built so
-that the torso starts at the same pose for every layout (at the world origin, facing +x,
-0.212 m up), with the motor unit (joint 1, the outlet) placed where that chain puts it.
+A ``TetherLayout`` is the tether joints' start angles (seven for the paper's chain); the
+floor scene is built so that the torso starts at the same pose for every layout (at the
+world origin, facing +x, 0.212 m up), with the motor unit (joint 1, the outlet) placed
+where that chain puts it. A design's chain of another link count
+(``RobotDesign.tether_link_count``) has the joint axes of ``tether_axes`` and carries a
+lay of the paper's chain over by ``layout_for``.
 So a layout changes the outlet's position and the chain's lay, never the robot's start.
 
 The paper states neither the outlet's position nor the joints' range (our estimate,
@@ -29,7 +32,10 @@ START_MARGIN = 0.05  # rad kept between every tether joint's start and its limit
 # the margin would start every robot at the same angles)
 MIN_START_DRAW = 0.05
 ROOM_LATERAL = 0.02  # m, how far the torso may leave its start line in the room probe
-N_JOINTS = len(names.RWD_JOINTS)
+N_JOINTS = len(names.RWD_JOINTS)  # the paper's chain
+# the paper's joint axes, joint 1 (at the outlet) first: y a pitch joint, z a yaw joint;
+# consecutive equal axes are its "parallel" link type, perpendicular ones the "twisted"
+PAPER_AXES = "zyyzzyz"
 # m: the chain counts as straight below this slack (its 1.378 m from joint 1 to the
 # torso frame 98 % stretched out): the floor task's walk ends there
 # (EnvConfig.tether_taut_slack)
@@ -38,7 +44,8 @@ TAUT_SLACK = 0.03
 
 @dataclass(frozen=True)
 class TetherLayout:
-    """A named start lay of the chain: the seven tether joints' angles, rad."""
+    """A named start lay of the chain: each tether joint's angle, rad (seven for the
+    paper's chain, one per joint of another's)."""
 
     name: str
     start_angles: tuple[float, ...]
@@ -46,9 +53,71 @@ class TetherLayout:
 
     def __post_init__(self) -> None:
         a = np.asarray(self.start_angles, dtype=float)
-        if a.shape != (N_JOINTS,) or not np.all(np.isfinite(a)):
-            raise ValueError(f"tether layout {self.name!r}: start_angles must be "
-                             f"{N_JOINTS} finite angles in rad, got {self.start_angles!r}")
+        if a.ndim != 1 or len(a) < 1 or not np.all(np.isfinite(a)):
+            raise ValueError(f"tether layout {self.name!r}: start_angles must be one "
+                             f"finite angle in rad per tether joint, got "
+                             f"{self.start_angles!r}")
+
+
+def tether_axes(n: int) -> str:
+    """The joint axes of an ``n``-link chain, joint 1 (at the outlet) first ("y" pitch,
+    "z" yaw): the paper's z y y z z y z for 7; else, read from the torso end, the
+    paper's sequence (z y z z y y z from the torso) repeated and cut at ``n``, so that the
+    joints next to the robot stay the paper's and the links added or taken away are at
+    the motor unit's end (8 links: z z y y z z y z; 6: y y z z y z). Our rule: the paper
+    built one chain only."""
+    if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 1:
+        raise ValueError(f"tether link count must be a positive int, got {n!r}")
+    back = PAPER_AXES[::-1]
+    return "".join(back[i % len(back)] for i in range(int(n)))[::-1]
+
+
+def layout_for(layout: TetherLayout, axes: str) -> TetherLayout:
+    """``layout`` (a lay of the paper's chain) for a chain of joint ``axes``: itself for
+    the paper's axes; else every pitch joint at 0 and the yaw joints, counted from the
+    torso end, at the paper lay's largest yaw angle a with the signs + - - + repeated
+    (the paper lay's S-curve: its yaw joints 7, 5, 4, 1 at +a, -a, -a, +a), the one
+    nearest the outlet at 0 where their count is odd, so that the angles sum to 0 (the
+    torso faces as the outlet does, as in the paper's lay). Named "<name>/<axes>", not
+    registered: ``TETHER_LAYOUTS`` holds lays of the paper's chain."""
+    if axes == PAPER_AXES:
+        return layout
+    if len(layout.start_angles) != len(PAPER_AXES):
+        raise ValueError(f"tether layout {layout.name!r} has {len(layout.start_angles)} "
+                         f"angles: only a lay of the paper's {len(PAPER_AXES)}-joint chain "
+                         f"can be carried to another chain")
+    paper = np.asarray(layout.start_angles)
+    amp = float(np.abs(paper[[i for i, x in enumerate(PAPER_AXES) if x == "z"]]).max())
+    yaws = [i for i, x in enumerate(axes) if x == "z"][::-1]  # from the torso end
+    angles = np.zeros(len(axes))
+    for k, i in enumerate(yaws[:len(yaws) - len(yaws) % 2]):
+        angles[i] = (1.0, -1.0, -1.0, 1.0)[k % 4] * amp
+    return TetherLayout(
+        f"{layout.name}/{axes}", tuple(float(x) for x in angles),
+        f"{layout.name} carried to a {len(axes)}-link chain of axes {axes}: pitch joints "
+        f"at 0, yaw joints from the torso end at +-{amp:.3f} rad in the signs + - - + "
+        f"repeated (summing to 0)")
+
+
+def joint_names(model: mujoco.MjModel) -> tuple[str, ...]:
+    """The model's tether joints, joint 1 first (rwd_joint_1, rwd_joint_2, ... while the
+    model has them); () for a model without a tether."""
+    n = 0
+    while mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f"rwd_joint_{n + 1}") >= 0:
+        n += 1
+    return names.rwd_joints(n)
+
+
+def link_names(model: mujoco.MjModel) -> tuple[str, ...]:
+    """The model's tether links, link 1 (at the outlet) first."""
+    return names.rwd_links(len(joint_names(model)))
+
+
+def is_yaw(model: mujoco.MjModel) -> np.ndarray:
+    """(n,) bool, which of the model's tether joints turn about z (lay the chain on the
+    floor plane), read from the joint axes."""
+    ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in joint_names(model)]
+    return np.array([abs(model.jnt_axis[j, 2]) > 0.5 for j in ids], dtype=bool)
 
 
 # Joint axes z y y z z y z (rwd_env.model.RWD_IS_YAW): the yaw joints 1, 4, 5, 7 lay the
@@ -114,7 +183,7 @@ def check_range(layout: TetherLayout, joint_range: float) -> None:
 
 def start_offsets(layout_angles: np.ndarray, draws: np.ndarray, draw_bound: float,
                   joint_range: float) -> np.ndarray:
-    """Start-angle offsets (7,) rad drawn in +-``draw_bound``, each scaled down where its
+    """Start-angle offsets (n,) rad drawn in +-``draw_bound``, each scaled down where its
     joint's start would otherwise leave +-(range - margin): by (range - margin - |start|)
     / draw_bound, so every start stays inside the range and the draws keep their shape
     and their mean (the layout's own lay)."""
@@ -128,7 +197,7 @@ def start_offsets(layout_angles: np.ndarray, draws: np.ndarray, draw_bound: floa
 
 def randomised_start(home_angles: np.ndarray, draws: np.ndarray, ranges,
                      joint_range: float) -> np.ndarray:
-    """The tether's start angles (7,) rad for the offsets ``draws`` that
+    """The tether's start angles (n,) rad for the offsets ``draws`` that
     ``rwd_env.model.sample_params`` drew from ``ranges.rwd_start_angle``, scaled into the
     joint range by ``start_offsets``: what the env's randomised reset does."""
     iv = ranges.rwd_start_angle
@@ -158,7 +227,7 @@ def _body(model: mujoco.MjModel, name: str) -> int:
 
 def _rwd_qadr(model: mujoco.MjModel) -> np.ndarray:
     return np.array([model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j)]
-                     for j in names.RWD_JOINTS])
+                     for j in joint_names(model)], dtype=int)
 
 
 def _key(model: mujoco.MjModel) -> int:
@@ -175,8 +244,11 @@ def apply_layout(model: mujoco.MjModel, layout: TetherLayout) -> mujoco.MjModel:
     the layout if its start violates a joint range or puts a link inside the robot."""
     qadr = _rwd_qadr(model)
     key = _key(model)
+    if len(layout.start_angles) != len(qadr):
+        raise ValueError(f"tether layout {layout.name!r} has {len(layout.start_angles)} "
+                         f"angles for a chain of {len(qadr)} joints")
     rng_ = model.jnt_range[[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j)
-                            for j in names.RWD_JOINTS]]
+                            for j in joint_names(model)]]
     check_range(layout, float(np.min(rng_[:, 1])))
     angles = np.asarray(layout.start_angles, dtype=float)
     if not np.array_equal(model.key_qpos[key, qadr], angles):
@@ -208,13 +280,13 @@ def apply_layout(model: mujoco.MjModel, layout: TetherLayout) -> mujoco.MjModel:
 
 def _check_links_clear(model: mujoco.MjModel, layout: TetherLayout) -> None:
     """ValueError if a tether link's geom overlaps a geom of the robot at home (the torso
-    and the legs; link 7 is fixed to the torso's rear and exempt)."""
+    and the legs; the last link is fixed to the torso's rear and exempt)."""
     d = mujoco.MjData(model)
     d.qpos[:] = model.key_qpos[_key(model)]
     mujoco.mj_kinematics(model, d)
     torso = _body(model, names.TORSO)
     robot = [g for g in range(model.ngeom) if _descends(model, model.geom_bodyid[g], torso)]
-    for ln in names.RWD_LINKS[:-1]:
+    for ln in link_names(model)[:-1]:
         g = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, ln)
         for r in robot:
             dist = mujoco.mj_geomDistance(model, d, g, r, 0.05, None)
@@ -240,7 +312,7 @@ def walking_room(model: mujoco.MjModel, taut_slack: float,
     held and within ``lateral`` m of its start line. A kinematic bound (no dynamics):
     local optimisation (SLSQP) from the start lay and ``starts`` - 1 perturbed ones.
 
-    Returns {"room_m", "angles_rad" (7,) at the best, "slack_m" there, "start_slack_m",
+    Returns {"room_m", "angles_rad" (n,) at the best, "slack_m" there, "start_slack_m",
     "start_angles_rad", "feasible_starts"}."""
     from scipy.optimize import minimize
 
@@ -248,7 +320,7 @@ def walking_room(model: mujoco.MjModel, taut_slack: float,
     d = mujoco.MjData(m)
     key = _key(m)
     qadr = _rwd_qadr(m)
-    jids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, j) for j in names.RWD_JOINTS]
+    jids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, j) for j in joint_names(m)]
     bounds = [tuple(m.jnt_range[j]) for j in jids]
     torso, first = _body(m, names.TORSO), _body(m, names.RWD_LINKS[0])
     length = chain_length(m)

@@ -144,9 +144,80 @@ def test_a_joint_range_the_chain_cannot_start_in_is_refused_by_name():
         build(RobotDesign(tether_joint_range=1.0), room=False)
 
 
-def test_another_chain_link_count_is_refused_by_name():
+def test_the_chain_generator_rebuilds_the_scene_files_seven_links():
+    """The generator that nests another link count gives, for the paper's 7, the scene
+    file's model: every array equal to 1e-7 (the file's motor unit position is written
+    to 6 decimals, so its torso sits 5e-8 m off the origin)."""
+    a = model_arrays(design_model(RobotDesign()))
+    b = model_arrays(design_model(RobotDesign(), generated_chain=True))
+    assert a.keys() == b.keys()
+    for k in a:
+        assert a[k].shape == b[k].shape, k
+        assert np.allclose(a[k], b[k], rtol=1e-6, atol=1e-7, equal_nan=True), k
+
+
+def _tether(model):
+    from rwd_env.tether import is_yaw, joint_names
+
+    return joint_names(model), is_yaw(model)
+
+
+def test_a_nine_link_chain_has_nine_joints_on_the_papers_axes_repeated_from_the_torso():
+    m = design_model(RobotDesign(tether_link_count=9))
+    joints, yaw = _tether(m)
+    assert len(joints) == 9 and joints[-1] == "rwd_joint_9"
+    assert "".join("z" if y else "y" for y in yaw) == "yzzyyzzyz"  # the paper's at the torso
+
+
+def test_a_nine_link_chain_starts_the_torso_where_the_papers_does():
+    from rwd_env.tether import chain_length
+
+    paper, nine = load_model("floor"), design_model(RobotDesign(tether_link_count=9))
+
+    def torso_pose(m):
+        d = mujoco.MjData(m)
+        d.qpos[:] = m.key_qpos[0]
+        mujoco.mj_kinematics(m, d)
+        t = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "torso")
+        return d.xpos[t].copy(), d.xquat[t].copy()
+
+    (p0, q0), (p1, q1) = torso_pose(paper), torso_pose(nine)
+    assert np.allclose(p0, p1, atol=1e-7) and np.allclose(q0, q1, atol=1e-9)
+    assert chain_length(nine) == pytest.approx(chain_length(paper) + 2 * 0.174, abs=1e-12)
+
+
+def test_a_nine_link_chain_is_laid_as_the_papers_s_curve_summing_to_zero():
+    """Its yaw joints from the torso end 9, 7, 6, 3, 2 at +a, -a, -a, +a and 0 (an odd
+    count: the one nearest the outlet straight), a = 1.1 rad of the default lay; its
+    pitch joints at 0."""
+    m = design_model(RobotDesign(tether_link_count=9))
+    joints, _ = _tether(m)
+    qadr = [m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, j)] for j in joints]
+    assert m.key_qpos[0, qadr].tolist() == [0, 0, 1.1, 0, 0, -1.1, -1.1, 0, 1.1]
+
+
+def test_a_nine_link_randomised_walk_perturbs_only_its_yaw_joints():
+    env = gym.make("RemoteWireDrive-v0", domain_randomization=True,
+                   design={"tether_link_count": 9}).unwrapped
+    env.reset(seed=3)
+    _, yaw = _tether(env.core.models[0])
+    start, home = env.core.sim.rwd_angles()[0], env.core.home[env.core.sim.rwd_qadr]
+    assert len(start) == 9
+    assert np.all(start[~yaw] == home[~yaw]) and np.all(start[yaw] != home[yaw])
+    for _ in range(30):
+        obs, r, term, trunc, _ = env.step(np.zeros(env.action_space.shape, np.float32))
+        assert np.all(np.isfinite(obs)) and np.isfinite(r) and not term
+
+
+def test_a_chain_too_short_to_walk_on_is_refused_naming_tether_link_count():
+    with pytest.raises(ValueError, match="tether_link_count = 5"):
+        build(RobotDesign(tether_link_count=5))
+
+
+@pytest.mark.parametrize("n", [2, 13, 7.0, True])
+def test_a_link_count_outside_its_range_or_not_an_int_is_refused_by_name(n):
     with pytest.raises(ValueError, match="tether_link_count"):
-        RobotDesign(tether_link_count=9)
+        RobotDesign(tether_link_count=n)
 
 
 @pytest.mark.parametrize("bad", [{"thigh_length": 0.01}, {"body_mass": float("nan")},
@@ -230,3 +301,17 @@ def test_compare_policies_pairs_two_evaluations_on_the_same_seeds(tmp_path):
     assert r["paired"]["free_speed_cm_s"]["design_policy"]["diff_mean"] == 2.5
     assert r["paired"]["free_speed_cm_s"]["design_open_loop"]["ratio_of_means"] == 2.0
     assert (tmp_path / "out" / "policy.md").is_file()
+
+
+def test_chain_links_pairs_each_count_with_the_papers_chain_and_reports_refusals(tmp_path):
+    from rwd_env.experiments.chain_links import run
+
+    res = run([5, 8], robots=2, seed0=500000, out=tmp_path)
+    by = {r["links"]: r for r in res["counts"]}
+    assert sorted(by) == [5, 7, 8]
+    assert "tether_link_count = 5" in by[5]["refused"]
+    assert by[8]["axes"] == "zzyyzzyz" and "paired" in by[8] and "paired" not in by[7]
+    assert len(by[8]["lay"]) == 8 + 1  # each link's start and the torso
+    saved = json.loads((tmp_path / "chain_links.json").read_text())
+    assert [r["links"] for r in saved["counts"]] == [7, 5, 8]
+    assert (tmp_path / "chain_links.md").exists() and (tmp_path / "chain_links.png").exists()

@@ -42,10 +42,11 @@ from rwd_env.envs.observation import (
     robot_features,
 )
 from rwd_env.gait import PAPER_FINAL_DESIGN, open_loop_commands, plan_gait
-from rwd_env.model import home_qpos, load_model, sample_params
+from rwd_env.model import RWD_IS_YAW, home_qpos, load_model, sample_params
 from rwd_env.params import GROUND_DEPTH, SWING_MARGIN, PhysicsParams
 from rwd_env.physics import make_backend
 from rwd_env.sim import BatchedWireDriveSim
+from rwd_env.tether import is_yaw as tether_is_yaw
 from rwd_env.tether import randomised_start
 
 # re-exported: the mirror functions and the physics features belong to the observation
@@ -121,6 +122,11 @@ class WireDriveCore:
         self.sim = BatchedWireDriveSim(self.models, [c.physics] * n, c.control_dt,
                                        backend=backend, design=self.plan.design)
         self.home = home_qpos(self.models[0], plan=self.plan)
+        # the chain's joints to perturb at a randomised start; the paper chain's seven on
+        # the midair model, which has none (unused there, but drawn: the same stream)
+        self._tether_yaw = tether_is_yaw(self.models[0])
+        if not len(self._tether_yaw):
+            self._tether_yaw = RWD_IS_YAW
         self.tau = np.zeros(n)
         self.n_steps = np.zeros(n, dtype=np.int64)
         self.turn_now = np.full(n, c.turn)
@@ -283,7 +289,8 @@ class WireDriveCore:
             if given is not None:  # set_params refuses another timestep or solver
                 self.sim.set_params(i, given[k])
             elif c.domain_randomization:
-                drawn, rwd_offset = sample_params(rngs[k], c.physics, c.ranges)
+                drawn, rwd_offset = sample_params(rngs[k], c.physics, c.ranges,
+                                                  self._tether_yaw)
                 self.sim.set_params(i, drawn)
                 if self.variant == "floor":  # inside each joint's range (rwd_env.tether)
                     qa = self.sim.rwd_qadr
