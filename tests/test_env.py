@@ -604,6 +604,40 @@ def test_command_forward_measures_the_low_passed_speed_against_the_command():
     assert fast < own - 0.015
 
 
+def _command_terms(cmd, steps=300):
+    env = gym.make(IDS[0], commands=True,
+                   rewards={"command_forward": 1.0, "command_speed": 1.0,
+                            "command_overshoot": 1.0}).unwrapped
+    env.reset(seed=0)
+    env.core.set_command([0], np.array([[cmd, 0.0]]))
+    out = {"command_forward": [], "command_speed": [], "command_overshoot": []}
+    for _ in range(steps):
+        *_, info = env.step(np.zeros(4, np.float32))
+        for k in out:
+            out[k].append(info[f"reward_{k}"])
+    return {k: np.array(v) for k, v in out.items()}
+
+
+def test_command_speed_is_the_step_speed_capped_at_the_command():
+    """command_speed never pays more than the commanded speed; commanded 4 cm/s, the
+    open loop (about 0.86 cm/s) is below the cap and paid about its own mean speed."""
+    low, high = _command_terms(0.005), _command_terms(0.04)
+    assert low["command_speed"].max() <= 0.005 and high["command_speed"].max() <= 0.04
+    assert high["command_speed"].max() > 0.005  # the sway's fast steps, uncapped
+    assert 0.003 < high["command_speed"][100:].mean() < 0.012
+
+
+def test_command_overshoot_is_the_low_passed_speed_past_the_command():
+    """Commanded 0: the overshoot is -v_lp where the low-passed speed is forward (there
+    exactly command_forward's -|v_lp - 0|) and 0 where it is not; commanded 4 cm/s the
+    open loop never overshoots."""
+    t = _command_terms(0.0)
+    o, f = t["command_overshoot"], t["command_forward"]
+    assert np.all(o <= 0) and np.any(o < 0)
+    assert np.array_equal(o[o < 0], f[o < 0])
+    assert np.all(_command_terms(0.04)["command_overshoot"] == 0.0)
+
+
 def test_command_heading_measures_the_turn_the_yaw_rate_asks_from_its_start():
     """command_heading is -|heading - reference|, the reference turned at the commanded
     yaw rate: the open loop, which holds its heading, is about 0 off it commanded no turn,
@@ -621,6 +655,22 @@ def test_command_heading_measures_the_turn_the_yaw_rate_asks_from_its_start():
     assert abs(turning + 0.44) < 0.1
 
 
+def test_drawn_forward_commands_stay_in_the_curriculums_narrower_range():
+    env = gym.make(IDS[0], commands=True, command_forward_min=0.03,
+                   command_zero_probability=0.0).unwrapped
+    drawn = []
+    for seed in range(12):
+        env.reset(seed=seed)
+        drawn.append(env.core.command[0, 0])
+    assert min(drawn) >= 0.03 and max(drawn) <= 0.04
+
+
+@pytest.mark.parametrize("bad", [-0.01, 0.05, True])
+def test_a_forward_command_floor_outside_the_range_is_refused_by_name(bad):
+    with pytest.raises(ValueError, match="command_forward_min"):
+        EnvConfig(commands=True, command_forward_min=bad)
+
+
 def test_commands_are_a_floor_option():
     """commands on the midair task is a ValueError naming the task."""
     with pytest.raises(ValueError, match="floor option"):
@@ -636,6 +686,7 @@ def test_without_commands_the_walk_is_unchanged_by_the_tracking_terms():
         obs, r, *_, info = env.step(np.zeros(4, np.float32))
     assert info["reward_track_forward"] == 0.0 and info["reward_track_yaw"] == 0.0
     assert info["reward_command_forward"] == 0.0 and info["reward_command_heading"] == 0.0
+    assert info["reward_command_speed"] == 0.0 and info["reward_command_overshoot"] == 0.0
     assert "command" not in info
 
 

@@ -94,6 +94,14 @@ class RewardWeights:
     # the command began
     command_forward: float = 0.0
     command_heading: float = 0.0
+    # floor, with commands, each step: x min(v, c), m/s, this step's speed v along the
+    # command's reference heading (command_heading's) capped at the commanded c: the
+    # floor recipe's forward term (forward_speed_cap) with the command as its cap; and x
+    # -max(0, v_lp - c), m/s, the low-passed speed's overshoot past the command, which
+    # the cap alone does not stop (the trot's sway keeps a capped step speed paying for a
+    # walk faster than the cap)
+    command_speed: float = 0.0
+    command_overshoot: float = 0.0
     # floor: x -1 on a step with all four feet off the floor (a flight: the landing after
     # it loads the wires by 40-75 N within one step, the tension peaks of issue 27)
     airborne: float = 0.0
@@ -107,7 +115,8 @@ class RewardWeights:
 
 FLOOR_TERMS = ("forward", "lateral", "yaw", "attitude", "drag", "tension", "residual",
                "action_rate", "drum_speed", "alive", "fall", "track_forward", "track_yaw",
-               "command_forward", "command_heading", "airborne")
+               "command_forward", "command_heading", "command_speed", "command_overshoot",
+               "airborne")
 MIDAIR_TERMS = ("tracking", "tension", "residual", "action_rate", "drum_speed")
 
 
@@ -199,6 +208,9 @@ class EnvConfig:
     command_yaw_rate_max: float = COMMAND_YAW_RATE_MAX
     command_period: float = 10.0
     command_zero_probability: float = 0.2
+    # m/s, the least forward speed drawn (a training curriculum's narrower draw; the
+    # policy still takes any command in [0, command_forward_max])
+    command_forward_min: float = 0.0
     # the tracking kernels' width, a fraction of each command's range (COMMAND_SIGMA): a
     # wider kernel still pays, and still has a slope, for a walk far from the command
     command_sigma: float = COMMAND_SIGMA
@@ -232,6 +244,12 @@ class EnvConfig:
         if self.commands and self.task != "floor":
             raise ValueError(f"commands are a floor option (a walking command), got task "
                              f"{self.task!r}")
+        if not (isinstance(self.command_forward_min, int | float)
+                and not isinstance(self.command_forward_min, bool)
+                and 0 <= self.command_forward_min <= self.command_forward_max):
+            raise ValueError(f"command_forward_min must be in [0, command_forward_max = "
+                             f"{self.command_forward_max}] m/s, got "
+                             f"{self.command_forward_min!r}")
         if not 0 <= self.command_zero_probability <= 1:
             raise ValueError(f"command_zero_probability must be in [0, 1], got "
                              f"{self.command_zero_probability}")
@@ -328,7 +346,7 @@ POLICY_KEYS = ("control_dt", "residual_scale", "gait_modulation", "modulation_sc
                "command_forward_max", "command_yaw_rate_max", "design")
 EVALUATION_KEYS = ("task", "domain_randomization", "safe_tension_fraction",
                    "tension_termination", "chain_end_bootstrap", "command_period",
-                   "command_zero_probability", "command_sigma",
+                   "command_zero_probability", "command_forward_min", "command_sigma",
                    "drum_speed_penalty_limit", "max_tilt", "tether_layout",
                    "tether_taut_slack", "forward_speed_cap", "backend", "backend_device",
                    "identified_robot", "identification_error", "rewards", "physics",

@@ -345,7 +345,7 @@ class WireDriveCore:
             if g.random() < c.command_zero_probability:
                 self.command[i] = 0.0
             else:
-                self.command[i] = (g.uniform(0.0, c.command_forward_max),
+                self.command[i] = (g.uniform(c.command_forward_min, c.command_forward_max),
                                    g.uniform(-c.command_yaw_rate_max, c.command_yaw_rate_max))
             drawn.append(i)
         if mask is not None and drawn:  # a new command starts from where the robot is now
@@ -569,12 +569,18 @@ class WireDriveCore:
             alpha = min(1.0, c.control_dt / COMMAND_FILTER_S)
             self._speed_lp[rows] += alpha * (v - self._speed_lp[rows])
             self._heading_ref[rows] += command[:, 1] * c.control_dt
-            err = (yaw - self._heading_ref[rows] + np.pi) % (2 * np.pi) - np.pi
+            ref = self._heading_ref[rows]
+            err = (yaw - ref + np.pi) % (2 * np.pi) - np.pi
+            v_ref = ((pos[:, 0] - pos0[:, 0]) * np.cos(ref)
+                     + (pos[:, 1] - pos0[:, 1]) * np.sin(ref)) / c.control_dt
             terms.update(command_forward=-np.abs(self._speed_lp[rows] - command[:, 0]),
-                         command_heading=-np.abs(err))
+                         command_heading=-np.abs(err),
+                         command_speed=np.minimum(v_ref, command[:, 0]),
+                         command_overshoot=-np.maximum(0.0, self._speed_lp[rows] - command[:, 0]))
         else:  # no command to track: the terms are 0 (and weigh 0 by default)
             z = np.zeros(len(rows))
-            terms.update(track_forward=z, track_yaw=z, command_forward=z, command_heading=z)
+            terms.update(track_forward=z, track_yaw=z, command_forward=z, command_heading=z,
+                         command_speed=z, command_overshoot=z)
         return {k: terms[k] for k in self.terms}
 
     def _tracked_velocity(self, rows, pos, yaw, yaw0) -> tuple[np.ndarray, np.ndarray]:
