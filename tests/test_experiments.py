@@ -134,3 +134,31 @@ def test_command_tracking_walks_each_robot_to_its_bins_command():
     seen = np.array(pol.seen)
     np.testing.assert_allclose(seen[0], [r["command"] for r in res["rows"]])
     assert all(r["forward_rms_error"] is not None for r in res["rows"])
+
+
+def test_speed_modes_auc_counts_pairs_and_halves_ties():
+    from rwd_env.experiments.speed_modes import auc
+
+    assert auc([2.0, 3.0], [1.0, 2.0]) == 0.875
+    assert auc([1.0], [1.0]) == 0.5
+
+
+def test_speed_modes_redraws_each_seeds_physics_and_splits_fast_from_slow(tmp_path):
+    """Four episodes of a made-up evaluation: the physics each row reports is the env's
+    reset's for that seed, and the split counts the fast ones."""
+    import gymnasium as gym
+
+    from rwd_env.experiments.speed_modes import run
+
+    eps = [{"seed": s, "free_speed_cm_s": v, "reached_chain": v > 3}
+           for s, v in zip((500000, 500001, 500002, 500003), (1.2, 11.0, 5.0, 1.4),
+                           strict=True)]
+    ev = {"env_id": "RemoteWireDrive-v0", "command": "made up", "split": "validation",
+          "first_seed": 500000, "per_episode": {"floor/randomized": eps}}
+    (tmp_path / "eval.json").write_text(json.dumps(ev))
+    res = run(tmp_path / "eval.json", "floor", 3.0, tmp_path / "out")
+    assert res["fast_robots"] == 2
+    env = gym.make("RemoteWireDrive-v0", domain_randomization=True).unwrapped
+    env.reset(seed=500002)
+    assert res["params"][2]["wire_stiffness"] == env.core.sim.params[0].wire_stiffness
+    assert (tmp_path / "out" / "speed_modes.md").exists()

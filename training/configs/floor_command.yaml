@@ -3,10 +3,11 @@
 # asymmetric critic, episodes ended at 0.45 x 200 N of wire tension) with the walking
 # command in the actor's observation (EnvConfig.commands: forward 0-4 cm/s, yaw rate
 # +-0.05 rad/s, a new draw every 10 s, zero one time in five). The start-line terms
-# (forward along the start heading, lateral, yaw) give way to the tracking terms, which
-# pay over the last gait period for the torso's speed along its heading and its yaw rate
-# against the command's; their weights (3 + 3) keep the 6 a step that the forward term
-# paid at its cap, so that the balance terms weigh as they did.
+# (forward along the start heading, lateral, yaw) give way to the command's: the step's
+# speed along the command's reference heading capped at the commanded speed (the forward
+# term's form, 200 x up to 4 cm/s: up to 8 a step), the low-passed speed's excess over
+# it charged at the same weight, and the heading against the reference turned at the
+# commanded yaw rate (4, the yaw term's weight).
 #
 # NOT YET A WORKING RECIPE (issue 28, measured; runs on seed 11, 1.5 M steps each, judged
 # by python -m rwd_env.experiments.command_tracking on 8-16 validation robots, 2 x 2
@@ -24,6 +25,17 @@
 #   as policies/floor does, whatever the command): stopped at 0.7 M steps, its 0.5 M
 #   checkpoint walks 1.2-2.0 cm/s whatever the command, its episodes ending at the
 #   tension limit after about 2 s.
+# - this file as it stands: command_speed + command_overshoot (200 + 200, the balance
+#   recipe's forward term with the command as its cap, and the low-passed speed's excess
+#   charged) with command_heading 4; then with yaw commands off and the start-line terms
+#   (lateral 40, yaw 4) kept, one command per episode; the same with commands drawn from
+#   2 cm/s only; from policies/floor's weights at learning rate 1e-4; with the actor
+#   reading the critic's true-state slice (policy: mlp), with and without the tension
+#   termination. Each walks 0.6-5.9 cm/s by robot, not by command (command_tracking, 16
+#   validation robots, 4 x 4 bins: forward RMS error 0.16-0.74 of the range).
+# - the balance recipe itself with the command piece observed and no command terms walks
+#   1.1-6.2 cm/s by robot (policies/floor 1.2-12.4 on the same 16): the policy's speed
+#   is the robot's (python -m rwd_env.experiments.speed_modes, results/commands).
 # On the first, the zero action (the open loop) earned more on the reward than the trained
 # policy (measured): not a reward exploited but an optimisation failure.
 env_id: RemoteWireDrive-v0
@@ -42,8 +54,9 @@ env:
     forward: 0.0
     lateral: 0.0
     yaw: 0.0
-    track_forward: 3.0
-    track_yaw: 3.0
+    command_speed: 200.0
+    command_overshoot: 200.0
+    command_heading: 4.0
     attitude: 20.0
     drag: 2.0
     alive: 6.0
