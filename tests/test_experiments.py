@@ -2,6 +2,7 @@
 floor check's verdict."""
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -10,6 +11,8 @@ from rwd_env.evaluation import Controller
 from rwd_env.experiments import pipeline_floor, pipeline_midair
 from rwd_env.params import PhysicsParams
 from rwd_env.sysid import CALIBRATION_WALKING_SCALE
+
+REPO = Path(__file__).resolve().parents[1]
 
 
 def test_identify_all_resumes_from_its_cache_and_redoes_a_changed_robot(tmp_path,
@@ -92,6 +95,47 @@ def test_goal_walk_refuses_a_policy_without_commands():
 
     with pytest.raises(ValueError, match="takes no command"):
         gw.run(Controller(None), 2, 500000, 1, Tracker(), steps=5)
+
+
+def test_open_loop_steering_response_is_the_committed_command_range():
+    """OpenLoopSteering's response table is results/commands/range.json's means (forward
+    at turn 0, yaw rate at walking scale 1), to the table's rounding."""
+    from rwd_env.experiments import goal_walk as gw
+
+    rows = json.loads((REPO / "results/commands/range.json").read_text())["rows"]
+    speed = {r["walking_scale"]: r["speed_cm_s"] / 100 for r in rows if r["turn"] == 0}
+    yaw = {r["turn"]: r["yaw_rate_rad_s"] for r in rows if r["walking_scale"] == 1}
+    for s_, v in zip(gw.OL_SCALES[1:], gw.OL_SPEEDS[1:], strict=True):
+        assert abs(speed[s_] - v) < 5e-5
+    for t, v in zip(gw.OL_TURNS, gw.OL_YAW_RATES, strict=True):
+        assert abs(yaw[t] - v) < 5e-5
+
+
+def test_open_loop_steering_turns_commands_into_the_gaits_inputs():
+    """Each response point's command gives its walking scale and turn exactly; a command's
+    action carries no residual."""
+    from rwd_env.experiments import goal_walk as gw
+
+    ctrl = gw.OpenLoopSteering()
+    cmd = np.array([[gw.OL_SPEEDS[2], gw.OL_YAW_RATES[0]], [gw.OL_FORWARD_MAX,
+                                                           gw.OL_YAW_RATE_MAX]])
+    scale, turn = ctrl.gait_inputs(cmd)
+    assert scale.tolist() == [0.75, 1.0] and turn.tolist() == [-1.0, 1.0]
+    ctrl.slot = slice(0, 2)
+    a = ctrl.act(cmd, 6)
+    assert np.all(a[:, :4] == 0) and a[1, 4] == 0.0
+
+
+def test_goal_walk_steers_the_open_loop_toward_the_goal():
+    """Two robots for 3 s steered by their gait inputs: each row recorded, the walk
+    forward (toward goals ahead)."""
+    from rwd_env.experiments import goal_walk as gw
+    from rwd_env.operator import Tracker
+
+    res = gw.run(gw.OpenLoopSteering(), 2, seed=500000, goal_seed=1, tracker=Tracker(),
+                 steps=150)
+    assert len(res["robots"]) == 2
+    assert all(r["end"][0] > 0 for r in res["robots"])
 
 
 def test_goal_walk_goals_are_relative_to_each_robots_start():

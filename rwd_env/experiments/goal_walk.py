@@ -20,6 +20,11 @@ to the goal, the way it was sent), ``fell``, ``time_s`` (when it first came with
 ``ARRIVED_M`` of the goal; None if never) and the speed along the straight path to it.
 The open loop walks the same robots unsteered, for its speed. Writes
 ``<out>/goal_walk.{md,json}`` and ``goal_walk.png`` (the paths from above).
+
+``--steer-open-loop`` instead of ``--policy`` steers the open loop itself, the baseline any
+command policy has to beat: ``OpenLoopSteering`` turns the operator's command into the
+gait's own inputs (walking scale and turn), by the open loop's measured response
+(``results/commands/range.md``), with no residual.
 """
 
 from __future__ import annotations
@@ -54,6 +59,66 @@ def room_ahead() -> float:
     return float(walking_room(load_model("floor"), TAUT_SLACK, lateral=GOAL_LATERAL)["room_m"])
 
 
+# The open loop's measured response to its gait inputs (python -m
+# rwd_env.experiments.command_range --robots 16 --seconds 30 --out results/commands: the
+# means over 16 randomised validation robots; tests/test_experiments.py checks them against
+# results/commands/range.json). Forward speed (m/s) at walking scales 0.5, 0.75 and 1 with
+# no turn (and none at a standstill, 0); yaw rate (rad/s) at turns -1, -0.5, 0, 0.5, 1
+# with walking scale 1. The open loop turns left more weakly than right: its commanded
+# range is the weaker side's full turn.
+OL_SCALES = (0.0, 0.5, 0.75, 1.0)
+OL_SPEEDS = (0.0, 0.0028, 0.0048, 0.0085)
+OL_TURNS = (-1.0, -0.5, 0.0, 0.5, 1.0)
+OL_YAW_RATES = (-0.0325, -0.0057, -0.0007, 0.0032, 0.0179)
+OL_FORWARD_MAX, OL_YAW_RATE_MAX = OL_SPEEDS[-1], OL_YAW_RATES[-1]
+# the largest modulation the env takes (< 1: the walking scale stays above 0): walking
+# scales 0.01-1.99, turns up to 0.99 either way
+OL_MODULATION = 0.99
+
+
+class OpenLoopSteering(Controller):
+    """The open loop steered by a walking command: no residual; the walking scale and the
+    turn (the gait's own inputs, through ``gait_modulation`` at ``OL_MODULATION``) set
+    from the command in the observation by the open loop's measured response
+    (``OL_SPEEDS``, ``OL_YAW_RATES``, interpolated). Its command ranges are what that
+    response reaches: forward up to ``OL_FORWARD_MAX``, yaw rate up to
+    ``OL_YAW_RATE_MAX`` either way."""
+
+    def __init__(self):
+        from rwd_env.envs.config import EnvConfig
+
+        super().__init__(None)
+        self.name = "open_loop_steered"
+        self.cfg = EnvConfig(task="floor", gait_modulation=True, modulation_scale=OL_MODULATION,
+                             commands=True, command_forward_max=OL_FORWARD_MAX,
+                             command_yaw_rate_max=OL_YAW_RATE_MAX)
+
+    def env_kwargs(self) -> dict:
+        from rwd_env.envs.config import policy_options
+
+        return policy_options(self.cfg)
+
+    def bind(self, core) -> None:
+        from rwd_env.envs.observation import observation_layout
+
+        piece = {p["name"]: p for p in observation_layout(core.config)}["command"]
+        self.slot = slice(piece["start"], piece["stop"])
+
+    def gait_inputs(self, command: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(walking scale, turn) (n,) each for commands (n, 2)."""
+        scale = np.interp(command[:, 0], OL_SPEEDS, OL_SCALES)
+        turn = np.interp(command[:, 1], OL_YAW_RATES, OL_TURNS)
+        return scale, turn
+
+    def act(self, obs: np.ndarray, act_dim: int) -> np.ndarray:
+        scale, turn = self.gait_inputs(obs[:, self.slot])
+        a = np.zeros((len(obs), act_dim), np.float32)
+        m = OL_MODULATION  # walking scale = 1 x (1 + m a4), turn = m a5
+        a[:, 4] = np.clip((scale - 1.0) / m, -1.0, 1.0)
+        a[:, 5] = np.clip(turn / m, -1.0, 1.0)
+        return a
+
+
 def draw_goals(n: int, room: float, seed: int) -> np.ndarray:
     """(n, 2) goals relative to the start (+x ahead), m."""
     rng = np.random.default_rng(seed)
@@ -82,6 +147,7 @@ class CommandedController(Controller):
         self.core = core
         piece = {p["name"]: p for p in observation_layout(core.config)}["command"]
         self.slot = slice(piece["start"], piece["stop"])
+        self.inner.bind(core)
 
     def walk_to(self, obs: np.ndarray, commands: np.ndarray, act_dim: int) -> np.ndarray:
         """The policy's actions for ``obs`` with ``commands`` (n, 2) in force."""
@@ -210,8 +276,12 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m rwd_env.experiments.goal_walk",
                                  description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--policy", type=Path, required=True,
-                    help="a floor policy trained with commands (policies/floor_command)")
+    who = ap.add_mutually_exclusive_group(required=True)
+    who.add_argument("--policy", type=Path,
+                     help="a floor policy trained with commands (policies/floor_command)")
+    who.add_argument("--steer-open-loop", action="store_true",
+                     help="steer the open loop by its gait inputs (OpenLoopSteering): the "
+                          "baseline")
     ap.add_argument("--robots", type=int, default=100)
     ap.add_argument("--seed", type=int, default=TEST_SEED, help="first env seed")
     ap.add_argument("--goal-seed", type=int, default=2828, help="the goals' draw")
@@ -221,7 +291,8 @@ def main(argv=None) -> int:
         ap.error(f"need --robots >= 2, got {a.robots}")
     tracker = Tracker()
     try:
-        res = run(Controller(a.policy), a.robots, a.seed, a.goal_seed, tracker)
+        ctrl = OpenLoopSteering() if a.steer_open_loop else Controller(a.policy)
+        res = run(ctrl, a.robots, a.seed, a.goal_seed, tracker)
     except ValueError as e:
         ap.error(str(e))
     rows = res["robots"]
@@ -232,13 +303,17 @@ def main(argv=None) -> int:
     reached = err <= ARRIVED_M
     sp = np.array([r["path_speed_cm_s"] for r in rows if r["path_speed_cm_s"] is not None])
     ol = np.array([r["open_loop_speed_cm_s"] for r in rows])
-    cmd = (f"python -m rwd_env.experiments.goal_walk --policy {a.policy} --robots {a.robots} "
+    who = "--steer-open-loop" if a.steer_open_loop else f"--policy {a.policy}"
+    cmd = (f"python -m rwd_env.experiments.goal_walk {who} --robots {a.robots} "
            f"--seed {a.seed} --goal-seed {a.goal_seed} --out {a.out}")
     e_m, e_ci = mean_ci(err)
     h_m, h_ci = mean_ci(hd[reached]) if reached.any() else (float("nan"), float("nan"))
     ratio = float(sp.mean() / ol.mean()) if len(sp) else float("nan")
     lines = [
         f"Regenerate: `{cmd}`",
+        f"Controller: `{ctrl.name}`"
+        + (" (the open loop steered by its walking scale and turn: the baseline)"
+           if a.steer_open_loop else "") + ".",
         f"Machine: {platform.platform()}, {os.cpu_count()} cores; {res['seconds']:.0f} s. "
         f"{a.robots} randomised robots (env seeds {a.seed}..{a.seed + a.robots - 1}), one "
         f"goal each (numpy seed {a.goal_seed}) {GOAL_NEAR}-{GOAL_FAR} of the "
