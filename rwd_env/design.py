@@ -104,7 +104,8 @@ BOUNDS: dict[str, tuple[float, float]] = {
 
 
 # links the chain may have (its joint axes: rwd_env.tether.tether_axes, the paper's
-# z y y z z y z repeated and cut); the room check refuses a chain too short to walk on
+# z y y z z y z read from the torso, repeated and cut); the room check refuses a chain
+# too short to walk on
 LINK_COUNT_BOUNDS = (3, 12)
 
 
@@ -142,7 +143,7 @@ class RobotDesign:
     shank_mass: float = _P.shank_mass  # kg [est]
     drum_radius: float = DRUM_RADIUS  # m [est]
     # links of the Remote Wire Drive [paper]; another count's joint axes: the paper's
-    # z y y z z y z repeated and cut (rwd_env.tether.tether_axes) [est]
+    # z y y z z y z read from the torso, repeated and cut (rwd_env.tether.tether_axes) [est]
     tether_link_count: int = RWD_LINK_COUNT
     tether_link_length: float = RWD_LINK_LENGTH  # m [paper, Table I]
     tether_joint_range: float = _P.rwd_joint_range  # rad, +- of each tether joint [est]
