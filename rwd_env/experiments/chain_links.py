@@ -49,7 +49,6 @@ def chain_lay(model) -> np.ndarray:
 def run(counts, robots: int, seed0: int, out: Path) -> dict:
     seeds = range(seed0, seed0 + robots)
     t0 = time.perf_counter()
-    paper = build(RobotDesign())
     base = score(RobotDesign(), seeds, num_threads=None)
     rows = []
     for n in [7, *sorted(set(counts) - {7})]:
@@ -74,11 +73,11 @@ def run(counts, robots: int, seed0: int, out: Path) -> dict:
         if n != 7:
             row["paired"] = {k: paired(r["episodes"], base["episodes"], k) for k in KEYS}
         rows.append(row)
-    cmd = ("python -m rwd_env.experiments.chain_links --counts "
+    cmd = ("MUJOCO_GL=egl python -m rwd_env.experiments.chain_links --counts "
            + " ".join(str(c) for c in counts) + f" --robots {robots} --out {out}")
     res = {"command": cmd, "seeds": f"test {seed0}..{seed0 + robots - 1}",
            "machine": f"{platform.platform()}, {os.cpu_count()} cores",
-           "paper_walking_room_m": paper.walking_room, "counts": rows,
+           "paper_walking_room_m": rows[0]["walking_room_m"], "counts": rows,
            "wall_s": time.perf_counter() - t0}
     out.mkdir(parents=True, exist_ok=True)
     (out / "chain_links.json").write_text(json.dumps(res, indent=1) + "\n")
@@ -136,9 +135,9 @@ def report(res: dict) -> str:
              f"Randomised physics on the {res['seeds']} seeds, the same for every chain; the "
              "floor task's episode (30 s or the chain straight); the open loop. Every "
              "field but `tether_link_count` is the paper's. Another count's joint axes are "
-             "the paper's z y y z z y z repeated and cut, and its start lay is the default "
-             "S-curve carried over (`rwd_env.tether.tether_axes`, `layout_for`): our rule, "
-             "as the paper built one chain only.", "",
+             "the paper's z y y z z y z read from the torso end, repeated and cut, and its "
+             "start lay is the default S-curve carried over (`rwd_env.tether.tether_axes`, "
+             "`layout_for`): our rule, as the paper built one chain only.", "",
              "| links | axes | room [m] | chain [kg] | speed [cm/s] | roll | pitch | drag | "
              "\\|lateral\\| | falls | > 120 N |",
              "|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]

@@ -76,6 +76,14 @@ OL_FORWARD_MAX, OL_YAW_RATE_MAX = OL_SPEEDS[-1], OL_YAW_RATES[-1]
 OL_MODULATION = 0.99
 
 
+def command_slot(config) -> slice:
+    """Where the observation of ``config`` holds the ``command`` piece."""
+    from rwd_env.envs.observation import observation_layout
+
+    piece = {p["name"]: p for p in observation_layout(config)}["command"]
+    return slice(piece["start"], piece["stop"])
+
+
 class OpenLoopSteering(Controller):
     """The open loop steered by a walking command: no residual; the walking scale and the
     turn (the gait's own inputs, through ``gait_modulation`` at ``OL_MODULATION``) set
@@ -99,10 +107,7 @@ class OpenLoopSteering(Controller):
         return policy_options(self.cfg)
 
     def bind(self, core) -> None:
-        from rwd_env.envs.observation import observation_layout
-
-        piece = {p["name"]: p for p in observation_layout(core.config)}["command"]
-        self.slot = slice(piece["start"], piece["stop"])
+        self.slot = command_slot(core.config)
 
     def gait_inputs(self, command: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(walking scale, turn) (n,) each for commands (n, 2)."""
@@ -142,11 +147,8 @@ class CommandedController(Controller):
         return self.inner.env_kwargs()
 
     def bind(self, core) -> None:
-        from rwd_env.envs.observation import observation_layout
-
         self.core = core
-        piece = {p["name"]: p for p in observation_layout(core.config)}["command"]
-        self.slot = slice(piece["start"], piece["stop"])
+        self.slot = command_slot(core.config)
         self.inner.bind(core)
 
     def walk_to(self, obs: np.ndarray, commands: np.ndarray, act_dim: int) -> np.ndarray:

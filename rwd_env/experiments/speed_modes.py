@@ -47,17 +47,21 @@ def robot_params(env_id: str, seeds) -> list[dict]:
 
 
 def spearman(x, y) -> float:
-    rx, ry = np.argsort(np.argsort(x)), np.argsort(np.argsort(y))
-    return float(np.corrcoef(rx, ry)[0, 1])
+    """The rank correlation of ``x`` and ``y`` (ties averaged)."""
+    from scipy.stats import spearmanr
+
+    return float(spearmanr(x, y).statistic)
 
 
 def auc(fast_values, slow_values) -> float:
     """P(a fast robot's value > a slow robot's), ties half: the Mann-Whitney AUC (0.5: the
     parameter does not tell the two apart)."""
-    a, b = np.asarray(fast_values)[:, None], np.asarray(slow_values)[None, :]
+    from scipy.stats import mannwhitneyu
+
+    a, b = np.asarray(fast_values), np.asarray(slow_values)
     if not a.size or not b.size:
         return float("nan")
-    return float(((a > b).sum() + 0.5 * (a == b).sum()) / (a.size * b.size))
+    return float(mannwhitneyu(a, b).statistic / (a.size * b.size))
 
 
 def run(eval_path: Path, controller: str, split: float, out: Path) -> dict:
