@@ -162,8 +162,12 @@ def _planner_config(config: EnvConfig) -> EnvConfig:
 class _Horizon:
     """The figures of one horizon per planner row, from the info of each step."""
 
-    def __init__(self, n: int, progress0: np.ndarray):
+    def __init__(self, n: int, progress0: np.ndarray, pose0: np.ndarray | None = None):
         self.n = n
+        # torso poses (x, y, yaw) where the horizon starts and where it has got to: the
+        # commanded walk's figures (CommandCost)
+        self.pose0 = np.zeros((n, 3)) if pose0 is None else np.asarray(pose0, dtype=float)
+        self.pose = self.pose0.copy()
         self.steps = np.zeros(n)
         self.rp = np.zeros((n, 2))
         self.drag = np.zeros(n)
@@ -186,11 +190,20 @@ class _Horizon:
         self.progress[r] = info["progress"][ok]
         self.lateral[r] = info["lateral"][ok]
         self.heading[r] = info["heading_error"][ok]
+        self.pose[r] = np.stack([info["x_position"], info["y_position"], info["yaw"]],
+                                axis=1)[ok]
         self.fell[rows] |= terminated
 
     def figures(self, dt: float) -> dict:
         s = np.maximum(self.steps, 1)
+        from rwd_env.envs.core import pose_velocity
+        from rwd_env.operator import wrap
+
+        last = self.pose.copy()  # the yaw unwrapped against the start's (< pi in a horizon)
+        last[:, 2] = self.pose0[:, 2] + wrap(self.pose[:, 2] - self.pose0[:, 2])
+        forward, yaw_rate = pose_velocity(self.pose0, last, s * dt)
         return {"speed_cm_s": 100 * (self.progress - self.progress0) / (s * dt),
+                "forward_m_s": forward, "yaw_rate_rad_s": yaw_rate, "end_pose": last,
                 "roll_rms_rad": np.sqrt(self.rp[:, 0] / s),
                 "pitch_rms_rad": np.sqrt(self.rp[:, 1] / s),
                 "drag_fraction": self.drag / np.maximum(self.swing, 1),
@@ -282,6 +295,11 @@ class PredictiveSampling(Controller):
         self.t += 1
         return a.astype(np.float32)
 
+    def horizon_cost(self, fig: dict, robots: np.ndarray) -> np.ndarray:
+        """(n x samples,) costs of the candidates' horizon figures ``fig`` of ``robots``
+        (each robot's ``samples`` rows in a block)."""
+        return np.asarray(self.cost.total(fig), dtype=float)
+
     def _replan(self, robots: np.ndarray) -> None:
         """New plans for ``robots`` from their current true states."""
         core, P, K, H = self.core, self.planner, self.samples, self.horizon
@@ -298,7 +316,9 @@ class PredictiveSampling(Controller):
         saved = core.get_state(robots)
         P.set_state(rows, repeat_state(saved, np.repeat(np.arange(n), K)))
         prog0 = np.repeat(core._step_values(robots)["progress"], K)
-        hz = _Horizon(n * K, prog0)
+        pose0 = np.concatenate([core.sim.torso_pos()[robots, :2],
+                                core.sim.torso_rpy()[robots, 2:3]], axis=1)
+        hz = _Horizon(n * K, prog0, np.repeat(pose0, K, axis=0))
         live = np.ones(n * K, dtype=bool)
         for t in range(H):
             idx = np.flatnonzero(live)
@@ -308,9 +328,170 @@ class PredictiveSampling(Controller):
             self.planner_steps += len(idx)
             hz.add(idx, info, term | info["sim_error"])
             live[idx] &= ~(term | info["sim_error"] | info["tether_taut"])
-        c = np.asarray(self.cost.total(hz.figures(core.config.control_dt))).reshape(n, K)
+        c = self.horizon_cost(hz.figures(core.config.control_dt), robots).reshape(n, K)
         best = np.argmin(c, axis=1)
         self.plan[robots] = cand[np.arange(n), best]
+
+
+@dataclass(frozen=True)
+class CommandCost:
+    """Weights of a planning horizon's cost when the robot walks to a command (the
+    steering bound, ``CommandSampling``): where the torso ends the horizon against where
+    a walker that follows the command exactly would be (a reference pose: x, y, yaw),
+    each error over its scale; the balance terms as ``FloorCost``'s (over the open loop's
+    figures) and the same hard limits on tension and falls. A pose, not a speed: the
+    trot's period is 4.4 s and the torso sways by about 4 cm/s within it, so a speed over
+    a one-second horizon measures the sway, while a pose error against a reference that
+    runs on at the command does not grow with it."""
+
+    position: float = 1.0  # x (|torso xy - reference xy| / position_scale)^2
+    position_scale: float = 0.01  # m
+    heading: float = 1.0  # x (wrap(yaw - reference yaw) / heading_scale)^2
+    heading_scale: float = 0.05  # rad
+    roll: float = 0.25  # x roll RMS^2 / ref^2
+    pitch: float = 0.25  # x pitch RMS^2 / ref^2
+    drag: float = 0.25  # x swing-drag fraction / ref
+    tension: float = 100.0  # x (1 + (peak - safe) / safe) where peak > safe
+    fall: float = 1000.0  # x 1 on a fall
+    safe_tension_N: float = SAFE_TENSION_N
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, bool) or not isinstance(v, int | float) or not np.isfinite(v) \
+                    or v < 0:
+                raise ValueError(f"CommandCost.{f.name} must be a finite number >= 0, got "
+                                 f"{v!r}")
+        for name in ("position_scale", "heading_scale"):
+            if getattr(self, name) <= 0:
+                raise ValueError(f"CommandCost.{name} must be > 0, got {getattr(self, name)!r}")
+
+    def terms(self, fig: dict, target: np.ndarray) -> dict:
+        """Unweighted terms (n,) of horizon figures ``fig`` (``_Horizon.figures``: its
+        ``end_pose`` (n, 3)) against reference poses ``target`` (n, 3: x, y m, yaw rad)."""
+        from rwd_env.operator import wrap
+
+        r = OPEN_LOOP_REFS
+        end, target = np.asarray(fig["end_pose"], dtype=float), np.asarray(target, dtype=float)
+        peak = np.asarray(fig["peak_tension_N"], dtype=float)
+        over = peak > self.safe_tension_N
+        return {
+            "position": (np.hypot(end[:, 0] - target[:, 0], end[:, 1] - target[:, 1])
+                         / self.position_scale) ** 2,
+            "heading": (wrap(end[:, 2] - target[:, 2]) / self.heading_scale) ** 2,
+            "roll": (np.asarray(fig["roll_rms_rad"]) / r["roll_rms_rad"]) ** 2,
+            "pitch": (np.asarray(fig["pitch_rms_rad"]) / r["pitch_rms_rad"]) ** 2,
+            "drag": np.asarray(fig["drag_fraction"]) / r["drag_fraction"],
+            "tension": np.where(over, 1.0 + (peak - self.safe_tension_N)
+                                / self.safe_tension_N, 0.0),
+            "fall": np.asarray(fig["fell"], dtype=float),
+        }
+
+    def total(self, fig: dict, target: np.ndarray):
+        """The weighted sum of ``terms``."""
+        return sum(getattr(self, k) * v for k, v in self.terms(fig, target).items())
+
+
+def advance_pose(pose: np.ndarray, command: np.ndarray, seconds: float) -> np.ndarray:
+    """Poses (n, 3: x, y, yaw) after ``seconds`` of walking exactly at ``command`` (n, 2:
+    forward m/s along the heading, yaw rate rad/s): a unicycle, exact (arcs)."""
+    pose, command = np.asarray(pose, dtype=float), np.asarray(command, dtype=float)
+    v, w = command[:, 0], command[:, 1]
+    yaw0 = pose[:, 2]
+    yaw1 = yaw0 + w * seconds
+    small = np.abs(w * seconds) < 1e-9
+    ws = np.where(small, 1.0, w)
+    dx = np.where(small, v * seconds * np.cos(yaw0), v * (np.sin(yaw1) - np.sin(yaw0)) / ws)
+    dy = np.where(small, v * seconds * np.sin(yaw0), -v * (np.cos(yaw1) - np.cos(yaw0)) / ws)
+    return np.stack([pose[:, 0] + dx, pose[:, 1] + dy, yaw1], axis=1)
+
+
+# the steering bound's gait modulation: walking scales 0.01-1.99 and turns up to 0.99 either
+# way (goal_walk's OpenLoopSteering takes the same), so that it can slow the trot to a near
+# standstill at a goal: at the env's default 0.5 the trot never runs below half its pace
+STEER_MODULATION = 0.99
+
+
+class CommandSampling(PredictiveSampling):
+    """``PredictiveSampling`` walking to the command set on the core
+    (``WireDriveCore.set_command``: an operator's, or a fixed one) with ``CommandCost``:
+    the steering bound, what wire commands can do for commanded walking. It reads the
+    true robot and state as ``PredictiveSampling`` does, so it is a bound, not a
+    deployable controller.
+
+    Each robot keeps a reference pose that walks exactly at the command in force (from
+    the torso's pose at the first step); a re-plan scores each candidate by where it
+    leaves the torso against the reference run on over the horizon. The reference is
+    held on a leash (``leash_m``, ``leash_rad`` from the torso): a command the robot
+    cannot follow leaves it at most that far ahead, not ever further. It is a
+    command-conditioned controller (``cfg.commands``): ``goal_walk`` and
+    ``command_tracking`` steer it as they steer a policy, over the env's command ranges
+    (or those given), with the gait modulated by up to ``modulation_scale``
+    (``STEER_MODULATION``)."""
+
+    def __init__(self, *, cost: CommandCost | None = None, leash_m: float = 0.03,
+                 leash_rad: float = 0.1, modulation_scale: float = STEER_MODULATION,
+                 command_forward_max: float | None = None,
+                 command_yaw_rate_max: float | None = None, name: str = "mpc_command",
+                 **kwargs):
+        if "cost" in kwargs:
+            raise TypeError("cost is a CommandCost")
+        for k, v in (("leash_m", leash_m), ("leash_rad", leash_rad)):
+            if not (np.isfinite(v) and v > 0):
+                raise ValueError(f"{k} must be > 0, got {v!r}")
+        super().__init__(name=name, **kwargs)
+        self.cost = cost or CommandCost()
+        self.leash_m, self.leash_rad = float(leash_m), float(leash_rad)
+        base = EnvConfig(task="floor")
+        self.cfg = EnvConfig(
+            task="floor", residual_scale=self.residual_scale,
+            gait_modulation=self.gait_modulation, modulation_scale=modulation_scale,
+            commands=True,
+            command_forward_max=base.command_forward_max if command_forward_max is None
+            else command_forward_max,
+            command_yaw_rate_max=base.command_yaw_rate_max if command_yaw_rate_max is None
+            else command_yaw_rate_max)
+
+    def env_kwargs(self) -> dict:
+        from rwd_env.envs.config import policy_options
+
+        return policy_options(self.cfg)
+
+    def bind(self, core) -> None:
+        if not core.config.commands:
+            raise ValueError("CommandSampling walks to commands: the env needs commands=True")
+        super().bind(core)
+        self.ref = None
+
+    def _pose(self) -> np.ndarray:
+        sim = self.core.sim
+        return np.concatenate([sim.torso_pos()[:, :2], sim.torso_rpy()[:, 2:3]], axis=1)
+
+    def act(self, obs: np.ndarray, act_dim: int) -> np.ndarray:
+        from rwd_env.operator import wrap
+
+        if self.core is None:
+            raise RuntimeError("CommandSampling needs bind(core) before act")
+        pose = self._pose()
+        if self.ref is None:
+            self.ref = pose.copy()
+        else:  # the reference walked the last period at the command then in force
+            self.ref = advance_pose(self.ref, self._last_command, self.core.config.control_dt)
+        # the leash: at most leash_m and leash_rad from the torso
+        d = self.ref[:, :2] - pose[:, :2]
+        dist = np.hypot(d[:, 0], d[:, 1])
+        k = np.minimum(1.0, self.leash_m / np.maximum(dist, 1e-12))
+        self.ref[:, :2] = pose[:, :2] + d * k[:, None]
+        e = wrap(self.ref[:, 2] - pose[:, 2])
+        self.ref[:, 2] = pose[:, 2] + np.clip(e, -self.leash_rad, self.leash_rad)
+        self._last_command = self.core.command.copy()
+        return super().act(obs, act_dim)
+
+    def horizon_cost(self, fig: dict, robots: np.ndarray) -> np.ndarray:
+        dt = self.core.config.control_dt
+        target = advance_pose(self.ref[robots], self.core.command[robots], self.horizon * dt)
+        return np.asarray(self.cost.total(fig, np.repeat(target, self.samples, axis=0)),
+                          dtype=float)
 
 
 class PeriodicResidual(Controller):

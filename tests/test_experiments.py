@@ -206,3 +206,28 @@ def test_speed_modes_redraws_each_seeds_physics_and_splits_fast_from_slow(tmp_pa
     env.reset(seed=500002)
     assert res["params"][2]["wire_stiffness"] == env.core.sim.params[0].wire_stiffness
     assert (tmp_path / "out" / "speed_modes.md").exists()
+
+
+def test_gait_sway_of_a_steady_walk_is_zero_and_of_a_sine_its_amplitude():
+    """A straight walk at constant speed and turn rate sways 0 (the centred mean of a
+    linear path is the path); a sine of one period on top sways by its value there."""
+    from rwd_env.experiments.gait_sway import sway
+
+    t = np.arange(600.0)
+    line = np.stack([0.001 * t, 0.0005 * t, 0.0002 * t], axis=1)
+    dp, dy = sway(line, 600, 100)  # an even period: a window of 101 centred on each step
+    assert len(dp) == 500
+    np.testing.assert_allclose(dp, 0.0, atol=1e-12)
+    np.testing.assert_allclose(dy, 0.0, atol=1e-12)
+    wave = line.copy()
+    wave[:, 2] += 0.1 * np.sin(2 * np.pi * t / 101)
+    _, dy = sway(wave, 600, 101)
+    np.testing.assert_allclose(dy, 0.1 * np.abs(np.sin(2 * np.pi * t[50:550] / 101)),
+                               atol=1e-12)
+
+
+def test_gait_sway_needs_a_whole_period():
+    from rwd_env.experiments.gait_sway import sway
+
+    dp, dy = sway(np.zeros((50, 3)), 50, 100)
+    assert len(dp) == 0 and len(dy) == 0

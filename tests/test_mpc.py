@@ -11,9 +11,12 @@ from rwd_env.envs.core import WireDriveCore
 from rwd_env.evaluation import Controller, rollout
 from rwd_env.mpc import (
     OPEN_LOOP_REFS,
+    CommandCost,
+    CommandSampling,
     FloorCost,
     PeriodicResidual,
     PredictiveSampling,
+    advance_pose,
     periodic_search,
     repeat_state,
     shift_knots,
@@ -268,3 +271,98 @@ def test_a_saved_state_of_another_scene_is_refused_by_its_size():
     b.reset([0], _rngs([0]))
     with pytest.raises(ValueError, match="same scene"):
         b.set_state([0], a.get_state([0]))
+
+
+# ---- the steering bound (issue 28) ---------------------------------------------------
+def test_a_straight_command_advances_the_pose_along_its_heading():
+    p = advance_pose(np.array([[1.0, 2.0, np.pi / 2]]), np.array([[0.03, 0.0]]), 2.0)
+    np.testing.assert_allclose(p, [[1.0, 2.06, np.pi / 2]], atol=1e-15)
+
+
+def test_a_turning_command_advances_the_pose_along_its_arc():
+    """A quarter turn at 0.02 m/s and 0.05 rad/s: an arc of radius 0.4 m, from (0, 0)
+    facing +x to (0.4, 0.4) facing +y."""
+    t = (np.pi / 2) / 0.05
+    p = advance_pose(np.zeros((1, 3)), np.array([[0.02, 0.05]]), t)
+    np.testing.assert_allclose(p, [[0.4, 0.4, np.pi / 2]], atol=1e-12)
+
+
+def _horizon_figures(end_pose, **over):
+    f = _ol_figures(**over)
+    f["end_pose"] = np.atleast_2d(end_pose)
+    return {k: np.atleast_1d(v) for k, v in f.items()}
+
+
+def test_the_command_cost_charges_each_pose_error_over_its_scale():
+    c = CommandCost()
+    target = np.array([[0.1, 0.0, 0.0]])
+    at = c.terms(_horizon_figures([0.1, 0.0, 0.0]), target)
+    assert at["position"][0] == 0.0 and at["heading"][0] == 0.0
+    off = c.terms(_horizon_figures([0.1 + c.position_scale, 0.0, c.heading_scale]), target)
+    np.testing.assert_allclose([off["position"][0], off["heading"][0]], [1.0, 1.0])
+    # the heading error is wrapped: a full turn is no error
+    assert c.terms(_horizon_figures([0.1, 0.0, 2 * np.pi]), target)["heading"][0] < 1e-20
+
+
+def test_the_command_cost_s_tension_limit_outweighs_any_pose_error_in_reach():
+    """Over the safe tension costs more than 3 cm and 0.15 rad off the reference."""
+    c = CommandCost()
+    target = np.zeros((1, 3))
+    over = c.total(_horizon_figures([0.0, 0.0, 0.0], peak_tension_N=130.0), target)
+    off = c.total(_horizon_figures([0.03, 0.0, 0.15]), target)
+    assert over[0] > off[0]
+
+
+def test_bad_command_cost_settings_are_refused_by_name():
+    with pytest.raises(ValueError, match="position_scale"):
+        CommandCost(position_scale=0.0)
+    with pytest.raises(ValueError, match="CommandCost.roll"):
+        CommandCost(roll=-1.0)
+    with pytest.raises(ValueError, match="leash_m"):
+        CommandSampling(leash_m=0.0)
+
+
+def test_the_steering_bound_needs_an_env_with_commands():
+    with pytest.raises(ValueError, match="commands=True"):
+        rollout(EnvConfig(gait_modulation=True), 2, seeds=SEEDS[:1],
+                controller=CommandSampling(samples=3, horizon=5, replan_every=5))
+
+
+def test_the_steering_bound_is_a_command_conditioned_controller():
+    """It brings commands=True, its action contract and the env's command ranges."""
+    kw = CommandSampling().env_kwargs()
+    base = EnvConfig()
+    assert kw["commands"] is True and kw["gait_modulation"] is True
+    assert kw["residual_scale"] == base.residual_scale
+    assert kw["modulation_scale"] == 0.99  # the trot can slow to a near standstill
+    assert (kw["command_forward_max"], kw["command_yaw_rate_max"]) == \
+        (base.command_forward_max, base.command_yaw_rate_max)
+
+
+def test_the_steering_bound_s_reference_walks_the_command_on_a_leash():
+    """Two robots walking to a fixed command for 1 s: each reference stays within the
+    leash of the torso, the actions are finite and in [-1, 1], and a command the robots
+    cannot walk (4 cm/s from a standstill) leaves the reference ahead of the torso."""
+    from rwd_env.experiments.command_tracking import FixedCommand
+
+    mpc = CommandSampling(samples=4, horizon=10, replan_every=5)
+    ctrl = FixedCommand(mpc, np.array([[0.04, 0.0], [0.0, 0.05]]))
+    cfg = EnvConfig(domain_randomization=True, **ctrl.env_kwargs())
+    acts = []
+    orig = mpc.act
+
+    def act(obs, dim):
+        a = orig(obs, dim)
+        pose = mpc._pose()
+        d = np.hypot(*(mpc.ref[:, :2] - pose[:, :2]).T)
+        assert np.all(d <= mpc.leash_m + 1e-12)
+        assert np.all(np.abs(mpc.ref[:, 2] - pose[:, 2]) <= mpc.leash_rad + 1e-12)
+        acts.append(a)
+        return a
+
+    mpc.act = act
+    rollout(cfg, 50, seeds=SEEDS, controller=ctrl)
+    a = np.array(acts)
+    assert np.all(np.isfinite(a)) and np.all(np.abs(a) <= 1.0)
+    ahead = mpc.ref[0, :2] - mpc._pose()[0, :2]
+    assert ahead @ [np.cos(mpc.ref[0, 2]), np.sin(mpc.ref[0, 2])] > 0

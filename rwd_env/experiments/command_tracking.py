@@ -93,7 +93,13 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m rwd_env.experiments.command_tracking",
                                  description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--policy", type=Path, required=True)
+    who = ap.add_mutually_exclusive_group(required=True)
+    who.add_argument("--policy", type=Path, help="a floor policy trained with commands")
+    who.add_argument("--mpc", action="store_true",
+                     help="the steering bound (rwd_env.mpc.CommandSampling: predictive "
+                          "sampling on the true simulator walking to the command)")
+    ap.add_argument("--samples", type=int, default=16, help="--mpc: candidates a re-plan")
+    ap.add_argument("--horizon", type=int, default=50, help="--mpc: control steps planned")
     ap.add_argument("--robots", type=int, default=100)
     ap.add_argument("--seed", type=int, default=TEST_SEED)
     ap.add_argument("--bins", type=int, default=3, help="bins per command axis")
@@ -102,14 +108,21 @@ def main(argv=None) -> int:
     if a.robots < a.bins ** 2 or a.bins < 1:
         ap.error(f"need --bins >= 1 and --robots >= bins^2, got {a.bins}, {a.robots}")
     t0 = time.time()
-    pol = Controller(a.policy)
+    if a.mpc:
+        from rwd_env.mpc import CommandSampling
+
+        pol = CommandSampling(samples=a.samples, horizon=a.horizon)
+    else:
+        pol = Controller(a.policy)
     try:
         res = run(pol, a.robots, a.seed, a.bins)
     except ValueError as e:
         ap.error(str(e))
     c = pol.cfg
     fr, yr = c.command_forward_max, 2 * c.command_yaw_rate_max
-    cmd = (f"python -m rwd_env.experiments.command_tracking --policy {a.policy} --robots "
+    who = f"--mpc --samples {a.samples} --horizon {a.horizon}" if a.mpc else \
+        f"--policy {a.policy}"
+    cmd = (f"python -m rwd_env.experiments.command_tracking {who} --robots "
            f"{a.robots} --seed {a.seed} --bins {a.bins} --out {a.out}")
     lines = [f"Regenerate: `{cmd}`",
              f"Machine: {platform.platform()}, {os.cpu_count()} cores; {time.time() - t0:.0f} s. "

@@ -284,6 +284,11 @@ def main(argv=None) -> int:
     who.add_argument("--steer-open-loop", action="store_true",
                      help="steer the open loop by its gait inputs (OpenLoopSteering): the "
                           "baseline")
+    who.add_argument("--mpc", action="store_true",
+                     help="steer the steering bound (rwd_env.mpc.CommandSampling: predictive "
+                          "sampling on the true simulator walking to the operator's command)")
+    ap.add_argument("--samples", type=int, default=16, help="--mpc: candidates a re-plan")
+    ap.add_argument("--horizon", type=int, default=50, help="--mpc: control steps planned")
     ap.add_argument("--robots", type=int, default=100)
     ap.add_argument("--seed", type=int, default=TEST_SEED, help="first env seed")
     ap.add_argument("--goal-seed", type=int, default=2828, help="the goals' draw")
@@ -293,7 +298,12 @@ def main(argv=None) -> int:
         ap.error(f"need --robots >= 2, got {a.robots}")
     tracker = Tracker()
     try:
-        ctrl = OpenLoopSteering() if a.steer_open_loop else Controller(a.policy)
+        if a.mpc:
+            from rwd_env.mpc import CommandSampling
+
+            ctrl = CommandSampling(samples=a.samples, horizon=a.horizon)
+        else:
+            ctrl = OpenLoopSteering() if a.steer_open_loop else Controller(a.policy)
         res = run(ctrl, a.robots, a.seed, a.goal_seed, tracker)
     except ValueError as e:
         ap.error(str(e))
@@ -305,7 +315,9 @@ def main(argv=None) -> int:
     reached = err <= ARRIVED_M
     sp = np.array([r["path_speed_cm_s"] for r in rows if r["path_speed_cm_s"] is not None])
     ol = np.array([r["open_loop_speed_cm_s"] for r in rows])
-    who = "--steer-open-loop" if a.steer_open_loop else f"--policy {a.policy}"
+    who = ("--steer-open-loop" if a.steer_open_loop else
+           f"--mpc --samples {a.samples} --horizon {a.horizon}" if a.mpc else
+           f"--policy {a.policy}")
     cmd = (f"python -m rwd_env.experiments.goal_walk {who} --robots {a.robots} "
            f"--seed {a.seed} --goal-seed {a.goal_seed} --out {a.out}")
     e_m, e_ci = mean_ci(err)
@@ -315,7 +327,11 @@ def main(argv=None) -> int:
         f"Regenerate: `{cmd}`",
         f"Controller: `{ctrl.name}`"
         + (" (the open loop steered by its walking scale and turn: the baseline)"
-           if a.steer_open_loop else "") + ".",
+           if a.steer_open_loop else
+           f" (the steering bound: predictive sampling on the true simulator and state, "
+           f"{a.samples} samples, a {a.horizon}-step horizon, re-planned every "
+           f"{ctrl.replan_every} steps, cost `rwd_env.mpc.CommandCost()`; not deployable)"
+           if a.mpc else "") + ".",
         f"Machine: {platform.platform()}, {os.cpu_count()} cores; {res['seconds']:.0f} s. "
         f"{a.robots} randomised robots (env seeds {a.seed}..{a.seed + a.robots - 1}), one "
         f"goal each (numpy seed {a.goal_seed}) {GOAL_NEAR}-{GOAL_FAR} of the "
