@@ -701,3 +701,41 @@ def test_airborne_counts_the_steps_with_every_foot_off_the_floor():
 
     assert set(airborne(lambda e: np.zeros(4, np.float32))) == {0.0}
     assert -1.0 in airborne(lambda e: e.action_space.sample())
+
+
+def test_the_residual_speed_limit_moves_each_residual_at_most_its_step():
+    """At 0.04 m/s and 10 mm a unit, a period (20 ms) moves a residual at most 0.08 units
+    from the last applied one; smaller changes and the modulation entries pass as they
+    are, and the wire command is the plan plus the limited residual."""
+    from rwd_env.envs.action import command
+
+    cfg = EnvConfig(residual_scale=0.01, residual_speed_limit=0.04, gait_modulation=True)
+    plan = plan_gait()
+    prev = np.array([[0.5, -0.5, 0.0, 0.0, 0.0, 0.0]])
+    a = np.array([[1.0, -0.55, -1.0, 0.02, 0.7, -0.3]])
+    lo, hi = np.full(4, -1.0), np.full(4, 2.0)
+    wc = command(cfg, plan, a, np.zeros(1, bool), np.zeros(1), np.ones(1, np.int64), lo, hi,
+                 previous=prev)
+    np.testing.assert_allclose(wc.action[0], [0.58, -0.55, -0.08, 0.02, 0.7, -0.3])
+    np.testing.assert_allclose(wc.wire[0], wc.open_loop[0] + 0.01 * wc.action[0, :4])
+    free = command(EnvConfig(residual_scale=0.01, gait_modulation=True), plan, a,
+                   np.zeros(1, bool), np.zeros(1), np.ones(1, np.int64), lo, hi, previous=prev)
+    np.testing.assert_array_equal(free.action, a)
+
+
+def test_the_env_applies_the_residual_speed_limit_from_rest():
+    """From reset a full action reaches its residual in steps of the limit."""
+    env = RemoteWireDriveEnv(residual_speed_limit=0.05)
+    env.reset(seed=0)
+    step = 0.05 * env.config.control_dt / env.config.residual_scale
+    seen = []
+    for _ in range(3):
+        env.step(np.ones(4, np.float32))
+        seen.append(env.core.prev_action[0].copy())
+    np.testing.assert_allclose(np.array(seen)[:, 0], [step, 2 * step, 3 * step])
+
+
+@pytest.mark.parametrize("bad", [0.0, -0.1, float("nan"), True])
+def test_a_bad_residual_speed_limit_is_refused_by_name(bad):
+    with pytest.raises(ValueError, match="residual_speed_limit"):
+        EnvConfig(residual_speed_limit=bad)

@@ -378,7 +378,8 @@ class Runner:
                     wc = contract_action.command(
                         self.env_cfg, self.plan, action[None], mirrored, tau, g, self.low,
                         self.high, correction=None if self.correction is None
-                        else self.correction.at)
+                        else self.correction.at,
+                        previous=None if self.obs is None else self.obs.prev_action[_ROW0][None])
                     action, tau, ol, wire = wc.action[0], wc.tau, wc.open_loop[0], wc.wire[0]
                     if self.obs is not None:
                         self.obs.act(_ROW0, wc.action)

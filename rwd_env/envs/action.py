@@ -56,18 +56,27 @@ def gait_clock(config: EnvConfig, tau: np.ndarray, steps: np.ndarray,
 def command(config: EnvConfig, plan: GaitPlan, actions: np.ndarray, mirrored: np.ndarray,
             tau: np.ndarray, steps: np.ndarray, low: np.ndarray, high: np.ndarray,
             plan_wire: Callable[[np.ndarray], np.ndarray] | None = None,
-            correction: Callable[[np.ndarray], np.ndarray] | None = None) -> WireCommand:
+            correction: Callable[[np.ndarray], np.ndarray] | None = None,
+            previous: np.ndarray | None = None) -> WireCommand:
     """The wire commands of N robots for finite ``actions`` (N, act_dim), given as the
     policy produced them (``mirrored`` (N,) bool: the policy saw the mirrored observation);
     ``tau`` (N,) the gait time before this period, ``steps`` (N,) the periods since reset
     with this one; ``low``, ``high`` the clamp (4,) m. ``plan_wire(tau)`` gives the
     turn-free plan's wires (default ``plan.wire_length_at``; the env core caches it);
     ``correction(tau)`` (n, 4) m, the corrected plan's offsets (``EnvConfig.robot``), is
-    part of the open loop."""
+    part of the open loop. With ``config.residual_speed_limit``, the residual entries move
+    at most that limit x ``control_dt`` (in m, so over ``residual_scale`` in action units)
+    from ``previous`` (N, act_dim), the last period's applied actions (zero at the start):
+    the applied action is the limited one."""
     clipped = np.any(np.abs(actions) > 1.0, axis=1)
     a = np.minimum(np.maximum(actions, -1.0), 1.0)
     if config.mirror_half_cycle and mirrored.any():  # a mirrored observation acts mirrored
         a[mirrored] = mirror_action(a[mirrored])
+    if config.residual_speed_limit is not None:
+        step = config.residual_speed_limit * config.control_dt / config.residual_scale
+        p = np.zeros_like(a[:, :N_RESIDUALS]) if previous is None else \
+            np.asarray(previous, dtype=float)[:, :N_RESIDUALS]
+        a[:, :N_RESIDUALS] = p + np.minimum(np.maximum(a[:, :N_RESIDUALS] - p, -step), step)
     s, turn = modulation(config, a)
     tau = gait_clock(config, tau, steps, s)
     wire = plan_wire(tau) if plan_wire is not None else None

@@ -136,6 +136,13 @@ class EnvConfig:
     privileged: bool = False  # append simulation-only state (documented slice)
     domain_randomization: bool = False  # draw PhysicsParams from `ranges` at reset
     wire_margin: float = 0.015  # m: commands clamped to the planned envelope +- this
+    # m/s: the wire residuals change by at most this much per second (each control period
+    # moves them at most residual_speed_limit x control_dt from the last applied ones);
+    # None: no limit. The floor policy's tension peaks over the safe limit are single
+    # control periods where its residual jumps (policies/floor on 32 validation robots:
+    # 5 over 120 N unlimited, none at 0.04 m/s, about the plan's own 1 rad/s x 30 mm
+    # drum-speed threshold; issue 27, results/floor/candidates/README.md)
+    residual_speed_limit: float | None = None
     safe_tension_fraction: float = 0.6  # of 200 N; tension above is penalised
     # rad/s at the drum; above it the drum_speed term penalises. Half the XM430's no-load
     # speed: on its linear speed-torque line half the stall torque is left there, the
@@ -241,6 +248,11 @@ class EnvConfig:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
                 raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
+        v = self.residual_speed_limit
+        if v is not None and not (isinstance(v, (int, float)) and not isinstance(v, bool)
+                                  and math.isfinite(v) and v > 0):
+            raise ValueError(f"residual_speed_limit must be None or a finite number > 0 (m/s), "
+                             f"got {v!r}")
         if self.commands and self.task != "floor":
             raise ValueError(f"commands are a floor option (a walking command), got task "
                              f"{self.task!r}")
@@ -339,7 +351,8 @@ def action_dim(config: EnvConfig) -> int:
 # what it observes and how its action acts (the contract). Every other field (task,
 # physics, randomisation, rewards, terminations, backend) is the evaluation's, the same
 # for every controller it compares. tests/test_env.py checks each field is in one list.
-POLICY_KEYS = ("control_dt", "residual_scale", "gait_modulation", "modulation_scale",
+POLICY_KEYS = ("control_dt", "residual_scale", "residual_speed_limit", "gait_modulation",
+               "modulation_scale",
                "walking_scale", "turn", "privileged", "wire_margin", "obs_noise_drum_pos",
                "obs_noise_drum_vel", "obs_noise_tension", "obs_latency_steps",
                "history_steps", "mirror_half_cycle", "robot", "robot_features", "commands",

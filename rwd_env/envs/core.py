@@ -452,7 +452,7 @@ class WireDriveCore:
                          self.n_steps[rows], self.wire_low, self.wire_high,
                          lambda tau: self._plan_at(tau, self.n_steps[rows])[0],
                          (lambda tau: self.correction_at(rows, tau)) if self.corrected
-                         else None)
+                         else None, previous=self.obs.prev_action[rows])
         a = wc.action
         self.tau[rows] = wc.tau
         self.turn_now[rows] = wc.turn
