@@ -234,6 +234,35 @@ def test_mirrored_policy_sends_the_env_commands_over_the_bus(tmp_path):
     np.testing.assert_allclose(second[:, 3], 0.3, atol=1e-6)
 
 
+def test_speed_limited_policy_sends_the_env_s_limited_commands_over_the_bus(tmp_path):
+    """A constant full action under residual_speed_limit: the runner ramps each residual
+    from the last applied one as the env does (the same wire commands, float32 rounding),
+    in steps of the limit until the action is reached."""
+    import gymnasium as gym
+
+    import rwd_env  # noqa: F401
+    from rwd_env.deploy.runner import PolicyController
+
+    d = _policy_dir(tmp_path, [1.0, -1.0, 0.5, 0.0], residual_scale=0.01,
+                    residual_speed_limit=0.05)
+    s = run_over_emulated_bus(d, 2.0, CFG, seed=0)
+    sent = np.array(s["runner"].wire_commands)
+    ctrl = PolicyController(d, CFG)
+    env = gym.make("RemoteWireDrive-v0", residual_scale=0.01, residual_speed_limit=0.05)
+    obs, _ = env.reset(seed=0)
+    cmd, res = [], []
+    for _ in range(len(sent)):
+        obs, *_, info = env.step(ctrl(obs))
+        cmd.append(info["wire_command"])
+        res.append(info["wire_command"] - info["open_loop_command"])
+    np.testing.assert_allclose(sent, np.array(cmd), atol=1e-8)
+    res = np.array(res) / 0.01
+    step = 0.05 * 0.02 / 0.01
+    np.testing.assert_allclose(res[:3, 0], [step, 2 * step, 3 * step], atol=1e-6)
+    np.testing.assert_allclose(res[20:, :3], np.tile([1.0, -1.0, 0.5], (len(res) - 20, 1)),
+                               atol=1e-6)
+
+
 def test_robot_aware_policy_reads_the_robot_file_as_the_env_does(tmp_path, capsys):
     """A ``robot_features`` policy whose action reads the believed robot's first tying
     error: run with a robot file (deploy --robot), the runner sends the wire commands of
