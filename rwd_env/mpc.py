@@ -195,15 +195,13 @@ class _Horizon:
         self.fell[rows] |= terminated
 
     def figures(self, dt: float) -> dict:
-        s = np.maximum(self.steps, 1)
-        from rwd_env.envs.core import pose_velocity
         from rwd_env.operator import wrap
 
+        s = np.maximum(self.steps, 1)
         last = self.pose.copy()  # the yaw unwrapped against the start's (< pi in a horizon)
         last[:, 2] = self.pose0[:, 2] + wrap(self.pose[:, 2] - self.pose0[:, 2])
-        forward, yaw_rate = pose_velocity(self.pose0, last, s * dt)
         return {"speed_cm_s": 100 * (self.progress - self.progress0) / (s * dt),
-                "forward_m_s": forward, "yaw_rate_rad_s": yaw_rate, "end_pose": last,
+                "end_pose": last,
                 "roll_rms_rad": np.sqrt(self.rp[:, 0] / s),
                 "pitch_rms_rad": np.sqrt(self.rp[:, 1] / s),
                 "drag_fraction": self.drag / np.maximum(self.swing, 1),
@@ -340,9 +338,10 @@ class CommandCost:
     a walker that follows the command exactly would be (a reference pose: x, y, yaw),
     each error over its scale; the balance terms as ``FloorCost``'s (over the open loop's
     figures) and the same hard limits on tension and falls. A pose, not a speed: the
-    trot's period is 4.4 s and the torso sways by about 4 cm/s within it, so a speed over
-    a one-second horizon measures the sway, while a pose error against a reference that
-    runs on at the command does not grow with it."""
+    trot's period is 4.4 s and the open loop's torso sways about 5 cm (RMS) about its
+    mean over a period (``rwd_env.experiments.gait_sway``), so a speed over a one-second
+    horizon measures the sway, while a pose error against a reference that runs on at the
+    command does not grow with it."""
 
     position: float = 1.0  # x (|torso xy - reference xy| / position_scale)^2
     position_scale: float = 0.01  # m
