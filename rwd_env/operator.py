@@ -87,7 +87,11 @@ class GoalOperator:
 
     Yaw rate: ``yaw_gain`` x the bearing error, saturated at +-``yaw_rate_max``. Forward:
     ``forward_max`` x max(0, cos(bearing error)) x min(1, distance / ``slow_radius``);
-    zero (and no turn) inside ``stop_radius``: arrived."""
+    zero (and no turn) inside ``stop_radius``: arrived. With ``heading`` (rad, the heading
+    to arrive with), the turn inside ``slow_radius`` blends from the bearing error to the
+    heading's error as the distance falls (weights d / slow_radius and 1 - d /
+    slow_radius): near the goal the bearing to it swings with every millimetre, the
+    heading does not."""
 
     goal: tuple[float, float]
     forward_max: float
@@ -95,6 +99,7 @@ class GoalOperator:
     yaw_gain: float = 0.2  # rad/s per rad of bearing error
     slow_radius: float = 0.05  # m
     stop_radius: float = 0.01  # m
+    heading: float | None = None  # rad: hold it near the goal; None: the bearing only
 
     def __post_init__(self) -> None:
         g = tuple(float(v) for v in self.goal)
@@ -107,6 +112,10 @@ class GoalOperator:
                 raise ValueError(f"{name} must be > 0, got {v}")
         if not 0 <= self.stop_radius < self.slow_radius:
             raise ValueError(f"stop_radius must be in [0, slow_radius), got {self.stop_radius}")
+        if self.heading is not None and not (isinstance(self.heading, int | float)
+                                             and math.isfinite(self.heading)):
+            raise ValueError(f"heading must be None or a finite angle in rad, got "
+                             f"{self.heading!r}")
 
     def distance(self, pose) -> np.ndarray:
         """(n,) m from the pose(s) (n, 3) to the goal."""
@@ -121,8 +130,10 @@ class GoalOperator:
         d = self.distance(p)
         bearing = np.arctan2(self.goal[1] - p[:, 1], self.goal[0] - p[:, 0])
         err = wrap(bearing - p[:, 2])
-        yaw = np.clip(self.yaw_gain * err, -self.yaw_rate_max, self.yaw_rate_max)
-        fwd = self.forward_max * np.maximum(np.cos(err), 0.0) * np.minimum(d / self.slow_radius,
-                                                                           1.0)
+        near = np.minimum(d / self.slow_radius, 1.0)
+        turn = err if self.heading is None else \
+            near * err + (1.0 - near) * wrap(self.heading - p[:, 2])
+        yaw = np.clip(self.yaw_gain * turn, -self.yaw_rate_max, self.yaw_rate_max)
+        fwd = self.forward_max * np.maximum(np.cos(err), 0.0) * near
         arrived = d <= self.stop_radius
         return np.stack([np.where(arrived, 0.0, fwd), np.where(arrived, 0.0, yaw)], axis=1)

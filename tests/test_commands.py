@@ -62,8 +62,22 @@ def test_operator_slows_inside_the_slow_radius_and_stops_at_the_goal():
     np.testing.assert_array_equal(op.command([-0.005, 0.0, 1.0])[0], [0.0, 0.0])
 
 
+def test_operator_with_a_heading_turns_to_it_near_the_goal_and_to_the_goal_far_away():
+    """Beyond the slow radius the heading changes nothing; half the slow radius away the
+    turn is half the bearing's error and half the heading's."""
+    kw = dict(goal=(0.0, 0.0), forward_max=FMAX, yaw_rate_max=1.0, yaw_gain=0.2,
+              slow_radius=0.05)
+    with_h, without = GoalOperator(heading=0.3, **kw), GoalOperator(**kw)
+    far = [-0.5, -0.1, 0.0]
+    np.testing.assert_array_equal(with_h.command(far), without.command(far))
+    pose = [-0.025, 0.0, 0.1]  # the goal dead ahead: bearing 0, yaw 0.1
+    f, y = with_h.command(pose)[0]
+    np.testing.assert_allclose(y, 0.2 * (0.5 * (0.0 - 0.1) + 0.5 * (0.3 - 0.1)), atol=1e-15)
+    assert f == without.command(pose)[0, 0]
+
+
 @pytest.mark.parametrize("bad", [dict(goal=(np.nan, 0.0)), dict(forward_max=0.0),
-                                 dict(stop_radius=0.2)])
+                                 dict(stop_radius=0.2), dict(heading=np.inf)])
 def test_operator_refuses_bad_settings_by_name(bad):
     kw = dict(goal=(0.0, 0.0), forward_max=FMAX, yaw_rate_max=YMAX) | bad
     with pytest.raises(ValueError, match=next(iter(bad))):

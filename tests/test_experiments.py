@@ -127,20 +127,22 @@ def test_open_loop_steering_turns_commands_into_the_gaits_inputs():
 
 
 def test_goal_walk_steers_the_open_loop_toward_the_goal():
-    """Two robots for 3 s steered by their gait inputs: each row recorded, the walk
-    forward (toward goals ahead)."""
+    """Two robots for two gait periods (9 s; within one the torso sways back and forth by
+    more than it gains) steered by their gait inputs: each row recorded, the walk forward
+    in the start frame (toward goals ahead)."""
     from rwd_env.experiments import goal_walk as gw
     from rwd_env.operator import Tracker
 
     res = gw.run(gw.OpenLoopSteering(), 2, seed=500000, goal_seed=1, tracker=Tracker(),
-                 steps=150)
+                 steps=450)
     assert len(res["robots"]) == 2
     assert all(r["end"][0] > 0 for r in res["robots"])
 
 
 def test_goal_walk_goals_are_relative_to_each_robots_start():
-    """The operators steer to start + goal, the start read after the reset (bind comes
-    before it)."""
+    """The operators steer to the goal in the robot's start frame and arrive facing the
+    bearing from the start to it, the start read after the reset (bind comes before
+    it)."""
     from rwd_env.experiments import goal_walk as gw
     from rwd_env.operator import Tracker
 
@@ -151,7 +153,11 @@ def test_goal_walk_goals_are_relative_to_each_robots_start():
 
     rollout(EnvConfig(commands=True), 2, seeds=[1, 2], controller=ctrl)
     for i, op in enumerate(ctrl.ops):
-        np.testing.assert_allclose(op.goal, ctrl.start[i, :2] + ctrl.goals[i])
+        h = ctrl.start[i, 2]  # the goal is in the start frame: +x the start heading
+        g = ctrl.goals[i]
+        np.testing.assert_allclose(op.goal, ctrl.start[i, :2] + [
+            np.cos(h) * g[0] - np.sin(h) * g[1], np.sin(h) * g[0] + np.cos(h) * g[1]])
+        np.testing.assert_allclose(op.heading, h + np.arctan2(g[1], g[0]))
     np.testing.assert_array_equal(ctrl.start[:, :2], ctrl.core.start_pos[:, :2])
 
 
@@ -231,3 +237,13 @@ def test_gait_sway_needs_a_whole_period():
 
     dp, dy = sway(np.zeros((50, 3)), 50, 100)
     assert len(dp) == 0 and len(dy) == 0
+
+
+def test_goal_walk_start_frame_rotates_by_the_start_heading():
+    from rwd_env.experiments.goal_walk import to_world
+
+    np.testing.assert_allclose(to_world(np.array([1.0, 0.0]), np.pi / 2), [0.0, 1.0],
+                               atol=1e-15)
+    np.testing.assert_allclose(to_world(np.array([[1.0, 0.0], [0.0, 1.0]]),
+                                        np.array([np.pi / 2, np.pi])),
+                               [[0.0, 1.0], [0.0, -1.0]], atol=1e-15)

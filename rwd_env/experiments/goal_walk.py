@@ -13,10 +13,11 @@ ahead of it between ``GOAL_NEAR`` and ``GOAL_FAR`` of the walking room
 ``--commands udp:PORT --goal X Y`` does). The walk runs 30 s, or until the chain is
 straight, a fall, or the robot has stood within the operator's stop radius for a second.
 
-Per robot (``"robots"`` in the JSON): the goal and where the walk ended (world frame, m,
-the start at the origin facing +x), the distance between them (``error_m``), the heading
-error there (``heading_error_rad``: the torso's yaw against the bearing from the start
-to the goal, the way it was sent), ``fell``, ``time_s`` (when it first came within
+Per robot (``"robots"`` in the JSON): the goal and where the walk ended (m, in the start
+frame: the start at the origin, +x its start heading), the distance between them
+(``error_m``), the heading error there (``heading_error_rad``: the torso's yaw against
+the bearing from the start to the goal, the way it was sent, which the operator holds
+near the goal), ``fell``, ``time_s`` (when it first came within
 ``ARRIVED_M`` of the goal; None if never) and the speed along the straight path to it.
 The open loop walks the same robots unsteered, for its speed. Writes
 ``<out>/goal_walk.{md,json}`` and ``goal_walk.png`` (the paths from above).
@@ -124,6 +125,19 @@ class OpenLoopSteering(Controller):
         return a
 
 
+def to_world(xy: np.ndarray, heading) -> np.ndarray:
+    """Offsets ``xy`` (..., 2) in a frame whose +x is ``heading`` (rad; scalar or (n,)
+    for (n, 2) offsets) rotated into the world's."""
+    xy = np.asarray(xy, dtype=float)
+    c, s = np.cos(heading), np.sin(heading)
+    if np.ndim(heading):
+        c, s = np.asarray(c)[:, None], np.asarray(s)[:, None]
+        return np.stack([c[:, 0] * xy[:, 0] - s[:, 0] * xy[:, 1],
+                         s[:, 0] * xy[:, 0] + c[:, 0] * xy[:, 1]], axis=1)
+    return np.stack([c * xy[..., 0] - s * xy[..., 1], s * xy[..., 0] + c * xy[..., 1]],
+                    axis=-1)
+
+
 def draw_goals(n: int, room: float, seed: int) -> np.ndarray:
     """(n, 2) goals relative to the start (+x ahead), m."""
     rng = np.random.default_rng(seed)
@@ -177,11 +191,18 @@ class SteeredController(CommandedController):
         self.commands = np.zeros((core.n, 2))
 
     def _start(self) -> None:
-        """Each robot's start pose (x, y, heading) and its operator, after the reset."""
+        """Each robot's start pose (x, y, heading) and its operator, after the reset: the
+        goals are in each robot's start frame (+x its start heading), the operators' in the
+        world's."""
         core, c = self.core, self.cfg
         self.start = np.concatenate([core.start_pos[:, :2], core.heading[:, None]], axis=1)
-        self.ops = [GoalOperator(tuple(self.start[i, :2] + self.goals[i]),
-                                 c.command_forward_max, c.command_yaw_rate_max)
+        self.world_goals = self.start[:, :2] + to_world(self.goals, self.start[:, 2])
+        # each operator arrives facing the way it sent the robot: the bearing from the
+        # start to the goal, the heading the figure heading_error_rad is measured against
+        self.ops = [GoalOperator(tuple(self.world_goals[i]),
+                                 c.command_forward_max, c.command_yaw_rate_max,
+                                 heading=float(self.start[i, 2]
+                                               + np.arctan2(self.goals[i, 1], self.goals[i, 0])))
                     for i in range(core.n)]
 
     def act(self, obs: np.ndarray, act_dim: int) -> np.ndarray:
@@ -220,7 +241,7 @@ def run(policy: Controller, robots: int, seed: int, goal_seed: int, tracker: Tra
         pos = np.stack([info["x_position"], info["y_position"]], axis=1)
         track.append(pos.copy())
         yaw[:] = info["yaw"]
-        d = np.hypot(*(ctrl.start[:, :2] + goals - pos).T)
+        d = np.hypot(*(ctrl.world_goals - pos).T)
         new = np.isnan(first) & (d <= ARRIVED_M) & ~done
         first[new] = (t + 1) * CONTROL_DT
         stop = np.array([op.stop_radius for op in ctrl.ops])
@@ -229,12 +250,14 @@ def run(policy: Controller, robots: int, seed: int, goal_seed: int, tracker: Tra
 
     t0 = time.time()
     r = rollout(cfg, steps, seeds=seeds, controller=ctrl, on_step=on_step)
-    paths = np.stack(track, axis=1)  # (n, T, 2) world frame; held at each walk's end
+    # (n, T, 2) in each robot's start frame; held at each walk's end
+    paths = np.stack([to_world(np.stack(track, axis=1)[i] - ctrl.start[i, :2],
+                               -ctrl.start[i, 2]) for i in range(n)])
     ol = rollout(EnvConfig(task="floor", domain_randomization=True), steps, seeds=seeds)
     rows = []
     for i, e in enumerate(r["episodes"]):
         steps = e["steps"]
-        end = paths[i, -1] - ctrl.start[i, :2]
+        end = paths[i, -1]
         g = goals[i]
         rows.append({
             "seed": seeds[i], "goal": g.round(4).tolist(), "end": end.round(4).tolist(),
@@ -258,7 +281,7 @@ def _plot(res: dict, out: Path) -> None:
 
     fig, ax = plt.subplots(figsize=(7, 4.5))
     for i, row in enumerate(res["robots"]):
-        p = res["paths"][i] - res["paths"][i, 0]
+        p = res["paths"][i]
         ok = row["error_m"] <= ARRIVED_M
         ax.plot(p[:, 0], p[:, 1], lw=0.7, color="C0" if ok else "C3", alpha=0.7)
         ax.plot(*row["goal"], "k+", ms=5)
