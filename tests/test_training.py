@@ -428,3 +428,20 @@ def test_warm_start_from_a_policy_without_commands_acts_as_it_did():
     a_old, _ = old_model.predict(old_vn.normalize_obs(obs_old), deterministic=True)
     a_new, _ = model.predict(venv.normalize_obs(obs_new), deterministic=True)
     assert np.allclose(a_old, a_new, atol=1e-6)
+
+
+def test_floor_speed_limit_probe_walks_the_policy_at_each_limit(tmp_path, monkeypatch):
+    """One validation robot, unlimited and at 0.03 m/s: a row per limit with the figures
+    the table reads, the limit applied (the limited walk is not the unlimited one), and
+    the table and JSON written."""
+    import probes
+
+    monkeypatch.setattr(probes, "SPEED_LIMITS", (None, 0.03))
+    res = probes.floor_speed_limit(tmp_path, episodes=1)
+    rows = res["rows"]
+    assert [r["limit_m_s"] for r in rows] == [None, 0.03]
+    assert rows[0]["free_speed_cm_s"] != rows[1]["free_speed_cm_s"]
+    for r in rows:
+        assert {"over_safe", "peak_max_N", "roll_rms_rad", "drag_fraction"} <= set(r)
+    assert (tmp_path / "floor_speed_limit.md").read_text().count("\n| ") == 3
+    assert json.loads((tmp_path / "floor_speed_limit.json").read_text())["seeds"] == [500000]

@@ -4,6 +4,7 @@
     python training/probes.py midair-oracle --episodes 100 --out results/probes
     python training/probes.py tether-reach --out results/probes
     python training/probes.py midair-stretch --episodes 100 --out results/probes
+    python training/probes.py floor-speed-limit --episodes 32 --out results/probes
 
 ``midair-stretch``: issue 19's stretch-only case, the midair policy against the open loop
 with the tying errors held at zero and the rest randomised (test seeds).
@@ -21,6 +22,13 @@ on nominal physics and compares the walk at gait time t with the walk at t + T/2
 if the first mismatch is near the second, the walk is mirror-symmetric. (It is in shape,
 roll at t + T/2 being nearly -roll at t, but with a constant roll and unequal left and
 right tensions: the tether leaves the motor unit to one side.)
+
+``floor-speed-limit``: where ``policies/floor``'s tension peaks come from (issue 27). The
+committed policy, trained without a limit, walks the validation robots with its wire
+residuals' speed limited (``EnvConfig.residual_speed_limit``) at each of a few limits,
+untrained for it: if the peaks past the 120 N safe tension are single periods where the
+residual jumps, a limit cuts them (and slows the walk the policy learned), where a
+tension-driven peak (a wire loaded by the body) would stay.
 
 ``midair-oracle``: the best a constant wire correction can do against the tying errors in
 the midair task, knowing them exactly. Each drive wire moves a front and a back leg whose
@@ -291,6 +299,62 @@ def tether_reach(out: Path, episodes: int = 100) -> dict:
     return res
 
 
+SPEED_LIMITS = (None, 0.075, 0.04, 0.03)  # m/s of wire residual; None: unlimited
+
+
+def floor_speed_limit(out: Path, episodes: int = 32,
+                      policy: Path = REPO / "policies/floor") -> dict:
+    """``policy`` on ``episodes`` randomised validation robots at each ``SPEED_LIMITS``."""
+    from rwd_env.envs.config import EnvConfig
+    from rwd_env.evaluation import episode_steps, rollout
+    from rwd_env.mpc import SAFE_TENSION_N
+
+    t0 = time.time()
+    seeds = [VALIDATION_SEED + i for i in range(episodes)]
+    ctrl = Controller(policy)
+    ol = rollout(EnvConfig(domain_randomization=True), episode_steps("RemoteWireDrive-v0"),
+                 seeds=seeds)["episodes"]
+    ol_speed = float(np.mean([e["free_speed_cm_s"] for e in ol]))
+    rows = []
+    for lim in SPEED_LIMITS:
+        cfg = EnvConfig(domain_randomization=True,
+                        **{**ctrl.env_kwargs(), "residual_speed_limit": lim})
+        eps = rollout(cfg, episode_steps("RemoteWireDrive-v0"), seeds=seeds,
+                      controller=ctrl)["episodes"]
+        peak = np.array([e["peak_tension_N"] for e in eps])
+        row = {"limit_m_s": lim, "over_safe": int((peak > SAFE_TENSION_N).sum()),
+               "peak_max_N": float(peak.max()), "peak_mean_N": float(peak.mean()),
+               "falls": float(np.mean([e["fell"] for e in eps]))}
+        for k in ("free_speed_cm_s", "roll_rms_rad", "pitch_rms_rad", "drag_fraction"):
+            row[k] = mean_ci([e[k] for e in eps])
+        rows.append(row)
+    ref = {k: float(np.mean([e[k] for e in ol])) for k in
+           ("roll_rms_rad", "pitch_rms_rad", "drag_fraction")}
+    res = {"policy": str(policy.relative_to(REPO) if policy.is_relative_to(REPO) else policy),
+           "seeds": seeds, "open_loop_speed_cm_s": ol_speed, "open_loop": ref, "rows": rows}
+    lines = ["# Where the floor policy's tension peaks come from", "",
+             f"Regenerate: `python training/probes.py floor-speed-limit --episodes {episodes} "
+             f"--out results/probes`. `{res['policy']}` (trained without a limit) on "
+             f"{episodes} randomised validation robots (seeds {seeds[0]}..{seeds[-1]}), each "
+             f"walk to the chain's end, a fall or 30 s, with its wire residuals' speed "
+             f"limited (`EnvConfig.residual_speed_limit`) after training; ratios to the open "
+             f"loop on the same robots (speed {ol_speed:.2f} cm/s); machine "
+             f"{platform.platform()}, {time.time() - t0:.0f} s.", "",
+             f"| limit [m/s] | speed | roll | pitch | drag | falls | peak tension, mean / "
+             f"max [N] | robots over {SAFE_TENSION_N:.0f} N |",
+             "|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for r in rows:
+        lim = "none" if r["limit_m_s"] is None else f"{r['limit_m_s']:g}"
+        lines.append(
+            f"| {lim} | {r['free_speed_cm_s'][0] / ol_speed:.2f}x | "
+            f"{r['roll_rms_rad'][0] / ref['roll_rms_rad']:.2f}x | "
+            f"{r['pitch_rms_rad'][0] / ref['pitch_rms_rad']:.2f}x | "
+            f"{r['drag_fraction'][0] / ref['drag_fraction']:.2f}x | {r['falls']:.2f} | "
+            f"{r['peak_mean_N']:.0f} / {r['peak_max_N']:.0f} | {r['over_safe']} |")
+    _write(out, "floor_speed_limit", res, lines)
+    return res
+
+
 def _write(out: Path, name: str, res: dict, lines: list[str]) -> None:
     out.mkdir(parents=True, exist_ok=True)
     (out / f"{name}.json").write_text(json.dumps(res, indent=2))
@@ -302,10 +366,10 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("probe", choices=["mirror", "midair-oracle", "tether-reach",
-                                      "midair-stretch"])
+                                      "midair-stretch", "floor-speed-limit"])
     ap.add_argument("--episodes", type=int, default=100,
-                    help="midair-oracle, tether-reach: episodes (validation seeds); "
-                         "midair-stretch: episodes (test seeds)")
+                    help="midair-oracle, tether-reach, floor-speed-limit: episodes "
+                         "(validation seeds); midair-stretch: episodes (test seeds)")
     ap.add_argument("--out", type=Path, default=REPO / "results/probes")
     a = ap.parse_args(argv)
     if a.episodes < 1:
@@ -317,6 +381,8 @@ def main(argv=None) -> int:
         tether_reach(a.out, a.episodes)
     elif a.probe == "midair-stretch":
         midair_stretch(a.out, a.episodes)
+    elif a.probe == "floor-speed-limit":
+        floor_speed_limit(a.out, a.episodes)
     else:
         midair_oracle(a.out, a.episodes)
     return 0
