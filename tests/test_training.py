@@ -443,5 +443,6 @@ def test_floor_speed_limit_probe_walks_the_policy_at_each_limit(tmp_path, monkey
     assert rows[0]["free_speed_cm_s"] != rows[1]["free_speed_cm_s"]
     for r in rows:
         assert {"over_safe", "peak_max_N", "roll_rms_rad", "drag_fraction"} <= set(r)
+        assert (r["over_safe"] > 0) == (r["longest_over_safe_periods"] > 0)
     assert (tmp_path / "floor_speed_limit.md").read_text().count("\n| ") == 3
     assert json.loads((tmp_path / "floor_speed_limit.json").read_text())["seeds"] == [500000]

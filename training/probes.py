@@ -319,10 +319,19 @@ def floor_speed_limit(out: Path, episodes: int = 32,
     for lim in SPEED_LIMITS:
         cfg = EnvConfig(domain_randomization=True,
                         **{**ctrl.env_kwargs(), "residual_speed_limit": lim})
+        over = np.zeros(len(seeds), dtype=np.int64)  # periods in a row over the limit now
+        longest = np.zeros(len(seeds), dtype=np.int64)
+
+        def count(t, info, done, over=over, longest=longest):
+            hot = (info["wire_tension"].max(axis=1) > SAFE_TENSION_N) & ~done
+            over[:] = np.where(hot, over + 1, 0)
+            np.maximum(longest, over, out=longest)
+
         eps = rollout(cfg, episode_steps("RemoteWireDrive-v0"), seeds=seeds,
-                      controller=ctrl)["episodes"]
+                      controller=ctrl, on_step=count)["episodes"]
         peak = np.array([e["peak_tension_N"] for e in eps])
         row = {"limit_m_s": lim, "over_safe": int((peak > SAFE_TENSION_N).sum()),
+               "longest_over_safe_periods": int(longest.max()),
                "peak_max_N": float(peak.max()), "peak_mean_N": float(peak.mean()),
                "falls": float(np.mean([e["fell"] for e in eps]))}
         for k in ("free_speed_cm_s", "roll_rms_rad", "pitch_rms_rad", "drag_fraction"):
@@ -341,8 +350,9 @@ def floor_speed_limit(out: Path, episodes: int = 32,
              f"loop on the same robots (speed {ol_speed:.2f} cm/s); machine "
              f"{platform.platform()}, {time.time() - t0:.0f} s.", "",
              f"| limit [m/s] | speed | roll | pitch | drag | falls | peak tension, mean / "
-             f"max [N] | robots over {SAFE_TENSION_N:.0f} N |",
-             "|---:|---:|---:|---:|---:|---:|---:|---:|"]
+             f"max [N] | robots over {SAFE_TENSION_N:.0f} N | longest time over it [control "
+             f"periods] |",
+             "|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for r in rows:
         lim = "none" if r["limit_m_s"] is None else f"{r['limit_m_s']:g}"
         lines.append(
@@ -350,7 +360,8 @@ def floor_speed_limit(out: Path, episodes: int = 32,
             f"{r['roll_rms_rad'][0] / ref['roll_rms_rad']:.2f}x | "
             f"{r['pitch_rms_rad'][0] / ref['pitch_rms_rad']:.2f}x | "
             f"{r['drag_fraction'][0] / ref['drag_fraction']:.2f}x | {r['falls']:.2f} | "
-            f"{r['peak_mean_N']:.0f} / {r['peak_max_N']:.0f} | {r['over_safe']} |")
+            f"{r['peak_mean_N']:.0f} / {r['peak_max_N']:.0f} | {r['over_safe']} | "
+            f"{r['longest_over_safe_periods']} |")
     _write(out, "floor_speed_limit", res, lines)
     return res
 
