@@ -49,6 +49,7 @@ GOAL_NEAR, GOAL_FAR = 0.3, 0.8  # of the walking room ahead
 GOAL_LATERAL = 0.05  # m to either side
 ARRIVED_M = 0.03  # the issue's target radius
 SETTLE_S = 1.0  # s inside the stop radius that end a walk
+STOP_RADIUS = 0.01  # m: the operators stop the robot inside it (GoalOperator's default)
 
 
 def room_ahead() -> float:
@@ -178,9 +179,11 @@ class SteeredController(CommandedController):
     """``policy`` walking to a command that a ``GoalOperator`` per robot sets from
     ``Tracker`` reports of the true torso pose."""
 
-    def __init__(self, policy: Controller, goals: np.ndarray, tracker: Tracker, seed: int):
+    def __init__(self, policy: Controller, goals: np.ndarray, tracker: Tracker, seed: int,
+                 stop_radius: float = STOP_RADIUS):
         super().__init__(policy)
         self.goals, self.tracker_cfg, self.seed = goals, tracker, seed
+        self.stop_radius = stop_radius
 
     def bind(self, core) -> None:
         """Called before the robots are reset: their start is read at the first step."""
@@ -201,7 +204,7 @@ class SteeredController(CommandedController):
         # start to the goal, the heading the figure heading_error_rad is measured against
         self.ops = [GoalOperator(tuple(self.world_goals[i]),
                                  c.command_forward_max, c.command_yaw_rate_max,
-                                 heading=float(self.start[i, 2]
+                                 stop_radius=self.stop_radius, heading=float(self.start[i, 2]
                                                + np.arctan2(self.goals[i, 1], self.goals[i, 0])))
                     for i in range(core.n)]
 
@@ -219,14 +222,14 @@ class SteeredController(CommandedController):
 
 
 def run(policy: Controller, robots: int, seed: int, goal_seed: int, tracker: Tracker,
-        steps: int = STEPS) -> dict:
+        steps: int = STEPS, stop_radius: float = STOP_RADIUS) -> dict:
     """``policy`` (a command-conditioned ``Controller``) steered to one goal per robot."""
     from rwd_env.envs.config import EnvConfig
 
     seeds = [seed + i for i in range(robots)]
     room = room_ahead()
     goals = draw_goals(robots, room, goal_seed)
-    ctrl = SteeredController(policy, goals, tracker, goal_seed)
+    ctrl = SteeredController(policy, goals, tracker, goal_seed, stop_radius)
     cfg = EnvConfig(task="floor", domain_randomization=True, **ctrl.env_kwargs())
     n = robots
     inside = np.zeros(n)
@@ -315,10 +318,15 @@ def main(argv=None) -> int:
     ap.add_argument("--robots", type=int, default=100)
     ap.add_argument("--seed", type=int, default=TEST_SEED, help="first env seed")
     ap.add_argument("--goal-seed", type=int, default=2828, help="the goals' draw")
+    ap.add_argument("--stop-radius", type=float, default=STOP_RADIUS,
+                    help="m: the operator stops the robot inside it")
     ap.add_argument("--out", type=Path, default=Path("results/goal_walk"))
     a = ap.parse_args(argv)
     if a.robots < 2:
         ap.error(f"need --robots >= 2, got {a.robots}")
+    if not 0 <= a.stop_radius < 0.05:
+        ap.error(f"need --stop-radius in [0, 0.05) m (inside the operator's slow radius), "
+                 f"got {a.stop_radius}")
     tracker = Tracker()
     try:
         if a.mpc:
@@ -327,7 +335,7 @@ def main(argv=None) -> int:
             ctrl = CommandSampling(samples=a.samples, horizon=a.horizon)
         else:
             ctrl = OpenLoopSteering() if a.steer_open_loop else Controller(a.policy)
-        res = run(ctrl, a.robots, a.seed, a.goal_seed, tracker)
+        res = run(ctrl, a.robots, a.seed, a.goal_seed, tracker, stop_radius=a.stop_radius)
     except ValueError as e:
         ap.error(str(e))
     rows = res["robots"]
@@ -341,8 +349,9 @@ def main(argv=None) -> int:
     who = ("--steer-open-loop" if a.steer_open_loop else
            f"--mpc --samples {a.samples} --horizon {a.horizon}" if a.mpc else
            f"--policy {a.policy}")
+    stop = "" if a.stop_radius == STOP_RADIUS else f" --stop-radius {a.stop_radius:g}"
     cmd = (f"python -m rwd_env.experiments.goal_walk {who} --robots {a.robots} "
-           f"--seed {a.seed} --goal-seed {a.goal_seed} --out {a.out}")
+           f"--seed {a.seed} --goal-seed {a.goal_seed}{stop} --out {a.out}")
     e_m, e_ci = mean_ci(err)
     h_m, h_ci = mean_ci(hd[reached]) if reached.any() else (float("nan"), float("nan"))
     ratio = float(sp.mean() / ol.mean()) if len(sp) else float("nan")
@@ -360,7 +369,8 @@ def main(argv=None) -> int:
         f"goal each (numpy seed {a.goal_seed}) {GOAL_NEAR}-{GOAL_FAR} of the "
         f"{res['room_m']:.3f} m room ahead and within {GOAL_LATERAL} m to either side; "
         f"tracker {tracker.rate_hz:g} Hz, {tracker.latency_s * 1e3:.0f} ms, "
-        f"{tracker.position_noise_m * 1e3:g} mm, {tracker.yaw_noise_rad} rad.", "",
+        f"{tracker.position_noise_m * 1e3:g} mm, {tracker.yaw_noise_rad} rad; the operator "
+        f"stops the robot within {a.stop_radius * 100:g} cm of its goal.", "",
         "| figure | value |", "|---|---:|",
         f"| ended within {ARRIVED_M * 100:.0f} cm of the goal | {reached.mean():.0%} |",
         f"| distance to the goal at the end [m] | {e_m:.3f} ± {e_ci:.3f} |",
