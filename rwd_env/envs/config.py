@@ -141,7 +141,7 @@ class EnvConfig:
     # None: no limit. The floor policy's tension peaks over the safe limit are single
     # control periods where its residual jumps (policies/floor on 32 validation robots:
     # 5 over 120 N unlimited, none at 0.04 m/s, about the plan's own 1 rad/s x 30 mm
-    # drum-speed threshold; issue 27, results/floor/candidates/README.md)
+    # drum-speed threshold; issue 27, results/probes/floor_speed_limit.md)
     residual_speed_limit: float | None = None
     safe_tension_fraction: float = 0.6  # of 200 N; tension above is penalised
     # rad/s at the drum; above it the drum_speed term penalises. Half the XM430's no-load
