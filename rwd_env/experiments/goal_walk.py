@@ -254,8 +254,9 @@ def run(policy: Controller, robots: int, seed: int, goal_seed: int, tracker: Tra
     t0 = time.time()
     r = rollout(cfg, steps, seeds=seeds, controller=ctrl, on_step=on_step)
     # (n, T, 2) in each robot's start frame; held at each walk's end
-    paths = np.stack([to_world(np.stack(track, axis=1)[i] - ctrl.start[i, :2],
-                               -ctrl.start[i, 2]) for i in range(n)])
+    world = np.stack(track, axis=1)
+    paths = np.stack([to_world(world[i] - ctrl.start[i, :2], -ctrl.start[i, 2])
+                      for i in range(n)])
     ol = rollout(EnvConfig(task="floor", domain_randomization=True), steps, seeds=seeds)
     rows = []
     for i, e in enumerate(r["episodes"]):
