@@ -1,0 +1,44 @@
+# Candidate I (issue 27): candidate H (H.yaml: the floor recipe with the wire residuals'
+# speed limited) at 0.06 m/s instead of 0.04 m/s, between H and the limit that, set on
+# policies/floor after training, left 1 of 32 validation robots over 120 N (0.075 m/s,
+# results/probes/floor_speed_limit.md): does a looser limit keep H's safe tension and
+# walk faster? One seed (11).
+env_id: RemoteWireDrive-v0
+total_timesteps: 1500000
+n_envs: 32
+seed: 11
+policy: asymmetric
+env:
+  privileged: true
+  history_steps: 4
+  domain_randomization: true
+  gait_modulation: true
+  residual_speed_limit: 0.06
+  forward_speed_cap: 0.03
+  rewards:
+    lateral: 40.0
+    yaw: 4.0
+    attitude: 20.0
+    drag: 2.0
+    alive: 6.0
+    fall: 100.0
+  tension_termination: 0.45
+ppo:
+  learning_rate: 3.0e-4
+  n_steps: 128
+  batch_size: 1024
+  n_epochs: 10
+  gamma: 0.99
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.0
+  vf_coef: 0.5
+  max_grad_norm: 0.5
+  policy_kwargs:
+    net_arch: [128, 128]
+    log_std_init: -1.5
+eval:
+  freq: 100000
+  episodes: 8
+  seed_offset: 10000
+checkpoint_freq: 250000
