@@ -55,6 +55,32 @@ OPEN_LOOP_REFS = {
 SAFE_TENSION_N = EnvConfig().safe_tension_fraction * WIRE_MAX_TENSION
 
 
+def _check_weights(cost) -> None:
+    """Every field of the cost dataclass ``cost`` is a finite number >= 0 (by name)."""
+    for f in dataclasses.fields(cost):
+        v = getattr(cost, f.name)
+        if isinstance(v, bool) or not isinstance(v, int | float) or not np.isfinite(v) \
+                or v < 0:
+            raise ValueError(f"{type(cost).__name__}.{f.name} must be a finite number >= 0, "
+                             f"got {v!r}")
+
+
+def _balance_terms(fig: dict, refs: dict) -> dict:
+    """The roll, pitch (RMS^2 over ref^2) and swing-drag (over ref) terms of ``fig``."""
+    return {"roll": (np.asarray(fig["roll_rms_rad"]) / refs["roll_rms_rad"]) ** 2,
+            "pitch": (np.asarray(fig["pitch_rms_rad"]) / refs["pitch_rms_rad"]) ** 2,
+            "drag": np.asarray(fig["drag_fraction"]) / refs["drag_fraction"]}
+
+
+def _limit_terms(fig: dict, safe_tension_N: float) -> dict:
+    """The hard limits' terms of ``fig``: 1 + the peak tension's excess over the safe one
+    (over it) where it passes it, else 0; 1 on a fall."""
+    peak = np.asarray(fig["peak_tension_N"], dtype=float)
+    return {"tension": np.where(peak > safe_tension_N,
+                                1.0 + (peak - safe_tension_N) / safe_tension_N, 0.0),
+            "fall": np.asarray(fig["fell"], dtype=float)}
+
+
 @dataclass(frozen=True)
 class FloorCost:
     """Weights of the floor's cost terms; ``terms`` gives them unweighted, each over its
@@ -74,11 +100,7 @@ class FloorCost:
     safe_tension_N: float = SAFE_TENSION_N
 
     def __post_init__(self) -> None:
-        for f in dataclasses.fields(self):
-            v = getattr(self, f.name)
-            if isinstance(v, bool) or not isinstance(v, int | float) or not np.isfinite(v) \
-                    or v < 0:
-                raise ValueError(f"FloorCost.{f.name} must be a finite number >= 0, got {v!r}")
+        _check_weights(self)
 
     def terms(self, fig: dict, refs: dict | None = None) -> dict:
         """Unweighted terms (each (n,) or a float) of figures ``fig`` with the keys of an
@@ -87,18 +109,12 @@ class FloorCost:
         ``heading_error_rad``, ``fell``, ``peak_tension_N``."""
         r = OPEN_LOOP_REFS if refs is None else refs
         speed = np.asarray(fig.get("speed_cm_s", fig.get("free_speed_cm_s")), dtype=float)
-        peak = np.asarray(fig["peak_tension_N"], dtype=float)
-        over = peak > self.safe_tension_N
         return {
             "speed": -np.minimum(speed / r["speed_cm_s"], self.speed_cap),
-            "roll": (np.asarray(fig["roll_rms_rad"]) / r["roll_rms_rad"]) ** 2,
-            "pitch": (np.asarray(fig["pitch_rms_rad"]) / r["pitch_rms_rad"]) ** 2,
-            "drag": np.asarray(fig["drag_fraction"]) / r["drag_fraction"],
+            **_balance_terms(fig, r),
             "lateral": np.asarray(fig["abs_lateral_m"]) / r["abs_lateral_m"],
             "heading": np.asarray(fig["heading_error_rad"]) / r["heading_error_rad"],
-            "tension": np.where(over, 1.0 + (peak - self.safe_tension_N)
-                                / self.safe_tension_N, 0.0),
-            "fall": np.asarray(fig["fell"], dtype=float),
+            **_limit_terms(fig, self.safe_tension_N),
         }
 
     def total(self, fig: dict, refs: dict | None = None):
@@ -314,9 +330,9 @@ class PredictiveSampling(Controller):
         saved = core.get_state(robots)
         P.set_state(rows, repeat_state(saved, np.repeat(np.arange(n), K)))
         prog0 = np.repeat(core._step_values(robots)["progress"], K)
-        pose0 = np.concatenate([core.sim.torso_pos()[robots, :2],
-                                core.sim.torso_rpy()[robots, 2:3]], axis=1)
-        hz = _Horizon(n * K, prog0, np.repeat(pose0, K, axis=0))
+        from rwd_env.operator import planar_pose
+
+        hz = _Horizon(n * K, prog0, np.repeat(planar_pose(core.sim)[robots], K, axis=0))
         live = np.ones(n * K, dtype=bool)
         for t in range(H):
             idx = np.flatnonzero(live)
@@ -355,12 +371,7 @@ class CommandCost:
     safe_tension_N: float = SAFE_TENSION_N
 
     def __post_init__(self) -> None:
-        for f in dataclasses.fields(self):
-            v = getattr(self, f.name)
-            if isinstance(v, bool) or not isinstance(v, int | float) or not np.isfinite(v) \
-                    or v < 0:
-                raise ValueError(f"CommandCost.{f.name} must be a finite number >= 0, got "
-                                 f"{v!r}")
+        _check_weights(self)
         for name in ("position_scale", "heading_scale"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"CommandCost.{name} must be > 0, got {getattr(self, name)!r}")
@@ -370,20 +381,13 @@ class CommandCost:
         ``end_pose`` (n, 3)) against reference poses ``target`` (n, 3: x, y m, yaw rad)."""
         from rwd_env.operator import wrap
 
-        r = OPEN_LOOP_REFS
         end, target = np.asarray(fig["end_pose"], dtype=float), np.asarray(target, dtype=float)
-        peak = np.asarray(fig["peak_tension_N"], dtype=float)
-        over = peak > self.safe_tension_N
         return {
             "position": (np.hypot(end[:, 0] - target[:, 0], end[:, 1] - target[:, 1])
                          / self.position_scale) ** 2,
             "heading": (wrap(end[:, 2] - target[:, 2]) / self.heading_scale) ** 2,
-            "roll": (np.asarray(fig["roll_rms_rad"]) / r["roll_rms_rad"]) ** 2,
-            "pitch": (np.asarray(fig["pitch_rms_rad"]) / r["pitch_rms_rad"]) ** 2,
-            "drag": np.asarray(fig["drag_fraction"]) / r["drag_fraction"],
-            "tension": np.where(over, 1.0 + (peak - self.safe_tension_N)
-                                / self.safe_tension_N, 0.0),
-            "fall": np.asarray(fig["fell"], dtype=float),
+            **_balance_terms(fig, OPEN_LOOP_REFS),
+            **_limit_terms(fig, self.safe_tension_N),
         }
 
     def total(self, fig: dict, target: np.ndarray):
@@ -462,16 +466,12 @@ class CommandSampling(PredictiveSampling):
         super().bind(core)
         self.ref = None
 
-    def _pose(self) -> np.ndarray:
-        sim = self.core.sim
-        return np.concatenate([sim.torso_pos()[:, :2], sim.torso_rpy()[:, 2:3]], axis=1)
-
     def act(self, obs: np.ndarray, act_dim: int) -> np.ndarray:
-        from rwd_env.operator import wrap
+        from rwd_env.operator import planar_pose, wrap
 
         if self.core is None:
             raise RuntimeError("CommandSampling needs bind(core) before act")
-        pose = self._pose()
+        pose = planar_pose(self.core.sim)
         if self.ref is None:
             self.ref = pose.copy()
         else:  # the reference walked the last period at the command then in force

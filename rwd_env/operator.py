@@ -24,6 +24,12 @@ from dataclasses import dataclass
 import numpy as np
 
 
+def planar_pose(sim) -> np.ndarray:
+    """(N, 3) the torsos' true poses on the floor (x, y m, yaw rad) of a batched
+    ``rwd_env.sim`` simulation: what an overhead tracker sees, before its noise."""
+    return np.concatenate([sim.torso_pos()[:, :2], sim.torso_rpy()[:, 2:3]], axis=1)
+
+
 def wrap(angle):
     """Angle(s) in rad wrapped to [-pi, pi)."""
     return (np.asarray(angle, dtype=float) + np.pi) % (2 * np.pi) - np.pi

@@ -203,30 +203,37 @@ def test_saturated_policy_goals_stay_within_limits(tmp_path):
     assert np.abs(goals).max() <= ct.POSITION_LIMIT_COUNTS
 
 
-def test_mirrored_policy_sends_the_env_commands_over_the_bus(tmp_path):
-    """A ``mirror_half_cycle`` policy whose action reads the observed gait phase: the
-    runner mirrors observation and action in the second half of each gait cycle as the env
-    does, so over more than one cycle it sends the env's wire commands (float32 rounding),
-    and the residual moves from left_1 to right_1 and back."""
+def _env_replay(d, steps, **env_kw):
+    """The policy of directory ``d`` run ``steps`` periods in the env (seed 0) with
+    ``env_kw``: its wire commands and their residuals over the open loop, (steps, 4) m."""
     import gymnasium as gym
 
     import rwd_env  # noqa: F401
     from rwd_env.deploy.runner import PolicyController
 
+    ctrl = PolicyController(d, CFG)
+    env = gym.make("RemoteWireDrive-v0", **env_kw)
+    obs, _ = env.reset(seed=0)
+    cmd, res = [], []
+    for _ in range(steps):
+        obs, *_, info = env.step(ctrl(obs))
+        cmd.append(info["wire_command"])
+        res.append(info["wire_command"] - info["open_loop_command"])
+    return np.array(cmd), np.array(res)
+
+
+def test_mirrored_policy_sends_the_env_commands_over_the_bus(tmp_path):
+    """A ``mirror_half_cycle`` policy whose action reads the observed gait phase: the
+    runner mirrors observation and action in the second half of each gait cycle as the env
+    does, so over more than one cycle it sends the env's wire commands (float32 rounding),
+    and the residual moves from left_1 to right_1 and back."""
     d = _policy_dir(tmp_path, [0.0, 0.3, 0.0, 0.0], residual_scale=0.005, phase_gain=1.0,
                     mirror_half_cycle=True)
     s = run_over_emulated_bus(d, 6.0, CFG, seed=0)
     sent = np.array(s["runner"].wire_commands)
-    ctrl = PolicyController(d, CFG)
-    env = gym.make("RemoteWireDrive-v0", mirror_half_cycle=True, residual_scale=0.005)
-    obs, _ = env.reset(seed=0)
-    cmd, res = [], []
-    for _ in range(len(sent)):
-        obs, *_, info = env.step(ctrl(obs))
-        cmd.append(info["wire_command"])
-        res.append(info["wire_command"] - info["open_loop_command"])
-    np.testing.assert_allclose(sent, np.array(cmd), atol=1e-8)
-    res = np.array(res) / 0.005
+    cmd, res = _env_replay(d, len(sent), mirror_half_cycle=True, residual_scale=0.005)
+    np.testing.assert_allclose(sent, cmd, atol=1e-8)
+    res = res / 0.005
     first, second = res[10:100], res[121:210]  # inside the first and second half-cycles
     assert np.all(first[:, 0] > 0.05) and np.allclose(first[:, 2], 0, atol=1e-6)
     assert np.all(second[:, 2] > 0.05) and np.allclose(second[:, 0], 0, atol=1e-6)
@@ -238,25 +245,13 @@ def test_speed_limited_policy_sends_the_env_s_limited_commands_over_the_bus(tmp_
     """A constant full action under residual_speed_limit: the runner ramps each residual
     from the last applied one as the env does (the same wire commands, float32 rounding),
     in steps of the limit until the action is reached."""
-    import gymnasium as gym
-
-    import rwd_env  # noqa: F401
-    from rwd_env.deploy.runner import PolicyController
-
     d = _policy_dir(tmp_path, [1.0, -1.0, 0.5, 0.0], residual_scale=0.01,
                     residual_speed_limit=0.05)
     s = run_over_emulated_bus(d, 2.0, CFG, seed=0)
     sent = np.array(s["runner"].wire_commands)
-    ctrl = PolicyController(d, CFG)
-    env = gym.make("RemoteWireDrive-v0", residual_scale=0.01, residual_speed_limit=0.05)
-    obs, _ = env.reset(seed=0)
-    cmd, res = [], []
-    for _ in range(len(sent)):
-        obs, *_, info = env.step(ctrl(obs))
-        cmd.append(info["wire_command"])
-        res.append(info["wire_command"] - info["open_loop_command"])
-    np.testing.assert_allclose(sent, np.array(cmd), atol=1e-8)
-    res = np.array(res) / 0.01
+    cmd, res = _env_replay(d, len(sent), residual_scale=0.01, residual_speed_limit=0.05)
+    np.testing.assert_allclose(sent, cmd, atol=1e-8)
+    res = res / 0.01
     step = 0.05 * 0.02 / 0.01
     np.testing.assert_allclose(res[:3, 0], [step, 2 * step, 3 * step], atol=1e-6)
     np.testing.assert_allclose(res[20:, :3], np.tile([1.0, -1.0, 0.5], (len(res) - 20, 1)),

@@ -344,6 +344,7 @@ def test_the_steering_bound_s_reference_walks_the_command_on_a_leash():
     leash of the torso, the actions are finite and in [-1, 1], and a command the robots
     cannot walk (4 cm/s from a standstill) leaves the reference ahead of the torso."""
     from rwd_env.experiments.command_tracking import FixedCommand
+    from rwd_env.operator import planar_pose
 
     mpc = CommandSampling(samples=4, horizon=10, replan_every=5)
     ctrl = FixedCommand(mpc, np.array([[0.04, 0.0], [0.0, 0.05]]))
@@ -353,7 +354,7 @@ def test_the_steering_bound_s_reference_walks_the_command_on_a_leash():
 
     def act(obs, dim):
         a = orig(obs, dim)
-        pose = mpc._pose()
+        pose = planar_pose(mpc.core.sim)
         d = np.hypot(*(mpc.ref[:, :2] - pose[:, :2]).T)
         assert np.all(d <= mpc.leash_m + 1e-12)
         assert np.all(np.abs(mpc.ref[:, 2] - pose[:, 2]) <= mpc.leash_rad + 1e-12)
@@ -364,5 +365,5 @@ def test_the_steering_bound_s_reference_walks_the_command_on_a_leash():
     rollout(cfg, 50, seeds=SEEDS, controller=ctrl)
     a = np.array(acts)
     assert np.all(np.isfinite(a)) and np.all(np.abs(a) <= 1.0)
-    ahead = mpc.ref[0, :2] - mpc._pose()[0, :2]
+    ahead = mpc.ref[0, :2] - planar_pose(mpc.core.sim)[0, :2]
     assert ahead @ [np.cos(mpc.ref[0, 2]), np.sin(mpc.ref[0, 2])] > 0

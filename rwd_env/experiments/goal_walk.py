@@ -41,7 +41,7 @@ import numpy as np
 
 from rwd_env.evaluation import TEST_SEED, Controller, mean_ci, rollout
 from rwd_env.experiments.report import write_report
-from rwd_env.operator import GoalOperator, PoseTracker, Tracker, wrap
+from rwd_env.operator import GoalOperator, PoseTracker, Tracker, planar_pose, wrap
 from rwd_env.params import CONTROL_DT
 
 STEPS = int(round(30.0 / CONTROL_DT))
@@ -131,10 +131,6 @@ def to_world(xy: np.ndarray, heading) -> np.ndarray:
     for (n, 2) offsets) rotated into the world's."""
     xy = np.asarray(xy, dtype=float)
     c, s = np.cos(heading), np.sin(heading)
-    if np.ndim(heading):
-        c, s = np.asarray(c)[:, None], np.asarray(s)[:, None]
-        return np.stack([c[:, 0] * xy[:, 0] - s[:, 0] * xy[:, 1],
-                         s[:, 0] * xy[:, 0] + c[:, 0] * xy[:, 1]], axis=1)
     return np.stack([c * xy[..., 0] - s * xy[..., 1], s * xy[..., 0] + c * xy[..., 1]],
                     axis=-1)
 
@@ -211,9 +207,7 @@ class SteeredController(CommandedController):
     def act(self, obs: np.ndarray, act_dim: int) -> np.ndarray:
         if self.start is None:
             self._start()
-        sim = self.core.sim
-        pose = np.concatenate([sim.torso_pos()[:, :2], sim.torso_rpy()[:, 2:3]], axis=1)
-        seen, _ = self.tracker.observe(self.t * CONTROL_DT, pose)
+        seen, _ = self.tracker.observe(self.t * CONTROL_DT, planar_pose(self.core.sim))
         if seen is not None:  # before the first report the command stays zero
             self.commands = np.concatenate([op.command(seen[i]) for i, op in
                                             enumerate(self.ops)])
