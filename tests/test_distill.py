@@ -1,0 +1,135 @@
+"""The floor bound as a teacher: the labelled walks and the fitted student."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rwd_env.distill import Distiller, fit_student, load_data
+from rwd_env.envs.config import EnvConfig
+from rwd_env.evaluation import Controller, rollout
+from rwd_env.mpc import PredictiveSampling
+
+REPO = Path(__file__).resolve().parents[1]
+BASE = REPO / "policies" / "floor"
+SEEDS = [200000, 200001]
+
+
+def _base_config() -> EnvConfig:
+    return EnvConfig.from_dict(json.loads((BASE / "env_config.json").read_text()))
+
+
+def _teacher(**kw) -> PredictiveSampling:
+    cfg = _base_config()
+    return PredictiveSampling(residual_scale=cfg.residual_scale,
+                              gait_modulation=cfg.gait_modulation, samples=3, horizon=4,
+                              knots=2, replan_every=2, **kw)
+
+
+def _walk(ctrl, steps=6):
+    cfg = EnvConfig(task="floor", domain_randomization=True, **ctrl.env_kwargs())
+    return rollout(cfg, steps, seeds=SEEDS, controller=ctrl)
+
+
+class _Recording(Controller):
+    """A controller whose actions are remembered (to compare with what ran)."""
+
+    def __init__(self, inner):
+        self.inner, self.name, self.seen = inner, inner.name, []
+
+    def env_kwargs(self):
+        return self.inner.env_kwargs()
+
+    def bind(self, core):
+        self.inner.bind(core)
+
+    def act(self, obs, act_dim):
+        a = np.asarray(self.inner.act(obs, act_dim))
+        self.seen.append(a.copy())
+        return a
+
+
+def test_with_beta_one_the_teacher_s_actions_run_and_every_step_is_labelled():
+    d = Distiller(_teacher(), _base_config())
+    r = _walk(d)
+    data = d.data()
+    assert len(data["obs"]) == sum(e["steps"] for e in r["episodes"])
+    np.testing.assert_array_equal(data["executed"], data["teacher"])
+
+
+def test_the_teacher_labels_the_student_s_walk_with_beta_zero():
+    student = _Recording(Controller(BASE))
+    d = Distiller(_teacher(), _base_config(), student=student, beta=0.0)
+    _walk(d)
+    data = d.data()
+    ran = np.concatenate([a[data["robot"][data["step"] == k]]
+                          for k, a in enumerate(student.seen)])
+    np.testing.assert_array_equal(data["executed"], ran)
+    assert not np.allclose(data["executed"], data["teacher"])
+
+
+def test_the_distiller_records_the_student_s_observation():
+    d = Distiller(_teacher(), _base_config())
+    _walk(d, steps=2)
+    vn = Controller(BASE).vn
+    assert d.data()["obs"].shape[1] == vn.obs_rms.mean.shape[0]
+
+
+def test_the_distiller_refuses_bad_settings_by_name():
+    with pytest.raises(ValueError, match="beta"):
+        Distiller(_teacher(), _base_config(), beta=1.5)
+    with pytest.raises(ValueError, match="needs a student"):
+        Distiller(_teacher(), _base_config(), beta=0.5)
+    other = PredictiveSampling(residual_scale=0.005, gait_modulation=True, samples=3,
+                               horizon=4, replan_every=2)
+    with pytest.raises(ValueError, match="residual_scale"):
+        Distiller(other, _base_config())
+    with pytest.raises(RuntimeError, match="recorded nothing"):
+        Distiller(_teacher(), _base_config()).data()
+
+
+def _synthetic(tmp_path, n_walks=12, steps=40, seed=0):
+    """npz files like collect's whose labels are a fixed linear map of the observation."""
+    vn = Controller(BASE).vn
+    dim = vn.obs_rms.mean.shape[0]
+    rng = np.random.default_rng(seed)
+    w = rng.standard_normal((dim, 6)) * 0.05
+    obs = rng.standard_normal((n_walks * steps, dim)).astype(np.float32)
+    act = np.clip(np.tanh(obs @ w), -1, 1).astype(np.float32)
+    robot = np.repeat(np.arange(n_walks), steps).astype(np.int32)
+    step = np.tile(np.arange(steps), n_walks).astype(np.int32)
+    p = tmp_path / "d.npz"
+    np.savez(p, obs=obs, teacher=act, executed=act, robot=robot, step=step,
+             seeds=np.arange(200000, 200000 + n_walks))
+    return p, obs, act
+
+
+def test_the_fitted_student_is_a_policy_directory_that_follows_its_labels(tmp_path):
+    p, obs, act = _synthetic(tmp_path)
+    rec = fit_student(BASE, load_data([p]), tmp_path / "s", seed=0, epochs=30)
+    assert rec["held_mse"] < 0.5 * rec["held_mse_zero_action"]
+    student = Controller(tmp_path / "s")
+    err = np.mean((student.act(obs, 6) - act) ** 2)
+    assert err < 0.5 * np.mean(act ** 2)
+    assert json.loads((tmp_path / "s" / "distill.json").read_text())["best_epoch"] >= 1
+
+
+def test_fitting_refuses_data_of_another_observation(tmp_path):
+    p = tmp_path / "bad.npz"
+    np.savez(p, obs=np.zeros((20, 3), np.float32), teacher=np.zeros((20, 6), np.float32),
+             robot=np.repeat(np.arange(2), 10).astype(np.int32),
+             step=np.tile(np.arange(10), 2).astype(np.int32), seeds=np.arange(2))
+    with pytest.raises(ValueError, match="observations have 3 entries"):
+        fit_student(BASE, load_data([p]), tmp_path / "s")
+
+
+def test_collect_refuses_validation_and_test_seeds():
+    import subprocess
+    import sys
+
+    for seed in (500000, 899990):
+        r = subprocess.run([sys.executable, str(REPO / "training" / "distill.py"), "collect",
+                            "--robots", "20", "--seed", str(seed), "--out", "/dev/null"],
+                           capture_output=True, text=True)
+        assert r.returncode == 2 and "overlap" in r.stderr

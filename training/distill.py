@@ -1,0 +1,140 @@
+"""The floor bound distilled into a blind actor (issue 27's teacher-student route).
+
+    # round 0: the bound walks 64 robots, the student's observation recorded beside its actions
+    python training/distill.py collect --robots 64 --seed 200000 --out runs/distill/d0.npz
+    # the actor fitted to the labels (policies/floor's architecture and observation)
+    python training/distill.py fit --data runs/distill/d0.npz --seed 11 --out runs/distill/s0
+    # round 1 (DAgger): the student walks, the bound labels its states
+    python training/distill.py collect --student runs/distill/s0 --beta 0 --robots 64 \
+        --seed 200064 --out runs/distill/d1.npz
+    python training/distill.py fit --data runs/distill/d0.npz runs/distill/d1.npz \
+        --seed 11 --out runs/distill/s1
+
+``collect`` runs ``rwd_env.distill.Distiller`` over the floor bound's walks
+(``rwd_env.experiments.floor_bound.walks``: randomised physics, each walk to the chain's
+end, a fall or ``--steps``) and writes the npz (obs, teacher, executed, robot, step,
+seeds) and a JSON beside it with each walk's floor figures. ``fit`` runs
+``rwd_env.distill.fit_student`` and exports the ONNX actor (``rwd_env.export``), so the
+result is a policy directory like a PPO run's. Robots come from ``DISTILL_SEED`` (200000)
+on: never validation (500000+) or test (900000+) seeds.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import sys
+import time
+from pathlib import Path
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+REPO = Path(__file__).resolve().parents[1]
+
+
+def collect(a) -> int:
+    import numpy as np
+
+    from rwd_env.distill import Distiller
+    from rwd_env.envs.config import EnvConfig
+    from rwd_env.evaluation import Controller
+    from rwd_env.experiments.floor_bound import walks
+    from rwd_env.mpc import PredictiveSampling
+
+    base = EnvConfig.from_dict(json.loads((a.base / "env_config.json").read_text()))
+    teacher = PredictiveSampling(residual_scale=base.residual_scale,
+                                 gait_modulation=base.gait_modulation, samples=a.samples,
+                                 horizon=a.horizon, replan_every=a.replan_every,
+                                 noise=a.noise, seed=a.plan_seed)
+    student = Controller(a.student) if a.student is not None else None
+    d = Distiller(teacher, base, student=student, beta=a.beta, seed=a.seed)
+    seeds = list(range(a.seed, a.seed + a.robots))
+    t0 = time.time()
+    r = walks(d, seeds, steps=a.steps)
+    data = d.data()
+    a.out.parent.mkdir(parents=True, exist_ok=True)
+    np.savez_compressed(a.out, seeds=np.asarray(seeds), **data)
+    keys = ("speed_cm_s", "roll_rms_rad", "pitch_rms_rad", "drag_fraction", "fell",
+            "peak_tension_N", "steps")
+    summary = {
+        "command": " ".join([Path(sys.argv[0]).name, *sys.argv[1:]]),
+        "machine": f"{platform.platform()}, {os.cpu_count()} cores",
+        "seconds": time.time() - t0, "labelled_steps": int(len(data["obs"])),
+        "teacher": {"samples": a.samples, "horizon": a.horizon,
+                    "replan_every": a.replan_every, "noise": a.noise,
+                    "plan_seed": a.plan_seed},
+        "student": str(a.student) if a.student else None, "beta": a.beta,
+        "walks": [{"seed": e["seed"], **{k: e[k] for k in keys}} for e in r["episodes"]],
+    }
+    a.out.with_suffix(".json").write_text(json.dumps(summary, indent=2))
+    m = {k: float(np.mean([e[k] for e in r["episodes"]])) for k in keys}
+    print(f"{a.out}: {len(data['obs'])} labelled steps over {a.robots} walks in "
+          f"{summary['seconds'] / 60:.1f} min; means " +
+          ", ".join(f"{k} {v:.3g}" for k, v in m.items()))
+    return 0
+
+
+def fit(a) -> int:
+    from rwd_env.distill import fit_student, load_data
+    from rwd_env.export import export, verify
+
+    data = load_data(a.data)
+    t0 = time.time()
+    rec = fit_student(a.base, data, a.out, seed=a.seed, epochs=a.epochs,
+                      batch_size=a.batch_size, lr=a.lr, weight_decay=a.weight_decay,
+                      meta={"data": [str(p) for p in a.data],
+                            "command": " ".join([Path(sys.argv[0]).name, *sys.argv[1:]])})
+    export(a.out)
+    err = verify(a.out, 500)
+    print(f"{a.out}: {rec['steps']} steps, {rec['walks']} walks; best epoch "
+          f"{rec['best_epoch']}: held-out MSE {rec['held_mse']:.4f} (zero action "
+          f"{rec['held_mse_zero_action']:.4f}, mean action {rec['held_mse_mean_action']:.4f})"
+          f"; {time.time() - t0:.0f} s; onnx vs sb3 {err:.1e}")
+    return 0
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python training/distill.py", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    c = sub.add_parser("collect", help="the bound's labels on its own or a student's walks")
+    c.add_argument("--base", type=Path, default=REPO / "policies" / "floor",
+                   help="the policy directory whose observation the student reads")
+    c.add_argument("--student", type=Path, default=None, help="a student policy directory")
+    c.add_argument("--beta", type=float, default=1.0,
+                   help="probability of running the teacher's action at a step")
+    c.add_argument("--robots", type=int, default=32)
+    c.add_argument("--seed", type=int, default=200_000)
+    c.add_argument("--steps", type=int, default=600, help="most control steps per walk")
+    c.add_argument("--samples", type=int, default=16)
+    c.add_argument("--horizon", type=int, default=50)
+    c.add_argument("--replan-every", type=int, default=5)
+    c.add_argument("--noise", type=float, default=0.3)
+    c.add_argument("--plan-seed", type=int, default=0)
+    c.add_argument("--out", type=Path, required=True)
+    f = sub.add_parser("fit", help="the student's actor fitted to the labels")
+    f.add_argument("--base", type=Path, default=REPO / "policies" / "floor")
+    f.add_argument("--data", type=Path, nargs="+", required=True)
+    f.add_argument("--seed", type=int, default=11)
+    f.add_argument("--epochs", type=int, default=60)
+    f.add_argument("--batch-size", type=int, default=512)
+    f.add_argument("--lr", type=float, default=1e-3)
+    f.add_argument("--weight-decay", type=float, default=0.0)
+    f.add_argument("--out", type=Path, required=True)
+    a = ap.parse_args(argv)
+    if a.cmd == "collect":
+        from rwd_env.evaluation import TEST_SEED, VALIDATION_SEED
+
+        hi = a.seed + a.robots
+        for name, lo in (("validation", VALIDATION_SEED), ("test", TEST_SEED)):
+            if a.seed < lo + 100_000 and hi > lo:
+                print(f"error: seeds {a.seed}..{hi - 1} overlap the {name} range "
+                      f"({lo}..{lo + 99_999})", file=sys.stderr)
+                return 2
+        return collect(a)
+    return fit(a)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
