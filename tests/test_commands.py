@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import socket
 import time
 
@@ -204,3 +205,17 @@ def test_udp_source_reads_packets_from_a_real_socket():
     finally:
         tx.close()
         src.close()
+
+
+def test_gate_s_operator_holds_the_bearing_from_its_first_pose_to_the_goal():
+    first, later = Message(pose=(0.1, 0.0, 0.0)), Message(pose=(0.25, 0.09, 0.3))
+    g = CommandGate(ListSource([(0.0, first), (0.1, later)]), FMAX, YMAX,
+                    operator=GoalOperator((0.4, 0.1), FMAX, YMAX))
+    g.update(0.0)
+    assert g.operator.heading == math.atan2(0.1 - 0.0, 0.4 - 0.1)
+    g.update(0.1)
+    assert g.operator.heading == math.atan2(0.1 - 0.0, 0.4 - 0.1)
+    # near the goal the turn is toward the held heading, not the bearing from here
+    near = GoalOperator((0.4, 0.1), FMAX, YMAX, heading=math.atan2(0.1 - 0.0, 0.4 - 0.1))
+    np.testing.assert_allclose(g.operator.command(np.array(later.pose)),
+                               near.command(np.array(later.pose)))

@@ -24,6 +24,7 @@ command). The run goes on through all of it; the run's summary counts
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 import logging
 import math
@@ -211,7 +212,9 @@ def open_source(spec: str, forward_max: float, yaw_rate_max: float):
 class CommandGate:
     """The command the runner gives its policy each cycle, from ``source``, checked
     against the policy's ranges (forward in [0, forward_max] m/s, |yaw rate| <=
-    yaw_rate_max rad/s); poses go through ``operator`` (None: a pose is rejected)."""
+    yaw_rate_max rad/s); poses go through ``operator`` (None: a pose is rejected). An
+    operator without a ``heading`` is given one at the first pose: the bearing from that
+    pose to its goal, held near the goal (``GoalOperator.heading``)."""
 
     def __init__(self, source, forward_max: float, yaw_rate_max: float,
                  operator: GoalOperator | None = None, stale_after: float = STALE_AFTER_S):
@@ -241,6 +244,14 @@ class CommandGate:
                 if not all(math.isfinite(v) for v in m.pose):
                     self._reject(f"pose {m.pose} is not finite")
                     continue
+                if self.operator.heading is None:
+                    # arrive facing the way the robot was sent: the bearing from the first
+                    # pose to the goal (as goal_walk's operators hold the start's bearing)
+                    g = self.operator.goal
+                    held = math.atan2(g[1] - m.pose[1], g[0] - m.pose[0])
+                    self.operator = dataclasses.replace(self.operator, heading=held)
+                    log.info("first pose (%.3f, %.3f): holding the bearing %.3f rad to the "
+                             "goal near it", m.pose[0], m.pose[1], held)
                 cmd = self.operator.command(np.array(m.pose))[0]
             else:
                 cmd = np.array(m.command, dtype=float)
