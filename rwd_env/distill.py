@@ -31,13 +31,19 @@ from rwd_env.envs.config import EnvConfig, action_dim, policy_options
 from rwd_env.evaluation import Controller
 
 DISTILL_SEED = 200_000  # first robot seed of the teacher's data (not validation, not test)
+# the policy options that make an action mean the same (and the command the same walk):
+# where the teacher names one, the student's must be equal
+ACTION_CONTRACT = ("control_dt", "residual_scale", "residual_speed_limit", "gait_modulation",
+                   "modulation_scale", "walking_scale", "turn", "commands",
+                   "command_forward_max", "command_yaw_rate_max", "design")
 
 
 class Distiller(Controller):
     """The bound ``teacher`` labels every step; the step runs its action with probability
     ``beta`` per robot and step, else ``student``'s (a ``Controller``; None: beta must
     be 1). ``student_config``: the student's ``EnvConfig`` (its observation and action
-    contract); the teacher's action contract must be the same. ``data()`` gives the
+    contract); the teacher's action contract (``ACTION_CONTRACT``, those it names) must be
+    the same. ``data()`` gives the
     recorded (obs, teacher action, executed action, robot index, step) arrays."""
 
     def __init__(self, teacher: Controller, student_config: EnvConfig,
@@ -47,7 +53,9 @@ class Distiller(Controller):
         if student is None and beta != 1.0:
             raise ValueError(f"beta {beta!r} < 1 needs a student to act")
         tk, sk = teacher.env_kwargs(), policy_options(student_config)
-        bad = {k: (v, sk[k]) for k, v in tk.items() if sk.get(k) != v}
+        # the action contract (what an action does, and the command it walks to); the
+        # observation is the student's own
+        bad = {k: (v, sk[k]) for k, v in tk.items() if k in ACTION_CONTRACT and sk[k] != v}
         if bad:
             raise ValueError(f"the teacher's and the student's action contracts differ "
                              f"(teacher, student): {bad}")

@@ -85,6 +85,10 @@ def test_the_distiller_refuses_bad_settings_by_name():
                                horizon=4, replan_every=2)
     with pytest.raises(ValueError, match="residual_scale"):
         Distiller(other, _base_config())
+    from rwd_env.mpc import CommandSampling
+
+    with pytest.raises(ValueError, match="commands"):  # and the modulation's scale
+        Distiller(CommandSampling(samples=3, horizon=4, replan_every=2), _base_config())
     with pytest.raises(RuntimeError, match="recorded nothing"):
         Distiller(_teacher(), _base_config()).data()
 
