@@ -41,15 +41,20 @@ ACTION_CONTRACT = ("control_dt", "residual_scale", "residual_speed_limit", "gait
 class Distiller(Controller):
     """The bound ``teacher`` labels every step; the step runs its action with probability
     ``beta`` per robot and step, else ``student``'s (a ``Controller``; None: beta must
-    be 1). ``student_config``: the student's ``EnvConfig`` (its observation and action
-    contract); the teacher's action contract (``ACTION_CONTRACT``, those it names) must be
-    the same. ``data()`` gives the
+    be 1); ``action_noise`` (action units) is added to what runs, not to the labels (DART:
+    the walks stray from the teacher's, so the labels cover the states a student's errors
+    lead to, while the teacher plans every step as its own). ``student_config``: the
+    student's ``EnvConfig`` (its observation and action contract); the teacher's action
+    contract (``ACTION_CONTRACT``, those it names) must be the same. ``data()`` gives the
     recorded (obs, teacher action, executed action, robot index, step) arrays."""
 
     def __init__(self, teacher: Controller, student_config: EnvConfig,
-                 student: Controller | None = None, beta: float = 1.0, seed: int = 0):
+                 student: Controller | None = None, beta: float = 1.0,
+                 action_noise: float = 0.0, seed: int = 0):
         if not (np.isfinite(beta) and 0.0 <= beta <= 1.0):
             raise ValueError(f"beta must be in [0, 1], got {beta!r}")
+        if not (np.isfinite(action_noise) and action_noise >= 0.0):
+            raise ValueError(f"action_noise must be >= 0 (action units), got {action_noise!r}")
         if student is None and beta != 1.0:
             raise ValueError(f"beta {beta!r} < 1 needs a student to act")
         tk, sk = teacher.env_kwargs(), policy_options(student_config)
@@ -69,6 +74,7 @@ class Distiller(Controller):
         self.name = f"distill_beta{beta:g}"
         self.teacher, self.student = teacher, student
         self.student_config, self.beta = student_config, float(beta)
+        self.action_noise = float(action_noise)
         self.rng = np.random.default_rng(seed)
         self._obs, self._teacher, self._exec, self._robot, self._step = [], [], [], [], []
 
@@ -94,6 +100,9 @@ class Distiller(Controller):
             a_s = np.asarray(self.student.act(obs, act_dim), dtype=np.float32)
             use = self.rng.random(len(obs)) >= self.beta
             a[use] = a_s[use]
+        if self.action_noise > 0:  # DART: the walk strays, the labels stay the teacher's
+            a = np.clip(a + self.action_noise * self.rng.standard_normal(a.shape),
+                        -1.0, 1.0).astype(np.float32)
         idx = np.flatnonzero(going)
         self._obs.append(np.asarray(obs[idx], dtype=np.float32))
         self._teacher.append(np.clip(a_t[idx], -1.0, 1.0))
@@ -133,14 +142,18 @@ def load_data(paths) -> dict:
 def fit_student(base_dir: Path, data: dict, out_dir: Path, *, seed: int = 0,
                 epochs: int = 60, batch_size: int = 512, lr: float = 1e-3,
                 holdout: float = 0.1, weight_decay: float = 0.0,
-                meta: dict | None = None) -> dict:
+                ignore: tuple[str, ...] = (), meta: dict | None = None) -> dict:
     """Train the actor of ``base_dir``'s policy architecture (its model.zip, with fresh
     actor weights from ``seed``) to the teacher's actions in ``data`` (``load_data``) by
     mean squared error on the normalised observation (the data's own mean and variance,
     SB3's VecNormalize form and clip); ``holdout`` of the walks (whole walks) is held out
     and the epoch with the lowest held-out error is kept. Writes ``out_dir`` as a policy
     directory (model.zip, vecnormalize.pkl, env_config.json and train_config.yaml copied
-    from ``base_dir``, distill.json) and returns the fit's record."""
+    from ``base_dir``, distill.json) and returns the fit's record. ``ignore``: observation
+    pieces (``observation_layout`` names) the actor does not read: their first-layer
+    weights are zero and stay zero (e.g. ``previous_action`` and ``action_history``: the
+    teacher's next action is mostly its last one, so an actor that reads its own last
+    action learns to repeat it, the copycat problem of behaviour cloning)."""
     import torch
     from stable_baselines3 import PPO
 
@@ -168,6 +181,17 @@ def fit_student(base_dir: Path, data: dict, out_dir: Path, *, seed: int = 0,
     vn.obs_rms.count = float(len(obs))
     x = np.clip((obs - vn.obs_rms.mean) / np.sqrt(vn.obs_rms.var + vn.epsilon),
                 -vn.clip_obs, vn.clip_obs).astype(np.float32)
+    from rwd_env.envs import observation_layout
+
+    layout = {p["name"]: p for p in observation_layout(cfg)}
+    unknown = sorted(set(ignore) - set(layout))
+    if unknown:
+        raise ValueError(f"ignore: no observation piece {unknown} in {base_dir}; the "
+                         f"pieces are {sorted(layout)}")
+    cols = np.zeros(x.shape[1], dtype=bool)
+    for name in ignore:
+        cols[layout[name]["start"]:layout[name]["stop"]] = True
+    x[:, cols] = 0.0
     episodes = np.unique(data["episode"])
     rng = np.random.default_rng(seed)
     held = rng.choice(episodes, max(1, int(round(holdout * len(episodes)))), replace=False)
@@ -179,6 +203,14 @@ def fit_student(base_dir: Path, data: dict, out_dir: Path, *, seed: int = 0,
     for m in (*pol.mlp_extractor.policy_net.modules(), pol.action_net):
         if isinstance(m, torch.nn.Linear):
             m.reset_parameters()
+    first = pol.mlp_extractor.policy_net[0]
+    keep = torch.as_tensor(~cols[:first.weight.shape[1]], dtype=first.weight.dtype)
+
+    def mask():
+        with torch.no_grad():
+            first.weight.mul_(keep)
+
+    mask()
     params = [*pol.mlp_extractor.policy_net.parameters(), *pol.action_net.parameters()]
     opt = torch.optim.Adam(params, lr=lr, weight_decay=weight_decay)
     xt, yt = torch.as_tensor(x), torch.as_tensor(act)
@@ -203,6 +235,7 @@ def fit_student(base_dir: Path, data: dict, out_dir: Path, *, seed: int = 0,
             opt.zero_grad()
             loss.backward()
             opt.step()
+            mask()
             total += float(loss.detach()) * len(b)
         h = held_mse()
         curve.append({"epoch": ep, "train_mse": total / len(tr), "held_mse": h})
@@ -222,7 +255,8 @@ def fit_student(base_dir: Path, data: dict, out_dir: Path, *, seed: int = 0,
     zero = float(np.mean(act[ho] ** 2))
     mean_a = float(np.mean((act[ho] - act[tr].mean(axis=0)) ** 2))
     rec = {"base": str(base_dir), "seed": seed, "epochs": epochs, "batch_size": batch_size,
-           "lr": lr, "weight_decay": weight_decay, "steps": int(len(obs)),
+           "lr": lr, "weight_decay": weight_decay, "ignore": list(ignore),
+           "steps": int(len(obs)),
            "walks": int(len(episodes)), "held_walks": int(len(held)),
            "best_epoch": best[1], "held_mse": best[0], "held_mse_zero_action": zero,
            "held_mse_mean_action": mean_a, "curve": curve, **(meta or {})}

@@ -69,6 +69,18 @@ def test_the_teacher_labels_the_student_s_walk_with_beta_zero():
     assert not np.allclose(data["executed"], data["teacher"])
 
 
+def test_dart_noise_moves_the_walk_and_leaves_the_labels_the_teacher_s():
+    t = _Recording(_teacher())
+    d = Distiller(t, _base_config(), action_noise=0.2)
+    _walk(d)
+    data = d.data()
+    labels = np.concatenate([np.clip(a[data["robot"][data["step"] == k]], -1, 1)
+                             for k, a in enumerate(t.seen)])
+    np.testing.assert_array_equal(data["teacher"], labels)
+    diff = data["executed"] - data["teacher"]
+    assert 0.1 < diff.std() < 0.3 and np.all(np.abs(data["executed"]) <= 1.0)
+
+
 def test_the_distiller_records_the_student_s_observation():
     d = Distiller(_teacher(), _base_config())
     _walk(d, steps=2)
@@ -89,6 +101,8 @@ def test_the_distiller_refuses_bad_settings_by_name():
 
     with pytest.raises(ValueError, match="commands"):  # and the modulation's scale
         Distiller(CommandSampling(samples=3, horizon=4, replan_every=2), _base_config())
+    with pytest.raises(ValueError, match="action_noise"):
+        Distiller(_teacher(), _base_config(), action_noise=-0.1)
     with pytest.raises(RuntimeError, match="recorded nothing"):
         Distiller(_teacher(), _base_config()).data()
 
@@ -137,3 +151,23 @@ def test_collect_refuses_validation_and_test_seeds():
                             "--robots", "20", "--seed", str(seed), "--out", "/dev/null"],
                            capture_output=True, text=True)
         assert r.returncode == 2 and "overlap" in r.stderr
+
+
+def test_an_ignored_piece_does_not_move_the_student_s_action(tmp_path):
+    from rwd_env.envs import observation_layout
+
+    p, obs, _ = _synthetic(tmp_path)
+    fit_student(BASE, load_data([p]), tmp_path / "s", seed=0, epochs=3,
+                ignore=("previous_action", "action_history"))
+    student = Controller(tmp_path / "s")
+    changed = obs.copy()
+    for piece in observation_layout(_base_config()):
+        if piece["name"] in ("previous_action", "action_history"):
+            changed[:, piece["start"]:piece["stop"]] += 5.0
+    np.testing.assert_array_equal(student.act(obs, 6), student.act(changed, 6))
+
+
+def test_fitting_refuses_an_unknown_piece_to_ignore_by_name(tmp_path):
+    p, _, _ = _synthetic(tmp_path, n_walks=4, steps=5)
+    with pytest.raises(ValueError, match="no observation piece"):
+        fit_student(BASE, load_data([p]), tmp_path / "s", ignore=("previus_action",))

@@ -40,15 +40,17 @@ def collect(a) -> int:
     from rwd_env.envs.config import EnvConfig
     from rwd_env.evaluation import Controller
     from rwd_env.experiments.floor_bound import walks
-    from rwd_env.mpc import PredictiveSampling
+    from rwd_env.mpc import FloorCost, PredictiveSampling
 
     base = EnvConfig.from_dict(json.loads((a.base / "env_config.json").read_text()))
+    cost = FloorCost(lateral=a.lateral_weight, heading=a.heading_weight)
     teacher = PredictiveSampling(residual_scale=base.residual_scale,
                                  gait_modulation=base.gait_modulation, samples=a.samples,
                                  horizon=a.horizon, replan_every=a.replan_every,
-                                 noise=a.noise, seed=a.plan_seed)
+                                 noise=a.noise, seed=a.plan_seed, cost=cost)
     student = Controller(a.student) if a.student is not None else None
-    d = Distiller(teacher, base, student=student, beta=a.beta, seed=a.seed)
+    d = Distiller(teacher, base, student=student, beta=a.beta, action_noise=a.action_noise,
+                  seed=a.seed)
     seeds = list(range(a.seed, a.seed + a.robots))
     t0 = time.time()
     r = walks(d, seeds, steps=a.steps)
@@ -63,8 +65,10 @@ def collect(a) -> int:
         "seconds": time.time() - t0, "labelled_steps": int(len(data["obs"])),
         "teacher": {"samples": a.samples, "horizon": a.horizon,
                     "replan_every": a.replan_every, "noise": a.noise,
+                    "lateral_weight": a.lateral_weight, "heading_weight": a.heading_weight,
                     "plan_seed": a.plan_seed},
         "student": str(a.student) if a.student else None, "beta": a.beta,
+        "action_noise": a.action_noise,
         "walks": [{"seed": e["seed"], **{k: e[k] for k in keys}} for e in r["episodes"]],
     }
     a.out.with_suffix(".json").write_text(json.dumps(summary, indent=2))
@@ -83,6 +87,7 @@ def fit(a) -> int:
     t0 = time.time()
     rec = fit_student(a.base, data, a.out, seed=a.seed, epochs=a.epochs,
                       batch_size=a.batch_size, lr=a.lr, weight_decay=a.weight_decay,
+                      ignore=tuple(a.ignore),
                       meta={"data": [str(p) for p in a.data],
                             "command": " ".join([Path(sys.argv[0]).name, *sys.argv[1:]])})
     export(a.out)
@@ -104,6 +109,8 @@ def main(argv=None) -> int:
     c.add_argument("--student", type=Path, default=None, help="a student policy directory")
     c.add_argument("--beta", type=float, default=1.0,
                    help="probability of running the teacher's action at a step")
+    c.add_argument("--action-noise", type=float, default=0.0,
+                   help="sd added to the action that runs, not to the label (DART)")
     c.add_argument("--robots", type=int, default=32)
     c.add_argument("--seed", type=int, default=200_000)
     c.add_argument("--steps", type=int, default=600, help="most control steps per walk")
@@ -112,6 +119,12 @@ def main(argv=None) -> int:
     c.add_argument("--replan-every", type=int, default=5)
     c.add_argument("--noise", type=float, default=0.3)
     c.add_argument("--plan-seed", type=int, default=0)
+    c.add_argument("--lateral-weight", type=float, default=0.0,
+                   help="the teacher's FloorCost lateral weight (default 0: a blind student "
+                        "cannot see where the start line is, so it cannot learn the "
+                        "teacher's steering back to it; the bound's own is 0.5)")
+    c.add_argument("--heading-weight", type=float, default=0.0,
+                   help="the teacher's FloorCost heading weight (default 0, as --lateral-weight)")
     c.add_argument("--out", type=Path, required=True)
     f = sub.add_parser("fit", help="the student's actor fitted to the labels")
     f.add_argument("--base", type=Path, default=REPO / "policies" / "floor")
@@ -121,6 +134,9 @@ def main(argv=None) -> int:
     f.add_argument("--batch-size", type=int, default=512)
     f.add_argument("--lr", type=float, default=1e-3)
     f.add_argument("--weight-decay", type=float, default=0.0)
+    f.add_argument("--ignore", nargs="*", default=["previous_action", "action_history"],
+                   help="observation pieces the actor does not read (default: its own "
+                        "past actions, against copycat imitation)")
     f.add_argument("--out", type=Path, required=True)
     a = ap.parse_args(argv)
     if a.cmd == "collect":
