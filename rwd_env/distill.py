@@ -251,6 +251,12 @@ def fit_student(base_dir: Path, data: dict, out_dir: Path, *, seed: int = 0,
     for name in ("env_config.json", "train_config.yaml"):
         if (base_dir / name).is_file():
             shutil.copyfile(base_dir / name, out_dir / name)
+    # per data file (``load_data``'s order): which walks' labels the actor can follow
+    with torch.no_grad():
+        err = ((torch.clamp(predict(ho), -1, 1) - yt[ho]) ** 2).mean(dim=1).numpy()
+    part = (data["episode"][ho] >> 32).astype(int)
+    by_file = [float(err[part == k].mean()) if (part == k).any() else None
+               for k in range(int(data["episode"].max() >> 32) + 1)]
     # the zero action's error: what the labels hold beyond the open loop
     zero = float(np.mean(act[ho] ** 2))
     mean_a = float(np.mean((act[ho] - act[tr].mean(axis=0)) ** 2))
@@ -258,7 +264,8 @@ def fit_student(base_dir: Path, data: dict, out_dir: Path, *, seed: int = 0,
            "lr": lr, "weight_decay": weight_decay, "ignore": list(ignore),
            "steps": int(len(obs)),
            "walks": int(len(episodes)), "held_walks": int(len(held)),
-           "best_epoch": best[1], "held_mse": best[0], "held_mse_zero_action": zero,
+           "best_epoch": best[1], "held_mse": best[0], "held_mse_by_file": by_file,
+           "held_mse_zero_action": zero,
            "held_mse_mean_action": mean_a, "curve": curve, **(meta or {})}
     (out_dir / "distill.json").write_text(json.dumps(rec, indent=2))
     return rec

@@ -171,3 +171,35 @@ def test_fitting_refuses_an_unknown_piece_to_ignore_by_name(tmp_path):
     p, _, _ = _synthetic(tmp_path, n_walks=4, steps=5)
     with pytest.raises(ValueError, match="no observation piece"):
         fit_student(BASE, load_data([p]), tmp_path / "s", ignore=("previus_action",))
+
+
+def test_the_report_gives_each_student_s_data_and_paired_ratios(tmp_path):
+    import subprocess
+    import sys
+
+    stud = tmp_path / "students" / "s9"
+    stud.mkdir(parents=True)
+    (stud / "distill.json").write_text(json.dumps({
+        "data": ["runs/distill/d0.npz"], "ignore": ["previous_action"], "held_mse": 0.05,
+        "held_mse_by_file": [0.05], "held_mse_mean_action": 0.27}))
+    (tmp_path / "d0.json").write_text(json.dumps({
+        "beta": 1.0, "student": None, "action_noise": 0.3,
+        "teacher": {"lateral_weight": 0.0}, "walks": [{}, {}]}))
+    eps = [{"peak_tension_N": t} for t in (100.0, 130.0)]
+    stats = {k: {"mean": 1.0, "ci95": 0.1} for k in ("fell", "abs_lateral_m", "walk_cost")}
+    paired = {k: {"ratio_of_means": v} for k, v in (
+        ("free_speed_cm_s", 2.0), ("roll_rms_rad", 0.5), ("pitch_rms_rad", 0.75),
+        ("drag_fraction", 1.25))}
+    (tmp_path / "eval.json").write_text(json.dumps({
+        "command": "evaluate", "split": "validation", "first_seed": 500000, "episodes": 2,
+        "machine": "m", "paired": {"s9/randomized": paired},
+        "summary": {"s9/randomized": stats}, "per_episode": {"s9/randomized": eps}}))
+    out = tmp_path / "r.md"
+    r = subprocess.run([sys.executable, str(REPO / "training" / "distill.py"), "report",
+                        "--eval", str(tmp_path / "eval.json"), "--students", str(stud),
+                        "--data-dir", str(tmp_path), "--out", str(out)],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    row = [x for x in out.read_text().splitlines() if x.startswith("| `s9`")][0]
+    assert "d0: teacher, noise 0.3, 2 walks, held-out MSE 0.050" in row
+    assert "| 2.00x | 0.50x | 0.75x | 1.25x | 1.00 | 1 | 130 |" in row

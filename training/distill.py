@@ -99,6 +99,88 @@ def fit(a) -> int:
     return 0
 
 
+def _data_label(path: Path, fit: dict, k: int, data_dir: Path | None = None) -> str:
+    """What a collect file holds, from the JSON beside it (or of its name in
+    ``data_dir``): who walked, DART noise; the fit's held-out error on its walks
+    (``fit``'s file ``k``), where recorded."""
+    j = path.with_suffix(".json") if data_dir is None else data_dir / f"{path.stem}.json"
+    if not j.is_file():
+        return path.stem
+    m = json.loads(j.read_text())
+    who = "teacher" if m["beta"] == 1.0 else \
+        f"{Path(m['student']).name} (beta {m['beta']:g})"
+    noise = f", noise {m.get('action_noise', 0.0):g}" if m.get("action_noise") else ""
+    steer = m["teacher"].get("lateral_weight", 0.5)
+    by = fit.get("held_mse_by_file")
+    mse = f", held-out MSE {by[k]:.3f}" if by and by[k] is not None else ""
+    return f"{path.stem}: {who}{noise}, {len(m['walks'])} walks" + \
+        ("" if steer == 0 else " (bound's cost)") + mse
+
+
+def report(a) -> int:
+    """One row per student of the evaluations: its data, fit and paired ratios."""
+    import numpy as np
+
+    from rwd_env.mpc import SAFE_TENSION_N
+
+    students = {Path(d).name: Path(d) for d in a.students}
+    rows, cmds, first = [], [], None
+    for ev in a.eval:
+        e = json.loads(Path(ev).read_text())
+        cmds.append(e["command"])
+        first = first or (e["split"], e["first_seed"], e["episodes"], e["machine"])
+        for key, p in e["paired"].items():
+            name, cond = key.split("/")
+            if cond != "randomized" or name not in students:
+                continue
+            fit = json.loads((students[name] / "distill.json").read_text())
+            eps = e["per_episode"][key]
+            pk = np.array([x["peak_tension_N"] for x in eps])
+            r = {m: p[m]["ratio_of_means"] for m in ("free_speed_cm_s", "roll_rms_rad",
+                                                      "pitch_rms_rad", "drag_fraction")}
+            sm = e["summary"][key]
+            data = "; ".join(_data_label(Path(d), fit, k, a.data_dir)
+                             for k, d in enumerate(fit["data"]))
+            rows.append(
+                f"| `{name}` | {data} | "
+                f"{', '.join(fit.get('ignore', [])) or 'none'} | {fit['held_mse']:.3f} "
+                f"({fit['held_mse_mean_action']:.3f}) | {r['free_speed_cm_s']:.2f}x | "
+                f"{r['roll_rms_rad']:.2f}x | {r['pitch_rms_rad']:.2f}x | "
+                f"{r['drag_fraction']:.2f}x | {sm['fell']['mean']:.2f} | "
+                f"{int((pk >= SAFE_TENSION_N).sum())} | {pk.max():.0f} | "
+                f"{sm['abs_lateral_m']['mean']:.3f} | {sm['walk_cost']['mean']:.2f} ± "
+                f"{sm['walk_cost']['ci95']:.2f} |")
+    if not rows:
+        print("error: no student of --students in the evaluations", file=sys.stderr)
+        return 2
+    split, seed, n, machine = first
+    text = "\n".join([
+        "# The floor bound distilled into blind actors",
+        "",
+        f"Regenerate: `python training/distill.py report --eval {' '.join(map(str, a.eval))} "
+        f"--students {' '.join(map(str, a.students))} "
+        + (f"--data-dir {a.data_dir} " if a.data_dir else "") + f"--out {a.out}`",
+        "",
+        f"Machine: {machine}. Each student: `training/distill.py fit` (seed and data in its "
+        f"`distill.json`) on the data files named, each from `training/distill.py collect` "
+        f"(robots from seed 200000 on); walked on {n} randomised {split} robots (seeds "
+        f"{seed}..{seed + n - 1}) paired with the open loop by `training/evaluate.py`: "
+        + "; ".join(f"`{c}`" for c in cmds) + ". Ratios of means to the open loop's; "
+        "held-out MSE: the fit's squared error on held-out walks of its data, in brackets "
+        "that of the data's mean action; teacher: the bound (16 samples, 1 s horizon) "
+        "without the start line's lateral and heading terms unless marked.",
+        "",
+        f"| student | data | actor ignores | held-out MSE (mean action) | speed | roll | "
+        f"pitch | drag | falls | robots >= {SAFE_TENSION_N:.0f} N | max peak [N] | "
+        f"abs lateral [m] | walk cost |",
+        "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+        *rows, ""])
+    a.out.parent.mkdir(parents=True, exist_ok=True)
+    a.out.write_text(text)
+    print(text)
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python training/distill.py", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -138,7 +220,17 @@ def main(argv=None) -> int:
                    help="observation pieces the actor does not read (default: its own "
                         "past actions, against copycat imitation)")
     f.add_argument("--out", type=Path, required=True)
+    r = sub.add_parser("report", help="the students' evaluations side by side")
+    r.add_argument("--eval", type=Path, nargs="+", required=True,
+                   help="training/evaluate.py JSON files")
+    r.add_argument("--students", type=Path, nargs="+", required=True,
+                   help="the students' policy directories (their distill.json)")
+    r.add_argument("--data-dir", type=Path, default=None,
+                   help="where the data files' JSON summaries are (default: beside each)")
+    r.add_argument("--out", type=Path, required=True)
     a = ap.parse_args(argv)
+    if a.cmd == "report":
+        return report(a)
     if a.cmd == "collect":
         from rwd_env.evaluation import TEST_SEED, VALIDATION_SEED
 
