@@ -117,6 +117,34 @@ def _data_label(path: Path, fit: dict, k: int, data_dir: Path | None = None) -> 
         ("" if steer == 0 else " (bound's cost)") + mse
 
 
+def bound_checks(bound: Path, evals) -> list[str]:
+    """Lines: on the bound's robots (``floor_bound.json``), how often the bound's cost
+    (its 'mpc' run, and the best of its runs) is below each evaluated policy's walk cost
+    (``rwd_env.mpc.walk_cost``) on the same seed, and where not."""
+    b = json.loads(Path(bound).read_text())["robots"]
+    out = [f"## Is the bound below them (`{bound}`, {len(b)} robots)", ""]
+    for ev in evals:
+        e = json.loads(Path(ev).read_text())
+        for key, eps in e["per_episode"].items():
+            name, cond = key.split("/")
+            if name == "open_loop" or cond != "randomized":
+                continue
+            by = {x["seed"]: x["walk_cost"] for x in eps}
+            robots = [r for r in b if r["seed"] in by]
+            if not robots:
+                continue
+            one = sum(r["mpc"]["cost"] < by[r["seed"]] for r in robots)
+            best = [(r["seed"], min(v["cost"] for k, v in r.items() if k.startswith("mpc")))
+                    for r in robots]
+            above = [(s_, c) for s_, c in best if c >= by[s_]]
+            out.append(f"- `{name}`: the bound's `mpc` run below it on {one} of "
+                       f"{len(robots)} robots, the best of the bound's runs on "
+                       f"{len(robots) - len(above)}" + "".join(
+                           f"; seed {s_}: bound {c:.3f}, `{name}` {by[s_]:.3f}"
+                           for s_, c in above))
+    return [*out, ""] if len(out) > 2 else []
+
+
 def report(a) -> int:
     """One row per student of the evaluations: its data, fit and paired ratios."""
     import numpy as np
@@ -153,13 +181,15 @@ def report(a) -> int:
     if not rows:
         print("error: no student of --students in the evaluations", file=sys.stderr)
         return 2
+    checks = bound_checks(a.bound, a.eval) if a.bound else []
     split, seed, n, machine = first
     text = "\n".join([
         "# The floor bound distilled into blind actors",
         "",
         f"Regenerate: `python training/distill.py report --eval {' '.join(map(str, a.eval))} "
         f"--students {' '.join(map(str, a.students))} "
-        + (f"--data-dir {a.data_dir} " if a.data_dir else "") + f"--out {a.out}`",
+        + (f"--data-dir {a.data_dir} " if a.data_dir else "")
+        + (f"--bound {a.bound} " if a.bound else "") + f"--out {a.out}`",
         "",
         f"Machine: {machine}. Each student: `training/distill.py fit` (seed and data in its "
         f"`distill.json`) on the data files named, each from `training/distill.py collect` "
@@ -174,7 +204,7 @@ def report(a) -> int:
         f"pitch | drag | falls | robots >= {SAFE_TENSION_N:.0f} N | max peak [N] | "
         f"abs lateral [m] | walk cost |",
         "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
-        *rows, ""])
+        *rows, "", *checks])
     a.out.parent.mkdir(parents=True, exist_ok=True)
     a.out.write_text(text)
     print(text)
@@ -227,6 +257,9 @@ def main(argv=None) -> int:
                    help="the students' policy directories (their distill.json)")
     r.add_argument("--data-dir", type=Path, default=None,
                    help="where the data files' JSON summaries are (default: beside each)")
+    r.add_argument("--bound", type=Path, default=None,
+                   help="floor_bound.json: check the bound's cost below each evaluated "
+                        "policy's on the robots both walked")
     r.add_argument("--out", type=Path, required=True)
     a = ap.parse_args(argv)
     if a.cmd == "report":
