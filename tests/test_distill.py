@@ -203,3 +203,24 @@ def test_the_report_gives_each_student_s_data_and_paired_ratios(tmp_path):
     row = [x for x in out.read_text().splitlines() if x.startswith("| `s9`")][0]
     assert "d0: teacher, noise 0.3, 2 walks, held-out MSE 0.050" in row
     assert "| 2.00x | 0.50x | 0.75x | 1.25x | 1.00 | 1 | 130 |" in row
+
+
+def test_the_bound_check_names_a_robot_where_the_bound_is_not_below(tmp_path):
+    import sys
+
+    sys.path.insert(0, str(REPO / "training"))
+    from distill import bound_checks
+
+    bound = tmp_path / "b.json"
+    bound.write_text(json.dumps({"robots": [
+        {"seed": 1, "mpc": {"cost": 0.5}, "mpc_2x_samples": {"cost": 0.1}},
+        {"seed": 2, "mpc": {"cost": 0.5}, "mpc_2x_samples": {"cost": 0.6}}]}))
+    ev = tmp_path / "e.json"
+    ev.write_text(json.dumps({"per_episode": {
+        "open_loop/randomized": [{"seed": 1, "walk_cost": 3.0}, {"seed": 2, "walk_cost": 3.0}],
+        "p/randomized": [{"seed": 1, "walk_cost": 0.2}, {"seed": 2, "walk_cost": 0.4}]}}))
+    lines = bound_checks(bound, [ev])
+    row = [x for x in lines if x.startswith("- `p`")][0]
+    assert "`mpc` run below it on 0 of 2 robots, the best of the bound's runs on 1" in row
+    assert "seed 2: bound 0.500, `p` 0.400" in row
+    assert not any("open_loop" in x for x in lines)
