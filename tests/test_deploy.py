@@ -450,6 +450,7 @@ def _bus_against_env(pdir, motors, tmp_path, **env_options):
     cfg = ctrl.env_cfg
     env = gym.make("RemoteWireDrive-v0", gait_modulation=cfg.gait_modulation,
                    residual_scale=cfg.residual_scale, wire_margin=cfg.wire_margin,
+                   residual_speed_limit=cfg.residual_speed_limit,
                    history_steps=cfg.history_steps, obs_noise_drum_pos=0.0,
                    obs_noise_drum_vel=0.0, obs_noise_tension=0.0, **env_options)
     obs, _ = env.reset(seed=0)
@@ -484,6 +485,36 @@ def test_committed_floor_policy_over_the_emulated_bus_acts_as_in_the_env(tmp_pat
     for _ in range(200):
         *_, ol_info = ol.step(np.zeros(ol.act_dim))
     assert s["distance_m"] > ol_info["x_position"] + 0.1  # measured 0.452 against -0.009
+    assert s["torque_enabled_after"] == []
+
+
+def test_balance_policy_over_the_emulated_bus_acts_as_in_the_env(tmp_path):
+    """Sim-to-sim for policies/floor_balance (issue 27's candidate J, its residual's speed
+    limited to 0.04 m/s, gait modulation on): the runner's first applied action is the
+    env's policy output limited to one step of 0.04 m/s x 0.02 s / 10 mm = 0.08 from rest,
+    after 4 s the torso is within 7 cm of the env's (measured: 0.6 mm ahead, 1.2 cm aside),
+    10 cm past the open loop (0.313 m against -0.009 m), under the safe tension (75 N
+    measured) and no motor is left torqued. (Before this test the runner passed the last
+    action with an extra axis, which failed on any speed-limited policy with gait
+    modulation.)"""
+    import gymnasium as gym
+
+    from rwd_env.mpc import SAFE_TENSION_N
+
+    s, bus, actions, info = _bus_against_env(POLICIES / "floor_balance", MotorConfig(),
+                                             tmp_path)
+    assert bus.shape == (200, 6)
+    first = np.array(actions[0])
+    first[:4] = np.clip(first[:4], -0.08, 0.08)
+    np.testing.assert_allclose(bus[0], first, atol=0.01)
+    assert abs(s["distance_m"] - info["x_position"]) < 0.07
+    assert abs(s["lateral_m"] - info["y_position"]) < 0.07
+    ol = gym.make("RemoteWireDrive-v0").unwrapped
+    ol.reset(seed=0)
+    for _ in range(200):
+        *_, ol_info = ol.step(np.zeros(ol.act_dim))
+    assert s["distance_m"] > ol_info["x_position"] + 0.1
+    assert s["peak_tension_N"] < SAFE_TENSION_N
     assert s["torque_enabled_after"] == []
 
 

@@ -379,7 +379,7 @@ class Runner:
                         self.env_cfg, self.plan, action[None], mirrored, tau, g, self.low,
                         self.high, correction=None if self.correction is None
                         else self.correction.at,
-                        previous=None if self.obs is None else self.obs.prev_action[_ROW0][None])
+                        previous=None if self.obs is None else self.obs.prev_action[_ROW0])
                     action, tau, ol, wire = wc.action[0], wc.tau, wc.open_loop[0], wc.wire[0]
                     if self.obs is not None:
                         self.obs.act(_ROW0, wc.action)
