@@ -515,6 +515,9 @@ def test_balance_policy_over_the_emulated_bus_acts_as_in_the_env(tmp_path):
         *_, ol_info = ol.step(np.zeros(ol.act_dim))
     assert s["distance_m"] > ol_info["x_position"] + 0.1
     assert s["peak_tension_N"] < SAFE_TENSION_N
+    # 4 s do not reach the chain's end: the walk's peak is the run's
+    assert s["chain_straight_at_s"] is None
+    assert s["peak_tension_walk_N"] == s["peak_tension_N"]
     assert s["torque_enabled_after"] == []
 
 
@@ -673,3 +676,20 @@ def test_tracker_poses_over_a_real_udp_socket_steer_toward_the_goal(tmp_path):
     assert s["commands_received"] >= s["tracker_poses_sent"] - 2
     assert s["commands_rejected"] == 0 and s["command_stale_events"] == 0
     assert s["torque_enabled_after"] == []
+
+
+def test_the_walk_watch_keeps_the_peak_until_the_chain_is_first_straight():
+    """The env's floor walk ends where the chain is first straight; the runner goes on.
+    The watch keeps the peak tension until then, and when it was."""
+    from types import SimpleNamespace
+
+    from rwd_env.deploy.simrun import _WalkWatch
+
+    tension = iter([50.0, 90.0, 80.0, 150.0, 60.0])
+    slack = iter([0.2, 0.1, 0.02, 0.0, 0.0])
+    batch = SimpleNamespace(rwd_first_id=3, tether_slack=lambda: np.array([next(slack)]))
+    sim = SimpleNamespace(batch=batch, wire_tension=lambda: np.array([next(tension), 0.0]))
+    w = _WalkWatch(sim, 0.03)
+    for k in range(1, 6):
+        w(k, 0.02)
+    assert w.peak == 90.0 and w.straight_at == 3 * 0.02

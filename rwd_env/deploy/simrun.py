@@ -11,6 +11,7 @@ from rwd_env.deploy import control_table as ct
 from rwd_env.deploy.config import MotorConfig
 from rwd_env.deploy.emulator import EmulatedBus, SimCoupling
 from rwd_env.deploy.runner import Calibration, PolicyController, Runner
+from rwd_env.envs.config import EnvConfig
 from rwd_env.operator import PoseTracker, Tracker
 from rwd_env.params import PhysicsParams
 
@@ -74,6 +75,25 @@ class PoseFeed:
         self.sock.close()
 
 
+class _WalkWatch:
+    """After each simulated step: the peak wire tension until the chain is first straight
+    (slack under ``taut_slack``, where the env's floor episode ends and the runner goes
+    on), and when that was (s; None while it has not been)."""
+
+    def __init__(self, sim, taut_slack: float | None):
+        self.sim = sim
+        self.taut_slack = taut_slack if sim.batch.rwd_first_id >= 0 else None  # no tether
+        self.peak, self.straight_at = 0.0, None
+
+    def __call__(self, steps: int, dt: float) -> None:
+        if self.straight_at is not None:
+            return
+        self.peak = max(self.peak, float(self.sim.wire_tension().max()))
+        if self.taut_slack is not None and \
+                float(self.sim.batch.tether_slack()[0]) < self.taut_slack:
+            self.straight_at = steps * dt
+
+
 def run_over_emulated_bus(policy_dir: Path | None, duration: float, cfg: MotorConfig,
                           seed: int = 0, log_path: Path | None = None, ramp_time: float = 0.0,
                           walking_scale: float | None = None, task: str = "floor",
@@ -109,6 +129,10 @@ def run_over_emulated_bus(policy_dir: Path | None, duration: float, cfg: MotorCo
                 feed = PoseFeed(Tracker() if tracker is True else tracker, env.sim,
                                 gate.source.address, seed)
                 coupling.after_step.append(feed)
+            walk = _WalkWatch(env.sim, policy.env_cfg.tether_taut_slack if policy else
+                              EnvConfig().tether_taut_slack) if task == "floor" else None
+            if walk is not None:
+                coupling.after_step.append(walk)
             runner = Runner(dxl, cfg, Calibration(zeros, cfg.drum_radius), policy,
                             walking_scale=walking_scale, log_path=log_path, pace=False,
                             task=task, robot=robot, commands=gate)
@@ -128,6 +152,8 @@ def run_over_emulated_bus(policy_dir: Path | None, duration: float, cfg: MotorCo
                    torque_enabled_after=[i for i, m in bus_emu.motors.items() if m.torque_on],
                    goal_limit_counts=ct.POSITION_LIMIT_COUNTS)
     summary["foot_rms_m"] = (_foot_rms(runner, coupling) if task == "midair" else None)
+    if walk is not None:  # the env's walk ends where the chain is first straight
+        summary.update(chain_straight_at_s=walk.straight_at, peak_tension_walk_N=walk.peak)
     if feed is not None:
         summary["tracker_poses_sent"] = feed.sent
     summary["runner"] = runner

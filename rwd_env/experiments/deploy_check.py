@@ -9,9 +9,9 @@ Protocol 2.0 packets, retries) against emulated motors coupled to the simulator,
 open loop and the policy on the same robot, each for ``--duration`` s from the home pose.
 Distance along the start heading (+x: every layout starts the torso facing +x) and lateral
 offset at the end, paired per robot, and the peak simulated wire tension of each run
-against the safe limit (``rwd_env.mpc.SAFE_TENSION_N``). The run is shorter than an
-episode so that neither reaches the chain's end (the runner does not stop there; the
-room is 0.44 m).
+against the safe limit (``rwd_env.mpc.SAFE_TENSION_N``), over the whole run and until the
+chain is first straight (where the env's walk ends; the runner does not stop there, and
+a policy at 5 cm/s reaches it within the 15 s; the room is 0.44 m).
 Writes ``<out>/deploy_check.{md,json}``.
 """
 
@@ -45,6 +45,8 @@ def run(policy: Path, robots: int, duration: float, seed: int) -> dict:
             s = run_over_emulated_bus(pol, duration, cfg, seed=k, physics=p)
             row[name] = {"distance_m": s["distance_m"], "lateral_m": s["lateral_m"],
                          "peak_tension_N": s["peak_tension_N"],
+                         "peak_tension_walk_N": s["peak_tension_walk_N"],
+                         "chain_straight_at_s": s["chain_straight_at_s"],
                          "bus_retries": s.get("bus_retries"),
                          "torque_enabled_after": s["torque_enabled_after"]}
         rows.append(row)
@@ -78,6 +80,10 @@ def main(argv=None) -> int:
 
     t_ol, t_p = col("open_loop", "peak_tension_N"), col("policy", "peak_tension_N")
     over = int((t_p >= SAFE_TENSION_N).sum())
+    w_ol, w_p = col("open_loop", "peak_tension_walk_N"), col("policy", "peak_tension_walk_N")
+    over_w = int((w_p >= SAFE_TENSION_N).sum())
+    straight = sum(r["policy"]["chain_straight_at_s"] is not None for r in rows)
+    dw = mean_ci(w_p - w_ol)
     dd, dl, dt = mean_ci(d_p - d_ol), mean_ci(l_p - l_ol), mean_ci(t_p - t_ol)
     ratio = float(d_p.mean() / d_ol.mean())
     cmd = (f"python -m rwd_env.experiments.deploy_check --policy {a.policy} --robots "
@@ -96,14 +102,22 @@ def main(argv=None) -> int:
         f"| abs lateral offset [m] | {l_ol.mean():.3f} | {l_p.mean():.3f} | "
         f"{dl[0]:+.3f} ± {dl[1]:.3f} | {l_p.mean() / l_ol.mean():.2f} |",
         f"| peak wire tension [N] | {t_ol.mean():.1f} | {t_p.mean():.1f} | "
-        f"{dt[0]:+.1f} ± {dt[1]:.1f} | {t_p.mean() / t_ol.mean():.2f} |", "",
+        f"{dt[0]:+.1f} ± {dt[1]:.1f} | {t_p.mean() / t_ol.mean():.2f} |",
+        f"| peak wire tension until the chain is first straight [N] | {w_ol.mean():.1f} | "
+        f"{w_p.mean():.1f} | {dw[0]:+.1f} ± {dw[1]:.1f} | {w_p.mean() / w_ol.mean():.2f} |",
+        "",
+        f"The env's walk ends where the chain is first straight; the runner goes on. The "
+        f"policy's chain was straight within the run on {straight} of {a.robots} robots.",
+        "",
         f"Targets (issue 18): distance >= 2x the open loop's: "
         f"{'met' if ratio >= 2 else '**not met**'} ({ratio:.2f}x); |lateral| <= open loop's "
         f"+ 0.03 m: {'met' if l_p.mean() <= l_ol.mean() + 0.03 else '**not met**'} "
         f"({l_p.mean():.3f} vs {l_ol.mean():.3f} m). Target (issue 27): the policy's peak "
         f"tension under the {SAFE_TENSION_N:.0f} N safe limit on every robot: "
         f"{'met' if over == 0 else '**not met**'} ({over} of {a.robots} at or above; max "
-        f"{t_p.max():.1f} N). Motors left with torque on after a run: {torque}.",
+        f"{t_p.max():.1f} N); until the chain is first straight (the env's walk): "
+        f"{over_w} of {a.robots} (max {w_p.max():.1f} N). Motors left with torque on after "
+        f"a run: {torque}.",
     ]
     write_report(a.out, "deploy_check", "\n".join(lines),
                  {"command": cmd, "machine": platform.platform(), "seed": a.seed,
