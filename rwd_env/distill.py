@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from rwd_env.envs.config import EnvConfig, action_dim, policy_options
-from rwd_env.evaluation import Controller
+from rwd_env.evaluation import Controller, still_walking
 
 DISTILL_SEED = 200_000  # first robot seed of the teacher's data (not validation, not test)
 # the policy options that make an action mean the same (and the command the same walk):
@@ -90,10 +90,7 @@ class Distiller(Controller):
 
     def act(self, obs: np.ndarray, act_dim: int) -> np.ndarray:
         core = self.core
-        going = core.alive.copy()
-        if self._last is not None:  # a robot whose walk ended is no longer stepped
-            going &= core.n_steps != self._last
-        self._last = core.n_steps.copy()
+        going, self._last = still_walking(core, self._last)
         a_t = np.asarray(self.teacher.act(obs, act_dim), dtype=np.float32)
         a = a_t.copy()
         if self.student is not None and self.beta < 1.0:

@@ -133,6 +133,18 @@ class Controller:
         return sb3_action(self.model, self.vn, obs)
 
 
+def still_walking(core, last_steps: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    """For a controller's ``act`` inside ``rollout``: (n,) bool, the robots of ``core``
+    still walking (alive and stepped since the last call, whose step counts were
+    ``last_steps``; None at the first call: every live robot), and the step counts to keep
+    for the next call. ``rollout`` steps no robot whose episode ended, but passes every
+    robot's observation."""
+    going = core.alive.copy()
+    if last_steps is not None:
+        going &= core.n_steps != last_steps
+    return going, core.n_steps.copy()
+
+
 @dataclass
 class EpisodeMetrics:
     """Per-episode metrics of ``n`` robots from the info arrays of each step, each robot

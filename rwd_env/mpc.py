@@ -36,7 +36,7 @@ import numpy as np
 from gymnasium.utils import seeding
 
 from rwd_env.envs.config import FLOOR_RESIDUAL_SCALE, EnvConfig, action_dim
-from rwd_env.evaluation import Controller, rollout
+from rwd_env.evaluation import Controller, rollout, still_walking
 from rwd_env.params import WIRE_MAX_TENSION
 
 # The open loop's floor figures over the walk on 100 randomised validation seeds
@@ -298,10 +298,7 @@ class PredictiveSampling(Controller):
             self._setup()
         # the robots still walking: alive and stepped since the last call (rollout steps
         # no robot whose episode ended)
-        going = core.alive.copy()
-        if self._last_steps is not None:
-            going &= core.n_steps != self._last_steps
-        self._last_steps = core.n_steps.copy()
+        going, self._last_steps = still_walking(core, self._last_steps)
         if self.t % self.replan_every == 0 and going.any():
             self._replan(np.flatnonzero(going))
         k = self.t % self.replan_every
