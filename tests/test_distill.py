@@ -208,19 +208,24 @@ def test_the_report_gives_each_student_s_data_and_paired_ratios(tmp_path):
 def test_the_bound_check_names_a_robot_where_the_bound_is_not_below(tmp_path):
     import sys
 
+    from rwd_env.mpc import OPEN_LOOP_REFS
+
     sys.path.insert(0, str(REPO / "training"))
     from distill import bound_checks
 
+    fig = dict(OPEN_LOOP_REFS, fell=0.0, peak_tension_N=60.0)
     bound = tmp_path / "b.json"
     bound.write_text(json.dumps({"robots": [
-        {"seed": 1, "mpc": {"cost": 0.5}, "mpc_2x_samples": {"cost": 0.1}},
-        {"seed": 2, "mpc": {"cost": 0.5}, "mpc_2x_samples": {"cost": 0.6}}]}))
+        {"seed": s, "open_loop": dict(fig, cost=3.0), "mpc": dict(fig, cost=0.5),
+         "mpc_2x_samples": dict(fig, cost=c)} for s, c in ((1, 0.1), (2, 0.6))]}))
     ev = tmp_path / "e.json"
     ev.write_text(json.dumps({"per_episode": {
         "open_loop/randomized": [{"seed": 1, "walk_cost": 3.0}, {"seed": 2, "walk_cost": 3.0}],
-        "p/randomized": [{"seed": 1, "walk_cost": 0.2}, {"seed": 2, "walk_cost": 0.4}]}}))
+        "p/randomized": [dict(fig, seed=1, walk_cost=0.2, free_speed_cm_s=1.0),
+                         dict(fig, seed=2, walk_cost=0.4, free_speed_cm_s=1.0)]}}))
     lines = bound_checks(bound, [ev])
-    row = [x for x in lines if x.startswith("- `p`")][0]
-    assert "`mpc` run below it on 0 of 2 robots, the best of the bound's runs on 1" in row
-    assert "seed 2: bound 0.500, `p` 0.400" in row
-    assert not any("open_loop" in x for x in lines)
+    row = [x for x in lines if "`p`" in x][0]
+    assert "below `p`'s on 0 of 2 robots" in row
+    assert "on seed 2 through" in row
+    assert "the best of the bound's runs on each robot: 1 of 2" in row
+    assert not any("`open_loop`" in x for x in lines)

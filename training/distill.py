@@ -118,30 +118,29 @@ def _data_label(path: Path, fit: dict, k: int, data_dir: Path | None = None) -> 
 
 
 def bound_checks(bound: Path, evals) -> list[str]:
-    """Lines: on the bound's robots (``floor_bound.json``), how often the bound's cost
-    (its 'mpc' run, and the best of its runs) is below each evaluated policy's walk cost
-    (``rwd_env.mpc.walk_cost``) on the same seed, and where not."""
+    """Lines: on the bound's robots (``floor_bound.json``), the floor bound's own check
+    (``rwd_env.experiments.floor_bound.bound_checks``: how often its cost is below each
+    evaluated policy's walk cost on the same seed, through which term where not, and the
+    best of its runs) for every policy of the evaluations that walked those robots."""
+    from rwd_env.experiments.floor_bound import bound_checks as check
+
     b = json.loads(Path(bound).read_text())["robots"]
     out = [f"## Is the bound below them (`{bound}`, {len(b)} robots)", ""]
     for ev in evals:
         e = json.loads(Path(ev).read_text())
-        for key, eps in e["per_episode"].items():
-            name, cond = key.split("/")
-            if name == "open_loop" or cond != "randomized":
-                continue
-            by = {x["seed"]: x["walk_cost"] for x in eps}
-            robots = [r for r in b if r["seed"] in by]
-            if not robots:
-                continue
-            one = sum(r["mpc"]["cost"] < by[r["seed"]] for r in robots)
-            best = [(r["seed"], min(v["cost"] for k, v in r.items() if k.startswith("mpc")))
-                    for r in robots]
-            above = [(s_, c) for s_, c in best if c >= by[s_]]
-            out.append(f"- `{name}`: the bound's `mpc` run below it on {one} of "
-                       f"{len(robots)} robots, the best of the bound's runs on "
-                       f"{len(robots) - len(above)}" + "".join(
-                           f"; seed {s_}: bound {c:.3f}, `{name}` {by[s_]:.3f}"
-                           for s_, c in above))
+        by = {key.split("/")[0]: {x["seed"]: x for x in eps}
+              for key, eps in e["per_episode"].items()
+              if key.endswith("/randomized") and not key.startswith("open_loop/")}
+        names = [n for n, eps in by.items() if all(r["seed"] in eps for r in b)]
+        if not names:
+            continue
+        runs = [k for k in b[0] if k.startswith("mpc_")]
+        results = {k: {"episodes": [dict(r[k], seed=r["seed"]) for r in b]}
+                   for k in ("mpc", "open_loop", *runs)}
+        for n in names:
+            results[n] = {"episodes": [dict(by[n][r["seed"]], cost=by[n][r["seed"]]["walk_cost"])
+                                       for r in b]}
+        out += check(results, names, runs=runs)
     return [*out, ""] if len(out) > 2 else []
 
 
