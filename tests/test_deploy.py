@@ -463,19 +463,20 @@ def _bus_against_env(pdir, motors, tmp_path, **env_options):
     return s, bus, actions, info
 
 
-def test_committed_floor_policy_over_the_emulated_bus_acts_as_in_the_env(tmp_path):
-    """Sim-to-sim for the committed floor policy: over the emulated bus the runner's first
+def test_unlimited_floor_policy_over_the_emulated_bus_acts_as_in_the_env(tmp_path):
+    """Sim-to-sim for policies/floor_ppo (the PPO-only floor policy, its residual not speed
+    limited): over the emulated bus the runner's first
     actions are the env's within 0.01 (the bus quantises drum positions, currents and goal
     positions), after 4 s the torso is within 7 cm of where the env driven by the same
     ONNX graph puts it, and it is 10 cm farther than the open loop gets in the env. (The
     physics amplifies the goals' 0.02 mm rounding: with the same actions the tensions
     differ by up to 2.7 N after 3 steps, and the policy, reading them through its 4-step
-    memory, drifts apart: issue 27's policy ends 0.7 cm ahead and 2.6 cm aside of the env's
+    memory, drifts apart: this policy ends 0.7 cm ahead and 2.6 cm aside of the env's
     after 4 s, its first actions 0.002 apart, measured; issue 18's 5 mm policy ended 5.7 cm
     apart. The open loop stays within 2 mm.)"""
     import gymnasium as gym
 
-    s, bus, actions, info = _bus_against_env(POLICIES / "floor", MotorConfig(), tmp_path)
+    s, bus, actions, info = _bus_against_env(POLICIES / "floor_ppo", MotorConfig(), tmp_path)
     assert bus.shape == (200, 6)
     np.testing.assert_allclose(bus[:3], np.array(actions[:3]), atol=0.01)
     assert abs(s["distance_m"] - info["x_position"]) < 0.07
@@ -488,21 +489,20 @@ def test_committed_floor_policy_over_the_emulated_bus_acts_as_in_the_env(tmp_pat
     assert s["torque_enabled_after"] == []
 
 
-def test_balance_policy_over_the_emulated_bus_acts_as_in_the_env(tmp_path):
-    """Sim-to-sim for policies/floor_balance (issue 27's candidate J, its residual's speed
-    limited to 0.04 m/s, gait modulation on): the runner's first applied action is the
-    env's policy output limited to one step of 0.04 m/s x 0.02 s / 10 mm = 0.08 from rest,
-    after 4 s the torso is within 7 cm of the env's (measured: 0.6 mm ahead, 1.2 cm aside),
-    10 cm past the open loop (0.313 m against -0.009 m), under the safe tension (75 N
-    measured) and no motor is left torqued. (Before this test the runner passed the last
-    action with an extra axis, which failed on any speed-limited policy with gait
-    modulation.)"""
+def test_committed_floor_policy_over_the_emulated_bus_acts_as_in_the_env(tmp_path):
+    """Sim-to-sim for the committed floor policy, policies/floor (issue 27's candidate
+    J, its residual's speed limited to 0.04 m/s, gait modulation on): the runner's first
+    applied action is the env's policy output limited to one step of 0.04 m/s x 0.02 s /
+    10 mm = 0.08 from rest, after 4 s the torso is within 7 cm of the env's (measured:
+    0.6 mm ahead, 1.2 cm aside), 10 cm past the open loop (0.313 m against -0.009 m),
+    under the safe tension (75 N measured) and no motor is left torqued. (Before this
+    test the runner passed the last action with an extra axis, which failed on any
+    speed-limited policy with gait modulation.)"""
     import gymnasium as gym
 
     from rwd_env.mpc import SAFE_TENSION_N
 
-    s, bus, actions, info = _bus_against_env(POLICIES / "floor_balance", MotorConfig(),
-                                             tmp_path)
+    s, bus, actions, info = _bus_against_env(POLICIES / "floor", MotorConfig(), tmp_path)
     assert bus.shape == (200, 6)
     first = np.array(actions[0])
     first[:4] = np.clip(first[:4], -0.08, 0.08)

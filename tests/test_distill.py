@@ -12,7 +12,7 @@ from rwd_env.evaluation import Controller, rollout
 from rwd_env.mpc import PredictiveSampling
 
 REPO = Path(__file__).resolve().parents[1]
-BASE = REPO / "policies" / "floor"
+BASE = REPO / "policies" / "floor_ppo"  # distill.py's default base
 SEEDS = [200000, 200001]
 
 
@@ -229,3 +229,41 @@ def test_the_bound_check_names_a_robot_where_the_bound_is_not_below(tmp_path):
     assert "on seed 2 through" in row
     assert "the best of the bound's runs on each robot: 1 of 2" in row
     assert not any("`open_loop`" in x for x in lines)
+
+
+def test_the_steering_bound_teaches_a_student_that_reads_the_command():
+    """CommandSampling as the teacher of a commands=True student with its modulation
+    scale: every recorded observation's command piece is the command the env drew for
+    that robot at that step, the one the teacher walked to."""
+    from rwd_env.envs import observation_layout
+    from rwd_env.evaluation import still_walking
+    from rwd_env.mpc import STEER_MODULATION, CommandSampling
+
+    student = EnvConfig.from_dict({**json.loads((BASE / "env_config.json").read_text()),
+                                   "commands": True, "modulation_scale": STEER_MODULATION})
+    teacher = CommandSampling(samples=3, horizon=4, knots=2, replan_every=2)
+    seen = []
+
+    class _Seen(Distiller):
+        def act(self, obs, act_dim):
+            seen.append(self.core.command[still_walking(self.core, self._last)[0]].copy())
+            return super().act(obs, act_dim)
+
+    d = _Seen(teacher, student)
+    _walk(d, steps=6)
+    data = d.data()
+    c = {p["name"]: p for p in observation_layout(student)}["command"]
+    np.testing.assert_allclose(data["obs"][:, c["start"]:c["stop"]], np.concatenate(seen),
+                               rtol=0, atol=1e-6)
+    assert np.ptp(data["obs"][:, c["start"]], axis=0) > 0  # the robots' commands differ
+
+
+def test_collect_with_the_command_teacher_refuses_a_base_without_commands(tmp_path):
+    import subprocess
+    import sys
+
+    r = subprocess.run([sys.executable, str(REPO / "training" / "distill.py"), "collect",
+                        "--teacher", "command", "--base", str(BASE), "--robots", "1",
+                        "--steps", "2", "--out", str(tmp_path / "d.npz")],
+                       capture_output=True, text=True)
+    assert r.returncode != 0 and "commands=False" in r.stderr

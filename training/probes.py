@@ -23,12 +23,13 @@ if the first mismatch is near the second, the walk is mirror-symmetric. (It is i
 roll at t + T/2 being nearly -roll at t, but with a constant roll and unequal left and
 right tensions: the tether leaves the motor unit to one side.)
 
-``floor-speed-limit``: where ``policies/floor``'s tension peaks come from (issue 27). The
-committed policy, trained without a limit, walks the validation robots with its wire
-residuals' speed limited (``EnvConfig.residual_speed_limit``) at each of a few limits,
-untrained for it: if the peaks past the 120 N safe tension are single periods where the
-residual jumps, a limit cuts them (and slows the walk the policy learned), where a
-tension-driven peak (a wire loaded by the body) would stay.
+``floor-speed-limit``: where ``policies/floor_ppo``'s tension peaks come from (issue 27).
+That policy (``policies/floor`` until the balance recipe replaced it), trained without a
+limit, walks the validation robots with its wire residuals' speed limited
+(``EnvConfig.residual_speed_limit``) at each of a few limits, untrained for it: if the
+peaks past the 120 N safe tension are single periods where the residual jumps, a limit
+cuts them (and slows the walk the policy learned), where a tension-driven peak (a wire
+loaded by the body) would stay.
 
 ``midair-oracle``: the best a constant wire correction can do against the tying errors in
 the midair task, knowing them exactly. Each drive wire moves a front and a back leg whose
@@ -303,7 +304,7 @@ SPEED_LIMITS = (None, 0.075, 0.04, 0.03)  # m/s of wire residual; None: unlimite
 
 
 def floor_speed_limit(out: Path, episodes: int = 32,
-                      policy: Path = REPO / "policies/floor") -> dict:
+                      policy: Path = REPO / "policies/floor_ppo") -> dict:
     """``policy`` on ``episodes`` randomised validation robots at each ``SPEED_LIMITS``."""
     from rwd_env.envs.config import EnvConfig
     from rwd_env.evaluation import episode_steps, rollout

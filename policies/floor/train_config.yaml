@@ -5,6 +5,7 @@ env:
   gait_modulation: true
   history_steps: 4
   privileged: true
+  residual_speed_limit: 0.04
   rewards:
     alive: 6.0
     attitude: 20.0
@@ -18,6 +19,7 @@ eval:
   episodes: 8
   freq: 100000
   seed_offset: 10000
+init_from: runs/distill/s2i
 n_envs: 32
 policy: asymmetric
 ppo:
@@ -37,4 +39,4 @@ ppo:
     - 128
   vf_coef: 0.5
 seed: 11
-total_timesteps: 1500000
+total_timesteps: 1000000

@@ -139,7 +139,7 @@ class EnvConfig:
     # m/s: the wire residuals change by at most this much per second (each control period
     # moves them at most residual_speed_limit x control_dt from the last applied ones);
     # None: no limit. The floor policy's tension peaks over the safe limit are single
-    # control periods where its residual jumps (policies/floor on 32 validation robots:
+    # control periods where its residual jumps (policies/floor_ppo on 32 validation robots:
     # 5 over 120 N unlimited, none at 0.04 m/s, about the plan's own 1 rad/s x 30 mm
     # drum-speed threshold; issue 27, results/probes/floor_speed_limit.md)
     residual_speed_limit: float | None = None

@@ -1,22 +1,18 @@
-# The floor recipe (policies/floor), issue 18's task: the episode ends where the chain is
-# straight (EnvConfig.tether_taut_slack, 3 cm; not bootstrapped) on the s_curve_wide
-# layout (0.44 m of room), so the reward pays for walking over a fixed room: the discount
-# pays for speed (python -m rwd_env.experiments.floor_room reward), the forward term stops
-# paying above 3 cm/s so that a lunge earns nothing a balanced walk does not, and the
-# alive term (6 a step) keeps every step's reward positive, so that ending the walk early
-# by falling (100) never pays. Asymmetric actor-critic (the critic sees the privileged
-# state: attitude, offset from the start line, physics), a 4-step memory, PMTG-style gait
-# modulation, randomised physics and tether start. Issue 18 chose the weights on 100
-# validation seeds among six recipes (results/floor/seeds.md keeps that history).
-#
-# Issue 27: the residual scale is the floor task's 10 mm (the bound's choice, the env's
-# default: no residual_scale here), and an episode ends, with the fall penalty, where a
-# wire passes 0.45 x 200 N (tension_termination): at 10 mm the issue-18 recipe passes the
-# 120 N safe tension on half the validation robots. Chosen on 100 validation seeds among
-# four candidates (ending at 0.6, 0.5, 0.45 x 200 N, and the reward search's best
-# weights): results/floor/candidates/candidates.md.
+# The floor recipe (policies/floor), issue 27's balance recipe (candidate J,
+# results/floor/candidates/J.yaml, with the committed student): PPO fine-tuning, with the
+# wire residuals' speed limited to 0.04 m/s, of the floor bound distilled into a blind
+# actor. It met every target of issue 27 on 100 validation seeds, where seed 11 was chosen,
+# and on 100 test seeds (results/floor/distill/eval_J_test). policies/floor_distilled is
+# the student (docs/training.md, "Distilling the bound"): python training/distill.py
+# collect --robots 48 --seed 200000 --plan-seed 0 --lateral-weight 0.5 --heading-weight 0.5
+# (and --seed 200048 --plan-seed 1), collect --action-noise 0.3 --robots 48 --seed 200192
+# --plan-seed 4 (and --seed 200240 --plan-seed 5), then fit --data on the four files
+# --seed 11. policies/floor is this file at seed 11 (python training/train.py --config
+# training/configs/floor.yaml --run-name floor --seed 11). The PPO-only recipe it
+# replaced is training/configs/floor_ppo.yaml (policies/floor_ppo).
 env_id: RemoteWireDrive-v0
-total_timesteps: 1500000
+total_timesteps: 1000000
+init_from: policies/floor_distilled
 n_envs: 32
 seed: 11
 policy: asymmetric
@@ -25,6 +21,7 @@ env:
   history_steps: 4
   domain_randomization: true
   gait_modulation: true
+  residual_speed_limit: 0.04
   forward_speed_cap: 0.03
   rewards:
     lateral: 40.0

@@ -1,10 +1,10 @@
-# The floor recipe (training/configs/floor.yaml, issue 27's, unchanged) on the design the
+# The PPO floor recipe (training/configs/floor_ppo.yaml, unchanged) on the design the
 # design search found best by the walk cost (issue 29): results/design/design_82.json,
 # trial 82 of results/design/design_search.md, written by `python -m
 # rwd_env.experiments.design_search --test best --out results/design` (its open loop on
 # 100 test robots: results/design/test_82.md). Its policy is policies/floor_design; its
-# three seeds and the comparison with the paper's design and policies/floor on 100 test
-# robots: results/design/policy.md.
+# three seeds and the comparison with the same recipe on the paper's design
+# (policies/floor_ppo) on 100 test robots: results/design/policy.md.
 env_id: RemoteWireDrive-v0
 total_timesteps: 1500000
 n_envs: 32

@@ -1,5 +1,5 @@
 # Candidate H (issue 27): training/configs/floor.yaml (D) with the wire residuals' speed
-# limited to 0.04 m/s (EnvConfig.residual_speed_limit): policies/floor's tension peaks past
+# limited to 0.04 m/s (EnvConfig.residual_speed_limit): policies/floor_ppo's tension peaks past
 # 120 N last one control period, where its residual jumps; limited after training at
 # 0.04 m/s it kept every one of 32 validation robots under 120 N (max 111 N) but walked
 # at 2.95x the open loop's speed instead of 7.76x (python training/probes.py

@@ -1,6 +1,6 @@
 # Candidate I (issue 27): candidate H (H.yaml: the floor recipe with the wire residuals'
 # speed limited) at 0.06 m/s instead of 0.04 m/s, between H and the limit that, set on
-# policies/floor after training, left 1 of 32 validation robots over 120 N (0.075 m/s,
+# policies/floor_ppo after training, left 1 of 32 validation robots over 120 N (0.075 m/s,
 # results/probes/floor_speed_limit.md): does a looser limit keep H's safe tension and
 # walk faster? One seed (11).
 env_id: RemoteWireDrive-v0

@@ -5,7 +5,6 @@ env:
   gait_modulation: true
   history_steps: 4
   privileged: true
-  residual_speed_limit: 0.04
   rewards:
     alive: 6.0
     attitude: 20.0
@@ -19,7 +18,6 @@ eval:
   episodes: 8
   freq: 100000
   seed_offset: 10000
-init_from: runs/distill/s2i
 n_envs: 32
 policy: asymmetric
 ppo:
@@ -39,4 +37,4 @@ ppo:
     - 128
   vf_coef: 0.5
 seed: 11
-total_timesteps: 1000000
+total_timesteps: 1500000
