@@ -144,3 +144,17 @@ def test_no_mujoco_log_file_in_the_working_directory(tmp_path):
     assert r.stdout.strip() == "simulation_error"
     assert "rwd_env.mujoco" in r.stderr and "QVEL" in r.stderr
     assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
+
+
+def test_init_from_none_starts_fresh_whatever_the_config_names(tmp_path):
+    """--init-from none drops the config's init_from (here a directory that does not
+    exist, which the run would refuse): the run trains from fresh weights and the saved
+    config says so; a named directory overrides the config's the same way."""
+    cfg = _config(tmp_path)
+    cfg.write_text(cfg.read_text() + "init_from: policies/no_such_run\n")
+    bad = _run(tmp_path, cfg=cfg)
+    assert bad.returncode != 0 and "no_such_run" in bad.stderr
+    ok = _run(tmp_path, "--init-from", "none", "--overwrite", cfg=cfg)
+    assert ok.returncode == 0, ok.stderr
+    saved = (tmp_path / "policies" / "run" / "train_config.yaml").read_text()
+    assert "init_from" not in saved

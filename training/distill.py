@@ -2,13 +2,17 @@
 
     # round 0: the bound walks 64 robots, the student's observation recorded beside its actions
     python training/distill.py collect --robots 64 --seed 200000 --out runs/distill/d0.npz
-    # the actor fitted to the labels (policies/floor's architecture and observation)
+    # the actor fitted to the labels (policies/floor_ppo's architecture and observation)
     python training/distill.py fit --data runs/distill/d0.npz --seed 11 --out runs/distill/s0
     # round 1 (DAgger): the student walks, the bound labels its states
     python training/distill.py collect --student runs/distill/s0 --beta 0 --robots 64 \
         --seed 200064 --out runs/distill/d1.npz
     python training/distill.py fit --data runs/distill/d0.npz runs/distill/d1.npz \
         --seed 11 --out runs/distill/s1
+
+``collect --teacher command`` makes the steering bound (``rwd_env.mpc.CommandSampling``)
+the teacher instead, walking to the commands the env draws, for a student whose base
+reads the command (``training/configs/floor_command_student.yaml``).
 
 ``collect`` runs ``rwd_env.distill.Distiller`` over the floor bound's walks
 (``rwd_env.experiments.floor_bound.walks``: randomised physics, each walk to the chain's
@@ -40,14 +44,22 @@ def collect(a) -> int:
     from rwd_env.envs.config import EnvConfig
     from rwd_env.evaluation import Controller
     from rwd_env.experiments.floor_bound import walks
-    from rwd_env.mpc import FloorCost, PredictiveSampling
+    from rwd_env.mpc import CommandSampling, FloorCost, PredictiveSampling
 
     base = EnvConfig.from_dict(json.loads((a.base / "env_config.json").read_text()))
-    cost = FloorCost(lateral=a.lateral_weight, heading=a.heading_weight)
-    teacher = PredictiveSampling(residual_scale=base.residual_scale,
-                                 gait_modulation=base.gait_modulation, samples=a.samples,
-                                 horizon=a.horizon, replan_every=a.replan_every,
-                                 noise=a.noise, seed=a.plan_seed, cost=cost)
+    plan = dict(residual_scale=base.residual_scale, gait_modulation=base.gait_modulation,
+                samples=a.samples, horizon=a.horizon, replan_every=a.replan_every,
+                noise=a.noise, seed=a.plan_seed)
+    if a.teacher == "command":  # the steering bound, walking to the env's own commands
+        if not base.commands:
+            raise SystemExit(f"--teacher command walks to commands: {a.base}'s env config "
+                             f"has commands=False (train a base with commands: true)")
+        teacher = CommandSampling(modulation_scale=base.modulation_scale,
+                                  command_forward_max=base.command_forward_max,
+                                  command_yaw_rate_max=base.command_yaw_rate_max, **plan)
+    else:
+        teacher = PredictiveSampling(
+            cost=FloorCost(lateral=a.lateral_weight, heading=a.heading_weight), **plan)
     student = Controller(a.student) if a.student is not None else None
     d = Distiller(teacher, base, student=student, beta=a.beta, action_noise=a.action_noise,
                   seed=a.seed)
@@ -63,7 +75,7 @@ def collect(a) -> int:
         "command": " ".join([Path(sys.argv[0]).name, *sys.argv[1:]]),
         "machine": f"{platform.platform()}, {os.cpu_count()} cores",
         "seconds": time.time() - t0, "labelled_steps": int(len(data["obs"])),
-        "teacher": {"samples": a.samples, "horizon": a.horizon,
+        "teacher": {"kind": a.teacher, "samples": a.samples, "horizon": a.horizon,
                     "replan_every": a.replan_every, "noise": a.noise,
                     "lateral_weight": a.lateral_weight, "heading_weight": a.heading_weight,
                     "plan_seed": a.plan_seed},
@@ -215,7 +227,7 @@ def main(argv=None) -> int:
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = ap.add_subparsers(dest="cmd", required=True)
     c = sub.add_parser("collect", help="the bound's labels on its own or a student's walks")
-    c.add_argument("--base", type=Path, default=REPO / "policies" / "floor",
+    c.add_argument("--base", type=Path, default=REPO / "policies" / "floor_ppo",
                    help="the policy directory whose observation the student reads")
     c.add_argument("--student", type=Path, default=None, help="a student policy directory")
     c.add_argument("--beta", type=float, default=1.0,
@@ -230,6 +242,10 @@ def main(argv=None) -> int:
     c.add_argument("--replan-every", type=int, default=5)
     c.add_argument("--noise", type=float, default=0.3)
     c.add_argument("--plan-seed", type=int, default=0)
+    c.add_argument("--teacher", choices=("floor", "command"), default="floor",
+                   help="floor: the floor bound (PredictiveSampling, FloorCost); command: "
+                        "the steering bound (CommandSampling, CommandCost) walking to the "
+                        "commands the env draws (the base's config needs commands: true)")
     c.add_argument("--lateral-weight", type=float, default=0.0,
                    help="the teacher's FloorCost lateral weight (default 0: a blind student "
                         "cannot see where the start line is, so it cannot learn the "
@@ -238,7 +254,7 @@ def main(argv=None) -> int:
                    help="the teacher's FloorCost heading weight (default 0, as --lateral-weight)")
     c.add_argument("--out", type=Path, required=True)
     f = sub.add_parser("fit", help="the student's actor fitted to the labels")
-    f.add_argument("--base", type=Path, default=REPO / "policies" / "floor")
+    f.add_argument("--base", type=Path, default=REPO / "policies" / "floor_ppo")
     f.add_argument("--data", type=Path, nargs="+", required=True)
     f.add_argument("--seed", type=int, default=11)
     f.add_argument("--epochs", type=int, default=60)

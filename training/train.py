@@ -214,6 +214,9 @@ def parse_args(argv=None) -> argparse.Namespace:
     ap.add_argument("--run-name", default=None,
                     help="names results/<run>/ and policies/<run>/ (default: config name)")
     ap.add_argument("--device", default="cpu", help="torch device for PPO (cpu, cuda, auto)")
+    ap.add_argument("--init-from", default=None,
+                    help="a policy directory to start from, overrides the config's "
+                         "init_from; 'none': fresh weights (e.g. a distillation's base)")
     ap.add_argument("--resume", type=Path, default=None,
                     help="continue from a run directory (policies/<run>) or a checkpoint "
                          "zip in its checkpoints/ (normalisation statistics beside it)")
@@ -528,6 +531,11 @@ def build(args: argparse.Namespace, interrupt: Interrupt) -> Run:
                      ("n_envs", args.n_envs), ("seed", args.seed), ("vec_env", args.vec_env)):
         if val is not None:
             raw[key] = val
+    if args.init_from is not None:  # "none": fresh weights, whatever the config names
+        if args.init_from == "none":
+            raw.pop("init_from", None)
+        else:
+            raw["init_from"] = args.init_from
     cfg = TrainConfig.from_mapping(raw)
     import torch
 
