@@ -122,11 +122,13 @@ def _data_label(path: Path, fit: dict, k: int, data_dir: Path | None = None) -> 
     who = "teacher" if m["beta"] == 1.0 else \
         f"{Path(m['student']).name} (beta {m['beta']:g})"
     noise = f", noise {m.get('action_noise', 0.0):g}" if m.get("action_noise") else ""
-    steer = m["teacher"].get("lateral_weight", 0.5)
+    if m["teacher"].get("kind") == "command":
+        cost = " (the steering bound)"
+    else:
+        cost = "" if m["teacher"].get("lateral_weight", 0.5) == 0 else " (bound's cost)"
     by = fit.get("held_mse_by_file")
     mse = f", held-out MSE {by[k]:.3f}" if by and by[k] is not None else ""
-    return f"{path.stem}: {who}{noise}, {len(m['walks'])} walks" + \
-        ("" if steer == 0 else " (bound's cost)") + mse
+    return f"{path.stem}: {who}{noise}, {len(m['walks'])} walks{cost}{mse}"
 
 
 def bound_checks(bound: Path, evals) -> list[str]:
