@@ -678,6 +678,32 @@ def test_tracker_poses_over_a_real_udp_socket_steer_toward_the_goal(tmp_path):
     assert s["torque_enabled_after"] == []
 
 
+def test_tracker_takes_its_first_frame_at_the_start_as_the_envs_does(tmp_path):
+    """The simulated tracker's first frame is the start pose at 0 s, so its first report
+    (100 ms late) is the runner's command from cycle 5 on, the step at which goal_walk's
+    operator first commands (tests/test_experiments.py), and the feed sends one report
+    every 5 cycles from there."""
+    pdir = _policy_dir(tmp_path, 0.0, commands=True)
+    s = run_over_emulated_bus(pdir, 0.6, CFG, seed=0, commands="udp:0", goal=(0.3, 0.0),
+                              tracker=True, log_path=tmp_path / "l.jsonl")
+    recs = [json.loads(x) for x in (tmp_path / "l.jsonl").read_text().splitlines()]
+    cmds = np.array([r["command"] for r in recs if r.get("phase") == "gait"])
+    assert len(cmds) == 30
+    assert np.all(cmds[:5] == 0.0) and np.all(cmds[5:, 0] > 0.0)
+    changes = [k for k in range(1, 30) if not np.array_equal(cmds[k], cmds[k - 1])]
+    assert changes == [5, 10, 15, 20, 25]
+    assert s["tracker_poses_sent"] == 6  # the frames of 0-0.5 s, the last after cycle 30
+
+
+def test_a_run_can_record_the_torso_path(tmp_path):
+    """``path=True``: the summary has the torso's (x, y) after every simulated step, the
+    last one where the run ended."""
+    s = run_over_emulated_bus(None, 0.4, CFG, seed=0, path=True)
+    p = np.array(s["torso_path_m"])
+    assert p.shape == (20, 2)
+    np.testing.assert_array_equal(p[-1], s["coupling"].sim.torso_pos()[:2])
+
+
 def test_the_walk_watch_keeps_the_peak_until_the_chain_is_first_straight():
     """The env's floor walk ends where the chain is first straight; the runner goes on.
     The watch keeps the peak tension until then, and when it was."""

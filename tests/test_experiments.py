@@ -88,6 +88,35 @@ def test_goal_walk_feeds_the_operators_command_to_the_policy_and_records_each_ro
     assert np.all(seen[:5] == 0.0) and np.all(seen[10:, :, 0] > 0.0)
 
 
+def test_goal_walk_gives_each_robot_its_own_tracker_when_given_a_seed_each():
+    """Robots on given physics (home pose, no randomisation) with one tracker seed each:
+    robot 1's commands walking beside robot 0 are its commands walking alone with its
+    seed, the noise the emulated bus's one-robot PoseFeed draws (goal_bus)."""
+    from rwd_env.experiments import goal_walk as gw
+    from rwd_env.model import sample_params
+    from rwd_env.operator import Tracker
+
+    rng = np.random.default_rng(3)
+    params = [sample_params(rng)[0] for _ in range(2)]
+    goals = np.array([[0.2, 0.02], [0.15, -0.03]])
+    both, alone = _CommandedOpenLoop(), _CommandedOpenLoop()
+    gw.run(both, 2, 0, 1, Tracker(), steps=40, params=params, goals=goals,
+           tracker_seed=[10_000, 10_001])
+    gw.run(alone, 1, 0, 1, Tracker(), steps=40, params=params[1:], goals=goals[1:],
+           tracker_seed=[10_001])
+    seen_both, seen_alone = np.array(both.seen), np.array(alone.seen)
+    assert np.any(seen_alone[10:] != 0.0)
+    np.testing.assert_array_equal(seen_both[:, 1], seen_alone[:, 0])
+
+
+def test_goal_walk_refuses_goals_of_the_wrong_shape():
+    from rwd_env.experiments import goal_walk as gw
+    from rwd_env.operator import Tracker
+
+    with pytest.raises(ValueError, match=r"shape \(2, 2\)"):
+        gw.run(_CommandedOpenLoop(), 2, 0, 1, Tracker(), steps=5, goals=np.zeros((3, 2)))
+
+
 def test_goal_walk_refuses_a_policy_without_commands():
     from rwd_env.evaluation import Controller
     from rwd_env.experiments import goal_walk as gw
@@ -247,3 +276,27 @@ def test_goal_walk_start_frame_rotates_by_the_start_heading():
     np.testing.assert_allclose(to_world(np.array([[1.0, 0.0], [0.0, 1.0]]),
                                         np.array([np.pi / 2, np.pi])),
                                [[0.0, 1.0], [0.0, -1.0]], atol=1e-15)
+
+
+def test_goal_bus_walks_the_same_robot_in_the_env_and_over_the_emulated_bus(tmp_path):
+    """goal_bus for one robot and 1 s: the JSON has both walks' ends and the distance
+    between them, the bus run got the tracker's reports as commands (the frames of
+    0-0.8 s arrive within the second, one each 0.1 s), none rejected or stale, and no
+    motor is left torqued; the report names its command."""
+    from rwd_env.experiments import goal_bus
+
+    out = tmp_path / "gb"
+    assert goal_bus.main(["--policy", str(REPO / "policies/floor_command"), "--robots", "1",
+                          "--seconds", "1", "--out", str(out)]) == 0
+    d = json.loads((out / "goal_bus.json").read_text())
+    row = d["robots"][0]
+    assert {"goal", "env", "bus", "env_noisy", "bus_to_env_m", "noisy_to_env_m"} <= set(row)
+    end, env_end = np.array(row["bus"]["end"]), np.array(row["env"]["end"])
+    assert abs(np.hypot(*(end - env_end)) - row["bus_to_env_m"]) < 1e-4  # ends rounded
+    assert row["walk_s"] == 1.0
+    assert row["bus"]["commands_received"] == 9
+    assert row["bus"]["commands_rejected"] == 0 and row["bus"]["command_stale_events"] == 0
+    assert row["bus"]["torque_enabled_after"] == []
+    assert "--seconds 1 " in d["command"]
+    assert (out / "goal_bus.md").read_text().startswith(f"Regenerate: `{d['command']}`")
+    assert (out / "goal_bus.png").is_file()

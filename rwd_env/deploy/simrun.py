@@ -52,7 +52,8 @@ def emulated_robot(cfg: MotorConfig, seed: int = 0, task: str = "floor",
 class PoseFeed:
     """The simulated robot's torso pose as an overhead tracker reports it (``Tracker``),
     sent as JSON ``{"x", "y", "yaw"}`` over UDP to ``address`` after each control step of
-    the emulated robot (the tracker's clock is the simulation's)."""
+    the emulated robot and once before the first (the tracker's clock is the
+    simulation's: the frames fall when ``goal_walk``'s tracker takes them)."""
 
     def __init__(self, tracker: Tracker, sim, address, seed: int):
         import socket
@@ -99,7 +100,8 @@ def run_over_emulated_bus(policy_dir: Path | None, duration: float, cfg: MotorCo
                           walking_scale: float | None = None, task: str = "floor",
                           physics: dict | None = None, drop_every: int | None = None,
                           robot: PhysicsParams | None = None, commands: str | None = None,
-                          goal=None, tracker: bool | Tracker = False) -> dict:
+                          goal=None, tracker: bool | Tracker = False,
+                          path: bool = False) -> dict:
     """Run the runner for ``duration`` s over the emulated bus; returns a summary.
     ``drop_every``: the bus loses one status packet in this many; ``robot``: what the
     controller believes (the corrected plan, ``deploy --robot``), ``physics`` the truth.
@@ -107,7 +109,8 @@ def run_over_emulated_bus(policy_dir: Path | None, duration: float, cfg: MotorCo
     ``training/evaluate.py`` measures it (after the first fifth of the gait). ``commands``
     (a ``--commands`` source) and ``goal`` steer a policy trained with commands;
     ``tracker`` (True: ``Tracker()``) sends the simulated torso's pose, as an overhead
-    tracker would, to the ``udp:PORT`` source over a real socket."""
+    tracker would, to the ``udp:PORT`` source over a real socket. ``path``: the summary
+    has ``torso_path_m``, the torso's (x, y) in the world after every simulated step."""
     from rwd_env.deploy.bus import DynamixelBus
 
     cfg = MotorConfig(**{**cfg.to_dict(), "ramp_time": ramp_time})
@@ -128,11 +131,16 @@ def run_over_emulated_bus(policy_dir: Path | None, duration: float, cfg: MotorCo
                     raise ValueError("the simulated tracker sends poses to a udp:PORT source")
                 feed = PoseFeed(Tracker() if tracker is True else tracker, env.sim,
                                 gate.source.address, seed)
+                feed(0, 0.0)  # the camera's first frame: the start pose at 0 s, as the env's
                 coupling.after_step.append(feed)
             walk = _WalkWatch(env.sim, policy.env_cfg.tether_taut_slack if policy else
                               EnvConfig().tether_taut_slack) if task == "floor" else None
             if walk is not None:
                 coupling.after_step.append(walk)
+            torso_path: list[list[float]] = []
+            if path:
+                coupling.after_step.append(
+                    lambda steps, dt: torso_path.append(env.sim.torso_pos()[:2].tolist()))
             runner = Runner(dxl, cfg, Calibration(zeros, cfg.drum_radius), policy,
                             walking_scale=walking_scale, log_path=log_path, pace=False,
                             task=task, robot=robot, commands=gate)
@@ -156,6 +164,8 @@ def run_over_emulated_bus(policy_dir: Path | None, duration: float, cfg: MotorCo
         summary.update(chain_straight_at_s=walk.straight_at, peak_tension_walk_N=walk.peak)
     if feed is not None:
         summary["tracker_poses_sent"] = feed.sent
+    if path:
+        summary["torso_path_m"] = torso_path
     summary["runner"] = runner
     summary["coupling"] = coupling
     return summary

@@ -173,9 +173,11 @@ class CommandedController(Controller):
 
 class SteeredController(CommandedController):
     """``policy`` walking to a command that a ``GoalOperator`` per robot sets from
-    ``Tracker`` reports of the true torso pose."""
+    ``Tracker`` reports of the true torso pose. ``seed``: the tracker's noise, one draw
+    for all robots; a sequence of seeds gives each robot a tracker of its own (as the
+    emulated bus's ``PoseFeed`` of one robot draws it)."""
 
-    def __init__(self, policy: Controller, goals: np.ndarray, tracker: Tracker, seed: int,
+    def __init__(self, policy: Controller, goals: np.ndarray, tracker: Tracker, seed,
                  stop_radius: float = STOP_RADIUS):
         super().__init__(policy)
         self.goals, self.tracker_cfg, self.seed = goals, tracker, seed
@@ -185,7 +187,15 @@ class SteeredController(CommandedController):
         """Called before the robots are reset: their start is read at the first step."""
         super().bind(core)
         self.start = None
-        self.tracker = PoseTracker(self.tracker_cfg, core.n, np.random.default_rng(self.seed))
+        if np.ndim(self.seed):
+            if len(self.seed) != core.n:
+                raise ValueError(f"need one tracker seed per robot ({core.n}), got "
+                                 f"{len(self.seed)}")
+            self.trackers = [PoseTracker(self.tracker_cfg, 1, np.random.default_rng(int(s)))
+                             for s in self.seed]
+        else:
+            self.trackers = [PoseTracker(self.tracker_cfg, core.n,
+                                         np.random.default_rng(self.seed))]
         self.t = 0
         self.commands = np.zeros((core.n, 2))
 
@@ -207,7 +217,12 @@ class SteeredController(CommandedController):
     def act(self, obs: np.ndarray, act_dim: int) -> np.ndarray:
         if self.start is None:
             self._start()
-        seen, _ = self.tracker.observe(self.t * CONTROL_DT, planar_pose(self.core.sim))
+        poses, t = planar_pose(self.core.sim), self.t * CONTROL_DT
+        if len(self.trackers) == 1:
+            seen, _ = self.trackers[0].observe(t, poses)
+        else:
+            each = [tr.observe(t, poses[i:i + 1])[0] for i, tr in enumerate(self.trackers)]
+            seen = None if each[0] is None else np.concatenate(each)
         if seen is not None:  # before the first report the command stays zero
             self.commands = np.concatenate([op.command(seen[i]) for i, op in
                                             enumerate(self.ops)])
@@ -216,15 +231,31 @@ class SteeredController(CommandedController):
 
 
 def run(policy: Controller, robots: int, seed: int, goal_seed: int, tracker: Tracker,
-        steps: int = STEPS, stop_radius: float = STOP_RADIUS) -> dict:
-    """``policy`` (a command-conditioned ``Controller``) steered to one goal per robot."""
+        steps: int = STEPS, stop_radius: float = STOP_RADIUS, params=None,
+        goals: np.ndarray | None = None, tracker_seed=None) -> dict:
+    """``policy`` (a command-conditioned ``Controller``) steered to one goal per robot.
+
+    By default robot i is the randomised robot of env seed ``seed`` + i, the goals are
+    ``draw_goals(robots, room, goal_seed)`` and the tracker's noise is drawn from
+    ``goal_seed``. ``params`` (one ``PhysicsParams`` per robot) walks those robots
+    instead, from the home pose and without randomisation (what the emulated bus
+    simulates); ``goals`` (robots, 2) m in the start frame replaces the draw;
+    ``tracker_seed`` the tracker's noise seed (one per robot: a tracker each)."""
     from rwd_env.envs.config import EnvConfig
 
     seeds = [seed + i for i in range(robots)]
+    if params is not None and len(params) != robots:
+        raise ValueError(f"need one PhysicsParams per robot ({robots}), got {len(params)}")
     room = room_ahead()
-    goals = draw_goals(robots, room, goal_seed)
-    ctrl = SteeredController(policy, goals, tracker, goal_seed, stop_radius)
-    cfg = EnvConfig(task="floor", domain_randomization=True, **ctrl.env_kwargs())
+    goals = draw_goals(robots, room, goal_seed) if goals is None else \
+        np.asarray(goals, dtype=float)
+    if goals.shape != (robots, 2) or not np.all(np.isfinite(goals)):
+        raise ValueError(f"goals must be finite, shape ({robots}, 2), got {goals.tolist()}")
+    ctrl = SteeredController(policy, goals, tracker,
+                             goal_seed if tracker_seed is None else tracker_seed, stop_radius)
+    randomized = params is None
+    cfg = EnvConfig(task="floor", domain_randomization=randomized, **ctrl.env_kwargs())
+    robot = {"seeds": seeds} if randomized else {"params": list(params)}
     n = robots
     inside = np.zeros(n)
     first = np.full(n, np.nan)
@@ -246,12 +277,12 @@ def run(policy: Controller, robots: int, seed: int, goal_seed: int, tracker: Tra
         done |= inside * CONTROL_DT >= SETTLE_S  # the walk ends: arrived and stood there
 
     t0 = time.time()
-    r = rollout(cfg, steps, seeds=seeds, controller=ctrl, on_step=on_step)
+    r = rollout(cfg, steps, controller=ctrl, on_step=on_step, **robot)
     # (n, T, 2) in each robot's start frame; held at each walk's end
     world = np.stack(track, axis=1)
     paths = np.stack([to_world(world[i] - ctrl.start[i, :2], -ctrl.start[i, 2])
                       for i in range(n)])
-    ol = rollout(EnvConfig(task="floor", domain_randomization=True), steps, seeds=seeds)
+    ol = rollout(EnvConfig(task="floor", domain_randomization=randomized), steps, **robot)
     rows = []
     for i, e in enumerate(r["episodes"]):
         steps = e["steps"]
@@ -268,7 +299,8 @@ def run(policy: Controller, robots: int, seed: int, goal_seed: int, tracker: Tra
             float(100 * np.hypot(*g) / first[i]),
             "open_loop_speed_cm_s": float(ol["episodes"][i]["free_speed_cm_s"]),
             "open_loop_fell": bool(ol["episodes"][i]["fell"])})
-    return {"robots": rows, "room_m": room, "paths": paths, "seconds": time.time() - t0}
+    return {"robots": rows, "room_m": room, "paths": paths, "seconds": time.time() - t0,
+            "world_goals": ctrl.world_goals, "start": ctrl.start}
 
 
 def _plot(res: dict, out: Path) -> None:

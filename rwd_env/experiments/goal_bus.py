@@ -1,0 +1,252 @@
+"""The goal walk over the emulated Dynamixel bus against the same walk in the env.
+
+    python -m rwd_env.experiments.goal_bus --policy policies/floor_command --robots 20 \
+        --seed 1818 --out results/goal_walk/bus
+
+Issue 28's last target: the hardware runner, steered by a tracker's poses over UDP, gets
+its robot where the env's goal walk gets the same robot. For each of ``--robots`` robots
+drawn by ``rwd_env.model.sample_params`` (this script's own ``--seed``, as
+``deploy_check`` draws them; never a training or evaluation seed) and one goal each
+(``goal_walk.draw_goals``, numpy seed ``--goal-seed``):
+
+* **env**: ``goal_walk.run`` on that robot's physics from the home pose, without the
+  observation's sensor noise (the runner reads quantised registers instead), the simulated
+  tracker (``rwd_env.operator.Tracker``: 10 Hz, 100 ms, 5 mm, 0.02 rad) reporting to a
+  ``GoalOperator``; the walk ends after ``--seconds``, at the chain's end, a fall, or a
+  second inside the operator's stop radius;
+* **bus**: ``python -m rwd_env.deploy sim --policy DIR --commands udp:PORT --goal X Y
+  --tracker --physics <the robot>`` for as long as the env's walk lasted: the runner
+  (ONNX policy, Protocol 2.0 packets to emulated motors coupled to the simulator) reads
+  the poses a ``PoseFeed`` sends it over a real UDP socket, its own ``GoalOperator``
+  (``rwd_env.deploy.commands.CommandGate``) turning them into commands. The feed's noise
+  is the env tracker's draw (seed 10000 + robot), so both walks see the same noise
+  sequence as long as they walk the same path.
+
+A third walk sets the scale: the env's walk again with the sensor noise the policy was
+trained with (one draw), no bus in between. The physics amplifies any difference that
+small (the goals' quantisation to 0.02 mm, a sensor noise draw) and a policy that reads
+tensions through a 4-step memory walks apart from the reference (``tests/test_deploy.py``:
+2.6 cm aside after 4 s without an operator); the operator pulls walks that reach the goal
+back together. Per robot (``"robots"`` in the JSON): the goal, each walk's end point (m,
+start frame) and distance to the goal, the bus's and the noisy walk's distance from the
+reference's end point (``bus_to_env_m``, the target 1 cm; ``noisy_to_env_m``), the bus
+run's UDP counts and the motors left torqued after it. Writes
+``<out>/goal_bus.{md,json}`` and ``goal_bus.png`` (the first robots' three walks from
+above).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import time
+from pathlib import Path
+
+import numpy as np
+
+from rwd_env.evaluation import Controller, mean_ci
+from rwd_env.experiments import goal_walk as gw
+from rwd_env.experiments.report import write_report
+from rwd_env.operator import Tracker, wrap
+
+AGREE_M = 0.01  # the issue's target: the bus's end within 1 cm of the env's
+TRACKER_SEED = 10_000  # + the robot: PoseFeed's noise seed for the bus run of seed k
+
+
+NO_SENSOR_NOISE = {"obs_noise_drum_pos": 0.0, "obs_noise_drum_vel": 0.0,
+                   "obs_noise_tension": 0.0}
+
+
+class NoiselessSensors(Controller):
+    """A policy (``Controller(run_dir)``) in an env whose observation carries no sensor
+    noise: the runner reads the emulated motors' quantised registers, not noisy ones, and
+    the env's noise would be one more draw the two walks do not share."""
+
+    def env_kwargs(self) -> dict:
+        return {**super().env_kwargs(), **NO_SENSOR_NOISE}
+
+
+def run(policy: Path, robots: int, seed: int, goal_seed: int, seconds: float) -> dict:
+    """Env and bus goal walks of ``policy`` on each drawn robot."""
+    from rwd_env.deploy.config import MotorConfig
+    from rwd_env.deploy.simrun import run_over_emulated_bus
+    from rwd_env.model import sample_params
+
+    rng = np.random.default_rng(seed)
+    params = [sample_params(rng)[0] for _ in range(robots)]
+    goals = gw.draw_goals(robots, gw.room_ahead(), goal_seed)
+    steps = int(round(seconds / gw.CONTROL_DT))
+    # the env's walks side by side, robot k's tracker drawing what the bus run's draws
+    env = gw.run(NoiselessSensors(policy), robots, 0, goal_seed, Tracker(), steps=steps,
+                 params=params, goals=goals,
+                 tracker_seed=[TRACKER_SEED + k for k in range(robots)])
+    # the same walks with the sensor noise the policy was trained with (one draw): how far
+    # apart an imperceptible difference puts the ends, with no bus in between
+    noisy = gw.run(Controller(policy), robots, 0, goal_seed, Tracker(), steps=steps,
+                   params=params, goals=goals,
+                   tracker_seed=[TRACKER_SEED + k for k in range(robots)])
+    rows, bus_paths = [], []
+    for k in range(robots):
+        e = env["robots"][k]
+        start = env["start"][k]  # x, y, heading: the home pose, the same on the bus
+        walk_s = e["walk_s"]
+        s = run_over_emulated_bus(policy, walk_s, MotorConfig(), seed=k,
+                                  physics=params[k].to_dict(), commands="udp:0",
+                                  goal=tuple(float(v) for v in env["world_goals"][k]),
+                                  tracker=True, path=True)
+        sim = s["coupling"].sim
+        end = gw.to_world(sim.torso_pos()[:2] - start[:2], -start[2])
+        yaw = float(sim.torso_rpy()[2])
+        g = goals[k]
+        bus_err = float(np.hypot(*(end - g)))
+        rows.append({
+            "robot": k, "goal": g.round(4).tolist(), "walk_s": walk_s,
+            "env": {"end": e["end"], "error_m": e["error_m"],
+                    "heading_error_rad": e["heading_error_rad"], "fell": e["fell"]},
+            "bus": {"end": end.round(4).tolist(), "error_m": bus_err,
+                    "heading_error_rad": float(abs(wrap(yaw - start[2]
+                                                        - np.arctan2(g[1], g[0])))),
+                    "commands_received": s["commands_received"],
+                    "commands_rejected": s["commands_rejected"],
+                    "command_stale_events": s["command_stale_events"],
+                    "tracker_poses_sent": s["tracker_poses_sent"],
+                    "stopped_by": s["stopped_by"],
+                    "peak_tension_N": s["peak_tension_N"],
+                    "torque_enabled_after": s["torque_enabled_after"]},
+            "bus_to_env_m": float(np.hypot(*(end - np.array(e["end"])))),
+            "env_noisy": {"end": noisy["robots"][k]["end"],
+                          "error_m": noisy["robots"][k]["error_m"]},
+            "noisy_to_env_m": float(np.hypot(*(np.array(noisy["robots"][k]["end"])
+                                               - np.array(e["end"]))))})
+        poses = np.array(s["torso_path_m"]).reshape(-1, 2)
+        bus_paths.append(gw.to_world(np.vstack([start[:2], poses]) - start[:2], -start[2]))
+        print(f"robot {k}: env {e['error_m'] * 100:.1f} cm from its goal, bus "
+              f"{bus_err * 100:.1f} cm; ends {rows[-1]['bus_to_env_m'] * 100:.1f} cm apart",
+              flush=True)
+    return {"robots": rows, "env_paths": list(env["paths"]), "bus_paths": bus_paths,
+            "noisy_paths": list(noisy["paths"])}
+
+
+PLOTTED = 8  # robots drawn, one panel each
+
+
+def _plot(res: dict, out: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    n = min(PLOTTED, len(res["robots"]))
+    cols = min(4, n)
+    rows_ = -(-n // cols)
+    fig, axes = plt.subplots(rows_, cols, figsize=(3.2 * cols, 2.6 * rows_), squeeze=False)
+    for k in range(rows_ * cols):
+        ax = axes.flat[k]
+        if k >= n:
+            ax.axis("off")
+            continue
+        row = res["robots"][k]
+        for key, color, ls, label in (("env_paths", "C0", "-", "env"),
+                                      ("bus_paths", "C1", "--", "emulated bus"),
+                                      ("noisy_paths", "C2", ":", "env, sensor noise")):
+            p = res[key][k]
+            ax.plot(p[:, 0], p[:, 1], lw=0.9, color=color, ls=ls, label=label)
+        ax.plot(*row["goal"], "k+", ms=8, mew=1.5)
+        ax.set_title(f"robot {k}: ends {row['bus_to_env_m'] * 100:.1f} cm apart (bus), "
+                     f"{row['noisy_to_env_m'] * 100:.1f} (noise)", fontsize=7)
+        ax.set_aspect("equal")
+        ax.tick_params(labelsize=6)
+        if k == 0:
+            ax.legend(fontsize=6)
+    fig.supxlabel("x [m] (start heading)", fontsize=8)
+    fig.supylabel("y [m]", fontsize=8)
+    fig.suptitle("the same goal walk (+) in the env, over the emulated bus and in the env "
+                 "with one draw of sensor noise", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(out / "goal_bus.png", dpi=120)
+    plt.close(fig)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m rwd_env.experiments.goal_bus",
+                                 description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--policy", type=Path, required=True,
+                    help="a floor policy trained with commands (policies/floor_command)")
+    ap.add_argument("--robots", type=int, default=20)
+    ap.add_argument("--seed", type=int, default=1818, help="the robots' draw")
+    ap.add_argument("--goal-seed", type=int, default=2828, help="the goals' draw")
+    ap.add_argument("--seconds", type=float, default=gw.STEPS * gw.CONTROL_DT,
+                    help="s: the longest walk")
+    ap.add_argument("--out", type=Path, default=Path("results/goal_walk/bus"))
+    a = ap.parse_args(argv)
+    if a.robots < 1 or not a.seconds >= 1.0:
+        ap.error(f"need --robots >= 1 and --seconds >= 1, got {a.robots}, {a.seconds}")
+    t0 = time.time()
+    try:
+        res = run(a.policy, a.robots, a.seed, a.goal_seed, a.seconds)
+    except ValueError as e:
+        ap.error(str(e))
+    rows = res["robots"]
+    apart = np.array([r["bus_to_env_m"] for r in rows])
+    noisy_apart = np.array([r["noisy_to_env_m"] for r in rows])
+    env_err = np.array([r["env"]["error_m"] for r in rows])
+    bus_err = np.array([r["bus"]["error_m"] for r in rows])
+    noisy_err = np.array([r["env_noisy"]["error_m"] for r in rows])
+    torqued = [r["robot"] for r in rows if r["bus"]["torque_enabled_after"]]
+    counts = {k: sum(r["bus"][k] for r in rows) for k in
+              ("commands_received", "commands_rejected", "command_stale_events",
+               "tracker_poses_sent")}
+    seconds = "" if a.seconds == gw.STEPS * gw.CONTROL_DT else f" --seconds {a.seconds:g}"
+    cmd = (f"python -m rwd_env.experiments.goal_bus --policy {a.policy} --robots {a.robots} "
+           f"--seed {a.seed} --goal-seed {a.goal_seed}{seconds} --out {a.out}")
+
+    def cm(x):
+        m, ci = mean_ci(x)
+        return f"{m * 100:.1f} ± {ci * 100:.1f}" if len(x) > 1 else f"{m * 100:.1f}"
+
+    def apart_row(name, x):
+        return (f"| {name} | {cm(x)} | {np.median(x) * 100:.1f} | {x.max() * 100:.1f} | "
+                f"{np.mean(x <= AGREE_M):.0%} |")
+
+    lines = [
+        f"Regenerate: `{cmd}`",
+        f"Policy: `{a.policy}`. Machine: {platform.platform()}, {os.cpu_count()} cores; "
+        f"{time.time() - t0:.0f} s. {a.robots} robots drawn by "
+        f"`rwd_env.model.sample_params` (numpy seed {a.seed}), from the home pose, one goal "
+        f"each (numpy seed {a.goal_seed}, as `goal_walk` draws them); walks up to "
+        f"{a.seconds:g} s; tracker 10 Hz, 100 ms, 5 mm, 0.02 rad, robot k's noise drawn "
+        f"from seed {TRACKER_SEED} + k in every walk (the bus run's sent over UDP on "
+        f"127.0.0.1); operator stop radius {gw.STOP_RADIUS * 100:g} cm.", "",
+        "Each walk's end against its goal:", "",
+        "| walk | within 3 cm | distance to the goal [cm] |", "|---|---:|---:|",
+        f"| env, no sensor noise (the reference) | {np.mean(env_err <= gw.ARRIVED_M):.0%} | "
+        f"{cm(env_err)} |",
+        f"| emulated bus (the runner) | {np.mean(bus_err <= gw.ARRIVED_M):.0%} | "
+        f"{cm(bus_err)} |",
+        f"| env, with the trained sensor noise | {np.mean(noisy_err <= gw.ARRIVED_M):.0%} | "
+        f"{cm(noisy_err)} |", "",
+        f"Bus minus env, paired: {cm(bus_err - env_err)} cm. Each end against the "
+        f"reference's on the same robot:", "",
+        "| walk | apart [cm] | median | largest | within 1 cm |", "|---|---:|---:|---:|---:|",
+        apart_row("emulated bus", apart),
+        apart_row("env with sensor noise", noisy_apart), "",
+        f"The bus runs: {counts['tracker_poses_sent']} poses sent, "
+        f"{counts['commands_received']} commands received, {counts['commands_rejected']} "
+        f"rejected, {counts['command_stale_events']} stale events; motors left torqued: "
+        f"{torqued if torqued else 'none'}.", "",
+        "Target (issue 28): the bus's end within 1 cm of the env's on every robot: "
+        + ("met" if np.all(apart <= AGREE_M) else
+           f"**not met** ({np.sum(apart > AGREE_M)} of {len(rows)} farther)")
+        + "; no motor left torqued: " + ("met" if not torqued else "**not met**") + ".",
+    ]
+    write_report(a.out, "goal_bus", "\n".join(lines),
+                 {"command": cmd, "machine": platform.platform(), "robots": rows,
+                  "seed": a.seed, "goal_seed": a.goal_seed, "seconds": a.seconds})
+    _plot(res, a.out)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
