@@ -54,6 +54,12 @@
 # modulation, the command piece new): the mean evaluation reward -1844, 429, -1081 at
 # 0.1, 0.2, 0.3 M steps (its episodes ending after about 8 s), against 861 and 3371 at
 # 0.2 and 0.3 M from the distilled student (seed 11 both); stopped there.
+#
+# Commands drawn more often so that the policy learns to stop from a walk (command_period
+# 4 s, command_zero_probability 0.3, otherwise this file; seeds 11, 12, 13 from the same
+# student, 1 M steps): on 100 validation goals (seeds 500000+, goal seed 2828) 14 %, 6 %
+# and 9 % end within 3 cm, against 20 % for policies/floor_command (seed 13 of this
+# file) on the same goals; they stop no better (results/commands/distill/val_stop/).
 env_id: RemoteWireDrive-v0
 total_timesteps: 1000000
 init_from: policies/floor_command_distilled
