@@ -43,5 +43,5 @@ ppo:
     - 128
     - 128
   vf_coef: 0.5
-seed: 13
+seed: 11
 total_timesteps: 1000000

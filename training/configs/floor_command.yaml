@@ -58,8 +58,11 @@
 # Commands drawn more often so that the policy learns to stop from a walk (command_period
 # 4 s, command_zero_probability 0.3, otherwise this file; seeds 11, 12, 13 from the same
 # student, 1 M steps): on 100 validation goals (seeds 500000+, goal seed 2828) 14 %, 6 %
-# and 9 % end within 3 cm, against 20 % for policies/floor_command (seed 13 of this
-# file) on the same goals; they stop no better (results/commands/distill/val_stop/).
+# and 9 % end within 3 cm, against 20 % for this file's seed 13 on the same goals; they
+# stop no better (results/commands/distill/val_stop/). From a student fitted on DART at
+# noise 0.1 instead of 0.3 (results/commands/distill/val100/p01_ft_s*): 24 %, 28 %, 5 %.
+# policies/floor_command is this file at its seed 11 (32 % of those goals; seeds 12 and
+# 13: 19 %, 20 %; results/commands/distill/val100/).
 env_id: RemoteWireDrive-v0
 total_timesteps: 1000000
 init_from: policies/floor_command_distilled
