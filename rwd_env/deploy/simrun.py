@@ -19,6 +19,8 @@ from rwd_env.params import PhysicsParams
 # host can take far longer than a real bus's few ms, and the emulated bus's clock is the
 # simulation's, so the runner waits this long for a status packet before it retries
 EMULATED_PACKET_TIMEOUT_S = 0.25
+# the simulated tracker's noise of the run with seed k is drawn from seed this + k
+POSE_FEED_SEED = 10_000
 
 
 def emulated_robot(cfg: MotorConfig, seed: int = 0, task: str = "floor",
@@ -59,7 +61,7 @@ class PoseFeed:
         import socket
 
         self.sim, self.address = sim, address
-        self.tracker = PoseTracker(tracker, 1, np.random.default_rng(10_000 + seed))
+        self.tracker = PoseTracker(tracker, 1, np.random.default_rng(POSE_FEED_SEED + seed))
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sent = 0
 

@@ -45,13 +45,13 @@ from pathlib import Path
 
 import numpy as np
 
+from rwd_env.deploy.simrun import POSE_FEED_SEED as TRACKER_SEED
 from rwd_env.evaluation import Controller, mean_ci
 from rwd_env.experiments import goal_walk as gw
 from rwd_env.experiments.report import write_report
 from rwd_env.operator import Tracker, wrap
 
 AGREE_M = 0.01  # the target: the bus's end within 1 cm of the env's
-TRACKER_SEED = 10_000  # + the robot: PoseFeed's noise seed for the bus run of seed k
 
 
 NO_SENSOR_NOISE = {"obs_noise_drum_pos": 0.0, "obs_noise_drum_vel": 0.0,
