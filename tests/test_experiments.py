@@ -300,3 +300,21 @@ def test_goal_bus_walks_the_same_robot_in_the_env_and_over_the_emulated_bus(tmp_
     assert "--seconds 1 " in d["command"]
     assert (out / "goal_bus.md").read_text().startswith(f"Regenerate: `{d['command']}`")
     assert (out / "goal_bus.png").is_file()
+
+
+def test_goal_walk_video_shows_the_walk_with_its_command(tmp_path):
+    """The goal walk's video: one frame every 5th step and the last, two views side by
+    side under a two-line caption (640 x 480); skipped where offscreen rendering is not
+    available."""
+    from rwd_env.experiments import goal_walk as gw
+    from rwd_env.operator import Tracker
+
+    path = gw.video(_CommandedOpenLoop(), 500000, (0.2, 0.0), Tracker(), tmp_path, steps=20)
+    if path is None:
+        pytest.skip("offscreen rendering (EGL/OSMesa) or imageio-ffmpeg is not available")
+    import imageio.v2 as imageio
+
+    frames = [f for f in imageio.get_reader(path)]  # (its len() is inf)
+    assert len(frames) == 5  # steps 0, 5, 10, 15 and the last, 19
+    assert frames[0].shape == (480, 640, 3)
+    assert frames[0][:40].mean() < frames[0][40:].mean()  # the caption's black band

@@ -303,6 +303,94 @@ def run(policy: Controller, robots: int, seed: int, goal_seed: int, tracker: Tra
             "world_goals": ctrl.world_goals, "start": ctrl.start}
 
 
+def video(policy: Controller, seed: int, goal, tracker: Tracker, out: Path,
+          steps: int = STEPS, stop_radius: float = STOP_RADIUS) -> Path | None:
+    """MP4 of one robot (env seed ``seed``, randomised) walking alone to ``goal`` (m, start
+    frame) steered by the simulated operator, every 5th step, 640 x 480: the torso tracked
+    from behind-left beside the scene from above, the goal a red pole on a disc of the 3 cm
+    target radius, the command the policy reads printed on each frame (forward cm/s, yaw
+    rate rad/s) with the distance to the goal. Its tracker noise is drawn for it alone
+    (seed ``seed``), so its walk is not the table's walk of that robot. Returns the path,
+    or None with a message where rendering is not available (EGL/OSMesa, imageio-ffmpeg)."""
+    from rwd_env.envs.config import EnvConfig
+
+    try:
+        import imageio.v2 as imageio
+        import mujoco
+        from PIL import Image, ImageDraw
+    except ImportError as e:
+        print(f"video skipped: {e}")
+        return None
+    ctrl = SteeredController(policy, np.asarray([goal], dtype=float), tracker, seed,
+                             stop_radius)
+    cfg = EnvConfig(task="floor", domain_randomization=True, **ctrl.env_kwargs())
+    frames: list = []
+    holder: dict = {}
+
+    def grab(t, info, done):
+        if t % 5 and not done[0]:  # every 5th step and the last
+            return
+        core = ctrl.core
+        if "r" not in holder:
+            holder["r"] = mujoco.Renderer(core.models[0], 480, 320)
+            follow = holder["follow"] = mujoco.MjvCamera()
+            follow.type = mujoco.mjtCamera.mjCAMERA_TRACKING
+            follow.trackbodyid = core.sim.torso_id
+            follow.distance, follow.azimuth, follow.elevation = 1.2, 150, -30
+            top = holder["top"] = mujoco.MjvCamera()
+            mid = (ctrl.start[0, :2] + ctrl.world_goals[0]) / 2
+            top.lookat[:] = [mid[0], mid[1], 0.0]
+            top.distance, top.azimuth, top.elevation = 1.0, 90, -89
+        holder["d"] = core.sim.data(0, holder.get("d"))
+        views = []
+        for name in ("follow", "top"):
+            r = holder["r"]
+            r.update_scene(holder["d"], holder[name])
+            scn = r.scene
+            g = ctrl.world_goals[0]
+            # the goal: a red disc of the 3 cm target radius on the floor and a pole
+            for size, z in (((ARRIVED_M, 0.001, 0.0), 0.001), ((0.003, 0.15, 0.0), 0.15)):
+                if scn.ngeom < scn.maxgeom:
+                    mujoco.mjv_initGeom(scn.geoms[scn.ngeom], mujoco.mjtGeom.mjGEOM_CYLINDER,
+                                        np.array(size), np.array([g[0], g[1], z]),
+                                        np.eye(3).ravel(),
+                                        np.array([0.9, 0.1, 0.1, 0.6], dtype=np.float32))
+                    scn.ngeom += 1
+            views.append(r.render())
+        img = Image.fromarray(np.concatenate(views, axis=1))
+        d = ImageDraw.Draw(img)
+        d.rectangle((0, 0, 640, 40), fill=(0, 0, 0))
+        pos = np.array([info["x_position"][0], info["y_position"][0]])
+        dist = float(np.hypot(*(ctrl.world_goals[0] - pos)))
+        fwd, yaw = ctrl.commands[0]
+        d.text((6, 4), f"{ctrl.name}  seed {seed}  t {(t + 1) * CONTROL_DT:4.1f} s  "
+               f"goal ({goal[0] * 100:.0f}, {goal[1] * 100:+.0f}) cm, "
+               f"{dist * 100:.1f} cm away", fill="white")
+        d.text((6, 22), f"command: forward {fwd * 100:.2f} cm/s, yaw rate {yaw:+.3f} rad/s"
+               + ("  (stop)" if fwd == 0 and yaw == 0 else ""), fill="white")
+        frames.append(np.asarray(img))
+
+    inside = [0]
+
+    def on_step(t, info, done):
+        pos = np.array([info["x_position"][0], info["y_position"][0]])
+        near = np.hypot(*(ctrl.world_goals[0] - pos)) <= stop_radius
+        inside[0] = inside[0] + 1 if near else 0
+        done |= inside[0] * CONTROL_DT >= SETTLE_S  # arrived and stood there, as run's
+        grab(t, info, done)
+
+    try:
+        rollout(cfg, steps, seeds=[seed], controller=ctrl, on_step=on_step)
+        if "r" in holder:
+            holder["r"].close()
+        path = out / "goal_walk.mp4"
+        imageio.mimsave(path, frames, fps=10)
+        return path
+    except Exception as e:  # rendering needs EGL/OSMesa, MP4 needs imageio-ffmpeg
+        print(f"video skipped: {e}")
+        return None
+
+
 def _plot(res: dict, out: Path) -> None:
     import matplotlib
 
@@ -348,6 +436,9 @@ def main(argv=None) -> int:
     ap.add_argument("--stop-radius", type=float, default=STOP_RADIUS,
                     help="m: the operator stops the robot inside it")
     ap.add_argument("--out", type=Path, default=Path("results/goal_walk"))
+    ap.add_argument("--video", action="store_true",
+                    help="also <out>/goal_walk.mp4: the first robot walked alone to its goal "
+                         "with the command shown (needs MUJOCO_GL=egl or osmesa)")
     a = ap.parse_args(argv)
     if a.robots < 2:
         ap.error(f"need --robots >= 2, got {a.robots}")
@@ -377,8 +468,9 @@ def main(argv=None) -> int:
            f"--mpc --samples {a.samples} --horizon {a.horizon}" if a.mpc else
            f"--policy {a.policy}")
     stop = "" if a.stop_radius == STOP_RADIUS else f" --stop-radius {a.stop_radius:g}"
-    cmd = (f"python -m rwd_env.experiments.goal_walk {who} --robots {a.robots} "
-           f"--seed {a.seed} --goal-seed {a.goal_seed}{stop} --out {a.out}")
+    cmd = (f"{'MUJOCO_GL=egl ' if a.video else ''}python -m rwd_env.experiments.goal_walk "
+           f"{who} --robots {a.robots} --seed {a.seed} --goal-seed {a.goal_seed}{stop} "
+           f"--out {a.out}{' --video' if a.video else ''}")
     e_m, e_ci = mean_ci(err)
     h_m, h_ci = mean_ci(hd[reached]) if reached.any() else (float("nan"), float("nan"))
     ratio = float(sp.mean() / ol.mean()) if len(sp) else float("nan")
@@ -418,6 +510,15 @@ def main(argv=None) -> int:
                   "room_m": res["room_m"], "goal_seed": a.goal_seed,
                   "tracker": dataclasses.asdict(tracker)})
     _plot(res, a.out)
+    if a.video:
+        goal = draw_goals(a.robots, res["room_m"], a.goal_seed)[0]
+        path = video(ctrl, a.seed, goal, tracker, a.out, stop_radius=a.stop_radius)
+        if path is not None:
+            with open(a.out / "goal_walk.md", "a") as f:
+                f.write(f"\nVideo: `{path.name}`, robot {a.seed} walked alone to its goal "
+                        f"({goal[0] * 100:.1f}, {goal[1] * 100:+.1f}) cm (its tracker noise "
+                        f"drawn for it alone, so not the table's walk of it), the command "
+                        f"shown on each frame.\n")
     return 0
 
 
