@@ -138,6 +138,17 @@ def _set_mass(m: mujoco.MjModel, body: str, mass: float) -> None:
     m.body_inertia[b] *= scale
 
 
+def torso_camera(model: mujoco.MjModel, distance: float, azimuth: float,
+                 elevation: float) -> mujoco.MjvCamera:
+    """A camera that tracks ``model``'s torso from ``distance`` m at ``azimuth`` and
+    ``elevation`` deg: the view every rendered walk uses."""
+    cam = mujoco.MjvCamera()
+    cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
+    cam.trackbodyid = _id(model, mujoco.mjtObj.mjOBJ_BODY, names.TORSO)
+    cam.distance, cam.azimuth, cam.elevation = distance, azimuth, elevation
+    return cam
+
+
 def load_model(
     variant: str = "floor",
     params: PhysicsParams | None = None,

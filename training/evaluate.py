@@ -306,7 +306,7 @@ def _video(env_id, open_loop: Controller, policy: Controller, seed: int, out: Pa
         import mujoco
         from PIL import Image, ImageDraw
 
-        from rwd_env import names as model_names
+        from rwd_env.model import torso_camera
 
         views = []
         limit = gym.spec(env_id).max_episode_steps  # the episode's length, floor or midair
@@ -315,11 +315,7 @@ def _video(env_id, open_loop: Controller, policy: Controller, seed: int, out: Pa
                            **{**ctrl.env_kwargs(), **extra}).unwrapped
             obs, _ = env.reset(seed=seed)
             r = mujoco.Renderer(env.model, 480, 640)
-            cam = mujoco.MjvCamera()
-            cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
-            cam.trackbodyid = mujoco.mj_name2id(env.model, mujoco.mjtObj.mjOBJ_BODY,
-                                                model_names.TORSO)
-            cam.distance, cam.azimuth, cam.elevation = 1.1, 120, -20
+            cam = torso_camera(env.model, 1.1, 120, -20)
             frames, k = [], 0
             while True:
                 obs, _, term, trunc, info = env.step(ctrl.act(obs[None], env.act_dim)[0])

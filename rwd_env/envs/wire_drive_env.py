@@ -19,6 +19,7 @@ from rwd_env.envs.observation import (  # noqa: F401  (re-exported, as above)
     observation_bounds,
     observation_layout,
 )
+from rwd_env.model import torso_camera
 from rwd_env.sim import WireDriveSim
 
 
@@ -163,10 +164,7 @@ class RemoteWireDriveEnv(gym.Env):
         if self.render_mode == "rgb_array":
             if self._renderer is None:
                 self._renderer = mujoco.Renderer(self.model, 240, 320)
-                self._cam = mujoco.MjvCamera()
-                self._cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
-                self._cam.trackbodyid = self.core.sim.torso_id
-                self._cam.distance, self._cam.azimuth, self._cam.elevation = 1.0, 120, -20
+                self._cam = torso_camera(self.model, 1.0, 120, -20)
             self._renderer.update_scene(self._render_data, self._cam)
             return self._renderer.render()
         if self.render_mode == "human":

@@ -552,15 +552,12 @@ def _video(design: RobotDesign, path: Path, seed: int) -> None:
         import mujoco
 
         import rwd_env  # noqa: F401
-        from rwd_env import names
+        from rwd_env.model import torso_camera
 
         env = gym.make(ENV_ID, domain_randomization=True, design=design).unwrapped
         env.reset(seed=seed)
         r = mujoco.Renderer(env.model, 240, 320)
-        cam = mujoco.MjvCamera()
-        cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
-        cam.trackbodyid = mujoco.mj_name2id(env.model, mujoco.mjtObj.mjOBJ_BODY, names.TORSO)
-        cam.distance, cam.azimuth, cam.elevation = 0.9, 120, -20
+        cam = torso_camera(env.model, 0.9, 120, -20)
         frames, k = [], 0
         while True:
             _, _, term, trunc, _ = env.step(np.zeros(env.act_dim, np.float32))

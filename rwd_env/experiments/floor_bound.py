@@ -266,6 +266,8 @@ def video(ctrls: list[Controller], seed: int, out: Path, name: str,
         import mujoco
         from PIL import Image, ImageDraw
 
+        from rwd_env.model import torso_camera
+
         views = []
         for ctrl in ctrls:
             rec = _Recorder(ctrl)
@@ -278,10 +280,7 @@ def video(ctrls: list[Controller], seed: int, out: Path, name: str,
                 core = rec.core
                 if "r" not in holder:
                     holder["r"] = mujoco.Renderer(core.models[0], 240, 320)
-                    cam = holder["cam"] = mujoco.MjvCamera()
-                    cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
-                    cam.trackbodyid = core.sim.torso_id
-                    cam.distance, cam.azimuth, cam.elevation = 1.1, 120, -20
+                    holder["cam"] = torso_camera(core.models[0], 1.1, 120, -20)
                 holder["d"] = core.sim.data(0, holder.get("d"))
                 holder["r"].update_scene(holder["d"], holder["cam"])
                 img = Image.fromarray(holder["r"].render())

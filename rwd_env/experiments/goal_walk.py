@@ -313,6 +313,7 @@ def video(policy: Controller, seed: int, goal, tracker: Tracker, out: Path,
     (seed ``seed``), so its walk is not the table's walk of that robot. Returns the path,
     or None with a message where rendering is not available (EGL/OSMesa, imageio-ffmpeg)."""
     from rwd_env.envs.config import EnvConfig
+    from rwd_env.model import torso_camera
 
     try:
         import imageio.v2 as imageio
@@ -333,10 +334,7 @@ def video(policy: Controller, seed: int, goal, tracker: Tracker, out: Path,
         core = ctrl.core
         if "r" not in holder:
             holder["r"] = mujoco.Renderer(core.models[0], 480, 320)
-            follow = holder["follow"] = mujoco.MjvCamera()
-            follow.type = mujoco.mjtCamera.mjCAMERA_TRACKING
-            follow.trackbodyid = core.sim.torso_id
-            follow.distance, follow.azimuth, follow.elevation = 1.2, 150, -30
+            holder["follow"] = torso_camera(core.models[0], 1.2, 150, -30)
             top = holder["top"] = mujoco.MjvCamera()
             mid = (ctrl.start[0, :2] + ctrl.world_goals[0]) / 2
             top.lookat[:] = [mid[0], mid[1], 0.0]

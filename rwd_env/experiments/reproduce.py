@@ -127,13 +127,12 @@ def _render_strip(params: PhysicsParams, out: Path, duration: float) -> str | No
     try:
         import mujoco
 
+        from rwd_env.model import torso_camera
+
         env = RemoteWireDriveEnv(EnvConfig(task="floor", physics=params))
         env.reset(seed=0)
         renderer = mujoco.Renderer(env.model, 240, 320)
-        cam = mujoco.MjvCamera()
-        cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
-        cam.trackbodyid = mujoco.mj_name2id(env.model, mujoco.mjtObj.mjOBJ_BODY, names.TORSO)
-        cam.distance, cam.azimuth, cam.elevation = 1.1, 120, -20
+        cam = torso_camera(env.model, 1.1, 120, -20)
         frames = []
         n = int(round(duration / CONTROL_DT))
         every = n // 10
