@@ -633,3 +633,59 @@ def plan_gait(
         _base_period=base_period,
         _g_inv=(np.linalg.inv(design.G_front), np.linalg.inv(design.G_back)),
     )
+
+
+def rest_pose(plan: GaitPlan) -> np.ndarray:
+    """The wire command (4,) m of a four-foot rest: on each side the wire pair that puts
+    the front and the back foot at one height, as far below the shoulders as the coupling
+    lets both go (the same pair on both sides, so the torso rests level).
+
+    No gait pose has four feet down: the two legs of a side share their two wires
+    (``GaitDesign.back_from_front``), and wherever one foot stands on the planned ground
+    the other is at least ``plan.ground_z - rest_feet_z`` above it (3.9 cm for the paper's
+    design), so the gait always stands on one diagonal pair and a robot halted in any gait
+    pose tips. At this pose the torso sits that much lower on all four feet. Solved on the
+    plan's kinematics (no wire stretch); raises ValueError if the design has no such pose
+    within +-0.06 m of wire.
+    """
+    from scipy.optimize import brentq, minimize_scalar
+
+    def heights(w1, w2) -> tuple[np.ndarray, np.ndarray]:  # (front z, back z), broadcast
+        w1, w2 = np.broadcast_arrays(np.asarray(w1, dtype=float), np.asarray(w2, dtype=float))
+        q = plan.joint_angles_from_wire(np.stack([w1, w2, w1, w2], axis=-1))
+        f = plan.feet_from_angles(q)
+        return f[..., 0, 1], f[..., 1, 1]
+
+    grid = np.linspace(-0.06, 0.06, 241)
+
+    def level(w1: float) -> float | None:
+        """w2 (m) that puts both feet at one height for this w1, None if none (or several)."""
+        gap = np.subtract(*heights(w1, grid))
+        k = np.flatnonzero(np.isfinite(gap[:-1]) & np.isfinite(gap[1:])
+                           & (np.sign(gap[:-1]) != np.sign(gap[1:])))
+        if len(k) != 1:
+            return None
+        return brentq(lambda w2: float(np.subtract(*heights(w1, w2))), grid[k[0]],
+                      grid[k[0] + 1], xtol=1e-12)
+
+    def depth(w1: float) -> float:  # the level feet's height (m, negative below), to minimise
+        w2 = level(w1)
+        return np.inf if w2 is None else float(heights(w1, w2)[0])
+
+    coarse = np.linspace(-0.06, 0.06, 61)
+    z = np.array([depth(w) for w in coarse])
+    if not np.isfinite(z).any():
+        raise ValueError("this design has no wire pair that puts both feet of a side at one "
+                         "height within +-0.06 m of wire")
+    k = int(np.argmin(z))
+    lo, hi = coarse[max(k - 1, 0)], coarse[min(k + 1, len(coarse) - 1)]
+    w1 = float(minimize_scalar(depth, bounds=(lo, hi), method="bounded",
+                               options={"xatol": 1e-7}).x)
+    w2 = level(w1)
+    return np.array([w1, w2, w1, w2])
+
+
+def rest_feet(plan: GaitPlan, wire: np.ndarray) -> np.ndarray:
+    """Feet (4, 2) m (x, z) from each shoulder at the wire command ``wire`` (4,) m, by the
+    plan's kinematics (no stretch); legs front_left, back_left, front_right, back_right."""
+    return plan.feet_from_angles(plan.joint_angles_from_wire(np.asarray(wire, dtype=float)))

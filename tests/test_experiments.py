@@ -318,3 +318,58 @@ def test_goal_walk_video_shows_the_walk_with_its_command(tmp_path):
     assert len(frames) == 5  # steps 0, 5, 10, 15 and the last, 19
     assert frames[0].shape == (480, 640, 3)
     assert frames[0][:40].mean() < frames[0][40:].mean()  # the caption's black band
+
+
+class _ModulatedCommandedOpenLoop(_CommandedOpenLoop):
+    """The open loop, command-conditioned and with the gait modulation (its clock) of the
+    command policy: the zero action walks the plan at walking scale 1."""
+
+    def __init__(self):
+        from rwd_env.envs.config import EnvConfig
+
+        super().__init__()
+        self.cfg = EnvConfig(commands=True, gait_modulation=True, modulation_scale=0.99)
+
+
+def _stop(stop, policy=None, **kw):
+    from rwd_env.experiments import stop_probe as sp
+
+    return sp.walk_and_stop(policy or _ModulatedCommandedOpenLoop(), 2, 500000, 7, stop,
+                            hold_s=kw.pop("hold_s", 0.6), window=(0.4, 0.8), **kw)
+
+
+def test_stop_probe_stops_the_same_walks_at_the_same_poses():
+    """Up to the stop the three stops walk the same bits; each path starts there."""
+    r = {s: _stop(s) for s in ("zero", "freeze", "rest")}
+    for s in ("freeze", "rest"):
+        np.testing.assert_array_equal(r[s]["at_stop"], r["zero"]["at_stop"])
+        assert r[s]["t_stop_s"] == r["zero"]["t_stop_s"]
+    for p, a in zip(r["rest"]["paths"], r["rest"]["at_stop"], strict=True):
+        np.testing.assert_array_equal(p[0], a[:2])
+
+
+def test_stop_probe_rest_stop_ends_with_the_drums_at_the_rest_pose():
+    from rwd_env.gait import plan_gait, rest_pose
+
+    r = _stop("rest", hold_s=1.6)
+    np.testing.assert_allclose(r["wires_end"], np.tile(rest_pose(plan_gait()), (2, 1)),
+                               atol=1e-12)
+
+
+def test_stop_probe_freeze_refuses_a_policy_without_the_gait_clock():
+    with pytest.raises(ValueError, match="no gait modulation"):
+        _stop("freeze", policy=_CommandedOpenLoop())
+
+
+def test_stop_probe_measures_the_displacement_in_the_stop_heading_frame():
+    """A robot stopped facing +y (yaw pi/2) that ends 1 cm further along +y moved 1 cm
+    ahead; one facing +x that ends 2 cm along -y moved 2 cm right."""
+    from rwd_env.experiments import stop_probe as sp
+
+    r = {"at_stop": np.array([[0.3, 0.1, np.pi / 2], [0.0, 0.0, 0.0]]),
+         "paths": [np.array([[0.3, 0.1], [0.3, 0.11]]), np.array([[0.0, 0.0], [0.0, -0.02]])],
+         "roll": np.zeros(2), "pitch": np.zeros(2), "four_feet": np.ones(2, bool),
+         "ended": np.zeros(2, bool), "taut": np.zeros(2, bool)}
+    s = sp.summarise(r)
+    np.testing.assert_allclose(s["displacement_m"], [[0.01, 0.0], [0.0, -0.02]], atol=1e-12)
+    assert s["within_3cm"] == 1.0 and s["within_1cm"] == 0.5

@@ -195,3 +195,49 @@ def test_scalar_fast_path_equals_vector_spline(plan):
     vec = plan.wire_length_at(t)
     sca = np.array([plan.wire_length_at(float(x)) for x in t])
     np.testing.assert_allclose(sca, vec, atol=1e-15)
+
+
+def test_no_gait_pose_has_both_feet_of_a_side_down(plan):
+    """The coupling: wherever one foot of a side is on the planned ground, the other is
+    more than 3 cm above it (the gait always stands on a diagonal pair)."""
+    gz = plan.ground_z
+    high = np.maximum(plan.foot_front[:, 1], plan.foot_back[:, 1]) - gz
+    low = np.minimum(plan.foot_front[:, 1], plan.foot_back[:, 1]) - gz
+    assert np.all(high[low < 1e-6] > 0.03)
+
+
+def test_rest_pose_puts_all_four_feet_at_one_height_below_the_shoulders(plan):
+    from rwd_env.gait import rest_feet, rest_pose
+
+    w = rest_pose(plan)
+    feet = rest_feet(plan, w)
+    np.testing.assert_allclose(feet[:, 1], feet[0, 1], atol=1e-9)
+    np.testing.assert_array_equal(w[:2], w[2:])
+    # higher than the planned ground (the torso sits lower), by the 3.9 cm of the paper's
+    # design, and every foot under its side's shoulders, ahead of the back one
+    assert 0.035 < feet[0, 1] - plan.ground_z < 0.045
+    assert np.all(np.abs(feet[:, 0]) < 0.1)
+
+
+def test_rest_pose_is_the_deepest_level_pose(plan):
+    """Any other wire pair that levels a side's feet leaves them higher."""
+    from rwd_env.gait import rest_feet, rest_pose
+
+    w = rest_pose(plan)
+    z = rest_feet(plan, w)[0, 1]
+    for dw in (-0.002, 0.002):
+        w1 = w[0] + dw
+        grid = np.linspace(-0.06, 0.06, 24001)
+        f = rest_feet(plan, np.stack([np.full_like(grid, w1), grid] * 2, axis=-1))
+        gap = f[:, 0, 1] - f[:, 1, 1]
+        k = np.argmin(np.abs(gap))
+        assert abs(gap[k]) < 1e-4 and f[k, 0, 1] > z
+
+
+def test_rest_pose_inside_the_planned_wire_envelope(plan):
+    """The runner's clamp (the planned envelope +- the 15 mm margin) lets it through."""
+    from rwd_env.gait import rest_pose
+
+    lo, hi = plan.wire_envelope(0.015)
+    w = rest_pose(plan)
+    assert np.all((lo <= w) & (w <= hi))

@@ -218,3 +218,25 @@ def test_drum_path_latency_then_slew():
     second = path.advance(np.full((2, 4), 0.005), np.arange(2))
     np.testing.assert_array_equal(second[1, :3, 0], 0.0)
     np.testing.assert_allclose(second[1, 3:, 0], np.minimum(np.arange(1, 8) * 1e-3, 0.005))
+
+
+def test_rest_pose_stands_the_nominal_robot_on_four_feet_and_holds_it():
+    """The wires ramped from home to rwd_env.gait.rest_pose over 1 s: all four feet on the
+    floor, the torso level within 0.1 rad, and still over the next second (within 1 mm);
+    held at the home pose instead (one diagonal pair down) the robot tips."""
+    from rwd_env.envs.config import EnvConfig
+    from rwd_env.envs.core import WireDriveCore
+    from rwd_env.gait import rest_pose
+
+    core = WireDriveCore(EnvConfig(task="floor"), 2)
+    core.reset(np.arange(2), [np.random.default_rng(i) for i in range(2)])
+    home, rest = core.sim.drum_target.copy(), rest_pose(core.plan)
+    for k in range(100):
+        core.sim.step(np.stack([home[0] + min(1.0, (k + 1) / 50) * (rest - home[0]), home[1]]))
+        if k == 49:
+            settled = core.sim.torso_pos().copy()
+    assert core.sim.foot_contacts()[0].all()
+    assert np.all(np.abs(core.sim.torso_rpy()[0, :2]) < 0.1)
+    assert np.linalg.norm(core.sim.torso_pos()[0] - settled[0]) < 1e-3
+    assert not core.sim.foot_contacts()[1].all()
+    assert np.abs(core.sim.torso_rpy()[1, :2]).max() > 0.1

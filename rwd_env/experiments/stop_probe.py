@@ -1,0 +1,236 @@
+"""How still can the robot stop? The goal walk's 3 cm target against the stop itself.
+
+    python -m rwd_env.experiments.stop_probe --policy policies/floor_command --robots 100 \
+        --seed 900000 --out results/goal_walk/stop
+
+A perfect operator: each robot (randomised physics, env seed ``--seed`` + i) walks
+straight at ``FORWARD`` m/s under the command policy, and at a time drawn between
+``STOP_FROM`` and ``STOP_TO`` s (numpy seed ``--stop-seed``) it is stopped where it stands,
+its true pose known exactly (no tracker, no latency). Then, by each of ``STOPS``, on the
+same robots and the same stop times (the walks up to the stop are the same bits):
+
+* ``zero``: the zero command to the policy, what the goal walk's operator sends inside its
+  stop radius: the gait goes on, the policy steps in place;
+* ``freeze``: the gait clock at its slowest (the modulation's lowest walking scale,
+  1 - ``modulation_scale``: 0.01 for the command policy) with the residual held where it
+  was: the wires stop, near enough, in the gait pose of the moment;
+* ``rest``: the wires ramped over ``RAMP_S`` to ``rwd_env.gait.rest_pose``, the one pose
+  with all four feet down (no gait pose has: the gait always stands on a diagonal pair),
+  and held there.
+
+``HOLD_S`` s later: where the torso is against where it was stopped, in the frame of its
+heading at the stop (+x ahead), and its tilt. The share of robots within ``ARRIVED_M`` of
+the stop point is what an operator that stops every robot exactly on its goal would score
+on the goal walk's first target. Writes ``<out>/stop_probe.{md,json}`` and
+``stop_probe.png`` (the displacements from above).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import time
+from pathlib import Path
+
+import numpy as np
+
+from rwd_env.evaluation import TEST_SEED, Controller, mean_ci
+from rwd_env.experiments.goal_walk import ARRIVED_M, CommandedController, to_world
+from rwd_env.experiments.report import write_report
+from rwd_env.params import CONTROL_DT
+
+FORWARD = 0.03  # m/s, the command walked before the stop (3/4 of the range)
+STOP_FROM, STOP_TO = 4.0, 12.0  # s, the stop time's range (the goal walk's arrivals: 5-23 s)
+HOLD_S = 5.0  # s after the stop
+RAMP_S = 1.0  # s, the rest stop's ramp from the wires of the moment to the rest pose
+STOPS = ("zero", "freeze", "rest")
+FROZEN_SCALE_ACTION = -1.0  # the walking-scale action of the slowest clock (1 - modulation)
+
+
+def walk_and_stop(policy: Controller, robots: int, seed: int, stop_seed: int, stop: str,
+                  hold_s: float = HOLD_S, window: tuple[float, float] = (STOP_FROM, STOP_TO)
+                  ) -> dict:
+    """``policy`` walks ``robots`` randomised robots (env seeds ``seed`` + i) straight at
+    ``FORWARD`` and stops each by ``stop`` at its time drawn from ``window`` (s). Returns
+    per robot the pose at the stop (x, y, yaw; world), the torso's path from the stop on
+    (T, 2, world), the end's roll and pitch (rad), whether all four feet touch the floor
+    at the end, the drums' targets at the end (m), whether the episode ended (a fall or a
+    limit) and whether the chain went straight. ``freeze`` needs a policy with the gait
+    modulation (its clock)."""
+    from gymnasium.utils import seeding
+
+    from rwd_env.envs.config import EnvConfig
+    from rwd_env.envs.core import WireDriveCore
+    from rwd_env.gait import rest_pose
+
+    if stop not in STOPS:
+        raise ValueError(f"stop must be one of {STOPS}, got {stop!r}")
+    ctrl = CommandedController(policy)
+    cfg = EnvConfig(task="floor", domain_randomization=True, **ctrl.env_kwargs())
+    if stop == "freeze" and not cfg.gait_modulation:
+        raise ValueError(f"{policy.name} has no gait modulation: the freeze stop slows the "
+                         f"gait clock through it")
+    core = WireDriveCore(cfg, robots)
+    ctrl.bind(core)
+    rows = np.arange(robots)
+    rngs = [seeding.np_random(int(seed + i))[0] for i in rows]
+    obs, _ = core.reset(rows, rngs)
+    act_dim = core.act_dim
+    g = np.random.default_rng(stop_seed)
+    t_stop = np.round(g.uniform(window[0], window[1], robots) / CONTROL_DT).astype(int)
+    hold = int(round(hold_s / CONTROL_DT))
+    ramp = max(1, int(round(RAMP_S / CONTROL_DT)))
+    rest = rest_pose(core.plan)
+    walking = np.tile([FORWARD, 0.0], (robots, 1))
+    live = np.ones(robots, dtype=bool)
+    taut = np.zeros(robots, dtype=bool)
+    at_stop = np.zeros((robots, 3))
+    wire0 = np.zeros((robots, 4))  # the drums' targets at the stop (rest)
+    last = np.zeros((robots, act_dim))  # the last action before the stop (freeze)
+    after: list[np.ndarray] = []
+    for t in range(int(t_stop.max()) + hold):
+        pose = np.concatenate([core.sim.torso_pos()[:, :2], core.sim.torso_rpy()[:, 2:3]], 1)
+        new = t == t_stop
+        at_stop[new] = pose[new]
+        wire0[new] = core.sim.drum_target[new]
+        if t >= t_stop.min():
+            after.append(pose[:, :2].copy())
+        stopped = t >= t_stop
+        active = live & (t < t_stop + hold)
+        a = ctrl.walk_to(obs, np.where(stopped[:, None], 0.0, walking), act_dim)
+        a = np.asarray(a, dtype=float)
+        if stop == "freeze":
+            a[stopped, :-2] = last[stopped, :-2]
+            a[stopped, -2] = FROZEN_SCALE_ACTION
+            a[stopped, -1] = 0.0
+        last[~stopped] = a[~stopped]
+        if stop == "rest":  # the wires straight to the drums, the policy out of the loop
+            resting = np.flatnonzero(active & stopped)
+            if len(resting):
+                k = np.minimum(1.0, (t - t_stop[resting] + 1) / ramp)[:, None]
+                failed = core.sim.step(wire0[resting] + k * (rest - wire0[resting]), resting)
+                live[resting[failed[resting]]] = False
+            active &= ~stopped
+        ids = np.flatnonzero(active)
+        if len(ids):
+            o, _, term, info = core.step(a[ids], ids, [rngs[i] for i in ids])
+            obs = obs.copy()
+            obs[ids] = o
+            live[ids[term]] = False
+            taut[ids[info["tether_taut"]]] = True
+    pose = np.concatenate([core.sim.torso_pos()[:, :2], core.sim.torso_rpy()[:, 2:3]], 1)
+    after.append(pose[:, :2].copy())
+    path = np.stack(after, axis=1)  # (n, T, 2) from the first stop on
+    t0 = int(t_stop.min())
+    paths = [path[i, t_stop[i] - t0:] for i in rows]
+    rpy = core.sim.torso_rpy()
+    return {"t_stop_s": (t_stop * CONTROL_DT).tolist(), "at_stop": at_stop,
+            "paths": paths, "roll": np.abs(rpy[:, 0]), "pitch": np.abs(rpy[:, 1]),
+            "four_feet": core.sim.foot_contacts().all(axis=1),
+            "wires_end": core.sim.drum_target.copy(), "ended": ~live, "taut": taut}
+
+
+def summarise(r: dict) -> dict:
+    """The displacements (n, 2) m in each stop's heading frame and their figures."""
+    d = np.stack([to_world(p[-1] - s[:2], -s[2])
+                  for p, s in zip(r["paths"], r["at_stop"], strict=True)])
+    dist = np.hypot(d[:, 0], d[:, 1])
+    centred = np.hypot(*(d - d.mean(axis=0)).T)
+    return {"displacement_m": d.round(5).tolist(),
+            "within_3cm": float(np.mean(dist <= ARRIVED_M)),
+            "within_1cm": float(np.mean(dist <= 0.01)),
+            "within_3cm_of_mean_offset": float(np.mean(centred <= ARRIVED_M)),
+            "distance_m": mean_ci(dist), "median_distance_m": float(np.median(dist)),
+            "mean_offset_m": d.mean(axis=0).round(5).tolist(),
+            "sd_m": d.std(axis=0, ddof=1).round(5).tolist(),
+            "roll_rad": mean_ci(r["roll"]), "pitch_rad": mean_ci(r["pitch"]),
+            "four_feet_down": float(np.mean(r["four_feet"])),
+            "ended": float(np.mean(r["ended"])), "chain_straight": float(np.mean(r["taut"]))}
+
+
+def figure(results: dict, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(results), figsize=(4 * len(results), 4), sharex=True,
+                             sharey=True)
+    for ax, (name, s) in zip(np.atleast_1d(axes), results.items(), strict=True):
+        d = 100 * np.asarray(s["displacement_m"])
+        ax.add_patch(plt.Circle((0, 0), 100 * ARRIVED_M, fill=False, ls="--", color="k"))
+        ax.scatter(d[:, 1], d[:, 0], s=10)
+        ax.plot(0, 0, "r+", ms=12)
+        ax.set_title(f"{name}: {100 * s['within_3cm']:.0f}% within 3 cm")
+        ax.set_xlabel("lateral, + left [cm]")
+        ax.set_aspect("equal")
+        ax.grid(alpha=0.3)
+    np.atleast_1d(axes)[0].set_ylabel("ahead [cm]")
+    lim = 100 * max(np.abs(np.asarray(s["displacement_m"])).max() for s in results.values())
+    ax.set_xlim(lim * 1.05, -lim * 1.05)  # + left drawn on the left, as seen from above
+    ax.set_ylim(-lim * 1.05, lim * 1.05)
+    fig.suptitle(f"where the torso is {HOLD_S:g} s after a perfect stop (red +), heading up")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--policy", type=Path, default=Path("policies/floor_command"))
+    ap.add_argument("--robots", type=int, default=100)
+    ap.add_argument("--seed", type=int, default=TEST_SEED)
+    ap.add_argument("--stop-seed", type=int, default=3030)
+    ap.add_argument("--stops", nargs="+", default=list(STOPS), choices=STOPS)
+    ap.add_argument("--out", type=Path, default=Path("results/goal_walk/stop"))
+    args = ap.parse_args(argv)
+    if args.robots < 2:
+        ap.error(f"--robots must be >= 2 (a spread is reported), got {args.robots}")
+    policy = Controller(args.policy)
+    t0 = time.time()
+    results = {s: summarise(walk_and_stop(policy, args.robots, args.seed, args.stop_seed, s))
+               for s in args.stops}
+    secs = time.time() - t0
+    cmd = ("python -m rwd_env.experiments.stop_probe --policy "
+           f"{args.policy.as_posix()} --robots {args.robots} --seed {args.seed} --stop-seed "
+           f"{args.stop_seed} --stops {' '.join(args.stops)} --out {args.out.as_posix()}")
+    cm = lambda v: f"{100 * v:+.1f}"  # noqa: E731
+    lines = [f"Regenerate: `{cmd}`",
+             f"Policy: `{args.policy.as_posix()}` walking straight at {100 * FORWARD:g} cm/s.",
+             f"Machine: {platform.platform()}, {os.cpu_count()} cores; {secs:.0f} s. "
+             f"{args.robots} randomised robots (env seeds {args.seed}.."
+             f"{args.seed + args.robots - 1}), each stopped where it stands at a time drawn "
+             f"from {STOP_FROM:g}-{STOP_TO:g} s (numpy seed {args.stop_seed}), the same "
+             f"robots and times for every stop; the torso {HOLD_S:g} s later against where "
+             f"it was stopped, in its heading frame then (+x ahead, +y left).", "",
+             "| stop | within 3 cm | within 1 cm | distance [cm] | median [cm] | mean offset "
+             "ahead, left [cm] | sd ahead, left [cm] | within 3 cm of the mean offset | "
+             "roll, pitch at the end [rad] | four feet down | ended |",
+             "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for name, s in results.items():
+        (m, h), o, sd = s["distance_m"], s["mean_offset_m"], s["sd_m"]
+        lines.append(
+            f"| {name} | {100 * s['within_3cm']:.0f}% | {100 * s['within_1cm']:.0f}% | "
+            f"{100 * m:.1f} ± {100 * h:.1f} | {100 * s['median_distance_m']:.1f} | "
+            f"{cm(o[0])}, {cm(o[1])} | {100 * sd[0]:.1f}, {100 * sd[1]:.1f} | "
+            f"{100 * s['within_3cm_of_mean_offset']:.0f}% | {s['roll_rad'][0]:.3f}, "
+            f"{s['pitch_rad'][0]:.3f} | {100 * s['four_feet_down']:.0f}% | "
+            f"{100 * s['ended']:.0f}% |")
+    best = max(results.values(), key=lambda s: s["within_3cm"])["within_3cm"]
+    lines += ["", f"Against issue 28's first target (>= 90 % of robots end within 3 cm of "
+              f"their goal): an operator that stopped every robot exactly on its goal would "
+              f"score {100 * best:.0f}% with the best of these stops "
+              f"({'below' if best < 0.9 else 'at or above'} the target). "
+              f"`within 3 cm of the mean offset`: the same if the operator also aimed off by "
+              f"the stop's mean offset. The picture: `stop_probe.png`."]
+    args.out.mkdir(parents=True, exist_ok=True)
+    figure(results, args.out / "stop_probe.png")
+    write_report(args.out, "stop_probe", "\n".join(lines),
+                 {"command": cmd, "machine": platform.platform(), "seconds": secs,
+                  "forward_m_s": FORWARD, "hold_s": HOLD_S, "ramp_s": RAMP_S,
+                  "stop_window_s": [STOP_FROM, STOP_TO], "stops": results})
+
+
+if __name__ == "__main__":
+    main()
