@@ -642,8 +642,8 @@ def rest_pose(plan: GaitPlan) -> np.ndarray:
 
     No gait pose has four feet down: the two legs of a side share their two wires
     (``GaitDesign.back_from_front``), and wherever one foot stands on the planned ground
-    the other is at least ``plan.ground_z - rest_feet_z`` above it (3.9 cm for the paper's
-    design), so the gait always stands on one diagonal pair and a robot halted in any gait
+    the other is above it by at least this pose's height over that ground (3.9 cm for the
+    paper's design), so the gait always stands on one diagonal pair and a robot halted in any gait
     pose tips. At this pose the torso sits that much lower on all four feet. Solved on the
     plan's kinematics (no wire stretch); raises ValueError if the design has no such pose
     within +-0.06 m of wire.
@@ -686,6 +686,6 @@ def rest_pose(plan: GaitPlan) -> np.ndarray:
 
 
 def rest_feet(plan: GaitPlan, wire: np.ndarray) -> np.ndarray:
-    """Feet (4, 2) m (x, z) from each shoulder at the wire command ``wire`` (4,) m, by the
-    plan's kinematics (no stretch); legs front_left, back_left, front_right, back_right."""
+    """Feet (..., 4, 2) m (x, z) from each shoulder at wire commands ``wire`` (..., 4) m, by
+    the plan's kinematics (no stretch); legs front_left, back_left, front_right, back_right."""
     return plan.feet_from_angles(plan.joint_angles_from_wire(np.asarray(wire, dtype=float)))
