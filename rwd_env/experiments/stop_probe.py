@@ -38,6 +38,7 @@ import numpy as np
 from rwd_env.evaluation import TEST_SEED, Controller, mean_ci
 from rwd_env.experiments.goal_walk import ARRIVED_M, CommandedController, to_world
 from rwd_env.experiments.report import write_report
+from rwd_env.operator import planar_pose
 from rwd_env.params import CONTROL_DT
 
 FORWARD = 0.03  # m/s, the command walked before the stop (3/4 of the range)
@@ -90,7 +91,7 @@ def walk_and_stop(policy: Controller, robots: int, seed: int, stop_seed: int, st
     last = np.zeros((robots, act_dim))  # the last action before the stop (freeze)
     after: list[np.ndarray] = []
     for t in range(int(t_stop.max()) + hold):
-        pose = np.concatenate([core.sim.torso_pos()[:, :2], core.sim.torso_rpy()[:, 2:3]], 1)
+        pose = planar_pose(core.sim)
         new = t == t_stop
         at_stop[new] = pose[new]
         wire0[new] = core.sim.drum_target[new]
@@ -119,8 +120,7 @@ def walk_and_stop(policy: Controller, robots: int, seed: int, stop_seed: int, st
             obs[ids] = o
             live[ids[term]] = False
             taut[ids[info["tether_taut"]]] = True
-    pose = np.concatenate([core.sim.torso_pos()[:, :2], core.sim.torso_rpy()[:, 2:3]], 1)
-    after.append(pose[:, :2].copy())
+    after.append(planar_pose(core.sim)[:, :2])
     path = np.stack(after, axis=1)  # (n, T, 2) from the first stop on
     t0 = int(t_stop.min())
     paths = [path[i, t_stop[i] - t0:] for i in rows]
