@@ -373,3 +373,93 @@ def test_stop_probe_measures_the_displacement_in_the_stop_heading_frame():
     s = sp.summarise(r)
     np.testing.assert_allclose(s["displacement_m"], [[0.01, 0.0], [0.0, -0.02]], atol=1e-12)
     assert s["within_3cm"] == 1.0 and s["within_1cm"] == 0.5
+
+
+def test_steered_controller_gives_its_operators_the_settings_it_is_given():
+    """``operator`` settings replace GoalOperator's defaults on every robot's operator;
+    forward_max defaults to the policy's command range."""
+    from rwd_env.envs.config import EnvConfig
+    from rwd_env.evaluation import rollout
+    from rwd_env.experiments import goal_walk as gw
+    from rwd_env.operator import Tracker
+
+    goals = np.array([[0.2, 0.0], [0.1, 0.05]])
+    ctrl = gw.SteeredController(_CommandedOpenLoop(), goals, Tracker(), 0,
+                                operator={"yaw_gain": 0.7, "slow_radius": 0.08})
+    rollout(EnvConfig(commands=True), 2, seeds=[1, 2], controller=ctrl)
+    assert [(op.yaw_gain, op.slow_radius, op.forward_max) for op in ctrl.ops] == \
+        [(0.7, 0.08, EnvConfig().command_forward_max)] * 2
+    fast = gw.SteeredController(_CommandedOpenLoop(), goals, Tracker(), 0,
+                                operator={"forward_max": 0.02})
+    rollout(EnvConfig(commands=True), 2, seeds=[1, 2], controller=fast)
+    assert [op.forward_max for op in fast.ops] == [0.02, 0.02]
+
+
+def test_steered_controller_refuses_an_unknown_operator_setting():
+    from rwd_env.experiments import goal_walk as gw
+    from rwd_env.operator import Tracker
+
+    with pytest.raises(ValueError, match=r"\['gain'\]"):
+        gw.SteeredController(_CommandedOpenLoop(), np.zeros((1, 2)), Tracker(), 0,
+                             operator={"gain": 1.0})
+
+
+def test_goal_walk_without_the_open_loop_leaves_its_figures_empty():
+    from rwd_env.experiments import goal_walk as gw
+    from rwd_env.operator import Tracker
+
+    res = gw.run(_CommandedOpenLoop(), 2, seed=500000, goal_seed=1, tracker=Tracker(),
+                 steps=5, open_loop=False)
+    assert [(r["open_loop_speed_cm_s"], r["open_loop_fell"]) for r in res["robots"]] == \
+        [(None, None)] * 2
+
+
+def test_operator_sweep_chooses_the_most_arrivals_then_the_least_distance():
+    from rwd_env.experiments.operator_sweep import best
+
+    rows = [{"ended_within": 0.2, "error_m": 0.01}, {"ended_within": 0.3, "error_m": 0.09},
+            {"ended_within": 0.3, "error_m": 0.05}, {"ended_within": 0.1, "error_m": 0.0}]
+    assert best(rows) == 2
+
+
+def test_operator_sweep_summarises_a_settings_rows():
+    from rwd_env.experiments.operator_sweep import summarise
+
+    rows = [{"error_m": 0.01, "time_s": 5.0, "heading_error_rad": 0.1, "path_speed_cm_s": 2.0,
+             "fell": False},
+            {"error_m": 0.05, "time_s": 9.0, "heading_error_rad": 0.3, "path_speed_cm_s": 1.0,
+             "fell": False},
+            {"error_m": 0.09, "time_s": None, "heading_error_rad": 0.5,
+             "path_speed_cm_s": None, "fell": True}]
+    s = summarise(rows)
+    assert (s["ended_within"], s["came_within"], s["fell"]) == (1 / 3, 2 / 3, 1 / 3)
+    assert s["heading_error_rad"] == 0.1 and s["path_speed_cm_s"] == 1.5
+    assert abs(s["error_m"] - 0.05) < 1e-12
+
+
+def test_operator_sweep_walks_every_setting_of_its_grid(tmp_path):
+    """Two validation robots for 1 s under two yaw gains: a row per setting in the JSON,
+    the chosen one among them, and the command to regenerate it."""
+    from rwd_env.experiments import operator_sweep
+
+    assert operator_sweep.main(["--policy", str(REPO / "policies/floor_command"),
+                                "--robots", "2", "--seconds", "1", "--yaw-gain", "0.2,1",
+                                "--out", str(tmp_path)]) == 0
+    res = json.loads((tmp_path / "operator_sweep.json").read_text())
+    assert [s["yaw_gain"] for s in res["settings"]] == [0.2, 1.0]
+    assert res["chosen"] in (0, 1) and "--seconds 1" in res["command"]
+    assert all(len(s["errors_m"]) == 2 for s in res["settings"])
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--stop-radius", "0.05", "--slow-radius", "0.05"], "must be below --slow-radius"),
+    (["--forward-max", "0.1"], "beyond the policy's forward range"),
+    (["--yaw-gain", "fast"], "comma-separated numbers"),
+])
+def test_operator_sweep_refuses_a_grid_it_cannot_walk(args, message, capsys):
+    from rwd_env.experiments import operator_sweep
+
+    with pytest.raises(SystemExit):
+        operator_sweep.main(["--policy", str(REPO / "policies/floor_command"), "--robots", "2",
+                             *args])
+    assert message in capsys.readouterr().err

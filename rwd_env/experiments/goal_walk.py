@@ -175,13 +175,20 @@ class SteeredController(CommandedController):
     """``policy`` walking to a command that a ``GoalOperator`` per robot sets from
     ``Tracker`` reports of the true torso pose. ``seed``: the tracker's noise, one draw
     for all robots; a sequence of seeds gives each robot a tracker of its own (as the
-    emulated bus's ``PoseFeed`` of one robot draws it)."""
+    emulated bus's ``PoseFeed`` of one robot draws it). ``operator``: ``GoalOperator``
+    settings that replace its defaults (``yaw_gain``, ``slow_radius``, ``forward_max``:
+    m/s, by default the policy's command range)."""
 
     def __init__(self, policy: Controller, goals: np.ndarray, tracker: Tracker, seed,
-                 stop_radius: float = STOP_RADIUS):
+                 stop_radius: float = STOP_RADIUS, operator: dict | None = None):
         super().__init__(policy)
         self.goals, self.tracker_cfg, self.seed = goals, tracker, seed
         self.stop_radius = stop_radius
+        self.operator = dict(operator or {})
+        unknown = set(self.operator) - {"yaw_gain", "slow_radius", "forward_max"}
+        if unknown:
+            raise ValueError(f"operator settings must be among yaw_gain, slow_radius, "
+                             f"forward_max, got {sorted(unknown)}")
 
     def bind(self, core) -> None:
         """Called before the robots are reset: their start is read at the first step."""
@@ -208,10 +215,11 @@ class SteeredController(CommandedController):
         self.world_goals = self.start[:, :2] + to_world(self.goals, self.start[:, 2])
         # each operator arrives facing the way it sent the robot: the bearing from the
         # start to the goal, the heading the figure heading_error_rad is measured against
-        self.ops = [GoalOperator(tuple(self.world_goals[i]),
-                                 c.command_forward_max, c.command_yaw_rate_max,
+        settings = {"forward_max": c.command_forward_max, **self.operator}
+        self.ops = [GoalOperator(tuple(self.world_goals[i]), yaw_rate_max=c.command_yaw_rate_max,
                                  stop_radius=self.stop_radius, heading=float(self.start[i, 2]
-                                               + np.arctan2(self.goals[i, 1], self.goals[i, 0])))
+                                               + np.arctan2(self.goals[i, 1], self.goals[i, 0])),
+                                 **settings)
                     for i in range(core.n)]
 
     def act(self, obs: np.ndarray, act_dim: int) -> np.ndarray:
@@ -232,7 +240,8 @@ class SteeredController(CommandedController):
 
 def run(policy: Controller, robots: int, seed: int, goal_seed: int, tracker: Tracker,
         steps: int = STEPS, stop_radius: float = STOP_RADIUS, params=None,
-        goals: np.ndarray | None = None, tracker_seed=None) -> dict:
+        goals: np.ndarray | None = None, tracker_seed=None, operator: dict | None = None,
+        open_loop: bool = True) -> dict:
     """``policy`` (a command-conditioned ``Controller``) steered to one goal per robot.
 
     By default robot i is the randomised robot of env seed ``seed`` + i, the goals are
@@ -240,7 +249,9 @@ def run(policy: Controller, robots: int, seed: int, goal_seed: int, tracker: Tra
     ``goal_seed``. ``params`` (one ``PhysicsParams`` per robot) walks those robots
     instead, from the home pose and without randomisation (what the emulated bus
     simulates); ``goals`` (robots, 2) m in the start frame replaces the draw;
-    ``tracker_seed`` the tracker's noise seed (one per robot: a tracker each)."""
+    ``tracker_seed`` the tracker's noise seed (one per robot: a tracker each);
+    ``operator`` the ``GoalOperator`` settings (``SteeredController``'s). Without
+    ``open_loop`` the unsteered open loop is not walked and its rows' figures are None."""
     from rwd_env.envs.config import EnvConfig
 
     seeds = [seed + i for i in range(robots)]
@@ -252,7 +263,8 @@ def run(policy: Controller, robots: int, seed: int, goal_seed: int, tracker: Tra
     if goals.shape != (robots, 2) or not np.all(np.isfinite(goals)):
         raise ValueError(f"goals must be finite, shape ({robots}, 2), got {goals.tolist()}")
     ctrl = SteeredController(policy, goals, tracker,
-                             goal_seed if tracker_seed is None else tracker_seed, stop_radius)
+                             goal_seed if tracker_seed is None else tracker_seed, stop_radius,
+                             operator)
     randomized = params is None
     cfg = EnvConfig(task="floor", domain_randomization=randomized, **ctrl.env_kwargs())
     robot = {"seeds": seeds} if randomized else {"params": list(params)}
@@ -282,7 +294,8 @@ def run(policy: Controller, robots: int, seed: int, goal_seed: int, tracker: Tra
     world = np.stack(track, axis=1)
     paths = np.stack([to_world(world[i] - ctrl.start[i, :2], -ctrl.start[i, 2])
                       for i in range(n)])
-    ol = rollout(EnvConfig(task="floor", domain_randomization=randomized), steps, **robot)
+    ol = rollout(EnvConfig(task="floor", domain_randomization=randomized), steps, **robot) \
+        if open_loop else None
     rows = []
     for i, e in enumerate(r["episodes"]):
         steps = e["steps"]
@@ -297,8 +310,9 @@ def run(policy: Controller, robots: int, seed: int, goal_seed: int, tracker: Tra
             "walk_s": steps * CONTROL_DT,
             "path_speed_cm_s": None if np.isnan(first[i]) else
             float(100 * np.hypot(*g) / first[i]),
-            "open_loop_speed_cm_s": float(ol["episodes"][i]["free_speed_cm_s"]),
-            "open_loop_fell": bool(ol["episodes"][i]["fell"])})
+            "open_loop_speed_cm_s": None if ol is None else
+            float(ol["episodes"][i]["free_speed_cm_s"]),
+            "open_loop_fell": None if ol is None else bool(ol["episodes"][i]["fell"])})
     return {"robots": rows, "room_m": room, "paths": paths, "seconds": time.time() - t0,
             "world_goals": ctrl.world_goals, "start": ctrl.start}
 

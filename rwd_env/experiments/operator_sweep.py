@@ -1,0 +1,171 @@
+"""Choosing the goal operator's settings: a grid of ``GoalOperator`` gains on validation goals.
+
+    python -m rwd_env.experiments.operator_sweep --policy policies/floor_command \
+        --robots 100 --seed 500000 --out results/goal_walk/operator_sweep
+
+The simulated operator (``rwd_env.operator.GoalOperator``) is a choice like a reward
+weight, so it is chosen on validation robots (env seeds from ``--seed``, 500000 by
+default) and reported on test robots by ``goal_walk``. Every setting of the grid
+(``--yaw-gain`` x ``--slow-radius`` x ``--stop-radius`` x ``--forward-max``) walks the
+same robots to the same goals (``goal_walk.draw_goals``, numpy seed ``--goal-seed``) with
+the same tracker noise, so the rows differ only by the operator. Per row: the share that
+ends within 3 cm of its goal, the share that comes within 3 cm at some moment, the mean
+distance at the end, the heading error of those that arrived and their speed along the
+straight path. The chosen row is the one with the most robots ending within 3 cm, ties
+broken by the mean distance. Writes ``<out>/operator_sweep.{md,json}``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import os
+import platform
+import time
+from pathlib import Path
+
+import numpy as np
+
+from rwd_env.evaluation import VALIDATION_SEED, Controller, mean_ci
+from rwd_env.experiments import goal_walk as gw
+from rwd_env.experiments.report import write_report
+from rwd_env.operator import GoalOperator, Tracker
+from rwd_env.params import CONTROL_DT
+
+_DEFAULT = GoalOperator(goal=(0.0, 0.0), forward_max=1.0, yaw_rate_max=1.0)
+
+
+def summarise(rows: list[dict]) -> dict:
+    """One setting's figures from ``goal_walk.run``'s rows."""
+    err = np.array([r["error_m"] for r in rows])
+    ended = err <= gw.ARRIVED_M
+    came = np.array([r["time_s"] is not None for r in rows])
+    hd = np.array([r["heading_error_rad"] for r in rows])
+    sp = [r["path_speed_cm_s"] for r in rows if r["path_speed_cm_s"] is not None]
+    e_m, e_ci = mean_ci(err)
+    return {"ended_within": float(ended.mean()), "came_within": float(came.mean()),
+            "error_m": e_m, "error_ci_m": e_ci,
+            "heading_error_rad": float(hd[ended].mean()) if ended.any() else None,
+            "path_speed_cm_s": float(np.mean(sp)) if sp else None,
+            "fell": float(np.mean([r["fell"] for r in rows]))}
+
+
+def best(settings: list[dict]) -> int:
+    """Index of the chosen setting: most ending within 3 cm, then the least mean distance."""
+    return min(range(len(settings)),
+               key=lambda i: (-settings[i]["ended_within"], settings[i]["error_m"]))
+
+
+def _floats(text: str, name: str, low: float, high: float) -> list[float]:
+    try:
+        vals = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{name} must be comma-separated numbers, got "
+                                         f"{text!r}") from None
+    for v in vals:
+        if not low <= v <= high:
+            raise argparse.ArgumentTypeError(f"{name} values must be in [{low}, {high}], "
+                                             f"got {v}")
+    return vals
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m rwd_env.experiments.operator_sweep",
+                                 description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--policy", type=Path, required=True,
+                    help="a floor policy trained with commands (policies/floor_command)")
+    ap.add_argument("--robots", type=int, default=100)
+    ap.add_argument("--seed", type=int, default=VALIDATION_SEED,
+                    help="first env seed (validation robots by default)")
+    ap.add_argument("--goal-seed", type=int, default=2828, help="the goals' draw")
+    ap.add_argument("--yaw-gain", default=f"{_DEFAULT.yaw_gain:g}",
+                    type=lambda t: _floats(t, "--yaw-gain", 1e-3, 100.0),
+                    help="rad/s per rad of bearing error, comma-separated")
+    ap.add_argument("--slow-radius", default=f"{_DEFAULT.slow_radius:g}",
+                    type=lambda t: _floats(t, "--slow-radius", 1e-3, 1.0),
+                    help="m: the operator slows inside it, comma-separated")
+    ap.add_argument("--stop-radius", default=f"{gw.STOP_RADIUS:g}",
+                    type=lambda t: _floats(t, "--stop-radius", 0.0, 0.05),
+                    help="m: the operator stops inside it, comma-separated")
+    ap.add_argument("--forward-max", default="0.04",
+                    type=lambda t: _floats(t, "--forward-max", 1e-3, 1.0),
+                    help="m/s: the operator's fastest command, comma-separated (at most the "
+                         "policy's forward range)")
+    ap.add_argument("--seconds", type=float, default=gw.STEPS * CONTROL_DT,
+                    help="s: each walk's length (goal_walk's by default)")
+    ap.add_argument("--out", type=Path, default=Path("results/goal_walk/operator_sweep"))
+    a = ap.parse_args(argv)
+    if a.robots < 2:
+        ap.error(f"need --robots >= 2, got {a.robots}")
+    if not 0 < a.seconds <= 600:
+        ap.error(f"need --seconds in (0, 600], got {a.seconds}")
+    steps = max(1, int(round(a.seconds / CONTROL_DT)))
+    policy = Controller(a.policy)
+    if policy.cfg is None or not policy.cfg.commands:
+        ap.error(f"{a.policy} takes no command: sweep a policy trained with commands")
+    fmax = policy.cfg.command_forward_max
+    grid = list(itertools.product(a.yaw_gain, a.slow_radius, a.stop_radius, a.forward_max))
+    for _g, slow, stop, fwd in grid:
+        if stop >= slow:
+            ap.error(f"--stop-radius {stop} must be below --slow-radius {slow}")
+        if fwd > fmax + 1e-12:
+            ap.error(f"--forward-max {fwd} is beyond the policy's forward range {fmax} m/s")
+    tracker = Tracker()
+    t0 = time.time()
+    settings = []
+    for g, slow, stop, fwd in grid:
+        res = gw.run(policy, a.robots, a.seed, a.goal_seed, tracker, steps, stop_radius=stop,
+                     operator={"yaw_gain": g, "slow_radius": slow, "forward_max": fwd},
+                     open_loop=False)
+        s = {"yaw_gain": g, "slow_radius_m": slow, "stop_radius_m": stop,
+             "forward_max_m_s": fwd, **summarise(res["robots"]),
+             "errors_m": [round(r["error_m"], 4) for r in res["robots"]]}
+        settings.append(s)
+        print(f"yaw gain {g:g}, slow {slow:g} m, stop {stop:g} m, forward {fwd:g} m/s: "
+              f"{s['ended_within']:.0%} within 3 cm, {s['error_m'] * 100:.1f} cm",
+              flush=True)
+    k = best(settings)
+    cmd = (f"python -m rwd_env.experiments.operator_sweep --policy {a.policy} --robots "
+           f"{a.robots} --seed {a.seed} --goal-seed {a.goal_seed} --yaw-gain "
+           f"{','.join(f'{v:g}' for v in a.yaw_gain)} --slow-radius "
+           f"{','.join(f'{v:g}' for v in a.slow_radius)} --stop-radius "
+           f"{','.join(f'{v:g}' for v in a.stop_radius)} --forward-max "
+           f"{','.join(f'{v:g}' for v in a.forward_max)}"
+           + ("" if steps == gw.STEPS else f" --seconds {a.seconds:g}") + f" --out {a.out}")
+
+    def cell(v, fmt):
+        return "-" if v is None else format(v, fmt)
+
+    lines = [
+        f"Regenerate: `{cmd}`",
+        f"Machine: {platform.platform()}, {os.cpu_count()} cores; {time.time() - t0:.0f} s. "
+        f"Policy `{a.policy}`; {a.robots} randomised robots (env seeds {a.seed}.."
+        f"{a.seed + a.robots - 1}), one goal each (numpy seed {a.goal_seed}, as goal_walk "
+        f"draws them), the same tracker noise in every row (tracker {tracker.rate_hz:g} Hz, "
+        f"{tracker.latency_s * 1e3:.0f} ms, {tracker.position_noise_m * 1e3:g} mm, "
+        f"{tracker.yaw_noise_rad} rad); walks of {steps * CONTROL_DT:g} s or until the "
+        f"robot has stood a second inside the stop radius. Chosen (**bold**): the most "
+        f"ending within 3 cm, then the least mean distance.", "",
+        "| yaw gain [rad/s per rad] | slow radius [cm] | stop radius [cm] | forward max "
+        "[cm/s] | ended within 3 cm | came within 3 cm | distance at the end [cm] | "
+        "heading error, arrived [rad] | path speed, arrived [cm/s] | falls |",
+        "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for i, s in enumerate(settings):
+        b = "**" if i == k else ""
+        lines.append(
+            f"| {b}{s['yaw_gain']:g}{b} | {s['slow_radius_m'] * 100:g} | "
+            f"{s['stop_radius_m'] * 100:g} | {s['forward_max_m_s'] * 100:g} | "
+            f"{b}{s['ended_within']:.0%}{b} | {s['came_within']:.0%} | "
+            f"{s['error_m'] * 100:.1f} ± {s['error_ci_m'] * 100:.1f} | "
+            f"{cell(s['heading_error_rad'], '.3f')} | {cell(s['path_speed_cm_s'], '.2f')} | "
+            f"{s['fell']:.2f} |")
+    write_report(a.out, "operator_sweep", "\n".join(lines),
+                 {"command": cmd, "machine": platform.platform(), "policy": str(a.policy),
+                  "seeds": [a.seed, a.seed + a.robots - 1], "goal_seed": a.goal_seed,
+                  "chosen": k, "settings": settings})
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
