@@ -102,9 +102,13 @@ class GoalOperator:
     goal: tuple[float, float]
     forward_max: float
     yaw_rate_max: float
-    yaw_gain: float = 0.2  # rad/s per rad of bearing error
+    # chosen on 100 validation goals of policies/floor_command (results/goal_walk/
+    # operator_sweep/): yaw gain 0.2 -> 1.0 and the stop 1 -> 2 cm took the robots ending
+    # within 3 cm from 32 % to 48 %; slowing from 3 or 10 cm, a gain of 2 or a top speed
+    # of 2.5-3 cm/s did worse
+    yaw_gain: float = 1.0  # rad/s per rad of bearing error
     slow_radius: float = 0.05  # m
-    stop_radius: float = 0.01  # m
+    stop_radius: float = 0.02  # m
     heading: float | None = None  # rad: hold it near the goal; None: the bearing only
 
     def __post_init__(self) -> None:

@@ -157,13 +157,14 @@ def test_open_loop_steering_turns_commands_into_the_gaits_inputs():
 
 def test_goal_walk_steers_the_open_loop_toward_the_goal():
     """Two robots for two gait periods (9 s; within one the torso sways back and forth by
-    more than it gains) steered by their gait inputs: each row recorded, the walk forward
-    in the start frame (toward goals ahead)."""
+    more than it gains) steered by their gait inputs, under the operator chosen for the
+    open loop (results/goal_walk/operator_sweep/open_loop/): each row recorded, the walk
+    forward in the start frame (toward goals ahead)."""
     from rwd_env.experiments import goal_walk as gw
     from rwd_env.operator import Tracker
 
     res = gw.run(gw.OpenLoopSteering(), 2, seed=500000, goal_seed=1, tracker=Tracker(),
-                 steps=450)
+                 steps=450, stop_radius=0.01, operator={"yaw_gain": 0.2})
     assert len(res["robots"]) == 2
     assert all(r["end"][0] > 0 for r in res["robots"])
 
@@ -463,3 +464,12 @@ def test_operator_sweep_refuses_a_grid_it_cannot_walk(args, message, capsys):
         operator_sweep.main(["--policy", str(REPO / "policies/floor_command"), "--robots", "2",
                              *args])
     assert message in capsys.readouterr().err
+
+
+def test_goal_walk_names_only_the_operator_settings_that_are_not_the_defaults():
+    from rwd_env.experiments.goal_walk import operator_flags
+    from rwd_env.operator import GoalOperator as G
+
+    assert operator_flags(G.yaw_gain, G.slow_radius, G.stop_radius) == ""
+    assert operator_flags(0.2, G.slow_radius, 0.01) == " --yaw-gain 0.2 --stop-radius 0.01"
+    assert operator_flags(G.yaw_gain, 0.1, G.stop_radius) == " --slow-radius 0.1"

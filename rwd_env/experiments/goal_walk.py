@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import math
 import os
 import platform
 import time
@@ -49,7 +50,7 @@ GOAL_NEAR, GOAL_FAR = 0.3, 0.8  # of the walking room ahead
 GOAL_LATERAL = 0.05  # m to either side
 ARRIVED_M = 0.03  # the issue's target radius
 SETTLE_S = 1.0  # s inside the stop radius that end a walk
-STOP_RADIUS = 0.01  # m: the operators stop the robot inside it (GoalOperator's default)
+STOP_RADIUS = GoalOperator.stop_radius  # m: the operators stop the robot inside it
 
 
 def room_ahead() -> float:
@@ -318,7 +319,8 @@ def run(policy: Controller, robots: int, seed: int, goal_seed: int, tracker: Tra
 
 
 def video(policy: Controller, seed: int, goal, tracker: Tracker, out: Path,
-          steps: int = STEPS, stop_radius: float = STOP_RADIUS) -> Path | None:
+          steps: int = STEPS, stop_radius: float = STOP_RADIUS,
+          operator: dict | None = None) -> Path | None:
     """MP4 of one robot (env seed ``seed``, randomised) walking alone to ``goal`` (m, start
     frame) steered by the simulated operator, every 5th step, 640 x 480: the torso tracked
     from behind-left beside the scene from above, the goal a red pole on a disc of the 3 cm
@@ -337,7 +339,7 @@ def video(policy: Controller, seed: int, goal, tracker: Tracker, out: Path,
         print(f"video skipped: {e}")
         return None
     ctrl = SteeredController(policy, np.asarray([goal], dtype=float), tracker, seed,
-                             stop_radius)
+                             stop_radius, operator)
     cfg = EnvConfig(task="floor", domain_randomization=True, **ctrl.env_kwargs())
     frames: list = []
     holder: dict = {}
@@ -403,6 +405,15 @@ def video(policy: Controller, seed: int, goal, tracker: Tracker, out: Path,
         return None
 
 
+def operator_flags(yaw_gain: float, slow_radius: float, stop_radius: float) -> str:
+    """The command line's operator flags for these settings: each one that is not
+    ``GoalOperator``'s default, in the order --yaw-gain, --slow-radius, --stop-radius."""
+    return "".join(f" --{flag} {v:g}" for flag, v, default in (
+        ("yaw-gain", yaw_gain, GoalOperator.yaw_gain),
+        ("slow-radius", slow_radius, GoalOperator.slow_radius),
+        ("stop-radius", stop_radius, GoalOperator.stop_radius)) if v != default)
+
+
 def _plot(res: dict, out: Path) -> None:
     import matplotlib
 
@@ -447,6 +458,10 @@ def main(argv=None) -> int:
     ap.add_argument("--goal-seed", type=int, default=2828, help="the goals' draw")
     ap.add_argument("--stop-radius", type=float, default=STOP_RADIUS,
                     help="m: the operator stops the robot inside it")
+    ap.add_argument("--yaw-gain", type=float, default=GoalOperator.yaw_gain,
+                    help="rad/s per rad of bearing error: the operator's turn")
+    ap.add_argument("--slow-radius", type=float, default=GoalOperator.slow_radius,
+                    help="m: the operator slows the robot inside it")
     ap.add_argument("--out", type=Path, default=Path("results/goal_walk"))
     ap.add_argument("--video", action="store_true",
                     help="also <out>/goal_walk.mp4: the first robot walked alone to its goal "
@@ -454,9 +469,14 @@ def main(argv=None) -> int:
     a = ap.parse_args(argv)
     if a.robots < 2:
         ap.error(f"need --robots >= 2, got {a.robots}")
-    if not 0 <= a.stop_radius < 0.05:
-        ap.error(f"need --stop-radius in [0, 0.05) m (inside the operator's slow radius), "
-                 f"got {a.stop_radius}")
+    if not (math.isfinite(a.yaw_gain) and a.yaw_gain > 0):
+        ap.error(f"need --yaw-gain > 0 rad/s per rad, got {a.yaw_gain}")
+    if not 0 < a.slow_radius <= 1.0:
+        ap.error(f"need --slow-radius in (0, 1] m, got {a.slow_radius}")
+    if not 0 <= a.stop_radius < a.slow_radius:
+        ap.error(f"need --stop-radius in [0, {a.slow_radius:g}) m (inside the operator's "
+                 f"slow radius), got {a.stop_radius}")
+    operator = {"yaw_gain": a.yaw_gain, "slow_radius": a.slow_radius}
     tracker = Tracker()
     try:
         if a.mpc:
@@ -465,7 +485,8 @@ def main(argv=None) -> int:
             ctrl = CommandSampling(samples=a.samples, horizon=a.horizon)
         else:
             ctrl = OpenLoopSteering() if a.steer_open_loop else Controller(a.policy)
-        res = run(ctrl, a.robots, a.seed, a.goal_seed, tracker, stop_radius=a.stop_radius)
+        res = run(ctrl, a.robots, a.seed, a.goal_seed, tracker, stop_radius=a.stop_radius,
+                  operator=operator)
     except ValueError as e:
         ap.error(str(e))
     rows = res["robots"]
@@ -479,7 +500,7 @@ def main(argv=None) -> int:
     who = ("--steer-open-loop" if a.steer_open_loop else
            f"--mpc --samples {a.samples} --horizon {a.horizon}" if a.mpc else
            f"--policy {a.policy}")
-    stop = "" if a.stop_radius == STOP_RADIUS else f" --stop-radius {a.stop_radius:g}"
+    stop = operator_flags(a.yaw_gain, a.slow_radius, a.stop_radius)
     cmd = (f"{'MUJOCO_GL=egl ' if a.video else ''}python -m rwd_env.experiments.goal_walk "
            f"{who} --robots {a.robots} --seed {a.seed} --goal-seed {a.goal_seed}{stop} "
            f"--out {a.out}{' --video' if a.video else ''}")
@@ -501,7 +522,9 @@ def main(argv=None) -> int:
         f"{res['room_m']:.3f} m room ahead and within {GOAL_LATERAL} m to either side; "
         f"tracker {tracker.rate_hz:g} Hz, {tracker.latency_s * 1e3:.0f} ms, "
         f"{tracker.position_noise_m * 1e3:g} mm, {tracker.yaw_noise_rad} rad; the operator "
-        f"stops the robot within {a.stop_radius * 100:g} cm of its goal.", "",
+        f"turns at {a.yaw_gain:g} rad/s per rad of bearing error, slows the robot inside "
+        f"{a.slow_radius * 100:g} cm and stops it within {a.stop_radius * 100:g} cm of its "
+        f"goal.", "",
         "| figure | value |", "|---|---:|",
         f"| ended within {ARRIVED_M * 100:.0f} cm of the goal | {reached.mean():.0%} |",
         f"| distance to the goal at the end [m] | {e_m:.3f} ± {e_ci:.3f} |",
@@ -520,11 +543,13 @@ def main(argv=None) -> int:
     write_report(a.out, "goal_walk", "\n".join(lines),
                  {"command": cmd, "machine": platform.platform(), "robots": rows,
                   "room_m": res["room_m"], "goal_seed": a.goal_seed,
-                  "tracker": dataclasses.asdict(tracker)})
+                  "tracker": dataclasses.asdict(tracker),
+                  "operator": {**operator, "stop_radius": a.stop_radius}})
     _plot(res, a.out)
     if a.video:
         goal = draw_goals(a.robots, res["room_m"], a.goal_seed)[0]
-        path = video(ctrl, a.seed, goal, tracker, a.out, stop_radius=a.stop_radius)
+        path = video(ctrl, a.seed, goal, tracker, a.out, stop_radius=a.stop_radius,
+                     operator=operator)
         if path is not None:
             with open(a.out / "goal_walk.md", "a") as f:
                 f.write(f"\nVideo: `{path.name}`, robot {a.seed} walked alone to its goal "

@@ -73,8 +73,12 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m rwd_env.experiments.operator_sweep",
                                  description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--policy", type=Path, required=True,
-                    help="a floor policy trained with commands (policies/floor_command)")
+    who = ap.add_mutually_exclusive_group(required=True)
+    who.add_argument("--policy", type=Path,
+                     help="a floor policy trained with commands (policies/floor_command)")
+    who.add_argument("--steer-open-loop", action="store_true",
+                     help="the open loop steered by its gait inputs (goal_walk's "
+                          "OpenLoopSteering: the baseline gets an operator of its own)")
     ap.add_argument("--robots", type=int, default=100)
     ap.add_argument("--seed", type=int, default=VALIDATION_SEED,
                     help="first env seed (validation robots by default)")
@@ -88,10 +92,10 @@ def main(argv=None) -> int:
     ap.add_argument("--stop-radius", default=f"{gw.STOP_RADIUS:g}",
                     type=lambda t: _floats(t, "--stop-radius", 0.0, 0.05),
                     help="m: the operator stops inside it, comma-separated")
-    ap.add_argument("--forward-max", default="0.04",
+    ap.add_argument("--forward-max", default=None,
                     type=lambda t: _floats(t, "--forward-max", 1e-3, 1.0),
                     help="m/s: the operator's fastest command, comma-separated (at most the "
-                         "policy's forward range)")
+                         "controller's forward range, which is the default)")
     ap.add_argument("--seconds", type=float, default=gw.STEPS * CONTROL_DT,
                     help="s: each walk's length (goal_walk's by default)")
     ap.add_argument("--out", type=Path, default=Path("results/goal_walk/operator_sweep"))
@@ -101,10 +105,15 @@ def main(argv=None) -> int:
     if not 0 < a.seconds <= 600:
         ap.error(f"need --seconds in (0, 600], got {a.seconds}")
     steps = max(1, int(round(a.seconds / CONTROL_DT)))
-    policy = Controller(a.policy)
-    if policy.cfg is None or not policy.cfg.commands:
-        ap.error(f"{a.policy} takes no command: sweep a policy trained with commands")
+    if a.steer_open_loop:
+        policy = gw.OpenLoopSteering()
+    else:
+        policy = Controller(a.policy)
+        if policy.cfg is None or not policy.cfg.commands:
+            ap.error(f"{a.policy} takes no command: sweep a policy trained with commands")
     fmax = policy.cfg.command_forward_max
+    if a.forward_max is None:
+        a.forward_max = [fmax]
     grid = list(itertools.product(a.yaw_gain, a.slow_radius, a.stop_radius, a.forward_max))
     for _g, slow, stop, fwd in grid:
         if stop >= slow:
@@ -126,7 +135,8 @@ def main(argv=None) -> int:
               f"{s['ended_within']:.0%} within 3 cm, {s['error_m'] * 100:.1f} cm",
               flush=True)
     k = best(settings)
-    cmd = (f"python -m rwd_env.experiments.operator_sweep --policy {a.policy} --robots "
+    who = "--steer-open-loop" if a.steer_open_loop else f"--policy {a.policy}"
+    cmd = (f"python -m rwd_env.experiments.operator_sweep {who} --robots "
            f"{a.robots} --seed {a.seed} --goal-seed {a.goal_seed} --yaw-gain "
            f"{','.join(f'{v:g}' for v in a.yaw_gain)} --slow-radius "
            f"{','.join(f'{v:g}' for v in a.slow_radius)} --stop-radius "
@@ -140,7 +150,7 @@ def main(argv=None) -> int:
     lines = [
         f"Regenerate: `{cmd}`",
         f"Machine: {platform.platform()}, {os.cpu_count()} cores; {time.time() - t0:.0f} s. "
-        f"Policy `{a.policy}`; {a.robots} randomised robots (env seeds {a.seed}.."
+        f"Controller `{policy.name}`; {a.robots} randomised robots (env seeds {a.seed}.."
         f"{a.seed + a.robots - 1}), one goal each (numpy seed {a.goal_seed}, as goal_walk "
         f"draws them), the same tracker noise in every row (tracker {tracker.rate_hz:g} Hz, "
         f"{tracker.latency_s * 1e3:.0f} ms, {tracker.position_noise_m * 1e3:g} mm, "
@@ -161,7 +171,7 @@ def main(argv=None) -> int:
             f"{cell(s['heading_error_rad'], '.3f')} | {cell(s['path_speed_cm_s'], '.2f')} | "
             f"{s['fell']:.2f} |")
     write_report(a.out, "operator_sweep", "\n".join(lines),
-                 {"command": cmd, "machine": platform.platform(), "policy": str(a.policy),
+                 {"command": cmd, "machine": platform.platform(), "controller": policy.name,
                   "seeds": [a.seed, a.seed + a.robots - 1], "goal_seed": a.goal_seed,
                   "chosen": k, "settings": settings})
     return 0
