@@ -454,7 +454,7 @@ def test_operator_sweep_walks_every_setting_of_its_grid(tmp_path):
 
 @pytest.mark.parametrize("args, message", [
     (["--stop-radius", "0.05", "--slow-radius", "0.05"], "must be below --slow-radius"),
-    (["--forward-max", "0.1"], "beyond the policy's forward range"),
+    (["--forward-max", "0.1"], "beyond the controller's forward range"),
     (["--yaw-gain", "fast"], "comma-separated numbers"),
 ])
 def test_operator_sweep_refuses_a_grid_it_cannot_walk(args, message, capsys):

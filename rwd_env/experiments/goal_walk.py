@@ -500,9 +500,9 @@ def main(argv=None) -> int:
     who = ("--steer-open-loop" if a.steer_open_loop else
            f"--mpc --samples {a.samples} --horizon {a.horizon}" if a.mpc else
            f"--policy {a.policy}")
-    stop = operator_flags(a.yaw_gain, a.slow_radius, a.stop_radius)
+    flags = operator_flags(a.yaw_gain, a.slow_radius, a.stop_radius)
     cmd = (f"{'MUJOCO_GL=egl ' if a.video else ''}python -m rwd_env.experiments.goal_walk "
-           f"{who} --robots {a.robots} --seed {a.seed} --goal-seed {a.goal_seed}{stop} "
+           f"{who} --robots {a.robots} --seed {a.seed} --goal-seed {a.goal_seed}{flags} "
            f"--out {a.out}{' --video' if a.video else ''}")
     e_m, e_ci = mean_ci(err)
     h_m, h_ci = mean_ci(hd[reached]) if reached.any() else (float("nan"), float("nan"))

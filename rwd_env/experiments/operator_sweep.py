@@ -32,8 +32,6 @@ from rwd_env.experiments.report import write_report
 from rwd_env.operator import GoalOperator, Tracker
 from rwd_env.params import CONTROL_DT
 
-_DEFAULT = GoalOperator(goal=(0.0, 0.0), forward_max=1.0, yaw_rate_max=1.0)
-
 
 def summarise(rows: list[dict]) -> dict:
     """One setting's figures from ``goal_walk.run``'s rows."""
@@ -83,10 +81,10 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=VALIDATION_SEED,
                     help="first env seed (validation robots by default)")
     ap.add_argument("--goal-seed", type=int, default=2828, help="the goals' draw")
-    ap.add_argument("--yaw-gain", default=f"{_DEFAULT.yaw_gain:g}",
+    ap.add_argument("--yaw-gain", default=f"{GoalOperator.yaw_gain:g}",
                     type=lambda t: _floats(t, "--yaw-gain", 1e-3, 100.0),
                     help="rad/s per rad of bearing error, comma-separated")
-    ap.add_argument("--slow-radius", default=f"{_DEFAULT.slow_radius:g}",
+    ap.add_argument("--slow-radius", default=f"{GoalOperator.slow_radius:g}",
                     type=lambda t: _floats(t, "--slow-radius", 1e-3, 1.0),
                     help="m: the operator slows inside it, comma-separated")
     ap.add_argument("--stop-radius", default=f"{gw.STOP_RADIUS:g}",
@@ -119,7 +117,7 @@ def main(argv=None) -> int:
         if stop >= slow:
             ap.error(f"--stop-radius {stop} must be below --slow-radius {slow}")
         if fwd > fmax + 1e-12:
-            ap.error(f"--forward-max {fwd} is beyond the policy's forward range {fmax} m/s")
+            ap.error(f"--forward-max {fwd} is beyond the controller's forward range {fmax} m/s")
     tracker = Tracker()
     t0 = time.time()
     settings = []
