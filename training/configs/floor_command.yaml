@@ -61,12 +61,16 @@
 # and 9 % end within 3 cm, against 20 % for this file's seed 13 on the same goals; they
 # stop no better (results/commands/distill/val_stop/). From a student fitted on DART at
 # noise 0.1 instead of 0.3 (results/commands/distill/val100/p01_ft_s*): 24 %, 28 %, 5 %.
-# Heavier drag (8) and command_heading (12) weights, otherwise this file (seed 11 from
-# the same student, 1 M steps; issue 28, this session's runs/v2/, not committed): on the
-# 100 validation goals 6 % end within 3 cm (this file's seed 11: 32 %), and under the
-# env's random commands on 100 validation robots it walks 0.42 cm/s, half the open
-# loop's, for pitch 0.47x and swing-drag 1.41x the open loop's (seed 11 of this file:
-# 0.90 cm/s, 0.89x, 1.98x): the balance bought by not walking; stopped after seed 11.
+# Heavier drag (8) and command_heading (12) weights, otherwise this file (seeds 11 and
+# 12 from the same student, 1 M steps; issue 28, runs not committed), on 100 validation
+# robots: seed 11 ends 6 % of the goals within 3 cm under the operator of then (0.2
+# rad/s per rad, 1 cm stop; this file's seed 11: 32 %), and under the env's random
+# commands walks 0.42 cm/s, half the open loop's, for pitch 0.47x and swing-drag 1.41x
+# the open loop's (this file's seed 11: 0.90 cm/s, 0.89x, 1.98x); seed 12 ends 2 %
+# within 3 cm under the current operator (this file's seed 11: 48 %), 35 cm from its
+# goals on average, and walks 1.72 cm/s under random commands, pitch 1.07x, drag
+# 0.82x. One seed bought its balance by not walking, the other walks away from the
+# command: no recipe; seed 13 not trained.
 # policies/floor_command is this file at its seed 11 (32 % of those goals; seeds 12 and
 # 13: 19 %, 20 %; results/commands/distill/val100/).
 env_id: RemoteWireDrive-v0
