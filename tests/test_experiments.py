@@ -163,8 +163,12 @@ def test_goal_walk_steers_the_open_loop_toward_the_goal():
     from rwd_env.experiments import goal_walk as gw
     from rwd_env.operator import Tracker
 
+    sweep = json.loads((REPO / "results/goal_walk/operator_sweep/open_loop/"
+                                "operator_sweep.json").read_text())
+    chosen = sweep["settings"][sweep["chosen"]]
     res = gw.run(gw.OpenLoopSteering(), 2, seed=500000, goal_seed=1, tracker=Tracker(),
-                 steps=450, stop_radius=0.01, operator={"yaw_gain": 0.2})
+                 steps=450, stop_radius=chosen["stop_radius_m"],
+                 operator={"yaw_gain": chosen["yaw_gain"]})
     assert len(res["robots"]) == 2
     assert all(r["end"][0] > 0 for r in res["robots"])
 
@@ -473,3 +477,35 @@ def test_goal_walk_names_only_the_operator_settings_that_are_not_the_defaults():
     assert operator_flags(G.yaw_gain, G.slow_radius, G.stop_radius) == ""
     assert operator_flags(0.2, G.slow_radius, 0.01) == " --yaw-gain 0.2 --stop-radius 0.01"
     assert operator_flags(G.yaw_gain, 0.1, G.stop_radius) == " --slow-radius 0.1"
+
+
+def test_goal_operators_defaults_are_the_settings_its_sweep_chose():
+    """GoalOperator's defaults are the best setting over the command policy's validation
+    sweeps (results/goal_walk/operator_sweep/: gain_stop, gain_slow, forward), by the
+    sweep's own rule; its forward speed is the policy's whole range."""
+    from rwd_env.experiments.operator_sweep import best
+    from rwd_env.operator import GoalOperator as G
+
+    rows = []
+    for grid in ("gain_stop", "gain_slow", "forward"):
+        res = json.loads((REPO / "results/goal_walk/operator_sweep" / grid /
+                          "operator_sweep.json").read_text())
+        rows += res["settings"]
+    b = rows[best(rows)]
+    assert (b["yaw_gain"], b["slow_radius_m"], b["stop_radius_m"]) == \
+        (G.yaw_gain, G.slow_radius, G.stop_radius)
+    from rwd_env.evaluation import Controller
+
+    assert b["forward_max_m_s"] == Controller(REPO / "policies/floor_command").cfg \
+        .command_forward_max
+
+
+def test_the_steered_open_loops_goal_walk_ran_under_the_operator_its_sweep_chose():
+    from rwd_env.experiments.goal_walk import operator_flags
+
+    sweep = json.loads((REPO / "results/goal_walk/operator_sweep/open_loop/"
+                        "operator_sweep.json").read_text())
+    c = sweep["settings"][sweep["chosen"]]
+    walk = json.loads((REPO / "results/goal_walk/goal_walk.json").read_text())
+    assert operator_flags(c["yaw_gain"], c["slow_radius_m"], c["stop_radius_m"]) + " --out" \
+        in walk["command"]
