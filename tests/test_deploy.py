@@ -21,7 +21,11 @@ from rwd_env.deploy.runner import (
     Runner,
     SafetyStop,
 )
-from rwd_env.deploy.simrun import emulated_robot, run_over_emulated_bus
+from rwd_env.deploy.simrun import (
+    EMULATED_PACKET_TIMEOUT_S,
+    emulated_robot,
+    run_over_emulated_bus,
+)
 
 CFG = MotorConfig(ramp_time=0.0)
 
@@ -77,22 +81,30 @@ def test_motor_config_rejects_bad_pairing():
 
 
 # ---- the unmodified SDK against the emulated bus --------------------------------------
+# The emulator answers from a thread of this busy host, so the SDK here (and the runner
+# tests' below) waits for a reply as long as the emulated runs do (simrun's floor): with
+# the SDK's own few-ms timeout a ping went unanswered under load (3 of 8 motors missed in
+# a clean-clone CI run).
 @pytest.fixture
 def emu():
     with EmulatedBus(range(1, 9), positions={i: 1000 * i for i in range(1, 9)}) as bus:
         yield bus
 
 
+def _sdk(emu) -> DynamixelBus:
+    return DynamixelBus(emu.port, min_packet_timeout_s=EMULATED_PACKET_TIMEOUT_S)
+
+
 def test_sdk_pings_and_reads_through_the_pty(emu):
     """dynamixel-sdk pings every motor and reads Present Position."""
-    with DynamixelBus(emu.port) as bus:
+    with _sdk(emu) as bus:
         assert bus.scan(range(0, 12)) == [(i, ct.XM430_W210_MODEL) for i in range(1, 9)]
         assert bus.read(3, ct.PRESENT_POSITION) == 3000
 
 
 def test_eeprom_locked_while_torque_on(emu):
     """Writing Operating Mode with torque on is refused (access error)."""
-    with DynamixelBus(emu.port) as bus:
+    with _sdk(emu) as bus:
         bus.write(1, ct.TORQUE_ENABLE, 1)
         with pytest.raises(MotorError, match="refused"):
             bus.write(1, ct.OPERATING_MODE, ct.EXTENDED_POSITION_MODE)
@@ -103,7 +115,7 @@ def test_eeprom_locked_while_torque_on(emu):
 
 def test_mode_change_resets_profile_velocity(emu):
     """Profile Velocity goes to 0 when Operating Mode is written (why it is written after)."""
-    with DynamixelBus(emu.port) as bus:
+    with _sdk(emu) as bus:
         bus.write(2, ct.PROFILE_VELOCITY, 50)
         bus.write(2, ct.OPERATING_MODE, ct.EXTENDED_POSITION_MODE)
         assert bus.read(2, ct.PROFILE_VELOCITY) == 0
@@ -111,7 +123,7 @@ def test_mode_change_resets_profile_velocity(emu):
 
 def test_sync_read_and_write_round_trip(emu):
     """SYNC_WRITE goals reach every motor; SYNC_READ returns signed state for all 8."""
-    with DynamixelBus(emu.port) as bus:
+    with _sdk(emu) as bus:
         bus.sync_write(ct.GOAL_POSITION, {i: -500 * i for i in range(1, 9)})
         assert bus.read(4, ct.GOAL_POSITION) == -2000
         state = bus.sync_read_state(range(1, 9))
@@ -320,7 +332,7 @@ def test_policy_for_other_motor_count_refused(tmp_path):
 def _runner_on_emulated(fault_at=None, fault=None, fault_id=3, sigint_at=None):
     bus_emu, env, zeros, coupling = emulated_robot(CFG, seed=0)
     with bus_emu:
-        dxl = DynamixelBus(bus_emu.port)
+        dxl = DynamixelBus(bus_emu.port, min_packet_timeout_s=EMULATED_PACKET_TIMEOUT_S)
         runner = Runner(dxl, CFG, Calibration(zeros, CFG.drum_radius), pace=False)
         if fault_at is not None:
             orig = coupling.on_goals
@@ -384,7 +396,7 @@ def test_runner_enables_torque_only_after_goal_equals_present():
     for m in bus_emu.motors.values():
         m._set(ct.GOAL_POSITION, m.get(ct.PRESENT_POSITION) + 50_000)  # stale goal
     with bus_emu:
-        dxl = DynamixelBus(bus_emu.port)
+        dxl = DynamixelBus(bus_emu.port, min_packet_timeout_s=EMULATED_PACKET_TIMEOUT_S)
         Runner(dxl, CFG, Calibration(zeros, CFG.drum_radius), pace=False)._setup()
         for m in bus_emu.motors.values():
             assert m.torque_on
@@ -422,7 +434,7 @@ def test_dry_run_never_enables_torque_or_moves_goals():
     bus_emu, env, zeros, coupling = emulated_robot(CFG, seed=0)
     before = {i: m.get(ct.GOAL_POSITION) for i, m in bus_emu.motors.items()}
     with bus_emu:
-        dxl = DynamixelBus(bus_emu.port)
+        dxl = DynamixelBus(bus_emu.port, min_packet_timeout_s=EMULATED_PACKET_TIMEOUT_S)
         r = Runner(dxl, CFG, Calibration(zeros, CFG.drum_radius), dry_run=True, pace=False)
         s = r.run(0.5)
         dxl.close()
