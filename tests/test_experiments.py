@@ -427,8 +427,8 @@ def test_operator_sweep_chooses_the_most_arrivals_then_the_least_distance():
     assert best(rows) == 2
 
 
-def test_operator_sweep_summarises_a_settings_rows():
-    from rwd_env.experiments.operator_sweep import summarise
+def test_goal_walk_summarises_a_walks_rows():
+    from rwd_env.experiments.goal_walk import summarise
 
     rows = [{"error_m": 0.01, "time_s": 5.0, "heading_error_rad": 0.1, "path_speed_cm_s": 2.0,
              "fell": False},
@@ -440,6 +440,51 @@ def test_operator_sweep_summarises_a_settings_rows():
     assert (s["ended_within"], s["came_within"], s["fell"]) == (1 / 3, 2 / 3, 1 / 3)
     assert s["heading_error_rad"] == 0.1 and s["path_speed_cm_s"] == 1.5
     assert abs(s["error_m"] - 0.05) < 1e-12
+    assert s["heading_error_ci_rad"] is None  # one arrival: no interval
+
+
+def test_goal_walk_summary_has_no_heading_without_arrivals():
+    from rwd_env.experiments.goal_walk import summarise
+
+    rows = [{"error_m": e, "time_s": None, "heading_error_rad": 0.2, "path_speed_cm_s": None,
+             "fell": False} for e in (0.05, 0.07)]
+    s = summarise(rows)
+    assert (s["ended_within"], s["heading_error_rad"], s["heading_error_ci_rad"],
+            s["path_speed_cm_s"]) == (0.0, None, None, None)
+
+
+def test_goal_walk_summary_gives_the_committed_tables_figures():
+    """The committed test walk's table shows what summarise makes of its rows."""
+    from rwd_env.experiments.goal_walk import summarise
+
+    out = REPO / "results/goal_walk/floor_command"
+    s = summarise(json.loads((out / "goal_walk.json").read_text())["robots"])
+    md = (out / "goal_walk.md").read_text()
+    assert f"| ended within 3 cm of the goal | {s['ended_within']:.0%} |" in md
+    assert f"| {s['error_m']:.3f} ± {s['error_ci_m']:.3f} |" in md
+    assert f"| {s['heading_error_rad']:.3f} ± {s['heading_error_ci_rad']:.3f} |" in md
+    assert f"robots that arrived [cm/s] | {s['path_speed_cm_s']:.2f} |" in md
+
+
+def test_goal_walk_cli_writes_its_walks_summary(tmp_path):
+    """Two validation robots for 1 s: the JSON's summary is its rows' and the command
+    names the shortened walk."""
+    from rwd_env.experiments import goal_walk as gw
+
+    assert gw.main(["--policy", str(REPO / "policies/floor_command"), "--robots", "2",
+                    "--seed", "500000", "--seconds", "1", "--out", str(tmp_path)]) == 0
+    res = json.loads((tmp_path / "goal_walk.json").read_text())
+    assert len(res["robots"]) == 2 and res["summary"] == gw.summarise(res["robots"])
+    assert " --seconds 1 --out " in res["command"]
+    assert (tmp_path / "goal_walk.png").exists()
+
+
+def test_goal_walk_cli_refuses_a_walk_shorter_than_a_step(capsys):
+    from rwd_env.experiments import goal_walk as gw
+
+    with pytest.raises(SystemExit):
+        gw.main(["--policy", str(REPO / "policies/floor_command"), "--seconds", "0"])
+    assert "need --seconds >= 0.02" in capsys.readouterr().err
 
 
 def test_operator_sweep_walks_every_setting_of_its_grid(tmp_path):

@@ -405,6 +405,27 @@ def video(policy: Controller, seed: int, goal, tracker: Tracker, out: Path,
         return None
 
 
+def summarise(rows: list[dict]) -> dict:
+    """The figures of a goal walk's rows (``run``'s ``"robots"``): the share that ended
+    within ``ARRIVED_M`` of the goal and the share that came within it at some moment, the
+    mean distance at the end and the heading error of the robots that ended within it,
+    each with its 95 % interval (None without arrivals), the mean speed along the straight
+    path of the robots that came within it, and the share that fell."""
+    err = np.array([r["error_m"] for r in rows], dtype=float)
+    ended = err <= ARRIVED_M
+    hd = np.array([r["heading_error_rad"] for r in rows], dtype=float)[ended]
+    sp = [r["path_speed_cm_s"] for r in rows if r["path_speed_cm_s"] is not None]
+    e_m, e_ci = mean_ci(err)
+    h_m, h_ci = mean_ci(hd) if len(hd) else (None, None)
+    h_ci = h_ci if h_ci is not None and math.isfinite(h_ci) else None  # one arrival: none
+    return {"ended_within": float(ended.mean()),
+            "came_within": float(np.mean([r["time_s"] is not None for r in rows])),
+            "error_m": e_m, "error_ci_m": e_ci,
+            "heading_error_rad": h_m, "heading_error_ci_rad": h_ci,
+            "path_speed_cm_s": float(np.mean(sp)) if sp else None,
+            "fell": float(np.mean([r["fell"] for r in rows]))}
+
+
 def operator_flags(yaw_gain: float, slow_radius: float, stop_radius: float) -> str:
     """The command line's operator flags for these settings: each one that is not
     ``GoalOperator``'s default, in the order --yaw-gain, --slow-radius, --stop-radius."""
@@ -462,6 +483,8 @@ def main(argv=None) -> int:
                     help="rad/s per rad of bearing error: the operator's turn")
     ap.add_argument("--slow-radius", type=float, default=GoalOperator.slow_radius,
                     help="m: the operator slows the robot inside it")
+    ap.add_argument("--seconds", type=float, default=STEPS * CONTROL_DT,
+                    help="s: the longest walk")
     ap.add_argument("--out", type=Path, default=Path("results/goal_walk"))
     ap.add_argument("--video", action="store_true",
                     help="also <out>/goal_walk.mp4: the first robot walked alone to its goal "
@@ -476,6 +499,9 @@ def main(argv=None) -> int:
     if not 0 <= a.stop_radius < a.slow_radius:
         ap.error(f"need --stop-radius in [0, {a.slow_radius:g}) m (inside the operator's "
                  f"slow radius), got {a.stop_radius}")
+    if not (math.isfinite(a.seconds) and a.seconds >= CONTROL_DT):
+        ap.error(f"need --seconds >= {CONTROL_DT:g} (one control step), got {a.seconds}")
+    steps = int(round(a.seconds / CONTROL_DT))
     operator = {"yaw_gain": a.yaw_gain, "slow_radius": a.slow_radius}
     tracker = Tracker()
     try:
@@ -485,28 +511,28 @@ def main(argv=None) -> int:
             ctrl = CommandSampling(samples=a.samples, horizon=a.horizon)
         else:
             ctrl = OpenLoopSteering() if a.steer_open_loop else Controller(a.policy)
-        res = run(ctrl, a.robots, a.seed, a.goal_seed, tracker, stop_radius=a.stop_radius,
-                  operator=operator)
+        res = run(ctrl, a.robots, a.seed, a.goal_seed, tracker, steps,
+                  stop_radius=a.stop_radius, operator=operator)
     except ValueError as e:
         ap.error(str(e))
     rows = res["robots"]
-    err = np.array([r["error_m"] for r in rows])
-    hd = np.array([r["heading_error_rad"] for r in rows], dtype=float)
-    fell = np.array([r["fell"] for r in rows])
-    ol_fell = np.mean([r["open_loop_fell"] for r in rows])
-    reached = err <= ARRIVED_M
-    sp = np.array([r["path_speed_cm_s"] for r in rows if r["path_speed_cm_s"] is not None])
-    ol = np.array([r["open_loop_speed_cm_s"] for r in rows])
+    fig = summarise(rows)
+    ol_fell = float(np.mean([r["open_loop_fell"] for r in rows]))
+    ol = float(np.mean([r["open_loop_speed_cm_s"] for r in rows]))
     who = ("--steer-open-loop" if a.steer_open_loop else
            f"--mpc --samples {a.samples} --horizon {a.horizon}" if a.mpc else
            f"--policy {a.policy}")
     flags = operator_flags(a.yaw_gain, a.slow_radius, a.stop_radius)
     cmd = (f"{'MUJOCO_GL=egl ' if a.video else ''}python -m rwd_env.experiments.goal_walk "
-           f"{who} --robots {a.robots} --seed {a.seed} --goal-seed {a.goal_seed}{flags} "
+           f"{who} --robots {a.robots} --seed {a.seed} --goal-seed {a.goal_seed}{flags}"
+           f"{'' if steps == STEPS else f' --seconds {a.seconds:g}'} "
            f"--out {a.out}{' --video' if a.video else ''}")
-    e_m, e_ci = mean_ci(err)
-    h_m, h_ci = mean_ci(hd[reached]) if reached.any() else (float("nan"), float("nan"))
-    ratio = float(sp.mean() / ol.mean()) if len(sp) else float("nan")
+    nan = float("nan")
+    within, h_m = fig["ended_within"], fig["heading_error_rad"]
+    h_ci = nan if fig["heading_error_ci_rad"] is None else fig["heading_error_ci_rad"]
+    h_m = nan if h_m is None else h_m
+    sp = nan if fig["path_speed_cm_s"] is None else fig["path_speed_cm_s"]
+    ratio = sp / ol
     lines = [
         f"Regenerate: `{cmd}`",
         f"Controller: `{ctrl.name}`"
@@ -526,24 +552,24 @@ def main(argv=None) -> int:
         f"{a.slow_radius * 100:g} cm and stops it within {a.stop_radius * 100:g} cm of its "
         f"goal.", "",
         "| figure | value |", "|---|---:|",
-        f"| ended within {ARRIVED_M * 100:.0f} cm of the goal | {reached.mean():.0%} |",
-        f"| distance to the goal at the end [m] | {e_m:.3f} ± {e_ci:.3f} |",
+        f"| ended within {ARRIVED_M * 100:.0f} cm of the goal | {within:.0%} |",
+        f"| distance to the goal at the end [m] | {fig['error_m']:.3f} ± "
+        f"{fig['error_ci_m']:.3f} |",
         f"| heading error there, robots that arrived [rad] | {h_m:.3f} ± {h_ci:.3f} |",
-        f"| speed along the straight path, robots that arrived [cm/s] | "
-        f"{sp.mean() if len(sp) else float('nan'):.2f} |",
-        f"| open loop's speed on the same robots, unsteered [cm/s] | {ol.mean():.2f} |",
-        f"| falls (policy, open loop) | {fell.mean():.2f}, {ol_fell:.2f} |", "",
+        f"| speed along the straight path, robots that arrived [cm/s] | {sp:.2f} |",
+        f"| open loop's speed on the same robots, unsteered [cm/s] | {ol:.2f} |",
+        f"| falls (policy, open loop) | {fig['fell']:.2f}, {ol_fell:.2f} |", "",
         "Targets (issue 28): "
-        f">= 90 % within 3 cm: {'met' if reached.mean() >= 0.9 else '**not met**'} "
-        f"({reached.mean():.0%}); heading error at the goal <= 0.05 rad: "
+        f">= 90 % within 3 cm: {'met' if within >= 0.9 else '**not met**'} "
+        f"({within:.0%}); heading error at the goal <= 0.05 rad: "
         f"{'met' if h_m <= 0.05 else '**not met**'} ({h_m:.3f}); >= 3x the open loop's "
         f"speed: {'met' if ratio >= 3 else '**not met**'} ({ratio:.2f}x); falls <= the "
-        f"open loop's: {'met' if fell.mean() <= ol_fell else '**not met**'}.",
+        f"open loop's: {'met' if fig['fell'] <= ol_fell else '**not met**'}.",
     ]
     write_report(a.out, "goal_walk", "\n".join(lines),
                  {"command": cmd, "machine": platform.platform(), "robots": rows,
                   "room_m": res["room_m"], "goal_seed": a.goal_seed,
-                  "tracker": dataclasses.asdict(tracker),
+                  "tracker": dataclasses.asdict(tracker), "summary": fig,
                   "operator": {**operator, "stop_radius": a.stop_radius}})
     _plot(res, a.out)
     if a.video:

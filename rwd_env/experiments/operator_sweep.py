@@ -24,28 +24,14 @@ import platform
 import time
 from pathlib import Path
 
-import numpy as np
-
-from rwd_env.evaluation import VALIDATION_SEED, Controller, mean_ci
+from rwd_env.evaluation import VALIDATION_SEED, Controller
 from rwd_env.experiments import goal_walk as gw
 from rwd_env.experiments.report import write_report
 from rwd_env.operator import GoalOperator, Tracker
 from rwd_env.params import CONTROL_DT
 
-
-def summarise(rows: list[dict]) -> dict:
-    """One setting's figures from ``goal_walk.run``'s rows."""
-    err = np.array([r["error_m"] for r in rows])
-    ended = err <= gw.ARRIVED_M
-    came = np.array([r["time_s"] is not None for r in rows])
-    hd = np.array([r["heading_error_rad"] for r in rows])
-    sp = [r["path_speed_cm_s"] for r in rows if r["path_speed_cm_s"] is not None]
-    e_m, e_ci = mean_ci(err)
-    return {"ended_within": float(ended.mean()), "came_within": float(came.mean()),
-            "error_m": e_m, "error_ci_m": e_ci,
-            "heading_error_rad": float(hd[ended].mean()) if ended.any() else None,
-            "path_speed_cm_s": float(np.mean(sp)) if sp else None,
-            "fell": float(np.mean([r["fell"] for r in rows]))}
+# one setting's figures from goal_walk.run's rows (goal_walk's own table reads the same)
+summarise = gw.summarise
 
 
 def best(settings: list[dict]) -> int:
