@@ -71,6 +71,11 @@
 # goals on average, and walks 1.72 cm/s under random commands, pitch 1.07x, drag
 # 0.82x. One seed bought its balance by not walking, the other walks away from the
 # command: no recipe; seed 13 not trained.
+# The yaw-rate tracking kernel on (track_yaw 4 beside command_heading 4; seed 11 from the
+# same student, 1 M steps; results/commands/distill/val_track_yaw/): 25 % of the 100
+# validation goals within 3 cm under the current operator, against 48 % for this file's
+# seed 11; its mean yaw rate follows the command a little more, but it sways more (RMS yaw
+# errors 0.34-0.55 of the range against 0.23-0.51): not adopted.
 # policies/floor_command is this file at its seed 11 (32 % of those goals; seeds 12 and
 # 13: 19 %, 20 %; results/commands/distill/val100/).
 env_id: RemoteWireDrive-v0
