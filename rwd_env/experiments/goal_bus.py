@@ -49,7 +49,7 @@ from rwd_env.deploy.simrun import POSE_FEED_SEED as TRACKER_SEED
 from rwd_env.evaluation import Controller, mean_ci
 from rwd_env.experiments import goal_walk as gw
 from rwd_env.experiments.report import write_report
-from rwd_env.operator import Tracker, wrap
+from rwd_env.operator import GoalOperator, Tracker, wrap
 
 AGREE_M = 0.01  # the issue's target: the bus's end within 1 cm of the env's
 
@@ -218,7 +218,10 @@ def main(argv=None) -> int:
         f"each (numpy seed {a.goal_seed}, as `goal_walk` draws them); walks up to "
         f"{a.seconds:g} s; tracker 10 Hz, 100 ms, 5 mm, 0.02 rad, robot k's noise drawn "
         f"from seed {TRACKER_SEED} + k in every walk (the bus run's sent over UDP on "
-        f"127.0.0.1); operator stop radius {gw.STOP_RADIUS * 100:g} cm.", "",
+        f"127.0.0.1); the operator (`GoalOperator`'s defaults, as the runner's) turns at "
+        f"{GoalOperator.yaw_gain:g} rad/s per rad of bearing error, slows the robot inside "
+        f"{GoalOperator.slow_radius * 100:g} cm and stops it within "
+        f"{gw.STOP_RADIUS * 100:g} cm of its goal.", "",
         "Each walk's end against its goal:", "",
         "| walk | within 3 cm | distance to the goal [cm] |", "|---|---:|---:|",
         f"| env, no sensor noise (the reference) | {np.mean(env_err <= gw.ARRIVED_M):.0%} | "
