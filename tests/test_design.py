@@ -261,6 +261,35 @@ def test_design_search_writes_trials_and_front_and_resumes(tmp_path):
     assert (out / "pareto.png").is_file() and (out / "design_search.md").is_file()
 
 
+def test_design_trials_keep_the_walks_a_fresh_walk_of_their_design_gives(tmp_path):
+    """The report's path figure reads the walks each trial kept: the paper's trial (the
+    first) keeps exactly the thinned paths of its design walked again on the same robot,
+    and the report's JSON does not carry them among the trial's figures."""
+    import optuna
+
+    from rwd_env.evaluation import VALIDATION_SEED
+    from rwd_env.experiments import design_search as ds
+
+    assert ds.main(["--trials", "1", "--robots", "1", "--out", str(tmp_path), "--no-video",
+                    "--no-progress"]) == 0
+    study = optuna.load_study(study_name=ds.STUDY, storage=ds.storage_of(None, tmp_path))
+    kept = study.trials[0].user_attrs[ds.PATHS_ATTR]
+    again = ds.thinned(ds.score(RobotDesign(), [VALIDATION_SEED])["paths"])
+    assert kept == again and len(kept) == 1
+    res = json.loads((tmp_path / "design_search.json").read_text())
+    assert ds.PATHS_ATTR not in res["trials"][0]["figures"]
+
+
+def test_thinned_paths_keep_one_point_in_path_every_and_the_last():
+    from rwd_env.experiments.design_search import PATH_EVERY as K
+    from rwd_env.experiments.design_search import thinned
+
+    n = 2 * K + 3
+    walk = np.stack([np.arange(n), np.zeros(n)], axis=1) / 1e3  # 1 mm a step
+    (kept,) = thinned([walk])
+    assert [round(p[0] * 1e3) for p in kept] == [0, K, 2 * K, n - 1]
+
+
 def test_design_test_pairs_the_chosen_design_with_the_papers_and_saves_it(tmp_path):
     from rwd_env.experiments import design_search as ds
 

@@ -39,6 +39,7 @@ import os
 import platform
 import sys
 import time
+from multiprocessing.connection import wait as wait_any
 from pathlib import Path
 
 import numpy as np
@@ -76,6 +77,9 @@ OBJECTIVES = (("speed_cm_s", "maximize"), ("drag_fraction", "minimize"),
 TENSION_LIMIT_N = 120.0  # the safe tension, 0.6 x 200 N (EnvConfig.safe_tension_fraction)
 ENV_ID = "RemoteWireDrive-v0"
 STUDY = "design"
+PATH_ROBOTS = 4  # robots of a trial whose torso paths it keeps for the report's figure
+PATH_EVERY = 5  # of their control steps: one point in five (0.1 s) kept
+PATHS_ATTR = "paths_m"  # the trial's attribute that holds them
 HEARTBEAT_S = 20  # a running trial's heartbeat; missed for GRACE_S it counts as failed
 GRACE_S = 60
 
@@ -115,6 +119,17 @@ def score(design: RobotDesign, seeds, num_threads: int | None = 1,
     return {"figures": out, "episodes": eps, "paths": r["paths"]}
 
 
+def thinned(paths) -> list:
+    """Torso paths (m, start-heading frame) as lists, one point in ``PATH_EVERY`` (the
+    last point kept), rounded to 0.1 mm: what a trial keeps of its walks."""
+    out = []
+    for walk in paths:
+        xy = np.asarray(walk, dtype=float)
+        idx = sorted(set(range(0, len(xy), PATH_EVERY)) | {len(xy) - 1})
+        out.append(np.round(xy[idx], 4).tolist())
+    return out
+
+
 def _objective(robots: int, seed0: int):
     import optuna
 
@@ -130,11 +145,14 @@ def _objective(robots: int, seed0: int):
             trial.set_user_attr("infeasible", str(e))
             raise
         t1 = time.perf_counter()
-        fig = score(design, range(seed0, seed0 + robots))["figures"]
+        scored = score(design, range(seed0, seed0 + robots))
+        fig = scored["figures"]
         fig.update(period_s=built.plan.period, walking_room_m=built.walking_room,
                    build_s=t1 - t0, score_s=time.perf_counter() - t1)
         for k, v in fig.items():
             trial.set_user_attr(k, v)
+        # the first robots' torso paths, thinned, for the report's figure (not a figure)
+        trial.set_user_attr(PATHS_ATTR, thinned(scored["paths"][:PATH_ROBOTS]))
         # feasible when every value is <= 0 (Optuna's convention)
         trial.set_constraint("peak_tension_over_limit_N", fig["peak_tension_N"] - TENSION_LIMIT_N)
         trial.set_constraint("falls", fig["fell"])
@@ -231,7 +249,7 @@ def search(trials: int, robots: int, out: Path, storage: str | None, study_name:
     bar = tqdm(total=trials, initial=min(finished(study), trials), disable=not progress,
                desc="design trials", unit="trial")
     while any(p.is_alive() for p in procs):
-        time.sleep(2.0)
+        wait_any([p.sentinel for p in procs], timeout=2.0)  # or at once when one exits
         done = min(finished(study), trials)
         bar.update(done - bar.n)
         try:
@@ -276,7 +294,7 @@ def report(study, out: Path, seed0: int, video: bool = True) -> dict:
     paper_rank = next((i + 1 for i, t in enumerate(ranked) if t.user_attrs.get("paper")), None)
     trials_json = [{"number": t.number, "params": t.params,
                     "values": list(t.values) if t.values else None, "state": t.state.name,
-                    "figures": dict(t.user_attrs),
+                    "figures": {k: v for k, v in t.user_attrs.items() if k != PATHS_ATTR},
                     "feasible": t.state.name == "COMPLETE" and _feasible(t)}
                    for t in study.get_trials(deepcopy=False)
                    if t.state in (optuna.trial.TrialState.COMPLETE,
@@ -304,7 +322,7 @@ def report(study, out: Path, seed0: int, video: bool = True) -> dict:
     (out / "design_search.json").write_text(json.dumps(summary, indent=1) + "\n")
     _plot_front(done, front, paper, out / "pareto.png")
     if best:
-        _best_paths(best, paper, out / "best_paths.png", seed0)
+        _best_paths(best, paper, out / "best_paths.png", seed0, robots or PATH_ROBOTS)
         if video:
             _video(design_from_params(best[0].params), out / "best_design.gif", seed0)
     (out / "design_search.md").write_text(_markdown(summary, done, front, paper, best,
@@ -518,27 +536,44 @@ def _plot_front(done, front, paper, path: Path) -> None:
     plt.close(fig)
 
 
-def _best_paths(best, paper, path: Path, seed0: int) -> None:
-    """Torso paths (start-heading frame) of the best designs and the paper's, 4 robots."""
+def walked_paths(trials, designs, seed0: int, robots: int) -> list[list]:
+    """Torso paths (m, start-heading frame, thinned as ``thinned`` does) of ``robots``
+    validation robots from ``seed0`` for each trial (None: a design not tried, walked
+    here): those the trial kept, when it walked as many; else walked again."""
+    out = []
+    for t, d in zip(trials, designs, strict=True):
+        kept = t.user_attrs.get(PATHS_ATTR) if t is not None else None
+        if kept is not None and len(kept) >= robots:
+            out.append(kept[:robots])
+        else:
+            out.append(thinned(score(d, range(seed0, seed0 + robots))["paths"]))
+    return out
+
+
+def _best_paths(best, paper, path: Path, seed0: int, robots: int) -> None:
+    """Torso paths (start-heading frame) of the best designs and the paper's on the first
+    ``robots`` validation robots (at most ``PATH_ROBOTS``): the walks the trials kept."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    k = min(PATH_ROBOTS, robots)
     fig, ax = plt.subplots(figsize=(8, 5))
-    rows = ([("paper", RobotDesign(), "k")] if paper is not None else []) + [
-        (f"trial {t.number}", design_from_params(t.params), c)
+    rows = ([("paper", paper, RobotDesign(), "k")] if paper is not None else []) + [
+        (f"trial {t.number}", t, design_from_params(t.params), c)
         for t, c in zip(best, plt.cm.viridis(np.linspace(0, 0.9, len(best))), strict=True)]
-    for label, d, c in rows:
-        for k, walk in enumerate(score(d, range(seed0, seed0 + 4))["paths"]):
+    walks = walked_paths([r[1] for r in rows], [r[2] for r in rows], seed0, k)
+    for (label, _, _, c), paths in zip(rows, walks, strict=True):
+        for i, walk in enumerate(paths):
             xy = np.asarray(walk) * 100
-            ax.plot(xy[:, 0], xy[:, 1], color=c, lw=1, label=label if k == 0 else None)
+            ax.plot(xy[:, 0], xy[:, 1], color=c, lw=1, label=label if i == 0 else None)
     ax.set_xlabel("progress along start heading (cm)")
     ax.set_ylabel("lateral (cm)")
     ax.set_aspect("equal", adjustable="datalim")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    ax.set_title(f"open-loop torso paths, validation robots {seed0}..{seed0 + 3}")
+    ax.set_title(f"open-loop torso paths, validation robots {seed0}..{seed0 + k - 1}")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -638,8 +673,9 @@ def _markdown(s: dict, done, front, paper, best, failed) -> str:
     for t in sorted(front, key=lambda t: -t.user_attrs["speed_cm_s"]):
         lines.append(row(f"trial {t.number}", t))
     lines += ["", "Figures beside this file: `pareto.png` (the front against speed), "
-              "`best_paths.png` (the five best designs' and the paper's open-loop paths, 4 "
-              "validation robots), `best_design.gif` (the best design's open loop).", "",
+              "`best_paths.png` (the five best designs' and the paper's open-loop paths, "
+              f"{min(PATH_ROBOTS, s['robots'] or PATH_ROBOTS)} validation robots), "
+              "`best_design.gif` (the best design's open loop).", "",
               "## Which parameters matter", ""]
     for obj, v in s["importances"].items():
         top = sorted(v["importances"].items(), key=lambda kv: -kv[1])
