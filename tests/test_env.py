@@ -546,6 +546,28 @@ def test_drawn_commands_lie_in_their_ranges_and_change_on_the_period():
     assert seen == [10, 20, 30, 40]
 
 
+def test_turn_commands_are_turns_on_the_spot_of_at_least_half_the_yaw_range():
+    """With command_turn_probability 1 every draw is forward 0 and a yaw rate of 0.5-1 x
+    its range, both ways among the draws."""
+    env = gym.make(IDS[0], commands=True, command_period=0.1, command_zero_probability=0.0,
+                   command_turn_probability=1.0).unwrapped
+    env.reset(seed=3)
+    ymax, drawn = env.config.command_yaw_rate_max, []
+    for _ in range(60):
+        env.step(np.zeros(4, np.float32))
+        drawn.append(env.core.command[0].copy())
+    drawn = np.array(drawn)
+    assert np.all(drawn[:, 0] == 0.0)
+    assert np.all((np.abs(drawn[:, 1]) >= 0.5 * ymax) & (np.abs(drawn[:, 1]) <= ymax))
+    assert drawn[:, 1].min() < 0 < drawn[:, 1].max()
+
+
+def test_turn_probability_without_room_beside_the_zero_draw_is_refused():
+    with pytest.raises(ValueError, match=r"command_turn_probability must be in \[0, 1 - "
+                                         r"command_zero_probability = 0.2\], got 0.5"):
+        EnvConfig(commands=True, command_zero_probability=0.8, command_turn_probability=0.5)
+
+
 def test_a_set_command_holds_and_out_of_range_is_refused():
     """set_command fixes a robot's command over resamplings; one outside the ranges is a
     ValueError naming them; an env without commands refuses any."""

@@ -215,6 +215,11 @@ class EnvConfig:
     command_yaw_rate_max: float = COMMAND_YAW_RATE_MAX
     command_period: float = 10.0
     command_zero_probability: float = 0.2
+    # a turn on the spot drawn with this probability (forward 0, a yaw rate of 0.5-1 x
+    # command_yaw_rate_max either way): a training draw that asks for turning where the
+    # gait can (the open loop and the steering bound turn only when slow:
+    # results/commands/range.md, results/goal_walk/bound/command_tracking.md)
+    command_turn_probability: float = 0.0
     # m/s, the least forward speed drawn (a training curriculum's narrower draw; the
     # policy still takes any command in [0, command_forward_max])
     command_forward_min: float = 0.0
@@ -265,6 +270,12 @@ class EnvConfig:
         if not 0 <= self.command_zero_probability <= 1:
             raise ValueError(f"command_zero_probability must be in [0, 1], got "
                              f"{self.command_zero_probability}")
+        if not (0 <= self.command_turn_probability
+                <= 1 - self.command_zero_probability):
+            raise ValueError(f"command_turn_probability must be in [0, 1 - "
+                             f"command_zero_probability = "
+                             f"{1 - self.command_zero_probability:g}], got "
+                             f"{self.command_turn_probability}")
         if not (isinstance(self.tension_termination, int | float) and not
                 isinstance(self.tension_termination, bool) and 0 <= self.tension_termination <= 1):
             raise ValueError(f"tension_termination must be a fraction of the wire's tension "
@@ -359,7 +370,8 @@ POLICY_KEYS = ("control_dt", "residual_scale", "residual_speed_limit", "gait_mod
                "command_forward_max", "command_yaw_rate_max", "design")
 EVALUATION_KEYS = ("task", "domain_randomization", "safe_tension_fraction",
                    "tension_termination", "chain_end_bootstrap", "command_period",
-                   "command_zero_probability", "command_forward_min", "command_sigma",
+                   "command_zero_probability", "command_turn_probability",
+                   "command_forward_min", "command_sigma",
                    "drum_speed_penalty_limit", "max_tilt", "tether_layout",
                    "tether_taut_slack", "forward_speed_cap", "backend", "backend_device",
                    "identified_robot", "identification_error", "rewards", "physics",

@@ -334,16 +334,20 @@ class WireDriveCore:
     # ---- commands ---------------------------------------------------------------------
     def _draw_commands(self, rows: np.ndarray, rngs, mask: np.ndarray | None = None) -> None:
         """New commands for ``rows`` (where ``mask``) not set from outside: zero with
-        ``command_zero_probability``, else uniform over the ranges, from each robot's own
-        generator."""
+        ``command_zero_probability``, a turn on the spot with ``command_turn_probability``,
+        else uniform over the ranges, from each robot's own generator."""
         c = self.config
         drawn = []
         for k, i in enumerate(rows):
             if self._command_set[i] or (mask is not None and not mask[k]):
                 continue
             g = rngs[k]
-            if g.random() < c.command_zero_probability:
+            u = g.random()
+            if u < c.command_zero_probability:
                 self.command[i] = 0.0
+            elif u < c.command_zero_probability + c.command_turn_probability:
+                self.command[i] = (0.0, g.choice((-1.0, 1.0)) * g.uniform(0.5, 1.0)
+                                   * c.command_yaw_rate_max)
             else:
                 self.command[i] = (g.uniform(c.command_forward_min, c.command_forward_max),
                                    g.uniform(-c.command_yaw_rate_max, c.command_yaw_rate_max))
