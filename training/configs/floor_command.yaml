@@ -76,6 +76,9 @@
 # validation goals within 3 cm under the current operator, against 48 % for this file's
 # seed 11; its mean yaw rate follows the command a little more, but it sways more (RMS yaw
 # errors 0.34-0.55 of the range against 0.23-0.51): not adopted.
+# A fifth of the commands turns on the spot (command_turn_probability 0.2; seed 11 from
+# the same student, 1 M steps; results/commands/distill/val_turn/): 5 % of the same goals
+# within 3 cm; it veers right from the start and cannot come back left: not adopted.
 # policies/floor_command is this file at its seed 11 (32 % of those goals; seeds 12 and
 # 13: 19 %, 20 %; results/commands/distill/val100/).
 env_id: RemoteWireDrive-v0
