@@ -79,6 +79,10 @@
 # A fifth of the commands turns on the spot (command_turn_probability 0.2; seed 11 from
 # the same student, 1 M steps; results/commands/distill/val_turn/): 5 % of the same goals
 # within 3 cm; it veers right from the start and cannot come back left: not adopted.
+# policies/floor_command trained 1 M steps more on this file (init_from it, seed 11;
+# results/commands/distill/val_more_steps/): it follows the forward command better (worst
+# forward error 0.56 of the range against 0.72) but ends 24 % of the goals within 3 cm
+# against its own 48 %: not adopted.
 # policies/floor_command is this file at its seed 11 (32 % of those goals; seeds 12 and
 # 13: 19 %, 20 %; results/commands/distill/val100/).
 env_id: RemoteWireDrive-v0
