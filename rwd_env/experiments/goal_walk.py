@@ -574,7 +574,7 @@ def main(argv=None) -> int:
     _plot(res, a.out)
     if a.video:
         goal = draw_goals(a.robots, res["room_m"], a.goal_seed)[0]
-        path = video(ctrl, a.seed, goal, tracker, a.out, stop_radius=a.stop_radius,
+        path = video(ctrl, a.seed, goal, tracker, a.out, steps, stop_radius=a.stop_radius,
                      operator=operator)
         if path is not None:
             with open(a.out / "goal_walk.md", "a") as f:
