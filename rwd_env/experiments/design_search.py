@@ -322,7 +322,7 @@ def report(study, out: Path, seed0: int, video: bool = True) -> dict:
     (out / "design_search.json").write_text(json.dumps(summary, indent=1) + "\n")
     _plot_front(done, front, paper, out / "pareto.png")
     if best:
-        _best_paths(best, paper, out / "best_paths.png", seed0, robots or PATH_ROBOTS)
+        _best_paths(best, paper, out / "best_paths.png", seed0, path_robots(robots))
         if video:
             _video(design_from_params(best[0].params), out / "best_design.gif", seed0)
     (out / "design_search.md").write_text(_markdown(summary, done, front, paper, best,
@@ -536,36 +536,37 @@ def _plot_front(done, front, paper, path: Path) -> None:
     plt.close(fig)
 
 
-def walked_paths(trials, designs, seed0: int, robots: int) -> list[list]:
+def path_robots(robots: int | None) -> int:
+    """How many robots the report's path figure shows for a study of ``robots`` a trial
+    (None: a study that did not record it)."""
+    return min(PATH_ROBOTS, robots or PATH_ROBOTS)
+
+
+def walked_paths(trial, seed0: int, robots: int) -> list:
     """Torso paths (m, start-heading frame, thinned as ``thinned`` does) of ``robots``
-    validation robots from ``seed0`` for each trial (None: a design not tried, walked
-    here): those the trial kept, when it walked as many; else walked again."""
-    out = []
-    for t, d in zip(trials, designs, strict=True):
-        kept = t.user_attrs.get(PATHS_ATTR) if t is not None else None
-        if kept is not None and len(kept) >= robots:
-            out.append(kept[:robots])
-        else:
-            out.append(thinned(score(d, range(seed0, seed0 + robots))["paths"]))
-    return out
+    validation robots from ``seed0`` under ``trial``'s design: those the trial kept, when
+    it walked as many; else walked again."""
+    kept = trial.user_attrs.get(PATHS_ATTR)
+    if kept is not None and len(kept) >= robots:
+        return kept[:robots]
+    return thinned(score(design_from_params(trial.params), range(seed0, seed0 + robots))
+                   ["paths"])
 
 
 def _best_paths(best, paper, path: Path, seed0: int, robots: int) -> None:
     """Torso paths (start-heading frame) of the best designs and the paper's on the first
-    ``robots`` validation robots (at most ``PATH_ROBOTS``): the walks the trials kept."""
+    ``robots`` validation robots: the walks the trials kept."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    k = min(PATH_ROBOTS, robots)
     fig, ax = plt.subplots(figsize=(8, 5))
-    rows = ([("paper", paper, RobotDesign(), "k")] if paper is not None else []) + [
-        (f"trial {t.number}", t, design_from_params(t.params), c)
+    rows = ([("paper", paper, "k")] if paper is not None else []) + [
+        (f"trial {t.number}", t, c)
         for t, c in zip(best, plt.cm.viridis(np.linspace(0, 0.9, len(best))), strict=True)]
-    walks = walked_paths([r[1] for r in rows], [r[2] for r in rows], seed0, k)
-    for (label, _, _, c), paths in zip(rows, walks, strict=True):
-        for i, walk in enumerate(paths):
+    for label, t, c in rows:
+        for i, walk in enumerate(walked_paths(t, seed0, robots)):
             xy = np.asarray(walk) * 100
             ax.plot(xy[:, 0], xy[:, 1], color=c, lw=1, label=label if i == 0 else None)
     ax.set_xlabel("progress along start heading (cm)")
@@ -573,7 +574,7 @@ def _best_paths(best, paper, path: Path, seed0: int, robots: int) -> None:
     ax.set_aspect("equal", adjustable="datalim")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    ax.set_title(f"open-loop torso paths, validation robots {seed0}..{seed0 + k - 1}")
+    ax.set_title(f"open-loop torso paths, validation robots {seed0}..{seed0 + robots - 1}")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -674,7 +675,7 @@ def _markdown(s: dict, done, front, paper, best, failed) -> str:
         lines.append(row(f"trial {t.number}", t))
     lines += ["", "Figures beside this file: `pareto.png` (the front against speed), "
               "`best_paths.png` (the five best designs' and the paper's open-loop paths, "
-              f"{min(PATH_ROBOTS, s['robots'] or PATH_ROBOTS)} validation robots), "
+              f"{path_robots(s['robots'])} validation robots), "
               "`best_design.gif` (the best design's open loop).", "",
               "## Which parameters matter", ""]
     for obj, v in s["importances"].items():
