@@ -332,7 +332,7 @@ def test_policy_for_other_motor_count_refused(tmp_path):
 def _runner_on_emulated(fault_at=None, fault=None, fault_id=3, sigint_at=None):
     bus_emu, env, zeros, coupling = emulated_robot(CFG, seed=0)
     with bus_emu:
-        dxl = DynamixelBus(bus_emu.port, min_packet_timeout_s=EMULATED_PACKET_TIMEOUT_S)
+        dxl = _sdk(bus_emu)
         runner = Runner(dxl, CFG, Calibration(zeros, CFG.drum_radius), pace=False)
         if fault_at is not None:
             orig = coupling.on_goals
@@ -396,7 +396,7 @@ def test_runner_enables_torque_only_after_goal_equals_present():
     for m in bus_emu.motors.values():
         m._set(ct.GOAL_POSITION, m.get(ct.PRESENT_POSITION) + 50_000)  # stale goal
     with bus_emu:
-        dxl = DynamixelBus(bus_emu.port, min_packet_timeout_s=EMULATED_PACKET_TIMEOUT_S)
+        dxl = _sdk(bus_emu)
         Runner(dxl, CFG, Calibration(zeros, CFG.drum_radius), pace=False)._setup()
         for m in bus_emu.motors.values():
             assert m.torque_on
@@ -434,7 +434,7 @@ def test_dry_run_never_enables_torque_or_moves_goals():
     bus_emu, env, zeros, coupling = emulated_robot(CFG, seed=0)
     before = {i: m.get(ct.GOAL_POSITION) for i, m in bus_emu.motors.items()}
     with bus_emu:
-        dxl = DynamixelBus(bus_emu.port, min_packet_timeout_s=EMULATED_PACKET_TIMEOUT_S)
+        dxl = _sdk(bus_emu)
         r = Runner(dxl, CFG, Calibration(zeros, CFG.drum_radius), dry_run=True, pace=False)
         s = r.run(0.5)
         dxl.close()
