@@ -556,7 +556,8 @@ def open_loop_commands(plan: GaitPlan, tau: np.ndarray, turn: np.ndarray,
     inputs ``turn`` (n,) in [-1, 1]; a zero turn gives ``plan.wire_length_at`` exactly.
     ``wire``: ``plan.wire_length_at(tau)`` if the caller has it already."""
     w = plan.wire_length_at(tau) if wire is None else wire
-    if not np.any(turn):
+    turn = np.asarray(turn, dtype=float)
+    if not turn.any():
         return w
     kl, kr = turn_scales(np.asarray(turn, dtype=float))
     k = np.stack([kl, kl, kr, kr], axis=-1)

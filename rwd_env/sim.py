@@ -38,10 +38,11 @@ def _ids(model: mujoco.MjModel, obj: mujoco.mjtObj, names_: Sequence[str]) -> np
 
 def rpy_from_xmat(xmat: np.ndarray) -> np.ndarray:
     """Roll, pitch, yaw (..., 3) rad (ZYX) of rotation matrices given as (..., 9)."""
-    roll = np.arctan2(xmat[..., 7], xmat[..., 8])
-    pitch = np.arcsin(np.minimum(np.maximum(-xmat[..., 6], -1.0), 1.0))
-    yaw = np.arctan2(xmat[..., 3], xmat[..., 0])
-    return np.stack([roll, pitch, yaw], axis=-1)
+    out = np.empty(xmat.shape[:-1] + (3,))
+    np.arctan2(xmat[..., 7], xmat[..., 8], out=out[..., 0])
+    out[..., 1] = np.arcsin(np.minimum(np.maximum(-xmat[..., 6], -1.0), 1.0))
+    np.arctan2(xmat[..., 3], xmat[..., 0], out=out[..., 2])
+    return out
 
 
 def _slew(start: np.ndarray, target: np.ndarray, reach: np.ndarray) -> np.ndarray:
@@ -339,7 +340,8 @@ class BatchedWireDriveSim:
 
     def drum_velocity(self) -> np.ndarray:
         """(N, 4) m/s of wire over the last control period."""
-        return (self.drum_position() - self.prev_drum_pos) / self.control_dt
+        return self._cached("drum_vel", lambda: (self.drum_position() - self.prev_drum_pos)
+                            / self.control_dt)
 
     # ---- simulation-only state ----------------------------------------------------
     def leg_angles(self) -> np.ndarray:
@@ -352,8 +354,8 @@ class BatchedWireDriveSim:
         if self.rwd_first_id < 0:
             raise RuntimeError("this model has no tether")
         x = self.fields["xpos"]
-        return self.tether_length - np.linalg.norm(x[:, self.torso_id] - x[:, self.rwd_first_id],
-                                                   axis=1)
+        d = x[:, self.torso_id] - x[:, self.rwd_first_id]
+        return self.tether_length - np.sqrt((d * d).sum(axis=1))  # np.linalg.norm's sum
 
     def rwd_angles(self) -> np.ndarray:
         """(N, n) rad of the n tether joints ((N, 0) without a tether)."""
@@ -384,11 +386,15 @@ class BatchedWireDriveSim:
         # batch size (a batched matmul or einsum may sum in another order)
         p = (rel[:, :, 0, None] * R[:, None, 0, :] + rel[:, :, 1, None] * R[:, None, 1, :]
              + rel[:, :, 2, None] * R[:, None, 2, :])
-        return np.stack([p[..., 0] - self.shoulder_x, p[..., 2]], axis=-1)
+        out = np.empty(p.shape[:-1] + (2,))
+        np.subtract(p[..., 0], self.shoulder_x, out=out[..., 0])
+        out[..., 1] = p[..., 2]
+        return out
 
     def foot_contacts(self) -> np.ndarray:
         """(N, 4) bool: foot touching the floor."""
-        return self.fields["sensordata"][:, self.foot_contact_adr] > 0
+        return self._cached("contacts",
+                            lambda: self.fields["sensordata"][:, self.foot_contact_adr] > 0)
 
     def torso_on_floor(self) -> np.ndarray:
         """(N,) bool: the torso box touches the floor."""
@@ -460,7 +466,7 @@ class WireDriveSim:
 
     def drum_velocity(self) -> np.ndarray:
         """(4,) m/s of wire over the last control period."""
-        return self.batch.drum_velocity()[0]
+        return self.batch.drum_velocity()[0].copy()
 
     def leg_angles(self) -> np.ndarray:
         """(8,) rad in ``names.LEG_JOINTS`` order."""
@@ -488,7 +494,7 @@ class WireDriveSim:
 
     def foot_contacts(self) -> np.ndarray:
         """(4,) bool."""
-        return self.batch.foot_contacts()[0]
+        return self.batch.foot_contacts()[0].copy()
 
     def torso_on_floor(self) -> bool:
         """True if the torso box touches the floor."""

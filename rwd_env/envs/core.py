@@ -449,7 +449,7 @@ class WireDriveCore:
             want = (self.act_dim,) if self.n == 1 else (len(rows), self.act_dim)
             got = a.shape[1:] if self.n == 1 and a.ndim == 2 else a.shape
             raise ValueError(f"action must have shape {want}, got {got}")
-        if not np.all(np.isfinite(a)):
+        if not np.isfinite(a).all():
             raise ValueError(f"action must be finite, got {a.tolist()}")
         self.n_steps[rows] += 1
         wc = act.command(c, self.plan, a, self.obs.mirrored[rows], self.tau[rows],
@@ -665,7 +665,8 @@ class WireDriveCore:
     def _noise(self, rows, rngs) -> np.ndarray:
         """(n, 12) standard normal draws, this step's, from each robot's own generator."""
         pos = self._noise_pos[rows]
-        for k in np.flatnonzero(pos >= NOISE_BLOCK):
+        refill = pos >= NOISE_BLOCK
+        for k in (np.flatnonzero(refill) if refill.any() else ()):
             i = rows[k]
             self._noise_buf[i] = rngs[k].standard_normal((NOISE_BLOCK, N_MOTOR_OBS))
             pos[k] = 0

@@ -109,7 +109,10 @@ def observation_bounds(layout: list[dict]) -> tuple[np.ndarray, np.ndarray]:
 def gait_phase(period: float, tau) -> np.ndarray:
     """(..., 2) cos and sin of the left side's gait phase at gait time(s) ``tau``."""
     ph = 2 * np.pi * np.asarray(tau, dtype=float) / period
-    return np.stack([np.cos(ph), np.sin(ph)], axis=-1)
+    out = np.empty(ph.shape + (2,))
+    np.cos(ph, out=out[..., 0])
+    np.sin(ph, out=out[..., 1])
+    return out
 
 
 class ObservationBuilder:

@@ -160,9 +160,10 @@ def _with_masks(info: dict, n: int, rows: np.ndarray) -> dict:
     """A batched info of ``rows`` spread to all ``n`` sub-envs, with ``_key`` masks."""
     out = {}
     if len(rows) == n:  # every sub-env: the arrays are already in order
+        every = np.ones(n, dtype=bool)
         for k, v in info.items():
             out[k] = v
-            out[f"_{k}"] = np.ones(n, dtype=bool)
+            out[f"_{k}"] = every.copy()  # a mask of its own per key, as gymnasium's
         return out
     mask = np.zeros(n, dtype=bool)
     mask[rows] = True
