@@ -72,12 +72,14 @@ class DrumPath:
         self._first = np.zeros((n, n_substeps), dtype=bool)
         self._k = np.arange(1, n_substeps + 1, dtype=float)[None, :, None]
         self.drum_target = np.zeros((n, 4))
+        self._every = None  # advance's constants of the whole batch (_constants)
 
     def configure(self, i: int, latency_steps: int, rate: float) -> None:
         """Drum ``i``: ``latency_steps`` substeps of latency, ``rate`` m per substep."""
         if latency_steps < 0 or not rate > 0:
             raise ValueError(f"latency must be >= 0 substeps and rate > 0, got "
                              f"{latency_steps}, {rate}")
+        self._every = None
         self._rate[i] = rate
         self._whole[i], self._part[i] = divmod(int(latency_steps), self.n_substeps)
         # periods ago that the command in force at substep j was issued: the latest one
@@ -112,35 +114,49 @@ class DrumPath:
         self._issued[rows] = saved["issued"]
         self.drum_target[rows] = saved["drum_target"]
 
-    def advance(self, cmd: np.ndarray, rows: np.ndarray) -> np.ndarray:
-        """Issue ``cmd`` (n, 4) m to drums ``rows``; (n, nsub, 4) targets of the period."""
+    def _constants(self, rows: np.ndarray, every: bool) -> dict:
+        """What ``advance`` reads of drums ``rows`` that only ``configure`` changes (their
+        latency and rate), kept between calls for the whole batch (``every``)."""
+        if every and self._every is not None:
+            return self._every
+        n, H = len(rows), self._hist.shape[1]
+        ago = self._ago[rows]  # (n, nsub)
+        rate = self._rate[rows][:, :, None]  # (n, 1, 1)
+        part = self._part[rows]
+        c = {"ago": ago, "pick": (np.arange(n)[:, None], np.maximum(H - 1 - ago, 0)),
+             "reach": self._k * rate, "split": bool(part.any())}
+        if c["split"]:
+            c.update(first=self._first[rows][:, :, None],
+                     end=(np.arange(n), np.maximum(part - 1, 0)),
+                     has_part=part[:, None, None] > 0,
+                     reach2=(self._k - part[:, None, None]) * rate)
+        if every:
+            self._every = c
+        return c
+
+    def advance(self, cmd: np.ndarray, rows: np.ndarray, every: bool = False) -> np.ndarray:
+        """Issue ``cmd`` (n, 4) m to drums ``rows``; (n, nsub, 4) targets of the period.
+        ``every``: ``rows`` is every drum in order (``np.arange(n)``)."""
+        c = self._constants(rows, every)
         hist = self._hist[rows]
         hist[:, :-1] = hist[:, 1:]
         hist[:, -1] = cmd
         self._hist[rows] = hist
         issued = self._issued[rows] = self._issued[rows] + 1
-        n, H = len(rows), hist.shape[1]
-        ago = self._ago[rows]  # (n, nsub)
-        valid = ago < issued[:, None]
-        targets = hist[np.arange(n)[:, None], np.maximum(H - 1 - ago, 0)]  # (n, nsub, 4)
+        valid = c["ago"] < issued[:, None]
+        targets = hist[c["pick"]]  # (n, nsub, 4)
         # each drum slews toward the target in force at no more than `rate` per substep:
         # within a stretch of constant target T from d0 it is at d0 + clip(T - d0, +-k rate)
         # after k substeps (T itself once reached). Two stretches at most per period.
         drum0 = self.drum_target[rows]
-        rate = self._rate[rows][:, :, None]  # (n, 1, 1)
-        k = self._k
-        targets = np.where(valid[:, :, None], targets, drum0[:, None])  # none yet: hold
-        drum = _slew(drum0[:, None], targets, k * rate)
-        part = self._part[rows]
-        if part.any():  # the latency splits the period: the second stretch starts where
+        if not valid.all():  # none issued long enough ago yet: hold
+            targets = np.where(valid[:, :, None], targets, drum0[:, None])
+        drum = _slew(drum0[:, None], targets, c["reach"])
+        if c["split"]:  # the latency splits the period: the second stretch starts where
             # the first one ended, counting its substeps from there
-            first = self._first[rows][:, :, None]
-            j_end = np.maximum(part - 1, 0)
-            d_mid = drum[np.arange(n), j_end][:, None]  # (n, 1, 4)
-            d_mid = np.where(part[:, None, None] > 0, d_mid, drum0[:, None])
-            k2 = k - part[:, None, None]
-            second = _slew(d_mid, targets, k2 * rate)
-            drum = np.where(first, drum, second)
+            d_mid = np.where(c["has_part"], drum[c["end"]][:, None], drum0[:, None])
+            second = _slew(d_mid, targets, c["reach2"])
+            drum = np.where(c["first"], drum, second)
         self.drum_target[rows] = drum[:, -1]
         return drum
 
@@ -311,7 +327,7 @@ class BatchedWireDriveSim:
         self.prev_drum_pos[rows] = self.drum_position()[rows]
         self._refresh_efficiency(rows)
         self._memo.clear()
-        drum = self.path.advance(cmd, rows)  # (n, nsub, 4) drum targets per substep
+        drum = self.path.advance(cmd, rows, every=ids is None)  # (n, nsub, 4) targets
         ctrl = np.zeros((len(rows), self.n_substeps, self.nu))
         ctrl[:, :, self.act_ids] = drum
         failed = self.backend.run(ctrl, None if ids is None else rows)
