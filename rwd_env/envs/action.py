@@ -68,7 +68,7 @@ def command(config: EnvConfig, plan: GaitPlan, actions: np.ndarray, mirrored: np
     at most that limit x ``control_dt`` (in m, so over ``residual_scale`` in action units)
     from ``previous`` (N, act_dim), the last period's applied actions (zero at the start):
     the applied action is the limited one."""
-    clipped = np.any(np.abs(actions) > 1.0, axis=1)
+    clipped = (np.abs(actions) > 1.0).any(axis=1)
     a = np.minimum(np.maximum(actions, -1.0), 1.0)
     if config.mirror_half_cycle and mirrored.any():  # a mirrored observation acts mirrored
         a[mirrored] = mirror_action(a[mirrored])

@@ -133,6 +133,7 @@ class WireDriveCore:
         self.start_pos = np.zeros((n, 3))
         self.heading = np.zeros(n)
         self.alive = np.zeros(n, dtype=bool)  # False before reset and after a sim error
+        self._every_row = np.arange(n)  # step() of these rows steps the whole batch
         # the turn-free plan's wires and feet by step since reset (see _plan_at)
         self._plan_wire = np.zeros((0, 4))
         self._plan_feet = np.zeros((0, 4, 2))
@@ -464,8 +465,7 @@ class WireDriveCore:
         # commands: the yaw before the step and the command this step walks to
         yaw0 = self.sim.torso_rpy()[rows, 2] if c.commands else None
         tracked = self.command[rows].copy() if c.commands else None
-        step_rows = None if len(rows) == self.n and np.array_equal(rows, np.arange(self.n)) \
-            else rows
+        step_rows = None if len(rows) == self.n and (rows == self._every_row).all() else rows
         failed = self.sim.step(wc.wire, step_rows)[rows]
         self._memo.clear()
         prev = self.obs.prev_action[rows].copy()
@@ -619,10 +619,10 @@ class WireDriveCore:
         torso_on_floor; where several hold, the first of these four named)."""
         sim, c = self.sim, self.config
         tension = sim.wire_tension()[rows]
-        wire = np.any(tension >= self._force_limit[rows, None] - 1e-6, axis=1)
+        wire = (tension >= self._force_limit[rows, None] - 1e-6).any(axis=1)
         over = np.zeros(len(rows), dtype=bool)
         if c.tension_termination > 0:  # as a watchdog would stop the robot
-            over = np.any(tension > c.tension_termination * self._tmax[rows, None], axis=1)
+            over = (tension > c.tension_termination * self._tmax[rows, None]).any(axis=1)
         why = np.full(len(rows), None, dtype=object)
         if c.task == "floor":
             rpy = self._step_values(rows)["rpy"]
