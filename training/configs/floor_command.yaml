@@ -83,6 +83,10 @@
 # results/commands/distill/val_more_steps/): it follows the forward command better (worst
 # forward error 0.56 of the range against 0.72) but ends 24 % of the goals within 3 cm
 # against its own 48 %: not adopted.
+# Mirrored (mirror_half_cycle: true, from policies/floor_command's weights, seed 11, 1 M
+# steps; results/commands/distill/val_mirror/): 20 % of the same goals within 3 cm; it
+# veers right early, follows the forward command better and turns left more at 2 cm/s but
+# no longer right: not adopted.
 # policies/floor_command is this file at its seed 11 (32 % of those goals; seeds 12 and
 # 13: 19 %, 20 %; results/commands/distill/val100/).
 env_id: RemoteWireDrive-v0
