@@ -23,6 +23,24 @@ from dataclasses import dataclass
 
 import numpy as np
 
+# where goals lie, for the goal walk (rwd_env.experiments.goal_walk) and the env's goal
+# episodes (EnvConfig.command_goal_probability): GOAL_NEAR-GOAL_FAR of the chain's room
+# ahead of the start (goal_room), within GOAL_LATERAL m to either side; a robot within
+# ARRIVED_M m of its goal has reached it (issue 28's target radius)
+GOAL_NEAR, GOAL_FAR = 0.3, 0.8
+GOAL_LATERAL = 0.05  # m
+ARRIVED_M = 0.03  # m
+
+
+def goal_room() -> float:
+    """m the chain lets the torso walk ahead within GOAL_LATERAL of its start line (the
+    nominal floor model's, ``rwd_env.tether.walking_room``)."""
+    from rwd_env.envs.config import TAUT_SLACK
+    from rwd_env.model import load_model
+    from rwd_env.tether import walking_room
+
+    return float(walking_room(load_model("floor"), TAUT_SLACK, lateral=GOAL_LATERAL)["room_m"])
+
 
 def planar_pose(sim) -> np.ndarray:
     """(N, 3) the torsos' true poses on the floor (x, y m, yaw rad) of a batched
@@ -137,13 +155,31 @@ class GoalOperator:
         p = np.atleast_2d(np.asarray(pose, dtype=float))
         if p.shape[1] != 3 or not np.all(np.isfinite(p)):
             raise ValueError(f"pose must be finite (x, y, yaw), got {p.tolist()}")
-        d = self.distance(p)
-        bearing = np.arctan2(self.goal[1] - p[:, 1], self.goal[0] - p[:, 0])
-        err = wrap(bearing - p[:, 2])
-        near = np.minimum(d / self.slow_radius, 1.0)
-        turn = err if self.heading is None else \
-            near * err + (1.0 - near) * wrap(self.heading - p[:, 2])
-        yaw = np.clip(self.yaw_gain * turn, -self.yaw_rate_max, self.yaw_rate_max)
-        fwd = self.forward_max * np.maximum(np.cos(err), 0.0) * near
-        arrived = d <= self.stop_radius
-        return np.stack([np.where(arrived, 0.0, fwd), np.where(arrived, 0.0, yaw)], axis=1)
+        return goal_commands(np.asarray(self.goal, dtype=float)[None], p, self.forward_max,
+                             self.yaw_rate_max, None if self.heading is None else
+                             np.asarray([self.heading], dtype=float), self.yaw_gain,
+                             self.slow_radius, self.stop_radius)
+
+
+def goal_commands(goals: np.ndarray, poses: np.ndarray, forward_max: float,
+                  yaw_rate_max: float, headings: np.ndarray | None = None,
+                  yaw_gain: float = GoalOperator.yaw_gain,
+                  slow_radius: float = GoalOperator.slow_radius,
+                  stop_radius: float = GoalOperator.stop_radius) -> np.ndarray:
+    """``GoalOperator``'s law for n robots at once: (n, 2) commands (forward m/s, yaw rate
+    rad/s) from poses (n, 3: x, y m, yaw rad) toward ``goals`` (n, 2) m, arriving with
+    ``headings`` (n,) rad (None: the bearing only); ``goals`` and ``headings`` of one row
+    apply to every pose. The env's goal episodes (``EnvConfig.command_goal_probability``)
+    steer with it on the true pose."""
+    p = np.asarray(poses, dtype=float)
+    g = np.asarray(goals, dtype=float)
+    d = np.hypot(g[:, 0] - p[:, 0], g[:, 1] - p[:, 1])
+    bearing = np.arctan2(g[:, 1] - p[:, 1], g[:, 0] - p[:, 0])
+    err = wrap(bearing - p[:, 2])
+    near = np.minimum(d / slow_radius, 1.0)
+    turn = err if headings is None else \
+        near * err + (1.0 - near) * wrap(np.asarray(headings, dtype=float) - p[:, 2])
+    yaw = np.clip(yaw_gain * turn, -yaw_rate_max, yaw_rate_max)
+    fwd = forward_max * np.maximum(np.cos(err), 0.0) * near
+    arrived = d <= stop_radius
+    return np.stack([np.where(arrived, 0.0, fwd), np.where(arrived, 0.0, yaw)], axis=1)

@@ -712,6 +712,125 @@ def test_without_commands_the_walk_is_unchanged_by_the_tracking_terms():
     assert "command" not in info
 
 
+def _goal_env(n=3, **kw):
+    """A vector floor env whose episodes all walk to goals (command_goal_probability 1)."""
+    return gym.make_vec(IDS[0], num_envs=n, vectorization_mode="vector_entry_point",
+                        domain_randomization=True, commands=True, gait_modulation=True,
+                        command_goal_probability=1.0, **kw)
+
+
+def _poses(core):
+    return np.concatenate([core.sim.torso_pos()[:, :2], core.sim.torso_rpy()[:, 2:3]], axis=1)
+
+
+def test_goal_episodes_draw_goals_where_the_goal_walk_draws_them():
+    """Each goal lies GOAL_NEAR-GOAL_FAR of the room ahead of the robot's start and within
+    GOAL_LATERAL of its start line, and the heading to arrive with is the bearing from the
+    start; info names the distance to it."""
+    from rwd_env.operator import GOAL_FAR, GOAL_LATERAL, GOAL_NEAR, goal_room
+
+    venv = _goal_env(4)
+    _, info = venv.reset(seed=7)
+    core, room = venv.core, goal_room()
+    h = core.heading
+    d = core._goal - core.start_pos[:, :2]
+    ahead = d[:, 0] * np.cos(h) + d[:, 1] * np.sin(h)
+    side = -d[:, 0] * np.sin(h) + d[:, 1] * np.cos(h)
+    assert np.all((GOAL_NEAR * room <= ahead) & (ahead <= GOAL_FAR * room))
+    assert np.all(np.abs(side) <= GOAL_LATERAL)
+    np.testing.assert_allclose(core._goal_heading, h + np.arctan2(side, ahead), atol=1e-12)
+    np.testing.assert_allclose(info["goal_distance"], np.hypot(*d.T), atol=1e-12)
+
+
+def test_goal_episodes_command_the_operators_law_on_the_true_pose_each_step():
+    """After the reset and after every step the command (and the observation's command
+    piece) is exactly goal_commands of the pose then: what a GoalOperator with its
+    defaults would send."""
+    from rwd_env.experiments.goal_walk import command_slot
+    from rwd_env.operator import GoalOperator
+
+    venv = _goal_env(3)
+    obs, _ = venv.reset(seed=1)
+    core, c = venv.core, venv.core.config
+    slot = command_slot(c)
+    for _ in range(30):
+        want = np.concatenate([
+            GoalOperator(tuple(core._goal[i]), c.command_forward_max, c.command_yaw_rate_max,
+                         heading=float(core._goal_heading[i])).command(_poses(core)[i])
+            for i in range(3)])
+        assert np.array_equal(core.command, want)
+        np.testing.assert_array_equal(obs[:, slot], want.astype(np.float32))
+        obs, *_ = venv.step(np.zeros((3, 6), np.float32))
+
+
+def test_goal_terms_pay_the_approach_and_the_steps_within_3_cm():
+    """goal_progress is the distance to the goal before the step minus after, over
+    control_dt (exactly, from the info's distances); goal_inside is 1 on a step ending
+    within 3 cm. A goal moved onto the robot is inside and approached by its distance."""
+    venv = _goal_env(2, rewards={"goal_progress": 1.0, "goal_inside": 1.0})
+    _, info = venv.reset(seed=4)
+    dt = venv.core.config.control_dt
+    before = info["goal_distance"]
+    for _ in range(20):
+        *_, info = venv.step(np.zeros((2, 6), np.float32))
+        after = info["goal_distance"]
+        np.testing.assert_array_equal(info["reward_goal_progress"], (before - after) / dt)
+        np.testing.assert_array_equal(info["reward_goal_inside"], (after <= 0.03) * 1.0)
+        before = after
+    venv.core._goal[0] = venv.core.sim.torso_pos()[0, :2]  # the goal under robot 0
+    *_, info = venv.step(np.zeros((2, 6), np.float32))
+    assert info["reward_goal_inside"][0] == 1.0 and info["goal_distance"][0] < 0.03
+
+
+def test_goal_probability_draws_goal_episodes_and_leaves_the_others_their_draws():
+    """At 0.5 some episodes walk to a goal (NaN distance and zero goal terms in the
+    others, which keep the env's own command draws); at 0 nothing is drawn for goals: the
+    walk is the default env's exactly."""
+    venv = gym.make_vec(IDS[0], num_envs=16, vectorization_mode="vector_entry_point",
+                        commands=True, command_goal_probability=0.5,
+                        rewards={"goal_progress": 1.0})
+    _, info = venv.reset(seed=0)
+    on = venv.core._goal_on.copy()
+    assert 0 < on.sum() < 16
+    assert np.all(np.isnan(info["goal_distance"][~on]))
+    *_, info = venv.step(np.zeros((16, 4), np.float32))
+    assert np.all(info["reward_goal_progress"][~on] == 0.0)
+
+    def walk(**kw):
+        env = gym.make(IDS[0], commands=True, domain_randomization=True, **kw)
+        obs, _ = env.reset(seed=3)
+        out = [obs]
+        for _ in range(50):
+            obs, r, *_ = env.step(np.zeros(4, np.float32))
+            out += [obs, np.atleast_1d(r)]
+        return np.concatenate([np.ravel(x) for x in out])
+
+    assert np.array_equal(walk(), walk(command_goal_probability=0.0))
+
+
+def test_a_set_command_takes_a_goal_episode_over():
+    """set_command on a robot walking to a goal: the outside command holds from then on
+    and the goal's operator no longer writes it."""
+    venv = _goal_env(2)
+    venv.reset(seed=2)
+    venv.core.set_command([1], np.array([[0.01, 0.0]]))
+    for _ in range(5):
+        venv.step(np.zeros((2, 6), np.float32))
+    assert np.array_equal(venv.core.command[1], [0.01, 0.0])
+    assert not venv.core._goal_on[1] and venv.core._goal_on[0]
+
+
+@pytest.mark.parametrize("kw,match", [
+    ({"commands": True, "command_goal_probability": 1.5}, r"command_goal_probability must "
+                                                          r"be a number in \[0, 1\], got 1.5"),
+    ({"commands": True, "command_goal_probability": True}, "command_goal_probability"),
+    ({"command_goal_probability": 0.5}, r"needs commands=True on the floor task"),
+])
+def test_a_goal_probability_out_of_range_or_without_commands_is_refused(kw, match):
+    with pytest.raises(ValueError, match=match):
+        EnvConfig(**kw)
+
+
 def test_airborne_counts_the_steps_with_every_foot_off_the_floor():
     """The open loop keeps a foot on the floor at every step (airborne 0 throughout);
     strong random residuals lift all four at times (airborne -1 on those steps)."""

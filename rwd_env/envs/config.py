@@ -105,6 +105,12 @@ class RewardWeights:
     # floor: x -1 on a step with all four feet off the floor (a flight: the landing after
     # it loads the wires by 40-75 N within one step, the tension peaks of issue 27)
     airborne: float = 0.0
+    # floor, goal episodes (EnvConfig.command_goal_probability), each step: x the step's
+    # approach to the goal, m/s (the torso's distance to it before the step minus after,
+    # over control_dt); and x 1 where the step ends within ARRIVED_M (3 cm) of it. 0 in
+    # other episodes
+    goal_progress: float = 0.0
+    goal_inside: float = 0.0
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -116,7 +122,7 @@ class RewardWeights:
 FLOOR_TERMS = ("forward", "lateral", "yaw", "attitude", "drag", "tension", "residual",
                "action_rate", "drum_speed", "alive", "fall", "track_forward", "track_yaw",
                "command_forward", "command_heading", "command_speed", "command_overshoot",
-               "airborne")
+               "airborne", "goal_progress", "goal_inside")
 MIDAIR_TERMS = ("tracking", "tension", "residual", "action_rate", "drum_speed")
 
 
@@ -220,6 +226,15 @@ class EnvConfig:
     # gait can (the open loop and the steering bound turn only when slow:
     # results/commands/range.md, results/goal_walk/bound/command_tracking.md)
     command_turn_probability: float = 0.0
+    # a training draw: with this probability an episode's commands come from an operator
+    # walking the robot to a goal instead (rwd_env.operator.goal_commands on the true torso
+    # pose each step: GoalOperator's law and defaults, arriving facing the bearing from the
+    # start; the goal drawn from the robot's generator where the goal walk draws its
+    # goals: GOAL_NEAR-GOAL_FAR of the room ahead, within GOAL_LATERAL to either side).
+    # The commands a deployed policy gets from an operator are then ones it trained on,
+    # stopping at the goal included; the goal terms (RewardWeights.goal_progress,
+    # goal_inside) pay for reaching it. Floor only, with commands
+    command_goal_probability: float = 0.0
     # m/s, the least forward speed drawn (a training curriculum's narrower draw; the
     # policy still takes any command in [0, command_forward_max])
     command_forward_min: float = 0.0
@@ -276,6 +291,13 @@ class EnvConfig:
                              f"command_zero_probability = "
                              f"{1 - self.command_zero_probability:g}], got "
                              f"{self.command_turn_probability}")
+        v = self.command_goal_probability
+        if isinstance(v, bool) or not isinstance(v, int | float) or not 0 <= v <= 1:
+            raise ValueError(f"command_goal_probability must be a number in [0, 1], got "
+                             f"{v!r}")
+        if v > 0 and not (self.commands and self.task == "floor"):
+            raise ValueError(f"command_goal_probability {v} needs commands=True on the floor "
+                             f"task (got commands={self.commands}, task={self.task!r})")
         if not (isinstance(self.tension_termination, int | float) and not
                 isinstance(self.tension_termination, bool) and 0 <= self.tension_termination <= 1):
             raise ValueError(f"tension_termination must be a fraction of the wire's tension "
@@ -371,6 +393,7 @@ POLICY_KEYS = ("control_dt", "residual_scale", "residual_speed_limit", "gait_mod
 EVALUATION_KEYS = ("task", "domain_randomization", "safe_tension_fraction",
                    "tension_termination", "chain_end_bootstrap", "command_period",
                    "command_zero_probability", "command_turn_probability",
+                   "command_goal_probability",
                    "command_forward_min", "command_sigma",
                    "drum_speed_penalty_limit", "max_tilt", "tether_layout",
                    "tether_taut_slack", "forward_speed_cap", "backend", "backend_device",

@@ -43,6 +43,7 @@ from rwd_env.envs.observation import (
 )
 from rwd_env.gait import PAPER_FINAL_DESIGN, open_loop_commands, plan_gait
 from rwd_env.model import RWD_IS_YAW, home_qpos, load_model, sample_params
+from rwd_env.operator import ARRIVED_M, GOAL_FAR, GOAL_LATERAL, GOAL_NEAR, goal_commands, goal_room
 from rwd_env.params import GROUND_DEPTH, SWING_MARGIN, PhysicsParams
 from rwd_env.physics import make_backend
 from rwd_env.sim import BatchedWireDriveSim
@@ -166,6 +167,13 @@ class WireDriveCore:
         # low-passed over COMMAND_FILTER_S (m/s; command_forward's)
         self._heading_ref = np.zeros(n)
         self._speed_lp = np.zeros(n)
+        # goal episodes (command_goal_probability): each robot's goal (x, y m, world frame),
+        # the heading to arrive with (rad, the bearing from its start) and whether this
+        # episode walks to it
+        self._goal = np.zeros((n, 2))
+        self._goal_heading = np.zeros(n)
+        self._goal_on = np.zeros(n, dtype=bool)
+        self._goal_room = goal_room() if c.command_goal_probability > 0 else None
 
     @property
     def params(self) -> list[PhysicsParams]:
@@ -308,6 +316,7 @@ class WireDriveCore:
         self.tau[rows] = 0.0
         self.n_steps[rows] = 0
         self.turn_now[rows] = c.turn
+        goals = self._draw_goals(rows, rngs) if c.command_goal_probability > 0 else None
         if c.commands:
             self._draw_commands(rows, rngs)
         ol = self.open_loop(rows)
@@ -320,6 +329,13 @@ class WireDriveCore:
         self._track_count[rows] = 0
         self._heading_ref[rows] = self.heading[rows]
         self._speed_lp[rows] = 0.0  # it starts at rest
+        if goals is not None:  # in the start frame until the start is known
+            h = self.heading[rows]
+            self._goal[rows] = self.start_pos[rows, :2] + np.stack(
+                [goals[:, 0] * np.cos(h) - goals[:, 1] * np.sin(h),
+                 goals[:, 0] * np.sin(h) + goals[:, 1] * np.cos(h)], axis=1)
+            self._goal_heading[rows] = h + np.arctan2(goals[:, 1], goals[:, 0])
+            self._steer_to_goals(rows)
         self.alive[rows] = True
         self._noise_pos[rows] = NOISE_BLOCK
         self.obs.reset(rows)
@@ -330,7 +346,44 @@ class WireDriveCore:
         info = self._info(rows)
         if c.commands:
             info["command"] = self.command[rows].copy()
+        if goals is not None:
+            info["goal_distance"] = self._goal_distance(rows, self.sim.torso_pos()[rows])
         return obs, info
+
+    # ---- goal episodes ----------------------------------------------------------------
+    def _draw_goals(self, rows: np.ndarray, rngs) -> np.ndarray:
+        """Whether each of ``rows`` walks to a goal this episode
+        (``command_goal_probability``) and its goal in its start frame (n, 2) m, +x ahead:
+        drawn, for every robot, from its own generator."""
+        c, room = self.config, self._goal_room
+        local = np.zeros((len(rows), 2))
+        for k, i in enumerate(rows):
+            g = rngs[k]
+            self._goal_on[i] = g.random() < c.command_goal_probability
+            local[k] = (g.uniform(GOAL_NEAR * room, GOAL_FAR * room),
+                        g.uniform(-GOAL_LATERAL, GOAL_LATERAL))
+        return local
+
+    def _steer_to_goals(self, rows: np.ndarray) -> None:
+        """The commands of the goal-walking robots of ``rows``: the operator's law on
+        their true poses now (a failed robot's stays as it was)."""
+        on = rows[self._goal_on[rows]]
+        if not len(on):
+            return
+        c = self.config
+        pose = np.concatenate([self.sim.torso_pos()[on, :2],
+                               self.sim.torso_rpy()[on, 2:3]], axis=1)
+        ok = np.isfinite(pose).all(axis=1)
+        on = on[ok]
+        self.command[on] = goal_commands(self._goal[on], pose[ok], c.command_forward_max,
+                                         c.command_yaw_rate_max, self._goal_heading[on])
+
+    def _goal_distance(self, rows: np.ndarray, pos: np.ndarray) -> np.ndarray:
+        """(n,) m from torso positions ``pos`` (n, 3) of ``rows`` to their goals; NaN
+        where the episode walks to none."""
+        g = self._goal[rows]
+        d = np.hypot(g[:, 0] - pos[:, 0], g[:, 1] - pos[:, 1])
+        return np.where(self._goal_on[rows], d, np.nan)
 
     # ---- commands ---------------------------------------------------------------------
     def _draw_commands(self, rows: np.ndarray, rngs, mask: np.ndarray | None = None) -> None:
@@ -340,7 +393,8 @@ class WireDriveCore:
         c = self.config
         drawn = []
         for k, i in enumerate(rows):
-            if self._command_set[i] or (mask is not None and not mask[k]):
+            if self._command_set[i] or self._goal_on[i] or (mask is not None
+                                                             and not mask[k]):
                 continue
             g = rngs[k]
             u = g.random()
@@ -381,6 +435,7 @@ class WireDriveCore:
         self._restart_command(rows[np.any(self.command[rows] != cmd, axis=1)])
         self.command[rows] = cmd
         self._command_set[rows] = True
+        self._goal_on[rows] = False  # an episode walking to a goal is steered from outside
 
     def _restart_command(self, rows: np.ndarray) -> None:
         """command_heading's reference starts again for ``rows``: a new command."""
@@ -393,7 +448,7 @@ class WireDriveCore:
     _STATE = ("tau", "n_steps", "turn_now", "start_pos", "heading", "alive", "_tmax",
               "_radius", "_force_limit", "_corr_const", "_corr_stretch", "_robot_obs",
               "_physics", "command", "_command_set", "_track_buf", "_track_count",
-              "_heading_ref", "_speed_lp")
+              "_heading_ref", "_speed_lp", "_goal", "_goal_heading", "_goal_on")
     _OBS_STATE = ("_lag", "_count", "_motor_hist", "_action_hist", "prev_action", "mirrored")
 
     def get_state(self, rows: Sequence[int]) -> dict:
@@ -472,6 +527,8 @@ class WireDriveCore:
         self.obs.act(rows, a)  # the observation after this step shows this action
         if c.commands:  # resampled on the period; the next observation shows the new one
             self._draw_commands(rows, rngs, self.n_steps[rows] % self._command_every == 0)
+            if c.command_goal_probability > 0:  # the operator's, from the pose now
+                self._steer_to_goals(rows)
         with np.errstate(invalid="ignore", over="ignore"):
             obs, bad_obs = self._observe(rows, rngs, wc.open_loop)
             failed |= bad_obs
@@ -480,6 +537,8 @@ class WireDriveCore:
             info = self._info(rows)
             if c.commands:
                 info["command"] = tracked
+            if c.command_goal_probability > 0:
+                info["goal_distance"] = self._goal_distance(rows, self._step_values(rows)["pos"])
         if failed.any():  # never hand out a NaN state: zero obs, fall penalty, reset needed
             self.alive[rows[failed]] = False
             obs[failed] = 0.0
@@ -487,8 +546,10 @@ class WireDriveCore:
                 terms[k][failed] = 0.0
             if "fall" in terms:
                 terms["fall"][failed] = -1.0
-            for k in ("x_position", "y_position", "foot_error", "progress", "lateral"):
-                info[k][failed] = np.nan
+            for k in ("x_position", "y_position", "foot_error", "progress", "lateral",
+                      "goal_distance"):
+                if k in info:
+                    info[k][failed] = np.nan
             why[failed] = "simulation_error"
             terminated = terminated | failed
         weighted = {k: w * terms[k] for k, w in zip(self.terms, self._weights, strict=True)}
@@ -585,6 +646,14 @@ class WireDriveCore:
             z = np.zeros(len(rows))
             terms.update(track_forward=z, track_yaw=z, command_forward=z, command_heading=z,
                          command_speed=z, command_overshoot=z)
+        if c.command_goal_probability > 0:  # NaN (no goal) compares False: 0 there
+            d0, d1 = self._goal_distance(rows, pos0), self._goal_distance(rows, pos)
+            on = self._goal_on[rows]
+            terms.update(goal_progress=np.where(on, (d0 - d1) / c.control_dt, 0.0),
+                         goal_inside=np.where(on & (d1 <= ARRIVED_M), 1.0, 0.0))
+        else:
+            z = np.zeros(len(rows))
+            terms.update(goal_progress=z, goal_inside=z)
         return {k: terms[k] for k in self.terms}
 
     def _tracked_velocity(self, rows, pos, yaw, yaw0) -> tuple[np.ndarray, np.ndarray]:

@@ -42,24 +42,28 @@ import numpy as np
 
 from rwd_env.evaluation import TEST_SEED, Controller, mean_ci, rollout
 from rwd_env.experiments.report import write_report
-from rwd_env.operator import GoalOperator, PoseTracker, Tracker, planar_pose, wrap
+from rwd_env.operator import (
+    ARRIVED_M,
+    GOAL_FAR,
+    GOAL_LATERAL,
+    GOAL_NEAR,
+    GoalOperator,
+    PoseTracker,
+    Tracker,
+    goal_room,
+    planar_pose,
+    wrap,
+)
 from rwd_env.params import CONTROL_DT
 
 STEPS = int(round(30.0 / CONTROL_DT))
-GOAL_NEAR, GOAL_FAR = 0.3, 0.8  # of the walking room ahead
-GOAL_LATERAL = 0.05  # m to either side
-ARRIVED_M = 0.03  # the issue's target radius
 SETTLE_S = 1.0  # s inside the stop radius that end a walk
 STOP_RADIUS = GoalOperator.stop_radius  # m: the operators stop the robot inside it
 
 
 def room_ahead() -> float:
     """m the chain lets the torso walk ahead within GOAL_LATERAL of its start line."""
-    from rwd_env.envs.config import TAUT_SLACK
-    from rwd_env.model import load_model
-    from rwd_env.tether import walking_room
-
-    return float(walking_room(load_model("floor"), TAUT_SLACK, lateral=GOAL_LATERAL)["room_m"])
+    return goal_room()
 
 
 # The open loop's measured response to its gait inputs (python -m
