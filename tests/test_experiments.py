@@ -554,3 +554,76 @@ def test_the_steered_open_loops_goal_walk_ran_under_the_operator_its_sweep_chose
     walk = json.loads((REPO / "results/goal_walk/goal_walk.json").read_text())
     assert operator_flags(c["yaw_gain"], c["slow_radius_m"], c["stop_radius_m"]) + " --out" \
         in walk["command"]
+
+
+def _walk_file(path: Path, rows: list[dict]) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps({"robots": rows}))
+    return path
+
+
+def _robot(seed, error_m, time_s=None, heading=0.1, goal=(0.2, 0.0)):
+    return {"seed": seed, "goal": list(goal), "error_m": error_m, "time_s": time_s,
+            "heading_error_rad": heading, "fell": False,
+            "path_speed_cm_s": None if time_s is None else 2.0}
+
+
+def test_goal_pair_differences_are_robot_by_robot():
+    """Walk − base per robot: one more arrival in four robots is +0.25, the distance's
+    difference is in cm, and the interval is Student t over the robots."""
+    from rwd_env.evaluation import mean_ci
+    from rwd_env.experiments.goal_pair import pair
+
+    base = [_robot(s, e) for s, e in zip(range(4), (0.05, 0.02, 0.04, 0.10), strict=True)]
+    walk = [_robot(s, e, time_s=3.0) for s, e in zip(range(4), (0.01, 0.02, 0.05, 0.06),
+                                                    strict=True)]
+    p = pair(walk, base)
+    assert (p["ended_within"]["walk"], p["ended_within"]["base"]) == (0.5, 0.25)
+    assert p["ended_within"]["diff_mean"] == 0.25
+    assert (p["came_within"]["walk"], p["came_within"]["base"]) == (1.0, 0.0)
+    d, ci = mean_ci(np.array([-4.0, 0.0, 1.0, -4.0]))
+    assert p["error_cm"]["diff_mean"] == pytest.approx(d, abs=1e-12)
+    assert p["error_cm"]["diff_ci95"] == pytest.approx(ci, abs=1e-12)
+    assert p["heading_error_rad"]["diff_mean"] == 0.0
+
+
+def test_goal_pair_refuses_walks_of_other_robots():
+    from rwd_env.experiments.goal_pair import pair
+
+    with pytest.raises(ValueError, match=r"robot seeds differ \(1 against 2\)"):
+        pair([_robot(0, 0.01), _robot(1, 0.02)], [_robot(0, 0.01), _robot(2, 0.02)])
+    with pytest.raises(ValueError, match="hold 1 and 2 robots"):
+        pair([_robot(0, 0.01)], [_robot(0, 0.01), _robot(1, 0.02)])
+
+
+def test_goal_pair_refuses_walks_to_other_goals():
+    from rwd_env.experiments.goal_pair import pair
+
+    with pytest.raises(ValueError, match="robot 0's goals differ"):
+        pair([_robot(0, 0.01, goal=(0.2, 0.0))], [_robot(0, 0.01, goal=(0.2, 0.01))])
+
+
+def test_goal_pair_cli_writes_each_pairs_row(tmp_path):
+    from rwd_env.experiments import goal_pair
+
+    base = _walk_file(tmp_path / "b/goal_walk.json", [_robot(7, 0.05), _robot(8, 0.01, 2.0)])
+    walk = _walk_file(tmp_path / "w/goal_walk.json", [_robot(7, 0.02, 4.0),
+                                                      _robot(8, 0.01, 2.0)])
+    out = tmp_path / "pair"
+    assert goal_pair.main(["--pair", "try", str(walk), str(base), "--out", str(out)]) == 0
+    res = json.loads((out / "goal_pair.json").read_text())
+    (row,) = res["pairs"]
+    assert row["label"] == "try" and row["seeds"] == [7, 8]
+    assert row["paired"]["ended_within"]["diff_mean"] == 0.5
+    assert "| try | 2 (7..8) | 100 / 50: +50 ± " in (out / "goal_pair.md").read_text()
+    assert f"--pair try {walk} {base} --out {out}" in res["command"]
+
+
+def test_goal_pair_cli_names_a_file_that_is_not_a_goal_walk(tmp_path, capsys):
+    from rwd_env.experiments import goal_pair
+
+    bad = tmp_path / "x.json"
+    bad.write_text(json.dumps({"episodes": []}))
+    with pytest.raises(SystemExit):
+        goal_pair.main(["--pair", "a", str(bad), str(bad), "--out", str(tmp_path / "o")])
+    assert f"{bad}: expected a goal walk's JSON" in capsys.readouterr().err
