@@ -453,11 +453,12 @@ def test_goal_walk_summary_has_no_heading_without_arrivals():
             s["path_speed_cm_s"]) == (0.0, None, None, None)
 
 
-def test_goal_walk_summary_gives_the_committed_tables_figures():
-    """The committed test walk's table shows what summarise makes of its rows."""
+@pytest.mark.parametrize("policy", ["floor_command", "floor_command_goal"])
+def test_goal_walk_summary_gives_the_committed_tables_figures(policy):
+    """The committed test walks' tables show what summarise makes of their rows."""
     from rwd_env.experiments.goal_walk import summarise
 
-    out = REPO / "results/goal_walk/floor_command"
+    out = REPO / "results/goal_walk" / policy
     s = summarise(json.loads((out / "goal_walk.json").read_text())["robots"])
     md = (out / "goal_walk.md").read_text()
     assert f"| ended within 3 cm of the goal | {s['ended_within']:.0%} |" in md
@@ -627,3 +628,19 @@ def test_goal_pair_cli_names_a_file_that_is_not_a_goal_walk(tmp_path, capsys):
     with pytest.raises(SystemExit):
         goal_pair.main(["--pair", "a", str(bad), str(bad), "--out", str(tmp_path / "o")])
     assert f"{bad}: expected a goal walk's JSON" in capsys.readouterr().err
+
+
+def test_goal_trained_command_policy_keeps_the_command_policys_contract():
+    """policies/floor_command_goal (floor_command trained on in goal episodes) observes and
+    acts as policies/floor_command does: every policy key and the exported observation
+    layout are the same, so the runner and the goal walk take either; only the
+    evaluation's keys (the goal episodes, the rewards) differ."""
+    from rwd_env.envs.config import policy_options
+    from rwd_env.evaluation import Controller
+
+    a, b = (Controller(REPO / "policies" / p) for p in ("floor_command", "floor_command_goal"))
+    assert policy_options(a.cfg) == policy_options(b.cfg)
+    meta = [json.loads((REPO / "policies" / p / "metadata.json").read_text())
+            for p in ("floor_command", "floor_command_goal")]
+    assert meta[0]["observation_layout"] == meta[1]["observation_layout"]
+    assert (a.cfg.command_goal_probability, b.cfg.command_goal_probability) == (0.0, 0.5)
