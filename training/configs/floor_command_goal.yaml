@@ -14,6 +14,13 @@
 # saturated turn, then slowing and stopping at the goal) were not what the policy
 # trained on. Seeds 12 and 13 start from their own first stages (--init-from
 # runs/cmd/policies/cmd_ft_s12, cmd_ft_s13: floor_command.yaml at those seeds).
+# What it gave (results/commands/distill/val_goal/, results/goal_walk/floor_command_goal/):
+# on 100 validation goals, ended within 3 cm, seed 11 56 %, 12 28 %, 13 24 % (their first
+# stages 48 %, 35 %, 23 %); every seed comes within 3 cm more often and walks there faster,
+# but holds the goal no better. Seed 11 is policies/floor_command_goal: 52 % of the test
+# goals against floor_command's 37 % (+15 +- 13 points, paired); seeds 12 and 13 -5 and +9
+# points against their first stages on test. goal_inside 10 instead of 2: 36 %, 40 %, 36 %
+# on validation, not adopted.
 env_id: RemoteWireDrive-v0
 total_timesteps: 1000000
 init_from: policies/floor_command
