@@ -87,6 +87,10 @@
 # steps; results/commands/distill/val_mirror/): 20 % of the same goals within 3 cm; it
 # veers right early, follows the forward command better and turns left more at 2 cm/s but
 # no longer right: not adopted.
+# The drag weight 6 alone (seed 11 from the same student, 1 M steps;
+# results/commands/distill/val_drag/): swing-drag 1.50x the open loop under random
+# commands on 100 validation robots (this file's seed 11: 1.98x) at 0.71x its speed
+# (1.05x), 19 % of the goals within 3 cm (48 %): not adopted.
 # policies/floor_command is this file at its seed 11 (32 % of those goals; seeds 12 and
 # 13: 19 %, 20 %; results/commands/distill/val100/).
 env_id: RemoteWireDrive-v0
