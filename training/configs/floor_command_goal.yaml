@@ -20,7 +20,8 @@
 # but holds the goal no better. Seed 11 is policies/floor_command_goal: 52 % of the test
 # goals against floor_command's 37 % (+15 +- 13 points, paired); seeds 12 and 13 -5 and +9
 # points against their first stages on test. goal_inside 10 instead of 2: 36 %, 40 %, 36 %
-# on validation, not adopted.
+# on validation; every episode a goal episode (command_goal_probability 1): 41 %, 38 %,
+# 35 %; neither adopted.
 env_id: RemoteWireDrive-v0
 total_timesteps: 1000000
 init_from: policies/floor_command
