@@ -283,15 +283,17 @@ def test_goal_walk_start_frame_rotates_by_the_start_heading():
                                [[0.0, 1.0], [0.0, -1.0]], atol=1e-15)
 
 
-def test_goal_bus_walks_the_same_robot_in_the_env_and_over_the_emulated_bus(tmp_path):
-    """goal_bus for one robot and 1 s: the JSON has both walks' ends and the distance
-    between them, the bus run got the tracker's reports as commands (the frames of
-    0-0.8 s arrive within the second, one each 0.1 s), none rejected or stale, and no
+@pytest.mark.parametrize("policy", ["floor_command", "floor_command_goal"])
+def test_goal_bus_walks_the_same_robot_in_the_env_and_over_the_emulated_bus(tmp_path, policy):
+    """goal_bus for one robot and 1 s, for both command policies (the README steers the
+    camera's goal walk with floor_command_goal): the JSON has both walks' ends and the
+    distance between them, the bus run got the tracker's reports as commands (the frames
+    of 0-0.8 s arrive within the second, one each 0.1 s), none rejected or stale, and no
     motor is left torqued; the report names its command."""
     from rwd_env.experiments import goal_bus
 
     out = tmp_path / "gb"
-    assert goal_bus.main(["--policy", str(REPO / "policies/floor_command"), "--robots", "1",
+    assert goal_bus.main(["--policy", str(REPO / "policies" / policy), "--robots", "1",
                           "--seconds", "1", "--out", str(out)]) == 0
     d = json.loads((out / "goal_bus.json").read_text())
     row = d["robots"][0]
