@@ -763,6 +763,56 @@ def test_goal_episodes_command_the_operators_law_on_the_true_pose_each_step():
         obs, *_ = venv.step(np.zeros((3, 6), np.float32))
 
 
+def test_goal_episodes_under_the_tracker_command_on_its_late_reports_only():
+    """command_goal_tracker: the command is zero until the first report arrives (0.1 s, 5
+    steps), then changes only when one arrives (every 5 steps) and is goal_commands of the
+    pose 5 steps before (exactly, with the tracker's noise set to zero), held between."""
+    from rwd_env.operator import goal_commands, wrap
+
+    venv = _goal_env(3, command_goal_tracker=True)
+    venv.reset(seed=2)
+    core, c = venv.core, venv.core.config
+    assert (core._tracker_every, core._tracker_lag) == (5, 5)
+    core._tracker_noise = np.zeros(3)
+    poses = [_poses(core)]
+    assert not core.command.any()
+    for step in range(1, 21):
+        before = core.command.copy()
+        venv.step(np.zeros((3, 6), np.float32))
+        poses.append(_poses(core))
+        if step < 5:
+            assert not core.command.any()
+        elif step % 5 == 0:  # the report's yaw wrapped, as a tracker reports it
+            seen = poses[step - 5].copy()
+            seen[:, 2] = wrap(seen[:, 2])
+            want = goal_commands(core._goal, seen, c.command_forward_max,
+                                 c.command_yaw_rate_max, core._goal_heading)
+            assert np.array_equal(core.command, want)
+        else:
+            assert np.array_equal(core.command, before)
+
+
+def test_goal_episodes_under_the_tracker_see_its_noise():
+    """With the tracker's noise (5 mm, 0.02 rad) the first report's command differs from
+    the noiseless one for the same poses, and two resets of the same seed draw the same
+    noise."""
+    from rwd_env.operator import goal_commands
+
+    runs = []
+    for _ in range(2):
+        venv = _goal_env(2, command_goal_tracker=True)
+        venv.reset(seed=5)
+        core, c = venv.core, venv.core.config
+        start = _poses(core)
+        for _ in range(5):
+            venv.step(np.zeros((2, 6), np.float32))
+        runs.append(core.command.copy())
+    clean = goal_commands(core._goal, start, c.command_forward_max, c.command_yaw_rate_max,
+                          core._goal_heading)
+    assert np.array_equal(runs[0], runs[1])
+    assert not np.array_equal(runs[0], clean)
+
+
 def test_goal_terms_pay_the_approach_and_the_steps_within_3_cm():
     """goal_progress is the distance to the goal before the step minus after, over
     control_dt (exactly, from the info's distances); goal_inside is 1 on a step ending
@@ -825,6 +875,10 @@ def test_a_set_command_takes_a_goal_episode_over():
                                                           r"be a number in \[0, 1\], got 1.5"),
     ({"commands": True, "command_goal_probability": True}, "command_goal_probability"),
     ({"command_goal_probability": 0.5}, r"needs commands=True on the floor task"),
+    ({"commands": True, "command_goal_tracker": True}, r"command_goal_tracker needs goal "
+                                                         r"episodes"),
+    ({"commands": True, "command_goal_probability": 0.5, "command_goal_tracker": 1},
+     r"command_goal_tracker must be True or False, got 1"),
 ])
 def test_a_goal_probability_out_of_range_or_without_commands_is_refused(kw, match):
     with pytest.raises(ValueError, match=match):

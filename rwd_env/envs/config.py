@@ -235,6 +235,11 @@ class EnvConfig:
     # stopping at the goal included; the goal terms (RewardWeights.goal_progress,
     # goal_inside) pay for reaching it. Floor only, with commands
     command_goal_probability: float = 0.0
+    # goal episodes see the torso as the goal walk's overhead tracker reports it
+    # (rwd_env.operator.Tracker's defaults: a frame each 0.1 s, 0.1 s late, 5 mm and
+    # 0.02 rad of Gaussian noise), the command held between reports and zero before the
+    # first, instead of the true pose each step
+    command_goal_tracker: bool = False
     # m/s, the least forward speed drawn (a training curriculum's narrower draw; the
     # policy still takes any command in [0, command_forward_max])
     command_forward_min: float = 0.0
@@ -298,6 +303,12 @@ class EnvConfig:
         if v > 0 and not (self.commands and self.task == "floor"):
             raise ValueError(f"command_goal_probability {v} needs commands=True on the floor "
                              f"task (got commands={self.commands}, task={self.task!r})")
+        if not isinstance(self.command_goal_tracker, bool):
+            raise ValueError(f"command_goal_tracker must be True or False, got "
+                             f"{self.command_goal_tracker!r}")
+        if self.command_goal_tracker and not v > 0:
+            raise ValueError("command_goal_tracker needs goal episodes "
+                             "(command_goal_probability > 0)")
         if not (isinstance(self.tension_termination, int | float) and not
                 isinstance(self.tension_termination, bool) and 0 <= self.tension_termination <= 1):
             raise ValueError(f"tension_termination must be a fraction of the wire's tension "
@@ -393,7 +404,7 @@ POLICY_KEYS = ("control_dt", "residual_scale", "residual_speed_limit", "gait_mod
 EVALUATION_KEYS = ("task", "domain_randomization", "safe_tension_fraction",
                    "tension_termination", "chain_end_bootstrap", "command_period",
                    "command_zero_probability", "command_turn_probability",
-                   "command_goal_probability",
+                   "command_goal_probability", "command_goal_tracker",
                    "command_forward_min", "command_sigma",
                    "drum_speed_penalty_limit", "max_tilt", "tether_layout",
                    "tether_taut_slack", "forward_speed_cap", "backend", "backend_device",

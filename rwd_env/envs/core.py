@@ -43,7 +43,16 @@ from rwd_env.envs.observation import (
 )
 from rwd_env.gait import PAPER_FINAL_DESIGN, open_loop_commands, plan_gait
 from rwd_env.model import RWD_IS_YAW, home_qpos, load_model, sample_params
-from rwd_env.operator import ARRIVED_M, GOAL_FAR, GOAL_LATERAL, GOAL_NEAR, goal_commands, goal_room
+from rwd_env.operator import (
+    ARRIVED_M,
+    GOAL_FAR,
+    GOAL_LATERAL,
+    GOAL_NEAR,
+    Tracker,
+    goal_commands,
+    goal_room,
+    wrap,
+)
 from rwd_env.params import GROUND_DEPTH, SWING_MARGIN, PhysicsParams
 from rwd_env.physics import make_backend
 from rwd_env.sim import BatchedWireDriveSim
@@ -174,6 +183,16 @@ class WireDriveCore:
         self._goal_heading = np.zeros(n)
         self._goal_on = np.zeros(n, dtype=bool)
         self._goal_room = goal_room() if c.command_goal_probability > 0 else None
+        # command_goal_tracker: the tracker's frame period and latency in control steps,
+        # its noise (x, y m, yaw rad), and each robot's true poses of the last lag + 1
+        # steps (slot: step count mod lag + 1)
+        tr = Tracker()
+        self._tracker_every = max(1, int(round(1.0 / (tr.rate_hz * c.control_dt))))
+        self._tracker_lag = int(round(tr.latency_s / c.control_dt))
+        self._tracker_noise = np.array([tr.position_noise_m, tr.position_noise_m,
+                                        tr.yaw_noise_rad])
+        self._goal_pose_hist = np.zeros((n, self._tracker_lag + 1 if c.command_goal_tracker
+                                         else 1, 3))
 
     @property
     def params(self) -> list[PhysicsParams]:
@@ -335,7 +354,9 @@ class WireDriveCore:
                 [goals[:, 0] * np.cos(h) - goals[:, 1] * np.sin(h),
                  goals[:, 0] * np.sin(h) + goals[:, 1] * np.cos(h)], axis=1)
             self._goal_heading[rows] = h + np.arctan2(goals[:, 1], goals[:, 0])
-            self._steer_to_goals(rows)
+            if c.command_goal_tracker:  # nothing reported yet: stand
+                self.command[rows[self._goal_on[rows]]] = 0.0
+            self._steer_to_goals(rows, rngs)
         self.alive[rows] = True
         self._noise_pos[rows] = NOISE_BLOCK
         self.obs.reset(rows)
@@ -364,15 +385,31 @@ class WireDriveCore:
                         g.uniform(-GOAL_LATERAL, GOAL_LATERAL))
         return local
 
-    def _steer_to_goals(self, rows: np.ndarray) -> None:
+    def _steer_to_goals(self, rows: np.ndarray, rngs) -> None:
         """The commands of the goal-walking robots of ``rows``: the operator's law on
-        their true poses now (a failed robot's stays as it was)."""
-        on = rows[self._goal_on[rows]]
-        if not len(on):
-            return
+        their true poses now, or with ``command_goal_tracker`` on the tracker's report
+        that arrives now (the pose ``lag`` steps ago plus its noise, drawn from each
+        robot's generator), held between reports (a failed robot's stays as it was)."""
         c = self.config
+        walking = self._goal_on[rows]
+        if not walking.any():
+            return
+        on = rows[walking]
         pose = np.concatenate([self.sim.torso_pos()[on, :2],
                                self.sim.torso_rpy()[on, 2:3]], axis=1)
+        if c.command_goal_tracker:
+            steps, lag = self.n_steps[on], self._tracker_lag
+            slots = lag + 1
+            self._goal_pose_hist[on, steps % slots] = pose
+            due = (steps >= lag) & ((steps - lag) % self._tracker_every == 0)
+            if not due.any():
+                return
+            at = np.flatnonzero(walking)[due]  # their places in rows (and rngs)
+            on = on[due]
+            pose = self._goal_pose_hist[on, (steps[due] - lag) % slots]
+            pose = pose + np.stack([rngs[k].standard_normal(3) for k in at]) \
+                * self._tracker_noise
+            pose[:, 2] = wrap(pose[:, 2])
         ok = np.isfinite(pose).all(axis=1)
         on = on[ok]
         self.command[on] = goal_commands(self._goal[on], pose[ok], c.command_forward_max,
@@ -448,7 +485,8 @@ class WireDriveCore:
     _STATE = ("tau", "n_steps", "turn_now", "start_pos", "heading", "alive", "_tmax",
               "_radius", "_force_limit", "_corr_const", "_corr_stretch", "_robot_obs",
               "_physics", "command", "_command_set", "_track_buf", "_track_count",
-              "_heading_ref", "_speed_lp", "_goal", "_goal_heading", "_goal_on")
+              "_heading_ref", "_speed_lp", "_goal", "_goal_heading", "_goal_on",
+              "_goal_pose_hist")
     _OBS_STATE = ("_lag", "_count", "_motor_hist", "_action_hist", "prev_action", "mirrored")
 
     def get_state(self, rows: Sequence[int]) -> dict:
@@ -528,7 +566,7 @@ class WireDriveCore:
         if c.commands:  # resampled on the period; the next observation shows the new one
             self._draw_commands(rows, rngs, self.n_steps[rows] % self._command_every == 0)
             if c.command_goal_probability > 0:  # the operator's, from the pose now
-                self._steer_to_goals(rows)
+                self._steer_to_goals(rows, rngs)
         with np.errstate(invalid="ignore", over="ignore"):
             obs, bad_obs = self._observe(rows, rngs, wc.open_loop)
             failed |= bad_obs
