@@ -21,7 +21,8 @@
 # goals against floor_command's 37 % (+15 +- 13 points, paired); seeds 12 and 13 -5 and +9
 # points against their first stages on test. goal_inside 10 instead of 2: 36 %, 40 %, 36 %
 # on validation; every episode a goal episode (command_goal_probability 1): 41 %, 38 %,
-# 35 %; neither adopted.
+# 35 %; steered on the tracker's reports (command_goal_tracker: true): 44 %, 37 %, 32 %;
+# none adopted.
 env_id: RemoteWireDrive-v0
 total_timesteps: 1000000
 init_from: policies/floor_command
