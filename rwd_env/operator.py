@@ -48,6 +48,15 @@ def planar_pose(sim) -> np.ndarray:
     return np.concatenate([sim.torso_pos()[:, :2], sim.torso_rpy()[:, 2:3]], axis=1)
 
 
+def to_world(xy: np.ndarray, heading) -> np.ndarray:
+    """Offsets ``xy`` (..., 2) in a frame whose +x is ``heading`` (rad; scalar or (n,)
+    for (n, 2) offsets) rotated into the world's."""
+    xy = np.asarray(xy, dtype=float)
+    c, s = np.cos(heading), np.sin(heading)
+    return np.stack([c * xy[..., 0] - s * xy[..., 1], s * xy[..., 0] + c * xy[..., 1]],
+                    axis=-1)
+
+
 def wrap(angle):
     """Angle(s) in rad wrapped to [-pi, pi)."""
     return (np.asarray(angle, dtype=float) + np.pi) % (2 * np.pi) - np.pi

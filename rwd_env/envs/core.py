@@ -51,6 +51,8 @@ from rwd_env.operator import (
     Tracker,
     goal_commands,
     goal_room,
+    planar_pose,
+    to_world,
     wrap,
 )
 from rwd_env.params import GROUND_DEPTH, SWING_MARGIN, PhysicsParams
@@ -350,9 +352,7 @@ class WireDriveCore:
         self._speed_lp[rows] = 0.0  # it starts at rest
         if goals is not None:  # in the start frame until the start is known
             h = self.heading[rows]
-            self._goal[rows] = self.start_pos[rows, :2] + np.stack(
-                [goals[:, 0] * np.cos(h) - goals[:, 1] * np.sin(h),
-                 goals[:, 0] * np.sin(h) + goals[:, 1] * np.cos(h)], axis=1)
+            self._goal[rows] = self.start_pos[rows, :2] + to_world(goals, h)
             self._goal_heading[rows] = h + np.arctan2(goals[:, 1], goals[:, 0])
             if c.command_goal_tracker:  # nothing reported yet: stand
                 self.command[rows[self._goal_on[rows]]] = 0.0
@@ -395,8 +395,7 @@ class WireDriveCore:
         if not walking.any():
             return
         on = rows[walking]
-        pose = np.concatenate([self.sim.torso_pos()[on, :2],
-                               self.sim.torso_rpy()[on, 2:3]], axis=1)
+        pose = planar_pose(self.sim)[on]
         if c.command_goal_tracker:
             steps, lag = self.n_steps[on], self._tracker_lag
             slots = lag + 1

@@ -52,6 +52,7 @@ from rwd_env.operator import (
     Tracker,
     goal_room,
     planar_pose,
+    to_world,
     wrap,
 )
 from rwd_env.params import CONTROL_DT
@@ -129,15 +130,6 @@ class OpenLoopSteering(Controller):
         a[:, 4] = np.clip((scale - 1.0) / m, -1.0, 1.0)
         a[:, 5] = np.clip(turn / m, -1.0, 1.0)
         return a
-
-
-def to_world(xy: np.ndarray, heading) -> np.ndarray:
-    """Offsets ``xy`` (..., 2) in a frame whose +x is ``heading`` (rad; scalar or (n,)
-    for (n, 2) offsets) rotated into the world's."""
-    xy = np.asarray(xy, dtype=float)
-    c, s = np.cos(heading), np.sin(heading)
-    return np.stack([c * xy[..., 0] - s * xy[..., 1], s * xy[..., 0] + c * xy[..., 1]],
-                    axis=-1)
 
 
 def draw_goals(n: int, room: float, seed: int) -> np.ndarray:
