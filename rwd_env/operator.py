@@ -179,7 +179,8 @@ def goal_commands(goals: np.ndarray, poses: np.ndarray, forward_max: float,
     rad/s) from poses (n, 3: x, y m, yaw rad) toward ``goals`` (n, 2) m, arriving with
     ``headings`` (n,) rad (None: the bearing only); ``goals`` and ``headings`` of one row
     apply to every pose. The env's goal episodes (``EnvConfig.command_goal_probability``)
-    steer with it on the true pose."""
+    steer with it, on the true pose or on the tracker's reports
+    (``EnvConfig.command_goal_tracker``)."""
     p = np.asarray(poses, dtype=float)
     g = np.asarray(goals, dtype=float)
     d = np.hypot(g[:, 0] - p[:, 0], g[:, 1] - p[:, 1])
