@@ -660,6 +660,41 @@ def test_command_overshoot_is_the_low_passed_speed_past_the_command():
     assert np.all(_command_terms(0.04)["command_overshoot"] == 0.0)
 
 
+def _hold_walk(commands):
+    """The open loop walked to ``commands`` (one (forward, yaw rate) per step, set before
+    it); per step the command_hold term and the torso's (x, y) before and after it."""
+    env = gym.make(IDS[0], commands=True, rewards={"command_hold": 1.0}).unwrapped
+    env.reset(seed=0)
+    held, before, after = [], [], []
+    for cmd in commands:
+        env.core.set_command([0], np.array([cmd]))
+        before.append(env.core.sim.torso_pos()[0, :2].copy())
+        *_, info = env.step(np.zeros(4, np.float32))
+        held.append(info["reward_command_hold"])
+        after.append(np.array([info["x_position"], info["y_position"]]))
+    return np.array(held), np.array(before), np.array(after)
+
+
+def test_command_hold_is_the_distance_from_where_the_zero_command_began():
+    """Walking (a nonzero command) command_hold is 0; from the first zero-command step on
+    it is -(m) the torso's distance from where that step found it, exactly."""
+    held, before, after = _hold_walk([[0.02, 0.0]] * 50 + [[0.0, 0.0]] * 100)
+    assert np.all(held[:50] == 0.0)
+    expected = -np.hypot(*(after[50:] - before[50]).T)
+    np.testing.assert_allclose(held[50:], expected, rtol=0, atol=1e-12)
+    assert held[50:].min() < -0.005  # the open loop walks on: it moves off the anchor
+
+
+def test_command_hold_starts_a_new_anchor_at_each_new_stop():
+    """A nonzero command between two stops: the second stop is measured from where it
+    began, not from the first stop's anchor."""
+    held, before, after = _hold_walk([[0.0, 0.0]] * 30 + [[0.03, 0.0]] * 60
+                                     + [[0.0, 0.0]] * 30)
+    assert np.all(held[30:90] == 0.0)
+    np.testing.assert_allclose(held[90:], -np.hypot(*(after[90:] - before[90]).T),
+                               rtol=0, atol=1e-12)
+
+
 def test_command_heading_measures_the_turn_the_yaw_rate_asks_from_its_start():
     """command_heading is -|heading - reference|, the reference turned at the commanded
     yaw rate: the open loop, which holds its heading, is about 0 off it commanded no turn,
@@ -709,6 +744,7 @@ def test_without_commands_the_walk_is_unchanged_by_the_tracking_terms():
     assert info["reward_track_forward"] == 0.0 and info["reward_track_yaw"] == 0.0
     assert info["reward_command_forward"] == 0.0 and info["reward_command_heading"] == 0.0
     assert info["reward_command_speed"] == 0.0 and info["reward_command_overshoot"] == 0.0
+    assert info["reward_command_hold"] == 0.0
     assert "command" not in info
 
 

@@ -102,6 +102,12 @@ class RewardWeights:
     # walk faster than the cap)
     command_speed: float = 0.0
     command_overshoot: float = 0.0
+    # floor, with commands, each step with a zero command (forward and yaw rate 0): x
+    # -(m) the torso's distance from where it was when the zero command began (the step
+    # before its first), so a robot told to stop (by an operator at its goal, or by a
+    # zero draw) is paid to stand where it was told, not to step about there; 0 on
+    # other steps
+    command_hold: float = 0.0
     # floor: x -1 on a step with all four feet off the floor (a flight: the landing after
     # it loads the wires by 40-75 N within one step, the tension peaks of issue 27)
     airborne: float = 0.0
@@ -122,7 +128,7 @@ class RewardWeights:
 FLOOR_TERMS = ("forward", "lateral", "yaw", "attitude", "drag", "tension", "residual",
                "action_rate", "drum_speed", "alive", "fall", "track_forward", "track_yaw",
                "command_forward", "command_heading", "command_speed", "command_overshoot",
-               "airborne", "goal_progress", "goal_inside")
+               "command_hold", "airborne", "goal_progress", "goal_inside")
 MIDAIR_TERMS = ("tracking", "tension", "residual", "action_rate", "drum_speed")
 
 

@@ -178,6 +178,9 @@ class WireDriveCore:
         # low-passed over COMMAND_FILTER_S (m/s; command_forward's)
         self._heading_ref = np.zeros(n)
         self._speed_lp = np.zeros(n)
+        # where each robot's torso was (x, y m, world) when its command last became zero
+        # (command_hold's anchor); NaN while it walks to a nonzero command
+        self._hold_anchor = np.full((n, 2), np.nan)
         # goal episodes (command_goal_probability): each robot's goal (x, y m, world frame),
         # the heading to arrive with (rad, the bearing from its start) and whether this
         # episode walks to it
@@ -350,6 +353,7 @@ class WireDriveCore:
         self._track_count[rows] = 0
         self._heading_ref[rows] = self.heading[rows]
         self._speed_lp[rows] = 0.0  # it starts at rest
+        self._hold_anchor[rows] = np.nan
         if goals is not None:  # in the start frame until the start is known
             h = self.heading[rows]
             self._goal[rows] = self.start_pos[rows, :2] + to_world(goals, h)
@@ -484,7 +488,7 @@ class WireDriveCore:
     _STATE = ("tau", "n_steps", "turn_now", "start_pos", "heading", "alive", "_tmax",
               "_radius", "_force_limit", "_corr_const", "_corr_stretch", "_robot_obs",
               "_physics", "command", "_command_set", "_track_buf", "_track_count",
-              "_heading_ref", "_speed_lp", "_goal", "_goal_heading", "_goal_on",
+              "_heading_ref", "_speed_lp", "_hold_anchor", "_goal", "_goal_heading", "_goal_on",
               "_goal_pose_hist")
     _OBS_STATE = ("_lag", "_count", "_motor_hist", "_action_hist", "prev_action", "mirrored")
 
@@ -675,14 +679,23 @@ class WireDriveCore:
             err = (yaw - ref + np.pi) % (2 * np.pi) - np.pi
             v_ref = ((pos[:, 0] - pos0[:, 0]) * np.cos(ref)
                      + (pos[:, 1] - pos0[:, 1]) * np.sin(ref)) / c.control_dt
+            # a zero command holds the torso where the step that began it found it
+            still = ~command.any(axis=1)
+            anchor = self._hold_anchor[rows]
+            new = still & np.isnan(anchor[:, 0])
+            anchor[new] = pos0[new, :2]
+            anchor[~still] = np.nan
+            self._hold_anchor[rows] = anchor
+            off = np.hypot(pos[:, 0] - anchor[:, 0], pos[:, 1] - anchor[:, 1])
             terms.update(command_forward=-np.abs(self._speed_lp[rows] - command[:, 0]),
                          command_heading=-np.abs(err),
                          command_speed=np.minimum(v_ref, command[:, 0]),
-                         command_overshoot=-np.maximum(0.0, self._speed_lp[rows] - command[:, 0]))
+                         command_overshoot=-np.maximum(0.0, self._speed_lp[rows] - command[:, 0]),
+                         command_hold=np.where(still, -off, 0.0))
         else:  # no command to track: the terms are 0 (and weigh 0 by default)
             z = np.zeros(len(rows))
             terms.update(track_forward=z, track_yaw=z, command_forward=z, command_heading=z,
-                         command_speed=z, command_overshoot=z)
+                         command_speed=z, command_overshoot=z, command_hold=z)
         if c.command_goal_probability > 0:  # NaN (no goal) compares False: 0 there
             d0, d1 = self._goal_distance(rows, pos0), self._goal_distance(rows, pos)
             on = self._goal_on[rows]
