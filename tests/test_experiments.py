@@ -368,6 +368,27 @@ def test_stop_probe_freeze_refuses_a_policy_without_the_gait_clock():
         _stop("freeze", policy=_CommandedOpenLoop())
 
 
+@pytest.mark.parametrize("z, touching", [(0.0099, True), (0.02, False)])
+def test_chain_on_floor_sees_a_link_resting_on_the_floor(z, touching):
+    """A 1 cm sphere named as a chain link, its centre z above the floor plane: it
+    touches the floor where z is below its radius, and a foot-like geom is not a link."""
+    import mujoco
+
+    from rwd_env.experiments.stop_probe import chain_on_floor
+
+    xml = f"""<mujoco><worldbody><geom name="floor" type="plane" size="1 1 0.1"/>
+      <body name="rwd_link_3" pos="0 0 {z}"><freejoint/>
+        <geom name="rwd_link_3" type="sphere" size="0.01"/></body>
+      <body name="foot" pos="0.1 0 0.005"><freejoint/>
+        <geom name="front_left_foot" type="sphere" size="0.01"/></body>
+    </worldbody></mujoco>"""
+    m = mujoco.MjModel.from_xml_string(xml)
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    assert d.ncon >= 1  # the foot-like sphere always touches
+    assert chain_on_floor(m, d) is touching
+
+
 def test_stop_probe_measures_the_displacement_in_the_stop_heading_frame():
     """A robot stopped facing +y (yaw pi/2) that ends 1 cm further along +y moved 1 cm
     ahead; one facing +x that ends 2 cm along -y moved 2 cm right."""
@@ -376,7 +397,7 @@ def test_stop_probe_measures_the_displacement_in_the_stop_heading_frame():
     r = {"at_stop": np.array([[0.3, 0.1, np.pi / 2], [0.0, 0.0, 0.0]]),
          "paths": [np.array([[0.3, 0.1], [0.3, 0.11]]), np.array([[0.0, 0.0], [0.0, -0.02]])],
          "roll": np.zeros(2), "pitch": np.zeros(2), "four_feet": np.ones(2, bool),
-         "ended": np.zeros(2, bool), "taut": np.zeros(2, bool)}
+         "chain_on_floor": np.zeros(2, bool), "ended": np.zeros(2, bool), "taut": np.zeros(2, bool)}
     s = sp.summarise(r)
     np.testing.assert_allclose(s["displacement_m"], [[0.01, 0.0], [0.0, -0.02]], atol=1e-12)
     assert s["within_3cm"] == 1.0 and s["within_1cm"] == 0.5

@@ -38,6 +38,7 @@ import numpy as np
 from rwd_env.evaluation import TEST_SEED, Controller, mean_ci
 from rwd_env.experiments.goal_walk import ARRIVED_M, CommandedController, to_world
 from rwd_env.experiments.report import write_report
+from rwd_env.names import FLOOR
 from rwd_env.operator import planar_pose
 from rwd_env.params import CONTROL_DT
 
@@ -49,6 +50,21 @@ STOPS = ("zero", "freeze", "rest")
 FROZEN_SCALE_ACTION = -1.0  # the walking-scale action of the slowest clock (1 - modulation)
 
 
+def chain_on_floor(model, data) -> bool:
+    """Whether a link of the chain (``rwd_link_*`` geoms) touches the floor geom in
+    ``data``: a robot standing on two feet and a link is propped on its own drive."""
+    import mujoco
+
+    floor = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, FLOOR)
+    for c in data.contact[:data.ncon]:
+        if floor in (c.geom1, c.geom2):
+            other = c.geom2 if c.geom1 == floor else c.geom1
+            name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, other) or ""
+            if name.startswith("rwd_link_"):
+                return True
+    return False
+
+
 def walk_and_stop(policy: Controller, robots: int, seed: int, stop_seed: int, stop: str,
                   hold_s: float = HOLD_S, window: tuple[float, float] = (STOP_FROM, STOP_TO)
                   ) -> dict:
@@ -56,7 +72,8 @@ def walk_and_stop(policy: Controller, robots: int, seed: int, stop_seed: int, st
     ``FORWARD`` and stops each by ``stop`` at its time drawn from ``window`` (s). Returns
     per robot the pose at the stop (x, y, yaw; world), the torso's path from the stop on
     (T, 2, world), the end's roll and pitch (rad), whether all four feet touch the floor
-    at the end, the drums' targets at the end (m), whether the episode ended (a fall or a
+    at the end, whether a chain link touches the floor then (``chain_on_floor``), the drums'
+    targets at the end (m), whether the episode ended (a fall or a
     limit) and whether the chain went straight. ``freeze`` needs a policy with the gait
     modulation (its clock)."""
     from gymnasium.utils import seeding
@@ -125,9 +142,10 @@ def walk_and_stop(policy: Controller, robots: int, seed: int, stop_seed: int, st
     t0 = int(t_stop.min())
     paths = [path[i, t_stop[i] - t0:] for i in rows]
     rpy = core.sim.torso_rpy()
+    chain = np.array([chain_on_floor(core.models[i], core.sim.data(i)) for i in rows])
     return {"t_stop_s": (t_stop * CONTROL_DT).tolist(), "at_stop": at_stop,
             "paths": paths, "roll": np.abs(rpy[:, 0]), "pitch": np.abs(rpy[:, 1]),
-            "four_feet": core.sim.foot_contacts().all(axis=1),
+            "four_feet": core.sim.foot_contacts().all(axis=1), "chain_on_floor": chain,
             "wires_end": core.sim.drum_target.copy(), "ended": ~live, "taut": taut}
 
 
@@ -146,6 +164,7 @@ def summarise(r: dict) -> dict:
             "sd_m": d.std(axis=0, ddof=1).round(5).tolist(),
             "roll_rad": mean_ci(r["roll"]), "pitch_rad": mean_ci(r["pitch"]),
             "four_feet_down": float(np.mean(r["four_feet"])),
+            "chain_on_floor": float(np.mean(r["chain_on_floor"])),
             "ended": float(np.mean(r["ended"])), "chain_straight": float(np.mean(r["taut"]))}
 
 
@@ -206,8 +225,8 @@ def main(argv=None) -> None:
              f"it was stopped, in its heading frame then (+x ahead, +y left).", "",
              "| stop | within 3 cm | within 1 cm | distance [cm] | median [cm] | mean offset "
              "ahead, left [cm] | sd ahead, left [cm] | within 3 cm of the mean offset | "
-             "roll, pitch at the end [rad] | four feet down | ended |",
-             "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+             "roll, pitch at the end [rad] | four feet down | a chain link on the floor | ended |",
+             "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for name, s in results.items():
         (m, h), o, sd = s["distance_m"], s["mean_offset_m"], s["sd_m"]
         lines.append(
@@ -216,7 +235,7 @@ def main(argv=None) -> None:
             f"{cm(o[0])}, {cm(o[1])} | {100 * sd[0]:.1f}, {100 * sd[1]:.1f} | "
             f"{100 * s['within_3cm_of_mean_offset']:.0f}% | {s['roll_rad'][0]:.3f}, "
             f"{s['pitch_rad'][0]:.3f} | {100 * s['four_feet_down']:.0f}% | "
-            f"{100 * s['ended']:.0f}% |")
+            f"{100 * s['chain_on_floor']:.0f}% | {100 * s['ended']:.0f}% |")
     best = max(results.values(), key=lambda s: s["within_3cm"])["within_3cm"]
     lines += ["", f"Against issue 28's first target (>= 90 % of robots end within 3 cm of "
               f"their goal): an operator that stopped every robot exactly on its goal would "
