@@ -19,10 +19,11 @@ same robots and the same stop times (the walks up to the stop are the same bits)
   and held there.
 
 ``HOLD_S`` s later: where the torso is against where it was stopped, in the frame of its
-heading at the stop (+x ahead), and its tilt. The share of robots within ``ARRIVED_M`` of
-the stop point is what an operator that stops every robot exactly on its goal would score
-on the goal walk's first target. Writes ``<out>/stop_probe.{md,json}`` and
-``stop_probe.png`` (the displacements from above).
+heading at the stop (+x ahead), its tilt, and whether a link of the chain lies on the
+floor then (a robot that holds still might be propped on its own drive). The share of
+robots within ``ARRIVED_M`` of the stop point is what an operator that stops every robot
+exactly on its goal would score on the goal walk's first target. Writes
+``<out>/stop_probe.{md,json}`` and ``stop_probe.png`` (the displacements from above).
 """
 
 from __future__ import annotations
