@@ -7,7 +7,8 @@ SIDES = ("left", "right")
 LEGS = ("front_left", "back_left", "front_right", "back_right")
 LEG_JOINTS = tuple(f"{leg}_{j}" for leg in LEGS for j in ("shoulder", "elbow"))
 RWD_JOINTS = tuple(f"rwd_joint_{i}" for i in range(1, 8))  # the paper's 7-link chain
-RWD_LINKS = tuple(f"rwd_link_{i}" for i in range(1, 8))
+RWD_LINK_PREFIX = "rwd_link_"  # body and geom name of chain link i: prefix + i
+RWD_LINKS = tuple(f"{RWD_LINK_PREFIX}{i}" for i in range(1, 8))
 FEET = tuple(f"{leg}_foot" for leg in LEGS)  # geom, site and touch sensor names
 TORSO = "torso"
 MOTOR_UNIT = "motor_unit"  # body: the outlet, joint 1's parent
@@ -28,7 +29,7 @@ def rwd_joints(n: int) -> tuple[str, ...]:
 
 def rwd_links(n: int) -> tuple[str, ...]:
     """Body (and geom) names of an ``n``-link tether, from the motor unit's outlet."""
-    return tuple(f"rwd_link_{i}" for i in range(1, n + 1))
+    return tuple(f"{RWD_LINK_PREFIX}{i}" for i in range(1, n + 1))
 
 
 def back_tendon(wire: str) -> str:

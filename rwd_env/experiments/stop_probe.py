@@ -39,7 +39,7 @@ import numpy as np
 from rwd_env.evaluation import TEST_SEED, Controller, mean_ci
 from rwd_env.experiments.goal_walk import ARRIVED_M, CommandedController, to_world
 from rwd_env.experiments.report import write_report
-from rwd_env.names import FLOOR
+from rwd_env.names import FLOOR, RWD_LINK_PREFIX
 from rwd_env.operator import planar_pose
 from rwd_env.params import CONTROL_DT
 
@@ -52,7 +52,7 @@ FROZEN_SCALE_ACTION = -1.0  # the walking-scale action of the slowest clock (1 -
 
 
 def chain_on_floor(model, data) -> bool:
-    """Whether a link of the chain (``rwd_link_*`` geoms) touches the floor geom in
+    """Whether a link of the chain (``RWD_LINK_PREFIX`` + i geoms) touches the floor geom in
     ``data``: a robot standing on two feet and a link is propped on its own drive."""
     import mujoco
 
@@ -61,7 +61,7 @@ def chain_on_floor(model, data) -> bool:
         if floor in (c.geom1, c.geom2):
             other = c.geom2 if c.geom1 == floor else c.geom1
             name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, other) or ""
-            if name.startswith("rwd_link_"):
+            if name.startswith(RWD_LINK_PREFIX):
                 return True
     return False
 
