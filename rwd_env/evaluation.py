@@ -337,6 +337,8 @@ def rollout(config: EnvConfig, steps: int, *, seeds: Sequence[int] | None = None
             truncated[live] = True
         if "tether_taut" in inf:  # the env truncates there too
             truncated[live] |= inf["tether_taut"] & ~term
+        if "goal_settled" in inf:  # and where a goal episode's robot stood at its goal
+            truncated[live] |= inf["goal_settled"] & ~term
         m.update(t, full, terminated, truncated, full["sim_error"])
         if on_step is not None:
             on_step(t, full, m.done)

@@ -868,6 +868,48 @@ def test_goal_terms_pay_the_approach_and_the_steps_within_3_cm():
     assert info["reward_goal_inside"][0] == 1.0 and info["goal_distance"][0] < 0.03
 
 
+def test_goal_settle_truncates_once_the_robot_has_stood_its_time_at_the_goal():
+    """command_goal_settle 0.1 s (5 steps): with the goal moved onto robot 0 each step
+    (it stands within the stop radius), goal_settled is paid and the episode truncated
+    (bootstrapped, not terminated) on its 5th step there and on no other; robot 1, far
+    from its goal, runs on."""
+    venv = _goal_env(2, command_goal_settle=0.1, rewards={"goal_settled": 1.0})
+    venv.reset(seed=4)
+    paid = []
+    for _ in range(5):
+        venv.unwrapped.core._goal[0] = venv.unwrapped.core.sim.torso_pos()[0, :2]
+        _, _, term, trunc, info = venv.step(np.zeros((2, 6), np.float32))
+        paid.append(info["reward_goal_settled"].copy())
+        assert not term.any()
+    paid = np.array(paid)
+    np.testing.assert_array_equal(paid[:, 0], [0, 0, 0, 0, 1.0])
+    assert np.all(paid[:, 1] == 0.0)
+    assert trunc.tolist() == [True, False]
+    assert info["goal_settled"].tolist() == [True, False]
+
+
+def test_goal_settle_counts_only_unbroken_stands_inside_the_stop_radius():
+    """A step outside the stop radius restarts the count: 4 steps in, one out, 4 in
+    settle nothing at 5 steps."""
+    venv = _goal_env(1, command_goal_settle=0.1, rewards={"goal_settled": 1.0})
+    venv.reset(seed=4)
+    core = venv.unwrapped.core
+    for k in range(9):
+        here = core.sim.torso_pos()[0, :2]
+        core._goal[0] = here + (np.array([0.05, 0.0]) if k == 4 else 0.0)
+        _, _, term, trunc, info = venv.step(np.zeros((1, 6), np.float32))
+        assert not trunc.any() and info["reward_goal_settled"][0] == 0.0
+
+
+def test_goal_settle_needs_goal_episodes_and_a_time_in_seconds():
+    from rwd_env.envs.config import EnvConfig
+
+    with pytest.raises(ValueError, match="command_goal_settle 1.0 needs goal episodes"):
+        EnvConfig(commands=True, command_goal_settle=1.0)
+    with pytest.raises(ValueError, match="command_goal_settle must be a finite number"):
+        EnvConfig(commands=True, command_goal_probability=0.5, command_goal_settle=-1.0)
+
+
 def test_goal_probability_draws_goal_episodes_and_leaves_the_others_their_draws():
     """At 0.5 some episodes walk to a goal (NaN distance and zero goal terms in the
     others, which keep the env's own command draws); at 0 nothing is drawn for goals: the

@@ -117,6 +117,9 @@ class RewardWeights:
     # other episodes
     goal_progress: float = 0.0
     goal_inside: float = 0.0
+    # floor, goal episodes with EnvConfig.command_goal_settle: x 1 on the step a robot has
+    # stood that long within the stop radius of its goal (the step that ends the episode)
+    goal_settled: float = 0.0
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -128,7 +131,7 @@ class RewardWeights:
 FLOOR_TERMS = ("forward", "lateral", "yaw", "attitude", "drag", "tension", "residual",
                "action_rate", "drum_speed", "alive", "fall", "track_forward", "track_yaw",
                "command_forward", "command_heading", "command_speed", "command_overshoot",
-               "command_hold", "airborne", "goal_progress", "goal_inside")
+               "command_hold", "airborne", "goal_progress", "goal_inside", "goal_settled")
 MIDAIR_TERMS = ("tracking", "tension", "residual", "action_rate", "drum_speed")
 
 
@@ -246,6 +249,12 @@ class EnvConfig:
     # 0.02 rad of Gaussian noise), the command held between reports and zero before the
     # first, instead of the true pose each step
     command_goal_tracker: bool = False
+    # s, > 0: a goal episode ends once the torso has stood this long within the goal
+    # operator's stop radius of its goal (the true pose; GoalOperator.stop_radius, 2 cm),
+    # as the goal walk ends a walk (rwd_env.experiments.goal_walk.SETTLE_S, 1 s):
+    # info["goal_settled"], a truncation the learner bootstraps, paid
+    # RewardWeights.goal_settled on that step. 0: goal episodes run to the time limit
+    command_goal_settle: float = 0.0
     # m/s, the least forward speed drawn (a training curriculum's narrower draw; the
     # policy still takes any command in [0, command_forward_max])
     command_forward_min: float = 0.0
@@ -315,6 +324,14 @@ class EnvConfig:
         if self.command_goal_tracker and not v > 0:
             raise ValueError("command_goal_tracker needs goal episodes "
                              "(command_goal_probability > 0)")
+        w = self.command_goal_settle
+        if isinstance(w, bool) or not isinstance(w, int | float) or not (math.isfinite(w)
+                                                                         and w >= 0):
+            raise ValueError(f"command_goal_settle must be a finite number of seconds >= 0, "
+                             f"got {w!r}")
+        if w > 0 and not v > 0:
+            raise ValueError(f"command_goal_settle {w} needs goal episodes "
+                             f"(command_goal_probability > 0)")
         if not (isinstance(self.tension_termination, int | float) and not
                 isinstance(self.tension_termination, bool) and 0 <= self.tension_termination <= 1):
             raise ValueError(f"tension_termination must be a fraction of the wire's tension "
@@ -410,7 +427,7 @@ POLICY_KEYS = ("control_dt", "residual_scale", "residual_speed_limit", "gait_mod
 EVALUATION_KEYS = ("task", "domain_randomization", "safe_tension_fraction",
                    "tension_termination", "chain_end_bootstrap", "command_period",
                    "command_zero_probability", "command_turn_probability",
-                   "command_goal_probability", "command_goal_tracker",
+                   "command_goal_probability", "command_goal_tracker", "command_goal_settle",
                    "command_forward_min", "command_sigma",
                    "drum_speed_penalty_limit", "max_tilt", "tether_layout",
                    "tether_taut_slack", "forward_speed_cap", "backend", "backend_device",

@@ -48,6 +48,7 @@ from rwd_env.operator import (
     GOAL_FAR,
     GOAL_LATERAL,
     GOAL_NEAR,
+    GoalOperator,
     Tracker,
     goal_commands,
     goal_room,
@@ -188,6 +189,10 @@ class WireDriveCore:
         self._goal_heading = np.zeros(n)
         self._goal_on = np.zeros(n, dtype=bool)
         self._goal_room = goal_room() if c.command_goal_probability > 0 else None
+        # command_goal_settle: the steps each robot has stood on end within the stop
+        # radius of its goal, and the count that settles it
+        self._goal_still = np.zeros(n, dtype=np.int64)
+        self._settle_steps = int(round(c.command_goal_settle / c.control_dt))
         # command_goal_tracker: the tracker's frame period and latency in control steps,
         # its noise (x, y m, yaw rad), and each robot's true poses of the last lag + 1
         # steps (slot: step count mod lag + 1)
@@ -354,6 +359,7 @@ class WireDriveCore:
         self._heading_ref[rows] = self.heading[rows]
         self._speed_lp[rows] = 0.0  # it starts at rest
         self._hold_anchor[rows] = np.nan
+        self._goal_still[rows] = 0
         if goals is not None:  # in the start frame until the start is known
             h = self.heading[rows]
             self._goal[rows] = self.start_pos[rows, :2] + to_world(goals, h)
@@ -489,7 +495,7 @@ class WireDriveCore:
               "_radius", "_force_limit", "_corr_const", "_corr_stretch", "_robot_obs",
               "_physics", "command", "_command_set", "_track_buf", "_track_count",
               "_heading_ref", "_speed_lp", "_hold_anchor", "_goal", "_goal_heading", "_goal_on",
-              "_goal_pose_hist")
+              "_goal_pose_hist", "_goal_still")
     _OBS_STATE = ("_lag", "_count", "_motor_hist", "_action_hist", "prev_action", "mirrored")
 
     def get_state(self, rows: Sequence[int]) -> dict:
@@ -580,6 +586,8 @@ class WireDriveCore:
                 info["command"] = tracked
             if c.command_goal_probability > 0:
                 info["goal_distance"] = self._goal_distance(rows, self._step_values(rows)["pos"])
+            if self._settle_steps > 0:  # the goal episode's end: stood at its goal
+                info["goal_settled"] = terms["goal_settled"] > 0
         if failed.any():  # never hand out a NaN state: zero obs, fall penalty, reset needed
             self.alive[rows[failed]] = False
             obs[failed] = 0.0
@@ -699,11 +707,16 @@ class WireDriveCore:
         if c.command_goal_probability > 0:  # NaN (no goal) compares False: 0 there
             d0, d1 = self._goal_distance(rows, pos0), self._goal_distance(rows, pos)
             on = self._goal_on[rows]
+            still = np.where(on & (d1 <= GoalOperator.stop_radius), self._goal_still[rows] + 1, 0)
+            self._goal_still[rows] = still
+            settled = (still == self._settle_steps) if self._settle_steps > 0 else \
+                np.zeros(len(rows), dtype=bool)
             terms.update(goal_progress=np.where(on, (d0 - d1) / c.control_dt, 0.0),
-                         goal_inside=np.where(on & (d1 <= ARRIVED_M), 1.0, 0.0))
+                         goal_inside=np.where(on & (d1 <= ARRIVED_M), 1.0, 0.0),
+                         goal_settled=settled.astype(float))
         else:
             z = np.zeros(len(rows))
-            terms.update(goal_progress=z, goal_inside=z)
+            terms.update(goal_progress=z, goal_inside=z, goal_settled=z)
         return {k: terms[k] for k in self.terms}
 
     def _tracked_velocity(self, rows, pos, yaw, yaw0) -> tuple[np.ndarray, np.ndarray]:

@@ -126,6 +126,8 @@ class RemoteWireDriveVectorEnv(VectorEnv):
                 truncated[step_rows] = self.core.n_steps[step_rows] >= self._limit[step_rows]
             if "tether_taut" in inf:  # the chain's end is the end of the walk (floor)
                 truncated[step_rows] |= inf["tether_taut"] & ~term
+            if "goal_settled" in inf:  # stood at its goal (EnvConfig.command_goal_settle)
+                truncated[step_rows] |= inf["goal_settled"] & ~term
             info = _with_masks(inf, n, step_rows)
         done = terminated | truncated
         if self.autoreset_mode == AutoresetMode.SAME_STEP and done.any():

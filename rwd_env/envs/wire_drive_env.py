@@ -151,8 +151,10 @@ class RemoteWireDriveEnv(gym.Env):
             del info["sim_error"]
         if self.render_mode == "human":
             self.render()
-        # the chain's end is the end of the walk (floor): a truncation, not a failure
-        truncated = bool(info.get("tether_taut", False)) and not bool(terminated[0])
+        # the chain's end is the end of the walk (floor), and a goal episode's robot that
+        # has stood at its goal (EnvConfig.command_goal_settle): truncations, not failures
+        truncated = bool(info.get("tether_taut", False) or info.get("goal_settled", False)) \
+            and not bool(terminated[0])
         return obs[0], float(reward[0]), bool(terminated[0]), truncated, info
 
     # ---- rendering ------------------------------------------------------------------
