@@ -901,6 +901,33 @@ def test_goal_settle_counts_only_unbroken_stands_inside_the_stop_radius():
         assert not trunc.any() and info["reward_goal_settled"][0] == 0.0
 
 
+def test_goal_settle_truncates_the_single_env_too():
+    """gym.make's env: the settling step is a truncation, not a termination."""
+    env = gym.make(IDS[0], commands=True, gait_modulation=True, command_goal_probability=1.0,
+                   command_goal_settle=0.1).unwrapped
+    env.reset(seed=4)
+    for t in range(5):
+        env.core._goal[0] = env.core.sim.torso_pos()[0, :2]
+        _, _, term, trunc, info = env.step(np.zeros(6, np.float32))
+        assert not term and trunc == (t == 4) == bool(info["goal_settled"])
+
+
+def test_sb3_bootstraps_the_goal_settle():
+    """RwdVecEnv: the settling step ends the episode as a time limit does
+    (TimeLimit.truncated True: the learner bootstraps the value beyond it)."""
+    from rwd_env.sb3 import RwdVecEnv
+
+    venv = RwdVecEnv(IDS[0], 1, {"commands": True, "gait_modulation": True,
+                                 "command_goal_probability": 1.0, "command_goal_settle": 0.1})
+    venv.seed(4)
+    venv.reset()
+    for t in range(5):
+        venv.venv.core._goal[0] = venv.venv.core.sim.torso_pos()[0, :2]
+        _, _, done, infos = venv.step(np.zeros((1, venv.action_space.shape[0])))
+        assert bool(done[0]) == (t == 4)
+    assert infos[0]["TimeLimit.truncated"] is True and infos[0]["tether_taut"] is False
+
+
 def test_goal_settle_needs_goal_episodes_and_a_time_in_seconds():
     from rwd_env.envs.config import EnvConfig
 
