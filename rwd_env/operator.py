@@ -120,7 +120,11 @@ class GoalOperator:
 
     Yaw rate: ``yaw_gain`` x the bearing error, saturated at +-``yaw_rate_max``. Forward:
     ``forward_max`` x max(0, cos(bearing error)) x min(1, distance / ``slow_radius``);
-    zero (and no turn) inside ``stop_radius``: arrived. With ``heading`` (rad, the heading
+    zero (and no turn) inside ``stop_radius``: arrived. With ``ramp_to_stop`` the forward
+    command falls to zero at ``stop_radius`` instead of at the goal: ``forward_max`` x
+    max(0, cos(bearing error)) x clip((distance - ``stop_radius``) / (``slow_radius`` -
+    ``stop_radius``), 0, 1), so the robot is not still walking at ``stop_radius`` /
+    ``slow_radius`` of its top speed when it is stopped. With ``heading`` (rad, the heading
     to arrive with), the turn inside ``slow_radius`` blends from the bearing error to the
     heading's error as the distance falls (weights d / slow_radius and 1 - d /
     slow_radius): near the goal the bearing to it swings with every millimetre, the
@@ -137,6 +141,7 @@ class GoalOperator:
     slow_radius: float = 0.05  # m
     stop_radius: float = 0.02  # m
     heading: float | None = None  # rad: hold it near the goal; None: the bearing only
+    ramp_to_stop: bool = False  # the forward command reaches zero at stop_radius
 
     def __post_init__(self) -> None:
         g = tuple(float(v) for v in self.goal)
@@ -153,6 +158,8 @@ class GoalOperator:
                                              and math.isfinite(self.heading)):
             raise ValueError(f"heading must be None or a finite angle in rad, got "
                              f"{self.heading!r}")
+        if not isinstance(self.ramp_to_stop, bool):
+            raise ValueError(f"ramp_to_stop must be True or False, got {self.ramp_to_stop!r}")
 
     def distance(self, pose) -> np.ndarray:
         """(n,) m from the pose(s) (n, 3) to the goal."""
@@ -167,14 +174,15 @@ class GoalOperator:
         return goal_commands(np.asarray(self.goal, dtype=float)[None], p, self.forward_max,
                              self.yaw_rate_max, None if self.heading is None else
                              np.asarray([self.heading], dtype=float), self.yaw_gain,
-                             self.slow_radius, self.stop_radius)
+                             self.slow_radius, self.stop_radius, self.ramp_to_stop)
 
 
 def goal_commands(goals: np.ndarray, poses: np.ndarray, forward_max: float,
                   yaw_rate_max: float, headings: np.ndarray | None = None,
                   yaw_gain: float = GoalOperator.yaw_gain,
                   slow_radius: float = GoalOperator.slow_radius,
-                  stop_radius: float = GoalOperator.stop_radius) -> np.ndarray:
+                  stop_radius: float = GoalOperator.stop_radius,
+                  ramp_to_stop: bool = GoalOperator.ramp_to_stop) -> np.ndarray:
     """``GoalOperator``'s law for n robots at once: (n, 2) commands (forward m/s, yaw rate
     rad/s) from poses (n, 3: x, y m, yaw rad) toward ``goals`` (n, 2) m, arriving with
     ``headings`` (n,) rad (None: the bearing only); ``goals`` and ``headings`` of one row
@@ -190,6 +198,8 @@ def goal_commands(goals: np.ndarray, poses: np.ndarray, forward_max: float,
     turn = err if headings is None else \
         near * err + (1.0 - near) * wrap(np.asarray(headings, dtype=float) - p[:, 2])
     yaw = np.clip(yaw_gain * turn, -yaw_rate_max, yaw_rate_max)
-    fwd = forward_max * np.maximum(np.cos(err), 0.0) * near
+    slowing = np.clip((d - stop_radius) / (slow_radius - stop_radius), 0.0, 1.0) \
+        if ramp_to_stop else near
+    fwd = forward_max * np.maximum(np.cos(err), 0.0) * slowing
     arrived = d <= stop_radius
     return np.stack([np.where(arrived, 0.0, fwd), np.where(arrived, 0.0, yaw)], axis=1)

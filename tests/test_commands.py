@@ -63,6 +63,24 @@ def test_operator_slows_inside_the_slow_radius_and_stops_at_the_goal():
     np.testing.assert_array_equal(op.command([-0.005, 0.0, 1.0])[0], [0.0, 0.0])
 
 
+def test_operator_ramped_to_stop_reaches_zero_forward_at_the_stop_radius():
+    """ramp_to_stop: forward falls linearly from the slow radius to zero at the stop
+    radius (halfway between them: half speed; just outside the stop: nearly zero, where
+    the default law still asks stop / slow of the top speed); the turn is the default's."""
+    kw = dict(goal=(0.0, 0.0), forward_max=FMAX, yaw_rate_max=YMAX, slow_radius=0.05,
+              stop_radius=0.02)
+    ramp, plain = GoalOperator(ramp_to_stop=True, **kw), GoalOperator(**kw)
+    np.testing.assert_allclose(ramp.command([-0.035, 0.0, 0.0])[0], [FMAX / 2, 0.0],
+                               atol=1e-15)
+    np.testing.assert_allclose(ramp.command([-0.0201, 0.0, 0.0])[0, 0], FMAX * 0.0001 / 0.03,
+                               rtol=1e-9)
+    np.testing.assert_allclose(plain.command([-0.0201, 0.0, 0.0])[0, 0], FMAX * 0.402,
+                               rtol=1e-9)
+    np.testing.assert_array_equal(ramp.command([-0.5, 0.0, 0.0]), plain.command([-0.5, 0.0, 0.0]))
+    pose = [-0.03, 0.01, 0.3]
+    assert ramp.command(pose)[0, 1] == plain.command(pose)[0, 1]
+
+
 def test_operator_with_a_heading_turns_to_it_near_the_goal_and_to_the_goal_far_away():
     """Beyond the slow radius the heading changes nothing; half the slow radius away the
     turn is half the bearing's error and half the heading's."""
@@ -78,7 +96,8 @@ def test_operator_with_a_heading_turns_to_it_near_the_goal_and_to_the_goal_far_a
 
 
 @pytest.mark.parametrize("bad", [dict(goal=(np.nan, 0.0)), dict(forward_max=0.0),
-                                 dict(stop_radius=0.2), dict(heading=np.inf)])
+                                 dict(stop_radius=0.2), dict(heading=np.inf),
+                                 dict(ramp_to_stop=1)])
 def test_operator_refuses_bad_settings_by_name(bad):
     kw = dict(goal=(0.0, 0.0), forward_max=FMAX, yaw_rate_max=YMAX) | bad
     with pytest.raises(ValueError, match=next(iter(bad))):

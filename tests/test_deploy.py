@@ -690,6 +690,21 @@ def test_tracker_poses_over_a_real_udp_socket_steer_toward_the_goal(tmp_path):
     assert s["torque_enabled_after"] == []
 
 
+def test_ramp_to_stop_reaches_the_runners_operator_and_needs_a_goal(tmp_path):
+    """--ramp-to-stop sets the gate's GoalOperator.ramp_to_stop; without --goal it is
+    refused by name before any source is opened."""
+    from rwd_env.deploy.commands import command_gate
+
+    policy = PolicyController(_policy_dir(tmp_path, 0.0, commands=True), CFG)
+    gate = command_gate("udp:0", (0.3, 0.0), policy, ramp_to_stop=True)
+    try:
+        assert gate.operator.ramp_to_stop is True
+    finally:
+        gate.source.close()
+    with pytest.raises(ValueError, match="--ramp-to-stop .* give --goal"):
+        command_gate("udp:0", None, policy, ramp_to_stop=True)
+
+
 def test_tracker_takes_its_first_frame_at_the_start_as_the_envs_does(tmp_path):
     """The simulated tracker's first frame is the start pose at 0 s, so its first report
     (100 ms late) is the runner's command from cycle 5 on, the step at which goal_walk's

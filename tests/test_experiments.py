@@ -421,6 +421,11 @@ def test_steered_controller_gives_its_operators_the_settings_it_is_given():
                                 operator={"forward_max": 0.02})
     rollout(EnvConfig(commands=True), 2, seeds=[1, 2], controller=fast)
     assert [op.forward_max for op in fast.ops] == [0.02, 0.02]
+    ramped = gw.SteeredController(_CommandedOpenLoop(), goals, Tracker(), 0,
+                                  operator={"ramp_to_stop": True})
+    rollout(EnvConfig(commands=True), 2, seeds=[1, 2], controller=ramped)
+    assert [op.ramp_to_stop for op in ramped.ops] == [True, True]
+    assert [op.ramp_to_stop for op in ctrl.ops] == [False, False]
 
 
 def test_steered_controller_refuses_an_unknown_operator_setting():
@@ -546,6 +551,7 @@ def test_goal_walk_names_only_the_operator_settings_that_are_not_the_defaults():
     assert operator_flags(G.yaw_gain, G.slow_radius, G.stop_radius) == ""
     assert operator_flags(0.2, G.slow_radius, 0.01) == " --yaw-gain 0.2 --stop-radius 0.01"
     assert operator_flags(G.yaw_gain, 0.1, G.stop_radius) == " --slow-radius 0.1"
+    assert operator_flags(G.yaw_gain, G.slow_radius, G.stop_radius, True) == " --ramp-to-stop"
 
 
 def test_goal_operators_defaults_are_the_settings_its_sweep_chose():

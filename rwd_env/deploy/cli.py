@@ -4,9 +4,9 @@
     python -m rwd_env.deploy calibrate --port PORT --baud BAUD --out CALIB.json
     python -m rwd_env.deploy run --port PORT --baud BAUD --calibration CALIB.json \
         (--policy DIR | --open-loop) --duration SECONDS [--walking-scale S] [--log FILE] \
-        [--dry-run] [--commands keyboard|udp:PORT|FILE.csv [--goal X Y]]
+        [--dry-run] [--commands keyboard|udp:PORT|FILE.csv [--goal X Y [--ramp-to-stop]]]
     python -m rwd_env.deploy sim (--policy DIR | --open-loop) --duration SECONDS [--log FILE]
-        [--commands SOURCE [--goal X Y] [--tracker]]
+        [--commands SOURCE [--goal X Y [--ramp-to-stop]] [--tracker]]
 
 ``sim`` runs the same runner against emulated motors coupled to the MuJoCo model.
 Motor IDs 1-8 by default (``--ids``); pairing, signs and limits from ``--motor-config``
@@ -52,6 +52,9 @@ def _mode(p: argparse.ArgumentParser) -> None:
                         "(t,forward,yaw_rate); see rwd_env.deploy.commands")
     p.add_argument("--goal", type=float, nargs=2, default=None, metavar=("X", "Y"),
                    help="m: the goal the runner's operator steers to from tracker poses")
+    p.add_argument("--ramp-to-stop", action="store_true",
+                   help="with --goal: the operator's forward command falls to zero at its "
+                        "stop radius (GoalOperator.ramp_to_stop), not at the goal")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -117,7 +120,8 @@ def main(argv=None) -> int:
                 raise ValueError("--tracker sends poses to --commands udp:PORT")
             s = run_over_emulated_bus(a.policy, a.duration, cfg, a.seed, a.log, a.ramp_time,
                                       a.walking_scale, a.task, physics, robot=robot,
-                                      commands=a.commands, goal=a.goal, tracker=a.tracker)
+                                      commands=a.commands, goal=a.goal, tracker=a.tracker,
+                                      ramp_to_stop=a.ramp_to_stop)
             s.pop("runner"), s.pop("coupling")
             s["command"] = "python -m rwd_env.deploy " + " ".join(argv or sys.argv[1:])
             print(json.dumps(s, indent=2))
@@ -132,7 +136,7 @@ def main(argv=None) -> int:
             cal = Calibration.load(a.calibration, cfg)
             robot = load_physics(a.robot) if a.robot else None  # before torque
             policy = PolicyController(a.policy, cfg) if a.policy else None  # before torque
-            gate = command_gate(a.commands, a.goal, policy)
+            gate = command_gate(a.commands, a.goal, policy, a.ramp_to_stop)
             if policy and policy.env_cfg.robot_features and robot is None:  # before the bus
                 raise PolicyMismatch("policy reads the identified robot's parameters "
                                      "(robot_features): give --robot robot.json (python -m "

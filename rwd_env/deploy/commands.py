@@ -280,9 +280,12 @@ class CommandGate:
                 "command_stale_events": self.stale_events}
 
 
-def command_gate(spec: str | None, goal, policy):
+def command_gate(spec: str | None, goal, policy, ramp_to_stop: bool = False):
     """The runner's CommandGate for ``--commands spec`` (None without), in the ranges of
-    ``policy`` (a PolicyController); ``goal`` (x, y) gives it the operator for poses."""
+    ``policy`` (a PolicyController); ``goal`` (x, y) gives it the operator for poses
+    (``GoalOperator``'s defaults; ``ramp_to_stop`` its ``ramp_to_stop``)."""
+    if ramp_to_stop and goal is None:
+        raise ValueError("--ramp-to-stop sets the operator's approach: give --goal X Y")
     if spec is None:
         if goal is not None:
             raise ValueError("--goal steers from tracker poses: give --commands udp:PORT")
@@ -293,7 +296,7 @@ def command_gate(spec: str | None, goal, policy):
         raise PolicyMismatch("--commands steers a policy trained with commands "
                              "(EnvConfig.commands)")
     c = policy.env_cfg
-    op = (GoalOperator(tuple(goal), c.command_forward_max, c.command_yaw_rate_max)
-          if goal is not None else None)
+    op = (GoalOperator(tuple(goal), c.command_forward_max, c.command_yaw_rate_max,
+                       ramp_to_stop=ramp_to_stop) if goal is not None else None)
     return CommandGate(open_source(spec, c.command_forward_max, c.command_yaw_rate_max),
                        c.command_forward_max, c.command_yaw_rate_max, operator=op)

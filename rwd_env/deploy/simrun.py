@@ -103,13 +103,14 @@ def run_over_emulated_bus(policy_dir: Path | None, duration: float, cfg: MotorCo
                           physics: dict | None = None, drop_every: int | None = None,
                           robot: PhysicsParams | None = None, commands: str | None = None,
                           goal=None, tracker: bool | Tracker = False,
-                          path: bool = False) -> dict:
+                          path: bool = False, ramp_to_stop: bool = False) -> dict:
     """Run the runner for ``duration`` s over the emulated bus; returns a summary.
     ``drop_every``: the bus loses one status packet in this many; ``robot``: what the
     controller believes (the corrected plan, ``deploy --robot``), ``physics`` the truth.
     Midair the summary has ``foot_rms_m``, the simulated feet against the plan as
     ``training/evaluate.py`` measures it (after the first fifth of the gait). ``commands``
-    (a ``--commands`` source) and ``goal`` steer a policy trained with commands;
+    (a ``--commands`` source) and ``goal`` steer a policy trained with commands
+    (``ramp_to_stop``: the operator's, ``GoalOperator.ramp_to_stop``);
     ``tracker`` (True: ``Tracker()``) sends the simulated torso's pose, as an overhead
     tracker would, to the ``udp:PORT`` source over a real socket. ``path``: the summary
     has ``torso_path_m``, the torso's (x, y) in the world after every simulated step."""
@@ -127,7 +128,7 @@ def run_over_emulated_bus(policy_dir: Path | None, duration: float, cfg: MotorCo
         try:
             from rwd_env.deploy.commands import command_gate
 
-            gate = command_gate(commands, goal, policy)
+            gate = command_gate(commands, goal, policy, ramp_to_stop)
             if tracker:
                 if gate is None or not hasattr(gate.source, "address"):
                     raise ValueError("the simulated tracker sends poses to a udp:PORT source")

@@ -173,8 +173,8 @@ class SteeredController(CommandedController):
     ``Tracker`` reports of the true torso pose. ``seed``: the tracker's noise, one draw
     for all robots; a sequence of seeds gives each robot a tracker of its own (as the
     emulated bus's ``PoseFeed`` of one robot draws it). ``operator``: ``GoalOperator``
-    settings that replace its defaults (``yaw_gain``, ``slow_radius``, ``forward_max``:
-    m/s, by default the policy's command range)."""
+    settings that replace its defaults (``yaw_gain``, ``slow_radius``, ``ramp_to_stop``,
+    ``forward_max``: m/s, by default the policy's command range)."""
 
     def __init__(self, policy: Controller, goals: np.ndarray, tracker: Tracker, seed,
                  stop_radius: float = STOP_RADIUS, operator: dict | None = None):
@@ -182,10 +182,11 @@ class SteeredController(CommandedController):
         self.goals, self.tracker_cfg, self.seed = goals, tracker, seed
         self.stop_radius = stop_radius
         self.operator = dict(operator or {})
-        unknown = set(self.operator) - {"yaw_gain", "slow_radius", "forward_max"}
+        unknown = set(self.operator) - {"yaw_gain", "slow_radius", "forward_max",
+                                        "ramp_to_stop"}
         if unknown:
             raise ValueError(f"operator settings must be among yaw_gain, slow_radius, "
-                             f"forward_max, got {sorted(unknown)}")
+                             f"forward_max, ramp_to_stop, got {sorted(unknown)}")
 
     def bind(self, core) -> None:
         """Called before the robots are reset: their start is read at the first step."""
@@ -422,13 +423,16 @@ def summarise(rows: list[dict]) -> dict:
             "fell": float(np.mean([r["fell"] for r in rows]))}
 
 
-def operator_flags(yaw_gain: float, slow_radius: float, stop_radius: float) -> str:
+def operator_flags(yaw_gain: float, slow_radius: float, stop_radius: float,
+                   ramp_to_stop: bool = False) -> str:
     """The command line's operator flags for these settings: each one that is not
-    ``GoalOperator``'s default, in the order --yaw-gain, --slow-radius, --stop-radius."""
+    ``GoalOperator``'s default, in the order --yaw-gain, --slow-radius, --stop-radius,
+    --ramp-to-stop."""
     return "".join(f" --{flag} {v:g}" for flag, v, default in (
         ("yaw-gain", yaw_gain, GoalOperator.yaw_gain),
         ("slow-radius", slow_radius, GoalOperator.slow_radius),
-        ("stop-radius", stop_radius, GoalOperator.stop_radius)) if v != default)
+        ("stop-radius", stop_radius, GoalOperator.stop_radius)) if v != default) \
+        + (" --ramp-to-stop" if ramp_to_stop else "")
 
 
 def _plot(res: dict, out: Path) -> None:
@@ -479,6 +483,9 @@ def main(argv=None) -> int:
                     help="rad/s per rad of bearing error: the operator's turn")
     ap.add_argument("--slow-radius", type=float, default=GoalOperator.slow_radius,
                     help="m: the operator slows the robot inside it")
+    ap.add_argument("--ramp-to-stop", action="store_true",
+                    help="the operator's forward command falls to zero at the stop radius "
+                         "(GoalOperator.ramp_to_stop), not at the goal")
     ap.add_argument("--seconds", type=float, default=STEPS * CONTROL_DT,
                     help="s: the longest walk")
     ap.add_argument("--out", type=Path, default=Path("results/goal_walk"))
@@ -498,7 +505,8 @@ def main(argv=None) -> int:
     if not (math.isfinite(a.seconds) and a.seconds >= CONTROL_DT):
         ap.error(f"need --seconds >= {CONTROL_DT:g} (one control step), got {a.seconds}")
     steps = int(round(a.seconds / CONTROL_DT))
-    operator = {"yaw_gain": a.yaw_gain, "slow_radius": a.slow_radius}
+    operator = {"yaw_gain": a.yaw_gain, "slow_radius": a.slow_radius,
+                "ramp_to_stop": a.ramp_to_stop}
     tracker = Tracker()
     try:
         if a.mpc:
@@ -518,7 +526,7 @@ def main(argv=None) -> int:
     who = ("--steer-open-loop" if a.steer_open_loop else
            f"--mpc --samples {a.samples} --horizon {a.horizon}" if a.mpc else
            f"--policy {a.policy}")
-    flags = operator_flags(a.yaw_gain, a.slow_radius, a.stop_radius)
+    flags = operator_flags(a.yaw_gain, a.slow_radius, a.stop_radius, a.ramp_to_stop)
     cmd = (f"{'MUJOCO_GL=egl ' if a.video else ''}python -m rwd_env.experiments.goal_walk "
            f"{who} --robots {a.robots} --seed {a.seed} --goal-seed {a.goal_seed}{flags}"
            f"{'' if steps == STEPS else f' --seconds {a.seconds:g}'} "
@@ -545,8 +553,9 @@ def main(argv=None) -> int:
         f"tracker {tracker.rate_hz:g} Hz, {tracker.latency_s * 1e3:.0f} ms, "
         f"{tracker.position_noise_m * 1e3:g} mm, {tracker.yaw_noise_rad} rad; the operator "
         f"turns at {a.yaw_gain:g} rad/s per rad of bearing error, slows the robot inside "
-        f"{a.slow_radius * 100:g} cm and stops it within {a.stop_radius * 100:g} cm of its "
-        f"goal.", "",
+        f"{a.slow_radius * 100:g} cm"
+        f"{' (to zero forward at the stop radius)' if a.ramp_to_stop else ''} and stops it "
+        f"within {a.stop_radius * 100:g} cm of its goal.", "",
         "| figure | value |", "|---|---:|",
         f"| ended within {ARRIVED_M * 100:.0f} cm of the goal | {within:.0%} |",
         f"| distance to the goal at the end [m] | {fig['error_m']:.3f} ± "
