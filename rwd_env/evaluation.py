@@ -292,7 +292,7 @@ def rollout(config: EnvConfig, steps: int, *, seeds: Sequence[int] | None = None
     (floor, with ``paths``), "reset_info": the info at reset}."""
     from gymnasium.utils import seeding
 
-    from rwd_env.envs.core import WireDriveCore
+    from rwd_env.envs.core import WireDriveCore, truncating
 
     if (seeds is None) == (params is None):
         raise ValueError("give either seeds (one robot each) or params (one robot each)")
@@ -335,10 +335,7 @@ def rollout(config: EnvConfig, steps: int, *, seeds: Sequence[int] | None = None
         truncated = np.zeros(n, dtype=bool)
         if t == steps - 1:
             truncated[live] = True
-        if "tether_taut" in inf:  # the env truncates there too
-            truncated[live] |= inf["tether_taut"] & ~term
-        if "goal_settled" in inf:  # and where a goal episode's robot stood at its goal
-            truncated[live] |= inf["goal_settled"] & ~term
+        truncated[live] |= truncating(inf) & ~term  # where the envs truncate too
         m.update(t, full, terminated, truncated, full["sim_error"])
         if on_step is not None:
             on_step(t, full, m.done)

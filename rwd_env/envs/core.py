@@ -64,10 +64,25 @@ from rwd_env.tether import randomised_start
 
 # re-exported: the mirror functions and the physics features belong to the observation
 # contract (rwd_env.envs.observation) and are imported from here too
-__all__ = ["N_MOTOR_OBS", "N_PHYSICS_OBS", "WireDriveCore", "gait_phase", "in_mirrored_half",
-           "mirror_action", "mirror_observation", "physics_features"]
+__all__ = ["N_MOTOR_OBS", "N_PHYSICS_OBS", "TRUNCATING_INFO", "WireDriveCore", "gait_phase",
+           "in_mirrored_half", "mirror_action", "mirror_observation", "physics_features",
+           "truncating"]
 NOISE_BLOCK = 50  # control steps of observation noise drawn per call of a generator
 PLAN_BLOCK = 512  # steps of the plan tabulated at once (without gait modulation)
+# the info keys that end a robot's episode as a truncation, not a failure: the chain's end
+# (floor: the end of the walk) and, with EnvConfig.command_goal_settle, a goal episode's
+# robot that has stood at its goal
+TRUNCATING_INFO = ("tether_taut", "goal_settled")
+
+
+def truncating(info: dict) -> np.ndarray | bool:
+    """Where ``info`` (a step's, batched or one robot's) ends the episode by truncation:
+    any of ``TRUNCATING_INFO`` set (False where none is there)."""
+    out = False
+    for k in TRUNCATING_INFO:
+        if k in info:
+            out = out | np.asarray(info[k], dtype=bool)
+    return out
 
 
 def pose_velocity(first: np.ndarray, last: np.ndarray, span) -> tuple[np.ndarray, np.ndarray]:

@@ -22,7 +22,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from rwd_env.envs.config import EnvConfig, config_from
-from rwd_env.envs.core import WireDriveCore
+from rwd_env.envs.core import WireDriveCore, truncating
 
 
 class RemoteWireDriveVectorEnv(VectorEnv):
@@ -124,10 +124,8 @@ class RemoteWireDriveVectorEnv(VectorEnv):
             obs[step_rows], reward[step_rows], terminated[step_rows] = o, r, term
             if self.max_episode_steps is not None:
                 truncated[step_rows] = self.core.n_steps[step_rows] >= self._limit[step_rows]
-            if "tether_taut" in inf:  # the chain's end is the end of the walk (floor)
-                truncated[step_rows] |= inf["tether_taut"] & ~term
-            if "goal_settled" in inf:  # stood at its goal (EnvConfig.command_goal_settle)
-                truncated[step_rows] |= inf["goal_settled"] & ~term
+            # the chain's end (floor), a goal episode's robot stood at its goal
+            truncated[step_rows] |= truncating(inf) & ~term
             info = _with_masks(inf, n, step_rows)
         done = terminated | truncated
         if self.autoreset_mode == AutoresetMode.SAME_STEP and done.any():

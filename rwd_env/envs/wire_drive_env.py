@@ -14,7 +14,7 @@ from rwd_env.envs.config import (  # noqa: F401  (re-exported: this module's old
     RewardWeights,
     config_from,
 )
-from rwd_env.envs.core import WireDriveCore
+from rwd_env.envs.core import WireDriveCore, truncating
 from rwd_env.envs.observation import (  # noqa: F401  (re-exported, as above)
     observation_bounds,
     observation_layout,
@@ -153,8 +153,7 @@ class RemoteWireDriveEnv(gym.Env):
             self.render()
         # the chain's end is the end of the walk (floor), and a goal episode's robot that
         # has stood at its goal (EnvConfig.command_goal_settle): truncations, not failures
-        truncated = bool(info.get("tether_taut", False) or info.get("goal_settled", False)) \
-            and not bool(terminated[0])
+        truncated = bool(truncating(info)) and not bool(terminated[0])
         return obs[0], float(reward[0]), bool(terminated[0]), truncated, info
 
     # ---- rendering ------------------------------------------------------------------
