@@ -849,6 +849,44 @@ def test_goal_episodes_under_the_tracker_see_its_noise():
     assert not np.array_equal(runs[0], clean)
 
 
+def test_goal_ramp_steers_goal_episodes_with_the_ramped_stop():
+    """command_goal_ramp: after the reset and after every step the command is exactly
+    goal_commands of the pose then with ramp_to_stop, what GoalOperator(ramp_to_stop=True)
+    sends; robots whose goal is moved to just outside the stop radius (2.5 cm ahead) are
+    sent a sixth of the default law's forward speed there."""
+    from rwd_env.operator import GoalOperator
+
+    venv = _goal_env(2, command_goal_ramp=True)
+    venv.reset(seed=1)
+    core, c = venv.core, venv.core.config
+    for _ in range(10):
+        want = np.concatenate([
+            GoalOperator(tuple(core._goal[i]), c.command_forward_max, c.command_yaw_rate_max,
+                         heading=float(core._goal_heading[i]), ramp_to_stop=True)
+            .command(_poses(core)[i]) for i in range(2)])
+        assert np.array_equal(core.command, want)
+        venv.step(np.zeros((2, 6), np.float32))
+    p = _poses(core)
+    core._goal[:] = p[:, :2] + 0.025 * np.stack([np.cos(p[:, 2]), np.sin(p[:, 2])], axis=1)
+    core._goal_heading[:] = p[:, 2]
+    core._steer_to_goals(np.arange(2), None)
+    ramped = core.command[:, 0].copy()
+    plain = GoalOperator(tuple(core._goal[0]), c.command_forward_max, c.command_yaw_rate_max,
+                         heading=float(p[0, 2])).command(p[0])[0, 0]
+    np.testing.assert_allclose(ramped, c.command_forward_max * (0.025 - 0.02) / 0.03,
+                               rtol=1e-9)
+    np.testing.assert_allclose(plain, c.command_forward_max * 0.5, rtol=1e-9)
+
+
+def test_goal_ramp_needs_goal_episodes_and_a_bool():
+    from rwd_env.envs.config import EnvConfig
+
+    with pytest.raises(ValueError, match="command_goal_ramp needs goal episodes"):
+        EnvConfig(commands=True, command_goal_ramp=True)
+    with pytest.raises(ValueError, match="command_goal_ramp must be True or False"):
+        EnvConfig(commands=True, command_goal_probability=0.5, command_goal_ramp=1)
+
+
 def test_goal_terms_pay_the_approach_and_the_steps_within_3_cm():
     """goal_progress is the distance to the goal before the step minus after, over
     control_dt (exactly, from the info's distances); goal_inside is 1 on a step ending

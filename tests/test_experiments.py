@@ -309,6 +309,35 @@ def test_goal_bus_walks_the_same_robot_in_the_env_and_over_the_emulated_bus(tmp_
     assert (out / "goal_bus.png").is_file()
 
 
+def test_goal_bus_ramp_to_stop_reaches_every_walks_operator(tmp_path, monkeypatch):
+    """goal_bus --ramp-to-stop: both env walks get the ramped operator and the runner's
+    gate is asked for it; the JSON and the Regenerate line say so."""
+    import rwd_env.deploy.simrun as simrun
+    from rwd_env.experiments import goal_bus
+    from rwd_env.experiments import goal_walk as gw
+
+    seen = {"env": [], "bus": []}
+    env_run, bus_run = gw.run, simrun.run_over_emulated_bus
+
+    def spy_env(*args, **kw):
+        seen["env"].append(kw.get("operator"))
+        return env_run(*args, **kw)
+
+    def spy_bus(*args, **kw):
+        seen["bus"].append(kw.get("ramp_to_stop"))
+        return bus_run(*args, **kw)
+
+    monkeypatch.setattr(gw, "run", spy_env)
+    monkeypatch.setattr(simrun, "run_over_emulated_bus", spy_bus)
+    out = tmp_path / "gb"
+    assert goal_bus.main(["--policy", str(REPO / "policies" / "floor_command_goal"),
+                          "--robots", "1", "--seconds", "1", "--ramp-to-stop",
+                          "--out", str(out)]) == 0
+    assert seen == {"env": [{"ramp_to_stop": True}] * 2, "bus": [True]}
+    d = json.loads((out / "goal_bus.json").read_text())
+    assert d["ramp_to_stop"] is True and " --ramp-to-stop --out " in d["command"]
+
+
 def test_goal_walk_video_shows_the_walk_with_its_command(tmp_path):
     """The goal walk's video: one frame every 5th step and the last, two views side by
     side under a two-line caption (640 x 480); skipped where offscreen rendering is not

@@ -255,6 +255,9 @@ class EnvConfig:
     # info["goal_settled"], a truncation the learner bootstraps, paid
     # RewardWeights.goal_settled on that step. 0: goal episodes run to the time limit
     command_goal_settle: float = 0.0
+    # goal episodes steer with GoalOperator's ramp_to_stop law (the forward command falls
+    # to zero at the stop radius, not at the goal), as goal_walk --ramp-to-stop steers
+    command_goal_ramp: bool = False
     # m/s, the least forward speed drawn (a training curriculum's narrower draw; the
     # policy still takes any command in [0, command_forward_max])
     command_forward_min: float = 0.0
@@ -332,6 +335,12 @@ class EnvConfig:
         if w > 0 and not v > 0:
             raise ValueError(f"command_goal_settle {w} needs goal episodes "
                              f"(command_goal_probability > 0)")
+        if not isinstance(self.command_goal_ramp, bool):
+            raise ValueError(f"command_goal_ramp must be True or False, got "
+                             f"{self.command_goal_ramp!r}")
+        if self.command_goal_ramp and not v > 0:
+            raise ValueError("command_goal_ramp needs goal episodes "
+                             "(command_goal_probability > 0)")
         if not (isinstance(self.tension_termination, int | float) and not
                 isinstance(self.tension_termination, bool) and 0 <= self.tension_termination <= 1):
             raise ValueError(f"tension_termination must be a fraction of the wire's tension "
@@ -428,6 +437,7 @@ EVALUATION_KEYS = ("task", "domain_randomization", "safe_tension_fraction",
                    "tension_termination", "chain_end_bootstrap", "command_period",
                    "command_zero_probability", "command_turn_probability",
                    "command_goal_probability", "command_goal_tracker", "command_goal_settle",
+                   "command_goal_ramp",
                    "command_forward_min", "command_sigma",
                    "drum_speed_penalty_limit", "max_tilt", "tether_layout",
                    "tether_taut_slack", "forward_speed_cap", "backend", "backend_device",

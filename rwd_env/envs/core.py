@@ -437,7 +437,8 @@ class WireDriveCore:
         ok = np.isfinite(pose).all(axis=1)
         on = on[ok]
         self.command[on] = goal_commands(self._goal[on], pose[ok], c.command_forward_max,
-                                         c.command_yaw_rate_max, self._goal_heading[on])
+                                         c.command_yaw_rate_max, self._goal_heading[on],
+                                         ramp_to_stop=c.command_goal_ramp)
 
     def _goal_distance(self, rows: np.ndarray, pos: np.ndarray) -> np.ndarray:
         """(n,) m from torso positions ``pos`` (n, 3) of ``rows`` to their goals; NaN

@@ -13,7 +13,8 @@ drawn by ``rwd_env.model.sample_params`` (this script's own ``--seed``, as
   observation's sensor noise (the runner reads quantised registers instead), the simulated
   tracker (``rwd_env.operator.Tracker``: 10 Hz, 100 ms, 5 mm, 0.02 rad) reporting to a
   ``GoalOperator``; the walk ends after ``--seconds``, at the chain's end, a fall, or a
-  second inside the operator's stop radius;
+  second inside the operator's stop radius (``--ramp-to-stop``: every walk's operator,
+  the runner's too, slows to zero at that radius, ``GoalOperator.ramp_to_stop``);
 * **bus**: ``python -m rwd_env.deploy sim --policy DIR --commands udp:PORT --goal X Y
   --tracker --physics <the robot>`` for as long as the env's walk lasted: the runner
   (ONNX policy, Protocol 2.0 packets to emulated motors coupled to the simulator) reads
@@ -67,8 +68,10 @@ class NoiselessSensors(Controller):
         return {**super().env_kwargs(), **NO_SENSOR_NOISE}
 
 
-def run(policy: Path, robots: int, seed: int, goal_seed: int, seconds: float) -> dict:
-    """Env and bus goal walks of ``policy`` on each drawn robot."""
+def run(policy: Path, robots: int, seed: int, goal_seed: int, seconds: float,
+        ramp_to_stop: bool = False) -> dict:
+    """Env and bus goal walks of ``policy`` on each drawn robot; ``ramp_to_stop``: every
+    walk's operator (``GoalOperator.ramp_to_stop``), the env's and the runner's."""
     from rwd_env.deploy.config import MotorConfig
     from rwd_env.deploy.simrun import run_over_emulated_bus
     from rwd_env.model import sample_params
@@ -77,15 +80,16 @@ def run(policy: Path, robots: int, seed: int, goal_seed: int, seconds: float) ->
     params = [sample_params(rng)[0] for _ in range(robots)]
     goals = gw.draw_goals(robots, gw.room_ahead(), goal_seed)
     steps = int(round(seconds / gw.CONTROL_DT))
+    operator = {"ramp_to_stop": True} if ramp_to_stop else None
     # the env's walks side by side, robot k's tracker drawing what the bus run's draws
     env = gw.run(NoiselessSensors(policy), robots, 0, goal_seed, Tracker(), steps=steps,
                  params=params, goals=goals,
-                 tracker_seed=[TRACKER_SEED + k for k in range(robots)])
+                 tracker_seed=[TRACKER_SEED + k for k in range(robots)], operator=operator)
     # the same walks with the sensor noise the policy was trained with (one draw): how far
     # apart an imperceptible difference puts the ends, with no bus in between
     noisy = gw.run(Controller(policy), robots, 0, goal_seed, Tracker(), steps=steps,
                    params=params, goals=goals,
-                   tracker_seed=[TRACKER_SEED + k for k in range(robots)])
+                   tracker_seed=[TRACKER_SEED + k for k in range(robots)], operator=operator)
     rows, bus_paths = [], []
     for k in range(robots):
         e = env["robots"][k]
@@ -94,7 +98,7 @@ def run(policy: Path, robots: int, seed: int, goal_seed: int, seconds: float) ->
         s = run_over_emulated_bus(policy, walk_s, MotorConfig(), seed=k,
                                   physics=params[k].to_dict(), commands="udp:0",
                                   goal=tuple(float(v) for v in env["world_goals"][k]),
-                                  tracker=True, path=True)
+                                  tracker=True, path=True, ramp_to_stop=ramp_to_stop)
         sim = s["coupling"].sim
         end = gw.to_world(sim.torso_pos()[:2] - start[:2], -start[2])
         yaw = float(sim.torso_rpy()[2])
@@ -179,13 +183,16 @@ def main(argv=None) -> int:
     ap.add_argument("--goal-seed", type=int, default=2828, help="the goals' draw")
     ap.add_argument("--seconds", type=float, default=gw.STEPS * gw.CONTROL_DT,
                     help="s: the longest walk")
+    ap.add_argument("--ramp-to-stop", action="store_true",
+                    help="every walk's operator slows to zero at its stop radius "
+                         "(GoalOperator.ramp_to_stop), the runner's included")
     ap.add_argument("--out", type=Path, default=Path("results/goal_walk/bus"))
     a = ap.parse_args(argv)
     if a.robots < 1 or not a.seconds >= 1.0:
         ap.error(f"need --robots >= 1 and --seconds >= 1, got {a.robots}, {a.seconds}")
     t0 = time.time()
     try:
-        res = run(a.policy, a.robots, a.seed, a.goal_seed, a.seconds)
+        res = run(a.policy, a.robots, a.seed, a.goal_seed, a.seconds, a.ramp_to_stop)
     except ValueError as e:
         ap.error(str(e))
     rows = res["robots"]
@@ -200,7 +207,8 @@ def main(argv=None) -> int:
                "tracker_poses_sent")}
     seconds = "" if a.seconds == gw.STEPS * gw.CONTROL_DT else f" --seconds {a.seconds:g}"
     cmd = (f"python -m rwd_env.experiments.goal_bus --policy {a.policy} --robots {a.robots} "
-           f"--seed {a.seed} --goal-seed {a.goal_seed}{seconds} --out {a.out}")
+           f"--seed {a.seed} --goal-seed {a.goal_seed}{seconds}"
+           f"{' --ramp-to-stop' if a.ramp_to_stop else ''} --out {a.out}")
 
     def cm(x):
         m, ci = mean_ci(x)
@@ -221,7 +229,9 @@ def main(argv=None) -> int:
         f"127.0.0.1); the operator (`GoalOperator`'s defaults, as the runner's) turns at "
         f"{GoalOperator.yaw_gain:g} rad/s per rad of bearing error, slows the robot inside "
         f"{GoalOperator.slow_radius * 100:g} cm and stops it within "
-        f"{gw.STOP_RADIUS * 100:g} cm of its goal.", "",
+        f"{gw.STOP_RADIUS * 100:g} cm of its goal"
+        + (", its forward command falling to zero at the stop (`--ramp-to-stop`)."
+           if a.ramp_to_stop else "."), "",
         "Each walk's end against its goal:", "",
         "| walk | within 3 cm | distance to the goal [cm] |", "|---|---:|---:|",
         f"| env, no sensor noise (the reference) | {np.mean(env_err <= gw.ARRIVED_M):.0%} | "
@@ -246,7 +256,8 @@ def main(argv=None) -> int:
     ]
     write_report(a.out, "goal_bus", "\n".join(lines),
                  {"command": cmd, "machine": platform.platform(), "robots": rows,
-                  "seed": a.seed, "goal_seed": a.goal_seed, "seconds": a.seconds})
+                  "seed": a.seed, "goal_seed": a.goal_seed, "seconds": a.seconds,
+                  "ramp_to_stop": a.ramp_to_stop})
     _plot(res, a.out)
     return 0
 
