@@ -688,6 +688,68 @@ def test_goal_pair_cli_names_a_file_that_is_not_a_goal_walk(tmp_path, capsys):
     assert f"{bad}: expected a goal walk's JSON" in capsys.readouterr().err
 
 
+def _ended(seed, goal, end, time_s):
+    return {**_robot(seed, float(np.hypot(*np.subtract(end, goal))), time_s, goal=goal),
+            "end": list(end)}
+
+
+def test_goal_breakdown_tells_never_arriving_from_not_staying_per_band():
+    """Two bands over [0, 2] m ahead: the near band's two robots both came within 3 cm
+    and one ended there; the far band's two never came, ending 0.3 and 0.1 m short and
+    0.1 and 0.05 m aside (medians 0.2 and 0.075); the last row is every robot."""
+    from rwd_env.experiments.goal_breakdown import breakdown
+
+    rows = [_ended(0, (0.5, 0.0), (0.51, 0.0), 2.0), _ended(1, (0.6, 0.0), (0.7, 0.0), 3.0),
+            _ended(2, (1.5, 0.0), (1.2, 0.1), None), _ended(3, (1.8, 0.0), (1.7, -0.05), None)]
+    near, far, every = breakdown(rows, np.array([0.0, 1.0, 2.0]))
+    assert near == {"band": [0.0, 1.0], "robots": 2, "came_within": 1.0,
+                    "ended_within": 0.5, "ended_of_came": 0.5, "never_came": 0,
+                    "never_came_short_m": None, "never_came_aside_m": None}
+    assert far["robots"] == 2 and far["came_within"] == 0.0 and far["ended_of_came"] is None
+    assert far["never_came_short_m"] == pytest.approx(0.2, abs=1e-12)
+    assert far["never_came_aside_m"] == pytest.approx(0.075, abs=1e-12)
+    assert every["band"] is None and every["robots"] == 4 and every["ended_within"] == 0.25
+
+
+def test_goal_breakdown_shortfall_is_along_the_bearing_to_the_goal():
+    """A goal 45 degrees to the left: an end 1 m back along that bearing is 1 m short and
+    on the line; one at the goal plus 1 m to the bearing's left is 0 short, 1 left."""
+    from rwd_env.experiments.goal_breakdown import shortfall
+
+    g = np.array([1.0, 1.0]) * np.sqrt(2)
+    short, left = shortfall(g, g - np.array([1.0, 1.0]) / np.sqrt(2))
+    assert (short, left) == pytest.approx((1.0, 0.0), abs=1e-12)
+    assert shortfall(g, g + np.array([-1.0, 1.0]) / np.sqrt(2)) == \
+        pytest.approx((0.0, 1.0), abs=1e-12)
+
+
+def test_goal_breakdown_refuses_no_bands_and_names_a_bad_walk(tmp_path, capsys):
+    from rwd_env.experiments import goal_breakdown
+
+    with pytest.raises(ValueError, match="bands must be an integer >= 1, got 0"):
+        goal_breakdown.band_edges(0.4, 0)
+    bad = tmp_path / "x.json"
+    bad.write_text(json.dumps({"episodes": []}))
+    with pytest.raises(SystemExit):
+        goal_breakdown.main(["--walk", "a", str(bad), "--out", str(tmp_path / "o")])
+    assert f"{bad}: expected a goal walk's JSON" in capsys.readouterr().err
+
+
+def test_goal_breakdown_cli_writes_a_table_per_walk_with_its_command(tmp_path):
+    from rwd_env.experiments import goal_breakdown
+
+    walk = _walk_file(tmp_path / "w/goal_walk.json",
+                      [_ended(0, (0.2, 0.0), (0.21, 0.0), 2.0),
+                       _ended(1, (0.3, 0.01), (0.25, 0.0), None)])
+    out = tmp_path / "b"
+    assert goal_breakdown.main(["--walk", "mine", str(walk), "--out", str(out)]) == 0
+    res = json.loads((out / "goal_breakdown.json").read_text())
+    assert res["command"].endswith(f"--walk mine {walk} --out {out}")
+    assert len(res["edges_m"]) == 4 and [r["robots"] for r in res["walks"]["mine"]][-1] == 2
+    md = (out / "goal_breakdown.md").read_text()
+    assert md.startswith(f"Regenerate: `{res['command']}`") and "**mine**" in md
+
+
 def test_goal_trained_command_policy_keeps_the_command_policys_contract():
     """policies/floor_command_goal (floor_command trained on in goal episodes) observes and
     acts as policies/floor_command does: every policy key and the exported observation
