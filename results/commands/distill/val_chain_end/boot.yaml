@@ -1,0 +1,54 @@
+# The goal recipe (training/configs/floor_command_goal.yaml) with the chain's end
+# bootstrapped (EnvConfig.chain_end_bootstrap: reaching the straight chain truncates the
+# episode as a time limit does, so the learner no longer loses the alive term's future
+# there): does the policy then walk on to the far goals it now stops short of (issue 28;
+# README here)?
+env_id: RemoteWireDrive-v0
+total_timesteps: 1000000
+init_from: policies/floor_command
+n_envs: 32
+seed: 11
+policy: asymmetric
+env:
+  privileged: true
+  history_steps: 4
+  domain_randomization: true
+  gait_modulation: true
+  modulation_scale: 0.99
+  residual_speed_limit: 0.04
+  command_goal_probability: 0.5
+  chain_end_bootstrap: true
+  commands: true
+  tension_termination: 0.45
+  rewards:
+    forward: 0.0
+    lateral: 0.0
+    yaw: 0.0
+    command_speed: 200.0
+    command_overshoot: 200.0
+    command_heading: 4.0
+    attitude: 20.0
+    drag: 2.0
+    alive: 6.0
+    fall: 100.0
+    goal_inside: 2.0
+    goal_progress: 200.0
+ppo:
+  learning_rate: 3.0e-4
+  n_steps: 128
+  batch_size: 1024
+  n_epochs: 10
+  gamma: 0.99
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.0
+  vf_coef: 0.5
+  max_grad_norm: 0.5
+  policy_kwargs:
+    net_arch: [128, 128]
+    log_std_init: -1.5
+eval:
+  freq: 100000
+  episodes: 8
+  seed_offset: 10000
+checkpoint_freq: 250000
