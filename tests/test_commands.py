@@ -238,3 +238,57 @@ def test_gate_s_operator_holds_the_bearing_from_its_first_pose_to_the_goal():
     near = GoalOperator((0.4, 0.1), FMAX, YMAX, heading=math.atan2(0.1 - 0.0, 0.4 - 0.1))
     np.testing.assert_allclose(g.operator.command(np.array(later.pose)),
                                near.command(np.array(later.pose)))
+
+
+# ---- the gait clock's floor (rwd_env.envs.action.clock_floor) ---------------------------
+def _clock_cfg(**kw):
+    from rwd_env.envs.config import EnvConfig
+
+    return EnvConfig(commands=True, gait_modulation=True, modulation_scale=0.99, **kw)
+
+
+def test_clock_floor_raises_only_the_clock_of_robots_asked_forward():
+    """Floor 0.5: a robot asked forward whose policy slows its clock below it gets the
+    floor's action (the walking scale 0.5 exactly, up to rounding); one whose clock already
+    runs faster, and one asked for zero forward (a stop, or a turn on the spot), keep
+    theirs; no other action entry changes."""
+    from rwd_env.envs.action import clock_floor, modulation
+
+    cfg = _clock_cfg()
+    a = np.array([[0.1, -0.2, 0.3, -0.4, -1.0, 0.5],
+                  [0.0, 0.0, 0.0, 0.0, 0.2, 0.0],
+                  [0.0, 0.0, 0.0, 0.0, -1.0, -0.5]])
+    cmd = np.array([[0.02, 0.0], [0.03, 0.01], [0.0, 0.05]])
+    out = clock_floor(cfg, a, cmd, 0.5)
+    scale, _ = modulation(cfg, out)
+    assert scale == pytest.approx([0.5, 1.0 + 0.99 * 0.2, 1.0 - 0.99], abs=1e-12)
+    np.testing.assert_array_equal(np.delete(out, 4, axis=1), np.delete(a, 4, axis=1))
+    np.testing.assert_array_equal(out[1:], a[1:])
+    assert a[0, 4] == -1.0  # the input is not changed in place
+
+
+def test_clock_floor_keeps_a_non_finite_action_non_finite():
+    """A NaN from the policy is not hidden by the floor: the env and the runner refuse it
+    after."""
+    from rwd_env.envs.action import clock_floor
+
+    a = np.full((1, 6), np.nan)
+    assert np.isnan(clock_floor(_clock_cfg(), a, np.array([[0.02, 0.0]]), 0.5)).all()
+
+
+@pytest.mark.parametrize("floor", [0.0, 2.5, float("nan"), True, "0.5"])
+def test_clock_floor_refuses_a_scale_outside_the_modulations_range(floor):
+    from rwd_env.envs.action import clock_floor
+
+    with pytest.raises(ValueError, match=r"clock_floor must be a walking scale in \[0.01, "
+                                         r"1.99\]"):
+        clock_floor(_clock_cfg(), np.zeros((1, 6)), np.zeros((1, 2)), floor)
+
+
+def test_clock_floor_needs_a_command_policy_with_gait_modulation():
+    from rwd_env.envs.action import clock_floor
+    from rwd_env.envs.config import EnvConfig
+
+    for cfg in (EnvConfig(commands=True), EnvConfig(gait_modulation=True)):
+        with pytest.raises(ValueError, match="needs commands=True and gait_modulation=True"):
+            clock_floor(cfg, np.zeros((1, 6)), np.zeros((1, 2)), 0.5)

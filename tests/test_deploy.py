@@ -28,6 +28,7 @@ from rwd_env.deploy.simrun import (
 )
 
 CFG = MotorConfig(ramp_time=0.0)
+REPO = Path(__file__).resolve().parents[1]
 
 
 # ---- protocol and conversions (exact) ------------------------------------------------
@@ -703,6 +704,48 @@ def test_ramp_to_stop_reaches_the_runners_operator_and_needs_a_goal(tmp_path):
         gate.source.close()
     with pytest.raises(ValueError, match="--ramp-to-stop .* give --goal"):
         command_gate("udp:0", None, policy, ramp_to_stop=True)
+
+
+def test_clock_floor_governs_the_runners_action_while_the_command_walks_forward(
+        tmp_path, monkeypatch):
+    """--clock-floor 0.5 over the emulated bus, the policy stopping its clock (action -1
+    there): the logged action's clock entry is the floor's while the CSV command asks
+    forward (0-0.5 s) and the policy's own once it asks zero; no motor left torqued."""
+    pdir = REPO / "policies" / "floor_command_goal"
+    real = PolicyController.__call__
+
+    def slow(self, obs):
+        a = np.array(real(self, obs), dtype=np.float64)
+        a[4] = -1.0
+        return a
+
+    monkeypatch.setattr(PolicyController, "__call__", slow)
+    csv = tmp_path / "cmd.csv"
+    csv.write_text("t,forward,yaw_rate\n0,0.02,0\n0.5,0,0\n")
+    s = run_over_emulated_bus(pdir, 1.0, CFG, seed=0, log_path=tmp_path / "l.jsonl",
+                              commands=str(csv), clock_floor=0.5)
+    recs = [json.loads(x) for x in (tmp_path / "l.jsonl").read_text().splitlines()]
+    gait = [r for r in recs if r.get("phase") == "gait"]
+    fwd = [r["action"][4] for r in gait if r["command"][0] > 0]
+    still = [r["action"][4] for r in gait if r["command"][0] == 0]
+    assert len(fwd) == 25 and len(still) == 25
+    assert fwd == pytest.approx([(0.5 - 1.0) / 0.99] * 25, abs=1e-12)
+    assert still == [-1.0] * 25
+    assert s["torque_enabled_after"] == []
+
+
+def test_clock_floor_refused_without_commands_and_out_of_range(tmp_path):
+    """--clock-floor for the open loop (no command to govern by) and a scale outside the
+    modulation's range are refused, before torque on."""
+    from rwd_env.deploy.runner import PolicyMismatch
+
+    with pytest.raises(PolicyMismatch, match="--clock-floor governs a policy walking to"):
+        run_over_emulated_bus(None, 0.1, CFG, clock_floor=0.5)
+    csv = tmp_path / "cmd.csv"
+    csv.write_text("t,forward,yaw_rate\n0,0.01,0\n")
+    with pytest.raises(ValueError, match="clock_floor must be a walking scale"):
+        run_over_emulated_bus(REPO / "policies" / "floor_command_goal", 0.1, CFG,
+                              commands=str(csv), clock_floor=3.0)
 
 
 def test_tracker_takes_its_first_frame_at_the_start_as_the_envs_does(tmp_path):

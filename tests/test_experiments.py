@@ -69,6 +69,64 @@ class _CommandedOpenLoop(Controller):
         return np.zeros((len(obs), act_dim), np.float32)
 
 
+class _SlowClock(_CommandedOpenLoop):
+    """A command policy (gait modulation on) that stops its gait clock: action -1 there."""
+
+    def __init__(self):
+        from rwd_env.envs.config import EnvConfig
+
+        super().__init__()
+        self.cfg = EnvConfig(commands=True, gait_modulation=True, modulation_scale=0.99)
+
+    def act(self, obs, act_dim):
+        a = np.zeros((len(obs), act_dim))
+        a[:, 4] = -1.0
+        return a
+
+
+def test_commanded_controller_applies_the_clock_floor_to_robots_asked_forward():
+    """walk_to with clock_floor 0.5: the robot asked forward gets the floor's clock action,
+    the one asked to stop keeps the policy's -1; without the floor both keep it."""
+    from rwd_env.experiments.goal_walk import CommandedController
+
+    class Core:
+        alive = np.array([True, True])
+        config = _SlowClock().cfg
+
+        def set_command(self, rows, cmd):
+            pass
+
+    cmd = np.array([[0.02, 0.0], [0.0, 0.0]])
+    for floor, want in ((0.5, [(0.5 - 1.0) / 0.99, -1.0]), (None, [-1.0, -1.0])):
+        ctrl = CommandedController(_SlowClock(), clock_floor=floor)
+        ctrl.bind(Core())
+        obs = np.zeros((2, ctrl.slot.stop))
+        assert ctrl.walk_to(obs, cmd, 6)[:, 4] == pytest.approx(want, abs=1e-15)
+
+
+def test_goal_walk_refuses_a_clock_floor_outside_the_modulations_range(tmp_path, capsys):
+    """--clock-floor 3 (the policy's clock reaches 1.99 at most) is refused by name before
+    any walk."""
+    from rwd_env.experiments import goal_walk as gw
+
+    with pytest.raises(SystemExit):
+        gw.main(["--policy", str(REPO / "policies/floor_command_goal"), "--robots", "2",
+                 "--clock-floor", "3", "--out", str(tmp_path / "gw")])
+    assert "clock_floor must be a walking scale in [0.01, 1.99]" in capsys.readouterr().err
+    assert not (tmp_path / "gw").exists()
+
+
+def test_goal_walk_clock_floor_is_in_its_command_and_json(tmp_path):
+    from rwd_env.experiments import goal_walk as gw
+
+    out = tmp_path / "gw"
+    assert gw.main(["--policy", str(REPO / "policies/floor_command_goal"), "--robots", "2",
+                    "--seconds", "0.5", "--clock-floor", "0.5", "--out", str(out)]) == 0
+    d = json.loads((out / "goal_walk.json").read_text())
+    assert d["clock_floor"] == 0.5 and " --clock-floor 0.5 --seconds 0.5 " in d["command"]
+    assert "walking scale 0.5 or faster" in (out / "goal_walk.md").read_text()
+
+
 def test_goal_walk_feeds_the_operators_command_to_the_policy_and_records_each_robot():
     """Two robots for 3 s: goals lie ahead inside the room, the policy's observation
     carries the operator's command (zero before the tracker's first report at 0.1 s, then

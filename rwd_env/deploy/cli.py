@@ -4,9 +4,10 @@
     python -m rwd_env.deploy calibrate --port PORT --baud BAUD --out CALIB.json
     python -m rwd_env.deploy run --port PORT --baud BAUD --calibration CALIB.json \
         (--policy DIR | --open-loop) --duration SECONDS [--walking-scale S] [--log FILE] \
-        [--dry-run] [--commands keyboard|udp:PORT|FILE.csv [--goal X Y [--ramp-to-stop]]]
+        [--dry-run] [--commands keyboard|udp:PORT|FILE.csv [--goal X Y [--ramp-to-stop]]
+        [--clock-floor SCALE]]
     python -m rwd_env.deploy sim (--policy DIR | --open-loop) --duration SECONDS [--log FILE]
-        [--commands SOURCE [--goal X Y [--ramp-to-stop]] [--tracker]]
+        [--commands SOURCE [--goal X Y [--ramp-to-stop]] [--clock-floor SCALE] [--tracker]]
 
 ``sim`` runs the same runner against emulated motors coupled to the MuJoCo model.
 Motor IDs 1-8 by default (``--ids``); pairing, signs and limits from ``--motor-config``
@@ -55,6 +56,10 @@ def _mode(p: argparse.ArgumentParser) -> None:
     p.add_argument("--ramp-to-stop", action="store_true",
                    help="with --goal: the operator's forward command falls to zero at its "
                         "stop radius (GoalOperator.ramp_to_stop), not at the goal")
+    p.add_argument("--clock-floor", type=float, default=None, metavar="SCALE",
+                   help="with --commands: the policy's gait clock runs at this walking "
+                        "scale or faster while the command asks it forward "
+                        "(rwd_env.envs.action.clock_floor)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -121,7 +126,8 @@ def main(argv=None) -> int:
             s = run_over_emulated_bus(a.policy, a.duration, cfg, a.seed, a.log, a.ramp_time,
                                       a.walking_scale, a.task, physics, robot=robot,
                                       commands=a.commands, goal=a.goal, tracker=a.tracker,
-                                      ramp_to_stop=a.ramp_to_stop)
+                                      ramp_to_stop=a.ramp_to_stop,
+                                      clock_floor=a.clock_floor)
             s.pop("runner"), s.pop("coupling")
             s["command"] = "python -m rwd_env.deploy " + " ".join(argv or sys.argv[1:])
             print(json.dumps(s, indent=2))
@@ -156,7 +162,8 @@ def main(argv=None) -> int:
                 print(f"wrote {a.out}: zeros {c.zeros}")
                 return 0
             runner = Runner(bus, cfg, cal, policy, a.walking_scale, a.log, a.dry_run,
-                            task=a.task, robot=robot, commands=gate)
+                            task=a.task, robot=robot, commands=gate,
+                            clock_floor=a.clock_floor)
             try:
                 s = runner.run(a.duration)
             finally:

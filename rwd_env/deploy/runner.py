@@ -150,7 +150,7 @@ class Runner:
                  policy: PolicyController | None = None, walking_scale: float | None = None,
                  log_path: Path | None = None, dry_run: bool = False, pace: bool = True,
                  task: str | None = None, robot: PhysicsParams | None = None,
-                 commands=None):
+                 commands=None, clock_floor: float | None = None):
         if task not in (None, "floor", "midair"):
             raise ValueError(f"task must be 'floor', 'midair' or None, got {task!r}")
         self.bus, self.cfg, self.cal, self.policy = bus, cfg, calibration, policy
@@ -215,6 +215,14 @@ class Runner:
             raise PolicyMismatch(f"{policy.run_dir} walks to a command: give --commands "
                                  f"(keyboard, udp:PORT or a CSV file)")
         self.commands = commands
+        # the gait clock's least walking scale while the command asks the robot forward
+        # (rwd_env.envs.action.clock_floor, as goal_walk --clock-floor applies it)
+        if clock_floor is not None:
+            if commands is None:
+                raise PolicyMismatch("--clock-floor governs a policy walking to --commands")
+            contract_action.clock_floor(self.env_cfg, np.zeros((1, self.act_dim)),
+                                        np.zeros((1, 2)), clock_floor)  # refused if bad
+        self.clock_floor = clock_floor
         self.command_log: list[list[float]] = []  # the command of each gait cycle
         self.dry_run, self.pace = dry_run, pace
         self.log_path = Path(log_path) if log_path else None
@@ -374,6 +382,10 @@ class Runner:
                         if not np.all(np.isfinite(action)):
                             raise SafetyStop(f"policy returned a non-finite action "
                                              f"{action.tolist()}")
+                        if self.clock_floor is not None:
+                            action = contract_action.clock_floor(
+                                self.env_cfg, action[None], command[None],
+                                self.clock_floor)[0]
                         mirrored = self.obs.mirrored[_ROW0]
                     wc = contract_action.command(
                         self.env_cfg, self.plan, action[None], mirrored, tau, g, self.low,

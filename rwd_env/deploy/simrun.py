@@ -103,14 +103,16 @@ def run_over_emulated_bus(policy_dir: Path | None, duration: float, cfg: MotorCo
                           physics: dict | None = None, drop_every: int | None = None,
                           robot: PhysicsParams | None = None, commands: str | None = None,
                           goal=None, tracker: bool | Tracker = False,
-                          path: bool = False, ramp_to_stop: bool = False) -> dict:
+                          path: bool = False, ramp_to_stop: bool = False,
+                          clock_floor: float | None = None) -> dict:
     """Run the runner for ``duration`` s over the emulated bus; returns a summary.
     ``drop_every``: the bus loses one status packet in this many; ``robot``: what the
     controller believes (the corrected plan, ``deploy --robot``), ``physics`` the truth.
     Midair the summary has ``foot_rms_m``, the simulated feet against the plan as
     ``training/evaluate.py`` measures it (after the first fifth of the gait). ``commands``
     (a ``--commands`` source) and ``goal`` steer a policy trained with commands
-    (``ramp_to_stop``: the operator's, ``GoalOperator.ramp_to_stop``);
+    (``ramp_to_stop``: the operator's, ``GoalOperator.ramp_to_stop``; ``clock_floor``: the
+    policy's gait clock governed, ``Runner``'s);
     ``tracker`` (True: ``Tracker()``) sends the simulated torso's pose, as an overhead
     tracker would, to the ``udp:PORT`` source over a real socket. ``path``: the summary
     has ``torso_path_m``, the torso's (x, y) in the world after every simulated step."""
@@ -146,7 +148,8 @@ def run_over_emulated_bus(policy_dir: Path | None, duration: float, cfg: MotorCo
                     lambda steps, dt: torso_path.append(env.sim.torso_pos()[:2].tolist()))
             runner = Runner(dxl, cfg, Calibration(zeros, cfg.drum_radius), policy,
                             walking_scale=walking_scale, log_path=log_path, pace=False,
-                            task=task, robot=robot, commands=gate)
+                            task=task, robot=robot, commands=gate,
+                            clock_floor=clock_floor)
             x0 = env.sim.torso_pos()
             summary = runner.run(duration)
             x1 = env.sim.torso_pos()

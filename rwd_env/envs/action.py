@@ -9,6 +9,7 @@ env core calls it with N robots and the hardware runner with N = 1.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from typing import NamedTuple
 
@@ -40,6 +41,31 @@ def modulation(config: EnvConfig, a: np.ndarray) -> tuple[np.ndarray, np.ndarray
     s = c.walking_scale * (1.0 + c.modulation_scale * a[:, 4])
     turn = np.minimum(np.maximum(c.turn + c.modulation_scale * a[:, 5], -1.0), 1.0)
     return s, turn
+
+
+def clock_floor(config: EnvConfig, actions: np.ndarray, commands: np.ndarray,
+                floor: float) -> np.ndarray:
+    """Actions (n, act_dim) with the gait clock's rate held at ``floor`` (a walking scale)
+    or faster for the robots whose command (n, 2: forward m/s, yaw rate rad/s) asks to walk
+    forward (> 0); the others' as given. A governor for a command policy
+    (``EnvConfig.commands`` with ``gait_modulation``) that slows its clock to a standstill
+    while asked to walk and does not start it again (issue 28): the env's controllers and
+    the hardware runner apply it to the policy's action before ``command``."""
+    c = config
+    if not (c.commands and c.gait_modulation):
+        raise ValueError("clock_floor governs a command policy's gait clock: it needs "
+                         "commands=True and gait_modulation=True")
+    low = c.walking_scale * (1.0 - c.modulation_scale)
+    high = c.walking_scale * (1.0 + c.modulation_scale)
+    if isinstance(floor, bool) or not (isinstance(floor, int | float) and math.isfinite(floor)
+                                       and low <= floor <= high):
+        raise ValueError(f"clock_floor must be a walking scale in [{low:g}, {high:g}] (the "
+                         f"modulation's range), got {floor!r}")
+    a = np.array(actions, dtype=np.float64)
+    go = np.asarray(commands, dtype=np.float64)[:, 0] > 0
+    least = (floor / c.walking_scale - 1.0) / c.modulation_scale
+    a[go, 4] = np.maximum(a[go, 4], least)
+    return a
 
 
 def gait_clock(config: EnvConfig, tau: np.ndarray, steps: np.ndarray,

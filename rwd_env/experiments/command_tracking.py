@@ -33,10 +33,12 @@ STEPS = int(round(30.0 / CONTROL_DT))
 
 class FixedCommand(CommandedController):
     """``policy`` walking to one fixed command per robot (``commands`` (n, 2)), set on the
-    core before the reset so that no command is drawn."""
+    core before the reset so that no command is drawn; ``clock_floor``:
+    ``CommandedController``'s."""
 
-    def __init__(self, policy: Controller, commands: np.ndarray):
-        super().__init__(policy)
+    def __init__(self, policy: Controller, commands: np.ndarray,
+                 clock_floor: float | None = None):
+        super().__init__(policy, clock_floor)
         self.commands = commands
 
     def bind(self, core) -> None:
@@ -58,7 +60,8 @@ def windowed(path: np.ndarray, steps: int, period_steps: int):
     return pose_velocity(p[:-period_steps], p[period_steps:], period_steps * CONTROL_DT)
 
 
-def run(policy: Controller, robots: int, seed: int, bins: int, steps: int = STEPS) -> dict:
+def run(policy: Controller, robots: int, seed: int, bins: int, steps: int = STEPS,
+        clock_floor: float | None = None) -> dict:
     from rwd_env.envs.config import EnvConfig
     from rwd_env.gait import PAPER_FINAL_DESIGN, plan_gait
 
@@ -67,7 +70,7 @@ def run(policy: Controller, robots: int, seed: int, bins: int, steps: int = STEP
     ycen = -c.command_yaw_rate_max + (np.arange(bins) + 0.5) / bins * 2 * c.command_yaw_rate_max
     grid = np.array([(f, y) for f in fcen for y in ycen])
     cmds = grid[np.arange(robots) % len(grid)]
-    ctrl = FixedCommand(policy, cmds)
+    ctrl = FixedCommand(policy, cmds, clock_floor)
     cfg = EnvConfig(task="floor", domain_randomization=True, **ctrl.env_kwargs())
     rec = []
     r = rollout(cfg, steps, seeds=[seed + i for i in range(robots)], controller=ctrl,
@@ -103,6 +106,9 @@ def main(argv=None) -> int:
     ap.add_argument("--robots", type=int, default=100)
     ap.add_argument("--seed", type=int, default=TEST_SEED)
     ap.add_argument("--bins", type=int, default=3, help="bins per command axis")
+    ap.add_argument("--clock-floor", type=float, default=None, metavar="SCALE",
+                    help="the policy's gait clock runs at this walking scale or faster while "
+                         "the command asks it forward (rwd_env.envs.action.clock_floor)")
     ap.add_argument("--out", type=Path, default=Path("results/goal_walk"))
     a = ap.parse_args(argv)
     if a.robots < a.bins ** 2 or a.bins < 1:
@@ -115,7 +121,7 @@ def main(argv=None) -> int:
     else:
         pol = Controller(a.policy)
     try:
-        res = run(pol, a.robots, a.seed, a.bins)
+        res = run(pol, a.robots, a.seed, a.bins, clock_floor=a.clock_floor)
     except ValueError as e:
         ap.error(str(e))
     c = pol.cfg
@@ -123,13 +129,17 @@ def main(argv=None) -> int:
     who = f"--mpc --samples {a.samples} --horizon {a.horizon}" if a.mpc else \
         f"--policy {a.policy}"
     cmd = (f"python -m rwd_env.experiments.command_tracking {who} --robots "
-           f"{a.robots} --seed {a.seed} --bins {a.bins} --out {a.out}")
+           f"{a.robots} --seed {a.seed} --bins {a.bins}"
+           f"{'' if a.clock_floor is None else f' --clock-floor {a.clock_floor:g}'} --out {a.out}")
     lines = [f"Regenerate: `{cmd}`",
              f"Machine: {platform.platform()}, {os.cpu_count()} cores; {time.time() - t0:.0f} s. "
              f"{a.robots} randomised robots (env seeds {a.seed}..{a.seed + a.robots - 1}), one "
              f"fixed command each at a bin's centre; speeds over each gait period after the "
              f"first; RMS errors as a fraction of each range (forward {fr * 100:g} cm/s, yaw "
-             f"rate {yr:g} rad/s).", "",
+             f"rate {yr:g} rad/s)"
+             + ("" if a.clock_floor is None else
+                f"; the policy's gait clock runs at walking scale {a.clock_floor:g} or "
+                f"faster while the command asks it forward (`--clock-floor`)") + ".", "",
              "| forward [cm/s] | yaw rate [rad/s] | robots | forward walked [cm/s] | "
              "yaw rate walked [rad/s] | forward RMS error / range | yaw RMS error / range | "
              "falls |", "|---:|---:|---:|---:|---:|---:|---:|---:|"]
@@ -150,7 +160,8 @@ def main(argv=None) -> int:
     lines += ["", f"Target (issue 28): every bin's errors <= 0.30 of the range: "
                   f"{'met' if worst <= 0.3 else '**not met**'} (worst {worst:.2f})."]
     write_report(a.out, "command_tracking", "\n".join(lines),
-                 {"command": cmd, "machine": platform.platform(), **res})
+                 {"command": cmd, "machine": platform.platform(), "clock_floor": a.clock_floor,
+                  **res})
     return 0
 
 

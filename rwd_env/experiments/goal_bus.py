@@ -69,9 +69,10 @@ class NoiselessSensors(Controller):
 
 
 def run(policy: Path, robots: int, seed: int, goal_seed: int, seconds: float,
-        ramp_to_stop: bool = False) -> dict:
+        ramp_to_stop: bool = False, clock_floor: float | None = None) -> dict:
     """Env and bus goal walks of ``policy`` on each drawn robot; ``ramp_to_stop``: every
-    walk's operator (``GoalOperator.ramp_to_stop``), the env's and the runner's."""
+    walk's operator (``GoalOperator.ramp_to_stop``), the env's and the runner's;
+    ``clock_floor``: every walk's policy clock governed (``--clock-floor``)."""
     from rwd_env.deploy.config import MotorConfig
     from rwd_env.deploy.simrun import run_over_emulated_bus
     from rwd_env.model import sample_params
@@ -84,12 +85,14 @@ def run(policy: Path, robots: int, seed: int, goal_seed: int, seconds: float,
     # the env's walks side by side, robot k's tracker drawing what the bus run's draws
     env = gw.run(NoiselessSensors(policy), robots, 0, goal_seed, Tracker(), steps=steps,
                  params=params, goals=goals,
-                 tracker_seed=[TRACKER_SEED + k for k in range(robots)], operator=operator)
+                 tracker_seed=[TRACKER_SEED + k for k in range(robots)], operator=operator,
+                 clock_floor=clock_floor)
     # the same walks with the sensor noise the policy was trained with (one draw): how far
     # apart an imperceptible difference puts the ends, with no bus in between
     noisy = gw.run(Controller(policy), robots, 0, goal_seed, Tracker(), steps=steps,
                    params=params, goals=goals,
-                   tracker_seed=[TRACKER_SEED + k for k in range(robots)], operator=operator)
+                   tracker_seed=[TRACKER_SEED + k for k in range(robots)], operator=operator,
+                   clock_floor=clock_floor)
     rows, bus_paths = [], []
     for k in range(robots):
         e = env["robots"][k]
@@ -98,7 +101,8 @@ def run(policy: Path, robots: int, seed: int, goal_seed: int, seconds: float,
         s = run_over_emulated_bus(policy, walk_s, MotorConfig(), seed=k,
                                   physics=params[k].to_dict(), commands="udp:0",
                                   goal=tuple(float(v) for v in env["world_goals"][k]),
-                                  tracker=True, path=True, ramp_to_stop=ramp_to_stop)
+                                  tracker=True, path=True, ramp_to_stop=ramp_to_stop,
+                                  clock_floor=clock_floor)
         sim = s["coupling"].sim
         end = gw.to_world(sim.torso_pos()[:2] - start[:2], -start[2])
         yaw = float(sim.torso_rpy()[2])
@@ -186,13 +190,17 @@ def main(argv=None) -> int:
     ap.add_argument("--ramp-to-stop", action="store_true",
                     help="every walk's operator slows to zero at its stop radius "
                          "(GoalOperator.ramp_to_stop), the runner's included")
+    ap.add_argument("--clock-floor", type=float, default=None, metavar="SCALE",
+                    help="every walk's policy clock runs at this walking scale or faster "
+                         "while the command asks it forward, the runner's included")
     ap.add_argument("--out", type=Path, default=Path("results/goal_walk/bus"))
     a = ap.parse_args(argv)
     if a.robots < 1 or not a.seconds >= 1.0:
         ap.error(f"need --robots >= 1 and --seconds >= 1, got {a.robots}, {a.seconds}")
     t0 = time.time()
     try:
-        res = run(a.policy, a.robots, a.seed, a.goal_seed, a.seconds, a.ramp_to_stop)
+        res = run(a.policy, a.robots, a.seed, a.goal_seed, a.seconds, a.ramp_to_stop,
+                  a.clock_floor)
     except ValueError as e:
         ap.error(str(e))
     rows = res["robots"]
@@ -208,7 +216,9 @@ def main(argv=None) -> int:
     seconds = "" if a.seconds == gw.STEPS * gw.CONTROL_DT else f" --seconds {a.seconds:g}"
     cmd = (f"python -m rwd_env.experiments.goal_bus --policy {a.policy} --robots {a.robots} "
            f"--seed {a.seed} --goal-seed {a.goal_seed}{seconds}"
-           f"{' --ramp-to-stop' if a.ramp_to_stop else ''} --out {a.out}")
+           f"{' --ramp-to-stop' if a.ramp_to_stop else ''}"
+           f"{'' if a.clock_floor is None else f' --clock-floor {a.clock_floor:g}'}"
+           f" --out {a.out}")
 
     def cm(x):
         m, ci = mean_ci(x)
@@ -230,8 +240,11 @@ def main(argv=None) -> int:
         f"{GoalOperator.yaw_gain:g} rad/s per rad of bearing error, slows the robot inside "
         f"{GoalOperator.slow_radius * 100:g} cm and stops it within "
         f"{gw.STOP_RADIUS * 100:g} cm of its goal"
-        + (", its forward command falling to zero at the stop (`--ramp-to-stop`)."
-           if a.ramp_to_stop else "."), "",
+        + (", its forward command falling to zero at the stop (`--ramp-to-stop`)"
+           if a.ramp_to_stop else "")
+        + ("" if a.clock_floor is None else
+           f"; the policy's gait clock runs at walking scale {a.clock_floor:g} or faster "
+           f"while the command asks it forward (`--clock-floor`)") + ".", "",
         "Each walk's end against its goal:", "",
         "| walk | within 3 cm | distance to the goal [cm] |", "|---|---:|---:|",
         f"| env, no sensor noise (the reference) | {np.mean(env_err <= gw.ARRIVED_M):.0%} | "
@@ -257,7 +270,7 @@ def main(argv=None) -> int:
     write_report(a.out, "goal_bus", "\n".join(lines),
                  {"command": cmd, "machine": platform.platform(), "robots": rows,
                   "seed": a.seed, "goal_seed": a.goal_seed, "seconds": a.seconds,
-                  "ramp_to_stop": a.ramp_to_stop})
+                  "ramp_to_stop": a.ramp_to_stop, "clock_floor": a.clock_floor})
     _plot(res, a.out)
     return 0
 

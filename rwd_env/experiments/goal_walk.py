@@ -40,6 +40,7 @@ from pathlib import Path
 
 import numpy as np
 
+from rwd_env.envs.action import clock_floor as governed_clock
 from rwd_env.evaluation import TEST_SEED, Controller, mean_ci, rollout
 from rwd_env.experiments.report import write_report
 from rwd_env.operator import (
@@ -142,14 +143,20 @@ def draw_goals(n: int, room: float, seed: int) -> np.ndarray:
 class CommandedController(Controller):
     """A command-conditioned policy (a ``Controller``) walking to commands set from
     outside: ``walk_to`` puts them on the core (reward, info) and into the observation's
-    ``command`` piece, as the hardware runner builds it, before the policy acts."""
+    ``command`` piece, as the hardware runner builds it, before the policy acts.
+    ``clock_floor`` (a walking scale): the gait clock runs at least that fast while the
+    command asks to walk forward (``rwd_env.envs.action.clock_floor``, as the runner's
+    ``--clock-floor``); None: the policy's own clock."""
 
-    def __init__(self, policy: Controller):
+    def __init__(self, policy: Controller, clock_floor: float | None = None):
         self.inner = policy
         self.name, self.run_dir, self.cfg = policy.name, policy.run_dir, policy.cfg
         if self.cfg is None or not self.cfg.commands:
             raise ValueError(f"{policy.name} takes no command: this steers a policy trained "
                              f"with commands (EnvConfig.commands)")
+        if clock_floor is not None:  # refused here, before any walk, if it cannot apply
+            governed_clock(self.cfg, np.zeros((1, 6)), np.zeros((1, 2)), clock_floor)
+        self.clock_floor = clock_floor
 
     def env_kwargs(self) -> dict:
         return self.inner.env_kwargs()
@@ -165,7 +172,10 @@ class CommandedController(Controller):
         self.core.set_command(alive, commands[alive])
         obs = obs.copy()
         obs[:, self.slot] = commands
-        return self.inner.act(obs, act_dim)
+        a = self.inner.act(obs, act_dim)
+        if self.clock_floor is None:
+            return a
+        return governed_clock(self.cfg, a, commands, self.clock_floor)
 
 
 class SteeredController(CommandedController):
@@ -177,8 +187,9 @@ class SteeredController(CommandedController):
     ``forward_max``: m/s, by default the policy's command range)."""
 
     def __init__(self, policy: Controller, goals: np.ndarray, tracker: Tracker, seed,
-                 stop_radius: float = STOP_RADIUS, operator: dict | None = None):
-        super().__init__(policy)
+                 stop_radius: float = STOP_RADIUS, operator: dict | None = None,
+                 clock_floor: float | None = None):
+        super().__init__(policy, clock_floor)
         self.goals, self.tracker_cfg, self.seed = goals, tracker, seed
         self.stop_radius = stop_radius
         self.operator = dict(operator or {})
@@ -239,7 +250,7 @@ class SteeredController(CommandedController):
 def run(policy: Controller, robots: int, seed: int, goal_seed: int, tracker: Tracker,
         steps: int = STEPS, stop_radius: float = STOP_RADIUS, params=None,
         goals: np.ndarray | None = None, tracker_seed=None, operator: dict | None = None,
-        open_loop: bool = True) -> dict:
+        open_loop: bool = True, clock_floor: float | None = None) -> dict:
     """``policy`` (a command-conditioned ``Controller``) steered to one goal per robot.
 
     By default robot i is the randomised robot of env seed ``seed`` + i, the goals are
@@ -248,7 +259,8 @@ def run(policy: Controller, robots: int, seed: int, goal_seed: int, tracker: Tra
     instead, from the home pose and without randomisation (what the emulated bus
     simulates); ``goals`` (robots, 2) m in the start frame replaces the draw;
     ``tracker_seed`` the tracker's noise seed (one per robot: a tracker each);
-    ``operator`` the ``GoalOperator`` settings (``SteeredController``'s). Without
+    ``operator`` the ``GoalOperator`` settings (``SteeredController``'s); ``clock_floor``
+    the policy's gait clock governed (``CommandedController``'s). Without
     ``open_loop`` the unsteered open loop is not walked and its rows' figures are None."""
     from rwd_env.envs.config import EnvConfig
 
@@ -262,7 +274,7 @@ def run(policy: Controller, robots: int, seed: int, goal_seed: int, tracker: Tra
         raise ValueError(f"goals must be finite, shape ({robots}, 2), got {goals.tolist()}")
     ctrl = SteeredController(policy, goals, tracker,
                              goal_seed if tracker_seed is None else tracker_seed, stop_radius,
-                             operator)
+                             operator, clock_floor)
     randomized = params is None
     cfg = EnvConfig(task="floor", domain_randomization=randomized, **ctrl.env_kwargs())
     robot = {"seeds": seeds} if randomized else {"params": list(params)}
@@ -317,7 +329,7 @@ def run(policy: Controller, robots: int, seed: int, goal_seed: int, tracker: Tra
 
 def video(policy: Controller, seed: int, goal, tracker: Tracker, out: Path,
           steps: int = STEPS, stop_radius: float = STOP_RADIUS,
-          operator: dict | None = None) -> Path | None:
+          operator: dict | None = None, clock_floor: float | None = None) -> Path | None:
     """MP4 of one robot (env seed ``seed``, randomised) walking alone to ``goal`` (m, start
     frame) steered by the simulated operator, every 5th step, 640 x 480: the torso tracked
     from behind-left beside the scene from above, the goal a red pole on a disc of the 3 cm
@@ -336,7 +348,7 @@ def video(policy: Controller, seed: int, goal, tracker: Tracker, out: Path,
         print(f"video skipped: {e}")
         return None
     ctrl = SteeredController(policy, np.asarray([goal], dtype=float), tracker, seed,
-                             stop_radius, operator)
+                             stop_radius, operator, clock_floor)
     cfg = EnvConfig(task="floor", domain_randomization=True, **ctrl.env_kwargs())
     frames: list = []
     holder: dict = {}
@@ -486,6 +498,9 @@ def main(argv=None) -> int:
     ap.add_argument("--ramp-to-stop", action="store_true",
                     help="the operator's forward command falls to zero at the stop radius "
                          "(GoalOperator.ramp_to_stop), not at the goal")
+    ap.add_argument("--clock-floor", type=float, default=None, metavar="SCALE",
+                    help="the policy's gait clock runs at this walking scale or faster while "
+                         "the operator asks it forward (rwd_env.envs.action.clock_floor)")
     ap.add_argument("--seconds", type=float, default=STEPS * CONTROL_DT,
                     help="s: the longest walk")
     ap.add_argument("--out", type=Path, default=Path("results/goal_walk"))
@@ -516,7 +531,7 @@ def main(argv=None) -> int:
         else:
             ctrl = OpenLoopSteering() if a.steer_open_loop else Controller(a.policy)
         res = run(ctrl, a.robots, a.seed, a.goal_seed, tracker, steps,
-                  stop_radius=a.stop_radius, operator=operator)
+                  stop_radius=a.stop_radius, operator=operator, clock_floor=a.clock_floor)
     except ValueError as e:
         ap.error(str(e))
     rows = res["robots"]
@@ -526,7 +541,8 @@ def main(argv=None) -> int:
     who = ("--steer-open-loop" if a.steer_open_loop else
            f"--mpc --samples {a.samples} --horizon {a.horizon}" if a.mpc else
            f"--policy {a.policy}")
-    flags = operator_flags(a.yaw_gain, a.slow_radius, a.stop_radius, a.ramp_to_stop)
+    flags = operator_flags(a.yaw_gain, a.slow_radius, a.stop_radius, a.ramp_to_stop) \
+        + ("" if a.clock_floor is None else f" --clock-floor {a.clock_floor:g}")
     cmd = (f"{'MUJOCO_GL=egl ' if a.video else ''}python -m rwd_env.experiments.goal_walk "
            f"{who} --robots {a.robots} --seed {a.seed} --goal-seed {a.goal_seed}{flags}"
            f"{'' if steps == STEPS else f' --seconds {a.seconds:g}'} "
@@ -555,7 +571,10 @@ def main(argv=None) -> int:
         f"turns at {a.yaw_gain:g} rad/s per rad of bearing error, slows the robot inside "
         f"{a.slow_radius * 100:g} cm"
         f"{' (to zero forward at the stop radius)' if a.ramp_to_stop else ''} and stops it "
-        f"within {a.stop_radius * 100:g} cm of its goal.", "",
+        f"within {a.stop_radius * 100:g} cm of its goal"
+        + ("" if a.clock_floor is None else
+           f"; the policy's gait clock runs at walking scale {a.clock_floor:g} or faster "
+           f"while the command asks it forward (`--clock-floor`)") + ".", "",
         "| figure | value |", "|---|---:|",
         f"| ended within {ARRIVED_M * 100:.0f} cm of the goal | {within:.0%} |",
         f"| distance to the goal at the end [m] | {fig['error_m']:.3f} ± "
@@ -575,12 +594,13 @@ def main(argv=None) -> int:
                  {"command": cmd, "machine": platform.platform(), "robots": rows,
                   "room_m": res["room_m"], "goal_seed": a.goal_seed,
                   "tracker": dataclasses.asdict(tracker), "summary": fig,
-                  "operator": {**operator, "stop_radius": a.stop_radius}})
+                  "operator": {**operator, "stop_radius": a.stop_radius},
+                  "clock_floor": a.clock_floor})
     _plot(res, a.out)
     if a.video:
         goal = draw_goals(a.robots, res["room_m"], a.goal_seed)[0]
         path = video(ctrl, a.seed, goal, tracker, a.out, steps, stop_radius=a.stop_radius,
-                     operator=operator)
+                     operator=operator, clock_floor=a.clock_floor)
         if path is not None:
             with open(a.out / "goal_walk.md", "a") as f:
                 f.write(f"\nVideo: `{path.name}`, robot {a.seed} walked alone to its goal "
