@@ -127,6 +127,37 @@ def test_goal_walk_clock_floor_is_in_its_command_and_json(tmp_path):
     assert "walking scale 0.5 or faster" in (out / "goal_walk.md").read_text()
 
 
+def test_clock_figures_count_stopped_steps_the_longest_stop_and_a_stop_at_the_end():
+    """Gait times of 150 running steps (rate 1), 30 stopped (rate 0.01), 20 running, 100
+    stopped: 130 stopped steps (2.6 s), the longest 100 (2 s), stopped over the last 2 s;
+    the same walk cut before its last stop ends running."""
+    from rwd_env.experiments.clock_probe import clock_figures
+
+    dt = 0.02
+    rate = np.r_[np.ones(150), np.full(30, 0.01), np.ones(20), np.full(100, 0.01)]
+    tau = np.cumsum(rate * dt)
+    f = clock_figures(tau, 300, dt)
+    assert f["clock_stopped_s"] == pytest.approx(2.6, abs=1e-9)
+    assert f["longest_stop_s"] == pytest.approx(2.0, abs=1e-9)
+    assert f["stopped_at_end"] is True
+    g = clock_figures(tau, 200, dt)
+    assert g["longest_stop_s"] == pytest.approx(0.6, abs=1e-9) and g["stopped_at_end"] is False
+
+
+def test_clock_probe_walks_each_robot_with_and_without_the_floor(tmp_path):
+    from rwd_env.experiments import clock_probe
+
+    out = tmp_path / "cp"
+    assert clock_probe.main(["--policy", str(REPO / "policies/floor_command_goal"),
+                             "--robots", "2", "--seconds", "1", "--out", str(out)]) == 0
+    d = json.loads((out / "clock_probe.json").read_text())
+    assert [r["seed"] for r in d["own"]] == [r["seed"] for r in d["governed"]] == \
+        [900000, 900001]
+    assert all(r["clock_stopped_s"] == 0.0 for r in d["governed"])  # floor 0.5 > 0.05
+    md = (out / "clock_probe.md").read_text()
+    assert md.startswith(f"Regenerate: `{d['command']}`") and "| floor 0.5 |" in md
+
+
 def test_goal_walk_feeds_the_operators_command_to_the_policy_and_records_each_robot():
     """Two robots for 3 s: goals lie ahead inside the room, the policy's observation
     carries the operator's command (zero before the tracker's first report at 0.1 s, then
