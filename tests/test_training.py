@@ -446,3 +446,37 @@ def test_floor_speed_limit_probe_walks_the_policy_at_each_limit(tmp_path, monkey
         assert (r["over_safe"] > 0) == (r["longest_over_safe_periods"] > 0)
     assert (tmp_path / "floor_speed_limit.md").read_text().count("\n| ") == 3
     assert json.loads((tmp_path / "floor_speed_limit.json").read_text())["seeds"] == [500000]
+
+
+def test_clock_governed_policy_applies_the_floor_to_the_drawn_command():
+    """evaluate --clock-floor: a command policy runs under ClockGoverned, whose action has
+    the floor's clock entry where the env's drawn command asks forward and the policy's
+    own elsewhere; its name says so; the open loop cannot be governed."""
+    import evaluate
+
+    from rwd_env.envs.config import EnvConfig
+
+    class SlowClock(evaluate.Controller):
+        def __init__(self):
+            super().__init__(None)
+            self.name = "slow"
+            self.cfg = EnvConfig(commands=True, gait_modulation=True, modulation_scale=0.99)
+
+        def bind(self, core):
+            pass
+
+        def act(self, obs, act_dim):
+            a = np.zeros((len(obs), act_dim))
+            a[:, 4] = -1.0
+            return a
+
+    class Core:
+        command = np.array([[0.02, 0.0], [0.0, 0.05]])
+
+    g = evaluate.ClockGoverned(SlowClock(), 0.5)
+    g.bind(Core())
+    assert g.name == "slow_clock0.5"
+    assert g.act(np.zeros((2, 3)), 6)[:, 4] == pytest.approx([(0.5 - 1) / 0.99, -1.0],
+                                                             abs=1e-15)
+    with pytest.raises(ValueError, match="not the open loop"):
+        evaluate.ClockGoverned(evaluate.Controller(None), 0.5)

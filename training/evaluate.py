@@ -75,15 +75,45 @@ def with_walk_cost(episode: dict) -> dict:
     return dict(episode, walk_cost=walk_cost(episode))
 
 
+class ClockGoverned(Controller):
+    """A command policy (``Controller``) with its gait clock governed by
+    ``rwd_env.envs.action.clock_floor`` at ``floor`` (a walking scale) under the commands
+    the env draws (the core's ``command`` in force), as ``goal_walk --clock-floor`` and
+    the runner's ``--clock-floor`` govern it; named ``<policy>_clock<floor>``."""
+
+    def __init__(self, inner: Controller, floor: float):
+        from rwd_env.envs.action import clock_floor
+
+        self.inner, self.floor, self._govern = inner, floor, clock_floor
+        self.name, self.run_dir, self.cfg = f"{inner.name}_clock{floor:g}", inner.run_dir, \
+            inner.cfg
+        if self.cfg is None:
+            raise ValueError("--clock-floor governs a command policy, not the open loop")
+        clock_floor(self.cfg, np.zeros((1, 6)), np.zeros((1, 2)), floor)  # refused if bad
+
+    def env_kwargs(self) -> dict:
+        return self.inner.env_kwargs()
+
+    def bind(self, core) -> None:
+        self.core = core
+        self.inner.bind(core)
+
+    def act(self, obs: np.ndarray, act_dim: int) -> np.ndarray:
+        return self._govern(self.cfg, self.inner.act(obs, act_dim), self.core.command,
+                            self.floor)
+
+
 def evaluate(env_id: str, policies: list[Path], episodes: int, out: Path, split: str,
              conditions: list[str], video: bool, physics: Path | None = None,
-             identified_robot: bool = False, design: Path | None = None) -> dict:
+             identified_robot: bool = False, design: Path | None = None,
+             clock_floor: float | None = None) -> dict:
     """Every controller on the same seeds; ``physics``: a PhysicsParams JSON for every
     controller instead of the default (the base of the randomised draws too);
     ``identified_robot``: every controller believes each episode's robot as identified
     (``EnvConfig.identified_robot``: the same drawn belief per seed for all), the open loop
     being the plan corrected for that belief; ``design``: a ``RobotDesign`` JSON every
-    controller runs on (the open loop its plan; a policy trained on it brings it too)."""
+    controller runs on (the open loop its plan; a policy trained on it brings it too);
+    ``clock_floor``: each policy trained with commands runs under ``ClockGoverned``."""
     from rwd_env.design import load_design
     from rwd_env.params import load_physics
 
@@ -93,6 +123,9 @@ def evaluate(env_id: str, policies: list[Path], episodes: int, out: Path, split:
     if identified_robot:
         extra["identified_robot"] = True
     ctrls = [Controller(None)] + [Controller(p) for p in policies]
+    if clock_floor is not None:
+        ctrls = [ClockGoverned(c, clock_floor) if c.cfg is not None and c.cfg.commands else c
+                 for c in ctrls]
     names = [c.name for c in ctrls]
     if len(set(names)) != len(names):  # results are keyed by name: two would overwrite
         raise ValueError(f"policies must have distinct directory names, got {names}")
@@ -127,7 +160,8 @@ def evaluate(env_id: str, policies: list[Path], episodes: int, out: Path, split:
            + f" --out {out}" + (" --video" if video else "")
            + (f" --physics {physics}" if physics else "")
            + (" --identified-robot" if identified_robot else "")
-           + (f" --design {design}" if design else ""))
+           + (f" --design {design}" if design else "")
+           + (f" --clock-floor {clock_floor:g}" if clock_floor is not None else ""))
     lines = [f"Regenerate: `{cmd}`",
              f"Machine: {platform.platform()}, {os.cpu_count()} cores. Split `{split}`: "
              f"seeds {start}..{start + episodes - 1}, the same for every controller; "
@@ -363,6 +397,10 @@ def main(argv=None) -> int:
     ap.add_argument("--design", type=Path, default=None,
                     help="RobotDesign JSON every controller runs on (rwd_env.design; default "
                          "the paper's robot)")
+    ap.add_argument("--clock-floor", type=float, default=None, metavar="SCALE",
+                    help="each policy trained with commands runs with its gait clock at this "
+                         "walking scale or faster while its drawn command asks it forward "
+                         "(rwd_env.envs.action.clock_floor)")
     a = ap.parse_args(argv)
     import gymnasium as gym
 
@@ -377,7 +415,7 @@ def main(argv=None) -> int:
         return 2
     try:
         evaluate(a.env, a.policy, a.episodes, a.out, a.split, a.conditions, a.video,
-                 a.physics, a.identified_robot, a.design)
+                 a.physics, a.identified_robot, a.design, a.clock_floor)
     except (PolicyFileError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
