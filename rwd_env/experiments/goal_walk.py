@@ -22,6 +22,11 @@ near the goal), ``fell``, ``time_s`` (when it first came within
 The open loop walks the same robots unsteered, for its speed. Writes
 ``<out>/goal_walk.{md,json}`` and ``goal_walk.png`` (the paths from above).
 
+``--clock-floor SCALE`` keeps the policy's gait clock at that walking scale or faster
+while the operator asks it forward (``rwd_env.envs.action.clock_floor``; the runner's
+``--clock-floor``): ``policies/floor_command_goal`` otherwise stops its clock while still
+asked to walk (``results/goal_walk/clock_floor/``).
+
 ``--steer-open-loop`` instead of ``--policy`` steers the open loop itself, the baseline any
 command policy has to beat: ``OpenLoopSteering`` turns the operator's command into the
 gait's own inputs (walking scale and turn), by the open loop's measured response
