@@ -599,6 +599,21 @@ def test_goal_walk_summary_has_no_heading_without_arrivals():
             s["path_speed_cm_s"]) == (0.0, None, None, None)
 
 
+def test_goal_walk_summary_counts_peak_tensions_at_the_safe_tension():
+    """Rows with peak_tension_N: mean, largest and the share at or above 120 N (one of
+    three exactly at it); rows without it (older walks) give no tension figures."""
+    from rwd_env.experiments.goal_walk import summarise
+
+    rows = [{"error_m": 0.01, "time_s": 5.0, "heading_error_rad": 0.1, "path_speed_cm_s": 2.0,
+             "fell": False, "peak_tension_N": t} for t in (90.0, 120.0, 60.0)]
+    s = summarise(rows)
+    assert (s["peak_tension_mean_N"], s["peak_tension_max_N"]) == (90.0, 120.0)
+    assert s["at_or_above_safe_tension"] == 1 / 3
+    for r in rows:
+        del r["peak_tension_N"]
+    assert "peak_tension_max_N" not in summarise(rows)
+
+
 @pytest.mark.parametrize("policy", ["floor_command", "floor_command_goal"])
 def test_goal_walk_summary_gives_the_committed_tables_figures(policy):
     """The committed test walks' tables show what summarise makes of their rows."""
@@ -622,6 +637,7 @@ def test_goal_walk_cli_writes_its_walks_summary(tmp_path):
                     "--seed", "500000", "--seconds", "1", "--out", str(tmp_path)]) == 0
     res = json.loads((tmp_path / "goal_walk.json").read_text())
     assert len(res["robots"]) == 2 and res["summary"] == gw.summarise(res["robots"])
+    assert all(r["peak_tension_N"] > 0 for r in res["robots"])
     assert " --seconds 1 --out " in res["command"]
     assert (tmp_path / "goal_walk.png").exists()
 

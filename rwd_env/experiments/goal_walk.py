@@ -18,9 +18,10 @@ frame: the start at the origin, +x its start heading), the distance between them
 (``error_m``), the heading error there (``heading_error_rad``: the torso's yaw against
 the bearing from the start to the goal, the way it was sent, which the operator holds
 near the goal), ``fell``, ``time_s`` (when it first came within
-``ARRIVED_M`` of the goal; None if never) and the speed along the straight path to it.
-The open loop walks the same robots unsteered, for its speed. Writes
-``<out>/goal_walk.{md,json}`` and ``goal_walk.png`` (the paths from above).
+``ARRIVED_M`` of the goal; None if never), the speed along the straight path to it and
+the walk's peak wire tension (``peak_tension_N``). The open loop walks the same robots
+unsteered, for its speed. Writes ``<out>/goal_walk.{md,json}`` and ``goal_walk.png`` (the
+paths from above).
 
 ``--clock-floor SCALE`` keeps the policy's gait clock at that walking scale or faster
 while the operator asks it forward (``rwd_env.envs.action.clock_floor``; the runner's
@@ -325,6 +326,7 @@ def run(policy: Controller, robots: int, seed: int, goal_seed: int, tracker: Tra
             "walk_s": steps * CONTROL_DT,
             "path_speed_cm_s": None if np.isnan(first[i]) else
             float(100 * np.hypot(*g) / first[i]),
+            "peak_tension_N": float(e["peak_tension_N"]),
             "open_loop_speed_cm_s": None if ol is None else
             float(ol["episodes"][i]["free_speed_cm_s"]),
             "open_loop_fell": None if ol is None else bool(ol["episodes"][i]["fell"])})
@@ -424,7 +426,11 @@ def summarise(rows: list[dict]) -> dict:
     within ``ARRIVED_M`` of the goal and the share that came within it at some moment, the
     mean distance at the end and the heading error of the robots that ended within it,
     each with its 95 % interval (None without arrivals), the mean speed along the straight
-    path of the robots that came within it, and the share that fell."""
+    path of the robots that came within it, and the share that fell; with rows that hold
+    it (walks written since it was recorded), the peak wire tension's mean and largest
+    over the robots and the share at or above ``rwd_env.mpc.SAFE_TENSION_N``."""
+    from rwd_env.mpc import SAFE_TENSION_N
+
     err = np.array([r["error_m"] for r in rows], dtype=float)
     ended = err <= ARRIVED_M
     hd = np.array([r["heading_error_rad"] for r in rows], dtype=float)[ended]
@@ -432,12 +438,17 @@ def summarise(rows: list[dict]) -> dict:
     e_m, e_ci = mean_ci(err)
     h_m, h_ci = mean_ci(hd) if len(hd) else (None, None)
     h_ci = h_ci if h_ci is not None and math.isfinite(h_ci) else None  # one arrival: none
-    return {"ended_within": float(ended.mean()),
-            "came_within": float(np.mean([r["time_s"] is not None for r in rows])),
-            "error_m": e_m, "error_ci_m": e_ci,
-            "heading_error_rad": h_m, "heading_error_ci_rad": h_ci,
-            "path_speed_cm_s": float(np.mean(sp)) if sp else None,
-            "fell": float(np.mean([r["fell"] for r in rows]))}
+    fig = {"ended_within": float(ended.mean()),
+           "came_within": float(np.mean([r["time_s"] is not None for r in rows])),
+           "error_m": e_m, "error_ci_m": e_ci,
+           "heading_error_rad": h_m, "heading_error_ci_rad": h_ci,
+           "path_speed_cm_s": float(np.mean(sp)) if sp else None,
+           "fell": float(np.mean([r["fell"] for r in rows]))}
+    if all("peak_tension_N" in r for r in rows):
+        pk = np.array([r["peak_tension_N"] for r in rows], dtype=float)
+        fig.update(peak_tension_mean_N=float(pk.mean()), peak_tension_max_N=float(pk.max()),
+                   at_or_above_safe_tension=float(np.mean(pk >= SAFE_TENSION_N)))
+    return fig
 
 
 def operator_flags(yaw_gain: float, slow_radius: float, stop_radius: float,
