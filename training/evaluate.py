@@ -82,14 +82,14 @@ class ClockGoverned(Controller):
     the runner's ``--clock-floor`` govern it; named ``<policy>_clock<floor>``."""
 
     def __init__(self, inner: Controller, floor: float):
-        from rwd_env.envs.action import clock_floor
+        from rwd_env.envs.action import clock_floor, clock_floor_action
 
         self.inner, self.floor, self._govern = inner, floor, clock_floor
         self.name, self.run_dir, self.cfg = f"{inner.name}_clock{floor:g}", inner.run_dir, \
             inner.cfg
         if self.cfg is None:
             raise ValueError("--clock-floor governs a command policy, not the open loop")
-        clock_floor(self.cfg, np.zeros((1, 6)), np.zeros((1, 2)), floor)  # refused if bad
+        clock_floor_action(self.cfg, floor)  # refused if bad
 
     def env_kwargs(self) -> dict:
         return self.inner.env_kwargs()

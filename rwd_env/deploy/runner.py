@@ -220,8 +220,7 @@ class Runner:
         if clock_floor is not None:
             if commands is None:
                 raise PolicyMismatch("--clock-floor governs a policy walking to --commands")
-            contract_action.clock_floor(self.env_cfg, np.zeros((1, self.act_dim)),
-                                        np.zeros((1, 2)), clock_floor)  # refused if bad
+            contract_action.clock_floor_action(self.env_cfg, clock_floor)  # refused if bad
         self.clock_floor = clock_floor
         self.command_log: list[list[float]] = []  # the command of each gait cycle
         self.dry_run, self.pace = dry_run, pace

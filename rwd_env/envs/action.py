@@ -43,14 +43,10 @@ def modulation(config: EnvConfig, a: np.ndarray) -> tuple[np.ndarray, np.ndarray
     return s, turn
 
 
-def clock_floor(config: EnvConfig, actions: np.ndarray, commands: np.ndarray,
-                floor: float) -> np.ndarray:
-    """Actions (n, act_dim) with the gait clock's rate held at ``floor`` (a walking scale)
-    or faster for the robots whose command (n, 2: forward m/s, yaw rate rad/s) asks to walk
-    forward (> 0); the others' as given. A governor for a command policy
-    (``EnvConfig.commands`` with ``gait_modulation``) that slows its clock to a standstill
-    while asked to walk and does not start it again (issue 28): the env's controllers and
-    the hardware runner apply it to the policy's action before ``command``."""
+def clock_floor_action(config: EnvConfig, floor: float) -> float:
+    """The gait-clock action (entry 4) whose walking scale is ``floor`` under ``config``;
+    a clear error unless ``config`` is a command policy's with gait modulation and
+    ``floor`` a walking scale the modulation reaches."""
     c = config
     if not (c.commands and c.gait_modulation):
         raise ValueError("clock_floor governs a command policy's gait clock: it needs "
@@ -61,9 +57,21 @@ def clock_floor(config: EnvConfig, actions: np.ndarray, commands: np.ndarray,
                                        and low <= floor <= high):
         raise ValueError(f"clock_floor must be a walking scale in [{low:g}, {high:g}] (the "
                          f"modulation's range), got {floor!r}")
+    return (floor / c.walking_scale - 1.0) / c.modulation_scale
+
+
+def clock_floor(config: EnvConfig, actions: np.ndarray, commands: np.ndarray,
+                floor: float) -> np.ndarray:
+    """Actions (n, act_dim) with the gait clock's rate held at ``floor`` (a walking scale)
+    or faster for the robots whose command (n, 2: forward m/s, yaw rate rad/s) asks to walk
+    forward (> 0); the others' as given. A governor for a command policy
+    (``EnvConfig.commands`` with ``gait_modulation``) that slows its clock to a standstill
+    while asked to walk and does not start it again (issue 28): the env's controllers and
+    the hardware runner apply it to the policy's action before ``command``; they check
+    the floor first with ``clock_floor_action``."""
+    least = clock_floor_action(config, floor)
     a = np.array(actions, dtype=np.float64)
     go = np.asarray(commands, dtype=np.float64)[:, 0] > 0
-    least = (floor / c.walking_scale - 1.0) / c.modulation_scale
     a[go, 4] = np.maximum(a[go, 4], least)
     return a
 

@@ -24,7 +24,11 @@ from pathlib import Path
 import numpy as np
 
 from rwd_env.evaluation import TEST_SEED, Controller, rollout
-from rwd_env.experiments.goal_walk import CommandedController
+from rwd_env.experiments.goal_walk import (
+    CommandedController,
+    clock_floor_flag,
+    clock_floor_note,
+)
 from rwd_env.experiments.report import write_report
 from rwd_env.params import CONTROL_DT
 
@@ -129,17 +133,14 @@ def main(argv=None) -> int:
     who = f"--mpc --samples {a.samples} --horizon {a.horizon}" if a.mpc else \
         f"--policy {a.policy}"
     cmd = (f"python -m rwd_env.experiments.command_tracking {who} --robots "
-           f"{a.robots} --seed {a.seed} --bins {a.bins}"
-           f"{'' if a.clock_floor is None else f' --clock-floor {a.clock_floor:g}'} --out {a.out}")
+           f"{a.robots} --seed {a.seed} --bins {a.bins}{clock_floor_flag(a.clock_floor)} "
+           f"--out {a.out}")
     lines = [f"Regenerate: `{cmd}`",
              f"Machine: {platform.platform()}, {os.cpu_count()} cores; {time.time() - t0:.0f} s. "
              f"{a.robots} randomised robots (env seeds {a.seed}..{a.seed + a.robots - 1}), one "
              f"fixed command each at a bin's centre; speeds over each gait period after the "
              f"first; RMS errors as a fraction of each range (forward {fr * 100:g} cm/s, yaw "
-             f"rate {yr:g} rad/s)"
-             + ("" if a.clock_floor is None else
-                f"; the policy's gait clock runs at walking scale {a.clock_floor:g} or "
-                f"faster while the command asks it forward (`--clock-floor`)") + ".", "",
+             f"rate {yr:g} rad/s){clock_floor_note(a.clock_floor)}.", "",
              "| forward [cm/s] | yaw rate [rad/s] | robots | forward walked [cm/s] | "
              "yaw rate walked [rad/s] | forward RMS error / range | yaw RMS error / range | "
              "falls |", "|---:|---:|---:|---:|---:|---:|---:|---:|"]

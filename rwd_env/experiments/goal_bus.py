@@ -217,8 +217,7 @@ def main(argv=None) -> int:
     cmd = (f"python -m rwd_env.experiments.goal_bus --policy {a.policy} --robots {a.robots} "
            f"--seed {a.seed} --goal-seed {a.goal_seed}{seconds}"
            f"{' --ramp-to-stop' if a.ramp_to_stop else ''}"
-           f"{'' if a.clock_floor is None else f' --clock-floor {a.clock_floor:g}'}"
-           f" --out {a.out}")
+           f"{gw.clock_floor_flag(a.clock_floor)} --out {a.out}")
 
     def cm(x):
         m, ci = mean_ci(x)
@@ -241,10 +240,7 @@ def main(argv=None) -> int:
         f"{GoalOperator.slow_radius * 100:g} cm and stops it within "
         f"{gw.STOP_RADIUS * 100:g} cm of its goal"
         + (", its forward command falling to zero at the stop (`--ramp-to-stop`)"
-           if a.ramp_to_stop else "")
-        + ("" if a.clock_floor is None else
-           f"; the policy's gait clock runs at walking scale {a.clock_floor:g} or faster "
-           f"while the command asks it forward (`--clock-floor`)") + ".", "",
+           if a.ramp_to_stop else "") + gw.clock_floor_note(a.clock_floor) + ".", "",
         "Each walk's end against its goal:", "",
         "| walk | within 3 cm | distance to the goal [cm] |", "|---|---:|---:|",
         f"| env, no sensor noise (the reference) | {np.mean(env_err <= gw.ARRIVED_M):.0%} | "

@@ -47,6 +47,7 @@ from pathlib import Path
 import numpy as np
 
 from rwd_env.envs.action import clock_floor as governed_clock
+from rwd_env.envs.action import clock_floor_action
 from rwd_env.evaluation import TEST_SEED, Controller, mean_ci, rollout
 from rwd_env.experiments.report import write_report
 from rwd_env.operator import (
@@ -161,7 +162,7 @@ class CommandedController(Controller):
             raise ValueError(f"{policy.name} takes no command: this steers a policy trained "
                              f"with commands (EnvConfig.commands)")
         if clock_floor is not None:  # refused here, before any walk, if it cannot apply
-            governed_clock(self.cfg, np.zeros((1, 6)), np.zeros((1, 2)), clock_floor)
+            clock_floor_action(self.cfg, clock_floor)
         self.clock_floor = clock_floor
 
     def env_kwargs(self) -> dict:
@@ -463,6 +464,19 @@ def operator_flags(yaw_gain: float, slow_radius: float, stop_radius: float,
         + (" --ramp-to-stop" if ramp_to_stop else "")
 
 
+def clock_floor_flag(floor: float | None) -> str:
+    """The command line's ``--clock-floor`` flag for ``floor`` ("" for none)."""
+    return "" if floor is None else f" --clock-floor {floor:g}"
+
+
+def clock_floor_note(floor: float | None) -> str:
+    """The reports' clause on a governed clock ("" for none), to end their setting's
+    sentence with."""
+    return "" if floor is None else (f"; the policy's gait clock runs at walking scale "
+                                     f"{floor:g} or faster while the command asks it "
+                                     f"forward (`--clock-floor`)")
+
+
 def _plot(res: dict, out: Path) -> None:
     import matplotlib
 
@@ -558,7 +572,7 @@ def main(argv=None) -> int:
            f"--mpc --samples {a.samples} --horizon {a.horizon}" if a.mpc else
            f"--policy {a.policy}")
     flags = operator_flags(a.yaw_gain, a.slow_radius, a.stop_radius, a.ramp_to_stop) \
-        + ("" if a.clock_floor is None else f" --clock-floor {a.clock_floor:g}")
+        + clock_floor_flag(a.clock_floor)
     cmd = (f"{'MUJOCO_GL=egl ' if a.video else ''}python -m rwd_env.experiments.goal_walk "
            f"{who} --robots {a.robots} --seed {a.seed} --goal-seed {a.goal_seed}{flags}"
            f"{'' if steps == STEPS else f' --seconds {a.seconds:g}'} "
@@ -587,10 +601,8 @@ def main(argv=None) -> int:
         f"turns at {a.yaw_gain:g} rad/s per rad of bearing error, slows the robot inside "
         f"{a.slow_radius * 100:g} cm"
         f"{' (to zero forward at the stop radius)' if a.ramp_to_stop else ''} and stops it "
-        f"within {a.stop_radius * 100:g} cm of its goal"
-        + ("" if a.clock_floor is None else
-           f"; the policy's gait clock runs at walking scale {a.clock_floor:g} or faster "
-           f"while the command asks it forward (`--clock-floor`)") + ".", "",
+        f"within {a.stop_radius * 100:g} cm of its goal{clock_floor_note(a.clock_floor)}.",
+        "",
         "| figure | value |", "|---|---:|",
         f"| ended within {ARRIVED_M * 100:.0f} cm of the goal | {within:.0%} |",
         f"| distance to the goal at the end [m] | {fig['error_m']:.3f} ± "
