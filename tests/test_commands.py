@@ -292,3 +292,57 @@ def test_clock_floor_needs_a_command_policy_with_gait_modulation():
     for cfg in (EnvConfig(commands=True), EnvConfig(gait_modulation=True)):
         with pytest.raises(ValueError, match="needs commands=True and gait_modulation=True"):
             clock_floor(cfg, np.zeros((1, 6)), np.zeros((1, 2)), 0.5)
+
+
+# ---- the floor as a policy's own (EnvConfig.clock_floor) ---------------------------------
+def test_env_config_clock_floor_is_a_policy_key_refused_by_name():
+    """clock_floor travels with a policy (POLICY_KEYS); a floor without a command policy's
+    modulated clock, or outside the modulation's range, is refused when the config is made."""
+    from rwd_env.envs.config import POLICY_KEYS, EnvConfig
+
+    assert "clock_floor" in POLICY_KEYS and EnvConfig().clock_floor is None
+    assert _clock_cfg(clock_floor=0.5).clock_floor == 0.5
+    with pytest.raises(ValueError, match="needs commands=True and gait_modulation=True"):
+        EnvConfig(commands=True, clock_floor=0.5)
+    with pytest.raises(ValueError, match=r"clock_floor must be a walking scale in \[0.01, "
+                                         r"1.99\] \(the modulation's range\), got 2.5"):
+        _clock_cfg(clock_floor=2.5)
+
+
+def test_command_holds_the_configs_clock_floor_by_the_walking_command():
+    """With clock_floor 0.5 in the config, command() raises the clock action of the robot
+    asked forward to the floor's and leaves the one asked for zero its own: the gait time
+    moves 0.5 and 0.01 control periods; the applied action is the governed one. Without
+    the walking commands it is refused."""
+    from rwd_env.envs.action import command
+    from rwd_env.gait import plan_gait
+
+    cfg = _clock_cfg(clock_floor=0.5)
+    a = np.array([[0.0, 0.0, 0.0, 0.0, -1.0, 0.0]] * 2)
+    lo, hi = np.full(4, -1.0), np.full(4, 2.0)
+    args = (cfg, plan_gait(), a, np.zeros(2, bool), np.zeros(2), np.ones(2, np.int64), lo, hi)
+    wc = command(*args, walk=np.array([[0.02, 0.0], [0.0, 0.03]]))
+    assert wc.tau == pytest.approx([0.5 * cfg.control_dt, 0.01 * cfg.control_dt], abs=1e-15)
+    assert wc.action[:, 4] == pytest.approx([(0.5 - 1.0) / 0.99, -1.0], abs=1e-12)
+    assert not wc.action_clipped.any()
+    with pytest.raises(ValueError, match=r"clock_floor=0.5 governs the clock by the walking "
+                                         r"command: give walk, \(N, 2\) = \(2, 2\)"):
+        command(*args)
+
+
+def test_the_env_walks_a_stopped_clock_at_its_configs_floor():
+    """An env made with clock_floor 0.5 and a forward command moves its gait clock half a
+    period a step under a policy asking it to stop; asked for zero, the clock stops."""
+    import gymnasium as gym
+
+    env = gym.make("RemoteWireDrive-v0", commands=True, gait_modulation=True,
+                   modulation_scale=0.99, clock_floor=0.5).unwrapped
+    env.reset(seed=0)
+    a = np.zeros(6, np.float32)
+    a[4] = -1.0
+    dt = env.config.control_dt
+    for cmd, rate in (([0.02, 0.0], 0.5), ([0.0, 0.0], 0.01)):
+        env.core.set_command([0], np.array([cmd]))
+        before = float(env.core.tau[0])
+        env.step(a)
+        assert float(env.core.tau[0]) - before == pytest.approx(rate * dt, abs=1e-12)

@@ -789,3 +789,37 @@ def test_the_walk_watch_keeps_the_peak_until_the_chain_is_first_straight():
     for k in range(1, 6):
         w(k, 0.02)
     assert w.peak == 90.0 and w.straight_at == 3 * 0.02
+
+
+def test_a_policy_trained_with_a_clock_floor_keeps_it_on_the_runner(tmp_path, monkeypatch):
+    """A policy whose config carries clock_floor 0.5 (EnvConfig.clock_floor, a POLICY
+    key) walks its clock at the floor over the emulated bus with no --clock-floor: the
+    logged clock action is the floor's while the CSV asks forward and the policy's -1 once
+    it asks zero."""
+    import shutil
+
+    pdir = tmp_path / "policy"
+    shutil.copytree(REPO / "policies" / "floor_command_goal", pdir)
+    for name, at in (("env_config.json", None), ("metadata.json", "env_config")):
+        d = json.loads((pdir / name).read_text())
+        (d if at is None else d[at])["clock_floor"] = 0.5
+        (pdir / name).write_text(json.dumps(d))
+    real = PolicyController.__call__
+
+    def slow(self, obs):
+        a = np.array(real(self, obs), dtype=np.float64)
+        a[4] = -1.0
+        return a
+
+    monkeypatch.setattr(PolicyController, "__call__", slow)
+    csv = tmp_path / "cmd.csv"
+    csv.write_text("t,forward,yaw_rate\n0,0.02,0\n0.5,0,0\n")
+    s = run_over_emulated_bus(pdir, 1.0, CFG, seed=0, log_path=tmp_path / "l.jsonl",
+                              commands=str(csv))
+    gait = [json.loads(x) for x in (tmp_path / "l.jsonl").read_text().splitlines()]
+    gait = [r for r in gait if r.get("phase") == "gait"]
+    fwd = [r["action"][4] for r in gait if r["command"][0] > 0]
+    still = [r["action"][4] for r in gait if r["command"][0] == 0]
+    assert fwd == pytest.approx([(0.5 - 1.0) / 0.99] * 25, abs=1e-12)
+    assert still == [-1.0] * 25
+    assert s["torque_enabled_after"] == []

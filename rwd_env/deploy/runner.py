@@ -390,7 +390,8 @@ class Runner:
                         self.env_cfg, self.plan, action[None], mirrored, tau, g, self.low,
                         self.high, correction=None if self.correction is None
                         else self.correction.at,
-                        previous=None if self.obs is None else self.obs.prev_action[_ROW0])
+                        previous=None if self.obs is None else self.obs.prev_action[_ROW0],
+                        walk=None if command is None else command[None])
                     action, tau, ol, wire = wc.action[0], wc.tau, wc.open_loop[0], wc.wire[0]
                     if self.obs is not None:
                         self.obs.act(_ROW0, wc.action)

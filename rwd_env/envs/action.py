@@ -91,7 +91,8 @@ def command(config: EnvConfig, plan: GaitPlan, actions: np.ndarray, mirrored: np
             tau: np.ndarray, steps: np.ndarray, low: np.ndarray, high: np.ndarray,
             plan_wire: Callable[[np.ndarray], np.ndarray] | None = None,
             correction: Callable[[np.ndarray], np.ndarray] | None = None,
-            previous: np.ndarray | None = None) -> WireCommand:
+            previous: np.ndarray | None = None,
+            walk: np.ndarray | None = None) -> WireCommand:
     """The wire commands of N robots for finite ``actions`` (N, act_dim), given as the
     policy produced them (``mirrored`` (N,) bool: the policy saw the mirrored observation);
     ``tau`` (N,) the gait time before this period, ``steps`` (N,) the periods since reset
@@ -101,8 +102,17 @@ def command(config: EnvConfig, plan: GaitPlan, actions: np.ndarray, mirrored: np
     part of the open loop. With ``config.residual_speed_limit``, the residual entries move
     at most that limit x ``control_dt`` (in m, so over ``residual_scale`` in action units)
     from ``previous`` (N, act_dim), the last period's applied actions (zero at the start):
-    the applied action is the limited one."""
+    the applied action is the limited one. With ``config.clock_floor``, ``walk`` (N, 2) are
+    the walking commands in force (forward m/s, yaw rate rad/s) and the gait clock's action
+    is held at the floor while they ask forward (``clock_floor``): the applied action is the
+    governed one."""
     clipped = (np.abs(actions) > 1.0).any(axis=1)
+    if config.clock_floor is not None:
+        if walk is None or np.shape(walk) != (len(actions), 2):
+            raise ValueError(f"clock_floor={config.clock_floor:g} governs the clock by the "
+                             f"walking command: give walk, (N, 2) = ({len(actions)}, 2) "
+                             f"commands, got {None if walk is None else np.shape(walk)}")
+        actions = clock_floor(config, actions, walk, config.clock_floor)
     a = np.minimum(np.maximum(actions, -1.0), 1.0)
     if config.mirror_half_cycle and mirrored.any():  # a mirrored observation acts mirrored
         a[mirrored] = mirror_action(a[mirrored])

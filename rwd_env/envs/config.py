@@ -158,6 +158,13 @@ class EnvConfig:
     # 5 over 120 N unlimited, none at 0.04 m/s, about the plan's own 1 rad/s x 30 mm
     # drum-speed threshold; issue 27, results/probes/floor_speed_limit.md)
     residual_speed_limit: float | None = None
+    # the gait clock's least walking scale while the walking command asks forward (> 0):
+    # the policy's clock action (entry 4) is raised to it wherever it asks for less
+    # (rwd_env.envs.action.clock_floor), in training and wherever the policy runs; a zero
+    # forward command leaves the clock to the policy. None: the clock is the policy's.
+    # policies/floor_command_goal, trained without it, stops its clock while still asked
+    # to walk (issue 28, results/goal_walk/clock_floor/)
+    clock_floor: float | None = None
     safe_tension_fraction: float = 0.6  # of 200 N; tension above is penalised
     # rad/s at the drum; above it the drum_speed term penalises. Half the XM430's no-load
     # speed: on its linear speed-torque line half the stall torque is left there, the
@@ -296,6 +303,9 @@ class EnvConfig:
                                   and math.isfinite(v) and v > 0):
             raise ValueError(f"residual_speed_limit must be None or a finite number > 0 (m/s), "
                              f"got {v!r}")
+        if self.clock_floor is not None:  # refused by name unless a command policy's clock
+            from rwd_env.envs.action import clock_floor_action
+            clock_floor_action(self, self.clock_floor)
         if self.commands and self.task != "floor":
             raise ValueError(f"commands are a floor option (a walking command), got task "
                              f"{self.task!r}")
@@ -428,7 +438,7 @@ def action_dim(config: EnvConfig) -> int:
 # physics, randomisation, rewards, terminations, backend) is the evaluation's, the same
 # for every controller it compares. tests/test_env.py checks each field is in one list.
 POLICY_KEYS = ("control_dt", "residual_scale", "residual_speed_limit", "gait_modulation",
-               "modulation_scale",
+               "modulation_scale", "clock_floor",
                "walking_scale", "turn", "privileged", "wire_margin", "obs_noise_drum_pos",
                "obs_noise_drum_vel", "obs_noise_tension", "obs_latency_steps",
                "history_steps", "mirror_half_cycle", "robot", "robot_features", "commands",

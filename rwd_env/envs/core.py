@@ -575,7 +575,8 @@ class WireDriveCore:
                          self.n_steps[rows], self.wire_low, self.wire_high,
                          lambda tau: self._plan_at(tau, self.n_steps[rows])[0],
                          (lambda tau: self.correction_at(rows, tau)) if self.corrected
-                         else None, previous=self.obs.prev_action[rows])
+                         else None, previous=self.obs.prev_action[rows],
+                         walk=self.command[rows] if c.commands else None)
         a = wc.action
         self.tau[rows] = wc.tau
         self.turn_now[rows] = wc.turn
