@@ -751,6 +751,23 @@ def test_goal_pair_differences_are_robot_by_robot():
     assert p["heading_error_rad"]["diff_mean"] == 0.0
 
 
+def test_goal_pair_also_within_pairs_the_share_that_ended_nearer():
+    """--also-within 1 and 2: the shares that ended within 1 and 2 cm, robot by robot (a
+    robot at exactly 2 cm is within 2); the share within 3 cm is not changed; a distance
+    that is not > 0 is refused by name."""
+    from rwd_env.experiments.goal_pair import pair
+
+    base = [_robot(s, e) for s, e in zip(range(4), (0.005, 0.02, 0.025, 0.10), strict=True)]
+    walk = [_robot(s, e) for s, e in zip(range(4), (0.025, 0.028, 0.029, 0.02), strict=True)]
+    p = pair(walk, base, (1.0, 2.0))
+    assert (p["ended_within_1cm"]["walk"], p["ended_within_1cm"]["base"]) == (0.0, 0.25)
+    assert (p["ended_within_2cm"]["walk"], p["ended_within_2cm"]["base"]) == (0.25, 0.5)
+    assert p["ended_within_2cm"]["diff_mean"] == -0.25
+    assert (p["ended_within"]["walk"], p["ended_within"]["base"]) == (1.0, 0.75)
+    with pytest.raises(ValueError, match=r"--also-within must be a distance > 0 in cm, got 0"):
+        pair(walk, base, (0,))
+
+
 def test_goal_pair_refuses_walks_of_other_robots():
     from rwd_env.experiments.goal_pair import pair
 
@@ -781,6 +798,21 @@ def test_goal_pair_cli_writes_each_pairs_row(tmp_path):
     assert row["paired"]["ended_within"]["diff_mean"] == 0.5
     assert "| try | 2 (7..8) | 100 / 50: +50 ± " in (out / "goal_pair.md").read_text()
     assert f"--pair try {walk} {base} --out {out}" in res["command"]
+
+
+def test_goal_pair_cli_also_within_adds_a_column_and_its_flag(tmp_path):
+    from rwd_env.experiments import goal_pair
+
+    base = _walk_file(tmp_path / "b/goal_walk.json", [_robot(7, 0.005), _robot(8, 0.01, 2.0)])
+    walk = _walk_file(tmp_path / "w/goal_walk.json", [_robot(7, 0.025), _robot(8, 0.01, 2.0)])
+    out = tmp_path / "pair"
+    assert goal_pair.main(["--pair", "try", str(walk), str(base), "--also-within", "1",
+                           "--out", str(out)]) == 0
+    res = json.loads((out / "goal_pair.json").read_text())
+    assert res["pairs"][0]["paired"]["ended_within_1cm"]["diff_mean"] == -0.5
+    assert res["command"].endswith(" --also-within 1 --out " + str(out))
+    md = (out / "goal_pair.md").read_text()
+    assert "| ended within 1 cm [points] |" in md and "| 50 / 100: -50 ± " in md
 
 
 def test_goal_pair_cli_names_a_file_that_is_not_a_goal_walk(tmp_path, capsys):

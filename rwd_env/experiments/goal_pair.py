@@ -11,7 +11,10 @@ the mean difference (Student t over the robots): the share that ended within
 ``ARRIVED_M`` (in points), the share that came within it at some moment, the distance
 at the end (cm) and the heading error at the end (rad, every robot). The speed along the
 path is given for each walk as ``goal_walk`` gives it (the robots that came within
-``ARRIVED_M``, not the same robots in both), not paired. Writes
+``ARRIVED_M``, not the same robots in both), not paired. ``--also-within CM`` adds the
+share that ended within CM (paired, in points, ``ended_within_<CM>cm`` in the JSON): how
+near the robots stop, which the share within ``ARRIVED_M`` does not tell (an operator that
+stops them at the edge of that circle raises it and brings them no nearer). Writes
 ``<out>/goal_pair.{md,json}``.
 """
 
@@ -61,21 +64,34 @@ def check_same(walk: list[dict], base: list[dict]) -> None:
                              f"{b['goal']}): pair walks of the same --goal-seed")
 
 
-def indicators(rows: list[dict]) -> dict[str, np.ndarray]:
+def within_key(cm: float) -> str:
+    """The JSON key of the share that ended within ``cm`` (``--also-within``)."""
+    return f"ended_within_{cm:g}cm"
+
+
+def indicators(rows: list[dict], also_within: tuple[float, ...] = ()) -> dict[str, np.ndarray]:
     """Per robot: ended within ARRIVED_M (0/1), came within it (0/1), the distance at the
-    end (cm) and the heading error there (rad)."""
+    end (cm), the heading error there (rad) and, per ``also_within`` distance (cm), ended
+    within it (0/1)."""
     err = np.array([r["error_m"] for r in rows], dtype=float)
-    return {"ended_within": (err <= ARRIVED_M).astype(float),
-            "came_within": np.array([r.get("time_s") is not None for r in rows], float),
-            "error_cm": err * 100.0,
-            "heading_error_rad": np.array([r["heading_error_rad"] for r in rows], float)}
+    out = {"ended_within": (err <= ARRIVED_M).astype(float),
+           "came_within": np.array([r.get("time_s") is not None for r in rows], float),
+           "error_cm": err * 100.0,
+           "heading_error_rad": np.array([r["heading_error_rad"] for r in rows], float)}
+    for cm in also_within:
+        out[within_key(cm)] = (err * 100.0 <= cm).astype(float)
+    return out
 
 
-def pair(walk: list[dict], base: list[dict]) -> dict:
+def pair(walk: list[dict], base: list[dict], also_within: tuple[float, ...] = ()) -> dict:
     """Walk − base on the same robots and goals: per figure the two means and the mean
     difference with its 95 % interval."""
     check_same(walk, base)
-    a, b = indicators(walk), indicators(base)
+    for cm in also_within:
+        if isinstance(cm, bool) or not (isinstance(cm, int | float) and np.isfinite(cm)
+                                        and cm > 0):
+            raise ValueError(f"--also-within must be a distance > 0 in cm, got {cm!r}")
+    a, b = indicators(walk, also_within), indicators(base, also_within)
     out = {}
     for k in a:
         d, ci = mean_ci(a[k] - b[k])
@@ -91,13 +107,16 @@ def main(argv=None) -> int:
     ap.add_argument("--pair", nargs=3, action="append", required=True,
                     metavar=("LABEL", "WALK", "BASE"),
                     help="a label and two goal_walk.json of the same robots and goals")
+    ap.add_argument("--also-within", type=float, action="append", default=[], metavar="CM",
+                    help="add the share that ended within CM cm (repeatable)")
     ap.add_argument("--out", type=Path, required=True)
     a = ap.parse_args(argv)
+    also = tuple(a.also_within)
     rows, lines = [], []
     try:
         for label, walk_path, base_path in a.pair:
             walk, base = load_walk(Path(walk_path)), load_walk(Path(base_path))
-            p = pair(walk, base)
+            p = pair(walk, base, also)
             sw, sb = summarise(walk), summarise(base)
             rows.append({"label": label, "walk": walk_path, "base": base_path,
                          "robots": len(walk), "seeds": [walk[0]["seed"], walk[-1]["seed"]],
@@ -106,7 +125,8 @@ def main(argv=None) -> int:
     except ValueError as e:
         ap.error(str(e))
     cmd = ("python -m rwd_env.experiments.goal_pair "
-           + " ".join(f"--pair {lab} {w} {b}" for lab, w, b in a.pair) + f" --out {a.out}")
+           + " ".join(f"--pair {lab} {w} {b}" for lab, w, b in a.pair)
+           + "".join(f" --also-within {cm:g}" for cm in also) + f" --out {a.out}")
 
     def cell(f: dict, scale: float = 1.0, fmt: str = ".1f") -> str:
         return (f"{f['walk'] * scale:{fmt}} / {f['base'] * scale:{fmt}}: "
@@ -118,15 +138,17 @@ def main(argv=None) -> int:
              f"mean ± 95 % interval over the robots.", "",
              f"| pair | robots (seeds) | ended within {ARRIVED_M * 100:.0f} cm [points] | "
              f"came within [points] | distance at the end [cm] | heading error at the end "
-             f"[rad] | path speed, walk / base [cm/s] |",
-             "|---|---|---:|---:|---:|---:|---:|"]
+             f"[rad] | path speed, walk / base [cm/s] |"
+             + "".join(f" ended within {cm:g} cm [points] |" for cm in also),
+             "|---|---|---:|---:|---:|---:|---:|" + "---:|" * len(also)]
     for r in rows:
         p, (sw, sb) = r["paired"], r["path_speed_cm_s"]
         speed = " / ".join("-" if s is None else f"{s:.2f}" for s in (sw, sb))
         lines.append(f"| {r['label']} | {r['robots']} ({r['seeds'][0]}..{r['seeds'][1]}) | "
                      f"{cell(p['ended_within'], 100, '.0f')} | "
                      f"{cell(p['came_within'], 100, '.0f')} | {cell(p['error_cm'])} | "
-                     f"{cell(p['heading_error_rad'], 1, '.3f')} | {speed} |")
+                     f"{cell(p['heading_error_rad'], 1, '.3f')} | {speed} |"
+                     + "".join(f" {cell(p[within_key(cm)], 100, '.0f')} |" for cm in also))
     lines += ["", "Walks (WALK, BASE): " + "; ".join(
         f"{r['label']}: `{r['walk']}`, `{r['base']}`" for r in rows) + "."]
     write_report(a.out, "goal_pair", "\n".join(lines),
