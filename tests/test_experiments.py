@@ -127,6 +127,40 @@ def test_goal_walk_clock_floor_is_in_its_command_and_json(tmp_path):
     assert "walking scale 0.5 or faster" in (out / "goal_walk.md").read_text()
 
 
+def test_a_policy_carrying_the_clock_floor_walks_as_the_flag_walks_it(tmp_path, monkeypatch):
+    """The floor inside the policy's config (EnvConfig.clock_floor, applied by the env's
+    action mapping) and the same floor from goal_walk's --clock-floor (applied by the
+    controller) walk the same robots to the same ends, the policy stopping its clock (-1)
+    throughout, so the floor acts on every forward step."""
+    import shutil
+
+    from rwd_env.evaluation import Controller
+    from rwd_env.experiments import goal_walk as gw
+
+    real = Controller.act
+
+    def stalled(self, obs, act_dim):
+        a = np.array(real(self, obs, act_dim), dtype=np.float64)
+        if act_dim > 4:  # the policy's, not the open loop's walked beside it
+            a[:, 4] = -1.0
+        return a
+
+    monkeypatch.setattr(Controller, "act", stalled)
+    carried = tmp_path / "carried"
+    shutil.copytree(REPO / "policies/floor_command_goal", carried)
+    cfg = json.loads((carried / "env_config.json").read_text())
+    (carried / "env_config.json").write_text(json.dumps({**cfg, "clock_floor": 0.5}))
+    walks = []
+    for policy, flag in ((REPO / "policies/floor_command_goal", ["--clock-floor", "0.5"]),
+                         (carried, [])):
+        out = tmp_path / policy.name
+        assert gw.main(["--policy", str(policy), "--robots", "2", "--seconds", "2",
+                        *flag, "--out", str(out)]) == 0
+        walks.append(json.loads((out / "goal_walk.json").read_text())["robots"])
+    assert [r["end"] for r in walks[0]] == [r["end"] for r in walks[1]]
+    assert walks[0][0]["end"] != [0.0, 0.0]
+
+
 def test_clock_figures_count_stopped_steps_the_longest_stop_and_a_stop_at_the_end():
     """Gait times of 150 running steps (rate 1), 30 stopped (rate 0.01), 20 running, 100
     stopped: 130 stopped steps (2.6 s), the longest 100 (2 s), stopped over the last 2 s;

@@ -11,6 +11,11 @@
 # seeds 12 and 13 were not kept): python training/train.py --config
 # training/configs/floor_command_goal_clock.yaml --seed S. Everything else is
 # floor_command_goal.yaml's.
+# What it gave (results/goal_walk/clock_floor/train/): on the 100 validation goals,
+# ended within 3 cm, seeds 11-13 39 %, 41 %, 51 %, against 79 %, 61 %, 45 % for the goal
+# stage trained without it and walked with --clock-floor 0.5. Fine-tuning
+# policies/floor_command_goal under it (--init-from policies/floor_command_goal): 46 %,
+# 34 %, 54 %. Not adopted: learning under the floor does worse than adding it.
 env_id: RemoteWireDrive-v0
 total_timesteps: 1000000
 init_from: policies/floor_command
