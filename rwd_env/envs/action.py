@@ -9,15 +9,17 @@ env core calls it with N robots and the hardware runner with N = 1.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from typing import NamedTuple
 
 import numpy as np
 
-from rwd_env.envs.config import N_RESIDUALS, EnvConfig
+from rwd_env.envs.config import N_RESIDUALS, EnvConfig, clock_floor_action
 from rwd_env.envs.observation import mirror_action
 from rwd_env.gait import GaitPlan, open_loop_commands
+
+__all__ = ["WireCommand", "clock_floor", "clock_floor_action", "command", "gait_clock",
+           "modulation"]
 
 
 class WireCommand(NamedTuple):
@@ -41,23 +43,6 @@ def modulation(config: EnvConfig, a: np.ndarray) -> tuple[np.ndarray, np.ndarray
     s = c.walking_scale * (1.0 + c.modulation_scale * a[:, 4])
     turn = np.minimum(np.maximum(c.turn + c.modulation_scale * a[:, 5], -1.0), 1.0)
     return s, turn
-
-
-def clock_floor_action(config: EnvConfig, floor: float) -> float:
-    """The gait-clock action (entry 4) whose walking scale is ``floor`` under ``config``;
-    a clear error unless ``config`` is a command policy's with gait modulation and
-    ``floor`` a walking scale the modulation reaches."""
-    c = config
-    if not (c.commands and c.gait_modulation):
-        raise ValueError("clock_floor governs a command policy's gait clock: it needs "
-                         "commands=True and gait_modulation=True")
-    low = c.walking_scale * (1.0 - c.modulation_scale)
-    high = c.walking_scale * (1.0 + c.modulation_scale)
-    if isinstance(floor, bool) or not (isinstance(floor, int | float) and math.isfinite(floor)
-                                       and low <= floor <= high):
-        raise ValueError(f"clock_floor must be a walking scale in [{low:g}, {high:g}] (the "
-                         f"modulation's range), got {floor!r}")
-    return (floor / c.walking_scale - 1.0) / c.modulation_scale
 
 
 def clock_floor(config: EnvConfig, actions: np.ndarray, commands: np.ndarray,

@@ -304,7 +304,6 @@ class EnvConfig:
             raise ValueError(f"residual_speed_limit must be None or a finite number > 0 (m/s), "
                              f"got {v!r}")
         if self.clock_floor is not None:  # refused by name unless a command policy's clock
-            from rwd_env.envs.action import clock_floor_action
             clock_floor_action(self, self.clock_floor)
         if self.commands and self.task != "floor":
             raise ValueError(f"commands are a floor option (a walking command), got task "
@@ -453,6 +452,23 @@ EVALUATION_KEYS = ("task", "domain_randomization", "safe_tension_fraction",
                    "tether_taut_slack", "forward_speed_cap", "backend", "backend_device",
                    "identified_robot", "identification_error", "rewards", "physics",
                    "ranges")
+
+
+def clock_floor_action(config: EnvConfig, floor: float) -> float:
+    """The gait-clock action (entry 4) whose walking scale is ``floor`` under ``config``;
+    a clear error unless ``config`` is a command policy's with gait modulation and
+    ``floor`` a walking scale the modulation reaches."""
+    c = config
+    if not (c.commands and c.gait_modulation):
+        raise ValueError("clock_floor governs a command policy's gait clock: it needs "
+                         "commands=True and gait_modulation=True")
+    low = c.walking_scale * (1.0 - c.modulation_scale)
+    high = c.walking_scale * (1.0 + c.modulation_scale)
+    if isinstance(floor, bool) or not (isinstance(floor, int | float) and math.isfinite(floor)
+                                       and low <= floor <= high):
+        raise ValueError(f"clock_floor must be a walking scale in [{low:g}, {high:g}] (the "
+                         f"modulation's range), got {floor!r}")
+    return (floor / c.walking_scale - 1.0) / c.modulation_scale
 
 
 def policy_options(config: EnvConfig) -> dict:
