@@ -346,3 +346,19 @@ def test_the_env_walks_a_stopped_clock_at_its_configs_floor():
         before = float(env.core.tau[0])
         env.step(a)
         assert float(env.core.tau[0]) - before == pytest.approx(rate * dt, abs=1e-12)
+
+
+def test_a_flag_floor_over_a_configs_floor_holds_the_larger():
+    """The runner's --clock-floor (clock_floor before command) over a policy's own floor
+    (EnvConfig.clock_floor, inside command): the clock runs at the larger of the two."""
+    from rwd_env.envs.action import clock_floor, command, modulation
+    from rwd_env.gait import plan_gait
+
+    cfg = _clock_cfg(clock_floor=0.5)
+    walk = np.array([[0.02, 0.0]])
+    lo, hi = np.full(4, -1.0), np.full(4, 2.0)
+    for flag, want in ((0.7, 0.7), (0.3, 0.5)):
+        a = clock_floor(cfg, np.array([[0.0, 0.0, 0.0, 0.0, -1.0, 0.0]]), walk, flag)
+        wc = command(cfg, plan_gait(), a, np.zeros(1, bool), np.zeros(1),
+                     np.ones(1, np.int64), lo, hi, walk=walk)
+        assert modulation(cfg, wc.action)[0] == pytest.approx([want], abs=1e-12)
