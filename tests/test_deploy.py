@@ -706,12 +706,10 @@ def test_ramp_to_stop_reaches_the_runners_operator_and_needs_a_goal(tmp_path):
         command_gate("udp:0", None, policy, ramp_to_stop=True)
 
 
-def test_clock_floor_governs_the_runners_action_while_the_command_walks_forward(
-        tmp_path, monkeypatch):
-    """--clock-floor 0.5 over the emulated bus, the policy stopping its clock (action -1
-    there): the logged action's clock entry is the floor's while the CSV command asks
-    forward (0-0.5 s) and the policy's own once it asks zero; no motor left torqued."""
-    pdir = REPO / "policies" / "floor_command_goal"
+def _stopped_clock_walk(pdir, tmp_path, monkeypatch, **kw):
+    """The policy in ``pdir`` over the emulated bus for 1 s with its clock action forced
+    to -1, the CSV asking 2 cm/s for 0.5 s and then zero: the logged clock actions while
+    asked forward and while asked zero, and the run's summary."""
     real = PolicyController.__call__
 
     def slow(self, obs):
@@ -723,11 +721,21 @@ def test_clock_floor_governs_the_runners_action_while_the_command_walks_forward(
     csv = tmp_path / "cmd.csv"
     csv.write_text("t,forward,yaw_rate\n0,0.02,0\n0.5,0,0\n")
     s = run_over_emulated_bus(pdir, 1.0, CFG, seed=0, log_path=tmp_path / "l.jsonl",
-                              commands=str(csv), clock_floor=0.5)
+                              commands=str(csv), **kw)
     recs = [json.loads(x) for x in (tmp_path / "l.jsonl").read_text().splitlines()]
     gait = [r for r in recs if r.get("phase") == "gait"]
     fwd = [r["action"][4] for r in gait if r["command"][0] > 0]
     still = [r["action"][4] for r in gait if r["command"][0] == 0]
+    return fwd, still, s
+
+
+def test_clock_floor_governs_the_runners_action_while_the_command_walks_forward(
+        tmp_path, monkeypatch):
+    """--clock-floor 0.5 over the emulated bus, the policy stopping its clock (action -1
+    there): the logged action's clock entry is the floor's while the CSV command asks
+    forward (0-0.5 s) and the policy's own once it asks zero; no motor left torqued."""
+    fwd, still, s = _stopped_clock_walk(REPO / "policies" / "floor_command_goal", tmp_path,
+                                        monkeypatch, clock_floor=0.5)
     assert len(fwd) == 25 and len(still) == 25
     assert fwd == pytest.approx([(0.5 - 1.0) / 0.99] * 25, abs=1e-12)
     assert still == [-1.0] * 25
@@ -795,7 +803,7 @@ def test_a_policy_trained_with_a_clock_floor_keeps_it_on_the_runner(tmp_path, mo
     """A policy whose config carries clock_floor 0.5 (EnvConfig.clock_floor, a POLICY
     key) walks its clock at the floor over the emulated bus with no --clock-floor: the
     logged clock action is the floor's while the CSV asks forward and the policy's -1 once
-    it asks zero."""
+    it asks zero; --clock-floor 0.7 over it holds the larger."""
     import shutil
 
     pdir = tmp_path / "policy"
@@ -804,22 +812,9 @@ def test_a_policy_trained_with_a_clock_floor_keeps_it_on_the_runner(tmp_path, mo
         d = json.loads((pdir / name).read_text())
         (d if at is None else d[at])["clock_floor"] = 0.5
         (pdir / name).write_text(json.dumps(d))
-    real = PolicyController.__call__
-
-    def slow(self, obs):
-        a = np.array(real(self, obs), dtype=np.float64)
-        a[4] = -1.0
-        return a
-
-    monkeypatch.setattr(PolicyController, "__call__", slow)
-    csv = tmp_path / "cmd.csv"
-    csv.write_text("t,forward,yaw_rate\n0,0.02,0\n0.5,0,0\n")
-    s = run_over_emulated_bus(pdir, 1.0, CFG, seed=0, log_path=tmp_path / "l.jsonl",
-                              commands=str(csv))
-    gait = [json.loads(x) for x in (tmp_path / "l.jsonl").read_text().splitlines()]
-    gait = [r for r in gait if r.get("phase") == "gait"]
-    fwd = [r["action"][4] for r in gait if r["command"][0] > 0]
-    still = [r["action"][4] for r in gait if r["command"][0] == 0]
+    fwd, still, s = _stopped_clock_walk(pdir, tmp_path, monkeypatch)
     assert fwd == pytest.approx([(0.5 - 1.0) / 0.99] * 25, abs=1e-12)
     assert still == [-1.0] * 25
     assert s["torque_enabled_after"] == []
+    fwd, _, _ = _stopped_clock_walk(pdir, tmp_path, monkeypatch, clock_floor=0.7)
+    assert fwd == pytest.approx([(0.7 - 1.0) / 0.99] * 25, abs=1e-12)  # the larger floor

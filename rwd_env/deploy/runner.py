@@ -216,12 +216,16 @@ class Runner:
                                  f"(keyboard, udp:PORT or a CSV file)")
         self.commands = commands
         # the gait clock's least walking scale while the command asks the robot forward
-        # (rwd_env.envs.action.clock_floor, as goal_walk --clock-floor applies it)
+        # (rwd_env.envs.action.clock_floor, as goal_walk --clock-floor applies it): the
+        # contract's clock_floor, which the action mapping applies, the larger of the
+        # flag's and the policy's own
         if clock_floor is not None:
             if commands is None:
                 raise PolicyMismatch("--clock-floor governs a policy walking to --commands")
             contract_action.clock_floor_action(self.env_cfg, clock_floor)  # refused if bad
-        self.clock_floor = clock_floor
+            own = self.env_cfg.clock_floor
+            self.env_cfg = replace(self.env_cfg, clock_floor=clock_floor if own is None
+                                   else max(own, clock_floor))
         self.command_log: list[list[float]] = []  # the command of each gait cycle
         self.dry_run, self.pace = dry_run, pace
         self.log_path = Path(log_path) if log_path else None
@@ -381,10 +385,6 @@ class Runner:
                         if not np.all(np.isfinite(action)):
                             raise SafetyStop(f"policy returned a non-finite action "
                                              f"{action.tolist()}")
-                        if self.clock_floor is not None:
-                            action = contract_action.clock_floor(
-                                self.env_cfg, action[None], command[None],
-                                self.clock_floor)[0]
                         mirrored = self.obs.mirrored[_ROW0]
                     wc = contract_action.command(
                         self.env_cfg, self.plan, action[None], mirrored, tau, g, self.low,
