@@ -520,6 +520,63 @@ def test_stop_probe_freeze_refuses_a_policy_without_the_gait_clock():
         _stop("freeze", policy=_CommandedOpenLoop())
 
 
+class _TurningModulatedOpenLoop(_ModulatedCommandedOpenLoop):
+    """The modulated open loop turning: the turn action at 0.5 (a turn of about 0.5)."""
+
+    def act(self, obs, act_dim):
+        a = super().act(obs, act_dim)
+        a[:, -1] = 0.5
+        return a
+
+
+def test_stop_probe_freeze_holds_the_wires_where_they_were_turn_included():
+    """Frozen, the drums stay at their targets of the stop, near enough (the clock still
+    creeps at 0.01 of its rate), the turn's share of the wires included."""
+    r = _stop("freeze", policy=_TurningModulatedOpenLoop())
+    np.testing.assert_allclose(r["wires_end"], r["wires_at_stop"], atol=5e-4)
+
+
+def test_stop_probe_records_the_gait_phase_at_the_stop():
+    """The zero action walks the plan at walking scale 1, so the gait clock at the stop is
+    the stop time itself; every stop of a robot comes at the same phase."""
+    from rwd_env.gait import plan_gait
+
+    r = {s: _stop(s) for s in ("zero", "freeze")}
+    expected = np.mod(np.array(r["zero"]["t_stop_s"]) / plan_gait().period, 1.0)
+    np.testing.assert_allclose(r["zero"]["phase_at_stop"], expected, atol=1e-9)
+    np.testing.assert_array_equal(r["freeze"]["phase_at_stop"], r["zero"]["phase_at_stop"])
+
+
+def test_stop_probe_clock_floor_governs_the_walk_to_the_stop():
+    """A floor of walking scale 1.5 runs the zero action's clock at 1.5 while it walks."""
+    from rwd_env.gait import plan_gait
+
+    r = _stop("zero", clock_floor=1.5)
+    expected = np.mod(1.5 * np.array(r["t_stop_s"]) / plan_gait().period, 1.0)
+    np.testing.assert_allclose(r["phase_at_stop"], expected, atol=1e-9)
+
+
+def test_stop_probe_by_phase_splits_the_stops_into_equal_bins_of_the_cycle():
+    from rwd_env.experiments.stop_probe import by_phase
+
+    rows = by_phase(np.array([0.005, 0.02, 0.04, 0.01]), np.array([0.1, 0.2, 0.3, 0.99]), 4)
+    assert [r["phase"] for r in rows] == [[0, 0.25], [0.25, 0.5], [0.5, 0.75], [0.75, 1.0]]
+    assert [r["robots"] for r in rows] == [2, 1, 0, 1]
+    assert rows[0]["within_3cm"] == 1.0 and rows[0]["within_1cm"] == 0.5
+    assert rows[1]["within_3cm"] == 0.0 and rows[1]["median_distance_m"] == 0.04
+    assert rows[2]["within_3cm"] is None and rows[3]["within_1cm"] == 1.0
+
+
+@pytest.mark.parametrize("phase, bins, match", [([0.5, 1.0], 2, r"\[0, 1\)"),
+                                               ([0.5], 2, "one phase"),
+                                               ([0.5, 0.5], 0, "bins must be")])
+def test_stop_probe_by_phase_refuses_a_phase_outside_the_cycle_or_no_bins(phase, bins, match):
+    from rwd_env.experiments.stop_probe import by_phase
+
+    with pytest.raises(ValueError, match=match):
+        by_phase(np.array([0.01, 0.02]), np.array(phase), bins)
+
+
 @pytest.mark.parametrize("z, touching", [(0.0099, True), (0.02, False)])
 def test_chain_on_floor_sees_a_link_resting_on_the_floor(z, touching):
     """A 1 cm sphere named as a chain link, its centre z above the floor plane: it
@@ -553,6 +610,20 @@ def test_stop_probe_measures_the_displacement_in_the_stop_heading_frame():
     s = sp.summarise(r)
     np.testing.assert_allclose(s["displacement_m"], [[0.01, 0.0], [0.0, -0.02]], atol=1e-12)
     assert s["within_3cm"] == 1.0 and s["within_1cm"] == 0.5
+
+
+def test_stop_probe_summary_splits_the_displacements_by_the_phase_at_the_stop():
+    """With the walks' phases the summary's phase table counts each robot's own distance."""
+    from rwd_env.experiments import stop_probe as sp
+
+    r = {"at_stop": np.zeros((2, 3)),
+         "paths": [np.array([[0.0, 0.0], [0.005, 0.0]]), np.array([[0.0, 0.0], [0.04, 0.0]])],
+         "roll": np.zeros(2), "pitch": np.zeros(2), "four_feet": np.ones(2, bool),
+         "chain_on_floor": np.zeros(2, bool), "ended": np.zeros(2, bool),
+         "taut": np.zeros(2, bool), "phase_at_stop": np.array([0.7, 0.1])}
+    s = sp.summarise(r, phase_bins=2)
+    assert s["phase_at_stop"] == [0.7, 0.1]
+    assert [(b["robots"], b["within_3cm"]) for b in s["by_phase"]] == [(1, 0.0), (1, 1.0)]
 
 
 def test_steered_controller_gives_its_operators_the_settings_it_is_given():

@@ -12,8 +12,8 @@ same robots and the same stop times (the walks up to the stop are the same bits)
 * ``zero``: the zero command to the policy, what the goal walk's operator sends inside its
   stop radius: the gait goes on, the policy steps in place;
 * ``freeze``: the gait clock at its slowest (the modulation's lowest walking scale,
-  1 - ``modulation_scale``: 0.01 for the command policy) with the residual held where it
-  was: the wires stop, near enough, in the gait pose of the moment;
+  1 - ``modulation_scale``: 0.01 for the command policy) with the residual and the turn
+  held where they were: the wires stop, near enough, in the gait pose of the moment;
 * ``rest``: the wires ramped over ``RAMP_S`` to ``rwd_env.gait.rest_pose``, the one pose
   with all four feet down (no gait pose has: the gait always stands on a diagonal pair),
   and held there.
@@ -22,7 +22,11 @@ same robots and the same stop times (the walks up to the stop are the same bits)
 heading at the stop (+x ahead), its tilt, and whether a link of the chain lies on the
 floor then (a robot that holds still might be propped on its own drive). The share of
 robots within ``ARRIVED_M`` of the stop point is what an operator that stops every robot
-exactly on its goal would score on the goal walk's first target. Writes
+exactly on its goal would score on the goal walk's first target. ``--clock-floor`` walks
+the policy to the stop with its gait clock governed as the goal walk's ``--clock-floor``
+does. The gait phase at the stop (the plan's phase of the gait clock then, the left
+side's; the same for every stop of a robot) splits the robots into ``--phase-bins`` equal
+bins of the cycle: which pose of the gait a stop holds best. Writes
 ``<out>/stop_probe.{md,json}`` and ``stop_probe.png`` (the displacements from above).
 """
 
@@ -49,6 +53,7 @@ HOLD_S = 5.0  # s after the stop
 RAMP_S = 1.0  # s, the rest stop's ramp from the wires of the moment to the rest pose
 STOPS = ("zero", "freeze", "rest")
 FROZEN_SCALE_ACTION = -1.0  # the walking-scale action of the slowest clock (1 - modulation)
+PHASE_BINS = 5  # equal bins of the gait cycle in the phase table
 
 
 def chain_on_floor(model, data) -> bool:
@@ -67,16 +72,18 @@ def chain_on_floor(model, data) -> bool:
 
 
 def walk_and_stop(policy: Controller, robots: int, seed: int, stop_seed: int, stop: str,
-                  hold_s: float = HOLD_S, window: tuple[float, float] = (STOP_FROM, STOP_TO)
-                  ) -> dict:
+                  hold_s: float = HOLD_S, window: tuple[float, float] = (STOP_FROM, STOP_TO),
+                  clock_floor: float | None = None) -> dict:
     """``policy`` walks ``robots`` randomised robots (env seeds ``seed`` + i) straight at
     ``FORWARD`` and stops each by ``stop`` at its time drawn from ``window`` (s). Returns
     per robot the pose at the stop (x, y, yaw; world), the torso's path from the stop on
     (T, 2, world), the end's roll and pitch (rad), whether all four feet touch the floor
     at the end, whether a chain link touches the floor then (``chain_on_floor``), the drums'
-    targets at the end (m), whether the episode ended (a fall or a
-    limit) and whether the chain went straight. ``freeze`` needs a policy with the gait
-    modulation (its clock)."""
+    targets at the stop and at the end (m), whether the episode ended (a fall or a
+    limit), whether the chain went straight and the gait phase at the stop (the plan's
+    phase of the gait clock, in [0, 1)). ``freeze`` needs a policy with the gait
+    modulation (its clock). ``clock_floor``: the walk to the stop with the policy's gait
+    clock governed (``CommandedController``'s); the stop itself is not."""
     from gymnasium.utils import seeding
 
     from rwd_env.envs.config import EnvConfig
@@ -85,7 +92,7 @@ def walk_and_stop(policy: Controller, robots: int, seed: int, stop_seed: int, st
 
     if stop not in STOPS:
         raise ValueError(f"stop must be one of {STOPS}, got {stop!r}")
-    ctrl = CommandedController(policy)
+    ctrl = CommandedController(policy, clock_floor)
     cfg = EnvConfig(task="floor", domain_randomization=True, **ctrl.env_kwargs())
     if stop == "freeze" and not cfg.gait_modulation:
         raise ValueError(f"{policy.name} has no gait modulation: the freeze stop slows the "
@@ -105,6 +112,7 @@ def walk_and_stop(policy: Controller, robots: int, seed: int, stop_seed: int, st
     live = np.ones(robots, dtype=bool)
     taut = np.zeros(robots, dtype=bool)
     at_stop = np.zeros((robots, 3))
+    phase = np.zeros(robots)
     wire0 = np.zeros((robots, 4))  # the drums' targets at the stop (rest)
     last = np.zeros((robots, act_dim))  # the last action before the stop (freeze)
     after: list[np.ndarray] = []
@@ -112,6 +120,7 @@ def walk_and_stop(policy: Controller, robots: int, seed: int, stop_seed: int, st
         pose = planar_pose(core.sim)
         new = t == t_stop
         at_stop[new] = pose[new]
+        phase[new] = core.plan.phase_at(core.tau[new])
         wire0[new] = core.sim.drum_target[new]
         if t >= t_stop.min():
             after.append(pose[:, :2].copy())
@@ -122,7 +131,7 @@ def walk_and_stop(policy: Controller, robots: int, seed: int, stop_seed: int, st
         if stop == "freeze":
             a[stopped, :-2] = last[stopped, :-2]
             a[stopped, -2] = FROZEN_SCALE_ACTION
-            a[stopped, -1] = 0.0
+            a[stopped, -1] = last[stopped, -1]  # the turn too: it scales the cycle's wires
         last[~stopped] = a[~stopped]
         if stop == "rest":  # the wires straight to the drums, the policy out of the loop
             resting = np.flatnonzero(active & stopped)
@@ -147,16 +156,44 @@ def walk_and_stop(policy: Controller, robots: int, seed: int, stop_seed: int, st
     return {"t_stop_s": (t_stop * CONTROL_DT).tolist(), "at_stop": at_stop,
             "paths": paths, "roll": np.abs(rpy[:, 0]), "pitch": np.abs(rpy[:, 1]),
             "four_feet": core.sim.foot_contacts().all(axis=1), "chain_on_floor": chain,
-            "wires_end": core.sim.drum_target.copy(), "ended": ~live, "taut": taut}
+            "wires_at_stop": wire0, "wires_end": core.sim.drum_target.copy(),
+            "ended": ~live, "taut": taut,
+            "phase_at_stop": phase}
 
 
-def summarise(r: dict) -> dict:
-    """The displacements (n, 2) m in each stop's heading frame and their figures."""
+def by_phase(dist: np.ndarray, phase: np.ndarray, bins: int) -> list[dict]:
+    """Per equal bin of the gait cycle (``bins`` of them, [lo, hi) each): the robots whose
+    stop came in that phase, the share of them that ended within ``ARRIVED_M`` and 1 cm of
+    the stop point, and their median distance (m); None for a bin with no robot."""
+    if not (isinstance(bins, int | np.integer) and bins >= 1):
+        raise ValueError(f"bins must be an int >= 1, got {bins!r}")
+    dist, phase = np.asarray(dist, dtype=float), np.asarray(phase, dtype=float)
+    if dist.shape != phase.shape or np.any((phase < 0) | (phase >= 1)):
+        raise ValueError(f"need one phase in [0, 1) per distance, got {phase.tolist()} for "
+                         f"{len(dist)} distances")
+    k = np.minimum((phase * bins).astype(int), bins - 1)
+    rows = []
+    for b in range(bins):
+        m = k == b
+        rows.append({"phase": [b / bins, (b + 1) / bins], "robots": int(m.sum()),
+                     "within_3cm": float(np.mean(dist[m] <= ARRIVED_M)) if m.any() else None,
+                     "within_1cm": float(np.mean(dist[m] <= 0.01)) if m.any() else None,
+                     "median_distance_m": float(np.median(dist[m])) if m.any() else None})
+    return rows
+
+
+def summarise(r: dict, phase_bins: int = PHASE_BINS) -> dict:
+    """The displacements (n, 2) m in each stop's heading frame and their figures; with
+    the walks' ``phase_at_stop``, the same split by the gait phase at the stop
+    (``by_phase``, ``phase_bins`` bins)."""
     d = np.stack([to_world(p[-1] - s[:2], -s[2])
                   for p, s in zip(r["paths"], r["at_stop"], strict=True)])
     dist = np.hypot(d[:, 0], d[:, 1])
     centred = np.hypot(*(d - d.mean(axis=0)).T)
-    return {"displacement_m": d.round(5).tolist(),
+    phased = {} if "phase_at_stop" not in r else {
+        "phase_at_stop": np.asarray(r["phase_at_stop"]).round(5).tolist(),
+        "by_phase": by_phase(dist, r["phase_at_stop"], phase_bins)}
+    return {**phased, "displacement_m": d.round(5).tolist(),
             "within_3cm": float(np.mean(dist <= ARRIVED_M)),
             "within_1cm": float(np.mean(dist <= 0.01)),
             "within_3cm_of_mean_offset": float(np.mean(centred <= ARRIVED_M)),
@@ -203,21 +240,39 @@ def main(argv=None) -> None:
     ap.add_argument("--seed", type=int, default=TEST_SEED)
     ap.add_argument("--stop-seed", type=int, default=3030)
     ap.add_argument("--stops", nargs="+", default=list(STOPS), choices=STOPS)
+    ap.add_argument("--clock-floor", type=float, default=None, metavar="SCALE",
+                    help="the walk to the stop with the policy's gait clock at this walking "
+                         "scale or faster (as goal_walk --clock-floor); the stop is not governed")
+    ap.add_argument("--phase-bins", type=int, default=PHASE_BINS,
+                    help="equal bins of the gait cycle the phase table splits the stops into")
     ap.add_argument("--out", type=Path, default=Path("results/goal_walk/stop"))
     args = ap.parse_args(argv)
     if args.robots < 2:
         ap.error(f"--robots must be >= 2 (a spread is reported), got {args.robots}")
+    if args.phase_bins < 1:
+        ap.error(f"--phase-bins must be >= 1, got {args.phase_bins}")
     policy = Controller(args.policy)
     t0 = time.time()
-    results = {s: summarise(walk_and_stop(policy, args.robots, args.seed, args.stop_seed, s))
-               for s in args.stops}
+    try:
+        results = {s: summarise(walk_and_stop(policy, args.robots, args.seed, args.stop_seed,
+                                              s, clock_floor=args.clock_floor),
+                                args.phase_bins)
+                   for s in args.stops}
+    except ValueError as e:
+        ap.error(str(e))
     secs = time.time() - t0
+    floor = "" if args.clock_floor is None else f" --clock-floor {args.clock_floor:g}"
+    bins = "" if args.phase_bins == PHASE_BINS else f" --phase-bins {args.phase_bins}"
     cmd = ("python -m rwd_env.experiments.stop_probe --policy "
            f"{args.policy.as_posix()} --robots {args.robots} --seed {args.seed} --stop-seed "
-           f"{args.stop_seed} --stops {' '.join(args.stops)} --out {args.out.as_posix()}")
+           f"{args.stop_seed} --stops {' '.join(args.stops)}{floor}{bins} "
+           f"--out {args.out.as_posix()}")
     cm = lambda v: f"{100 * v:+.1f}"  # noqa: E731
     lines = [f"Regenerate: `{cmd}`",
-             f"Policy: `{args.policy.as_posix()}` walking straight at {100 * FORWARD:g} cm/s.",
+             f"Policy: `{args.policy.as_posix()}` walking straight at {100 * FORWARD:g} cm/s"
+             + ("" if args.clock_floor is None else
+                f", its gait clock at walking scale {args.clock_floor:g} or faster until the "
+                f"stop") + ".",
              f"Machine: {platform.platform()}, {os.cpu_count()} cores; {secs:.0f} s. "
              f"{args.robots} randomised robots (env seeds {args.seed}.."
              f"{args.seed + args.robots - 1}), each stopped where it stands at a time drawn "
@@ -244,11 +299,28 @@ def main(argv=None) -> None:
               f"({'below' if best < 0.9 else 'at or above'} the target). "
               f"`within 3 cm of the mean offset`: the same if the operator also aimed off by "
               f"the stop's mean offset. The picture: `stop_probe.png`."]
+    first = next(iter(results.values()))["by_phase"]
+    lines += ["", "By the gait phase at the stop (the plan's phase of the gait clock, left "
+              "side; the right side runs half a cycle later; every stop of a robot comes at "
+              "the same phase): the robots stopped in each bin, and per stop the share "
+              f"within 3 cm / 1 cm of the stop point {HOLD_S:g} s later.", "",
+              "| phase at the stop | robots | " + " | ".join(
+                  f"{name} within 3 / 1 cm" for name in results) + " |",
+              "|---|---:|" + "---:|" * len(results)]
+    for i, b in enumerate(first):
+        cells = []
+        for s in results.values():
+            c = s["by_phase"][i]
+            cells.append("-" if c["robots"] == 0 else
+                         f"{100 * c['within_3cm']:.0f} / {100 * c['within_1cm']:.0f}%")
+        lines.append(f"| {b['phase'][0]:.2f}-{b['phase'][1]:.2f} | {b['robots']} | "
+                     + " | ".join(cells) + " |")
     args.out.mkdir(parents=True, exist_ok=True)
     figure(results, args.out / "stop_probe.png")
     write_report(args.out, "stop_probe", "\n".join(lines),
                  {"command": cmd, "machine": platform.platform(), "seconds": secs,
                   "forward_m_s": FORWARD, "hold_s": HOLD_S, "ramp_s": RAMP_S,
+                  "clock_floor": args.clock_floor, "phase_bins": args.phase_bins,
                   "stop_window_s": [STOP_FROM, STOP_TO], "stops": results})
 
 
