@@ -362,3 +362,75 @@ def test_a_flag_floor_over_a_configs_floor_holds_the_larger():
         wc = command(cfg, plan_gait(), a, np.zeros(1, bool), np.zeros(1),
                      np.ones(1, np.int64), lo, hi, walk=walk)
         assert modulation(cfg, wc.action)[0] == pytest.approx([want], abs=1e-12)
+
+
+# ---- the stop that holds the wires (EnvConfig.stop_hold) --------------------------------
+def test_stop_hold_gives_a_stopped_robot_its_last_action_with_the_slowest_clock():
+    """Of two robots, the one whose command is zero applies the previous action with the
+    clock's entry at -1; the one asked to move (here only to turn) its own."""
+    from rwd_env.envs.action import stop_hold
+
+    a = np.array([[0.1, 0.2, 0.3, 0.4, 0.5, 0.6]] * 2)
+    prev = np.array([[-0.1, -0.2, -0.3, -0.4, 0.9, -0.6], [0.7, 0.7, 0.7, 0.7, 0.7, 0.7]])
+    out = stop_hold(a, np.array([[0.0, 0.0], [0.0, 0.1]]), prev)
+    np.testing.assert_array_equal(out[0], [-0.1, -0.2, -0.3, -0.4, -1.0, -0.6])
+    np.testing.assert_array_equal(out[1], a[1])
+    np.testing.assert_array_equal(stop_hold(a, np.zeros((2, 2)), None)[:, :4], 0.0)
+
+
+def test_env_config_stop_hold_is_a_policy_key_refused_by_name():
+    from rwd_env.envs.config import POLICY_KEYS, EnvConfig
+
+    assert "stop_hold" in POLICY_KEYS and EnvConfig().stop_hold is False
+    assert _clock_cfg(stop_hold=True).stop_hold is True
+    with pytest.raises(ValueError, match="stop_hold holds a command policy's wires .* needs "
+                                         "commands=True and gait_modulation=True"):
+        EnvConfig(commands=True, stop_hold=True)
+    with pytest.raises(ValueError, match="stop_hold must be True or False, got 1"):
+        _clock_cfg(stop_hold=1)
+
+
+def test_command_with_stop_hold_keeps_a_stopped_robots_wires_and_refuses_no_walk():
+    """With stop_hold, a robot whose command is zero gets the same wires as the period
+    before, near enough (the clock creeps at 0.01 of its rate), its turn and residual
+    included, whatever the policy asks; without the walking commands it is refused."""
+    from rwd_env.envs.action import command
+    from rwd_env.gait import plan_gait
+
+    cfg, plan = _clock_cfg(stop_hold=True), plan_gait()
+    lo, hi = np.full(4, -1.0), np.full(4, 2.0)
+    walk = np.array([[0.02, 0.0]])
+    a0 = np.array([[0.5, -0.5, 0.2, 0.1, 0.3, 0.6]])
+    first = command(cfg, plan, a0, np.zeros(1, bool), np.array([1.0]), np.ones(1, np.int64),
+                    lo, hi, walk=walk)
+    stopped = command(cfg, plan, -a0, np.zeros(1, bool), first.tau, np.ones(1, np.int64),
+                      lo, hi, previous=first.action, walk=np.zeros((1, 2)))
+    np.testing.assert_array_equal(stopped.action[0, [0, 1, 2, 3, 5]], a0[0, [0, 1, 2, 3, 5]])
+    assert stopped.tau[0] - first.tau[0] == pytest.approx(0.01 * cfg.control_dt, abs=1e-15)
+    np.testing.assert_allclose(stopped.wire, first.wire, atol=1e-4)
+    with pytest.raises(ValueError, match=r"stop_hold holds the wires by the walking "
+                                         r"command: give walk"):
+        command(cfg, plan, a0, np.zeros(1, bool), np.array([1.0]), np.ones(1, np.int64),
+                lo, hi)
+
+
+def test_the_env_holds_a_stopped_robots_wires_with_stop_hold():
+    """An env made with stop_hold walks a forward command under a random policy, then a
+    zero command: once the drums have reached the held wires (they slew to a command with
+    the motors' latency), they stay within 0.1 mm of them."""
+    import gymnasium as gym
+
+    env = gym.make("RemoteWireDrive-v0", commands=True, gait_modulation=True,
+                   modulation_scale=0.99, stop_hold=True).unwrapped
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    env.core.set_command([0], np.array([[0.03, 0.0]]))
+    for _ in range(10):
+        env.step(rng.uniform(-1, 1, 6).astype(np.float32))
+    env.core.set_command([0], np.zeros((1, 2)))
+    for _ in range(10):
+        env.step(rng.uniform(-1, 1, 6).astype(np.float32))
+    held = env.core.sim.drum_target[0].copy()
+    for _ in range(10):
+        env.step(rng.uniform(-1, 1, 6).astype(np.float32))
+        np.testing.assert_allclose(env.core.sim.drum_target[0], held, atol=1e-4)

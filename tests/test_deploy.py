@@ -756,6 +756,36 @@ def test_clock_floor_refused_without_commands_and_out_of_range(tmp_path):
                               commands=str(csv), clock_floor=3.0)
 
 
+def test_stop_hold_holds_the_runners_wires_once_the_command_is_zero(tmp_path):
+    """--stop-hold over the emulated bus, the CSV asking 2 cm/s for 0.5 s and then zero:
+    every cycle asked zero applies the last forward cycle's action with the clock's entry
+    at -1, and sends its wires within 0.1 mm; no motor left torqued."""
+    csv = tmp_path / "cmd.csv"
+    csv.write_text("t,forward,yaw_rate\n0,0.02,0\n0.5,0,0\n")
+    s = run_over_emulated_bus(REPO / "policies" / "floor_command_goal", 1.0, CFG, seed=0,
+                              log_path=tmp_path / "l.jsonl", commands=str(csv),
+                              clock_floor=0.5, stop_hold=True)
+    recs = [json.loads(x) for x in (tmp_path / "l.jsonl").read_text().splitlines()]
+    gait = [r for r in recs if r.get("phase") == "gait"]
+    fwd = [r for r in gait if r["command"][0] > 0]
+    still = [r for r in gait if r["command"][0] == 0]
+    assert len(fwd) == 25 and len(still) == 25
+    last = np.array(fwd[-1]["action"])
+    for r in still:
+        a = np.array(r["action"])
+        np.testing.assert_array_equal(a[[0, 1, 2, 3, 5]], last[[0, 1, 2, 3, 5]])
+        assert a[4] == -1.0
+        np.testing.assert_allclose(r["wire_m"], fwd[-1]["wire_m"], atol=1e-4)
+    assert s["torque_enabled_after"] == []
+
+
+def test_stop_hold_refused_without_commands():
+    from rwd_env.deploy.runner import PolicyMismatch
+
+    with pytest.raises(PolicyMismatch, match="--stop-hold holds a policy walking to"):
+        run_over_emulated_bus(None, 0.1, CFG, stop_hold=True)
+
+
 def test_tracker_takes_its_first_frame_at_the_start_as_the_envs_does(tmp_path):
     """The simulated tracker's first frame is the start pose at 0 s, so its first report
     (100 ms late) is the runner's command from cycle 5 on, the step at which goal_walk's

@@ -211,6 +211,47 @@ def test_goal_walk_feeds_the_operators_command_to_the_policy_and_records_each_ro
     assert np.all(seen[:5] == 0.0) and np.all(seen[10:, :, 0] > 0.0)
 
 
+@pytest.mark.parametrize("linger, ends", [(0.0, 1.0), (0.5, 1.5)])
+def test_goal_walk_lingers_after_a_walk_settles(linger, ends):
+    """Goals at the start, a 20 cm stop radius and the gait clock stopped: each robot is
+    inside the stop radius from its first step, so it settles after SETTLE_S (1 s) and its
+    walk ends ``linger`` s later."""
+    from rwd_env.experiments import goal_walk as gw
+    from rwd_env.operator import Tracker
+
+    r = gw.run(_SlowClock(), 2, 500000, 2828, Tracker(), steps=200, stop_radius=0.2,
+               operator={"slow_radius": 0.5}, goals=np.zeros((2, 2)), open_loop=False,
+               linger=linger)
+    assert [row["settled_s"] for row in r["robots"]] == pytest.approx([1.0, 1.0])
+    assert [row["walk_s"] for row in r["robots"]] == pytest.approx([ends, ends])
+
+
+def test_goal_walk_refuses_a_negative_linger():
+    from rwd_env.experiments import goal_walk as gw
+    from rwd_env.operator import Tracker
+
+    with pytest.raises(ValueError, match="linger must be a finite number of seconds >= 0"):
+        gw.run(_CommandedOpenLoop(), 2, 500000, 2828, Tracker(), steps=2, linger=-1.0)
+
+
+def test_goal_walk_stop_hold_sets_the_envs_key_and_is_in_its_command_and_json(tmp_path):
+    """--stop-hold walks the env with EnvConfig.stop_hold; the flag and --linger are in the
+    report's command and its JSON; a policy without the gait clock is refused."""
+    from rwd_env.experiments import goal_walk as gw
+
+    ctrl = gw.CommandedController(_ModulatedCommandedOpenLoop(), stop_hold=True)
+    assert ctrl.env_kwargs()["stop_hold"] is True
+    with pytest.raises(ValueError, match="no gait modulation: stop_hold"):
+        gw.CommandedController(_CommandedOpenLoop(), stop_hold=True)
+    pdir = REPO / "policies" / "floor_command_goal"
+    gw.main(["--policy", str(pdir), "--robots", "2", "--seconds", "0.1", "--stop-hold",
+             "--linger", "2", "--out", str(tmp_path)])
+    res = json.loads((tmp_path / "goal_walk.json").read_text())
+    assert res["stop_hold"] is True and res["linger_s"] == 2.0
+    assert res["command"].endswith(f"--stop-hold --linger 2 --seconds 0.1 --out {tmp_path}")
+    assert "(`--stop-hold`)" in (tmp_path / "goal_walk.md").read_text()
+
+
 def test_goal_walk_gives_each_robot_its_own_tracker_when_given_a_seed_each():
     """Robots on given physics (home pose, no randomisation) with one tracker seed each:
     robot 1's commands walking beside robot 0 are its commands walking alone with its

@@ -60,6 +60,10 @@ def _mode(p: argparse.ArgumentParser) -> None:
                    help="with --commands: the policy's gait clock runs at this walking "
                         "scale or faster while the command asks it forward "
                         "(rwd_env.envs.action.clock_floor)")
+    p.add_argument("--stop-hold", action="store_true",
+                   help="with --commands: while the command is zero, hold the wires where they "
+                        "were and the gait clock at its slowest (EnvConfig.stop_hold), instead "
+                        "of the policy stepping in place")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -127,7 +131,7 @@ def main(argv=None) -> int:
                                       a.walking_scale, a.task, physics, robot=robot,
                                       commands=a.commands, goal=a.goal, tracker=a.tracker,
                                       ramp_to_stop=a.ramp_to_stop,
-                                      clock_floor=a.clock_floor)
+                                      clock_floor=a.clock_floor, stop_hold=a.stop_hold)
             s.pop("runner"), s.pop("coupling")
             s["command"] = "python -m rwd_env.deploy " + " ".join(argv or sys.argv[1:])
             print(json.dumps(s, indent=2))
@@ -163,7 +167,7 @@ def main(argv=None) -> int:
                 return 0
             runner = Runner(bus, cfg, cal, policy, a.walking_scale, a.log, a.dry_run,
                             task=a.task, robot=robot, commands=gate,
-                            clock_floor=a.clock_floor)
+                            clock_floor=a.clock_floor, stop_hold=a.stop_hold)
             try:
                 s = runner.run(a.duration)
             finally:

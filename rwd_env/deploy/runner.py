@@ -150,7 +150,7 @@ class Runner:
                  policy: PolicyController | None = None, walking_scale: float | None = None,
                  log_path: Path | None = None, dry_run: bool = False, pace: bool = True,
                  task: str | None = None, robot: PhysicsParams | None = None,
-                 commands=None, clock_floor: float | None = None):
+                 commands=None, clock_floor: float | None = None, stop_hold: bool = False):
         if task not in (None, "floor", "midair"):
             raise ValueError(f"task must be 'floor', 'midair' or None, got {task!r}")
         self.bus, self.cfg, self.cal, self.policy = bus, cfg, calibration, policy
@@ -226,6 +226,16 @@ class Runner:
             own = self.env_cfg.clock_floor
             self.env_cfg = replace(self.env_cfg, clock_floor=clock_floor if own is None
                                    else max(own, clock_floor))
+        # while the command is zero, the wires held where they were and the gait clock at
+        # its slowest (EnvConfig.stop_hold, as goal_walk --stop-hold): the contract's key,
+        # which the action mapping applies
+        if stop_hold:
+            if commands is None:
+                raise PolicyMismatch("--stop-hold holds a policy walking to --commands")
+            try:
+                self.env_cfg = replace(self.env_cfg, stop_hold=True)
+            except ValueError as e:
+                raise PolicyMismatch(f"--stop-hold: {e}") from e
         self.command_log: list[list[float]] = []  # the command of each gait cycle
         self.dry_run, self.pace = dry_run, pace
         self.log_path = Path(log_path) if log_path else None

@@ -19,7 +19,7 @@ from rwd_env.envs.observation import mirror_action
 from rwd_env.gait import GaitPlan, open_loop_commands
 
 __all__ = ["WireCommand", "clock_floor", "clock_floor_action", "command", "gait_clock",
-           "modulation"]
+           "modulation", "stop_hold"]
 
 
 class WireCommand(NamedTuple):
@@ -61,6 +61,22 @@ def clock_floor(config: EnvConfig, actions: np.ndarray, commands: np.ndarray,
     return a
 
 
+def stop_hold(actions: np.ndarray, commands: np.ndarray,
+              previous: np.ndarray | None) -> np.ndarray:
+    """Actions (n, act_dim) in [-1, 1] with the robots whose command (n, 2: forward m/s, yaw
+    rate rad/s) is zero holding ``previous`` (n, act_dim), the last period's applied actions
+    (zero where None), with the gait clock's action (entry 4) at -1, its slowest: the wires
+    stay where they were (``EnvConfig.stop_hold``). The others' as given."""
+    a = np.array(actions, dtype=np.float64)
+    c = np.asarray(commands, dtype=np.float64)
+    still = (c[:, 0] == 0.0) & (c[:, 1] == 0.0)
+    if still.any():
+        p = np.zeros_like(a) if previous is None else np.asarray(previous, dtype=np.float64)
+        a[still] = p[still]
+        a[still, 4] = -1.0
+    return a
+
+
 def gait_clock(config: EnvConfig, tau: np.ndarray, steps: np.ndarray,
                scale: np.ndarray) -> np.ndarray:
     """Gait time after a period: ``tau`` + ``control_dt`` x ``scale`` with modulation (the
@@ -90,17 +106,24 @@ def command(config: EnvConfig, plan: GaitPlan, actions: np.ndarray, mirrored: np
     the applied action is the limited one. With ``config.clock_floor``, ``walk`` (N, 2) are
     the walking commands in force (forward m/s, yaw rate rad/s) and the gait clock's action
     is held at the floor while they ask forward (``clock_floor``): the applied action is the
-    governed one."""
+    governed one. With ``config.stop_hold``, the robots whose ``walk`` is zero apply
+    ``previous`` (zero without it) with the clock's action at -1 instead of their own
+    (``stop_hold``); ``action_clipped`` still tells of the policy's own action."""
     clipped = (np.abs(actions) > 1.0).any(axis=1)
+    governed = config.clock_floor is not None or config.stop_hold
+    if governed and (walk is None or np.shape(walk) != (len(actions), 2)):
+        what = f"clock_floor={config.clock_floor:g} governs the clock" \
+            if config.clock_floor is not None else "stop_hold holds the wires"
+        raise ValueError(f"{what} by the walking command: give walk, (N, 2) = "
+                         f"({len(actions)}, 2) commands, got "
+                         f"{None if walk is None else np.shape(walk)}")
     if config.clock_floor is not None:
-        if walk is None or np.shape(walk) != (len(actions), 2):
-            raise ValueError(f"clock_floor={config.clock_floor:g} governs the clock by the "
-                             f"walking command: give walk, (N, 2) = ({len(actions)}, 2) "
-                             f"commands, got {None if walk is None else np.shape(walk)}")
         actions = clock_floor(config, actions, walk, config.clock_floor)
     a = np.minimum(np.maximum(actions, -1.0), 1.0)
     if config.mirror_half_cycle and mirrored.any():  # a mirrored observation acts mirrored
         a[mirrored] = mirror_action(a[mirrored])
+    if config.stop_hold:  # in the robot's frame, as previous is
+        a = stop_hold(a, walk, previous)
     if config.residual_speed_limit is not None:
         step = config.residual_speed_limit * config.control_dt / config.residual_scale
         p = np.zeros_like(a[:, :N_RESIDUALS]) if previous is None else \

@@ -165,6 +165,15 @@ class EnvConfig:
     # policies/floor_command_goal, trained without it, stops its clock while still asked
     # to walk (issue 28, results/goal_walk/clock_floor/)
     clock_floor: float | None = None
+    # while the walking command is zero (forward and yaw rate both), the action applied is
+    # the last period's applied action with the gait clock at its slowest (entry 4 at -1:
+    # the modulation's lowest walking scale): the wires stay, near enough, where they were
+    # and the policy's own action is not used; a command that asks to move hands the robot
+    # back to the policy. A stop that holds the robot where it stopped: frozen with its
+    # turn and residual, policies/floor_command's robots stay within 3 cm of their stop
+    # 86 % of the time, stepping in place under the zero command 52 % (issue 28,
+    # results/goal_walk/stop/). False: the zero command goes to the policy.
+    stop_hold: bool = False
     safe_tension_fraction: float = 0.6  # of 200 N; tension above is penalised
     # rad/s at the drum; above it the drum_speed term penalises. Half the XM430's no-load
     # speed: on its linear speed-torque line half the stall torque is left there, the
@@ -305,6 +314,11 @@ class EnvConfig:
                              f"got {v!r}")
         if self.clock_floor is not None:  # refused by name unless a command policy's clock
             clock_floor_action(self, self.clock_floor)
+        if not isinstance(self.stop_hold, bool):
+            raise ValueError(f"stop_hold must be True or False, got {self.stop_hold!r}")
+        if self.stop_hold and not (self.commands and self.gait_modulation):
+            raise ValueError("stop_hold holds a command policy's wires and gait clock at a "
+                             "zero command: it needs commands=True and gait_modulation=True")
         if self.commands and self.task != "floor":
             raise ValueError(f"commands are a floor option (a walking command), got task "
                              f"{self.task!r}")
@@ -437,7 +451,7 @@ def action_dim(config: EnvConfig) -> int:
 # physics, randomisation, rewards, terminations, backend) is the evaluation's, the same
 # for every controller it compares. tests/test_env.py checks each field is in one list.
 POLICY_KEYS = ("control_dt", "residual_scale", "residual_speed_limit", "gait_modulation",
-               "modulation_scale", "clock_floor",
+               "modulation_scale", "clock_floor", "stop_hold",
                "walking_scale", "turn", "privileged", "wire_margin", "obs_noise_drum_pos",
                "obs_noise_drum_vel", "obs_noise_tension", "obs_latency_steps",
                "history_steps", "mirror_half_cycle", "robot", "robot_features", "commands",

@@ -153,9 +153,12 @@ class CommandedController(Controller):
     ``command`` piece, as the hardware runner builds it, before the policy acts.
     ``clock_floor`` (a walking scale): the gait clock runs at least that fast while the
     command asks to walk forward (``rwd_env.envs.action.clock_floor``, as the runner's
-    ``--clock-floor``); None: the policy's own clock."""
+    ``--clock-floor``); None: the policy's own clock. ``stop_hold``: while the command is
+    zero the wires are held where they were and the clock at its slowest
+    (``EnvConfig.stop_hold``, set on the env it walks, as the runner's ``--stop-hold``)."""
 
-    def __init__(self, policy: Controller, clock_floor: float | None = None):
+    def __init__(self, policy: Controller, clock_floor: float | None = None,
+                 stop_hold: bool = False):
         self.inner = policy
         self.name, self.run_dir, self.cfg = policy.name, policy.run_dir, policy.cfg
         if self.cfg is None or not self.cfg.commands:
@@ -163,10 +166,14 @@ class CommandedController(Controller):
                              f"with commands (EnvConfig.commands)")
         if clock_floor is not None:  # refused here, before any walk, if it cannot apply
             clock_floor_action(self.cfg, clock_floor)
-        self.clock_floor = clock_floor
+        if stop_hold and not self.cfg.gait_modulation:
+            raise ValueError(f"{policy.name} has no gait modulation: stop_hold holds the "
+                             f"wires with the gait clock at its slowest")
+        self.clock_floor, self.stop_hold = clock_floor, bool(stop_hold)
 
     def env_kwargs(self) -> dict:
-        return self.inner.env_kwargs()
+        kw = self.inner.env_kwargs()
+        return {**kw, "stop_hold": True} if self.stop_hold else kw
 
     def bind(self, core) -> None:
         self.core = core
@@ -191,12 +198,13 @@ class SteeredController(CommandedController):
     for all robots; a sequence of seeds gives each robot a tracker of its own (as the
     emulated bus's ``PoseFeed`` of one robot draws it). ``operator``: ``GoalOperator``
     settings that replace its defaults (``yaw_gain``, ``slow_radius``, ``ramp_to_stop``,
-    ``forward_max``: m/s, by default the policy's command range)."""
+    ``forward_max``: m/s, by default the policy's command range). ``clock_floor`` and
+    ``stop_hold``: ``CommandedController``'s."""
 
     def __init__(self, policy: Controller, goals: np.ndarray, tracker: Tracker, seed,
                  stop_radius: float = STOP_RADIUS, operator: dict | None = None,
-                 clock_floor: float | None = None):
-        super().__init__(policy, clock_floor)
+                 clock_floor: float | None = None, stop_hold: bool = False):
+        super().__init__(policy, clock_floor, stop_hold)
         self.goals, self.tracker_cfg, self.seed = goals, tracker, seed
         self.stop_radius = stop_radius
         self.operator = dict(operator or {})
@@ -257,7 +265,8 @@ class SteeredController(CommandedController):
 def run(policy: Controller, robots: int, seed: int, goal_seed: int, tracker: Tracker,
         steps: int = STEPS, stop_radius: float = STOP_RADIUS, params=None,
         goals: np.ndarray | None = None, tracker_seed=None, operator: dict | None = None,
-        open_loop: bool = True, clock_floor: float | None = None) -> dict:
+        open_loop: bool = True, clock_floor: float | None = None, stop_hold: bool = False,
+        linger: float = 0.0) -> dict:
     """``policy`` (a command-conditioned ``Controller``) steered to one goal per robot.
 
     By default robot i is the randomised robot of env seed ``seed`` + i, the goals are
@@ -267,8 +276,13 @@ def run(policy: Controller, robots: int, seed: int, goal_seed: int, tracker: Tra
     simulates); ``goals`` (robots, 2) m in the start frame replaces the draw;
     ``tracker_seed`` the tracker's noise seed (one per robot: a tracker each);
     ``operator`` the ``GoalOperator`` settings (``SteeredController``'s); ``clock_floor``
-    the policy's gait clock governed (``CommandedController``'s). Without
+    the policy's gait clock governed and ``stop_hold`` its wires held at a zero command
+    (``CommandedController``'s). A walk ends when its robot has stood ``SETTLE_S`` inside
+    the stop radius (settled: ``settled_s`` in its row) and ``linger`` s more under the
+    operator (0: at once), or after ``steps``; its end is measured then. Without
     ``open_loop`` the unsteered open loop is not walked and its rows' figures are None."""
+    if not (math.isfinite(linger) and linger >= 0):
+        raise ValueError(f"linger must be a finite number of seconds >= 0, got {linger!r}")
     from rwd_env.envs.config import EnvConfig
 
     seeds = [seed + i for i in range(robots)]
@@ -281,13 +295,14 @@ def run(policy: Controller, robots: int, seed: int, goal_seed: int, tracker: Tra
         raise ValueError(f"goals must be finite, shape ({robots}, 2), got {goals.tolist()}")
     ctrl = SteeredController(policy, goals, tracker,
                              goal_seed if tracker_seed is None else tracker_seed, stop_radius,
-                             operator, clock_floor)
+                             operator, clock_floor, stop_hold)
     randomized = params is None
     cfg = EnvConfig(task="floor", domain_randomization=randomized, **ctrl.env_kwargs())
     robot = {"seeds": seeds} if randomized else {"params": list(params)}
     n = robots
     inside = np.zeros(n)
     first = np.full(n, np.nan)
+    settled = np.full(n, np.nan)
     track = []
     yaw = np.zeros(n)
 
@@ -303,7 +318,10 @@ def run(policy: Controller, robots: int, seed: int, goal_seed: int, tracker: Tra
         first[new] = (t + 1) * CONTROL_DT
         stop = np.array([op.stop_radius for op in ctrl.ops])
         inside[:] = np.where(d <= stop, inside + 1, 0)
-        done |= inside * CONTROL_DT >= SETTLE_S  # the walk ends: arrived and stood there
+        now = (t + 1) * CONTROL_DT
+        new = np.isnan(settled) & (inside * CONTROL_DT >= SETTLE_S) & ~done
+        settled[new] = now  # arrived and stood there
+        done |= ~np.isnan(settled) & (now - settled >= linger - 1e-9)  # the walk ends
 
     t0 = time.time()
     r = rollout(cfg, steps, controller=ctrl, on_step=on_step, **robot)
@@ -324,6 +342,7 @@ def run(policy: Controller, robots: int, seed: int, goal_seed: int, tracker: Tra
             "heading_error_rad": float(abs(wrap(yaw[i] - ctrl.start[i, 2]
                                                 - np.arctan2(g[1], g[0])))),
             "fell": bool(e["fell"]), "time_s": None if np.isnan(first[i]) else float(first[i]),
+            "settled_s": None if np.isnan(settled[i]) else float(settled[i]),
             "walk_s": steps * CONTROL_DT,
             "path_speed_cm_s": None if np.isnan(first[i]) else
             float(100 * np.hypot(*g) / first[i]),
@@ -337,7 +356,8 @@ def run(policy: Controller, robots: int, seed: int, goal_seed: int, tracker: Tra
 
 def video(policy: Controller, seed: int, goal, tracker: Tracker, out: Path,
           steps: int = STEPS, stop_radius: float = STOP_RADIUS,
-          operator: dict | None = None, clock_floor: float | None = None) -> Path | None:
+          operator: dict | None = None, clock_floor: float | None = None,
+          stop_hold: bool = False, linger: float = 0.0) -> Path | None:
     """MP4 of one robot (env seed ``seed``, randomised) walking alone to ``goal`` (m, start
     frame) steered by the simulated operator, every 5th step, 640 x 480: the torso tracked
     from behind-left beside the scene from above, the goal a red pole on a disc of the 3 cm
@@ -356,7 +376,7 @@ def video(policy: Controller, seed: int, goal, tracker: Tracker, out: Path,
         print(f"video skipped: {e}")
         return None
     ctrl = SteeredController(policy, np.asarray([goal], dtype=float), tracker, seed,
-                             stop_radius, operator, clock_floor)
+                             stop_radius, operator, clock_floor, stop_hold)
     cfg = EnvConfig(task="floor", domain_randomization=True, **ctrl.env_kwargs())
     frames: list = []
     holder: dict = {}
@@ -401,13 +421,17 @@ def video(policy: Controller, seed: int, goal, tracker: Tracker, out: Path,
                + ("  (stop)" if fwd == 0 and yaw == 0 else ""), fill="white")
         frames.append(np.asarray(img))
 
-    inside = [0]
+    inside, settled = [0], [None]
 
     def on_step(t, info, done):
         pos = np.array([info["x_position"][0], info["y_position"][0]])
         near = np.hypot(*(ctrl.world_goals[0] - pos)) <= stop_radius
         inside[0] = inside[0] + 1 if near else 0
-        done |= inside[0] * CONTROL_DT >= SETTLE_S  # arrived and stood there, as run's
+        now = (t + 1) * CONTROL_DT
+        if settled[0] is None and inside[0] * CONTROL_DT >= SETTLE_S:
+            settled[0] = now  # arrived and stood there, as run's
+        if settled[0] is not None and now - settled[0] >= linger - 1e-9:
+            done[0] = True
         grab(t, info, done)
 
     try:
@@ -467,6 +491,15 @@ def operator_flags(yaw_gain: float, slow_radius: float, stop_radius: float,
 def clock_floor_flag(floor: float | None) -> str:
     """The command line's ``--clock-floor`` flag for ``floor`` ("" for none)."""
     return "" if floor is None else f" --clock-floor {floor:g}"
+
+
+def stop_hold_note(hold: bool, linger: float = 0.0) -> str:
+    """The reports' clauses on a held stop and a lingering end ("" for neither), to end
+    their setting's sentence with."""
+    return ("; while the operator's command is zero the wires are held where they were, "
+            "the gait clock at its slowest (`--stop-hold`)" if hold else "") \
+        + (f"; a walk that settled goes on {linger:g} s under the operator before its end "
+           f"is measured (`--linger`)" if linger else "")
 
 
 def clock_floor_note(floor: float | None) -> str:
@@ -531,6 +564,13 @@ def main(argv=None) -> int:
     ap.add_argument("--clock-floor", type=float, default=None, metavar="SCALE",
                     help="the policy's gait clock runs at this walking scale or faster while "
                          "the operator asks it forward (rwd_env.envs.action.clock_floor)")
+    ap.add_argument("--stop-hold", action="store_true",
+                    help="while the operator's command is zero, hold the wires where they were "
+                         "and the gait clock at its slowest (EnvConfig.stop_hold), instead of "
+                         "the policy stepping in place")
+    ap.add_argument("--linger", type=float, default=0.0, metavar="S",
+                    help="s: a walk that settled (stood 1 s inside the stop radius) goes on "
+                         "this long under the operator before its end is measured")
     ap.add_argument("--seconds", type=float, default=STEPS * CONTROL_DT,
                     help="s: the longest walk")
     ap.add_argument("--out", type=Path, default=Path("results/goal_walk"))
@@ -547,6 +587,8 @@ def main(argv=None) -> int:
     if not 0 <= a.stop_radius < a.slow_radius:
         ap.error(f"need --stop-radius in [0, {a.slow_radius:g}) m (inside the operator's "
                  f"slow radius), got {a.stop_radius}")
+    if not (math.isfinite(a.linger) and a.linger >= 0):
+        ap.error(f"need --linger >= 0 s, got {a.linger}")
     if not (math.isfinite(a.seconds) and a.seconds >= CONTROL_DT):
         ap.error(f"need --seconds >= {CONTROL_DT:g} (one control step), got {a.seconds}")
     steps = int(round(a.seconds / CONTROL_DT))
@@ -561,7 +603,8 @@ def main(argv=None) -> int:
         else:
             ctrl = OpenLoopSteering() if a.steer_open_loop else Controller(a.policy)
         res = run(ctrl, a.robots, a.seed, a.goal_seed, tracker, steps,
-                  stop_radius=a.stop_radius, operator=operator, clock_floor=a.clock_floor)
+                  stop_radius=a.stop_radius, operator=operator, clock_floor=a.clock_floor,
+                  stop_hold=a.stop_hold, linger=a.linger)
     except ValueError as e:
         ap.error(str(e))
     rows = res["robots"]
@@ -572,7 +615,8 @@ def main(argv=None) -> int:
            f"--mpc --samples {a.samples} --horizon {a.horizon}" if a.mpc else
            f"--policy {a.policy}")
     flags = operator_flags(a.yaw_gain, a.slow_radius, a.stop_radius, a.ramp_to_stop) \
-        + clock_floor_flag(a.clock_floor)
+        + clock_floor_flag(a.clock_floor) + (" --stop-hold" if a.stop_hold else "") \
+        + (f" --linger {a.linger:g}" if a.linger else "")
     cmd = (f"{'MUJOCO_GL=egl ' if a.video else ''}python -m rwd_env.experiments.goal_walk "
            f"{who} --robots {a.robots} --seed {a.seed} --goal-seed {a.goal_seed}{flags}"
            f"{'' if steps == STEPS else f' --seconds {a.seconds:g}'} "
@@ -601,7 +645,8 @@ def main(argv=None) -> int:
         f"turns at {a.yaw_gain:g} rad/s per rad of bearing error, slows the robot inside "
         f"{a.slow_radius * 100:g} cm"
         f"{' (to zero forward at the stop radius)' if a.ramp_to_stop else ''} and stops it "
-        f"within {a.stop_radius * 100:g} cm of its goal{clock_floor_note(a.clock_floor)}.",
+        f"within {a.stop_radius * 100:g} cm of its goal{clock_floor_note(a.clock_floor)}"
+        f"{stop_hold_note(a.stop_hold, a.linger)}.",
         "",
         "| figure | value |", "|---|---:|",
         f"| ended within {ARRIVED_M * 100:.0f} cm of the goal | {within:.0%} |",
@@ -623,12 +668,14 @@ def main(argv=None) -> int:
                   "room_m": res["room_m"], "goal_seed": a.goal_seed,
                   "tracker": dataclasses.asdict(tracker), "summary": fig,
                   "operator": {**operator, "stop_radius": a.stop_radius},
-                  "clock_floor": a.clock_floor})
+                  "clock_floor": a.clock_floor, "stop_hold": a.stop_hold,
+                  "linger_s": a.linger})
     _plot(res, a.out)
     if a.video:
         goal = draw_goals(a.robots, res["room_m"], a.goal_seed)[0]
         path = video(ctrl, a.seed, goal, tracker, a.out, steps, stop_radius=a.stop_radius,
-                     operator=operator, clock_floor=a.clock_floor)
+                     operator=operator, clock_floor=a.clock_floor, stop_hold=a.stop_hold,
+                     linger=a.linger)
         if path is not None:
             with open(a.out / "goal_walk.md", "a") as f:
                 f.write(f"\nVideo: `{path.name}`, robot {a.seed} walked alone to its goal "
