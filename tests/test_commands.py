@@ -378,6 +378,17 @@ def test_stop_hold_gives_a_stopped_robot_its_last_action_with_the_slowest_clock(
     np.testing.assert_array_equal(stop_hold(a, np.zeros((2, 2)), None)[:, :4], 0.0)
 
 
+def test_stop_hold_leaves_a_robot_not_yet_asked_to_move_to_its_policy():
+    """``walked``: of two robots at a zero command only the one that has been asked to move
+    since its reset is held (a stop); the other (a start) keeps its own action."""
+    from rwd_env.envs.action import stop_hold
+
+    a = np.full((2, 6), 0.3)
+    out = stop_hold(a, np.zeros((2, 2)), np.zeros((2, 6)), np.array([True, False]))
+    np.testing.assert_array_equal(out[0], [0, 0, 0, 0, -1.0, 0])
+    np.testing.assert_array_equal(out[1], a[1])
+
+
 def test_env_config_stop_hold_is_a_policy_key_refused_by_name():
     from rwd_env.envs.config import POLICY_KEYS, EnvConfig
 
@@ -415,7 +426,8 @@ def test_command_with_stop_hold_keeps_a_stopped_robots_wires_and_refuses_no_walk
 
 
 def test_the_env_holds_a_stopped_robots_wires_with_stop_hold():
-    """An env made with stop_hold walks a forward command under a random policy, then a
+    """An env made with stop_hold and a zero command from its reset runs the policy's own
+    clock (a start is not held); it walks a forward command under a random policy, then a
     zero command: once the drums have reached the held wires (they slew to a command with
     the motors' latency), they stay within 0.1 mm of them."""
     import gymnasium as gym
@@ -424,6 +436,12 @@ def test_the_env_holds_a_stopped_robots_wires_with_stop_hold():
                    modulation_scale=0.99, stop_hold=True).unwrapped
     env.reset(seed=0)
     rng = np.random.default_rng(0)
+    env.core.set_command([0], np.zeros((1, 2)))  # before any command to move: the policy's
+    a = np.zeros(6, np.float32)
+    a[4] = 1.0
+    before = float(env.core.tau[0])
+    env.step(a)
+    assert float(env.core.tau[0]) - before == pytest.approx(1.99 * env.config.control_dt)
     env.core.set_command([0], np.array([[0.03, 0.0]]))
     for _ in range(10):
         env.step(rng.uniform(-1, 1, 6).astype(np.float32))

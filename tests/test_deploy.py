@@ -757,19 +757,21 @@ def test_clock_floor_refused_without_commands_and_out_of_range(tmp_path):
 
 
 def test_stop_hold_holds_the_runners_wires_once_the_command_is_zero(tmp_path):
-    """--stop-hold over the emulated bus, the CSV asking 2 cm/s for 0.5 s and then zero:
-    every cycle asked zero applies the last forward cycle's action with the clock's entry
-    at -1, and sends its wires within 0.1 mm; no motor left torqued."""
+    """--stop-hold over the emulated bus, the CSV asking zero for 0.2 s, 2 cm/s until
+    0.6 s and then zero: the first zero cycles (a start) apply the policy's own action;
+    every cycle asked zero after the walk applies the last forward cycle's action with the
+    clock's entry at -1, and sends its wires within 0.1 mm; no motor left torqued."""
     csv = tmp_path / "cmd.csv"
-    csv.write_text("t,forward,yaw_rate\n0,0.02,0\n0.5,0,0\n")
+    csv.write_text("t,forward,yaw_rate\n0,0,0\n0.2,0.02,0\n0.6,0,0\n")
     s = run_over_emulated_bus(REPO / "policies" / "floor_command_goal", 1.0, CFG, seed=0,
                               log_path=tmp_path / "l.jsonl", commands=str(csv),
                               clock_floor=0.5, stop_hold=True)
     recs = [json.loads(x) for x in (tmp_path / "l.jsonl").read_text().splitlines()]
     gait = [r for r in recs if r.get("phase") == "gait"]
-    fwd = [r for r in gait if r["command"][0] > 0]
-    still = [r for r in gait if r["command"][0] == 0]
-    assert len(fwd) == 25 and len(still) == 25
+    start, fwd, still = gait[:10], gait[10:30], gait[30:]
+    assert [r["command"][0] for r in start + still] == [0.0] * 30
+    assert all(r["command"][0] > 0 for r in fwd)
+    assert all(r["action"][4] != -1.0 for r in start)  # the goal policy's clock runs
     last = np.array(fwd[-1]["action"])
     for r in still:
         a = np.array(r["action"])

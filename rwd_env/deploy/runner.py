@@ -368,6 +368,7 @@ class Runner:
             ol = start  # the open-loop command in force
             expected = None  # drum positions a slew-limited drum reaches by the next read
             slew = self.cfg.profile_speed * self.cfg.drum_radius * self.dt
+            walked = False  # stop_hold holds a stop, not the start
             t_next = time.perf_counter()
             for k in range(n_ramp + n_gait):
                 t0 = self._cycle_start = time.perf_counter()
@@ -396,12 +397,15 @@ class Runner:
                             raise SafetyStop(f"policy returned a non-finite action "
                                              f"{action.tolist()}")
                         mirrored = self.obs.mirrored[_ROW0]
+                    if command is not None:  # asked to move since the gait began
+                        walked |= bool(np.any(command != 0.0))
                     wc = contract_action.command(
                         self.env_cfg, self.plan, action[None], mirrored, tau, g, self.low,
                         self.high, correction=None if self.correction is None
                         else self.correction.at,
                         previous=None if self.obs is None else self.obs.prev_action[_ROW0],
-                        walk=None if command is None else command[None])
+                        walk=None if command is None else command[None],
+                        walked=np.array([walked]))
                     action, tau, ol, wire = wc.action[0], wc.tau, wc.open_loop[0], wc.wire[0]
                     if self.obs is not None:
                         self.obs.act(_ROW0, wc.action)

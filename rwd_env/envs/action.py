@@ -61,15 +61,20 @@ def clock_floor(config: EnvConfig, actions: np.ndarray, commands: np.ndarray,
     return a
 
 
-def stop_hold(actions: np.ndarray, commands: np.ndarray,
-              previous: np.ndarray | None) -> np.ndarray:
+def stop_hold(actions: np.ndarray, commands: np.ndarray, previous: np.ndarray | None,
+              walked: np.ndarray | None = None) -> np.ndarray:
     """Actions (n, act_dim) in [-1, 1] with the robots whose command (n, 2: forward m/s, yaw
     rate rad/s) is zero holding ``previous`` (n, act_dim), the last period's applied actions
     (zero where None), with the gait clock's action (entry 4) at -1, its slowest: the wires
-    stay where they were (``EnvConfig.stop_hold``). The others' as given."""
+    stay where they were (``EnvConfig.stop_hold``). ``walked`` (n,) bool: only the robots
+    that have been asked to move since their reset are held (a stop, not a start: a robot
+    held at home before its first command starts its gait later and walks slower; None:
+    every robot). The others' as given."""
     a = np.array(actions, dtype=np.float64)
     c = np.asarray(commands, dtype=np.float64)
     still = (c[:, 0] == 0.0) & (c[:, 1] == 0.0)
+    if walked is not None:
+        still &= np.asarray(walked, dtype=bool)
     if still.any():
         p = np.zeros_like(a) if previous is None else np.asarray(previous, dtype=np.float64)
         a[still] = p[still]
@@ -93,7 +98,8 @@ def command(config: EnvConfig, plan: GaitPlan, actions: np.ndarray, mirrored: np
             plan_wire: Callable[[np.ndarray], np.ndarray] | None = None,
             correction: Callable[[np.ndarray], np.ndarray] | None = None,
             previous: np.ndarray | None = None,
-            walk: np.ndarray | None = None) -> WireCommand:
+            walk: np.ndarray | None = None,
+            walked: np.ndarray | None = None) -> WireCommand:
     """The wire commands of N robots for finite ``actions`` (N, act_dim), given as the
     policy produced them (``mirrored`` (N,) bool: the policy saw the mirrored observation);
     ``tau`` (N,) the gait time before this period, ``steps`` (N,) the periods since reset
@@ -106,7 +112,8 @@ def command(config: EnvConfig, plan: GaitPlan, actions: np.ndarray, mirrored: np
     the applied action is the limited one. With ``config.clock_floor``, ``walk`` (N, 2) are
     the walking commands in force (forward m/s, yaw rate rad/s) and the gait clock's action
     is held at the floor while they ask forward (``clock_floor``): the applied action is the
-    governed one. With ``config.stop_hold``, the robots whose ``walk`` is zero apply
+    governed one. With ``config.stop_hold``, the robots whose ``walk`` is zero and that have
+    been asked to move since their reset (``walked`` (N,) bool; None: all) apply
     ``previous`` (zero without it) with the clock's action at -1 instead of their own
     (``stop_hold``); ``action_clipped`` still tells of the policy's own action."""
     clipped = (np.abs(actions) > 1.0).any(axis=1)
@@ -123,7 +130,7 @@ def command(config: EnvConfig, plan: GaitPlan, actions: np.ndarray, mirrored: np
     if config.mirror_half_cycle and mirrored.any():  # a mirrored observation acts mirrored
         a[mirrored] = mirror_action(a[mirrored])
     if config.stop_hold:  # in the robot's frame, as previous is
-        a = stop_hold(a, walk, previous)
+        a = stop_hold(a, walk, previous, walked)
     if config.residual_speed_limit is not None:
         step = config.residual_speed_limit * config.control_dt / config.residual_scale
         p = np.zeros_like(a[:, :N_RESIDUALS]) if previous is None else \

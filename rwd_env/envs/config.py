@@ -169,10 +169,12 @@ class EnvConfig:
     # the last period's applied action with the gait clock at its slowest (entry 4 at -1:
     # the modulation's lowest walking scale): the wires stay, near enough, where they were
     # and the policy's own action is not used; a command that asks to move hands the robot
-    # back to the policy. A stop that holds the robot where it stopped: frozen with its
-    # turn and residual, policies/floor_command's robots stay within 3 cm of their stop
-    # 86 % of the time, stepping in place under the zero command 52 % (issue 28,
-    # results/goal_walk/stop/). False: the zero command goes to the policy.
+    # back to the policy. Only a stop is held: a robot not yet asked to move since its
+    # reset is the policy's (held at home before its first command, the goal policy
+    # started later and walked 8 % slower). Frozen with its turn and residual,
+    # policies/floor_command's robots stay within 3 cm of their stop 86 % of the time,
+    # stepping in place under the zero command 52 % (issue 28, results/goal_walk/stop/,
+    # results/goal_walk/stop_hold/). False: the zero command goes to the policy.
     stop_hold: bool = False
     safe_tension_fraction: float = 0.6  # of 200 N; tension above is penalised
     # rad/s at the drum; above it the drum_speed term penalises. Half the XM430's no-load

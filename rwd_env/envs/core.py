@@ -182,6 +182,8 @@ class WireDriveCore:
         # the walking command of each robot (EnvConfig.commands): forward m/s, yaw rate
         # rad/s; drawn every command_period unless set from outside (set_command)
         self.command = np.zeros((n, 2))
+        # asked to move since the reset (stop_hold holds a stop, not a start)
+        self.walked = np.zeros(n, dtype=bool)
         self._command_set = np.zeros(n, dtype=bool)
         self._command_every = max(1, int(round(c.command_period / c.control_dt)))
         # the torso's pose (x, y, yaw unwrapped) over the last gait period, for the
@@ -360,6 +362,7 @@ class WireDriveCore:
         self.tau[rows] = 0.0
         self.n_steps[rows] = 0
         self.turn_now[rows] = c.turn
+        self.walked[rows] = False
         goals = self._draw_goals(rows, rngs) if c.command_goal_probability > 0 else None
         if c.commands:
             self._draw_commands(rows, rngs)
@@ -571,12 +574,15 @@ class WireDriveCore:
         if not np.isfinite(a).all():
             raise ValueError(f"action must be finite, got {a.tolist()}")
         self.n_steps[rows] += 1
+        if c.commands:
+            self.walked[rows] |= np.any(self.command[rows] != 0.0, axis=1)
         wc = act.command(c, self.plan, a, self.obs.mirrored[rows], self.tau[rows],
                          self.n_steps[rows], self.wire_low, self.wire_high,
                          lambda tau: self._plan_at(tau, self.n_steps[rows])[0],
                          (lambda tau: self.correction_at(rows, tau)) if self.corrected
                          else None, previous=self.obs.prev_action[rows],
-                         walk=self.command[rows] if c.commands else None)
+                         walk=self.command[rows] if c.commands else None,
+                         walked=self.walked[rows] if c.commands else None)
         a = wc.action
         self.tau[rows] = wc.tau
         self.turn_now[rows] = wc.turn
