@@ -473,6 +473,35 @@ def test_goal_bus_walks_the_same_robot_in_the_env_and_over_the_emulated_bus(tmp_
     assert (out / "goal_bus.png").is_file()
 
 
+def test_goal_bus_stop_hold_reaches_every_walk(tmp_path, monkeypatch):
+    """goal_bus --stop-hold: both env walks and the runner hold the stop; the JSON and the
+    Regenerate line say so."""
+    import rwd_env.deploy.simrun as simrun
+    from rwd_env.experiments import goal_bus
+    from rwd_env.experiments import goal_walk as gw
+
+    seen = {"env": [], "bus": []}
+    env_run, bus_run = gw.run, simrun.run_over_emulated_bus
+
+    def spy_env(*args, **kw):
+        seen["env"].append(kw.get("stop_hold"))
+        return env_run(*args, **kw)
+
+    def spy_bus(*args, **kw):
+        seen["bus"].append(kw.get("stop_hold"))
+        return bus_run(*args, **kw)
+
+    monkeypatch.setattr(gw, "run", spy_env)
+    monkeypatch.setattr(simrun, "run_over_emulated_bus", spy_bus)
+    out = tmp_path / "gb"
+    assert goal_bus.main(["--policy", str(REPO / "policies" / "floor_command_goal"),
+                          "--robots", "1", "--seconds", "1", "--stop-hold",
+                          "--out", str(out)]) == 0
+    assert seen == {"env": [True, True], "bus": [True]}
+    d = json.loads((out / "goal_bus.json").read_text())
+    assert d["stop_hold"] is True and d["command"].endswith(f"--stop-hold --out {out}")
+
+
 def test_goal_bus_ramp_to_stop_reaches_every_walks_operator(tmp_path, monkeypatch):
     """goal_bus --ramp-to-stop: both env walks get the ramped operator and the runner's
     gate is asked for it; the JSON and the Regenerate line say so."""

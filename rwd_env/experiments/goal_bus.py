@@ -69,10 +69,12 @@ class NoiselessSensors(Controller):
 
 
 def run(policy: Path, robots: int, seed: int, goal_seed: int, seconds: float,
-        ramp_to_stop: bool = False, clock_floor: float | None = None) -> dict:
+        ramp_to_stop: bool = False, clock_floor: float | None = None,
+        stop_hold: bool = False) -> dict:
     """Env and bus goal walks of ``policy`` on each drawn robot; ``ramp_to_stop``: every
     walk's operator (``GoalOperator.ramp_to_stop``), the env's and the runner's;
-    ``clock_floor``: every walk's policy clock governed (``--clock-floor``)."""
+    ``clock_floor``: every walk's policy clock governed (``--clock-floor``); ``stop_hold``:
+    every walk's wires held at the operator's stop (``--stop-hold``)."""
     from rwd_env.deploy.config import MotorConfig
     from rwd_env.deploy.simrun import run_over_emulated_bus
     from rwd_env.model import sample_params
@@ -86,13 +88,13 @@ def run(policy: Path, robots: int, seed: int, goal_seed: int, seconds: float,
     env = gw.run(NoiselessSensors(policy), robots, 0, goal_seed, Tracker(), steps=steps,
                  params=params, goals=goals,
                  tracker_seed=[TRACKER_SEED + k for k in range(robots)], operator=operator,
-                 clock_floor=clock_floor)
+                 clock_floor=clock_floor, stop_hold=stop_hold)
     # the same walks with the sensor noise the policy was trained with (one draw): how far
     # apart an imperceptible difference puts the ends, with no bus in between
     noisy = gw.run(Controller(policy), robots, 0, goal_seed, Tracker(), steps=steps,
                    params=params, goals=goals,
                    tracker_seed=[TRACKER_SEED + k for k in range(robots)], operator=operator,
-                   clock_floor=clock_floor)
+                   clock_floor=clock_floor, stop_hold=stop_hold)
     rows, bus_paths = [], []
     for k in range(robots):
         e = env["robots"][k]
@@ -102,7 +104,7 @@ def run(policy: Path, robots: int, seed: int, goal_seed: int, seconds: float,
                                   physics=params[k].to_dict(), commands="udp:0",
                                   goal=tuple(float(v) for v in env["world_goals"][k]),
                                   tracker=True, path=True, ramp_to_stop=ramp_to_stop,
-                                  clock_floor=clock_floor)
+                                  clock_floor=clock_floor, stop_hold=stop_hold)
         sim = s["coupling"].sim
         end = gw.to_world(sim.torso_pos()[:2] - start[:2], -start[2])
         yaw = float(sim.torso_rpy()[2])
@@ -193,6 +195,9 @@ def main(argv=None) -> int:
     ap.add_argument("--clock-floor", type=float, default=None, metavar="SCALE",
                     help="every walk's policy clock runs at this walking scale or faster "
                          "while the command asks it forward, the runner's included")
+    ap.add_argument("--stop-hold", action="store_true",
+                    help="every walk's wires held where the operator stops it "
+                         "(EnvConfig.stop_hold), the runner's included")
     ap.add_argument("--out", type=Path, default=Path("results/goal_walk/bus"))
     a = ap.parse_args(argv)
     if a.robots < 1 or not a.seconds >= 1.0:
@@ -200,7 +205,7 @@ def main(argv=None) -> int:
     t0 = time.time()
     try:
         res = run(a.policy, a.robots, a.seed, a.goal_seed, a.seconds, a.ramp_to_stop,
-                  a.clock_floor)
+                  a.clock_floor, a.stop_hold)
     except ValueError as e:
         ap.error(str(e))
     rows = res["robots"]
@@ -217,7 +222,8 @@ def main(argv=None) -> int:
     cmd = (f"python -m rwd_env.experiments.goal_bus --policy {a.policy} --robots {a.robots} "
            f"--seed {a.seed} --goal-seed {a.goal_seed}{seconds}"
            f"{' --ramp-to-stop' if a.ramp_to_stop else ''}"
-           f"{gw.clock_floor_flag(a.clock_floor)} --out {a.out}")
+           f"{gw.clock_floor_flag(a.clock_floor)}{' --stop-hold' if a.stop_hold else ''} "
+           f"--out {a.out}")
 
     def cm(x):
         m, ci = mean_ci(x)
@@ -240,7 +246,8 @@ def main(argv=None) -> int:
         f"{GoalOperator.slow_radius * 100:g} cm and stops it within "
         f"{gw.STOP_RADIUS * 100:g} cm of its goal"
         + (", its forward command falling to zero at the stop (`--ramp-to-stop`)"
-           if a.ramp_to_stop else "") + gw.clock_floor_note(a.clock_floor) + ".", "",
+           if a.ramp_to_stop else "") + gw.clock_floor_note(a.clock_floor)
+        + gw.stop_hold_note(a.stop_hold) + ".", "",
         "Each walk's end against its goal:", "",
         "| walk | within 3 cm | distance to the goal [cm] |", "|---|---:|---:|",
         f"| env, no sensor noise (the reference) | {np.mean(env_err <= gw.ARRIVED_M):.0%} | "
@@ -266,7 +273,8 @@ def main(argv=None) -> int:
     write_report(a.out, "goal_bus", "\n".join(lines),
                  {"command": cmd, "machine": platform.platform(), "robots": rows,
                   "seed": a.seed, "goal_seed": a.goal_seed, "seconds": a.seconds,
-                  "ramp_to_stop": a.ramp_to_stop, "clock_floor": a.clock_floor})
+                  "ramp_to_stop": a.ramp_to_stop, "clock_floor": a.clock_floor,
+                  "stop_hold": a.stop_hold})
     _plot(res, a.out)
     return 0
 
