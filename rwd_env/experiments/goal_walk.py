@@ -363,7 +363,8 @@ def video(policy: Controller, seed: int, goal, tracker: Tracker, out: Path,
     from behind-left beside the scene from above, the goal a red pole on a disc of the 3 cm
     target radius, the command the policy reads printed on each frame (forward cm/s, yaw
     rate rad/s) with the distance to the goal. Its tracker noise is drawn for it alone
-    (seed ``seed``), so its walk is not the table's walk of that robot. Returns the path,
+    (seed ``seed``), so its walk is not the table's walk of that robot; ``clock_floor``,
+    ``stop_hold`` and ``linger`` as ``run``'s. Returns the path,
     or None with a message where rendering is not available (EGL/OSMesa, imageio-ffmpeg)."""
     from rwd_env.envs.config import EnvConfig
     from rwd_env.model import torso_camera
