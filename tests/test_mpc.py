@@ -60,6 +60,27 @@ def test_a_saved_state_continues_bit_for_bit_in_another_core():
         assert rb_[0] == ra_[1]
 
 
+def test_a_saved_state_carries_a_held_stop():
+    """A stop_hold robot asked forward, then stopped, saved and restored into a fresh core:
+    asked zero there it holds its wires as its source does (the core's ``walked`` travels
+    with the state), whatever the actions."""
+    cfg = EnvConfig(commands=True, gait_modulation=True, modulation_scale=0.99, stop_hold=True)
+    a, b = WireDriveCore(cfg, 1), WireDriveCore(cfg, 1)
+    a.reset([0], _rngs([0]))
+    b.reset([0], _rngs([1]))
+    acts = np.random.default_rng(0).uniform(-1, 1, (20, 6))
+    a.set_command([0], np.array([[0.03, 0.0]]))
+    for t in range(10):
+        a.step(acts[t:t + 1], [0], _rngs([0]))
+    a.set_command([0], np.zeros((1, 2)))
+    a.step(acts[10:11], [0], _rngs([0]))
+    b.set_state([0], a.get_state([0]))
+    for t in range(11, 20):
+        a.step(acts[t:t + 1], [0], _rngs([0]))
+        b.step(acts[t:t + 1], [0], _rngs([0]))
+        assert np.array_equal(a.sim.drum_target, b.sim.drum_target)
+
+
 def test_restoring_a_state_clears_a_failed_planning_rollout():
     """A row whose physics failed steps again, exactly as its source, once restored."""
     a = WireDriveCore(EnvConfig(), 1)

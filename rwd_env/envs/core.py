@@ -514,7 +514,7 @@ class WireDriveCore:
               "_radius", "_force_limit", "_corr_const", "_corr_stretch", "_robot_obs",
               "_physics", "command", "_command_set", "_track_buf", "_track_count",
               "_heading_ref", "_speed_lp", "_hold_anchor", "_goal", "_goal_heading", "_goal_on",
-              "_goal_pose_hist", "_goal_still")
+              "_goal_pose_hist", "_goal_still", "walked")
     _OBS_STATE = ("_lag", "_count", "_motor_hist", "_action_hist", "prev_action", "mirrored")
 
     def get_state(self, rows: Sequence[int]) -> dict:
