@@ -13,7 +13,9 @@ same robots and the same stop times (the walks up to the stop are the same bits)
   stop radius: the gait goes on, the policy steps in place;
 * ``freeze``: the gait clock at its slowest (the modulation's lowest walking scale,
   1 - ``modulation_scale``: 0.01 for the command policy) with the residual and the turn
-  held where they were: the wires stop, near enough, in the gait pose of the moment;
+  held where they were (``rwd_env.envs.action.stop_hold``, the law of the goal walk's and
+  the runner's ``--stop-hold``): the wires stop, near enough, in the gait pose of the
+  moment;
 * ``rest``: the wires ramped over ``RAMP_S`` to ``rwd_env.gait.rest_pose``, the one pose
   with all four feet down (no gait pose has: the gait always stands on a diagonal pair),
   and held there.
@@ -40,6 +42,7 @@ from pathlib import Path
 
 import numpy as np
 
+from rwd_env.envs.action import stop_hold
 from rwd_env.evaluation import TEST_SEED, Controller, mean_ci
 from rwd_env.experiments.goal_walk import ARRIVED_M, CommandedController, to_world
 from rwd_env.experiments.report import write_report
@@ -52,7 +55,6 @@ STOP_FROM, STOP_TO = 4.0, 12.0  # s, the stop time's range (the goal walk's arri
 HOLD_S = 5.0  # s after the stop
 RAMP_S = 1.0  # s, the rest stop's ramp from the wires of the moment to the rest pose
 STOPS = ("zero", "freeze", "rest")
-FROZEN_SCALE_ACTION = -1.0  # the walking-scale action of the slowest clock (1 - modulation)
 PHASE_BINS = 5  # equal bins of the gait cycle in the phase table
 
 
@@ -126,12 +128,10 @@ def walk_and_stop(policy: Controller, robots: int, seed: int, stop_seed: int, st
             after.append(pose[:, :2].copy())
         stopped = t >= t_stop
         active = live & (t < t_stop + hold)
-        a = ctrl.walk_to(obs, np.where(stopped[:, None], 0.0, walking), act_dim)
-        a = np.asarray(a, dtype=float)
-        if stop == "freeze":
-            a[stopped, :-2] = last[stopped, :-2]
-            a[stopped, -2] = FROZEN_SCALE_ACTION
-            a[stopped, -1] = last[stopped, -1]  # the turn too: it scales the cycle's wires
+        cmd = np.where(stopped[:, None], 0.0, walking)
+        a = np.asarray(ctrl.walk_to(obs, cmd, act_dim), dtype=float)
+        if stop == "freeze":  # the stopped robots' last action, turn included, clock slowest
+            a = stop_hold(a, cmd, last)
         last[~stopped] = a[~stopped]
         if stop == "rest":  # the wires straight to the drums, the policy out of the loop
             resting = np.flatnonzero(active & stopped)
