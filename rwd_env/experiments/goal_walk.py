@@ -262,6 +262,19 @@ class SteeredController(CommandedController):
         return self.walk_to(obs, self.commands, act_dim)
 
 
+def settle(near: np.ndarray, t: int, done: np.ndarray, inside: np.ndarray,
+           settled: np.ndarray, linger: float) -> None:
+    """One control step ``t`` of the walks' end rule, in place: ``inside`` (n,) counts each
+    robot's steps in a row within its stop radius (``near`` (n,) bool now), ``settled``
+    (n,) s is when it first stood ``SETTLE_S`` there (NaN: not yet), and ``done`` (n,) is
+    set once it has been settled ``linger`` s."""
+    inside[:] = np.where(near, inside + 1, 0)
+    now = (t + 1) * CONTROL_DT
+    new = np.isnan(settled) & (inside * CONTROL_DT >= SETTLE_S) & ~done
+    settled[new] = now  # arrived and stood there
+    done |= ~np.isnan(settled) & (now - settled >= linger - 1e-9)  # the walk ends
+
+
 def run(policy: Controller, robots: int, seed: int, goal_seed: int, tracker: Tracker,
         steps: int = STEPS, stop_radius: float = STOP_RADIUS, params=None,
         goals: np.ndarray | None = None, tracker_seed=None, operator: dict | None = None,
@@ -317,11 +330,7 @@ def run(policy: Controller, robots: int, seed: int, goal_seed: int, tracker: Tra
         new = np.isnan(first) & (d <= ARRIVED_M) & ~done
         first[new] = (t + 1) * CONTROL_DT
         stop = np.array([op.stop_radius for op in ctrl.ops])
-        inside[:] = np.where(d <= stop, inside + 1, 0)
-        now = (t + 1) * CONTROL_DT
-        new = np.isnan(settled) & (inside * CONTROL_DT >= SETTLE_S) & ~done
-        settled[new] = now  # arrived and stood there
-        done |= ~np.isnan(settled) & (now - settled >= linger - 1e-9)  # the walk ends
+        settle(d <= stop, t, done, inside, settled, linger)
 
     t0 = time.time()
     r = rollout(cfg, steps, controller=ctrl, on_step=on_step, **robot)
@@ -422,17 +431,12 @@ def video(policy: Controller, seed: int, goal, tracker: Tracker, out: Path,
                + ("  (stop)" if fwd == 0 and yaw == 0 else ""), fill="white")
         frames.append(np.asarray(img))
 
-    inside, settled = [0], [None]
+    inside, settled = np.zeros(1), np.full(1, np.nan)
 
     def on_step(t, info, done):
         pos = np.array([info["x_position"][0], info["y_position"][0]])
         near = np.hypot(*(ctrl.world_goals[0] - pos)) <= stop_radius
-        inside[0] = inside[0] + 1 if near else 0
-        now = (t + 1) * CONTROL_DT
-        if settled[0] is None and inside[0] * CONTROL_DT >= SETTLE_S:
-            settled[0] = now  # arrived and stood there, as run's
-        if settled[0] is not None and now - settled[0] >= linger - 1e-9:
-            done[0] = True
+        settle(np.array([near]), t, done, inside, settled, linger)  # as run's walks end
         grab(t, info, done)
 
     try:
