@@ -473,9 +473,10 @@ def test_goal_bus_walks_the_same_robot_in_the_env_and_over_the_emulated_bus(tmp_
     assert (out / "goal_bus.png").is_file()
 
 
-def test_goal_bus_stop_hold_reaches_every_walk(tmp_path, monkeypatch):
-    """goal_bus --stop-hold: both env walks and the runner hold the stop; the JSON and the
-    Regenerate line say so."""
+def _spied_goal_bus(tmp_path, monkeypatch, flag, env_key, bus_key):
+    """goal_bus for one robot and 1 s with ``flag``, recording the keyword ``env_key`` of
+    each env walk (goal_walk.run) and ``bus_key`` of each bus run: (what each saw, the
+    report's JSON, its --out)."""
     import rwd_env.deploy.simrun as simrun
     from rwd_env.experiments import goal_bus
     from rwd_env.experiments import goal_walk as gw
@@ -484,50 +485,36 @@ def test_goal_bus_stop_hold_reaches_every_walk(tmp_path, monkeypatch):
     env_run, bus_run = gw.run, simrun.run_over_emulated_bus
 
     def spy_env(*args, **kw):
-        seen["env"].append(kw.get("stop_hold"))
+        seen["env"].append(kw.get(env_key))
         return env_run(*args, **kw)
 
     def spy_bus(*args, **kw):
-        seen["bus"].append(kw.get("stop_hold"))
+        seen["bus"].append(kw.get(bus_key))
         return bus_run(*args, **kw)
 
     monkeypatch.setattr(gw, "run", spy_env)
     monkeypatch.setattr(simrun, "run_over_emulated_bus", spy_bus)
     out = tmp_path / "gb"
     assert goal_bus.main(["--policy", str(REPO / "policies" / "floor_command_goal"),
-                          "--robots", "1", "--seconds", "1", "--stop-hold",
-                          "--out", str(out)]) == 0
+                          "--robots", "1", "--seconds", "1", flag, "--out", str(out)]) == 0
+    return seen, json.loads((out / "goal_bus.json").read_text()), out
+
+
+def test_goal_bus_stop_hold_reaches_every_walk(tmp_path, monkeypatch):
+    """goal_bus --stop-hold: both env walks and the runner hold the stop; the JSON and the
+    Regenerate line say so."""
+    seen, d, out = _spied_goal_bus(tmp_path, monkeypatch, "--stop-hold", "stop_hold",
+                                   "stop_hold")
     assert seen == {"env": [True, True], "bus": [True]}
-    d = json.loads((out / "goal_bus.json").read_text())
     assert d["stop_hold"] is True and d["command"].endswith(f"--stop-hold --out {out}")
 
 
 def test_goal_bus_ramp_to_stop_reaches_every_walks_operator(tmp_path, monkeypatch):
     """goal_bus --ramp-to-stop: both env walks get the ramped operator and the runner's
     gate is asked for it; the JSON and the Regenerate line say so."""
-    import rwd_env.deploy.simrun as simrun
-    from rwd_env.experiments import goal_bus
-    from rwd_env.experiments import goal_walk as gw
-
-    seen = {"env": [], "bus": []}
-    env_run, bus_run = gw.run, simrun.run_over_emulated_bus
-
-    def spy_env(*args, **kw):
-        seen["env"].append(kw.get("operator"))
-        return env_run(*args, **kw)
-
-    def spy_bus(*args, **kw):
-        seen["bus"].append(kw.get("ramp_to_stop"))
-        return bus_run(*args, **kw)
-
-    monkeypatch.setattr(gw, "run", spy_env)
-    monkeypatch.setattr(simrun, "run_over_emulated_bus", spy_bus)
-    out = tmp_path / "gb"
-    assert goal_bus.main(["--policy", str(REPO / "policies" / "floor_command_goal"),
-                          "--robots", "1", "--seconds", "1", "--ramp-to-stop",
-                          "--out", str(out)]) == 0
+    seen, d, _ = _spied_goal_bus(tmp_path, monkeypatch, "--ramp-to-stop", "operator",
+                                 "ramp_to_stop")
     assert seen == {"env": [{"ramp_to_stop": True}] * 2, "bus": [True]}
-    d = json.loads((out / "goal_bus.json").read_text())
     assert d["ramp_to_stop"] is True and " --ramp-to-stop --out " in d["command"]
 
 
