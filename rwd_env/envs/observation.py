@@ -151,8 +151,9 @@ class ObservationBuilder:
         self.prev_action[rows] = 0.0
 
     def act(self, rows: np.ndarray, a: np.ndarray) -> None:
-        """Robots ``rows`` took actions ``a`` (n, act_dim), in the policy's own frame
-        (mirrored where it saw a mirrored observation): the next observation shows them,
+        """Robots ``rows`` took actions ``a`` (n, act_dim) as applied, in the robot's frame
+        (``WireCommand.action``, which the env core and the hardware runner pass): the
+        next observation shows them, mirrored with the rest of it where it is mirrored,
         and the action before joins the memory."""
         if self.history:
             ah = self._action_hist[rows]
