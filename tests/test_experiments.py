@@ -1063,3 +1063,100 @@ def test_goal_trained_command_policy_keeps_the_command_policys_contract():
             for p in ("floor_command", "floor_command_goal")]
     assert meta[0]["observation_layout"] == meta[1]["observation_layout"]
     assert (a.cfg.command_goal_probability, b.cfg.command_goal_probability) == (0.0, 0.5)
+
+
+# ---- stop oracle (issue 28) -----------------------------------------------------------
+def _oracle(**kw):
+    from rwd_env.experiments import stop_oracle as so
+    from rwd_env.operator import Tracker
+
+    args = {"steps": 40, "within": 1.0, "tol": 1.0, "horizon": 10, "every": 1, **kw}
+    return so.run(_ModulatedCommandedOpenLoop(), 2, 500000, 2828, Tracker(), **args)
+
+
+def test_stop_oracle_copies_stand_where_their_robots_stand_a_horizon_later():
+    """Every look takes (tol 1 m): each robot is stopped at its first look, and its torso
+    10 steps on is where its copy's was, to the last bit."""
+    r = _oracle()
+    assert [row["stopped"] for row in r["robots"]] == [True, True]
+    assert [row["checked_m"] for row in r["robots"]] == [0.0, 0.0]
+    assert r["copy_steps"] == 2 * 10
+
+
+def test_stop_oracle_keeps_a_stopped_robot_stopped_and_ends_it_where_its_copy_stood():
+    r = _oracle()
+    for row in r["robots"]:
+        assert row["error_m"] == row["predicted_m"]
+        assert 0.0 < row["stop_s"] < 40 * 0.02
+    assert r["oracle"]["robots"][0]["walk_s"] == pytest.approx(40 * 0.02)  # held, not settled
+
+
+def test_stop_oracle_that_takes_no_stop_walks_the_plain_walk_bit_for_bit():
+    r = _oracle(tol=1e-9)
+    assert not any(row["stopped"] for row in r["robots"])
+    assert r["copy_steps"] > 0  # it looked
+    np.testing.assert_array_equal(r["oracle"]["paths"], r["plain"]["paths"])
+    assert [row["error_m"] for row in r["robots"]] == \
+        [row["error_m"] for row in r["plain"]["robots"]]
+
+
+def test_stop_oracle_looks_only_within_its_distance_of_the_goal():
+    r = _oracle(within=1e-6)  # the goals are 13 cm or more ahead
+    assert r["copy_steps"] == 0 and not any(row["stopped"] for row in r["robots"])
+
+
+@pytest.mark.parametrize("kw, match", [({"stop_hold": False}, "stop_hold must be True"),
+                                       ({"within": 0.0}, "within must be a distance > 0"),
+                                       ({"tol": float("nan")}, "tol must be a distance > 0"),
+                                       ({"horizon": 0}, "horizon must be a whole number"),
+                                       ({"every": 1.5}, "every must be a whole number")])
+def test_stop_oracle_refuses_bad_settings(kw, match):
+    from rwd_env.experiments import goal_walk as gw
+    from rwd_env.experiments import stop_oracle as so
+    from rwd_env.operator import Tracker
+
+    with pytest.raises(ValueError, match=match):
+        so.StopOracle(_ModulatedCommandedOpenLoop(), np.zeros((2, 2)), Tracker(), 0,
+                      gw.STOP_RADIUS, None, None, **kw)
+
+
+def test_stop_oracle_summary_pairs_the_two_walks():
+    from rwd_env.experiments.stop_oracle import summarise
+
+    plain = [{"error_m": e, "fell": False} for e in (0.005, 0.025, 0.05, 0.04)]
+    oracle = [{"error_m": e, "stopped": s, "stop_s": t, "checked_m": c}
+              for e, s, t, c in ((0.008, True, 5.0, 0.0), (0.015, True, 7.0, None),
+                                 (0.02, True, 9.0, 0.0), (0.04, False, None, None))]
+    fig = summarise({"plain": {"robots": plain}, "oracle": {"robots": plain},
+                     "robots": oracle})
+    assert fig["within_3cm"]["plain"] == 0.5 and fig["within_3cm"]["oracle"] == 0.75
+    assert fig["within_3cm"]["difference"] == pytest.approx(0.25)
+    assert fig["within_1cm"]["oracle"] == 0.25 and fig["within_2cm"]["oracle"] == 0.75
+    assert fig["distance_m"]["difference"] == pytest.approx((0.003 - 0.01 - 0.03) / 4)
+    assert fig["stopped"] == 0.75 and fig["stop_s_median"] == 7.0
+    assert fig["checked_max_m"] == 0.0 and fig["checked_robots"] == 2
+
+
+def test_stop_oracle_writes_its_report_with_the_command(tmp_path):
+    from rwd_env.experiments import stop_oracle as so
+
+    pdir = REPO / "policies" / "floor_command_goal"
+    so.main(["--policy", str(pdir), "--robots", "2", "--seconds", "0.2", "--linger", "1",
+             "--clock-floor", "0.5", "--out", str(tmp_path)])
+    res = json.loads((tmp_path / "stop_oracle.json").read_text())
+    assert res["horizon_s"] == 2.0 and res["linger_s"] == 1.0 and res["stop_hold"] is True
+    assert res["command"].endswith("--clock-floor 0.5 --within 0.05 --tol 0.03 --horizon 2 "
+                                   f"--every 2 --seconds 0.2 --linger 1 --out {tmp_path}")
+    assert len(res["robots"]) == 2 and "ended within 3 cm" in \
+        (tmp_path / "stop_oracle.md").read_text()
+
+
+@pytest.mark.parametrize("argv, match", [(["--robots", "1"], "--robots must be >= 2"),
+                                         (["--linger", "-1"], "--linger must be"),
+                                         (["--horizon", "0"], "--horizon must be at least")])
+def test_stop_oracle_cli_refuses_bad_arguments(argv, match, capsys):
+    from rwd_env.experiments import stop_oracle as so
+
+    with pytest.raises(SystemExit):
+        so.main(argv + ["--out", "/nonexistent"])
+    assert match in capsys.readouterr().err

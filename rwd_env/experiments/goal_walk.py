@@ -279,7 +279,7 @@ def run(policy: Controller, robots: int, seed: int, goal_seed: int, tracker: Tra
         steps: int = STEPS, stop_radius: float = STOP_RADIUS, params=None,
         goals: np.ndarray | None = None, tracker_seed=None, operator: dict | None = None,
         open_loop: bool = True, clock_floor: float | None = None, stop_hold: bool = False,
-        linger: float = 0.0) -> dict:
+        linger: float = 0.0, steered=None) -> dict:
     """``policy`` (a command-conditioned ``Controller``) steered to one goal per robot.
 
     By default robot i is the randomised robot of env seed ``seed`` + i, the goals are
@@ -293,7 +293,9 @@ def run(policy: Controller, robots: int, seed: int, goal_seed: int, tracker: Tra
     (``CommandedController``'s). A walk ends when its robot has stood ``SETTLE_S`` inside
     the stop radius (settled: ``settled_s`` in its row) and ``linger`` s more under the
     operator (0: at once), or after ``steps``; its end is measured then. Without
-    ``open_loop`` the unsteered open loop is not walked and its rows' figures are None."""
+    ``open_loop`` the unsteered open loop is not walked and its rows' figures are None.
+    ``steered``: what builds the steering controller from ``SteeredController``'s
+    arguments (default that class; ``stop_oracle.StopOracle`` is one)."""
     if not (math.isfinite(linger) and linger >= 0):
         raise ValueError(f"linger must be a finite number of seconds >= 0, got {linger!r}")
     from rwd_env.envs.config import EnvConfig
@@ -306,9 +308,9 @@ def run(policy: Controller, robots: int, seed: int, goal_seed: int, tracker: Tra
         np.asarray(goals, dtype=float)
     if goals.shape != (robots, 2) or not np.all(np.isfinite(goals)):
         raise ValueError(f"goals must be finite, shape ({robots}, 2), got {goals.tolist()}")
-    ctrl = SteeredController(policy, goals, tracker,
-                             goal_seed if tracker_seed is None else tracker_seed, stop_radius,
-                             operator, clock_floor, stop_hold)
+    ctrl = (steered or SteeredController)(
+        policy, goals, tracker, goal_seed if tracker_seed is None else tracker_seed,
+        stop_radius, operator, clock_floor, stop_hold)
     randomized = params is None
     cfg = EnvConfig(task="floor", domain_randomization=randomized, **ctrl.env_kwargs())
     robot = {"seeds": seeds} if randomized else {"params": list(params)}

@@ -1,0 +1,326 @@
+"""What a perfectly timed stop could do on the goal walk: the stop oracle.
+
+    python -m rwd_env.experiments.stop_oracle --policy policies/floor_command_goal \
+        --robots 100 --seed 900000 --clock-floor 0.5 --out results/goal_walk/stop_oracle
+
+The goal walk's misses are mostly stops: robots come near the goal and do not stay
+(``docs/steering.md``, "Where the goal walks fail", "How still can it stop?"). The
+oracle asks how much of that a better-timed stop could recover, with this walker and its
+held stop. It is the goal walk of ``goal_walk.run`` with ``--stop-hold`` (the operator on
+the tracker; ``--clock-floor`` as there), with one addition. While a robot is within
+``--within`` of its goal (true pose), every ``--every`` control steps a copy of it is
+stopped as ``--stop-hold`` stops it: a zero command, the last applied action held, the
+gait clock at its slowest. The copy has the robot's true physics and state
+(``WireDriveCore.get_state``, as the steering bound's planner copies have). It runs
+``--horizon`` s on. If the copy's torso then lies within ``--tol`` of the goal, the robot
+itself is stopped at once and for good: its command stays zero to the walk's end,
+whatever the operator says, and its walk's end is where its copy stood (``--horizon``
+after the stop, by default the second the goal walk's robots stand inside the stop
+radius before their end is measured). The copy is exact: where the walk still runs
+``--horizon`` s after the stop, the robot's torso stands where its copy did
+(``checked_m``, 0 to the last bit).
+
+It reads the true state and physics and looks ahead, so it is a bound to set the goal
+target against, not a controller to deploy: what the timing of this walker's held stop
+could give. Each walk is paired with the same walk without the oracle: the same robots,
+goals and tracker noise. The two are the same bits until the oracle's first stop. A walk
+the oracle did not stop ends as the goal walk's ends: a second inside the operator's stop
+radius, or after ``--seconds``. Writes ``<out>/stop_oracle.{md,json}``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import platform
+import time
+from pathlib import Path
+
+import numpy as np
+
+from rwd_env.evaluation import TEST_SEED, Controller, mean_ci, still_walking
+from rwd_env.experiments import goal_walk as gw
+from rwd_env.experiments.report import write_report
+from rwd_env.operator import Tracker, planar_pose
+from rwd_env.params import CONTROL_DT
+
+WITHIN_M = 0.05  # m: the oracle looks for a stop this near the goal: where the operator slows
+TOL_M = 0.03  # m: a stop whose copy ends this near the goal is taken (the target's 3 cm)
+EVERY = 2  # control steps between looks
+
+
+class StopOracle(gw.SteeredController):
+    """``SteeredController`` with the held stop (``stop_hold``), whose robots are stopped
+    for good at the first look (every ``every`` steps while within ``within`` m of the goal,
+    true pose) at which a copy of the robot, stopped there and run ``horizon`` control
+    steps on, ends within ``tol`` m of it. Per robot after the walk: ``stopped`` (bool),
+    ``stop_step`` (the control step of the stop; -1 none), ``predicted`` (the copy's torso
+    (x, y) world m at its end; NaN none) and ``checked`` (the robot's own torso
+    ``horizon`` steps after its stop, where its walk still ran then; NaN otherwise)."""
+
+    def __init__(self, policy: Controller, goals: np.ndarray, tracker: Tracker, seed,
+                 stop_radius: float = gw.STOP_RADIUS, operator: dict | None = None,
+                 clock_floor: float | None = None, stop_hold: bool = True, *,
+                 within: float = WITHIN_M, tol: float = TOL_M,
+                 horizon: int = int(round(gw.SETTLE_S / CONTROL_DT)), every: int = EVERY):
+        if not stop_hold:
+            raise ValueError("the stop oracle times the held stop: stop_hold must be True")
+        for name, v in (("within", within), ("tol", tol)):
+            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+                raise ValueError(f"{name} must be a distance > 0 m, got {v!r}")
+        for name, v in (("horizon", horizon), ("every", every)):
+            if not (isinstance(v, int) and v >= 1):
+                raise ValueError(f"{name} must be a whole number of control steps >= 1, "
+                                 f"got {v!r}")
+        super().__init__(policy, goals, tracker, seed, stop_radius, operator, clock_floor,
+                         True)
+        self.within, self.tol, self.horizon, self.every = float(within), float(tol), \
+            horizon, every
+
+    def bind(self, core) -> None:
+        super().bind(core)
+        n = core.n
+        self.planner = None
+        self.stopped = np.zeros(n, dtype=bool)
+        self.stop_step = np.full(n, -1)
+        self.predicted = np.full((n, 2), np.nan)
+        self.checked = np.full((n, 2), np.nan)
+        self.copy_steps = 0
+        self._last_steps = None
+        self._step = 0
+
+    def _setup(self) -> None:
+        """One planner row per robot, with the robot's physics (``rwd_env.mpc``'s copies)."""
+        from gymnasium.utils import seeding
+
+        from rwd_env.envs.core import WireDriveCore
+        from rwd_env.mpc import _planner_config
+
+        core = self.core
+        self.planner = WireDriveCore(_planner_config(core.config), core.n, 1)
+        self.planner.corrected = core.corrected
+        rows = np.arange(core.n)
+        self._rngs = [seeding.np_random(0)[0] for _ in rows]
+        self.planner.reset(rows, self._rngs, params=list(core.params))
+
+    def _look(self, rows: np.ndarray, act_dim: int) -> np.ndarray:
+        """(len(rows), 2) world m: where each robot's stopped copy stands after
+        ``horizon`` steps (NaN where the copy's episode ended first)."""
+        from rwd_env.mpc import repeat_state
+
+        P = self.planner
+        P.set_state(rows, repeat_state(self.core.get_state(rows), np.arange(len(rows))))
+        P.set_command(rows, np.zeros((len(rows), 2)))
+        zero = np.zeros((len(rows), act_dim), np.float32)  # held: the action is not read
+        live = np.ones(len(rows), dtype=bool)
+        for _ in range(self.horizon):
+            idx = np.flatnonzero(live)
+            if not len(idx):
+                break
+            _, _, term, info = P.step(zero[idx], rows[idx], [self._rngs[r] for r in rows[idx]])
+            self.copy_steps += len(idx)
+            live[idx] &= ~(term | info["sim_error"])
+        end = planar_pose(P.sim)[rows, :2]
+        end[~live] = np.nan
+        return end
+
+    def walk_to(self, obs: np.ndarray, commands: np.ndarray, act_dim: int) -> np.ndarray:
+        core = self.core
+        if self.planner is None:
+            self._setup()
+        going, self._last_steps = still_walking(core, self._last_steps)
+        pose = planar_pose(core.sim)[:, :2]
+        due = np.flatnonzero(self.stopped & (self._step - self.stop_step == self.horizon)
+                             & going)
+        self.checked[due] = pose[due]
+        d = np.hypot(*(self.world_goals - pose).T)
+        look = np.flatnonzero(going & ~self.stopped & core.walked & (d <= self.within))
+        if len(look) and self._step % self.every == 0:
+            end = self._look(look, act_dim)
+            near = np.hypot(*(self.world_goals[look] - end).T) <= self.tol  # NaN: False
+            hit = look[near]
+            self.stopped[hit], self.stop_step[hit] = True, self._step
+            self.predicted[hit] = end[near]
+        self._step += 1
+        commands = np.array(commands, dtype=float)
+        commands[self.stopped] = 0.0
+        self.commands = commands
+        return super().walk_to(obs, commands, act_dim)
+
+
+def run(policy: Controller, robots: int, seed: int, goal_seed: int, tracker: Tracker,
+        steps: int = gw.STEPS, clock_floor: float | None = None, within: float = WITHIN_M,
+        tol: float = TOL_M, horizon: int | None = None, every: int = EVERY,
+        linger: float = 0.0) -> dict:
+    """The goal walk of ``policy`` with the held stop (``goal_walk.run``'s robots, goals
+    and tracker for these arguments; ``linger`` s past settling as there) twice: plainly,
+    and with the stop oracle, whose copies run ``horizon`` steps (None: the goal walk's
+    ``SETTLE_S`` + ``linger``, when a settled walk's end is measured). Returns
+    ``{"plain": goal_walk.run's result, "oracle": its result, "robots": per robot the
+    oracle's stop (``stopped``, ``stop_s``, ``predicted_m`` its copy's distance to the goal,
+    ``checked_m`` the robot's torso from its copy's at the horizon, ``error_m`` the walk's
+    end: the copy's distance where the oracle stopped it, the walk's own otherwise)}``."""
+    if horizon is None:  # judged when the goal walk's robots are: SETTLE_S + linger
+        horizon = int(round((gw.SETTLE_S + linger) / CONTROL_DT))
+    kw = {"steps": steps, "clock_floor": clock_floor, "stop_hold": True, "open_loop": False,
+          "linger": linger}
+    plain = gw.run(policy, robots, seed, goal_seed, tracker, **kw)
+    made = []
+
+    def oracle(*args, **kwargs):
+        made.append(StopOracle(*args, **kwargs, within=within, tol=tol, horizon=horizon,
+                               every=every))
+        return made[-1]
+
+    res = gw.run(policy, robots, seed, goal_seed, tracker, steered=oracle, **kw)
+    o = made[0]
+    rows = []
+    for i in range(robots):
+        s = bool(o.stopped[i])
+        pred = float(np.hypot(*(o.predicted[i] - o.world_goals[i]))) if s else None
+        chk = o.checked[i] - o.predicted[i]
+        rows.append({"seed": seed + i, "stopped": s,
+                     "stop_s": float(o.stop_step[i] * CONTROL_DT) if s else None,
+                     "predicted_m": pred,
+                     "checked_m": float(np.hypot(*chk)) if np.all(np.isfinite(chk)) else None,
+                     "error_m": pred if s else res["robots"][i]["error_m"]})
+    return {"plain": plain, "oracle": res, "robots": rows, "copy_steps": o.copy_steps}
+
+
+def summarise(res: dict) -> dict:
+    """Shares within 3, 2 and 1 cm of both walks with the paired difference (its 95 %
+    interval), the distance at the end, the share stopped by the oracle and the largest
+    check of its copies (m; None where no walk ran a horizon past its stop)."""
+    p = np.array([r["error_m"] for r in res["plain"]["robots"]])
+    o = np.array([r["error_m"] for r in res["robots"]])
+    fig = {}
+    for cm in (3, 2, 1):
+        a, b = (o <= cm / 100).astype(float), (p <= cm / 100).astype(float)
+        d, h = mean_ci(a - b)
+        fig[f"within_{cm}cm"] = {"oracle": float(a.mean()), "plain": float(b.mean()),
+                                 "difference": d, "ci": None if math.isnan(h) else h}
+    d, h = mean_ci(o - p)
+    fig["distance_m"] = {"oracle": float(o.mean()), "plain": float(p.mean()),
+                         "difference": d, "ci": None if math.isnan(h) else h}
+    rows = res["robots"]
+    fig["stopped"] = float(np.mean([r["stopped"] for r in rows]))
+    st = [r["stop_s"] for r in rows if r["stopped"]]
+    fig["stop_s_median"] = float(np.median(st)) if st else None
+    chk = [r["checked_m"] for r in rows if r["checked_m"] is not None]
+    fig["checked_max_m"] = max(chk) if chk else None
+    fig["checked_robots"] = len(chk)
+    fig["fell"] = {"oracle": float(np.mean([r["fell"] for r in res["oracle"]["robots"]])),
+                   "plain": float(np.mean([r["fell"] for r in res["plain"]["robots"]]))}
+    return fig
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--policy", type=Path, default=Path("policies/floor_command_goal"))
+    ap.add_argument("--robots", type=int, default=100)
+    ap.add_argument("--seed", type=int, default=TEST_SEED, help="first env seed")
+    ap.add_argument("--goal-seed", type=int, default=2828, help="the goals' draw")
+    ap.add_argument("--clock-floor", type=float, default=None, metavar="SCALE",
+                    help="the policy's gait clock at this walking scale or faster while the "
+                         "operator asks it forward (goal_walk --clock-floor)")
+    ap.add_argument("--within", type=float, default=WITHIN_M,
+                    help="m: look for a stop while the robot is this near its goal")
+    ap.add_argument("--tol", type=float, default=TOL_M,
+                    help="m: take a stop whose copy ends this near the goal")
+    ap.add_argument("--horizon", type=float, default=None,
+                    help="s a stopped copy runs on before it is judged (default: 1 s + "
+                         "--linger, when the goal walk measures a settled walk's end)")
+    ap.add_argument("--linger", type=float, default=0.0, metavar="S",
+                    help="both walks: a settled walk goes on S s before its end is measured "
+                         "(goal_walk --linger)")
+    ap.add_argument("--every", type=int, default=EVERY, help="control steps between looks")
+    ap.add_argument("--seconds", type=float, default=gw.STEPS * CONTROL_DT,
+                    help="the longest walk, s")
+    ap.add_argument("--out", type=Path, default=Path("results/goal_walk/stop_oracle"))
+    a = ap.parse_args(argv)
+    if a.robots < 2:
+        ap.error(f"--robots must be >= 2 (a paired interval is reported), got {a.robots}")
+    if not (math.isfinite(a.linger) and a.linger >= 0):
+        ap.error(f"--linger must be a finite number of seconds >= 0, got {a.linger}")
+    if a.horizon is None:
+        a.horizon = gw.SETTLE_S + a.linger
+    if not (math.isfinite(a.horizon) and a.horizon >= CONTROL_DT):
+        ap.error(f"--horizon must be at least one control step ({CONTROL_DT:g} s), got "
+                 f"{a.horizon}")
+    if not (math.isfinite(a.seconds) and a.seconds >= CONTROL_DT):
+        ap.error(f"--seconds must be at least one control step, got {a.seconds}")
+    horizon = int(round(a.horizon / CONTROL_DT))
+    t0 = time.time()
+    try:
+        policy = Controller(a.policy)
+        res = run(policy, a.robots, a.seed, a.goal_seed, Tracker(),
+                  int(round(a.seconds / CONTROL_DT)), a.clock_floor, a.within, a.tol, horizon,
+                  a.every, a.linger)
+    except ValueError as e:
+        ap.error(str(e))
+    secs = time.time() - t0
+    fig = summarise(res)
+    cmd = (f"python -m rwd_env.experiments.stop_oracle --policy {a.policy.as_posix()} "
+           f"--robots {a.robots} --seed {a.seed} --goal-seed {a.goal_seed}"
+           f"{gw.clock_floor_flag(a.clock_floor)} --within {a.within:g} --tol {a.tol:g} "
+           f"--horizon {a.horizon:g} --every {a.every} --seconds {a.seconds:g}"
+           f"{f' --linger {a.linger:g}' if a.linger else ''} "
+           f"--out {a.out.as_posix()}")
+    pct = lambda v: f"{100 * v:.0f}%"  # noqa: E731
+    pts = lambda d: (f"{100 * d['difference']:+.0f} ± {100 * d['ci']:.0f}"  # noqa: E731
+                     if d["ci"] is not None else f"{100 * d['difference']:+.0f}")
+    lines = [
+        f"Regenerate: `{cmd}`",
+        f"Policy: `{a.policy.as_posix()}`. Machine: {platform.platform()}, "
+        f"{os.cpu_count()} cores; {secs:.0f} s. {a.robots} randomised robots (env seeds "
+        f"{a.seed}..{a.seed + a.robots - 1}), one goal each (numpy seed {a.goal_seed}, as "
+        f"`goal_walk` draws them), the goal walk's tracker and operator, walks up to "
+        f"{a.seconds:g} s, the wires held at a zero command (`--stop-hold`)"
+        f"{gw.stop_hold_note(False, a.linger)}"
+        f"{gw.clock_floor_note(a.clock_floor)}. The oracle: while a robot is within "
+        f"{100 * a.within:g} cm of its goal, every {a.every} control steps a copy of it "
+        f"(true physics and state) is stopped and run {a.horizon:g} s on; the first stop "
+        f"whose copy ends within {100 * a.tol:g} cm of the goal is taken, for good, and "
+        f"the walk's end is where the copy stood. It "
+        f"reads the true state and looks ahead: a bound, not a controller. "
+        f"{res['copy_steps']} copy steps.", "",
+        "| figure | plain walk | with the stop oracle | oracle - plain, paired |",
+        "|---|---:|---:|---:|"]
+    for cm in (3, 2, 1):
+        f = fig[f"within_{cm}cm"]
+        lines.append(f"| ended within {cm} cm | {pct(f['plain'])} | {pct(f['oracle'])} | "
+                     f"{pts(f)} points |")
+    dm = fig["distance_m"]
+    ci = "" if dm["ci"] is None else f" ± {100 * dm['ci']:.1f}"
+    lines.append(f"| distance to the goal at the end [cm] | {100 * dm['plain']:.1f} | "
+                 f"{100 * dm['oracle']:.1f} | {100 * dm['difference']:+.1f}{ci} |")
+    lines.append(f"| falls | {pct(fig['fell']['plain'])} | {pct(fig['fell']['oracle'])} | |")
+    chk = ("no walk ran a horizon past its stop" if fig["checked_max_m"] is None else
+           f"on the {fig['checked_robots']} robots whose walk ran {a.horizon:g} s past the "
+           f"stop, the torso stood within {1000 * fig['checked_max_m']:.3g} mm of its copy's")
+    stop_s = "" if fig["stop_s_median"] is None else \
+        f" (median {fig['stop_s_median']:.1f} s into the walk)"
+    lines += ["", f"The oracle stopped {pct(fig['stopped'])} of the robots{stop_s}; {chk}.",
+              "", f"Against issue 28's first target (>= 90 % within 3 cm): with this walker "
+              f"and its held stop, a perfectly timed stop ends "
+              f"{pct(fig['within_3cm']['oracle'])} of the robots within 3 cm "
+              f"({'below' if fig['within_3cm']['oracle'] < 0.9 else 'at or above'} the "
+              f"target)."]
+    write_report(a.out, "stop_oracle", "\n".join(lines),
+                 {"command": cmd, "machine": platform.platform(), "seconds": secs,
+                  "policy": a.policy.as_posix(), "clock_floor": a.clock_floor,
+                  "stop_hold": True, "within_m": a.within, "tol_m": a.tol,
+                  "horizon_s": a.horizon, "every": a.every, "walk_s": a.seconds,
+                  "linger_s": a.linger,
+                  "goal_seed": a.goal_seed, "copy_steps": res["copy_steps"], "figures": fig,
+                  "robots": [{**o, "goal": r["goal"], "plain_error_m": p["error_m"],
+                              "walk_error_m": r["error_m"], "plain_end": p["end"],
+                              "walk_end": r["end"], "fell": r["fell"]}
+                             for o, r, p in zip(res["robots"], res["oracle"]["robots"],
+                                                res["plain"]["robots"], strict=True)]})
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
