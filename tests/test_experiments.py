@@ -1100,6 +1100,18 @@ def test_stop_oracle_that_takes_no_stop_walks_the_plain_walk_bit_for_bit():
         [row["error_m"] for row in r["plain"]["robots"]]
 
 
+def test_stop_oracle_with_a_heading_tolerance_takes_only_a_stop_that_meets_it():
+    """Every stop ends within 1 m, so the heading decides: within pi all are taken, within
+    1e-12 rad none; a taken stop's heading error is its copy's."""
+    wide, narrow = _oracle(heading_tol=np.pi), _oracle(heading_tol=1e-12)
+    assert all(row["stopped"] for row in wide["robots"])
+    for row in wide["robots"]:
+        assert row["heading_error_rad"] == row["predicted_heading_rad"] <= np.pi
+    assert not any(row["stopped"] for row in narrow["robots"])
+    assert [row["heading_error_rad"] for row in narrow["robots"]] == \
+        [row["heading_error_rad"] for row in narrow["plain"]["robots"]]
+
+
 def test_stop_oracle_looks_only_within_its_distance_of_the_goal():
     r = _oracle(within=1e-6)  # the goals are 13 cm or more ahead
     assert r["copy_steps"] == 0 and not any(row["stopped"] for row in r["robots"])
@@ -1109,7 +1121,8 @@ def test_stop_oracle_looks_only_within_its_distance_of_the_goal():
                                        ({"within": 0.0}, "within must be a distance > 0"),
                                        ({"tol": float("nan")}, "tol must be a distance > 0"),
                                        ({"horizon": 0}, "horizon must be a whole number"),
-                                       ({"every": 1.5}, "every must be a whole number")])
+                                       ({"every": 1.5}, "every must be a whole number"),
+                                       ({"heading_tol": -0.1}, "heading_tol must be None")])
 def test_stop_oracle_refuses_bad_settings(kw, match):
     from rwd_env.experiments import goal_walk as gw
     from rwd_env.experiments import stop_oracle as so
@@ -1123,16 +1136,20 @@ def test_stop_oracle_refuses_bad_settings(kw, match):
 def test_stop_oracle_summary_pairs_the_two_walks():
     from rwd_env.experiments.stop_oracle import summarise
 
-    plain = [{"error_m": e, "fell": False} for e in (0.005, 0.025, 0.05, 0.04)]
-    oracle = [{"error_m": e, "stopped": s, "stop_s": t, "checked_m": c}
-              for e, s, t, c in ((0.008, True, 5.0, 0.0), (0.015, True, 7.0, None),
-                                 (0.02, True, 9.0, 0.0), (0.04, False, None, None))]
+    plain = [{"error_m": e, "heading_error_rad": h, "fell": False}
+             for e, h in ((0.005, 0.3), (0.025, 0.04), (0.05, 0.01), (0.04, 0.2))]
+    oracle = [{"error_m": e, "heading_error_rad": h, "stopped": s, "stop_s": t,
+               "checked_m": c}
+              for e, h, s, t, c in ((0.008, 0.02, True, 5.0, 0.0), (0.015, 0.3, True, 7.0, None),
+                                    (0.02, 0.04, True, 9.0, 0.0), (0.04, 0.2, False, None, None))]
     fig = summarise({"plain": {"robots": plain}, "oracle": {"robots": plain},
                      "robots": oracle})
     assert fig["within_3cm"]["plain"] == 0.5 and fig["within_3cm"]["oracle"] == 0.75
     assert fig["within_3cm"]["difference"] == pytest.approx(0.25)
     assert fig["within_1cm"]["oracle"] == 0.25 and fig["within_2cm"]["oracle"] == 0.75
     assert fig["distance_m"]["difference"] == pytest.approx((0.003 - 0.01 - 0.03) / 4)
+    assert fig["heading_error_rad"]["difference"] == pytest.approx((-0.28 + 0.26 + 0.03) / 4)
+    assert fig["both_targets"]["plain"] == 0.25 and fig["both_targets"]["oracle"] == 0.5
     assert fig["stopped"] == 0.75 and fig["stop_s_median"] == 7.0
     assert fig["checked_max_m"] == 0.0 and fig["checked_robots"] == 2
 

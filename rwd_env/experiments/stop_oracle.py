@@ -42,33 +42,41 @@ import numpy as np
 from rwd_env.evaluation import TEST_SEED, Controller, mean_ci, still_walking
 from rwd_env.experiments import goal_walk as gw
 from rwd_env.experiments.report import write_report
-from rwd_env.operator import Tracker, planar_pose
+from rwd_env.operator import Tracker, planar_pose, wrap
 from rwd_env.params import CONTROL_DT
 
 WITHIN_M = 0.05  # m: the oracle looks for a stop this near the goal: where the operator slows
 TOL_M = 0.03  # m: a stop whose copy ends this near the goal is taken (the target's 3 cm)
 EVERY = 2  # control steps between looks
+HEADING_TARGET_RAD = 0.05  # issue 28: the heading error at the goal
 
 
 class StopOracle(gw.SteeredController):
     """``SteeredController`` with the held stop (``stop_hold``), whose robots are stopped
     for good at the first look (every ``every`` steps while within ``within`` m of the goal,
     true pose) at which a copy of the robot, stopped there and run ``horizon`` control
-    steps on, ends within ``tol`` m of it. Per robot after the walk: ``stopped`` (bool),
-    ``stop_step`` (the control step of the stop; -1 none), ``predicted`` (the copy's torso
-    (x, y) world m at its end; NaN none) and ``checked`` (the robot's own torso
-    ``horizon`` steps after its stop, where its walk still ran then; NaN otherwise)."""
+    steps on, ends within ``tol`` m of it (and, with ``heading_tol`` rad, that near the
+    heading the goal walk measures: the bearing from the start to the goal). Per robot
+    after the walk: ``stopped`` (bool), ``stop_step`` (the control step of the stop; -1
+    none), ``predicted`` (the copy's torso (x, y) world m and yaw rad at its end; NaN
+    none) and ``checked`` (the robot's own torso (x, y) ``horizon`` steps after its stop,
+    where its walk still ran then; NaN otherwise)."""
 
     def __init__(self, policy: Controller, goals: np.ndarray, tracker: Tracker, seed,
                  stop_radius: float = gw.STOP_RADIUS, operator: dict | None = None,
                  clock_floor: float | None = None, stop_hold: bool = True, *,
                  within: float = WITHIN_M, tol: float = TOL_M,
-                 horizon: int = int(round(gw.SETTLE_S / CONTROL_DT)), every: int = EVERY):
+                 horizon: int = int(round(gw.SETTLE_S / CONTROL_DT)), every: int = EVERY,
+                 heading_tol: float | None = None):
         if not stop_hold:
             raise ValueError("the stop oracle times the held stop: stop_hold must be True")
         for name, v in (("within", within), ("tol", tol)):
             if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
                 raise ValueError(f"{name} must be a distance > 0 m, got {v!r}")
+        if heading_tol is not None and not (isinstance(heading_tol, int | float)
+                                            and math.isfinite(heading_tol) and heading_tol > 0):
+            raise ValueError(f"heading_tol must be None or an angle > 0 rad, got "
+                             f"{heading_tol!r}")
         for name, v in (("horizon", horizon), ("every", every)):
             if not (isinstance(v, int) and v >= 1):
                 raise ValueError(f"{name} must be a whole number of control steps >= 1, "
@@ -77,6 +85,7 @@ class StopOracle(gw.SteeredController):
                          True)
         self.within, self.tol, self.horizon, self.every = float(within), float(tol), \
             horizon, every
+        self.heading_tol = None if heading_tol is None else float(heading_tol)
 
     def bind(self, core) -> None:
         super().bind(core)
@@ -84,7 +93,7 @@ class StopOracle(gw.SteeredController):
         self.planner = None
         self.stopped = np.zeros(n, dtype=bool)
         self.stop_step = np.full(n, -1)
-        self.predicted = np.full((n, 2), np.nan)
+        self.predicted = np.full((n, 3), np.nan)
         self.checked = np.full((n, 2), np.nan)
         self.copy_steps = 0
         self._last_steps = None
@@ -105,8 +114,8 @@ class StopOracle(gw.SteeredController):
         self.planner.reset(rows, self._rngs, params=list(core.params))
 
     def _look(self, rows: np.ndarray, act_dim: int) -> np.ndarray:
-        """(len(rows), 2) world m: where each robot's stopped copy stands after
-        ``horizon`` steps (NaN where the copy's episode ended first)."""
+        """(len(rows), 3) world (x, y) m and yaw rad: where each robot's stopped copy
+        stands after ``horizon`` steps (NaN where the copy's episode ended first)."""
         from rwd_env.mpc import repeat_state
 
         P = self.planner
@@ -121,7 +130,7 @@ class StopOracle(gw.SteeredController):
             _, _, term, info = P.step(zero[idx], rows[idx], [self._rngs[r] for r in rows[idx]])
             self.copy_steps += len(idx)
             live[idx] &= ~(term | info["sim_error"])
-        end = planar_pose(P.sim)[rows, :2]
+        end = planar_pose(P.sim)[rows]
         end[~live] = np.nan
         return end
 
@@ -138,7 +147,10 @@ class StopOracle(gw.SteeredController):
         look = np.flatnonzero(going & ~self.stopped & core.walked & (d <= self.within))
         if len(look) and self._step % self.every == 0:
             end = self._look(look, act_dim)
-            near = np.hypot(*(self.world_goals[look] - end).T) <= self.tol  # NaN: False
+            near = np.hypot(*(self.world_goals[look] - end[:, :2]).T) <= self.tol  # NaN: no
+            if self.heading_tol is not None:
+                aim = np.array([self.ops[i].heading for i in look])
+                near &= np.abs(wrap(end[:, 2] - aim)) <= self.heading_tol
             hit = look[near]
             self.stopped[hit], self.stop_step[hit] = True, self._step
             self.predicted[hit] = end[near]
@@ -152,11 +164,12 @@ class StopOracle(gw.SteeredController):
 def run(policy: Controller, robots: int, seed: int, goal_seed: int, tracker: Tracker,
         steps: int = gw.STEPS, clock_floor: float | None = None, within: float = WITHIN_M,
         tol: float = TOL_M, horizon: int | None = None, every: int = EVERY,
-        linger: float = 0.0) -> dict:
+        linger: float = 0.0, heading_tol: float | None = None) -> dict:
     """The goal walk of ``policy`` with the held stop (``goal_walk.run``'s robots, goals
     and tracker for these arguments; ``linger`` s past settling as there) twice: plainly,
     and with the stop oracle, whose copies run ``horizon`` steps (None: the goal walk's
-    ``SETTLE_S`` + ``linger``, when a settled walk's end is measured). Returns
+    ``SETTLE_S`` + ``linger``, when a settled walk's end is measured; ``heading_tol``:
+    ``StopOracle``'s). Returns
     ``{"plain": goal_walk.run's result, "oracle": its result, "robots": per robot the
     oracle's stop (``stopped``, ``stop_s``, ``predicted_m`` its copy's distance to the goal,
     ``checked_m`` the robot's torso from its copy's at the horizon, ``error_m`` the walk's
@@ -170,7 +183,7 @@ def run(policy: Controller, robots: int, seed: int, goal_seed: int, tracker: Tra
 
     def oracle(*args, **kwargs):
         made.append(StopOracle(*args, **kwargs, within=within, tol=tol, horizon=horizon,
-                               every=every))
+                               every=every, heading_tol=heading_tol))
         return made[-1]
 
     res = gw.run(policy, robots, seed, goal_seed, tracker, steered=oracle, **kw)
@@ -178,20 +191,24 @@ def run(policy: Controller, robots: int, seed: int, goal_seed: int, tracker: Tra
     rows = []
     for i in range(robots):
         s = bool(o.stopped[i])
-        pred = float(np.hypot(*(o.predicted[i] - o.world_goals[i]))) if s else None
-        chk = o.checked[i] - o.predicted[i]
+        pred = float(np.hypot(*(o.predicted[i, :2] - o.world_goals[i]))) if s else None
+        head = float(abs(wrap(o.predicted[i, 2] - o.ops[i].heading))) if s else None
+        chk = o.checked[i] - o.predicted[i, :2]
         rows.append({"seed": seed + i, "stopped": s,
                      "stop_s": float(o.stop_step[i] * CONTROL_DT) if s else None,
-                     "predicted_m": pred,
+                     "predicted_m": pred, "predicted_heading_rad": head,
                      "checked_m": float(np.hypot(*chk)) if np.all(np.isfinite(chk)) else None,
-                     "error_m": pred if s else res["robots"][i]["error_m"]})
+                     "error_m": pred if s else res["robots"][i]["error_m"],
+                     "heading_error_rad": head if s else res["robots"][i]["heading_error_rad"]})
     return {"plain": plain, "oracle": res, "robots": rows, "copy_steps": o.copy_steps}
 
 
 def summarise(res: dict) -> dict:
     """Shares within 3, 2 and 1 cm of both walks with the paired difference (its 95 %
-    interval), the distance at the end, the share stopped by the oracle and the largest
-    check of its copies (m; None where no walk ran a horizon past its stop)."""
+    interval), the distance at the end, the heading error there (every robot's) and the
+    share that meets both of the goal walk's targets (3 cm and 0.05 rad), the share
+    stopped by the oracle and the largest check of its copies (m; None where no walk ran a
+    horizon past its stop)."""
     p = np.array([r["error_m"] for r in res["plain"]["robots"]])
     o = np.array([r["error_m"] for r in res["robots"]])
     fig = {}
@@ -203,6 +220,16 @@ def summarise(res: dict) -> dict:
     d, h = mean_ci(o - p)
     fig["distance_m"] = {"oracle": float(o.mean()), "plain": float(p.mean()),
                          "difference": d, "ci": None if math.isnan(h) else h}
+    ph = np.array([r["heading_error_rad"] for r in res["plain"]["robots"]])
+    oh = np.array([r["heading_error_rad"] for r in res["robots"]])
+    d, h = mean_ci(oh - ph)
+    fig["heading_error_rad"] = {"oracle": float(oh.mean()), "plain": float(ph.mean()),
+                                "difference": d, "ci": None if math.isnan(h) else h}
+    a = ((o <= gw.ARRIVED_M) & (oh <= HEADING_TARGET_RAD)).astype(float)
+    b = ((p <= gw.ARRIVED_M) & (ph <= HEADING_TARGET_RAD)).astype(float)
+    d, h = mean_ci(a - b)
+    fig["both_targets"] = {"oracle": float(a.mean()), "plain": float(b.mean()),
+                           "difference": d, "ci": None if math.isnan(h) else h}
     rows = res["robots"]
     fig["stopped"] = float(np.mean([r["stopped"] for r in rows]))
     st = [r["stop_s"] for r in rows if r["stopped"]]
@@ -228,6 +255,9 @@ def main(argv=None) -> int:
                     help="m: look for a stop while the robot is this near its goal")
     ap.add_argument("--tol", type=float, default=TOL_M,
                     help="m: take a stop whose copy ends this near the goal")
+    ap.add_argument("--heading-tol", type=float, default=None, metavar="RAD",
+                    help="take a stop only if its copy also ends this near the heading the "
+                         "goal walk measures (the bearing from the start to the goal)")
     ap.add_argument("--horizon", type=float, default=None,
                     help="s a stopped copy runs on before it is judged (default: 1 s + "
                          "--linger, when the goal walk measures a settled walk's end)")
@@ -256,14 +286,15 @@ def main(argv=None) -> int:
         policy = Controller(a.policy)
         res = run(policy, a.robots, a.seed, a.goal_seed, Tracker(),
                   int(round(a.seconds / CONTROL_DT)), a.clock_floor, a.within, a.tol, horizon,
-                  a.every, a.linger)
+                  a.every, a.linger, a.heading_tol)
     except ValueError as e:
         ap.error(str(e))
     secs = time.time() - t0
     fig = summarise(res)
     cmd = (f"python -m rwd_env.experiments.stop_oracle --policy {a.policy.as_posix()} "
            f"--robots {a.robots} --seed {a.seed} --goal-seed {a.goal_seed}"
-           f"{gw.clock_floor_flag(a.clock_floor)} --within {a.within:g} --tol {a.tol:g} "
+           f"{gw.clock_floor_flag(a.clock_floor)} --within {a.within:g} --tol {a.tol:g}"
+           f"{'' if a.heading_tol is None else f' --heading-tol {a.heading_tol:g}'} "
            f"--horizon {a.horizon:g} --every {a.every} --seconds {a.seconds:g}"
            f"{f' --linger {a.linger:g}' if a.linger else ''} "
            f"--out {a.out.as_posix()}")
@@ -281,7 +312,9 @@ def main(argv=None) -> int:
         f"{gw.clock_floor_note(a.clock_floor)}. The oracle: while a robot is within "
         f"{100 * a.within:g} cm of its goal, every {a.every} control steps a copy of it "
         f"(true physics and state) is stopped and run {a.horizon:g} s on; the first stop "
-        f"whose copy ends within {100 * a.tol:g} cm of the goal is taken, for good, and "
+        f"whose copy ends within {100 * a.tol:g} cm of the goal"
+        f"{'' if a.heading_tol is None else f' and {a.heading_tol:g} rad of the heading'}"
+        f" is taken, for good, and "
         f"the walk's end is where the copy stood. It "
         f"reads the true state and looks ahead: a bound, not a controller. "
         f"{res['copy_steps']} copy steps.", "",
@@ -295,6 +328,13 @@ def main(argv=None) -> int:
     ci = "" if dm["ci"] is None else f" ± {100 * dm['ci']:.1f}"
     lines.append(f"| distance to the goal at the end [cm] | {100 * dm['plain']:.1f} | "
                  f"{100 * dm['oracle']:.1f} | {100 * dm['difference']:+.1f}{ci} |")
+    hd = fig["heading_error_rad"]
+    ci = "" if hd["ci"] is None else f" ± {hd['ci']:.3f}"
+    lines.append(f"| heading error at the end, every robot [rad] | {hd['plain']:.3f} | "
+                 f"{hd['oracle']:.3f} | {hd['difference']:+.3f}{ci} |")
+    bt = fig["both_targets"]
+    lines.append(f"| within 3 cm and {HEADING_TARGET_RAD:g} rad | {pct(bt['plain'])} | "
+                 f"{pct(bt['oracle'])} | {pts(bt)} points |")
     lines.append(f"| falls | {pct(fig['fell']['plain'])} | {pct(fig['fell']['oracle'])} | |")
     chk = ("no walk ran a horizon past its stop" if fig["checked_max_m"] is None else
            f"on the {fig['checked_robots']} robots whose walk ran {a.horizon:g} s past the "
@@ -311,6 +351,7 @@ def main(argv=None) -> int:
                  {"command": cmd, "machine": platform.platform(), "seconds": secs,
                   "policy": a.policy.as_posix(), "clock_floor": a.clock_floor,
                   "stop_hold": True, "within_m": a.within, "tol_m": a.tol,
+                  "heading_tol_rad": a.heading_tol,
                   "horizon_s": a.horizon, "every": a.every, "walk_s": a.seconds,
                   "linger_s": a.linger,
                   "goal_seed": a.goal_seed, "copy_steps": res["copy_steps"], "figures": fig,
