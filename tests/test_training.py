@@ -448,6 +448,44 @@ def test_floor_speed_limit_probe_walks_the_policy_at_each_limit(tmp_path, monkey
     assert json.loads((tmp_path / "floor_speed_limit.json").read_text())["seeds"] == [500000]
 
 
+def test_stop_held_policy_walks_an_env_that_holds_its_stops():
+    """evaluate --stop-hold: a command policy with the gait clock runs as StopHeld, whose
+    env options add stop_hold to the policy's own (the env holds the wires at a zero
+    drawn command); its name says so, and under the floor too; its action is the
+    policy's; a policy without commands or gait modulation is refused."""
+    import evaluate
+    import gymnasium as gym
+
+    from rwd_env.envs.config import EnvConfig
+
+    class Modulated(evaluate.Controller):
+        def __init__(self, cfg):
+            super().__init__(None)
+            self.name, self.cfg = "modulated", cfg
+
+        def env_kwargs(self):
+            return {"commands": True, "gait_modulation": True, "modulation_scale": 0.99}
+
+        def act(self, obs, act_dim):
+            return np.full((len(obs), act_dim), 0.25)
+
+    cfg = EnvConfig(commands=True, gait_modulation=True, modulation_scale=0.99)
+    h = evaluate.StopHeld(Modulated(cfg))
+    assert h.name == "modulated_hold"
+    assert h.env_kwargs() == {"commands": True, "gait_modulation": True,
+                              "modulation_scale": 0.99, "stop_hold": True}
+    assert (h.act(np.zeros((2, 3)), 6) == 0.25).all()
+    env = gym.make("RemoteWireDrive-v0", **h.env_kwargs())
+    assert env.unwrapped.config.stop_hold is True
+    env.close()
+    g = evaluate.ClockGoverned(h, 0.5)
+    assert g.name == "modulated_hold_clock0.5" and g.env_kwargs()["stop_hold"] is True
+    with pytest.raises(ValueError, match="not the open loop or a policy without commands"):
+        evaluate.StopHeld(evaluate.Controller(None))
+    with pytest.raises(ValueError, match="no gait modulation: --stop-hold"):
+        evaluate.StopHeld(Modulated(EnvConfig(commands=True)))
+
+
 def test_clock_governed_policy_applies_the_floor_to_the_drawn_command():
     """evaluate --clock-floor: a command policy runs under ClockGoverned, whose action has
     the floor's clock entry where the env's drawn command asks forward and the policy's

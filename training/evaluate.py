@@ -103,17 +103,45 @@ class ClockGoverned(Controller):
                             self.floor)
 
 
+class StopHeld(Controller):
+    """A command policy (``Controller``, with gait modulation) walked with
+    ``EnvConfig.stop_hold``: at a zero drawn command, after it has been asked to move, the
+    wires are held where they were (``rwd_env.envs.action.stop_hold``), as ``goal_walk
+    --stop-hold`` and the runner's ``--stop-hold`` hold them; named ``<policy>_hold``."""
+
+    def __init__(self, inner: Controller):
+        cfg = inner.cfg
+        if cfg is None or not cfg.commands:
+            raise ValueError("--stop-hold holds a command policy's stop, not the open loop or a "
+                             "policy without commands")
+        if not cfg.gait_modulation:
+            raise ValueError(f"{inner.name} has no gait modulation: --stop-hold holds the "
+                             f"wires with the gait clock at its slowest")
+        self.inner, self.cfg, self.run_dir = inner, cfg, inner.run_dir
+        self.name = f"{inner.name}_hold"
+
+    def env_kwargs(self) -> dict:
+        return {**self.inner.env_kwargs(), "stop_hold": True}
+
+    def bind(self, core) -> None:
+        self.inner.bind(core)
+
+    def act(self, obs: np.ndarray, act_dim: int) -> np.ndarray:
+        return self.inner.act(obs, act_dim)
+
+
 def evaluate(env_id: str, policies: list[Path], episodes: int, out: Path, split: str,
              conditions: list[str], video: bool, physics: Path | None = None,
              identified_robot: bool = False, design: Path | None = None,
-             clock_floor: float | None = None) -> dict:
+             clock_floor: float | None = None, stop_hold: bool = False) -> dict:
     """Every controller on the same seeds; ``physics``: a PhysicsParams JSON for every
     controller instead of the default (the base of the randomised draws too);
     ``identified_robot``: every controller believes each episode's robot as identified
     (``EnvConfig.identified_robot``: the same drawn belief per seed for all), the open loop
     being the plan corrected for that belief; ``design``: a ``RobotDesign`` JSON every
     controller runs on (the open loop its plan; a policy trained on it brings it too);
-    ``clock_floor``: each policy trained with commands runs under ``ClockGoverned``."""
+    ``clock_floor``: each policy trained with commands runs under ``ClockGoverned``;
+    ``stop_hold``: each such policy runs as ``StopHeld`` (under the floor too, with both)."""
     from rwd_env.design import load_design
     from rwd_env.params import load_physics
 
@@ -123,6 +151,8 @@ def evaluate(env_id: str, policies: list[Path], episodes: int, out: Path, split:
     if identified_robot:
         extra["identified_robot"] = True
     ctrls = [Controller(None)] + [Controller(p) for p in policies]
+    if stop_hold:
+        ctrls = [StopHeld(c) if c.cfg is not None and c.cfg.commands else c for c in ctrls]
     if clock_floor is not None:
         ctrls = [ClockGoverned(c, clock_floor) if c.cfg is not None and c.cfg.commands else c
                  for c in ctrls]
@@ -161,7 +191,8 @@ def evaluate(env_id: str, policies: list[Path], episodes: int, out: Path, split:
            + (f" --physics {physics}" if physics else "")
            + (" --identified-robot" if identified_robot else "")
            + (f" --design {design}" if design else "")
-           + (f" --clock-floor {clock_floor:g}" if clock_floor is not None else ""))
+           + (f" --clock-floor {clock_floor:g}" if clock_floor is not None else "")
+           + (" --stop-hold" if stop_hold else ""))
     lines = [f"Regenerate: `{cmd}`",
              f"Machine: {platform.platform()}, {os.cpu_count()} cores. Split `{split}`: "
              f"seeds {start}..{start + episodes - 1}, the same for every controller; "
@@ -401,6 +432,9 @@ def main(argv=None) -> int:
                     help="each policy trained with commands runs with its gait clock at this "
                          "walking scale or faster while its drawn command asks it forward "
                          "(rwd_env.envs.action.clock_floor)")
+    ap.add_argument("--stop-hold", action="store_true",
+                    help="each policy trained with commands holds its wires where it stopped "
+                         "while its drawn command is zero (EnvConfig.stop_hold)")
     a = ap.parse_args(argv)
     import gymnasium as gym
 
@@ -415,7 +449,7 @@ def main(argv=None) -> int:
         return 2
     try:
         evaluate(a.env, a.policy, a.episodes, a.out, a.split, a.conditions, a.video,
-                 a.physics, a.identified_robot, a.design, a.clock_floor)
+                 a.physics, a.identified_robot, a.design, a.clock_floor, a.stop_hold)
     except (PolicyFileError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
