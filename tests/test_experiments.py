@@ -1085,8 +1085,11 @@ def test_stop_oracle_copies_stand_where_their_robots_stand_a_horizon_later():
 
 def test_stop_oracle_keeps_a_stopped_robot_stopped_and_ends_it_where_its_copy_stood():
     r = _oracle()
-    for row in r["robots"]:
+    goals = [row["goal"] for row in r["plain"]["robots"]]
+    for row, goal in zip(r["robots"], goals, strict=True):
         assert row["error_m"] == row["predicted_m"]
+        assert np.hypot(*(np.array(row["end"]) - goal)) == pytest.approx(row["error_m"],
+                                                                          abs=1e-4)
         assert 0.0 < row["stop_s"] < 40 * 0.02
     assert r["oracle"]["robots"][0]["walk_s"] == pytest.approx(40 * 0.02)  # held, not settled
 
@@ -1166,6 +1169,7 @@ def test_stop_oracle_writes_its_report_with_the_command(tmp_path):
                                    f"--every 2 --seconds 0.2 --linger 1 --out {tmp_path}")
     assert len(res["robots"]) == 2 and "ended within 3 cm" in \
         (tmp_path / "stop_oracle.md").read_text()
+    assert (tmp_path / "stop_oracle.png").stat().st_size > 0
 
 
 @pytest.mark.parametrize("argv, match", [(["--robots", "1"], "--robots must be >= 2"),

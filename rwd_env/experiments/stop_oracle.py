@@ -16,16 +16,19 @@ gait clock at its slowest. The copy has the robot's true physics and state
 itself is stopped at once and for good: its command stays zero to the walk's end,
 whatever the operator says, and its walk's end is where its copy stood (``--horizon``
 after the stop, by default the second the goal walk's robots stand inside the stop
-radius before their end is measured). The copy is exact: where the walk still runs
-``--horizon`` s after the stop, the robot's torso stands where its copy did
-(``checked_m``, 0 to the last bit).
+radius before their end is measured). With ``--heading-tol`` the copy must also end that
+near the heading the goal walk measures (the bearing from the start to the goal): what a
+stop timed to the trot's yaw sway could give the heading target. The copy is exact:
+where the walk still runs ``--horizon`` s after the stop, the robot's torso stands where
+its copy did (``checked_m``, 0 to the last bit).
 
 It reads the true state and physics and looks ahead, so it is a bound to set the goal
 target against, not a controller to deploy: what the timing of this walker's held stop
 could give. Each walk is paired with the same walk without the oracle: the same robots,
 goals and tracker noise. The two are the same bits until the oracle's first stop. A walk
 the oracle did not stop ends as the goal walk's ends: a second inside the operator's stop
-radius, or after ``--seconds``. Writes ``<out>/stop_oracle.{md,json}``.
+radius, or after ``--seconds``. Writes ``<out>/stop_oracle.{md,json}`` and
+``stop_oracle.png`` (both walks' ends against their goals from above).
 """
 
 from __future__ import annotations
@@ -172,8 +175,9 @@ def run(policy: Controller, robots: int, seed: int, goal_seed: int, tracker: Tra
     ``StopOracle``'s). Returns
     ``{"plain": goal_walk.run's result, "oracle": its result, "robots": per robot the
     oracle's stop (``stopped``, ``stop_s``, ``predicted_m`` its copy's distance to the goal,
-    ``checked_m`` the robot's torso from its copy's at the horizon, ``error_m`` the walk's
-    end: the copy's distance where the oracle stopped it, the walk's own otherwise)}``."""
+    ``checked_m`` the robot's torso from its copy's at the horizon; ``end`` (m, start
+    frame) and ``error_m`` the walk's end: the copy's where the oracle stopped it, the
+    walk's own otherwise)}``."""
     if horizon is None:  # judged when the goal walk's robots are: SETTLE_S + linger
         horizon = int(round((gw.SETTLE_S + linger) / CONTROL_DT))
     kw = {"steps": steps, "clock_floor": clock_floor, "stop_hold": True, "open_loop": False,
@@ -194,13 +198,53 @@ def run(policy: Controller, robots: int, seed: int, goal_seed: int, tracker: Tra
         pred = float(np.hypot(*(o.predicted[i, :2] - o.world_goals[i]))) if s else None
         head = float(abs(wrap(o.predicted[i, 2] - o.ops[i].heading))) if s else None
         chk = o.checked[i] - o.predicted[i, :2]
-        rows.append({"seed": seed + i, "stopped": s,
+        end = gw.to_world(o.predicted[i, :2] - o.start[i, :2], -o.start[i, 2]) if s else \
+            np.asarray(res["robots"][i]["end"], dtype=float)
+        rows.append({"seed": seed + i, "stopped": s, "end": end.round(4).tolist(),
                      "stop_s": float(o.stop_step[i] * CONTROL_DT) if s else None,
                      "predicted_m": pred, "predicted_heading_rad": head,
                      "checked_m": float(np.hypot(*chk)) if np.all(np.isfinite(chk)) else None,
                      "error_m": pred if s else res["robots"][i]["error_m"],
                      "heading_error_rad": head if s else res["robots"][i]["heading_error_rad"]})
     return {"plain": plain, "oracle": res, "robots": rows, "copy_steps": o.copy_steps}
+
+
+def figure(res: dict, path: Path, lim_cm: float = 6.0) -> None:
+    """Each walk's ends against their goals from above (start frame: heading up, + left
+    drawn left), with the 1, 2 and 3 cm circles; ends beyond ``lim_cm`` drawn on the
+    border."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    goals = np.array([r["goal"] for r in res["plain"]["robots"]])
+    walks = {"plain walk": np.array([r["end"] for r in res["plain"]["robots"]]),
+             "with the stop oracle": np.array([r["end"] for r in res["robots"]])}
+    fig, axes = plt.subplots(1, 2, figsize=(9, 5.0), sharex=True, sharey=True)
+    for ax, (name, ends) in zip(axes, walks.items(), strict=True):
+        d = 100 * (ends - goals)
+        far = np.abs(d).max(axis=1) > lim_cm
+        d = np.clip(d, -lim_cm, lim_cm)
+        for r in (1, 2, 3):
+            ax.add_patch(plt.Circle((0, 0), r, fill=False, color="k", lw=0.8,
+                                    ls="-" if r == 3 else ":"))
+        ax.scatter(d[~far, 1], d[~far, 0], s=12, alpha=0.7)
+        ax.scatter(d[far, 1], d[far, 0], s=18, marker="x", color="tab:red",
+                   label=f"beyond {lim_cm:g} cm ({far.sum()})")
+        within = np.mean(np.hypot(*(ends - goals).T) <= gw.ARRIVED_M)
+        ax.set_title(f"{name}: {100 * within:.0f}% within 3 cm")
+        ax.set_xlabel("lateral, + left [cm]")
+        ax.set_aspect("equal")
+        ax.grid(alpha=0.3)
+        ax.legend(loc="lower right", fontsize=8)
+    axes[0].set_ylabel("ahead [cm]")
+    axes[0].set_xlim(lim_cm * 1.05, -lim_cm * 1.05)  # + left drawn on the left
+    axes[0].set_ylim(-lim_cm * 1.05, lim_cm * 1.05)
+    fig.suptitle("where each walk ends against its goal (the centre), heading up")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
 
 
 def summarise(res: dict) -> dict:
@@ -347,6 +391,9 @@ def main(argv=None) -> int:
               f"{pct(fig['within_3cm']['oracle'])} of the robots within 3 cm "
               f"({'below' if fig['within_3cm']['oracle'] < 0.9 else 'at or above'} the "
               f"target)."]
+    lines += ["", "The ends from above: `stop_oracle.png`."]
+    a.out.mkdir(parents=True, exist_ok=True)
+    figure(res, a.out / "stop_oracle.png")
     write_report(a.out, "stop_oracle", "\n".join(lines),
                  {"command": cmd, "machine": platform.platform(), "seconds": secs,
                   "policy": a.policy.as_posix(), "clock_floor": a.clock_floor,
