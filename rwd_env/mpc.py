@@ -175,6 +175,21 @@ def _planner_config(config: EnvConfig) -> EnvConfig:
                                identified_robot=False)
 
 
+def planner_copies(core, copies: int, num_threads: int | None = None):
+    """A planner core of ``copies`` rows per robot of ``core`` (robot i's in the block
+    i x copies ...), each with its robot's physics and the evaluated robots' contract
+    (``_planner_config``), reset with one generator a row; returns (planner, generators).
+    A copy gets its robot's state by ``set_state`` (``repeat_state``)."""
+    from rwd_env.envs.core import WireDriveCore
+
+    planner = WireDriveCore(_planner_config(core.config), core.n * copies, num_threads)
+    planner.corrected = core.corrected
+    rows = np.arange(core.n * copies)
+    rngs = [seeding.np_random(0)[0] for _ in rows]
+    planner.reset(rows, rngs, params=[p for p in core.params for _ in range(copies)])
+    return planner, rngs
+
+
 class _Horizon:
     """The figures of one horizon per planner row, from the info of each step."""
 
@@ -280,15 +295,7 @@ class PredictiveSampling(Controller):
 
     def _setup(self) -> None:
         """The planner core: ``samples`` rows per robot, each with the robot's physics."""
-        from rwd_env.envs.core import WireDriveCore
-
-        core, K = self.core, self.samples
-        self.planner = WireDriveCore(_planner_config(core.config), core.n * K, self.num_threads)
-        self.planner.corrected = core.corrected
-        rows = np.arange(core.n * K)
-        params = [p for p in core.params for _ in range(K)]
-        self._rngs = [seeding.np_random(0)[0] for _ in rows]
-        self.planner.reset(rows, self._rngs, params=params)
+        self.planner, self._rngs = planner_copies(self.core, self.samples, self.num_threads)
 
     def act(self, obs: np.ndarray, act_dim: int) -> np.ndarray:
         core = self.core

@@ -100,21 +100,12 @@ class StopOracle(gw.SteeredController):
         self.checked = np.full((n, 2), np.nan)
         self.copy_steps = 0
         self._last_steps = None
-        self._step = 0
 
     def _setup(self) -> None:
         """One planner row per robot, with the robot's physics (``rwd_env.mpc``'s copies)."""
-        from gymnasium.utils import seeding
+        from rwd_env.mpc import planner_copies
 
-        from rwd_env.envs.core import WireDriveCore
-        from rwd_env.mpc import _planner_config
-
-        core = self.core
-        self.planner = WireDriveCore(_planner_config(core.config), core.n, 1)
-        self.planner.corrected = core.corrected
-        rows = np.arange(core.n)
-        self._rngs = [seeding.np_random(0)[0] for _ in rows]
-        self.planner.reset(rows, self._rngs, params=list(core.params))
+        self.planner, self._rngs = planner_copies(self.core, 1, 1)
 
     def _look(self, rows: np.ndarray, act_dim: int) -> np.ndarray:
         """(len(rows), 3) world (x, y) m and yaw rad: where each robot's stopped copy
@@ -142,22 +133,21 @@ class StopOracle(gw.SteeredController):
         if self.planner is None:
             self._setup()
         going, self._last_steps = still_walking(core, self._last_steps)
+        step = self.t - 1  # this control step: act has counted it before walking to it
         pose = planar_pose(core.sim)[:, :2]
-        due = np.flatnonzero(self.stopped & (self._step - self.stop_step == self.horizon)
-                             & going)
+        due = np.flatnonzero(self.stopped & (step - self.stop_step == self.horizon) & going)
         self.checked[due] = pose[due]
         d = np.hypot(*(self.world_goals - pose).T)
         look = np.flatnonzero(going & ~self.stopped & core.walked & (d <= self.within))
-        if len(look) and self._step % self.every == 0:
+        if len(look) and step % self.every == 0:
             end = self._look(look, act_dim)
             near = np.hypot(*(self.world_goals[look] - end[:, :2]).T) <= self.tol  # NaN: no
             if self.heading_tol is not None:
                 aim = np.array([self.ops[i].heading for i in look])
                 near &= np.abs(wrap(end[:, 2] - aim)) <= self.heading_tol
             hit = look[near]
-            self.stopped[hit], self.stop_step[hit] = True, self._step
+            self.stopped[hit], self.stop_step[hit] = True, step
             self.predicted[hit] = end[near]
-        self._step += 1
         commands = np.array(commands, dtype=float)
         commands[self.stopped] = 0.0
         self.commands = commands
