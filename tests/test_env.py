@@ -878,6 +878,26 @@ def test_goal_ramp_steers_goal_episodes_with_the_ramped_stop():
     np.testing.assert_allclose(plain, c.command_forward_max * 0.5, rtol=1e-9)
 
 
+def test_goal_lateral_widens_the_side_of_the_goal_draws():
+    """command_goal_lateral 0.15 m: over 16 robots' goals, every one within 0.15 m of the
+    start line and some beyond the default GOAL_LATERAL (0.05 m), the arrival heading still
+    the bearing from the start; a value outside [0, 0.2] m or a bool is refused by name."""
+    from rwd_env.envs.config import EnvConfig
+    from rwd_env.operator import GOAL_LATERAL
+
+    venv = _goal_env(16, command_goal_lateral=0.15)
+    venv.reset(seed=7)
+    core, h = venv.core, venv.core.heading
+    d = core._goal - core.start_pos[:, :2]
+    ahead = d[:, 0] * np.cos(h) + d[:, 1] * np.sin(h)
+    side = -d[:, 0] * np.sin(h) + d[:, 1] * np.cos(h)
+    assert np.all(np.abs(side) <= 0.15) and np.any(np.abs(side) > GOAL_LATERAL)
+    np.testing.assert_allclose(core._goal_heading, h + np.arctan2(side, ahead), atol=1e-12)
+    for bad in (-0.01, 0.3, True, float("nan")):
+        with pytest.raises(ValueError, match="command_goal_lateral must be a number in"):
+            EnvConfig(commands=True, command_goal_probability=0.5, command_goal_lateral=bad)
+
+
 def test_goal_ramp_needs_goal_episodes_and_a_bool():
     from rwd_env.envs.config import EnvConfig
 
@@ -904,6 +924,31 @@ def test_goal_terms_pay_the_approach_and_the_steps_within_3_cm():
     venv.core._goal[0] = venv.core.sim.torso_pos()[0, :2]  # the goal under robot 0
     *_, info = venv.step(np.zeros((2, 6), np.float32))
     assert info["reward_goal_inside"][0] == 1.0 and info["goal_distance"][0] < 0.03
+
+
+def test_goal_heading_pays_the_kernel_of_the_arrival_heading_only_within_3_cm():
+    """goal_heading is exp(-(e / GOAL_HEADING_SIGMA)^2) of the torso's yaw against the
+    episode's arrival heading on a step ending within 3 cm of the goal, and 0 outside:
+    with the goal moved onto robot 0 and its arrival heading set 0.1 rad off its yaw, the
+    term is exp(-0.25) there (to rounding of the yaw's wrap); robot 1, far off, earns 0."""
+    from rwd_env.envs.config import GOAL_HEADING_SIGMA
+    from rwd_env.operator import wrap
+
+    venv = _goal_env(2, rewards={"goal_heading": 1.0})
+    venv.reset(seed=4)
+    for _ in range(5):
+        *_, info = venv.step(np.zeros((2, 6), np.float32))
+        far = info["goal_distance"] > 0.03
+        assert np.all(info["reward_goal_heading"][far] == 0.0)
+    core = venv.core
+    core._goal[0] = core.sim.torso_pos()[0, :2]
+    core._goal_heading[0] = core.sim.torso_rpy()[0, 2] + 0.1
+    *_, info = venv.step(np.zeros((2, 6), np.float32))
+    assert info["goal_distance"][0] < 0.03 and info["goal_distance"][1] > 0.03
+    e = wrap(core.sim.torso_rpy()[0, 2] - core._goal_heading[0])
+    assert info["reward_goal_heading"][0] == np.exp(-(e / GOAL_HEADING_SIGMA) ** 2)
+    assert abs(e + 0.1) < 0.02  # one step turns the torso far less than 0.02 rad
+    assert info["reward_goal_heading"][1] == 0.0
 
 
 def test_goal_settle_truncates_once_the_robot_has_stood_its_time_at_the_goal():

@@ -12,6 +12,7 @@ import os
 from dataclasses import asdict, dataclass, field, fields
 
 from rwd_env.design import RobotDesign, load_design, merged_physics
+from rwd_env.operator import GOAL_LATERAL
 from rwd_env.params import (
     CONTROL_DT,
     MOTOR_NO_LOAD_SPEED,
@@ -60,6 +61,11 @@ COMMAND_SIGMA = 0.25  # the tracking kernels' width, a fraction of each command'
 # and 1 s is half the discount's horizon (gamma 0.99 at 50 Hz), so the term still
 # answers the last second's actions
 COMMAND_FILTER_S = 1.0
+# rad: the width of RewardWeights.goal_heading's kernel. Four times the goal walk's heading
+# target (0.05 rad, issue 28), so that the heading errors the committed goal policy
+# arrives with (0.3 rad on average, results/goal_walk/stop_hold/) still earn a gradient
+# (exp(-(0.3 / 0.2)^2) = 0.11) and one within the target earns 0.94
+GOAL_HEADING_SIGMA = 0.2
 
 N_RESIDUALS = 4  # action entries that are wire residuals: left_1, left_2, right_1, right_2
 N_MODULATION = 2  # with gait_modulation: walking scale and turn
@@ -120,6 +126,12 @@ class RewardWeights:
     # floor, goal episodes with EnvConfig.command_goal_settle: x 1 on the step a robot has
     # stood that long within the stop radius of its goal (the step that ends the episode)
     goal_settled: float = 0.0
+    # floor, goal episodes, each step that ends within ARRIVED_M (3 cm) of the goal: x
+    # exp(-(e / GOAL_HEADING_SIGMA)^2), e the torso's yaw against the heading the
+    # operator sends it to arrive with (the bearing from the start to the goal, what
+    # goal_walk's heading_error_rad is measured against); 0 elsewhere. In (0, 1], so a
+    # step inside never pays less than one outside
+    goal_heading: float = 0.0
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -131,7 +143,8 @@ class RewardWeights:
 FLOOR_TERMS = ("forward", "lateral", "yaw", "attitude", "drag", "tension", "residual",
                "action_rate", "drum_speed", "alive", "fall", "track_forward", "track_yaw",
                "command_forward", "command_heading", "command_speed", "command_overshoot",
-               "command_hold", "airborne", "goal_progress", "goal_inside", "goal_settled")
+               "command_hold", "airborne", "goal_progress", "goal_inside", "goal_settled",
+               "goal_heading")
 MIDAIR_TERMS = ("tracking", "tension", "residual", "action_rate", "drum_speed")
 
 
@@ -276,6 +289,9 @@ class EnvConfig:
     # goal episodes steer with GoalOperator's ramp_to_stop law (the forward command falls
     # to zero at the stop radius, not at the goal), as goal_walk --ramp-to-stop steers
     command_goal_ramp: bool = False
+    # m: goal episodes draw their goals within this much to either side of the start line
+    # (the goal walk's GOAL_LATERAL by default); wider, they ask for larger turns both ways
+    command_goal_lateral: float = GOAL_LATERAL
     # m/s, the least forward speed drawn (a training curriculum's narrower draw; the
     # policy still takes any command in [0, command_forward_max])
     command_forward_min: float = 0.0
@@ -343,6 +359,10 @@ class EnvConfig:
         if isinstance(v, bool) or not isinstance(v, int | float) or not 0 <= v <= 1:
             raise ValueError(f"command_goal_probability must be a number in [0, 1], got "
                              f"{v!r}")
+        lat = self.command_goal_lateral
+        if isinstance(lat, bool) or not isinstance(lat, int | float) or not 0 <= lat <= 0.2:
+            raise ValueError(f"command_goal_lateral must be a number in [0, 0.2] m, got "
+                             f"{lat!r}")
         if v > 0 and not (self.commands and self.task == "floor"):
             raise ValueError(f"command_goal_probability {v} needs commands=True on the floor "
                              f"task (got commands={self.commands}, task={self.task!r})")

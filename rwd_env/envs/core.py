@@ -26,6 +26,7 @@ from rwd_env.envs import action as act
 from rwd_env.envs.config import (
     COMMAND_FILTER_S,
     FLOOR_TERMS,
+    GOAL_HEADING_SIGMA,
     MIDAIR_TERMS,
     EnvConfig,
     action_dim,
@@ -46,7 +47,6 @@ from rwd_env.model import RWD_IS_YAW, home_qpos, load_model, sample_params
 from rwd_env.operator import (
     ARRIVED_M,
     GOAL_FAR,
-    GOAL_LATERAL,
     GOAL_NEAR,
     GoalOperator,
     Tracker,
@@ -410,7 +410,7 @@ class WireDriveCore:
             g = rngs[k]
             self._goal_on[i] = g.random() < c.command_goal_probability
             local[k] = (g.uniform(GOAL_NEAR * room, GOAL_FAR * room),
-                        g.uniform(-GOAL_LATERAL, GOAL_LATERAL))
+                        g.uniform(-c.command_goal_lateral, c.command_goal_lateral))
         return local
 
     def _steer_to_goals(self, rows: np.ndarray, rngs) -> None:
@@ -734,12 +734,16 @@ class WireDriveCore:
             self._goal_still[rows] = still
             settled = (still == self._settle_steps) if self._settle_steps > 0 else \
                 np.zeros(len(rows), dtype=bool)
+            inside = on & (d1 <= ARRIVED_M)
+            e = (rpy[:, 2] - self._goal_heading[rows] + np.pi) % (2 * np.pi) - np.pi
             terms.update(goal_progress=np.where(on, (d0 - d1) / c.control_dt, 0.0),
-                         goal_inside=np.where(on & (d1 <= ARRIVED_M), 1.0, 0.0),
-                         goal_settled=settled.astype(float))
+                         goal_inside=np.where(inside, 1.0, 0.0),
+                         goal_settled=settled.astype(float),
+                         goal_heading=np.where(inside, np.exp(-(e / GOAL_HEADING_SIGMA) ** 2),
+                                               0.0))
         else:
             z = np.zeros(len(rows))
-            terms.update(goal_progress=z, goal_inside=z, goal_settled=z)
+            terms.update(goal_progress=z, goal_inside=z, goal_settled=z, goal_heading=z)
         return {k: terms[k] for k in self.terms}
 
     def _tracked_velocity(self, rows, pos, yaw, yaw0) -> tuple[np.ndarray, np.ndarray]:
