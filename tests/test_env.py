@@ -608,6 +608,43 @@ def test_tracking_terms_pay_for_the_walk_that_the_command_asks():
     assert own[1] > turning[1] + 0.2
 
 
+def test_sideways_velocity_is_the_walk_across_the_mean_heading():
+    """sideways_velocity: 4.4 cm to the left of a robot facing +x over 4.4 s is +1 cm/s; the
+    walk along +x by a robot facing +y is -1 cm/s (to its right); a turn from -0.1 to
+    +0.1 rad measures across their mean, 0 rad."""
+    from rwd_env.envs.core import sideways_velocity
+
+    assert sideways_velocity(np.array([0.0, 0.0, 0.0]), np.array([0.0, 0.044, 0.0]),
+                             4.4) == 0.044 / 4.4
+    np.testing.assert_allclose(sideways_velocity(np.array([0.0, 0.0, np.pi / 2]),
+                                                 np.array([0.044, 0.0, np.pi / 2]), 4.4),
+                               -0.01, atol=1e-15)
+    assert sideways_velocity(np.array([0.0, 0.0, -0.1]), np.array([0.0, 0.044, 0.1]),
+                             4.4) == 0.044 / 4.4
+
+
+def test_crab_term_is_minus_the_sideways_speed_over_the_last_gait_period():
+    """crab is -|sideways_velocity| between the torso's pose one gait period ago and now
+    (from the info's path, the yaw unwrapped), once the walk is a period long; the open loop
+    walks sideways of where it faces, so the term is below 0 there."""
+    from rwd_env.envs.core import sideways_velocity
+
+    env = gym.make(IDS[0], commands=True, rewards={"crab": 1.0}).unwrapped
+    env.reset(seed=0)
+    env.core.set_command([0], np.array([[0.0086, 0.0]]))
+    period = env.core._track_len
+    path, crab = [], []
+    for _ in range(period + 40):
+        *_, info = env.step(np.zeros(4, np.float32))
+        path.append([info["x_position"], info["y_position"], info["yaw"]])
+        crab.append(info["reward_crab"])
+    p = np.array(path)
+    p[:, 2] = np.unwrap(p[:, 2])
+    want = -np.abs(sideways_velocity(p[:-period], p[period:], period * env.core.config.control_dt))
+    np.testing.assert_allclose(np.array(crab)[period:], want, rtol=1e-6, atol=1e-9)
+    assert np.all(want < 0)
+
+
 def test_command_forward_measures_the_low_passed_speed_against_the_command():
     """command_forward is -|v - c| of the low-passed speed: the open loop (about 0.86 cm/s)
     commanded its own speed is about 1.2 cm/s off it on average after the filter settles

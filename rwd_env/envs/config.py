@@ -94,6 +94,11 @@ class RewardWeights:
     # over the last gait period (the trot's sway averages out over it)
     track_forward: float = 0.0
     track_yaw: float = 0.0
+    # floor, with commands: x -|s|, m/s, the torso's sideways speed over the last gait
+    # period across its mean heading (+ left: rwd_env.envs.core.sideways_velocity). The
+    # open loop walks about 0.17 rad left of where it faces (its crab), so a robot sent
+    # straight to a goal arrives facing that far off its bearing
+    crab: float = 0.0
     # floor, with commands, each step: x -|v - c|, m/s, of the torso's speed v along its
     # heading low-passed over COMMAND_FILTER_S against the commanded c; and x
     # -|heading - reference|, rad, the reference turned at the commanded yaw rate since
@@ -144,7 +149,7 @@ FLOOR_TERMS = ("forward", "lateral", "yaw", "attitude", "drag", "tension", "resi
                "action_rate", "drum_speed", "alive", "fall", "track_forward", "track_yaw",
                "command_forward", "command_heading", "command_speed", "command_overshoot",
                "command_hold", "airborne", "goal_progress", "goal_inside", "goal_settled",
-               "goal_heading")
+               "goal_heading", "crab")
 MIDAIR_TERMS = ("tracking", "tension", "residual", "action_rate", "drum_speed")
 
 

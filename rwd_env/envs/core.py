@@ -94,6 +94,16 @@ def pose_velocity(first: np.ndarray, last: np.ndarray, span) -> tuple[np.ndarray
     return along, (last[..., 2] - first[..., 2]) / span
 
 
+def sideways_velocity(first: np.ndarray, last: np.ndarray, span) -> np.ndarray:
+    """m/s, + to the left: the torso's displacement from pose ``first`` to ``last`` (..., 3:
+    x, y, yaw unwrapped) ``span`` s apart, across the mean of their two headings. Over a
+    gait period (both poses at the same phase of the trot's yaw sway) it is how fast the
+    robot walks sideways of where it faces: its crab."""
+    mean = 0.5 * (first[..., 2] + last[..., 2])
+    return (-(last[..., 0] - first[..., 0]) * np.sin(mean)
+            + (last[..., 1] - first[..., 1]) * np.cos(mean)) / span
+
+
 def planned_swing(feet: np.ndarray, ground_z: float = -GROUND_DEPTH) -> np.ndarray:
     """(..., 4) bool: the plan has each foot in swing, its planned height above the
     ground plane (``ground_z`` m from the shoulder axes, the plan's) by more than the
@@ -691,11 +701,12 @@ class WireDriveCore:
             fall=np.where(failed, -1.0, 0.0),
         )
         if c.commands:
-            along, yaw_rate = self._tracked_velocity(rows, pos, rpy[:, 2], yaw0)
+            along, yaw_rate, sideways = self._tracked_velocity(rows, pos, rpy[:, 2], yaw0)
             sf = c.command_sigma * c.command_forward_max
             sy = c.command_sigma * 2 * c.command_yaw_rate_max
             terms.update(track_forward=np.exp(-((along - command[:, 0]) / sf) ** 2),
-                         track_yaw=np.exp(-((yaw_rate - command[:, 1]) / sy) ** 2))
+                         track_yaw=np.exp(-((yaw_rate - command[:, 1]) / sy) ** 2),
+                         crab=-np.abs(sideways))
             # the speed along the torso's heading, low-passed (the trot's sway moves the
             # torso by about 4 cm/s within a step: measured), against the commanded speed;
             # the heading against a reference turned at the commanded yaw rate since the
@@ -725,7 +736,8 @@ class WireDriveCore:
                          command_hold=np.where(still, -off, 0.0))
         else:  # no command to track: the terms are 0 (and weigh 0 by default)
             z = np.zeros(len(rows))
-            terms.update(track_forward=z, track_yaw=z, command_forward=z, command_heading=z,
+            terms.update(track_forward=z, track_yaw=z, crab=z, command_forward=z,
+                         command_heading=z,
                          command_speed=z, command_overshoot=z, command_hold=z)
         if c.command_goal_probability > 0:  # NaN (no goal) compares False: 0 there
             d0, d1 = self._goal_distance(rows, pos0), self._goal_distance(rows, pos)
@@ -746,10 +758,11 @@ class WireDriveCore:
             terms.update(goal_progress=z, goal_inside=z, goal_settled=z, goal_heading=z)
         return {k: terms[k] for k in self.terms}
 
-    def _tracked_velocity(self, rows, pos, yaw, yaw0) -> tuple[np.ndarray, np.ndarray]:
-        """(forward speed m/s along the heading at the window's start, yaw rate rad/s) of
-        ``rows`` over the last gait period (since reset, while shorter), after this
-        step moved the torso to ``pos``, ``yaw`` from ``yaw0``."""
+    def _tracked_velocity(self, rows, pos, yaw, yaw0) -> tuple[np.ndarray, ...]:
+        """(forward speed m/s along the heading at the window's start, yaw rate rad/s,
+        sideways speed m/s: ``sideways_velocity``) of ``rows`` over the last gait period
+        (since reset, while shorter), after this step moved the torso to ``pos``, ``yaw``
+        from ``yaw0``."""
         buf = self._track_buf[rows]
         last = buf[:, -1]
         cum = last[:, 2] + (yaw - yaw0 + np.pi) % (2 * np.pi) - np.pi
@@ -758,7 +771,9 @@ class WireDriveCore:
         self._track_buf[rows] = buf
         k = self._track_count[rows] = np.minimum(self._track_count[rows] + 1, self._track_len)
         first = buf[np.arange(len(rows)), self._track_len - k]
-        return pose_velocity(first, buf[:, -1], k * self.config.control_dt)
+        span = k * self.config.control_dt
+        return (*pose_velocity(first, buf[:, -1], span),
+                sideways_velocity(first, buf[:, -1], span))
 
     def _leg_error_sq(self, rows) -> np.ndarray:
         """(n, 4) m^2, each foot's squared distance from its planned position (torso
