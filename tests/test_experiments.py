@@ -437,6 +437,44 @@ def test_gait_sway_needs_a_whole_period():
     assert len(dp) == 0 and len(dy) == 0
 
 
+def test_gait_sway_crab_is_the_travel_direction_against_the_mean_yaw_per_period():
+    """A robot facing 0.1 rad while it walks along +x crabs -0.1 rad (it walks right of
+    where it faces) between every two whole periods; one facing +x and walking 45 degrees
+    left crabs +pi/4, with a yaw sway of one period about 0.1 rad and a sideways sway of
+    one period larger than a period's progress on top (both average out of the periods'
+    means); two periods whose means lie less than CRAB_MIN_MOVE apart have no direction
+    (NaN); a part period is left out, and one whole period has no pair."""
+    from rwd_env.experiments.gait_sway import CRAB_MIN_MOVE, crab
+
+    t = np.arange(450.0)  # 4 whole periods of 100 steps and a part
+    straight = np.stack([0.0005 * t, 0.0 * t, 0.1 + 0.0 * t], axis=1)
+    np.testing.assert_allclose(crab(straight, 450, 100), [-0.1] * 3, atol=1e-12)
+    diag = np.stack([0.0005 * t, 0.0005 * t, 0.0 * t], axis=1)
+    diag[:, 2] += 0.1 * np.sin(2 * np.pi * t / 100)
+    diag[:, 1] += 0.08 * np.sin(2 * np.pi * t / 100)
+    np.testing.assert_allclose(crab(diag, 450, 100), [np.pi / 4] * 3, atol=1e-12)
+    slow = straight.copy()
+    slow[:, 0] = 0.9 * CRAB_MIN_MOVE / 100 * t
+    assert np.isnan(crab(slow, 450, 100)).all()
+    assert len(crab(straight, 199, 100)) == 0
+
+
+def test_gait_sway_walks_a_command_policy_to_a_fixed_forward_command_only():
+    """A policy trained with commands walks --forward ahead and no turn (with the clock
+    floor given); one without commands, and the open loop, are left as they are; a
+    forward command outside the policy's range is refused, naming it."""
+    from rwd_env.evaluation import Controller
+    from rwd_env.experiments.gait_sway import commanded
+
+    goal = Controller(REPO / "policies" / "floor_command_goal")
+    c = commanded(goal, 3, 0.02, 0.5)
+    assert c.commands.tolist() == [[0.02, 0.0]] * 3 and c.clock_floor == 0.5
+    floor, ol = Controller(REPO / "policies" / "floor"), Controller(None)
+    assert commanded(floor, 3, 0.02, 0.5) is floor and commanded(ol, 3, 0.02, None) is ol
+    with pytest.raises(ValueError, match="--forward must be in"):
+        commanded(goal, 3, 0.5, None)
+
+
 def test_goal_walk_start_frame_rotates_by_the_start_heading():
     from rwd_env.experiments.goal_walk import to_world
 

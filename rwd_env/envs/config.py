@@ -96,8 +96,9 @@ class RewardWeights:
     track_yaw: float = 0.0
     # floor, with commands: x -|s|, m/s, the torso's sideways speed over the last gait
     # period across its mean heading (+ left: rwd_env.envs.core.sideways_velocity). The
-    # open loop walks about 0.17 rad left of where it faces (its crab), so a robot sent
-    # straight to a goal arrives facing that far off its bearing
+    # open loop walks 0.29 rad left of where it faces (its crab), policies/floor_command_goal
+    # 0.03 on average but 0.2 either way from robot to robot (results/commands/crab/), and a
+    # robot sent straight to a goal arrives facing its crab off its bearing
     crab: float = 0.0
     # floor, with commands, each step: x -|v - c|, m/s, of the torso's speed v along its
     # heading low-passed over COMMAND_FILTER_S against the commanded c; and x
