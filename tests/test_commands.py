@@ -425,6 +425,53 @@ def test_command_with_stop_hold_keeps_a_stopped_robots_wires_and_refuses_no_walk
                 lo, hi)
 
 
+def test_turn_feedforward_adds_the_yaw_command_to_the_turn_entry_only():
+    """Gain 1: a yaw-rate command of half the range adds 0.5 to the turn entry (5), a full
+    left command on a turn of 0.8 clips at 1, a right one subtracts; the other entries and
+    the input are left as they were."""
+    from rwd_env.envs.action import turn_feedforward
+
+    cfg = _clock_cfg(turn_feedforward=1.0)
+    y = cfg.command_yaw_rate_max
+    a = np.array([[0.1, 0.2, 0.3, 0.4, 0.5, 0.0], [0.1, 0.2, 0.3, 0.4, 0.5, 0.8],
+                  [0.1, 0.2, 0.3, 0.4, 0.5, 0.8]])
+    out = turn_feedforward(cfg, a, np.array([[0.02, 0.5 * y], [0.0, y], [0.02, -y]]))
+    np.testing.assert_array_equal(out[:, 5], [0.5, 1.0, 0.8 - 1.0])
+    np.testing.assert_array_equal(out[:, :5], a[:, :5])
+    assert a[0, 5] == 0.0
+
+
+def test_env_config_turn_feedforward_is_a_policy_key_refused_by_name():
+    from rwd_env.envs.config import POLICY_KEYS, EnvConfig
+
+    assert "turn_feedforward" in POLICY_KEYS and EnvConfig().turn_feedforward == 0.0
+    with pytest.raises(ValueError, match="turn_feedforward feeds the yaw-rate command .* needs "
+                                         "commands=True and gait_modulation=True"):
+        EnvConfig(commands=True, turn_feedforward=1.0)
+    for bad in (-0.1, 3.0, True, float("nan")):
+        with pytest.raises(ValueError, match="turn_feedforward must be a gain in"):
+            _clock_cfg(turn_feedforward=bad)
+
+
+def test_command_with_turn_feedforward_turns_the_gait_as_asked_and_refuses_no_walk():
+    """The applied action (and so the gait's turn) carries the feedforward: a zero action
+    under a left command at the range's top turns the gait by modulation_scale x 1; without
+    the walking commands it is refused by name."""
+    from rwd_env.envs.action import command
+    from rwd_env.gait import plan_gait
+
+    cfg, plan = _clock_cfg(turn_feedforward=1.0), plan_gait()
+    lo, hi = np.full(4, -1.0), np.full(4, 2.0)
+    wc = command(cfg, plan, np.zeros((1, 6)), np.zeros(1, bool), np.array([1.0]),
+                 np.ones(1, np.int64), lo, hi,
+                 walk=np.array([[0.02, cfg.command_yaw_rate_max]]))
+    assert wc.action[0, 5] == 1.0 and wc.turn[0] == cfg.turn + cfg.modulation_scale
+    with pytest.raises(ValueError, match="turn_feedforward turns the gait by the walking "
+                                         "command: give walk"):
+        command(cfg, plan, np.zeros((1, 6)), np.zeros(1, bool), np.array([1.0]),
+                np.ones(1, np.int64), lo, hi)
+
+
 def test_the_env_holds_a_stopped_robots_wires_with_stop_hold():
     """An env made with stop_hold and a zero command from its reset runs the policy's own
     clock (a start is not held); it walks a forward command under a random policy, then a

@@ -19,7 +19,7 @@ from rwd_env.envs.observation import mirror_action
 from rwd_env.gait import GaitPlan, open_loop_commands
 
 __all__ = ["WireCommand", "clock_floor", "clock_floor_action", "command", "gait_clock",
-           "modulation", "stop_hold"]
+           "modulation", "stop_hold", "turn_feedforward"]
 
 
 class WireCommand(NamedTuple):
@@ -58,6 +58,17 @@ def clock_floor(config: EnvConfig, actions: np.ndarray, commands: np.ndarray,
     a = np.array(actions, dtype=np.float64)
     go = np.asarray(commands, dtype=np.float64)[:, 0] > 0
     a[go, 4] = np.maximum(a[go, 4], least)
+    return a
+
+
+def turn_feedforward(config: EnvConfig, actions: np.ndarray, commands: np.ndarray) -> np.ndarray:
+    """Actions (n, act_dim) in [-1, 1] with ``config.turn_feedforward`` x each command's yaw
+    rate (n, 2: forward m/s, yaw rate rad/s) over ``command_yaw_rate_max`` added to the turn
+    entry (5), clipped to [-1, 1] (``EnvConfig.turn_feedforward``)."""
+    a = np.array(actions, dtype=np.float64)
+    yaw = np.asarray(commands, dtype=np.float64)[:, 1]
+    a[:, 5] = np.minimum(np.maximum(
+        a[:, 5] + config.turn_feedforward * yaw / config.command_yaw_rate_max, -1.0), 1.0)
     return a
 
 
@@ -117,10 +128,11 @@ def command(config: EnvConfig, plan: GaitPlan, actions: np.ndarray, mirrored: np
     ``previous`` (zero without it) with the clock's action at -1 instead of their own
     (``stop_hold``); ``action_clipped`` still tells of the policy's own action."""
     clipped = (np.abs(actions) > 1.0).any(axis=1)
-    governed = config.clock_floor is not None or config.stop_hold
+    governed = config.clock_floor is not None or config.stop_hold or config.turn_feedforward
     if governed and (walk is None or np.shape(walk) != (len(actions), 2)):
         what = f"clock_floor={config.clock_floor:g} governs the clock" \
-            if config.clock_floor is not None else "stop_hold holds the wires"
+            if config.clock_floor is not None else "stop_hold holds the wires" \
+            if config.stop_hold else "turn_feedforward turns the gait"
         raise ValueError(f"{what} by the walking command: give walk, (N, 2) = "
                          f"({len(actions)}, 2) commands, got "
                          f"{None if walk is None else np.shape(walk)}")
@@ -129,6 +141,8 @@ def command(config: EnvConfig, plan: GaitPlan, actions: np.ndarray, mirrored: np
     a = np.minimum(np.maximum(actions, -1.0), 1.0)
     if config.mirror_half_cycle and mirrored.any():  # a mirrored observation acts mirrored
         a[mirrored] = mirror_action(a[mirrored])
+    if config.turn_feedforward:  # in the robot's frame, as the command is
+        a = turn_feedforward(config, a, walk)
     if config.stop_hold:  # in the robot's frame, as previous is
         a = stop_hold(a, walk, previous, walked)
     if config.residual_speed_limit is not None:

@@ -195,6 +195,14 @@ class EnvConfig:
     # stepping in place under the zero command 52 % (issue 28, results/goal_walk/stop/,
     # results/goal_walk/stop_hold/). False: the zero command goes to the policy.
     stop_hold: bool = False
+    # >= 0: the walking command's yaw rate fed forward into the gait's turn input: the
+    # turn action (entry 5) gets turn_feedforward x yaw rate / command_yaw_rate_max added
+    # (then clipped), in training and wherever the policy runs, so the policy learns on a
+    # gait that already turns as asked. Needs commands and gait_modulation. 0: the turn is
+    # the policy's. Why: the goal policies barely answer a yaw command (asked +-0.033
+    # rad/s they turn -0.014 and -0.023: results/goal_walk/heading_train/), while the
+    # feedforward added at deployment alone took a left command to +0.031 rad/s (issue 28)
+    turn_feedforward: float = 0.0
     safe_tension_fraction: float = 0.6  # of 200 N; tension above is penalised
     # rad/s at the drum; above it the drum_speed term penalises. Half the XM430's no-load
     # speed: on its linear speed-torque line half the stall torque is left there, the
@@ -336,6 +344,13 @@ class EnvConfig:
                                   and math.isfinite(v) and v > 0):
             raise ValueError(f"residual_speed_limit must be None or a finite number > 0 (m/s), "
                              f"got {v!r}")
+        ff = self.turn_feedforward
+        if isinstance(ff, bool) or not (isinstance(ff, int | float) and math.isfinite(ff)
+                                        and 0 <= ff <= 2):
+            raise ValueError(f"turn_feedforward must be a gain in [0, 2], got {ff!r}")
+        if ff > 0 and not (self.commands and self.gait_modulation):
+            raise ValueError("turn_feedforward feeds the yaw-rate command into the gait's "
+                             "turn: it needs commands=True and gait_modulation=True")
         if self.clock_floor is not None:  # refused by name unless a command policy's clock
             clock_floor_action(self, self.clock_floor)
         if not isinstance(self.stop_hold, bool):
@@ -479,7 +494,7 @@ def action_dim(config: EnvConfig) -> int:
 # physics, randomisation, rewards, terminations, backend) is the evaluation's, the same
 # for every controller it compares. tests/test_env.py checks each field is in one list.
 POLICY_KEYS = ("control_dt", "residual_scale", "residual_speed_limit", "gait_modulation",
-               "modulation_scale", "clock_floor", "stop_hold",
+               "modulation_scale", "clock_floor", "stop_hold", "turn_feedforward",
                "walking_scale", "turn", "privileged", "wire_margin", "obs_noise_drum_pos",
                "obs_noise_drum_vel", "obs_noise_tension", "obs_latency_steps",
                "history_steps", "mirror_half_cycle", "robot", "robot_features", "commands",
