@@ -201,7 +201,8 @@ class EnvConfig:
     # gait that already turns as asked. Needs commands and gait_modulation. 0: the turn is
     # the policy's. Why: the goal policies barely answer a yaw command (asked +-0.033
     # rad/s they turn -0.014 and -0.023: results/goal_walk/heading_train/), while the
-    # feedforward added at deployment alone took a left command to +0.031 rad/s (issue 28)
+    # feedforward added at deployment alone took a left command to +0.031 rad/s (a probe
+    # in issue 28's notes). What training on it gave: results/goal_walk/heading_train/
     turn_feedforward: float = 0.0
     safe_tension_fraction: float = 0.6  # of 200 N; tension above is penalised
     # rad/s at the drum; above it the drum_speed term penalises. Half the XM430's no-load
