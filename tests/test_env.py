@@ -917,8 +917,9 @@ def test_goal_ramp_steers_goal_episodes_with_the_ramped_stop():
 
 def test_goal_lateral_widens_the_side_of_the_goal_draws():
     """command_goal_lateral 0.15 m: over 16 robots' goals, every one within 0.15 m of the
-    start line and some beyond the default GOAL_LATERAL (0.05 m), the arrival heading still
-    the bearing from the start; a value outside [0, 0.2] m or a bool is refused by name."""
+    start line and some beyond the default GOAL_LATERAL (0.05 m, None's), the arrival
+    heading still the bearing from the start; a value outside [0, 0.2] m or a bool is
+    refused by name."""
     from rwd_env.envs.config import EnvConfig
     from rwd_env.operator import GOAL_LATERAL
 
@@ -929,9 +930,10 @@ def test_goal_lateral_widens_the_side_of_the_goal_draws():
     ahead = d[:, 0] * np.cos(h) + d[:, 1] * np.sin(h)
     side = -d[:, 0] * np.sin(h) + d[:, 1] * np.cos(h)
     assert np.all(np.abs(side) <= 0.15) and np.any(np.abs(side) > GOAL_LATERAL)
+    assert EnvConfig().command_goal_lateral is None
     np.testing.assert_allclose(core._goal_heading, h + np.arctan2(side, ahead), atol=1e-12)
     for bad in (-0.01, 0.3, True, float("nan")):
-        with pytest.raises(ValueError, match="command_goal_lateral must be a number in"):
+        with pytest.raises(ValueError, match="command_goal_lateral must be None or a number"):
             EnvConfig(commands=True, command_goal_probability=0.5, command_goal_lateral=bad)
 
 

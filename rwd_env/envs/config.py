@@ -12,7 +12,6 @@ import os
 from dataclasses import asdict, dataclass, field, fields
 
 from rwd_env.design import RobotDesign, load_design, merged_physics
-from rwd_env.operator import GOAL_LATERAL
 from rwd_env.params import (
     CONTROL_DT,
     MOTOR_NO_LOAD_SPEED,
@@ -304,9 +303,10 @@ class EnvConfig:
     # goal episodes steer with GoalOperator's ramp_to_stop law (the forward command falls
     # to zero at the stop radius, not at the goal), as goal_walk --ramp-to-stop steers
     command_goal_ramp: bool = False
-    # m: goal episodes draw their goals within this much to either side of the start line
-    # (the goal walk's GOAL_LATERAL by default); wider, they ask for larger turns both ways
-    command_goal_lateral: float = GOAL_LATERAL
+    # m: goal episodes draw their goals within this much to either side of the start line;
+    # None: the goal walk's (rwd_env.operator.GOAL_LATERAL, 5 cm). Wider, they ask for
+    # larger turns both ways
+    command_goal_lateral: float | None = None
     # m/s, the least forward speed drawn (a training curriculum's narrower draw; the
     # policy still takes any command in [0, command_forward_max])
     command_forward_min: float = 0.0
@@ -382,9 +382,10 @@ class EnvConfig:
             raise ValueError(f"command_goal_probability must be a number in [0, 1], got "
                              f"{v!r}")
         lat = self.command_goal_lateral
-        if isinstance(lat, bool) or not isinstance(lat, int | float) or not 0 <= lat <= 0.2:
-            raise ValueError(f"command_goal_lateral must be a number in [0, 0.2] m, got "
-                             f"{lat!r}")
+        if lat is not None and (isinstance(lat, bool) or not isinstance(lat, int | float)
+                                or not 0 <= lat <= 0.2):
+            raise ValueError(f"command_goal_lateral must be None or a number in [0, 0.2] m, "
+                             f"got {lat!r}")
         if v > 0 and not (self.commands and self.task == "floor"):
             raise ValueError(f"command_goal_probability {v} needs commands=True on the floor "
                              f"task (got commands={self.commands}, task={self.task!r})")

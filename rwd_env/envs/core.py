@@ -47,6 +47,7 @@ from rwd_env.model import RWD_IS_YAW, home_qpos, load_model, sample_params
 from rwd_env.operator import (
     ARRIVED_M,
     GOAL_FAR,
+    GOAL_LATERAL,
     GOAL_NEAR,
     GoalOperator,
     Tracker,
@@ -415,12 +416,13 @@ class WireDriveCore:
         (``command_goal_probability``) and its goal in its start frame (n, 2) m, +x ahead:
         drawn, for every robot, from its own generator."""
         c, room = self.config, self._goal_room
+        lateral = GOAL_LATERAL if c.command_goal_lateral is None else c.command_goal_lateral
         local = np.zeros((len(rows), 2))
         for k, i in enumerate(rows):
             g = rngs[k]
             self._goal_on[i] = g.random() < c.command_goal_probability
             local[k] = (g.uniform(GOAL_NEAR * room, GOAL_FAR * room),
-                        g.uniform(-c.command_goal_lateral, c.command_goal_lateral))
+                        g.uniform(-lateral, lateral))
         return local
 
     def _steer_to_goals(self, rows: np.ndarray, rngs) -> None:
