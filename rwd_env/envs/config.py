@@ -94,7 +94,8 @@ class RewardWeights:
     track_forward: float = 0.0
     track_yaw: float = 0.0
     # floor, with commands: x -|s|, m/s, the torso's sideways speed over the last gait
-    # period across its mean heading (+ left: rwd_env.envs.core.sideways_velocity). The
+    # period, across the mean of its headings at the period's two ends (+ left:
+    # rwd_env.envs.core.sideways_velocity; the ends share the sway's phase). The
     # open loop walks 0.29 rad left of where it faces (its crab), policies/floor_command_goal
     # 0.03 on average but 0.2 either way from robot to robot (results/commands/crab/), and a
     # robot sent straight to a goal arrives facing its crab off its bearing

@@ -42,8 +42,8 @@ from rwd_env.experiments.report import write_report
 from rwd_env.params import CONTROL_DT
 
 STEPS = int(round(30.0 / CONTROL_DT))
-# m: the least displacement over a gait period that gives the period a direction of travel
-# (the tracker's noise is 5 mm; the open loop walks about 4 cm a period)
+# m: the least distance between two gait periods' mean positions that gives them a
+# direction of travel (the tracker's noise is 5 mm; the open loop walks about 4 cm a period)
 CRAB_MIN_MOVE = 0.005
 
 
@@ -143,6 +143,7 @@ def run(controllers: list[Controller], robots: int, seed: int, steps: int = STEP
         with np.errstate(invalid="ignore"):
             per_period = [float(np.nanmean(col)) if np.isfinite(col).any() else None
                           for col in table.T]
+        per_period_n = [int(np.isfinite(col).sum()) for col in table.T]
         out[ctrl.name] = {"position_rms_m": float(np.sqrt(np.mean(pos ** 2))),
                           "yaw_rms_rad": float(np.sqrt(np.mean(yaw ** 2))),
                           "position_peak_m": float(peaks[:, 0].mean()),
@@ -154,6 +155,7 @@ def run(controllers: list[Controller], robots: int, seed: int, steps: int = STEP
                           else float("nan"),
                           "robots_with_a_crab": len(crabs),
                           "crab_by_period_rad": per_period,
+                          "crab_by_period_robots": per_period_n,
                           "command": ctrl.commands[0].tolist() if hasattr(ctrl, "commands")
                           else None}
     return {"controllers": out, "period_steps": period}
@@ -204,21 +206,24 @@ def main(argv=None) -> int:
                 if commands else ""), "",
              "| controller | position sway RMS [cm] | largest per robot [cm] | yaw sway RMS "
              "[rad] | largest per robot [rad] | robots | crab [rad] | robots' SD [rad] | "
-             "mean abs crab [rad] |",
-             "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+             "mean abs crab [rad] | robots with a crab |",
+             "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for name, r in res["controllers"].items():
         lines.append(f"| {name} | {100 * r['position_rms_m']:.1f} | "
                      f"{100 * r['position_peak_m']:.1f} | {r['yaw_rms_rad']:.3f} | "
                      f"{r['yaw_peak_rad']:.3f} | {r['robots_with_a_period']} | "
                      f"{r['crab_rad']:+.3f} ± {r['crab_ci_rad']:.3f} | {r['crab_sd_rad']:.3f} | "
-                     f"{r['crab_abs_rad']:.3f} |")
+                     f"{r['crab_abs_rad']:.3f} | {r['robots_with_a_crab']} |")
     k = max(len(r["crab_by_period_rad"]) for r in res["controllers"].values())
     lines += ["", "The crab from each gait period to the next, the mean over the robots "
-              "[rad] (period 1 from the start):", "",
+              "that walked both with a direction [rad] (period 1 from the start; in brackets "
+              "how many robots: fewer walk on where the chain's end or a fall ends walks):", "",
               "| controller | " + " | ".join(f"{j + 1}-{j + 2}" for j in range(k)) + " |",
               "|---|" + "---:|" * k]
     for name, r in res["controllers"].items():
-        cells = [("" if v is None else f"{v:+.3f}") for v in r["crab_by_period_rad"]]
+        cells = [("" if v is None else f"{v:+.3f} ({m})")
+                 for v, m in zip(r["crab_by_period_rad"], r["crab_by_period_robots"],
+                                 strict=True)]
         lines.append(f"| {name} | " + " | ".join(cells + [""] * (k - len(cells))) + " |")
     write_report(a.out, "gait_sway", "\n".join(lines),
                  {"command": cmd, "machine": platform.platform(), **res})

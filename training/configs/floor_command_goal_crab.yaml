@@ -11,7 +11,7 @@
 # --stop-hold, each seed paired with the recipe trained without the change at that seed on
 # the same machine): ended within 3 cm, seeds 11-13, 39 %, 48 %, 52 % against 68 %, 68 %,
 # 55 %; the heading error at the end +0.01, +0.09, -0.01 rad; walking 2 cm/s their mean
-# |crab| is 0.13-0.24 rad against floor_command_goal's 0.15. Not adopted.
+# |crab| is 0.13-0.29 rad against floor_command_goal's 0.15. Not adopted.
 env_id: RemoteWireDrive-v0
 total_timesteps: 1000000
 init_from: policies/floor_command
