@@ -13,7 +13,7 @@
 # --stop-hold, each seed paired with the recipe trained without the change at that seed on
 # the same machine): ended within 3 cm, seeds 11-13, 25 %, 25 %, 64 % against 68 %, 68 %,
 # 55 %; the gait answers the command (left and right differ by 0.023-0.038 rad/s against
-# 0.004-0.009; worst command bin 0.60-0.71 against 0.66-0.71), but seeds 11 and 12 wander
+# 0.008-0.009; worst command bin 0.60-0.71 against 0.66-0.71), but seeds 11 and 12 wander
 # about the start. Not adopted.
 env_id: RemoteWireDrive-v0
 total_timesteps: 1000000
