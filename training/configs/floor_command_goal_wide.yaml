@@ -10,7 +10,7 @@
 # What it gave (results/goal_walk/heading_train/, validation goals with --clock-floor 0.5
 # --stop-hold, each seed paired with the recipe trained without the change at that seed on
 # the same machine): ended within 3 cm, seeds 11-13, 56 %, 58 %, 31 % against 68 %, 68 %,
-# 55 %; the right-turn bias gone (asked for no turn, -0.001 to +0.012 rad/s against
+# 55 %; the right-turn bias gone (asked for no turn, -0.003 to +0.012 rad/s against
 # -0.013 to -0.017) but left and right commands still differ by under 0.005 rad/s; the
 # worst command bin 0.69-0.77 of its range. Not adopted.
 env_id: RemoteWireDrive-v0
