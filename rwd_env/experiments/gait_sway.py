@@ -39,6 +39,7 @@ import numpy as np
 
 from rwd_env.evaluation import VALIDATION_SEED, Controller, mean_ci, rollout
 from rwd_env.experiments.report import write_report
+from rwd_env.operator import wrap
 from rwd_env.params import CONTROL_DT
 
 STEPS = int(round(30.0 / CONTROL_DT))
@@ -86,8 +87,7 @@ def crab(path: np.ndarray, steps: int, period: int,
     d = means[1:, :2] - means[:-1, :2]
     yaw = 0.5 * (means[1:, 2] + means[:-1, 2])
     moved = np.hypot(d[:, 0], d[:, 1]) >= min_move
-    ang = (np.arctan2(d[:, 1], d[:, 0]) - yaw + np.pi) % (2 * np.pi) - np.pi
-    return np.where(moved, ang, np.nan)
+    return np.where(moved, wrap(np.arctan2(d[:, 1], d[:, 0]) - yaw), np.nan)
 
 
 def commanded(ctrl: Controller, robots: int, forward: float,
