@@ -140,9 +140,8 @@ def run(controllers: list[Controller], robots: int, seed: int, steps: int = STEP
         table = np.full((len(by_period), k), np.nan)
         for i, c in enumerate(by_period):
             table[i, :len(c)] = c
-        with np.errstate(invalid="ignore"):
-            per_period = [float(np.nanmean(col)) if np.isfinite(col).any() else None
-                          for col in table.T]
+        per_period = [float(np.nanmean(col)) if np.isfinite(col).any() else None
+                      for col in table.T]
         per_period_n = [int(np.isfinite(col).sum()) for col in table.T]
         out[ctrl.name] = {"position_rms_m": float(np.sqrt(np.mean(pos ** 2))),
                           "yaw_rms_rad": float(np.sqrt(np.mean(yaw ** 2))),
