@@ -850,3 +850,39 @@ def test_a_policy_trained_with_a_clock_floor_keeps_it_on_the_runner(tmp_path, mo
     assert s["torque_enabled_after"] == []
     fwd, _, _ = _stopped_clock_walk(pdir, tmp_path, monkeypatch, clock_floor=0.7)
     assert fwd == pytest.approx([(0.7 - 1.0) / 0.99] * 25, abs=1e-12)  # the larger floor
+
+
+def test_a_policy_trained_with_turn_feedforward_keeps_it_on_the_runner(tmp_path, monkeypatch):
+    """A policy whose config carries turn_feedforward 1 (EnvConfig.turn_feedforward, a
+    POLICY key) gets the yaw command fed into its turn entry over the emulated bus with no
+    flag: its own turn action forced to -0.3, the CSV asking 2 cm/s and +0.025 rad/s (half
+    of command_yaw_rate_max) for 0.5 s and then 2 cm/s straight, the logged turn entry is
+    -0.3 + 0.5 and then -0.3 again; no motor left torqued."""
+    import shutil
+
+    pdir = tmp_path / "policy"
+    shutil.copytree(REPO / "policies" / "floor_command_goal", pdir)
+    for name, at in (("env_config.json", None), ("metadata.json", "env_config")):
+        d = json.loads((pdir / name).read_text())
+        (d if at is None else d[at])["turn_feedforward"] = 1.0
+        (pdir / name).write_text(json.dumps(d))
+    real = PolicyController.__call__
+
+    def turning(self, obs):
+        a = np.array(real(self, obs), dtype=np.float64)
+        a[5] = -0.3
+        return a
+
+    monkeypatch.setattr(PolicyController, "__call__", turning)
+    csv = tmp_path / "cmd.csv"
+    csv.write_text("t,forward,yaw_rate\n0,0.02,0.025\n0.5,0.02,0\n")
+    s = run_over_emulated_bus(pdir, 1.0, CFG, seed=0, log_path=tmp_path / "l.jsonl",
+                              commands=str(csv))
+    recs = [json.loads(x) for x in (tmp_path / "l.jsonl").read_text().splitlines()]
+    gait = [r for r in recs if r.get("phase") == "gait"]
+    turned = [r["action"][5] for r in gait if r["command"][1] > 0]
+    straight = [r["action"][5] for r in gait if r["command"][1] == 0]
+    assert len(turned) == 25 and len(straight) == 25
+    assert turned == pytest.approx([-0.3 + 0.025 / 0.05] * 25, abs=1e-12)
+    assert straight == pytest.approx([-0.3] * 25, abs=1e-12)
+    assert s["torque_enabled_after"] == []
