@@ -1219,3 +1219,128 @@ def test_stop_oracle_cli_refuses_bad_arguments(argv, match, capsys):
     with pytest.raises(SystemExit):
         so.main(argv + ["--out", "/nonexistent"])
     assert match in capsys.readouterr().err
+
+
+def test_command_tracking_ranges_of_bins_recover_the_grids_ranges():
+    """The bin centres of a 3 x 3 grid over forward [0, 0.04] m/s and yaw [-0.05, 0.05]
+    rad/s give back 0.04 m/s and 0.1 rad/s; one yaw bin (centre 0) is refused."""
+    from rwd_env.experiments.command_tracking import ranges_of_bins
+
+    f = [(k + 0.5) / 3 * 0.04 for k in range(3)]
+    y = [-0.05 + (k + 0.5) / 3 * 0.1 for k in range(3)]
+    assert ranges_of_bins(f, y) == pytest.approx((0.04, 0.1), abs=1e-15)
+    with pytest.raises(ValueError, match="2 yaw-rate bins"):
+        ranges_of_bins(f, [0.0])
+
+
+def test_command_tracking_bin_errors_are_the_rms_of_the_rows_over_the_range():
+    """Two rows in one bin with forward errors 0.003 and 0.004 m/s over a 0.04 range:
+    sqrt((9 + 16) / 2) mm/s / 40 mm/s; a row without a full period is left out, and a bin
+    with none is not listed."""
+    from rwd_env.experiments.command_tracking import bin_errors
+
+    rows = [{"command": [0.02, 0.0], "forward_rms_error": 0.003, "yaw_rms_error": 0.01},
+            {"command": [0.02, 0.0], "forward_rms_error": 0.004, "yaw_rms_error": 0.02},
+            {"command": [0.02, 0.0], "forward_rms_error": None, "yaw_rms_error": None},
+            {"command": [0.01, 0.0], "forward_rms_error": None, "yaw_rms_error": None}]
+    (b,) = bin_errors({"rows": rows, "forward_bins": [0.01, 0.02], "yaw_bins": [0.0]},
+                      0.04, 0.1)
+    assert (b["forward"], b["yaw_rate"], len(b["rows"])) == (0.02, 0.0, 2)
+    assert b["forward_error"] == pytest.approx(np.sqrt((0.003 ** 2 + 0.004 ** 2) / 2) / 0.04)
+    assert b["yaw_error"] == pytest.approx(np.sqrt((0.01 ** 2 + 0.02 ** 2) / 2) / 0.1)
+
+
+def _targets_tree(root: Path) -> None:
+    """A made-up results tree with every source goal_targets reads, figures known."""
+    from rwd_env.experiments.goal_targets import SOURCES
+
+    def put(key, k, d):
+        p = root / SOURCES[key][k]
+        p.parent.mkdir(parents=True, exist_ok=True)
+        p.write_text(json.dumps(d))
+
+    def walk_row(err, head, speed, fell=False):
+        return {"error_m": err, "heading_error_rad": head, "path_speed_cm_s": speed,
+                "open_loop_speed_cm_s": 1.0, "fell": fell, "open_loop_fell": False}
+
+    put("walk", 0, {"robots": [walk_row(0.01, 0.2, 4.0), walk_row(0.05, 0.9, 2.0)]})
+    put("walk", 1, {"robots": [walk_row(0.02, 0.4, None), walk_row(0.03, 0.3, 6.0, True)]})
+    put("oracle", 0, {"robots": [{"error_m": 0.029}, {"error_m": 0.031}]})
+    put("oracle", 1, {"robots": [{"error_m": 0.01}, {"error_m": 0.02}]})
+    put("oracle_heading", 0, {"robots": [{"error_m": 0.01, "heading_error_rad": 0.1},
+                                         {"error_m": 0.04, "heading_error_rad": 0.0}]})
+    put("bound", 0, {"robots": [{"error_m": 0.0, "heading_error_rad": 0.5},
+                                {"error_m": 0.1, "heading_error_rad": 0.0}]})
+    grid = {"forward_bins": [0.01, 0.03], "yaw_bins": [-0.025, 0.025]}
+    put("tracking", 0, {**grid, "rows": [{"command": [0.03, 0.025], "forward_rms_error": 0.02,
+                                          "yaw_rms_error": 0.01}]})
+    put("bound_tracking", 0, {**grid, "rows": [{"command": [0.01, -0.025],
+                                                "forward_rms_error": 0.004,
+                                                "yaw_rms_error": 0.03}]})
+
+    def eps(values):
+        return [{"seed": 900000 + i, "roll_rms_rad": v, "pitch_rms_rad": v,
+                 "drag_fraction": 0.5} for i, v in enumerate(values)]
+
+    put("balance", 0, {"per_episode": {"floor_command_goal_x/randomized": eps([0.1, 0.2, 0.3]),
+                                       "floor/randomized": eps([0.2, 0.3, 0.4])}})
+    put("bus", 0, {"robots": [{"bus_to_env_m": 0.005, "noisy_to_env_m": 0.02,
+                               "bus": {"torque_enabled_after": []}},
+                              {"bus_to_env_m": 0.03, "noisy_to_env_m": 0.04,
+                               "bus": {"torque_enabled_after": [1]}}]})
+
+
+def test_goal_targets_reads_each_figure_from_its_source(tmp_path):
+    """On a made-up tree: 3 of 4 walks within 3 cm (heading 0.3 over those), 3 of 4 oracle
+    stops, the path speed 4 cm/s against 1, one fall, the worst bins (0.5 over the forward
+    range, 0.3 over the yaw range), roll paired -0.1 (met), drag +0 (met), 1 of 2 over the
+    bus within 1 cm, one motor left on."""
+    from rwd_env.experiments.goal_targets import figures
+
+    _targets_tree(tmp_path)
+    f = figures(tmp_path)
+    assert f["within_3cm"] == {"robots": 4, "ended": 3, "oracle_robots": 4, "oracle_ended": 3,
+                               "bound_robots": 2, "bound_ended": 1}
+    assert f["heading_error_rad"]["walk"] == pytest.approx(0.3)
+    assert (f["heading_error_rad"]["oracle"], f["heading_error_rad"]["bound"]) == (0.1, 0.5)
+    assert f["speed_ratio"]["walk"] == pytest.approx(4.0)
+    assert f["falls"] == {"walk": 1, "open_loop": 0}
+    assert f["tracking_worst_bin"]["policy"] == pytest.approx(0.02 / 0.04)
+    assert f["tracking_worst_bin"]["bound"] == pytest.approx(0.03 / 0.1)
+    roll = f["balance"]["roll_rms_rad"]
+    assert roll["diff"] == pytest.approx(-0.1) and roll["met"]
+    assert f["balance"]["drag_fraction"]["diff"] == 0.0 and f["balance"]["drag_fraction"]["met"]
+    assert f["bus"] == {"robots": 2, "within_1cm": 1, "mean_to_env_m": pytest.approx(0.0175),
+                        "noise_to_env_m": pytest.approx(0.03), "torque_left_on": 1}
+
+
+def test_goal_targets_names_a_missing_source(tmp_path):
+    from rwd_env.experiments.goal_targets import figures
+
+    _targets_tree(tmp_path)
+    (tmp_path / "goal_walk/stop_hold/bus/goal_bus.json").unlink()
+    with pytest.raises(FileNotFoundError, match="bus: .*goal_bus.json is missing"):
+        figures(tmp_path)
+
+
+def test_goal_targets_refuses_balance_on_different_seeds(tmp_path):
+    from rwd_env.experiments.goal_targets import SOURCES, figures
+
+    _targets_tree(tmp_path)
+    p = tmp_path / SOURCES["balance"][0]
+    d = json.loads(p.read_text())
+    d["per_episode"]["floor/randomized"][0]["seed"] = 1
+    p.write_text(json.dumps(d))
+    with pytest.raises(ValueError, match="not on the same seeds"):
+        figures(tmp_path)
+
+
+def test_the_committed_targets_table_is_current():
+    """results/goal_walk/targets/targets.md holds the table its sources give now: a source
+    regenerated without it fails here."""
+    from rwd_env.experiments.goal_targets import figures, table
+
+    repo = Path(__file__).resolve().parents[1]
+    md = (repo / "results/goal_walk/targets/targets.md").read_text()
+    for line in table(figures(repo / "results")):
+        assert line in md.splitlines()

@@ -96,6 +96,37 @@ def run(policy: Controller, robots: int, seed: int, bins: int, steps: int = STEP
     return {"rows": rows, "forward_bins": fcen.tolist(), "yaw_bins": ycen.tolist()}
 
 
+def bin_errors(res: dict, forward_range: float, yaw_range: float) -> list[dict]:
+    """Per command bin of ``run``'s result (or its JSON) that has walks with a full period:
+    the bin's command (``forward`` m/s, ``yaw_rate`` rad/s), its ``rows`` and the RMS over
+    them of their RMS errors as a fraction of each range (``forward_error`` over
+    ``forward_range`` m/s, ``yaw_error`` over ``yaw_range`` rad/s: issue 28's <= 0.3)."""
+    out = []
+    for f in res["forward_bins"]:
+        for y in res["yaw_bins"]:
+            rs = [r for r in res["rows"] if np.allclose(r["command"], [f, y])
+                  and r["forward_rms_error"] is not None]
+            if rs:
+                out.append({"forward": f, "yaw_rate": y, "rows": rs,
+                            "forward_error": float(np.sqrt(np.mean(
+                                [r["forward_rms_error"] ** 2 for r in rs])) / forward_range),
+                            "yaw_error": float(np.sqrt(np.mean(
+                                [r["yaw_rms_error"] ** 2 for r in rs])) / yaw_range)})
+    return out
+
+
+def ranges_of_bins(forward_bins, yaw_bins) -> tuple[float, float]:
+    """(forward range m/s, yaw-rate range rad/s) of the grid whose bin centres ``run``
+    returned: forward centres (k + 1/2) / bins x max, yaw centres -max + (k + 1/2) / bins x
+    2 max. Needs two yaw bins or more (one bin's centre is 0 whatever the range)."""
+    nf, ny = len(forward_bins), len(yaw_bins)
+    if nf < 1 or ny < 2:
+        raise ValueError(f"need >= 1 forward and >= 2 yaw-rate bins to recover the ranges, "
+                         f"got {nf} and {ny}")
+    return (float(max(forward_bins)) / (1 - 0.5 / nf),
+            2 * float(max(yaw_bins)) / (1 - 1 / ny))
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m rwd_env.experiments.command_tracking",
                                  description=__doc__,
@@ -145,19 +176,14 @@ def main(argv=None) -> int:
              "yaw rate walked [rad/s] | forward RMS error / range | yaw RMS error / range | "
              "falls |", "|---:|---:|---:|---:|---:|---:|---:|---:|"]
     worst = 0.0
-    for f in res["forward_bins"]:
-        for y in res["yaw_bins"]:
-            rs = [r for r in res["rows"] if np.allclose(r["command"], [f, y])
-                  and r["forward_rms_error"] is not None]
-            if not rs:
-                continue
-            fe = np.sqrt(np.mean([r["forward_rms_error"] ** 2 for r in rs])) / fr
-            ye = np.sqrt(np.mean([r["yaw_rms_error"] ** 2 for r in rs])) / yr
-            worst = max(worst, fe, ye)
-            lines.append(f"| {f * 100:.2f} | {y:+.4f} | {len(rs)} | "
-                         f"{100 * np.mean([r['forward_mean'] for r in rs]):.2f} | "
-                         f"{np.mean([r['yaw_rate_mean'] for r in rs]):+.4f} | {fe:.2f} | "
-                         f"{ye:.2f} | {np.mean([r['fell'] for r in rs]):.2f} |")
+    for b in bin_errors(res, fr, yr):
+        rs = b["rows"]
+        worst = max(worst, b["forward_error"], b["yaw_error"])
+        lines.append(f"| {b['forward'] * 100:.2f} | {b['yaw_rate']:+.4f} | {len(rs)} | "
+                     f"{100 * np.mean([r['forward_mean'] for r in rs]):.2f} | "
+                     f"{np.mean([r['yaw_rate_mean'] for r in rs]):+.4f} | "
+                     f"{b['forward_error']:.2f} | {b['yaw_error']:.2f} | "
+                     f"{np.mean([r['fell'] for r in rs]):.2f} |")
     lines += ["", f"Target (issue 28): every bin's errors <= 0.30 of the range: "
                   f"{'met' if worst <= 0.3 else '**not met**'} (worst {worst:.2f})."]
     write_report(a.out, "command_tracking", "\n".join(lines),

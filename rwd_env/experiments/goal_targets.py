@@ -1,0 +1,202 @@
+"""Where issue 28's targets stand: one table from the committed runs, each beside its bound.
+
+    python -m rwd_env.experiments.goal_targets --out results/goal_walk/targets
+
+It walks nothing: it reads the JSON that the committed experiments wrote (the paths are
+``SOURCES``, relative to ``--results``) and puts, for each of the issue's targets, what the
+deployable stack reaches on the test robots next to what a controller that reads the
+true state reaches (the stop oracle, ``stop_oracle``; the steering bound,
+``rwd_env.mpc.CommandSampling``), so that a target beyond the bound reads as such:
+
+- the goal walk: ``policies/floor_command_goal`` with ``--clock-floor 0.5 --stop-hold`` on
+  300 test goals (env seeds 900000+ and 900100+): the share within 3 cm, the heading error
+  of the robots that ended there, the speed along the path against the open loop's, falls;
+- fixed commands (``command_tracking``): the worst bin's RMS error over the command range;
+- balance under the env's random commands (``training/evaluate.py``, the same test seeds):
+  roll, pitch and swing-drag paired against ``policies/floor``;
+- the emulated bus (``goal_bus``): the bus's end against the env's on the same robot, and
+  how far one draw of sensor noise moves the env's own end.
+
+A figure is only as current as the file it is read from: each row names it, and that
+file names the command that regenerates it. Writes ``<out>/targets.{md,json}``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+from pathlib import Path
+
+import numpy as np
+
+from rwd_env.evaluation import mean_ci
+from rwd_env.operator import ARRIVED_M
+
+# the committed runs each figure is read from, relative to --results
+SOURCES = {
+    "walk": ("goal_walk/stop_hold/test/hold/goal_walk.json",
+             "goal_walk/stop_hold/test/more/hold/goal_walk.json"),
+    "oracle": ("goal_walk/stop_oracle/stop_oracle.json",
+               "goal_walk/stop_oracle/more/stop_oracle.json"),
+    "oracle_heading": ("goal_walk/stop_oracle/heading/stop_oracle.json",),
+    "bound": ("goal_walk/bound/goal_walk.json",),
+    "tracking": ("goal_walk/clock_floor/floor_command_goal/command_tracking.json",),
+    "bound_tracking": ("goal_walk/bound/command_tracking.json",),
+    "balance": ("goal_walk/stop_hold/balance/eval.json",),
+    "bus": ("goal_walk/stop_hold/bus/goal_bus.json",),
+}
+BALANCE = (("roll_rms_rad", "roll RMS [rad]"), ("pitch_rms_rad", "pitch RMS [rad]"),
+           ("drag_fraction", "swing-drag [fraction of the swing]"))
+BUS_TOL_M = 0.01  # issue 28: the bus's end within 1 cm of the env's own
+
+
+def _load(root: Path, key: str) -> list[dict]:
+    out = []
+    for rel in SOURCES[key]:
+        p = root / rel
+        if not p.is_file():
+            raise FileNotFoundError(f"{key}: {p} is missing (regenerate it with the command "
+                                    f"docs/steering.md gives for it)")
+        out.append(json.loads(p.read_text()))
+    return out
+
+
+def worst_bin(tracking: dict) -> float:
+    """The largest per-bin RMS error (forward or yaw rate, over its range) of a
+    ``command_tracking`` JSON, as its table gives it."""
+    from rwd_env.experiments.command_tracking import bin_errors, ranges_of_bins
+
+    bins = bin_errors(tracking, *ranges_of_bins(tracking["forward_bins"], tracking["yaw_bins"]))
+    return max(max(b["forward_error"], b["yaw_error"]) for b in bins)
+
+
+def figures(root: Path) -> dict:
+    """Every figure of the table, read from the committed JSON under ``root``."""
+    walk = [r for w in _load(root, "walk") for r in w["robots"]]
+    err = np.array([r["error_m"] for r in walk])
+    ended = err <= ARRIVED_M
+    heading = np.array([r["heading_error_rad"] for r in walk])[ended]
+    speed = np.mean([r["path_speed_cm_s"] for r in walk if r["path_speed_cm_s"] is not None])
+    ol_speed = np.mean([r["open_loop_speed_cm_s"] for r in walk])
+    oracle = [r for o in _load(root, "oracle") for r in o["robots"]]
+    o_err = np.array([r["error_m"] for r in oracle])
+    (oh,) = _load(root, "oracle_heading")
+    oh_rows = [r for r in oh["robots"] if r["error_m"] <= ARRIVED_M]
+    (bound,) = _load(root, "bound")
+    b = bound["robots"]
+    b_err = np.array([r["error_m"] for r in b])
+    b_head = [r["heading_error_rad"] for r in b if r["error_m"] <= ARRIVED_M]
+    (bal,) = _load(root, "balance")
+    pol = next(k for k in bal["per_episode"] if k.startswith("floor_command_goal"))
+    balance = {}
+    for key, _ in BALANCE:
+        p = np.array([e[key] for e in bal["per_episode"][pol]])
+        f = np.array([e[key] for e in bal["per_episode"]["floor/randomized"]])
+        seeds = [e["seed"] for e in bal["per_episode"][pol]]
+        if seeds != [e["seed"] for e in bal["per_episode"]["floor/randomized"]]:
+            raise ValueError(f"balance: {pol} and floor/randomized are not on the same seeds")
+        d, ci = mean_ci(p - f)
+        balance[key] = {"policy": float(p.mean()), "floor": float(f.mean()), "diff": d,
+                        "ci": ci, "met": bool(d - ci <= 0.0)}
+    (bus,) = _load(root, "bus")
+    to_env = np.array([r["bus_to_env_m"] for r in bus["robots"]])
+    noisy = np.array([r["noisy_to_env_m"] for r in bus["robots"]])
+    torqued = sum(bool(r["bus"]["torque_enabled_after"]) for r in bus["robots"])
+    return {
+        "within_3cm": {"robots": len(walk), "ended": int(ended.sum()),
+                       "oracle_robots": len(oracle),
+                       "oracle_ended": int((o_err <= ARRIVED_M).sum()),
+                       "bound_robots": len(b), "bound_ended": int((b_err <= ARRIVED_M).sum())},
+        "heading_error_rad": {"walk": float(heading.mean()), "arrived": int(ended.sum()),
+                              "oracle": float(np.mean([r["heading_error_rad"] for r in oh_rows])),
+                              "oracle_arrived": len(oh_rows),
+                              "bound": float(np.mean(b_head)), "bound_arrived": len(b_head)},
+        "speed_ratio": {"walk": float(speed / ol_speed), "path_speed_cm_s": float(speed),
+                        "open_loop_cm_s": float(ol_speed)},
+        "falls": {"walk": int(sum(r["fell"] for r in walk)),
+                  "open_loop": int(sum(r["open_loop_fell"] for r in walk))},
+        "tracking_worst_bin": {"policy": worst_bin(_load(root, "tracking")[0]),
+                               "bound": worst_bin(_load(root, "bound_tracking")[0])},
+        "balance": balance,
+        "bus": {"robots": len(to_env), "within_1cm": int((to_env <= BUS_TOL_M).sum()),
+                "mean_to_env_m": float(to_env.mean()), "noise_to_env_m": float(noisy.mean()),
+                "torque_left_on": torqued},
+    }
+
+
+def table(fig: dict) -> list[str]:
+    """The markdown table of ``figures``."""
+    w, h, s, f = fig["within_3cm"], fig["heading_error_rad"], fig["speed_ratio"], fig["falls"]
+    t, bus = fig["tracking_worst_bin"], fig["bus"]
+
+    def met(ok: bool) -> str:
+        return "met" if ok else "**not met**"
+
+    share = w["ended"] / w["robots"]
+    rows = [
+        f"| >= 90 % of the goals within 3 cm | {w['ended']} of {w['robots']} "
+        f"({share:.1%}) | {met(share >= 0.9)} | stop oracle {w['oracle_ended']} of "
+        f"{w['oracle_robots']} ({w['oracle_ended'] / w['oracle_robots']:.1%}); steering bound "
+        f"{w['bound_ended']} of {w['bound_robots']} | `walk`, `oracle`, `bound` |",
+        f"| heading error at the goal <= 0.05 rad (the robots that ended within 3 cm) | "
+        f"{h['walk']:.3f} rad ({h['arrived']} robots) | {met(h['walk'] <= 0.05)} | stop "
+        f"oracle with `--heading-tol 0.05` {h['oracle']:.3f} ({h['oracle_arrived']} "
+        f"robots); steering bound {h['bound']:.3f} ({h['bound_arrived']}) | `walk`, "
+        f"`oracle_heading`, `bound` |",
+        f"| >= 3x the open loop's speed along the path | {s['walk']:.2f}x "
+        f"({s['path_speed_cm_s']:.2f} against {s['open_loop_cm_s']:.2f} cm/s) | "
+        f"{met(s['walk'] >= 3)} | | `walk` |",
+        f"| falls <= the open loop's | {f['walk']} against {f['open_loop']} | "
+        f"{met(f['walk'] <= f['open_loop'])} | | `walk` |",
+        f"| tracking: every bin's RMS error <= 0.3 of the range | worst bin {t['policy']:.2f} "
+        f"| {met(t['policy'] <= 0.3)} | steering bound's worst bin {t['bound']:.2f} | "
+        f"`tracking`, `bound_tracking` |",
+    ]
+    for key, label in BALANCE:
+        b = fig["balance"][key]
+        rows.append(f"| balance no worse than `policies/floor`: {label} | {b['policy']:.3f} "
+                    f"against {b['floor']:.3f} (paired {b['diff']:+.3f} ± {b['ci']:.3f}) | "
+                    f"{met(b['met'])} | | `balance` |")
+    rows.append(f"| over the bus: the goal reached as in the env (within 1 cm of its end) | "
+                f"{bus['within_1cm']} of {bus['robots']} (the ends {bus['mean_to_env_m'] * 100:.1f}"
+                f" cm apart on average) | {met(bus['within_1cm'] == bus['robots'])} | one draw "
+                f"of sensor noise moves the env's own end {bus['noise_to_env_m'] * 100:.1f} cm on "
+                f"average | `bus` |")
+    rows.append(f"| over the bus: no motor left torqued | {bus['torque_left_on']} of "
+                f"{bus['robots']} left on | {met(bus['torque_left_on'] == 0)} | | `bus` |")
+    return ["| target (issue 28) | the deployable stack, test | | what the true state "
+            "reaches | from |", "|---|---|---|---|---|", *rows]
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m rwd_env.experiments.goal_targets",
+                                 description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--results", type=Path, default=Path("results"),
+                    help="the folder the committed runs are under")
+    ap.add_argument("--out", type=Path, default=Path("results/goal_walk/targets"))
+    a = ap.parse_args(argv)
+    try:
+        fig = figures(a.results)
+    except (FileNotFoundError, ValueError) as e:
+        ap.error(str(e))
+    from rwd_env.experiments.report import write_report
+
+    cmd = f"python -m rwd_env.experiments.goal_targets --out {a.out}" + (
+        "" if a.results == Path("results") else f" --results {a.results}")
+    src = "; ".join(f"`{k}`: " + ", ".join(f"`{p}`" for p in v) for k, v in SOURCES.items())
+    lines = [f"Regenerate: `{cmd}` (reads the committed runs; walks nothing)",
+             f"Machine: {platform.platform()} (for reading; each source names its own). "
+             "The deployable stack: `policies/floor_command_goal` with `--clock-floor 0.5 "
+             "--stop-hold`, the simulated tracker and operator. Balance: met where the paired "
+             "difference's 95 % interval reaches zero or below.", "", *table(fig), "",
+             f"Sources, under `{a.results}/`: {src}."]
+    write_report(a.out, "targets", "\n".join(lines),
+                 {"command": cmd, "machine": platform.platform(),
+                  "sources": {k: list(v) for k, v in SOURCES.items()}, "figures": fig})
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
