@@ -1265,6 +1265,8 @@ def _targets_tree(root: Path) -> None:
 
     put("walk", 0, {"robots": [walk_row(0.01, 0.2, 4.0), walk_row(0.05, 0.9, 2.0)]})
     put("walk", 1, {"robots": [walk_row(0.02, 0.4, None), walk_row(0.03, 0.3, 6.0, True)]})
+    put("perfect_tracker", 0, {"robots": [{"error_m": 0.04}]})
+    put("perfect_tracker", 1, {"robots": [{"error_m": 0.02}]})
     put("oracle", 0, {"robots": [{"error_m": 0.029}, {"error_m": 0.031}]})
     put("oracle", 1, {"robots": [{"error_m": 0.01}, {"error_m": 0.02}]})
     put("oracle_heading", 0, {"robots": [{"error_m": 0.01, "heading_error_rad": 0.1},
@@ -1291,16 +1293,17 @@ def _targets_tree(root: Path) -> None:
 
 
 def test_goal_targets_reads_each_figure_from_its_source(tmp_path):
-    """On a made-up tree: 3 of 4 walks within 3 cm (heading 0.3 over those), 3 of 4 oracle
-    stops, the path speed 4 cm/s against 1, one fall, the worst bins (0.5 over the forward
-    range, 0.3 over the yaw range), roll paired -0.1 (met), drag +0 (met), 1 of 2 over the
-    bus within 1 cm, one motor left on."""
+    """On a made-up tree: 3 of 4 walks within 3 cm (heading 0.3 over those), 1 of 2 under
+    the perfect tracker, 3 of 4 oracle stops, the path speed 4 cm/s against 1, one fall,
+    the worst bins (0.5 over the forward range, 0.3 over the yaw range), roll paired -0.1
+    (met), drag +0 (met), 1 of 2 over the bus within 1 cm, one motor left on."""
     from rwd_env.experiments.goal_targets import figures
 
     _targets_tree(tmp_path)
     f = figures(tmp_path)
     assert f["within_3cm"] == {"robots": 4, "ended": 3, "oracle_robots": 4, "oracle_ended": 3,
-                               "bound_robots": 2, "bound_ended": 1}
+                               "perfect_robots": 2, "perfect_ended": 1, "bound_robots": 2,
+                               "bound_ended": 1}
     assert f["heading_error_rad"]["walk"] == pytest.approx(0.3)
     assert (f["heading_error_rad"]["oracle"], f["heading_error_rad"]["bound"]) == (0.1, 0.5)
     assert f["speed_ratio"]["walk"] == pytest.approx(4.0)
@@ -1344,3 +1347,39 @@ def test_the_committed_targets_table_is_current():
     md = (repo / "results/goal_walk/targets/targets.md").read_text()
     for line in table(figures(repo / "results")):
         assert line in md.splitlines()
+
+
+def test_goal_walk_tracker_flags_set_the_tracker_and_are_in_its_command_and_json(tmp_path):
+    """--tracker-hz 50 --tracker-latency 0 --tracker-noise 0.001 (--tracker-yaw-noise left
+    at its default): the JSON's tracker holds them, the command names the three changed
+    flags and only those, the report states them."""
+    from rwd_env.experiments import goal_walk as gw
+
+    out = tmp_path / "gw"
+    assert gw.main(["--policy", str(REPO / "policies/floor_command_goal"), "--robots", "2",
+                    "--seconds", "0.1", "--tracker-hz", "50", "--tracker-latency", "0",
+                    "--tracker-noise", "0.001", "--out", str(out)]) == 0
+    d = json.loads((out / "goal_walk.json").read_text())
+    assert d["tracker"] == {"rate_hz": 50.0, "latency_s": 0.0, "position_noise_m": 0.001,
+                            "yaw_noise_rad": 0.02}
+    assert " --tracker-hz 50 --tracker-latency 0 --tracker-noise 0.001 --seconds" in d["command"]
+    assert "--tracker-yaw-noise" not in d["command"]
+    assert "tracker 50 Hz, 0 ms, 1 mm, 0.02 rad" in (out / "goal_walk.md").read_text()
+
+
+def test_goal_walk_tracker_flags_of_the_default_tracker_add_nothing_to_its_command():
+    from rwd_env.experiments.goal_walk import tracker_flags
+    from rwd_env.operator import Tracker
+
+    assert tracker_flags(Tracker()) == ""
+    assert tracker_flags(Tracker(yaw_noise_rad=0.0)) == " --tracker-yaw-noise 0"
+
+
+def test_goal_walk_refuses_a_tracker_of_no_rate_by_name(tmp_path, capsys):
+    from rwd_env.experiments import goal_walk as gw
+
+    with pytest.raises(SystemExit):
+        gw.main(["--policy", str(REPO / "policies/floor_command_goal"), "--robots", "2",
+                 "--tracker-hz", "0", "--out", str(tmp_path / "gw")])
+    assert "tracker: rate_hz must be > 0, got 0.0" in capsys.readouterr().err
+    assert not (tmp_path / "gw").exists()

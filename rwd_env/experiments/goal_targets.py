@@ -11,6 +11,8 @@ true state reaches (the stop oracle, ``stop_oracle``; the steering bound,
 - the goal walk: ``policies/floor_command_goal`` with ``--clock-floor 0.5 --stop-hold`` on
   300 test goals (env seeds 900000+ and 900100+): the share within 3 cm, the heading error
   of the robots that ended there, the speed along the path against the open loop's, falls;
+  the same walk with a perfect tracker (the true pose every control step, ``goal_walk
+  --tracker-hz 50 --tracker-latency 0 --tracker-noise 0 --tracker-yaw-noise 0``);
 - fixed commands (``command_tracking``): the worst bin's RMS error over the command range;
 - balance under the env's random commands (``training/evaluate.py``, the same test seeds):
   roll, pitch and swing-drag paired against ``policies/floor``;
@@ -40,6 +42,8 @@ SOURCES = {
     "oracle": ("goal_walk/stop_oracle/stop_oracle.json",
                "goal_walk/stop_oracle/more/stop_oracle.json"),
     "oracle_heading": ("goal_walk/stop_oracle/heading/stop_oracle.json",),
+    "perfect_tracker": ("goal_walk/tracker/perfect/goal_walk.json",
+                        "goal_walk/tracker/more/perfect/goal_walk.json"),
     "bound": ("goal_walk/bound/goal_walk.json",),
     "tracking": ("goal_walk/clock_floor/floor_command_goal/command_tracking.json",),
     "bound_tracking": ("goal_walk/bound/command_tracking.json",),
@@ -81,6 +85,7 @@ def figures(root: Path) -> dict:
     ol_speed = np.mean([r["open_loop_speed_cm_s"] for r in walk])
     oracle = [r for o in _load(root, "oracle") for r in o["robots"]]
     o_err = np.array([r["error_m"] for r in oracle])
+    perfect = np.array([r["error_m"] for w in _load(root, "perfect_tracker") for r in w["robots"]])
     (oh,) = _load(root, "oracle_heading")
     oh_rows = [r for r in oh["robots"] if r["error_m"] <= ARRIVED_M]
     (bound,) = _load(root, "bound")
@@ -107,6 +112,8 @@ def figures(root: Path) -> dict:
         "within_3cm": {"robots": len(walk), "ended": int(ended.sum()),
                        "oracle_robots": len(oracle),
                        "oracle_ended": int((o_err <= ARRIVED_M).sum()),
+                       "perfect_robots": len(perfect),
+                       "perfect_ended": int((perfect <= ARRIVED_M).sum()),
                        "bound_robots": len(b), "bound_ended": int((b_err <= ARRIVED_M).sum())},
         "heading_error_rad": {"walk": float(heading.mean()), "arrived": int(ended.sum()),
                               "oracle": float(np.mean([r["heading_error_rad"] for r in oh_rows])),
@@ -136,9 +143,12 @@ def table(fig: dict) -> list[str]:
     share = w["ended"] / w["robots"]
     rows = [
         f"| >= 90 % of the goals within 3 cm | {w['ended']} of {w['robots']} "
-        f"({share:.1%}) | {met(share >= 0.9)} | stop oracle {w['oracle_ended']} of "
+        f"({share:.1%}) | {met(share >= 0.9)} | the operator on the true pose (a perfect "
+        f"tracker) {w['perfect_ended']} of {w['perfect_robots']} "
+        f"({w['perfect_ended'] / w['perfect_robots']:.1%}); stop oracle {w['oracle_ended']} of "
         f"{w['oracle_robots']} ({w['oracle_ended'] / w['oracle_robots']:.1%}); steering bound "
-        f"{w['bound_ended']} of {w['bound_robots']} | `walk`, `oracle`, `bound` |",
+        f"{w['bound_ended']} of {w['bound_robots']} | `walk`, `perfect_tracker`, `oracle`, "
+        f"`bound` |",
         f"| heading error at the goal <= 0.05 rad (the robots that ended within 3 cm) | "
         f"{h['walk']:.3f} rad ({h['arrived']} robots) | {met(h['walk'] <= 0.05)} | stop "
         f"oracle with `--heading-tol 0.05` {h['oracle']:.3f} ({h['oracle_arrived']} "

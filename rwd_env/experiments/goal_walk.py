@@ -483,6 +483,20 @@ def summarise(rows: list[dict]) -> dict:
     return fig
 
 
+def tracker_flags(tracker: Tracker) -> str:
+    """goal_walk's flags for ``tracker``'s settings that differ from ``Tracker()``'s ("" for
+    the default tracker), each with a leading space."""
+    default = Tracker()
+    out = ""
+    for flag, name in (("--tracker-hz", "rate_hz"), ("--tracker-latency", "latency_s"),
+                       ("--tracker-noise", "position_noise_m"),
+                       ("--tracker-yaw-noise", "yaw_noise_rad")):
+        v = getattr(tracker, name)
+        if v != getattr(default, name):
+            out += f" {flag} {v:g}"
+    return out
+
+
 def operator_flags(yaw_gain: float, slow_radius: float, stop_radius: float,
                    ramp_to_stop: bool = False) -> str:
     """The command line's operator flags for these settings: each one that is not
@@ -580,6 +594,14 @@ def main(argv=None) -> int:
                          "this long under the operator before its end is measured")
     ap.add_argument("--seconds", type=float, default=STEPS * CONTROL_DT,
                     help="s: the longest walk")
+    ap.add_argument("--tracker-hz", type=float, default=Tracker.rate_hz, metavar="HZ",
+                    help="the overhead tracker's reports a second (rwd_env.operator.Tracker)")
+    ap.add_argument("--tracker-latency", type=float, default=Tracker.latency_s, metavar="S",
+                    help="s: how old each report is when it arrives")
+    ap.add_argument("--tracker-noise", type=float, default=Tracker.position_noise_m,
+                    metavar="M", help="m: the reports' Gaussian noise on x and y")
+    ap.add_argument("--tracker-yaw-noise", type=float, default=Tracker.yaw_noise_rad,
+                    metavar="RAD", help="rad: the reports' Gaussian noise on the yaw")
     ap.add_argument("--out", type=Path, default=Path("results/goal_walk"))
     ap.add_argument("--video", action="store_true",
                     help="also <out>/goal_walk.mp4: the first robot walked alone to its goal "
@@ -601,7 +623,11 @@ def main(argv=None) -> int:
     steps = int(round(a.seconds / CONTROL_DT))
     operator = {"yaw_gain": a.yaw_gain, "slow_radius": a.slow_radius,
                 "ramp_to_stop": a.ramp_to_stop}
-    tracker = Tracker()
+    try:
+        tracker = Tracker(a.tracker_hz, a.tracker_latency, a.tracker_noise,
+                          a.tracker_yaw_noise)
+    except ValueError as e:
+        ap.error(f"tracker: {e}")
     try:
         if a.mpc:
             from rwd_env.mpc import CommandSampling
@@ -623,7 +649,7 @@ def main(argv=None) -> int:
            f"--policy {a.policy}")
     flags = operator_flags(a.yaw_gain, a.slow_radius, a.stop_radius, a.ramp_to_stop) \
         + clock_floor_flag(a.clock_floor) + (" --stop-hold" if a.stop_hold else "") \
-        + (f" --linger {a.linger:g}" if a.linger else "")
+        + (f" --linger {a.linger:g}" if a.linger else "") + tracker_flags(tracker)
     cmd = (f"{'MUJOCO_GL=egl ' if a.video else ''}python -m rwd_env.experiments.goal_walk "
            f"{who} --robots {a.robots} --seed {a.seed} --goal-seed {a.goal_seed}{flags}"
            f"{'' if steps == STEPS else f' --seconds {a.seconds:g}'} "
@@ -647,7 +673,7 @@ def main(argv=None) -> int:
         f"{a.robots} randomised robots (env seeds {a.seed}..{a.seed + a.robots - 1}), one "
         f"goal each (numpy seed {a.goal_seed}) {GOAL_NEAR}-{GOAL_FAR} of the "
         f"{res['room_m']:.3f} m room ahead and within {GOAL_LATERAL} m to either side; "
-        f"tracker {tracker.rate_hz:g} Hz, {tracker.latency_s * 1e3:.0f} ms, "
+        f"tracker {tracker.rate_hz:g} Hz, {tracker.latency_s * 1e3:g} ms, "
         f"{tracker.position_noise_m * 1e3:g} mm, {tracker.yaw_noise_rad} rad; the operator "
         f"turns at {a.yaw_gain:g} rad/s per rad of bearing error, slows the robot inside "
         f"{a.slow_radius * 100:g} cm"
