@@ -1383,3 +1383,15 @@ def test_goal_walk_refuses_a_tracker_of_no_rate_by_name(tmp_path, capsys):
                  "--tracker-hz", "0", "--out", str(tmp_path / "gw")])
     assert "tracker: rate_hz must be > 0, got 0.0" in capsys.readouterr().err
     assert not (tmp_path / "gw").exists()
+
+
+def test_goal_targets_refuses_a_balance_run_without_the_floor_policy(tmp_path):
+    from rwd_env.experiments.goal_targets import SOURCES, figures
+
+    _targets_tree(tmp_path)
+    p = tmp_path / SOURCES["balance"][0]
+    d = json.loads(p.read_text())
+    del d["per_episode"]["floor/randomized"]
+    p.write_text(json.dumps(d))
+    with pytest.raises(ValueError, match="must hold floor_command_goal's and floor/randomized"):
+        figures(tmp_path)

@@ -93,7 +93,10 @@ def figures(root: Path) -> dict:
     b_err = np.array([r["error_m"] for r in b])
     b_head = [r["heading_error_rad"] for r in b if r["error_m"] <= ARRIVED_M]
     (bal,) = _load(root, "balance")
-    pol = next(k for k in bal["per_episode"] if k.startswith("floor_command_goal"))
+    pol = next((k for k in bal["per_episode"] if k.startswith("floor_command_goal")), None)
+    if pol is None or "floor/randomized" not in bal["per_episode"]:
+        raise ValueError(f"balance: {SOURCES['balance'][0]} must hold floor_command_goal's "
+                         f"and floor/randomized's episodes, got {sorted(bal['per_episode'])}")
     balance = {}
     for key, _ in BALANCE:
         p = np.array([e[key] for e in bal["per_episode"][pol]])
@@ -175,7 +178,7 @@ def table(fig: dict) -> list[str]:
                 f"average | `bus` |")
     rows.append(f"| over the bus: no motor left torqued | {bus['torque_left_on']} of "
                 f"{bus['robots']} left on | {met(bus['torque_left_on'] == 0)} | | `bus` |")
-    return ["| target (issue 28) | the deployable stack, test | | what the true state "
+    return ["| target (issue 28) | the deployable stack, held-out robots | | what the true state "
             "reaches | from |", "|---|---|---|---|---|", *rows]
 
 
