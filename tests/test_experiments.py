@@ -1261,7 +1261,8 @@ def _targets_tree(root: Path) -> None:
 
     def walk_row(err, head, speed, fell=False):
         return {"error_m": err, "heading_error_rad": head, "path_speed_cm_s": speed,
-                "open_loop_speed_cm_s": 1.0, "fell": fell, "open_loop_fell": False}
+                "time_s": None if speed is None else 1.0, "open_loop_speed_cm_s": 1.0,
+                "fell": fell, "open_loop_fell": False}
 
     put("walk", 0, {"robots": [walk_row(0.01, 0.2, 4.0), walk_row(0.05, 0.9, 2.0)]})
     put("walk", 1, {"robots": [walk_row(0.02, 0.4, None), walk_row(0.03, 0.3, 6.0, True)]})
@@ -1271,8 +1272,7 @@ def _targets_tree(root: Path) -> None:
     put("oracle", 1, {"robots": [{"error_m": 0.01}, {"error_m": 0.02}]})
     put("oracle_heading", 0, {"robots": [{"error_m": 0.01, "heading_error_rad": 0.1},
                                          {"error_m": 0.04, "heading_error_rad": 0.0}]})
-    put("bound", 0, {"robots": [{"error_m": 0.0, "heading_error_rad": 0.5},
-                                {"error_m": 0.1, "heading_error_rad": 0.0}]})
+    put("bound", 0, {"robots": [walk_row(0.0, 0.5, 4.0), walk_row(0.1, 0.0, None)]})
     grid = {"forward_bins": [0.01, 0.03], "yaw_bins": [-0.025, 0.025]}
     put("tracking", 0, {**grid, "rows": [{"command": [0.03, 0.025], "forward_rms_error": 0.02,
                                           "yaw_rms_error": 0.01}]})

@@ -77,11 +77,11 @@ def worst_bin(tracking: dict) -> float:
 
 def figures(root: Path) -> dict:
     """Every figure of the table, read from the committed JSON under ``root``."""
+    from rwd_env.experiments.goal_walk import summarise
+
     walk = [r for w in _load(root, "walk") for r in w["robots"]]
-    err = np.array([r["error_m"] for r in walk])
-    ended = err <= ARRIVED_M
-    heading = np.array([r["heading_error_rad"] for r in walk])[ended]
-    speed = np.mean([r["path_speed_cm_s"] for r in walk if r["path_speed_cm_s"] is not None])
+    ended = np.array([r["error_m"] for r in walk]) <= ARRIVED_M
+    summary = summarise(walk)  # the heading of the robots that ended within 3 cm, the speed
     ol_speed = np.mean([r["open_loop_speed_cm_s"] for r in walk])
     oracle = [r for o in _load(root, "oracle") for r in o["robots"]]
     o_err = np.array([r["error_m"] for r in oracle])
@@ -91,7 +91,6 @@ def figures(root: Path) -> dict:
     (bound,) = _load(root, "bound")
     b = bound["robots"]
     b_err = np.array([r["error_m"] for r in b])
-    b_head = [r["heading_error_rad"] for r in b if r["error_m"] <= ARRIVED_M]
     (bal,) = _load(root, "balance")
     pol = next((k for k in bal["per_episode"] if k.startswith("floor_command_goal")), None)
     if pol is None or "floor/randomized" not in bal["per_episode"]:
@@ -118,11 +117,13 @@ def figures(root: Path) -> dict:
                        "perfect_robots": len(perfect),
                        "perfect_ended": int((perfect <= ARRIVED_M).sum()),
                        "bound_robots": len(b), "bound_ended": int((b_err <= ARRIVED_M).sum())},
-        "heading_error_rad": {"walk": float(heading.mean()), "arrived": int(ended.sum()),
+        "heading_error_rad": {"walk": summary["heading_error_rad"], "arrived": int(ended.sum()),
                               "oracle": float(np.mean([r["heading_error_rad"] for r in oh_rows])),
                               "oracle_arrived": len(oh_rows),
-                              "bound": float(np.mean(b_head)), "bound_arrived": len(b_head)},
-        "speed_ratio": {"walk": float(speed / ol_speed), "path_speed_cm_s": float(speed),
+                              "bound": summarise(b)["heading_error_rad"],
+                              "bound_arrived": int((b_err <= ARRIVED_M).sum())},
+        "speed_ratio": {"walk": float(summary["path_speed_cm_s"] / ol_speed),
+                        "path_speed_cm_s": summary["path_speed_cm_s"],
                         "open_loop_cm_s": float(ol_speed)},
         "falls": {"walk": int(sum(r["fell"] for r in walk)),
                   "open_loop": int(sum(r["open_loop_fell"] for r in walk))},
