@@ -706,27 +706,49 @@ def test_ramp_to_stop_reaches_the_runners_operator_and_needs_a_goal(tmp_path):
         command_gate("udp:0", None, policy, ramp_to_stop=True)
 
 
+def _forced_bus_walk(pdir, tmp_path, monkeypatch, entry, value, schedule, **kw):
+    """The policy in ``pdir`` over the emulated bus for 1 s with its action's ``entry``
+    forced to ``value`` and the commands of the CSV ``schedule`` (rows t,forward,yaw_rate):
+    the log's gait records and the run's summary."""
+    real = PolicyController.__call__
+
+    def forced(self, obs):
+        a = np.array(real(self, obs), dtype=np.float64)
+        a[entry] = value
+        return a
+
+    monkeypatch.setattr(PolicyController, "__call__", forced)
+    csv = tmp_path / "cmd.csv"
+    csv.write_text("t,forward,yaw_rate\n" + schedule)
+    s = run_over_emulated_bus(pdir, 1.0, CFG, seed=0, log_path=tmp_path / "l.jsonl",
+                              commands=str(csv), **kw)
+    recs = [json.loads(x) for x in (tmp_path / "l.jsonl").read_text().splitlines()]
+    return [r for r in recs if r.get("phase") == "gait"], s
+
+
 def _stopped_clock_walk(pdir, tmp_path, monkeypatch, **kw):
     """The policy in ``pdir`` over the emulated bus for 1 s with its clock action forced
     to -1, the CSV asking 2 cm/s for 0.5 s and then zero: the logged clock actions while
     asked forward and while asked zero, and the run's summary."""
-    real = PolicyController.__call__
-
-    def slow(self, obs):
-        a = np.array(real(self, obs), dtype=np.float64)
-        a[4] = -1.0
-        return a
-
-    monkeypatch.setattr(PolicyController, "__call__", slow)
-    csv = tmp_path / "cmd.csv"
-    csv.write_text("t,forward,yaw_rate\n0,0.02,0\n0.5,0,0\n")
-    s = run_over_emulated_bus(pdir, 1.0, CFG, seed=0, log_path=tmp_path / "l.jsonl",
-                              commands=str(csv), **kw)
-    recs = [json.loads(x) for x in (tmp_path / "l.jsonl").read_text().splitlines()]
-    gait = [r for r in recs if r.get("phase") == "gait"]
+    gait, s = _forced_bus_walk(pdir, tmp_path, monkeypatch, 4, -1.0, "0,0.02,0\n0.5,0,0\n",
+                               **kw)
     fwd = [r["action"][4] for r in gait if r["command"][0] > 0]
     still = [r["action"][4] for r in gait if r["command"][0] == 0]
     return fwd, still, s
+
+
+def _goal_policy_with(tmp_path, key, value):
+    """A copy of policies/floor_command_goal under ``tmp_path`` whose config (its
+    env_config.json and its metadata's) carries ``key`` = ``value``."""
+    import shutil
+
+    pdir = tmp_path / "policy"
+    shutil.copytree(REPO / "policies" / "floor_command_goal", pdir)
+    for name, at in (("env_config.json", None), ("metadata.json", "env_config")):
+        d = json.loads((pdir / name).read_text())
+        (d if at is None else d[at])[key] = value
+        (pdir / name).write_text(json.dumps(d))
+    return pdir
 
 
 def test_clock_floor_governs_the_runners_action_while_the_command_walks_forward(
@@ -836,14 +858,7 @@ def test_a_policy_trained_with_a_clock_floor_keeps_it_on_the_runner(tmp_path, mo
     key) walks its clock at the floor over the emulated bus with no --clock-floor: the
     logged clock action is the floor's while the CSV asks forward and the policy's -1 once
     it asks zero; --clock-floor 0.7 over it holds the larger."""
-    import shutil
-
-    pdir = tmp_path / "policy"
-    shutil.copytree(REPO / "policies" / "floor_command_goal", pdir)
-    for name, at in (("env_config.json", None), ("metadata.json", "env_config")):
-        d = json.loads((pdir / name).read_text())
-        (d if at is None else d[at])["clock_floor"] = 0.5
-        (pdir / name).write_text(json.dumps(d))
+    pdir = _goal_policy_with(tmp_path, "clock_floor", 0.5)
     fwd, still, s = _stopped_clock_walk(pdir, tmp_path, monkeypatch)
     assert fwd == pytest.approx([(0.5 - 1.0) / 0.99] * 25, abs=1e-12)
     assert still == [-1.0] * 25
@@ -858,28 +873,9 @@ def test_a_policy_trained_with_turn_feedforward_keeps_it_on_the_runner(tmp_path,
     flag: its own turn action forced to -0.3, the CSV asking 2 cm/s and +0.025 rad/s (half
     of command_yaw_rate_max) for 0.5 s and then 2 cm/s straight, the logged turn entry is
     -0.3 + 0.5 and then -0.3 again; no motor left torqued."""
-    import shutil
-
-    pdir = tmp_path / "policy"
-    shutil.copytree(REPO / "policies" / "floor_command_goal", pdir)
-    for name, at in (("env_config.json", None), ("metadata.json", "env_config")):
-        d = json.loads((pdir / name).read_text())
-        (d if at is None else d[at])["turn_feedforward"] = 1.0
-        (pdir / name).write_text(json.dumps(d))
-    real = PolicyController.__call__
-
-    def turning(self, obs):
-        a = np.array(real(self, obs), dtype=np.float64)
-        a[5] = -0.3
-        return a
-
-    monkeypatch.setattr(PolicyController, "__call__", turning)
-    csv = tmp_path / "cmd.csv"
-    csv.write_text("t,forward,yaw_rate\n0,0.02,0.025\n0.5,0.02,0\n")
-    s = run_over_emulated_bus(pdir, 1.0, CFG, seed=0, log_path=tmp_path / "l.jsonl",
-                              commands=str(csv))
-    recs = [json.loads(x) for x in (tmp_path / "l.jsonl").read_text().splitlines()]
-    gait = [r for r in recs if r.get("phase") == "gait"]
+    pdir = _goal_policy_with(tmp_path, "turn_feedforward", 1.0)
+    gait, s = _forced_bus_walk(pdir, tmp_path, monkeypatch, 5, -0.3,
+                               "0,0.02,0.025\n0.5,0.02,0\n")
     turned = [r["action"][5] for r in gait if r["command"][1] > 0]
     straight = [r["action"][5] for r in gait if r["command"][1] == 0]
     assert len(turned) == 25 and len(straight) == 25
