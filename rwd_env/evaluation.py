@@ -133,6 +133,61 @@ class Controller:
         return sb3_action(self.model, self.vn, obs)
 
 
+class ClockGoverned(Controller):
+    """A command policy (``Controller``) with its gait clock governed by
+    ``rwd_env.envs.action.clock_floor`` at ``floor`` (a walking scale) under the commands
+    the env draws (the core's ``command`` in force), as ``goal_walk --clock-floor`` and
+    the runner's ``--clock-floor`` govern it; named ``<policy>_clock<floor>``."""
+
+    def __init__(self, inner: Controller, floor: float):
+        from rwd_env.envs.action import clock_floor, clock_floor_action
+
+        self.inner, self.floor, self._govern = inner, floor, clock_floor
+        self.name, self.run_dir, self.cfg = f"{inner.name}_clock{floor:g}", inner.run_dir, \
+            inner.cfg
+        if self.cfg is None:
+            raise ValueError("--clock-floor governs a command policy, not the open loop")
+        clock_floor_action(self.cfg, floor)  # refused if bad
+
+    def env_kwargs(self) -> dict:
+        return self.inner.env_kwargs()
+
+    def bind(self, core) -> None:
+        self.core = core
+        self.inner.bind(core)
+
+    def act(self, obs: np.ndarray, act_dim: int) -> np.ndarray:
+        return self._govern(self.cfg, self.inner.act(obs, act_dim), self.core.command,
+                            self.floor)
+
+
+class StopHeld(Controller):
+    """A command policy (``Controller``, with gait modulation) walked with
+    ``EnvConfig.stop_hold``: at a zero drawn command, after it has been asked to move, the
+    wires are held where they were (``rwd_env.envs.action.stop_hold``), as ``goal_walk
+    --stop-hold`` and the runner's ``--stop-hold`` hold them; named ``<policy>_hold``."""
+
+    def __init__(self, inner: Controller):
+        cfg = inner.cfg
+        if cfg is None or not cfg.commands:
+            raise ValueError("--stop-hold holds a command policy's stop, not the open loop or a "
+                             "policy without commands")
+        if not cfg.gait_modulation:
+            raise ValueError(f"{inner.name} has no gait modulation: --stop-hold holds the "
+                             f"wires with the gait clock at its slowest")
+        self.inner, self.cfg, self.run_dir = inner, cfg, inner.run_dir
+        self.name = f"{inner.name}_hold"
+
+    def env_kwargs(self) -> dict:
+        return {**self.inner.env_kwargs(), "stop_hold": True}
+
+    def bind(self, core) -> None:
+        self.inner.bind(core)
+
+    def act(self, obs: np.ndarray, act_dim: int) -> np.ndarray:
+        return self.inner.act(obs, act_dim)
+
+
 def still_walking(core, last_steps: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
     """For a controller's ``act`` inside ``rollout``: (n,) bool, the robots of ``core``
     still walking (alive and stepped since the last call, whose step counts were

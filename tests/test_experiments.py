@@ -1395,3 +1395,123 @@ def test_goal_targets_refuses_a_balance_run_without_the_floor_policy(tmp_path):
     p.write_text(json.dumps(d))
     with pytest.raises(ValueError, match="must hold floor_command_goal's and floor/randomized"):
         figures(tmp_path)
+
+
+# ---- command_balance: the balance bound for commanded walking ---------------------------
+
+def _unicycle(commands: np.ndarray, start=(0.0, 0.0, 0.3)) -> np.ndarray:
+    """Poses after each step of a walker that follows ``commands`` (T, 2) exactly."""
+    from rwd_env.mpc import advance_pose
+    from rwd_env.params import CONTROL_DT
+
+    pose, out = np.array([start], dtype=float), []
+    for c in commands:
+        pose = advance_pose(pose, c[None], CONTROL_DT)
+        out.append(pose[0])
+    return np.array(out)
+
+
+def test_command_balance_tracking_of_an_exact_walker_is_zero_across_a_command_change():
+    """A walker that follows two straight commands exactly (one after the other) has no
+    error: no window spans the change."""
+    from rwd_env.experiments.command_balance import tracking_errors
+
+    cmd = np.array([[0.02, 0.0]] * 300 + [[0.04, 0.0]] * 300)
+    f, y = tracking_errors(_unicycle(cmd), cmd, 220, 0.04, 0.1)
+    assert f == pytest.approx(0.0, abs=1e-12) and y == pytest.approx(0.0, abs=1e-12)
+
+
+def test_command_balance_tracking_is_the_speed_error_over_the_range():
+    """Walked at 1 cm/s and 0.01 rad/s when asked 3 cm/s and -0.04 rad/s: forward error
+    about 0.02 / 0.04 (an arc's chord, a hair less) and yaw rate exactly 0.05 / 0.1."""
+    from rwd_env.experiments.command_balance import tracking_errors
+
+    walked = np.array([[0.01, 0.01]] * 500)
+    asked = np.array([[0.03, -0.04]] * 500)
+    f, y = tracking_errors(_unicycle(walked), asked, 220, 0.04, 0.1)
+    assert y == pytest.approx(0.5, abs=1e-9)
+    assert f == pytest.approx(0.5, rel=1e-3)
+
+
+def test_command_balance_tracking_is_nan_where_no_command_lasts_a_period():
+    from rwd_env.experiments.command_balance import tracking_errors
+
+    cmd = np.array([[0.02, 0.0]] * 100 + [[0.0, 0.0]] * 100)
+    f, y = tracking_errors(_unicycle(cmd), cmd, 220, 0.04, 0.1)
+    assert np.isnan(f) and np.isnan(y)
+
+
+def test_command_balance_tracking_refuses_poses_and_commands_of_other_lengths():
+    from rwd_env.experiments.command_balance import tracking_errors
+
+    with pytest.raises(ValueError, match="the same steps, got 10 and 9"):
+        tracking_errors(np.zeros((10, 3)), np.zeros((9, 2)), 5, 0.04, 0.1)
+    with pytest.raises(ValueError, match="period_steps must be an int >= 1, got 0"):
+        tracking_errors(np.zeros((10, 3)), np.zeros((10, 2)), 0, 0.04, 0.1)
+
+
+def test_command_balance_verdicts_read_the_paired_interval_and_the_tracking_target():
+    """Met where the paired interval reaches zero or below (+0.01 ± 0.02 is, +0.03 ±
+    0.02 is not) and where a tracking error's mean is <= 0.3."""
+    from rwd_env.experiments.command_balance import verdicts
+
+    def pair(m, ci):
+        return {"diff_mean": m, "diff_ci95": ci, "ratio_of_means": 1.0}
+
+    summary = {"floor": {},
+               "bound": {"paired": {"roll_rms_rad": pair(0.01, 0.02),
+                                    "pitch_rms_rad": pair(0.03, 0.02),
+                                    "drag_fraction": pair(-0.1, 0.01)},
+                         "forward_error": (0.3, 0.1), "yaw_error": (0.31, 0.1)}}
+    assert verdicts(summary, "floor") == {"bound": {
+        "roll_rms_rad": True, "pitch_rms_rad": False, "drag_fraction": True,
+        "forward_error": True, "yaw_error": False}}
+
+
+def test_command_balance_refuses_a_yardstick_that_takes_commands(capsys):
+    from rwd_env.experiments import command_balance
+
+    with pytest.raises(SystemExit):
+        command_balance.main(["--reference", str(REPO / "policies/floor_command_goal"),
+                              "--robots", "2"])
+    assert "takes commands: the yardstick is a policy that walks straight" in \
+        capsys.readouterr().err
+
+
+def test_command_balance_refuses_a_clock_floor_without_a_policy(capsys):
+    from rwd_env.experiments import command_balance
+
+    with pytest.raises(SystemExit):
+        command_balance.main(["--clock-floor", "0.5", "--robots", "2"])
+    assert "--clock-floor and --stop-hold govern --policy: give one" in capsys.readouterr().err
+
+
+def test_command_balance_walks_the_command_policy_as_the_balance_evaluation_does(tmp_path):
+    """Two robots, a tiny bound: the command policy's and the yardstick's figures are
+    training/evaluate.py's (``run_episodes``, with the same wrappers) on the same seeds,
+    exactly; the bound is paired with the yardstick and walked to the commands the env
+    drew (its tracking errors are numbers); the yardstick takes none."""
+    from rwd_env.evaluation import ClockGoverned, StopHeld, run_episodes
+    from rwd_env.experiments import command_balance
+
+    out = tmp_path / "cb"
+    pol, ref = REPO / "policies/floor_command_goal", REPO / "policies/floor"
+    assert command_balance.main([
+        "--robots", "2", "--seed", "500000", "--balance-weight", "1", "--samples", "3",
+        "--horizon", "5", "--policy", str(pol), "--clock-floor", "0.5", "--stop-hold",
+        "--reference", str(ref), "--out", str(out)]) == 0
+    res = json.loads((out / "command_balance.json").read_text())
+    name = "floor_command_goal_hold_clock0.5"
+    assert res["controllers"] == ["mpc_command_balance1", name, "floor"]
+    keys = ("steps", "roll_rms_rad", "pitch_rms_rad", "drag_fraction")
+    for who, ctrl in ((name, ClockGoverned(StopHeld(Controller(pol)), 0.5)),
+                      ("floor", Controller(ref))):
+        ev = run_episodes("RemoteWireDrive-v0", ctrl, [500000, 500001], True)["episodes"]
+        assert [{k: e[k] for k in keys} for e in res["per_episode"][who]] == \
+            [{k: e[k] for k in keys} for e in ev]
+    assert set(res["summary"]["mpc_command_balance1"]["paired"]) == {
+        "roll_rms_rad", "pitch_rms_rad", "drag_fraction"}
+    assert all(np.isfinite(e["forward_error"])
+               for e in res["per_episode"]["mpc_command_balance1"])
+    assert all(e["forward_error"] is None for e in res["per_episode"]["floor"])
+    assert (out / "command_balance.png").is_file()

@@ -49,7 +49,7 @@ from rwd_env.evaluation import (
     mean_ci,
     rollout,
 )
-from rwd_env.experiments.report import write_report
+from rwd_env.experiments.report import WalkCache, policy_key, write_report
 from rwd_env.gait import PAPER_FINAL_DESIGN, plan_gait
 from rwd_env.mpc import SAFE_TENSION_N, walk_cost
 
@@ -304,32 +304,6 @@ def video(ctrls: list[Controller], seed: int, out: Path, name: str,
         print(f"video skipped: {e}")
 
 
-class _Cache:
-    """Each controller's walks in ``<out>/floor_bound_cache.json``, by a key naming all they
-    depend on (controller, its settings, seeds, steps): a rerun of the same command with
-    another ``--policy`` walks only what is new (``--fresh`` ignores it). Not committed."""
-
-    def __init__(self, path: Path, fresh: bool):
-        self.path = path
-        self.data = {} if fresh or not path.is_file() else json.loads(path.read_text())
-
-    def get(self, key: str, fn):
-        if key not in self.data:
-            self.data[key] = fn()
-            tmp = self.path.with_suffix(".tmp")
-            tmp.write_text(json.dumps(self.data))
-            tmp.replace(self.path)
-        return self.data[key]
-
-
-def _policy_key(p: Path) -> str:
-    """A policy by its directory and the hash of its weights."""
-    import hashlib
-
-    f = p / "model.zip"
-    return f"{p}:{hashlib.sha256(f.read_bytes()).hexdigest()[:16] if f.is_file() else '-'}"
-
-
 def _machine() -> str:
     return f"{platform.platform()}, {os.cpu_count()} cores"
 
@@ -354,7 +328,7 @@ def run_bound(args) -> int:
     t0 = time.time()
     scale = args.residual_scale_mm / 1000
     mod = not args.no_modulation
-    cache = _Cache(out / "floor_bound_cache.json", args.fresh)
+    cache = WalkCache(out / "floor_bound_cache.json", args.fresh)
     where = f"seeds {seeds[0]}+{len(seeds)} steps {args.steps}"
     mpc_key = (f"{where} scale {scale} mod {mod} K {{}} H {{}} every {args.replan_every} "
                f"noise {args.noise} seed {args.plan_seed}")
@@ -388,7 +362,7 @@ def run_bound(args) -> int:
           f"planner robot-steps")
     names = ["open_loop", "periodic", "mpc"]
     for p in args.policy:
-        results[p.name] = cache.get(f"policy {_policy_key(p)} {where}",
+        results[p.name] = cache.get(f"policy {policy_key(p)} {where}",
                                     lambda p=p: walks(Controller(p), seeds, args.steps))
         names.append(p.name)
     conv = {}

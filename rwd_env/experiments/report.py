@@ -12,3 +12,31 @@ def write_report(out: Path, stem: str, table: str, info: dict) -> None:
     out.mkdir(parents=True, exist_ok=True)
     (out / f"{stem}.md").write_text(table + "\n")
     (out / f"{stem}.json").write_text(json.dumps(info, indent=2))
+
+
+class WalkCache:
+    """Walks by key in one JSON file (an experiment's ``<out>/<name>_cache.json``), each
+    key naming all a walk depends on (controller, its settings, seeds, steps): a rerun of
+    the same command with one more controller walks only what is new; ``fresh`` ignores
+    what is there. Written after each new walk, atomically. Not committed."""
+
+    def __init__(self, path: Path, fresh: bool):
+        self.path = path
+        self.data = {} if fresh or not path.is_file() else json.loads(path.read_text())
+
+    def get(self, key: str, fn):
+        """The walks under ``key``, from ``fn()`` (then stored) where there are none."""
+        if key not in self.data:
+            self.data[key] = fn()
+            tmp = self.path.with_suffix(".tmp")
+            tmp.write_text(json.dumps(self.data))
+            tmp.replace(self.path)
+        return self.data[key]
+
+
+def policy_key(p: Path) -> str:
+    """A policy by its directory and the hash of its weights (a cache key's part)."""
+    import hashlib
+
+    f = p / "model.zip"
+    return f"{p}:{hashlib.sha256(f.read_bytes()).hexdigest()[:16] if f.is_file() else '-'}"

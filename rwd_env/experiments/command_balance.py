@@ -1,0 +1,351 @@
+"""The balance bound for commanded walking: how little roll, pitch and swing-drag wire
+commands can leave while a robot walks to the env's random commands (issue 28's balance
+target), beside the command policy and ``policies/floor``.
+
+    python -m rwd_env.experiments.command_balance --robots 100 --seed 900000 \
+        --balance-weight 0.25 --balance-weight 1 \
+        --policy policies/floor_command_goal --clock-floor 0.5 --stop-hold \
+        --reference policies/floor --out results/goal_walk/balance_bound
+
+Every controller walks the same randomised robots (env seeds ``--seed`` + i), each one
+30 s episode (or to the chain's end or a fall) as ``training/evaluate.py`` walks it. The
+controllers that take commands walk to the commands the env draws (forward speed and yaw
+rate, new every ``command_period``, zero with ``command_zero_probability``: the same
+draws for each, as the seeds are the same):
+
+- ``mpc_command_balance<w>``, one per ``--balance-weight`` w: the steering bound
+  (``rwd_env.mpc.CommandSampling``, predictive sampling on the true simulator and state)
+  with ``CommandCost``'s roll, pitch and swing-drag weights all w (the committed steering
+  bound's are 0.25). Not deployable: what wire commands can do;
+- the command policy (``--policy``; ``--clock-floor`` and ``--stop-hold`` as
+  ``training/evaluate.py``'s);
+- ``--reference`` (``policies/floor``): the balance target's yardstick, a policy that
+  takes no command and walks straight ahead.
+
+Figures per walk: ``EpisodeMetrics``' roll and pitch RMS and swing-drag fraction, and for
+the controllers with commands how well they followed them: over every gait-period window
+that lies wholly within one command (the tracking terms' measure, as
+``command_tracking``'s), the RMS over the walk of the forward-speed and yaw-rate errors
+against the command, as a fraction of each command range (issue 28's tracking target:
+<= 0.3). A controller meets the balance target where its paired difference against the
+reference reaches zero or below on all three.
+
+Writes ``<out>/command_balance.{md,json,png}``. Each controller's walks are kept in
+``<out>/command_balance_cache.json`` by a key naming what they depend on (a rerun with
+one more weight walks only that one; ``--fresh`` walks everything again); not committed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import time
+from pathlib import Path
+
+import numpy as np
+
+from rwd_env.evaluation import (
+    TEST_SEED,
+    ClockGoverned,
+    Controller,
+    StopHeld,
+    mean_ci,
+    paired,
+    rollout,
+)
+from rwd_env.experiments.report import WalkCache, policy_key
+from rwd_env.params import CONTROL_DT
+
+STEPS = int(round(30.0 / CONTROL_DT))
+BALANCE = (("roll_rms_rad", "roll RMS", "rad"), ("pitch_rms_rad", "pitch RMS", "rad"),
+           ("drag_fraction", "swing-drag", "fraction of the swing"))
+TRACKING = (("forward_error", "forward-speed RMS error", "of the range"),
+            ("yaw_error", "yaw-rate RMS error", "of the range"))
+TRACKING_TARGET = 0.3  # issue 28: each error <= 0.3 of its command range
+
+
+def tracking_errors(pose: np.ndarray, command: np.ndarray, period_steps: int,
+                    forward_range: float, yaw_range: float) -> tuple[float, float]:
+    """RMS forward-speed and yaw-rate errors (fractions of ``forward_range`` m/s and
+    ``yaw_range`` rad/s) of one walk: ``pose[t]`` (T, 3: x, y, yaw unwrapped) the torso's
+    pose after step t, which walked to ``command[t]`` (T, 2); over every window of
+    ``period_steps`` steps that all walked to one command (pose j to pose j +
+    ``period_steps``). NaN where no window fits (no command lasted a gait period)."""
+    from rwd_env.envs.core import pose_velocity
+
+    if not (isinstance(period_steps, int | np.integer) and period_steps >= 1):
+        raise ValueError(f"period_steps must be an int >= 1, got {period_steps!r}")
+    pose, command = np.asarray(pose, dtype=float), np.asarray(command, dtype=float)
+    if pose.shape[:1] != command.shape[:1]:
+        raise ValueError(f"pose and command must cover the same steps, got {len(pose)} "
+                         f"and {len(command)}")
+    fe, ye = [], []
+    change = np.flatnonzero(np.any(np.diff(command, axis=0) != 0, axis=1)) + 1
+    starts = np.concatenate([[0], change, [len(pose)]])
+    for a, b in zip(starts[:-1], starts[1:], strict=True):
+        lo = max(a - 1, 0)  # the pose before the command's first step, where there is one
+        if b - period_steps <= lo:
+            continue
+        f, y = pose_velocity(pose[lo:b - period_steps], pose[lo + period_steps:b],
+                             period_steps * CONTROL_DT)
+        fe.append((f - command[a, 0]) / forward_range)
+        ye.append((y - command[a, 1]) / yaw_range)
+    if not fe:
+        return float("nan"), float("nan")
+    fe, ye = np.concatenate(fe), np.concatenate(ye)
+    return float(np.sqrt(np.mean(fe ** 2))), float(np.sqrt(np.mean(ye ** 2)))
+
+
+def walks(ctrl: Controller, seeds: list[int], steps: int = STEPS) -> dict:
+    """``ctrl``'s episodes on randomised robots ``seeds`` (the env's own command draws),
+    each with its tracking errors where ``ctrl`` takes commands, and the first robots'
+    torso paths (x, y m, world) for the figure."""
+    from rwd_env.envs.config import EnvConfig
+    from rwd_env.gait import PAPER_FINAL_DESIGN, plan_gait
+
+    cfg = EnvConfig(task="floor", domain_randomization=True, **ctrl.env_kwargs())
+    n, commands = len(seeds), cfg.commands
+    pose = np.zeros((steps, n, 3))
+    cmd = np.zeros((steps, n, 2))
+
+    def on_step(t, info, ended):
+        pose[t] = np.stack([info["x_position"], info["y_position"], info["yaw"]], axis=1)
+        if commands:
+            cmd[t] = info["command"]
+
+    t0 = time.time()
+    r = rollout(cfg, steps, seeds=seeds, controller=ctrl, on_step=on_step)
+    eps = r["episodes"]
+    period = int(round(plan_gait(PAPER_FINAL_DESIGN).period / CONTROL_DT))
+    for i, e in enumerate(eps):
+        if commands:
+            yaw = np.unwrap(pose[:e["steps"], i, 2])
+            p = np.concatenate([pose[:e["steps"], i, :2], yaw[:, None]], axis=1)
+            e["forward_error"], e["yaw_error"] = tracking_errors(
+                p, cmd[:e["steps"], i], period, cfg.command_forward_max,
+                2 * cfg.command_yaw_rate_max)
+        else:
+            e["forward_error"] = e["yaw_error"] = None
+    paths = [pose[:eps[i]["steps"], i, :2].round(4).tolist() for i in range(min(n, 4))]
+    return {"episodes": eps, "paths": paths, "seconds": time.time() - t0,
+            "takes_commands": bool(commands)}
+
+
+def bound_name(weight: float) -> str:
+    return f"mpc_command_balance{weight:g}"
+
+
+def summarise(results: dict, reference: str) -> dict:
+    """Per controller: each figure's mean and 95 % interval, and the balance figures'
+    paired differences against ``reference`` (its walks on the same seeds)."""
+    out = {}
+    base = results[reference]["episodes"]
+    for name, r in results.items():
+        eps = r["episodes"]
+        s = {"fell": mean_ci([e["fell"] for e in eps])}
+        for k, *_ in BALANCE:
+            s[k] = mean_ci([e[k] for e in eps])
+        if r["takes_commands"]:
+            for k, *_ in TRACKING:
+                v = [e[k] for e in eps if e[k] is not None and np.isfinite(e[k])]
+                s[k] = mean_ci(v) if v else (float("nan"), float("nan"))
+        if name != reference:
+            s["paired"] = {k: paired(eps, base, k) for k, *_ in BALANCE}
+        out[name] = s
+    return out
+
+
+def verdicts(summary: dict, reference: str) -> dict:
+    """Per controller but the reference: whether each balance figure is no worse than
+    the reference's (its paired interval reaches zero or below) and, where it takes
+    commands, each tracking error's mean within the target."""
+    out = {}
+    for name, s in summary.items():
+        if name == reference:
+            continue
+        v = {k: s["paired"][k]["diff_mean"] - s["paired"][k]["diff_ci95"] <= 0
+             for k, *_ in BALANCE}
+        if "forward_error" in s:
+            v.update({k: bool(s[k][0] <= TRACKING_TARGET) for k, *_ in TRACKING})
+        out[name] = v
+    return out
+
+
+def _plot(results: dict, summary: dict, names: list[str], out: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figs = BALANCE + TRACKING
+    fig, axes = plt.subplots(2, 3, figsize=(13, 7))
+    axes = axes.ravel()
+    for ax, (k, label, unit) in zip(axes, figs, strict=False):
+        shown = [n for n in names if k in summary[n]]
+        m = [summary[n][k][0] for n in shown]
+        ci = [summary[n][k][1] for n in shown]
+        ax.barh(range(len(shown)), m, xerr=ci, color="tab:blue", alpha=0.7)
+        ax.set_yticks(range(len(shown)), shown, fontsize=7)
+        ax.set_title(f"{label} [{unit}]", fontsize=9)
+        if k in dict((t[0], t) for t in TRACKING):
+            ax.axvline(TRACKING_TARGET, color="k", ls=":", lw=1)
+    ax = axes[-1]
+    for c, n in enumerate(names):
+        for j, p in enumerate(results[n]["paths"][:2]):
+            p = np.asarray(p)
+            if len(p):
+                ax.plot(p[:, 0] - p[0, 0], p[:, 1] - p[0, 1], lw=1, color=f"C{c}",
+                        ls="-" if j == 0 else "--", label=n if j == 0 else None)
+    ax.set_aspect("equal")
+    ax.set_title("torso paths, robots 1 and 2 (solid, dashed) [m]", fontsize=9)
+    ax.legend(fontsize=6)
+    fig.tight_layout()
+    fig.savefig(out / "command_balance.png", dpi=110)
+    plt.close(fig)
+
+
+def _fmt(m: tuple[float, float], digits: str = ".3f") -> str:
+    return f"{m[0]:{digits}} ± {m[1]:.3f}" if np.isfinite(m[0]) else "-"
+
+
+def main(argv=None) -> int:
+    from rwd_env.mpc import CommandCost, CommandSampling
+
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--robots", type=int, default=20, help="randomised robots (seeds)")
+    ap.add_argument("--seed", type=int, default=TEST_SEED, help="the first env seed")
+    ap.add_argument("--balance-weight", type=float, action="append", default=[],
+                    metavar="W", help="a steering bound with CommandCost's roll, pitch "
+                    "and drag weights all W (repeat for more); none: 0.25, the committed "
+                    "steering bound's")
+    ap.add_argument("--samples", type=int, default=16, help="the bound's candidates a re-plan")
+    ap.add_argument("--horizon", type=int, default=50, help="the bound's horizon, steps")
+    ap.add_argument("--policy", type=Path, default=None,
+                    help="a command policy walked to the same commands")
+    ap.add_argument("--clock-floor", type=float, default=None, metavar="SCALE",
+                    help="--policy's gait clock governed as training/evaluate.py's")
+    ap.add_argument("--stop-hold", action="store_true",
+                    help="--policy walked with its stops held, as training/evaluate.py's")
+    ap.add_argument("--reference", type=Path, default=Path("policies/floor"),
+                    help="the balance yardstick (a policy directory)")
+    ap.add_argument("--steps", type=int, default=STEPS, help="control steps a walk")
+    ap.add_argument("--out", type=Path, default=Path("results/goal_walk/balance_bound"))
+    ap.add_argument("--fresh", action="store_true", help="ignore the walks' cache")
+    a = ap.parse_args(argv)
+    weights = a.balance_weight or [0.25]
+    if a.robots < 2:
+        ap.error(f"--robots must be >= 2 (a paired interval), got {a.robots}")
+    if a.steps < 1:
+        ap.error(f"--steps must be >= 1, got {a.steps}")
+    for w in weights:
+        if not (np.isfinite(w) and w >= 0):
+            ap.error(f"--balance-weight must be finite and >= 0, got {w!r}")
+    if len(set(weights)) != len(weights):
+        ap.error(f"--balance-weight given twice: {weights}")
+    if (a.clock_floor is not None or a.stop_hold) and a.policy is None:
+        ap.error("--clock-floor and --stop-hold govern --policy: give one")
+    for p in [a.reference] + ([a.policy] if a.policy else []):
+        if not (p / "env_config.json").is_file():
+            ap.error(f"{p} is not a policy directory (no env_config.json)")
+    try:
+        reference = Controller(a.reference)
+        if reference.cfg.commands:
+            raise ValueError(f"--reference {a.reference} takes commands: the yardstick is "
+                             f"a policy that walks straight ahead")
+        policy = None
+        if a.policy:
+            policy = Controller(a.policy)
+            if not policy.cfg.commands:
+                raise ValueError(f"--policy {a.policy} takes no command")
+            if a.stop_hold:
+                policy = StopHeld(policy)
+            if a.clock_floor is not None:
+                policy = ClockGoverned(policy, a.clock_floor)
+    except ValueError as e:
+        ap.error(str(e))
+    seeds = list(range(a.seed, a.seed + a.robots))
+    a.out.mkdir(parents=True, exist_ok=True)
+    cache = WalkCache(a.out / "command_balance_cache.json", a.fresh)
+    where = f"seeds {seeds[0]}+{len(seeds)} steps {a.steps}"
+    t0 = time.time()
+    results, names = {}, []
+    for w in weights:
+        name = bound_name(w)
+
+        def walk_bound(w=w, name=name):
+            return walks(CommandSampling(samples=a.samples, horizon=a.horizon, name=name,
+                                         cost=CommandCost(roll=w, pitch=w, drag=w)),
+                         seeds, a.steps)
+
+        results[name] = cache.get(f"bound w {w!r} K {a.samples} H {a.horizon} {where}",
+                                  walk_bound)
+        names.append(name)
+        print(f"{name}: {results[name]['seconds']:.0f} s", flush=True)
+    if policy is not None:
+        key = (f"policy {policy_key(a.policy)} clock {a.clock_floor!r} hold {a.stop_hold} "
+               f"{where}")
+        results[policy.name] = cache.get(key, lambda: walks(policy, seeds, a.steps))
+        names.append(policy.name)
+    ref = reference.name
+    results[ref] = cache.get(f"policy {policy_key(a.reference)} {where}",
+                             lambda: walks(reference, seeds, a.steps))
+    names.append(ref)
+    summary = summarise(results, ref)
+    checks = verdicts(summary, ref)
+    cmd = (f"python -m rwd_env.experiments.command_balance --robots {a.robots} --seed {a.seed}"
+           + "".join(f" --balance-weight {w:g}" for w in weights)
+           + (f" --samples {a.samples}" if a.samples != 16 else "")
+           + (f" --horizon {a.horizon}" if a.horizon != 50 else "")
+           + (f" --policy {a.policy}" if a.policy else "")
+           + (f" --clock-floor {a.clock_floor:g}" if a.clock_floor is not None else "")
+           + (" --stop-hold" if a.stop_hold else "")
+           + f" --reference {a.reference}"
+           + (f" --steps {a.steps}" if a.steps != STEPS else "") + f" --out {a.out}")
+    took = ", ".join(f"{n} {results[n]['seconds'] / 60:.1f} min" for n in names)
+    lines = [
+        f"Regenerate: `{cmd}`",
+        f"Machine: {platform.platform()}, {os.cpu_count()} cores; this run "
+        f"{(time.time() - t0) / 60:.1f} min, the walks (some from the cache, walked with "
+        f"other jobs sharing the cores) {took}. {a.robots} randomised robots (env seeds "
+        f"{seeds[0]}..{seeds[-1]}), the same for every controller, each one walk of "
+        f"{a.steps * CONTROL_DT:g} s or to the chain's end or a fall; the controllers with "
+        f"commands walk to the env's own random draws (the same for each). The bounds: "
+        f"`rwd_env.mpc.CommandSampling`, {a.samples} samples, a {a.horizon}-step horizon, "
+        f"on the true simulator and state (not deployable), with `CommandCost`'s roll, pitch "
+        f"and drag weights all w. Mean ± 95 % CI; tracking: RMS over the gait-period "
+        f"windows within one command, as a fraction of each range.", "",
+        "| controller | " + " | ".join(f"{lab} [{u}]" for _, lab, u in BALANCE + TRACKING)
+        + " | falls | " + " | ".join(f"{lab} − `{ref}` (paired)" for _, lab, _ in BALANCE)
+        + " |",
+        "|---|" + "---:|" * (len(BALANCE) * 2 + len(TRACKING) + 1)]
+    for n in names:
+        s = summary[n]
+        cells = [_fmt(s[k]) for k, *_ in BALANCE]
+        cells += [_fmt(s[k], ".2f") if k in s else "-" for k, *_ in TRACKING]
+        cells.append(f"{s['fell'][0]:.2f}")
+        cells += [f"{s['paired'][k]['diff_mean']:+.3f} ± {s['paired'][k]['diff_ci95']:.3f}"
+                  if "paired" in s else "" for k, *_ in BALANCE]
+        lines.append(f"| `{n}` | " + " | ".join(cells) + " |")
+    lines += ["", f"Issue 28's balance target (no worse than `{ref}` on roll, pitch and "
+              f"swing-drag, paired; its interval reaching zero or below) and tracking target "
+              f"(each error <= {TRACKING_TARGET} of its range; here the mean over the robots):",
+              ""]
+    for n, v in checks.items():
+        lines.append(f"- `{n}`: " + "; ".join(
+            f"{lab} {'met' if v[k] else '**not met**'}" for k, lab, _ in BALANCE + TRACKING
+            if k in v))
+    table = "\n".join(lines)
+    (a.out / "command_balance.md").write_text(table + "\n")
+    (a.out / "command_balance.json").write_text(json.dumps({
+        "command": cmd, "machine": platform.platform(), "seeds": seeds, "steps": a.steps,
+        "reference": ref, "controllers": names, "summary": summary, "targets": checks,
+        "per_episode": {n: results[n]["episodes"] for n in names}}, indent=2))
+    _plot(results, summary, names, a.out)
+    print(table)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
