@@ -1490,7 +1490,8 @@ def test_command_balance_walks_the_command_policy_as_the_balance_evaluation_does
     """Two robots, a tiny bound: the command policy's and the yardstick's figures are
     training/evaluate.py's (``run_episodes``, with the same wrappers) on the same seeds,
     exactly; the bound is paired with the yardstick and walked to the commands the env
-    drew (its tracking errors are numbers); the yardstick takes none."""
+    drew (its tracking errors are numbers); the yardstick takes none, so its figures over
+    the walking steps are its whole walk's."""
     from rwd_env.evaluation import ClockGoverned, StopHeld, run_episodes
     from rwd_env.experiments import command_balance
 
@@ -1513,5 +1514,8 @@ def test_command_balance_walks_the_command_policy_as_the_balance_evaluation_does
         "roll_rms_rad", "pitch_rms_rad", "drag_fraction"}
     assert all(np.isfinite(e["forward_error"])
                for e in res["per_episode"]["mpc_command_balance1"])
-    assert all(e["forward_error"] is None for e in res["per_episode"]["floor"])
+    for e in res["per_episode"]["floor"]:  # no commands: every step is a walking step
+        assert e["forward_error"] is None and e["stopped_fraction"] == 0.0
+        assert e["pitch_walking_rms_rad"] == pytest.approx(e["pitch_rms_rad"], rel=1e-12)
+        assert e["drag_walking_fraction"] == pytest.approx(e["drag_fraction"], rel=1e-12)
     assert (out / "command_balance.png").is_file()

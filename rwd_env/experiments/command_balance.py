@@ -63,6 +63,10 @@ BALANCE = (("roll_rms_rad", "roll RMS", "rad"), ("pitch_rms_rad", "pitch RMS", "
            ("drag_fraction", "swing-drag", "fraction of the swing"))
 TRACKING = (("forward_error", "forward-speed RMS error", "of the range"),
             ("yaw_error", "yaw-rate RMS error", "of the range"))
+# context: where the balance goes, split by the command (the yardstick walks every step)
+WALKING = (("pitch_walking_rms_rad", "pitch RMS walking", "rad"),
+           ("drag_walking_fraction", "swing-drag walking", "fraction of the swing"))
+STOPPED = ("stopped_fraction", "steps at a zero command", "fraction")
 TRACKING_TARGET = 0.3  # issue 28: each error <= 0.3 of its command range
 
 
@@ -100,7 +104,9 @@ def tracking_errors(pose: np.ndarray, command: np.ndarray, period_steps: int,
 
 def walks(ctrl: Controller, seeds: list[int], steps: int = STEPS) -> dict:
     """``ctrl``'s episodes on randomised robots ``seeds`` (the env's own command draws),
-    each with its tracking errors where ``ctrl`` takes commands, and the first robots'
+    each with its tracking errors where ``ctrl`` takes commands, its pitch RMS and
+    swing-drag over the steps it walked to a nonzero command (every step, without
+    commands) and the fraction of its steps at a zero command; and the first robots'
     torso paths (x, y m, world) for the figure."""
     from rwd_env.envs.config import EnvConfig
     from rwd_env.gait import PAPER_FINAL_DESIGN, plan_gait
@@ -109,11 +115,24 @@ def walks(ctrl: Controller, seeds: list[int], steps: int = STEPS) -> dict:
     n, commands = len(seeds), cfg.commands
     pose = np.zeros((steps, n, 3))
     cmd = np.zeros((steps, n, 2))
+    # per robot over its walking steps: pitch^2, swing feet planned, dragged; and its
+    # steps at a zero command
+    acc = {k: np.zeros(n) for k in ("pitch_sq", "swing", "drag", "walking", "stopped")}
+    live = np.ones(n, dtype=bool)
 
     def on_step(t, info, ended):
         pose[t] = np.stack([info["x_position"], info["y_position"], info["yaw"]], axis=1)
         if commands:
             cmd[t] = info["command"]
+        ok = live & ~info["sim_error"]  # the steps EpisodeMetrics counts
+        still = ~np.any(cmd[t] != 0, axis=1) if commands else np.zeros(n, dtype=bool)
+        w = ok & ~still
+        acc["pitch_sq"][w] += info["pitch"][w] ** 2
+        acc["swing"][w] += info["swing_feet_planned"][w]
+        acc["drag"][w] += info["swing_feet_on_floor"][w]
+        acc["walking"][w] += 1
+        acc["stopped"][ok & still] += 1
+        live[:] = ~ended
 
     t0 = time.time()
     r = rollout(cfg, steps, seeds=seeds, controller=ctrl, on_step=on_step)
@@ -128,6 +147,11 @@ def walks(ctrl: Controller, seeds: list[int], steps: int = STEPS) -> dict:
                 2 * cfg.command_yaw_rate_max)
         else:
             e["forward_error"] = e["yaw_error"] = None
+        walked = acc["walking"][i]
+        e["pitch_walking_rms_rad"] = float(np.sqrt(acc["pitch_sq"][i] / walked)) if walked \
+            else float("nan")
+        e["drag_walking_fraction"] = float(acc["drag"][i] / max(acc["swing"][i], 1))
+        e["stopped_fraction"] = float(acc["stopped"][i] / max(walked + acc["stopped"][i], 1))
     paths = [pose[:eps[i]["steps"], i, :2].round(4).tolist() for i in range(min(n, 4))]
     return {"episodes": eps, "paths": paths, "seconds": time.time() - t0,
             "takes_commands": bool(commands)}
@@ -138,21 +162,25 @@ def bound_name(weight: float) -> str:
 
 
 def summarise(results: dict, reference: str) -> dict:
-    """Per controller: each figure's mean and 95 % interval, and the balance figures'
-    paired differences against ``reference`` (its walks on the same seeds)."""
+    """Per controller: each figure's mean and 95 % interval (over the walks where it is a
+    number), and the balance figures' paired differences against ``reference`` (its
+    walks on the same seeds), over the whole walk and over the walking steps."""
     out = {}
     base = results[reference]["episodes"]
     for name, r in results.items():
         eps = r["episodes"]
         s = {"fell": mean_ci([e["fell"] for e in eps])}
-        for k, *_ in BALANCE:
-            s[k] = mean_ci([e[k] for e in eps])
-        if r["takes_commands"]:
-            for k, *_ in TRACKING:
-                v = [e[k] for e in eps if e[k] is not None and np.isfinite(e[k])]
-                s[k] = mean_ci(v) if v else (float("nan"), float("nan"))
+        keys = BALANCE + WALKING + (STOPPED,) + (TRACKING if r["takes_commands"] else ())
+        for k, *_ in keys:
+            v = [e[k] for e in eps if e[k] is not None and np.isfinite(e[k])]
+            s[k] = mean_ci(v) if v else (float("nan"), float("nan"))
         if name != reference:
             s["paired"] = {k: paired(eps, base, k) for k, *_ in BALANCE}
+            walking = [(e, b) for e, b in zip(eps, base, strict=True)
+                       if np.isfinite(e["pitch_walking_rms_rad"])]
+            s["paired_walking"] = {
+                k: paired([e for e, _ in walking], [b for _, b in walking], k)
+                for k, *_ in WALKING}
         out[name] = s
     return out
 
@@ -327,6 +355,19 @@ def main(argv=None) -> int:
         cells.append(f"{s['fell'][0]:.2f}")
         cells += [f"{s['paired'][k]['diff_mean']:+.3f} ± {s['paired'][k]['diff_ci95']:.3f}"
                   if "paired" in s else "" for k, *_ in BALANCE]
+        lines.append(f"| `{n}` | " + " | ".join(cells) + " |")
+    lines += ["", "Where it goes: over the steps each walked to a nonzero command (the "
+              "yardstick: every step), and the share of its steps at a zero command.", "",
+              "| controller | " + " | ".join(f"{lab} [{u}]" for _, lab, u in WALKING)
+              + f" | {STOPPED[1]} | "
+              + " | ".join(f"{lab} − `{ref}` (paired)" for _, lab, _ in WALKING) + " |",
+              "|---|" + "---:|" * (2 * len(WALKING) + 1)]
+    for n in names:
+        s = summary[n]
+        cells = [_fmt(s[k]) for k, *_ in WALKING] + [f"{s[STOPPED[0]][0]:.2f}"]
+        cells += [f"{s['paired_walking'][k]['diff_mean']:+.3f} ± "
+                  f"{s['paired_walking'][k]['diff_ci95']:.3f}" if "paired_walking" in s
+                  else "" for k, *_ in WALKING]
         lines.append(f"| `{n}` | " + " | ".join(cells) + " |")
     lines += ["", f"Issue 28's balance target (no worse than `{ref}` on roll, pitch and "
               f"swing-drag, paired; its interval reaching zero or below) and tracking target "
