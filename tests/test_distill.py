@@ -267,3 +267,35 @@ def test_collect_with_the_command_teacher_refuses_a_base_without_commands(tmp_pa
                         "--steps", "2", "--out", str(tmp_path / "d.npz")],
                        capture_output=True, text=True)
     assert r.returncode != 0 and "commands=False" in r.stderr
+
+
+def test_collect_with_the_command_teacher_records_its_balance_weight(tmp_path):
+    """--balance-weight 16 reaches the steering bound's CommandCost and the collection's
+    JSON; without it the JSON holds CommandCost's own 0.25."""
+    import subprocess
+    import sys
+
+    from rwd_env.mpc import CommandCost
+
+    for extra, want in ((["--balance-weight", "16"], 16.0), ([], CommandCost().roll)):
+        out = tmp_path / f"d{len(extra)}.npz"
+        r = subprocess.run([sys.executable, str(REPO / "training" / "distill.py"), "collect",
+                            "--teacher", "command", "--base",
+                            str(REPO / "policies" / "floor_command_distilled"), "--robots", "1",
+                            "--steps", "3", "--samples", "3", "--horizon", "4",
+                            "--replan-every", "2", *extra, "--out", str(out)],
+                           capture_output=True, text=True)
+        assert r.returncode == 0, r.stderr
+        assert json.loads(out.with_suffix(".json").read_text())["teacher"][
+            "balance_weight"] == want
+
+
+def test_collect_refuses_a_balance_weight_for_the_floor_teacher(tmp_path):
+    import subprocess
+    import sys
+
+    r = subprocess.run([sys.executable, str(REPO / "training" / "distill.py"), "collect",
+                        "--base", str(BASE), "--balance-weight", "4", "--robots", "1",
+                        "--steps", "2", "--out", str(tmp_path / "d.npz")],
+                       capture_output=True, text=True)
+    assert r.returncode != 0 and "it needs --teacher command" in r.stderr

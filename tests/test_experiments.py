@@ -1286,6 +1286,17 @@ def _targets_tree(root: Path) -> None:
 
     put("balance", 0, {"per_episode": {"floor_command_goal_x/randomized": eps([0.1, 0.2, 0.3]),
                                        "floor/randomized": eps([0.2, 0.3, 0.4])}})
+
+    def paired(m, ci):
+        return {"diff_mean": m, "diff_ci95": ci, "ratio_of_means": 1.0}
+
+    bound = {"paired": {"roll_rms_rad": paired(-0.02, 0.01), "pitch_rms_rad": paired(0.01, 0.02),
+                        "drag_fraction": paired(0.05, 0.01)},
+             "forward_error": [0.25, 0.01], "yaw_error": [0.6, 0.02]}
+    put("balance_bound", 0, {"reference": "floor", "seeds": [900000, 900001, 900002],
+                             "controllers": ["mpc_command_balance16", "floor_command_goal_x",
+                                             "floor"],
+                             "summary": {"mpc_command_balance16": bound}})
     put("bus", 0, {"robots": [{"bus_to_env_m": 0.005, "noisy_to_env_m": 0.02,
                                "bus": {"torque_enabled_after": []}},
                               {"bus_to_env_m": 0.03, "noisy_to_env_m": 0.04,
@@ -1296,7 +1307,9 @@ def test_goal_targets_reads_each_figure_from_its_source(tmp_path):
     """On a made-up tree: 3 of 4 walks within 3 cm (heading 0.3 over those), 1 of 2 under
     the perfect tracker, 3 of 4 oracle stops, the path speed 4 cm/s against 1, one fall,
     the worst bins (0.5 over the forward range, 0.3 over the yaw range), roll paired -0.1
-    (met), drag +0 (met), 1 of 2 over the bus within 1 cm, one motor left on."""
+    (met), drag +0 (met), the balance bound's paired figures and tracking errors (the
+    command policy beside it left out), 1 of 2 over the bus within 1 cm, one motor left
+    on."""
     from rwd_env.experiments.goal_targets import figures
 
     _targets_tree(tmp_path)
@@ -1313,6 +1326,9 @@ def test_goal_targets_reads_each_figure_from_its_source(tmp_path):
     roll = f["balance"]["roll_rms_rad"]
     assert roll["diff"] == pytest.approx(-0.1) and roll["met"]
     assert f["balance"]["drag_fraction"]["diff"] == 0.0 and f["balance"]["drag_fraction"]["met"]
+    assert f["balance_bound"] == {"16": {
+        "roll_rms_rad": {"diff": -0.02, "ci": 0.01}, "pitch_rms_rad": {"diff": 0.01, "ci": 0.02},
+        "drag_fraction": {"diff": 0.05, "ci": 0.01}, "forward_error": 0.25, "yaw_error": 0.6}}
     assert f["bus"] == {"robots": 2, "within_1cm": 1, "mean_to_env_m": pytest.approx(0.0175),
                         "noise_to_env_m": pytest.approx(0.03), "torque_left_on": 1}
 
@@ -1335,6 +1351,20 @@ def test_goal_targets_refuses_balance_on_different_seeds(tmp_path):
     d["per_episode"]["floor/randomized"][0]["seed"] = 1
     p.write_text(json.dumps(d))
     with pytest.raises(ValueError, match="not on the same seeds"):
+        figures(tmp_path)
+
+
+def test_goal_targets_refuses_a_balance_bound_on_other_seeds(tmp_path):
+    """The balance bound must be paired against floor on the balance run's own robots."""
+    from rwd_env.experiments.goal_targets import SOURCES, figures
+
+    _targets_tree(tmp_path)
+    p = tmp_path / SOURCES["balance_bound"][0]
+    d = json.loads(p.read_text())
+    d["seeds"] = [500000, 500001, 500002]
+    p.write_text(json.dumps(d))
+    with pytest.raises(ValueError, match=r"balance run's seeds \(900000\+3\), got floor on "
+                                         r"500000\+3"):
         figures(tmp_path)
 
 

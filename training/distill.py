@@ -44,17 +44,24 @@ def collect(a) -> int:
     from rwd_env.envs.config import EnvConfig
     from rwd_env.evaluation import Controller
     from rwd_env.experiments.floor_bound import walks
-    from rwd_env.mpc import CommandSampling, FloorCost, PredictiveSampling
+    from rwd_env.mpc import CommandCost, CommandSampling, FloorCost, PredictiveSampling
 
     base = EnvConfig.from_dict(json.loads((a.base / "env_config.json").read_text()))
     plan = dict(residual_scale=base.residual_scale, gait_modulation=base.gait_modulation,
                 samples=a.samples, horizon=a.horizon, replan_every=a.replan_every,
                 noise=a.noise, seed=a.plan_seed)
+    if a.balance_weight is not None and a.teacher != "command":
+        raise SystemExit("--balance-weight sets the steering bound's balance weights: it "
+                         "needs --teacher command")
     if a.teacher == "command":  # the steering bound, walking to the env's own commands
         if not base.commands:
             raise SystemExit(f"--teacher command walks to commands: {a.base}'s env config "
                              f"has commands=False (train a base with commands: true)")
-        teacher = CommandSampling(modulation_scale=base.modulation_scale,
+        w = CommandCost().roll if a.balance_weight is None else a.balance_weight
+        if not (w >= 0 and np.isfinite(w)):
+            raise SystemExit(f"--balance-weight must be finite and >= 0, got {w!r}")
+        teacher = CommandSampling(cost=CommandCost(roll=w, pitch=w, drag=w),
+                                  modulation_scale=base.modulation_scale,
                                   command_forward_max=base.command_forward_max,
                                   command_yaw_rate_max=base.command_yaw_rate_max, **plan)
     else:
@@ -78,7 +85,8 @@ def collect(a) -> int:
         "teacher": {"kind": a.teacher, "samples": a.samples, "horizon": a.horizon,
                     "replan_every": a.replan_every, "noise": a.noise,
                     "lateral_weight": a.lateral_weight, "heading_weight": a.heading_weight,
-                    "plan_seed": a.plan_seed},
+                    "plan_seed": a.plan_seed,
+                    **({"balance_weight": w} if a.teacher == "command" else {})},
         "student": str(a.student) if a.student else None, "beta": a.beta,
         "action_noise": a.action_noise,
         "walks": [{"seed": e["seed"], **{k: e[k] for k in keys}} for e in r["episodes"]],
@@ -254,6 +262,10 @@ def main(argv=None) -> int:
                         "teacher's steering back to it; the bound's own is 0.5)")
     c.add_argument("--heading-weight", type=float, default=0.0,
                    help="the teacher's FloorCost heading weight (default 0, as --lateral-weight)")
+    c.add_argument("--balance-weight", type=float, default=None, metavar="W",
+                   help="--teacher command: CommandCost's roll, pitch and drag weights all W "
+                        "(default: CommandCost's, 0.25; rwd_env.experiments.command_balance "
+                        "measures what 16 does)")
     c.add_argument("--out", type=Path, required=True)
     f = sub.add_parser("fit", help="the student's actor fitted to the labels")
     f.add_argument("--base", type=Path, default=REPO / "policies" / "floor_ppo")

@@ -15,7 +15,9 @@ true state reaches (the stop oracle, ``stop_oracle``; the steering bound,
   --tracker-hz 50 --tracker-latency 0 --tracker-noise 0 --tracker-yaw-noise 0``);
 - fixed commands (``command_tracking``): the worst bin's RMS error over the command range;
 - balance under the env's random commands (``training/evaluate.py``, the same test seeds):
-  roll, pitch and swing-drag paired against ``policies/floor``;
+  roll, pitch and swing-drag paired against ``policies/floor``; beside it the balance
+  bound (``command_balance``: the steering bound with its balance weights raised, under the
+  same commands and robots), its paired differences and how well it followed the commands;
 - the emulated bus (``goal_bus``): the bus's end against the env's on the same robot, and
   how far one draw of sensor noise moves the env's own end.
 
@@ -48,6 +50,7 @@ SOURCES = {
     "tracking": ("goal_walk/clock_floor/floor_command_goal/command_tracking.json",),
     "bound_tracking": ("goal_walk/bound/command_tracking.json",),
     "balance": ("goal_walk/stop_hold/balance/eval.json",),
+    "balance_bound": ("goal_walk/balance_bound/command_balance.json",),
     "bus": ("goal_walk/stop_hold/bus/goal_bus.json",),
 }
 BALANCE = (("roll_rms_rad", "roll RMS [rad]"), ("pitch_rms_rad", "pitch RMS [rad]"),
@@ -97,15 +100,29 @@ def figures(root: Path) -> dict:
         raise ValueError(f"balance: {SOURCES['balance'][0]} must hold floor_command_goal's "
                          f"and floor/randomized's episodes, got {sorted(bal['per_episode'])}")
     balance = {}
+    seeds = [e["seed"] for e in bal["per_episode"][pol]]
+    if seeds != [e["seed"] for e in bal["per_episode"]["floor/randomized"]]:
+        raise ValueError(f"balance: {pol} and floor/randomized are not on the same seeds")
     for key, _ in BALANCE:
         p = np.array([e[key] for e in bal["per_episode"][pol]])
         f = np.array([e[key] for e in bal["per_episode"]["floor/randomized"]])
-        seeds = [e["seed"] for e in bal["per_episode"][pol]]
-        if seeds != [e["seed"] for e in bal["per_episode"]["floor/randomized"]]:
-            raise ValueError(f"balance: {pol} and floor/randomized are not on the same seeds")
         d, ci = mean_ci(p - f)
         balance[key] = {"policy": float(p.mean()), "floor": float(f.mean()), "diff": d,
                         "ci": ci, "met": bool(d - ci <= 0.0)}
+    (bb,) = _load(root, "balance_bound")
+    if bb["reference"] != "floor" or bb["seeds"] != seeds:
+        raise ValueError(f"balance_bound: {SOURCES['balance_bound'][0]} must pair against "
+                         f"floor on the balance run's seeds ({seeds[0]}+{len(seeds)}), got "
+                         f"{bb['reference']} on {bb['seeds'][0]}+{len(bb['seeds'])}")
+    balance_bound = {}
+    for name in bb["controllers"]:
+        if not name.startswith("mpc_command_balance"):
+            continue
+        s = bb["summary"][name]
+        balance_bound[name.removeprefix("mpc_command_balance")] = {
+            **{key: {"diff": s["paired"][key]["diff_mean"], "ci": s["paired"][key]["diff_ci95"]}
+               for key, _ in BALANCE},
+            "forward_error": s["forward_error"][0], "yaw_error": s["yaw_error"][0]}
     (bus,) = _load(root, "bus")
     to_env = np.array([r["bus_to_env_m"] for r in bus["robots"]])
     noisy = np.array([r["noisy_to_env_m"] for r in bus["robots"]])
@@ -130,6 +147,7 @@ def figures(root: Path) -> dict:
         "tracking_worst_bin": {"policy": worst_bin(_load(root, "tracking")[0]),
                                "bound": worst_bin(_load(root, "bound_tracking")[0])},
         "balance": balance,
+        "balance_bound": balance_bound,
         "bus": {"robots": len(to_env), "within_1cm": int((to_env <= BUS_TOL_M).sum()),
                 "mean_to_env_m": float(to_env.mean()), "noise_to_env_m": float(noisy.mean()),
                 "torque_left_on": torqued},
@@ -169,9 +187,13 @@ def table(fig: dict) -> list[str]:
     ]
     for key, label in BALANCE:
         b = fig["balance"][key]
+        bound = "; ".join(
+            f"balance bound, weight {w}: {v[key]['diff']:+.3f} ± {v[key]['ci']:.3f} (its "
+            f"tracking errors {v['forward_error']:.2f} forward, {v['yaw_error']:.2f} yaw rate)"
+            for w, v in fig["balance_bound"].items())
         rows.append(f"| balance no worse than `policies/floor`: {label} | {b['policy']:.3f} "
                     f"against {b['floor']:.3f} (paired {b['diff']:+.3f} ± {b['ci']:.3f}) | "
-                    f"{met(b['met'])} | | `balance` |")
+                    f"{met(b['met'])} | {bound} | `balance`, `balance_bound` |")
     rows.append(f"| over the bus: the goal reached as in the env (within 1 cm of its end) | "
                 f"{bus['within_1cm']} of {bus['robots']} (the ends {bus['mean_to_env_m'] * 100:.1f}"
                 f" cm apart on average) | {met(bus['within_1cm'] == bus['robots'])} | one draw "
