@@ -3,7 +3,7 @@ commands can leave while a robot walks to the env's random commands (issue 28's 
 target), beside the command policy and ``policies/floor``.
 
     python -m rwd_env.experiments.command_balance --robots 100 --seed 900000 \
-        --balance-weight 0.25 --balance-weight 1 \
+        --balance-weight 16 --balance-weight 0.25 \
         --policy policies/floor_command_goal --clock-floor 0.5 --stop-hold \
         --reference policies/floor --out results/goal_walk/balance_bound
 
@@ -26,9 +26,12 @@ Figures per walk: ``EpisodeMetrics``' roll and pitch RMS and swing-drag fraction
 the controllers with commands how well they followed them: over every gait-period window
 that lies wholly within one command (the tracking terms' measure, as
 ``command_tracking``'s), the RMS over the walk of the forward-speed and yaw-rate errors
-against the command, as a fraction of each command range (issue 28's tracking target:
-<= 0.3). A controller meets the balance target where its paired difference against the
-reference reaches zero or below on all three.
+against the command, as a fraction of each command range (issue 28's tracking target,
+<= 0.3, is per command bin, ``command_tracking``'s; here it is over each walk's random
+commands). A controller meets the balance target where its paired difference against the
+reference reaches zero or below on all three. Where the balance goes: pitch and
+swing-drag over the steps walked to a nonzero command, and the share of steps at a zero
+command.
 
 Writes ``<out>/command_balance.{md,json,png}``. Each controller's walks are kept in
 ``<out>/command_balance_cache.json`` by a key naming what they depend on (a rerun with

@@ -187,10 +187,12 @@ def table(fig: dict) -> list[str]:
     ]
     for key, label in BALANCE:
         b = fig["balance"][key]
-        bound = "; ".join(
-            f"balance bound, weight {w}: {v[key]['diff']:+.3f} ± {v[key]['ci']:.3f} (its "
-            f"tracking errors {v['forward_error']:.2f} forward, {v['yaw_error']:.2f} yaw rate)"
-            for w, v in fig["balance_bound"].items())
+        bb = fig["balance_bound"]
+        bound = ("steering bound, balance weights " + ", ".join(
+            f"{w}: {v[key]['diff']:+.3f} ± {v[key]['ci']:.3f}" for w, v in bb.items())
+            + " (its tracking errors over the same random commands, forward / yaw rate: "
+            + ", ".join(f"{v['forward_error']:.2f} / {v['yaw_error']:.2f}" for v in bb.values())
+            + ")") if bb else ""
         rows.append(f"| balance no worse than `policies/floor`: {label} | {b['policy']:.3f} "
                     f"against {b['floor']:.3f} (paired {b['diff']:+.3f} ± {b['ci']:.3f}) | "
                     f"{met(b['met'])} | {bound} | `balance`, `balance_bound` |")
