@@ -1,0 +1,52 @@
+"""Each controller of a ``training/evaluate.py`` run paired against ``floor`` (not the open
+loop, as evaluate.py pairs): roll, pitch, swing-drag and speed, robot by robot.
+
+    python results/goal_walk/balance_bound/recipe/balance_pairs.py \
+        results/goal_walk/balance_bound/recipe/val/balance/eval.json \
+        results/goal_walk/balance_bound/recipe/val/students/eval.json
+
+Writes ``balance_pairs.md`` beside each ``eval.json``.
+"""
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from rwd_env.evaluation import mean_ci
+
+SCRIPT = "results/goal_walk/balance_bound/recipe/balance_pairs.py"
+FIGURES = (("roll_rms_rad", "roll RMS [rad]"), ("pitch_rms_rad", "pitch RMS [rad]"),
+           ("drag_fraction", "swing-drag [-]"),
+           ("free_speed_cm_s", "speed along the start heading [cm/s]"))
+
+
+def pairs(path: Path) -> str:
+    ev = json.loads(path.read_text())
+    pe = ev["per_episode"]
+    ref = pe["floor/randomized"]
+    lines = [f"Regenerate: `python {SCRIPT} {path.as_posix()}`",
+             f"Reads `{path.as_posix()}` (its command: `{ev['command']}`). Each controller "
+             f"− `floor` on the same {len(ref)} robots (seeds {ref[0]['seed']}..), mean ± 95 "
+             f"% interval; in brackets the controller's mean.", "",
+             "| controller | " + " | ".join(lab for _, lab in FIGURES) + " |",
+             "|---|" + "---:|" * len(FIGURES)]
+    for k, eps in pe.items():
+        if k in ("floor/randomized", "open_loop/randomized"):
+            continue
+        if [e["seed"] for e in eps] != [e["seed"] for e in ref]:
+            raise ValueError(f"{k} and floor are not on the same seeds")
+        cells = []
+        for m, _ in FIGURES:
+            d, ci = mean_ci([a[m] - b[m] for a, b in zip(eps, ref, strict=True)])
+            cells.append(f"{d:+.3f} ± {ci:.3f} ({np.mean([a[m] for a in eps]):.3f})")
+        lines.append(f"| `{k.split('/')[0]}` | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+if __name__ == "__main__":
+    for p in sys.argv[1:]:
+        out = Path(p).with_name("balance_pairs.md")
+        out.write_text(pairs(Path(p)))
+        print(out.read_text())
