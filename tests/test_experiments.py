@@ -1549,3 +1549,12 @@ def test_command_balance_walks_the_command_policy_as_the_balance_evaluation_does
         assert e["pitch_walking_rms_rad"] == pytest.approx(e["pitch_rms_rad"], rel=1e-12)
         assert e["drag_walking_fraction"] == pytest.approx(e["drag_fraction"], rel=1e-12)
     assert (out / "command_balance.png").is_file()
+
+
+def test_command_balance_refuses_a_bound_of_too_few_samples_before_any_walk(tmp_path, capsys):
+    from rwd_env.experiments import command_balance
+
+    with pytest.raises(SystemExit):
+        command_balance.main(["--samples", "2", "--robots", "2", "--out", str(tmp_path / "cb")])
+    assert "samples must be an int >= 3, got 2" in capsys.readouterr().err
+    assert not (tmp_path / "cb").exists()

@@ -244,7 +244,8 @@ def _fmt(m: tuple[float, float], digits: str = ".3f") -> str:
 def main(argv=None) -> int:
     from rwd_env.mpc import CommandCost, CommandSampling
 
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(prog="python -m rwd_env.experiments.command_balance",
+                                 description=__doc__.split("\n\n")[0])
     ap.add_argument("--robots", type=int, default=20, help="randomised robots (seeds)")
     ap.add_argument("--seed", type=int, default=TEST_SEED, help="the first env seed")
     ap.add_argument("--balance-weight", type=float, action="append", default=[],
@@ -281,6 +282,9 @@ def main(argv=None) -> int:
         if not (p / "env_config.json").is_file():
             ap.error(f"{p} is not a policy directory (no env_config.json)")
     try:
+        for w in weights:  # the bound's settings refused before any walk
+            CommandSampling(samples=a.samples, horizon=a.horizon,
+                            cost=CommandCost(roll=w, pitch=w, drag=w))
         reference = Controller(a.reference)
         if reference.cfg.commands:
             raise ValueError(f"--reference {a.reference} takes commands: the yardstick is "
