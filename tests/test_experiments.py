@@ -1342,27 +1342,32 @@ def test_goal_targets_names_a_missing_source(tmp_path):
         figures(tmp_path)
 
 
+def _edit_source(root: Path, key: str, edit) -> None:
+    """``_targets_tree``'s source ``key`` (its first file) rewritten by ``edit(dict)``."""
+    from rwd_env.experiments.goal_targets import SOURCES
+
+    p = root / SOURCES[key][0]
+    d = json.loads(p.read_text())
+    edit(d)
+    p.write_text(json.dumps(d))
+
+
 def test_goal_targets_refuses_balance_on_different_seeds(tmp_path):
-    from rwd_env.experiments.goal_targets import SOURCES, figures
+    from rwd_env.experiments.goal_targets import figures
 
     _targets_tree(tmp_path)
-    p = tmp_path / SOURCES["balance"][0]
-    d = json.loads(p.read_text())
-    d["per_episode"]["floor/randomized"][0]["seed"] = 1
-    p.write_text(json.dumps(d))
+    _edit_source(tmp_path, "balance",
+                 lambda d: d["per_episode"]["floor/randomized"][0].update(seed=1))
     with pytest.raises(ValueError, match="not on the same seeds"):
         figures(tmp_path)
 
 
 def test_goal_targets_refuses_a_balance_bound_on_other_seeds(tmp_path):
     """The balance bound must be paired against floor on the balance run's own robots."""
-    from rwd_env.experiments.goal_targets import SOURCES, figures
+    from rwd_env.experiments.goal_targets import figures
 
     _targets_tree(tmp_path)
-    p = tmp_path / SOURCES["balance_bound"][0]
-    d = json.loads(p.read_text())
-    d["seeds"] = [500000, 500001, 500002]
-    p.write_text(json.dumps(d))
+    _edit_source(tmp_path, "balance_bound", lambda d: d.update(seeds=[500000, 500001, 500002]))
     with pytest.raises(ValueError, match=r"balance run's seeds \(900000\+3\), got floor on "
                                          r"500000\+3"):
         figures(tmp_path)
@@ -1416,13 +1421,10 @@ def test_goal_walk_refuses_a_tracker_of_no_rate_by_name(tmp_path, capsys):
 
 
 def test_goal_targets_refuses_a_balance_run_without_the_floor_policy(tmp_path):
-    from rwd_env.experiments.goal_targets import SOURCES, figures
+    from rwd_env.experiments.goal_targets import figures
 
     _targets_tree(tmp_path)
-    p = tmp_path / SOURCES["balance"][0]
-    d = json.loads(p.read_text())
-    del d["per_episode"]["floor/randomized"]
-    p.write_text(json.dumps(d))
+    _edit_source(tmp_path, "balance", lambda d: d["per_episode"].pop("floor/randomized"))
     with pytest.raises(ValueError, match="must hold floor_command_goal's and floor/randomized"):
         figures(tmp_path)
 
