@@ -1553,6 +1553,53 @@ def test_command_balance_walks_the_command_policy_as_the_balance_evaluation_does
     assert (out / "command_balance.png").is_file()
 
 
+def test_command_balance_refuses_a_policy_given_twice(tmp_path, capsys):
+    from rwd_env.experiments import command_balance
+
+    pol = str(REPO / "policies/floor_command_goal")
+    with pytest.raises(SystemExit):
+        command_balance.main(["--policy", pol, "--policy", pol, "--robots", "2",
+                              "--out", str(tmp_path / "cb")])
+    assert "--policy given twice" in capsys.readouterr().err
+    assert not (tmp_path / "cb").exists()
+
+
+def test_command_balance_refuses_two_policies_of_one_name(tmp_path, capsys):
+    """Two directories of the same name would share one row (and one cache entry)."""
+    import shutil
+
+    from rwd_env.experiments import command_balance
+
+    copy = tmp_path / "other" / "floor_command_goal"
+    shutil.copytree(REPO / "policies/floor_command_goal", copy)
+    with pytest.raises(SystemExit):
+        command_balance.main(["--policy", str(REPO / "policies/floor_command_goal"),
+                              "--policy", str(copy), "--robots", "2",
+                              "--out", str(tmp_path / "cb")])
+    assert "is named 'floor_command_goal' as another controller is" in capsys.readouterr().err
+    assert not (tmp_path / "cb").exists()
+
+
+def test_command_balance_walks_every_policy_given(tmp_path):
+    """--policy is repeatable: each one walks the same robots, in the order given, with
+    the same figures as when it walks alone."""
+    from rwd_env.experiments import command_balance
+
+    pols = [REPO / "policies/floor_command_goal", REPO / "policies/floor_command"]
+    base = ["--robots", "2", "--seed", "500000", "--balance-weight", "1", "--samples", "3",
+            "--horizon", "5", "--steps", "60"]
+    assert command_balance.main([*base, "--policy", str(pols[0]), "--policy", str(pols[1]),
+                                 "--out", str(tmp_path / "both")]) == 0
+    assert command_balance.main([*base, "--policy", str(pols[1]),
+                                 "--out", str(tmp_path / "one")]) == 0
+    both = json.loads((tmp_path / "both" / "command_balance.json").read_text())
+    one = json.loads((tmp_path / "one" / "command_balance.json").read_text())
+    assert both["controllers"] == ["mpc_command_balance1", "floor_command_goal",
+                                   "floor_command", "floor"]
+    assert both["per_episode"]["floor_command"] == one["per_episode"]["floor_command"]
+    assert both["command"].count(" --policy ") == 2
+
+
 def test_command_balance_refuses_a_bound_of_too_few_samples_before_any_walk(tmp_path, capsys):
     from rwd_env.experiments import command_balance
 

@@ -17,8 +17,8 @@ draws for each, as the seeds are the same):
   (``rwd_env.mpc.CommandSampling``, predictive sampling on the true simulator and state)
   with ``CommandCost``'s roll, pitch and swing-drag weights all w (the committed steering
   bound's are 0.25). Not deployable: what wire commands can do;
-- the command policy (``--policy``; ``--clock-floor`` and ``--stop-hold`` as
-  ``training/evaluate.py``'s);
+- the command policies (``--policy``, repeatable; ``--clock-floor`` and ``--stop-hold``
+  govern each, as ``training/evaluate.py``'s);
 - ``--reference`` (``policies/floor``): the balance target's yardstick, a policy that
   takes no command and walks straight ahead.
 
@@ -254,12 +254,12 @@ def main(argv=None) -> int:
                     "steering bound's")
     ap.add_argument("--samples", type=int, default=16, help="the bound's candidates a re-plan")
     ap.add_argument("--horizon", type=int, default=50, help="the bound's horizon, steps")
-    ap.add_argument("--policy", type=Path, default=None,
-                    help="a command policy walked to the same commands")
+    ap.add_argument("--policy", type=Path, action="append", default=[],
+                    help="a command policy walked to the same commands (repeatable)")
     ap.add_argument("--clock-floor", type=float, default=None, metavar="SCALE",
-                    help="--policy's gait clock governed as training/evaluate.py's")
+                    help="each --policy's gait clock governed as training/evaluate.py's")
     ap.add_argument("--stop-hold", action="store_true",
-                    help="--policy walked with its stops held, as training/evaluate.py's")
+                    help="each --policy walked with its stops held, as training/evaluate.py's")
     ap.add_argument("--reference", type=Path, default=Path("policies/floor"),
                     help="the balance yardstick (a policy directory)")
     ap.add_argument("--steps", type=int, default=STEPS, help="control steps a walk")
@@ -276,9 +276,11 @@ def main(argv=None) -> int:
             ap.error(f"--balance-weight must be finite and >= 0, got {w!r}")
     if len(set(weights)) != len(weights):
         ap.error(f"--balance-weight given twice: {weights}")
-    if (a.clock_floor is not None or a.stop_hold) and a.policy is None:
+    if (a.clock_floor is not None or a.stop_hold) and not a.policy:
         ap.error("--clock-floor and --stop-hold govern --policy: give one")
-    for p in [a.reference] + ([a.policy] if a.policy else []):
+    if len(set(a.policy)) != len(a.policy):
+        ap.error(f"--policy given twice: {[str(p) for p in a.policy]}")
+    for p in [a.reference] + a.policy:
         if not (p / "env_config.json").is_file():
             ap.error(f"{p} is not a policy directory (no env_config.json)")
     try:
@@ -289,17 +291,24 @@ def main(argv=None) -> int:
         if reference.cfg.commands:
             raise ValueError(f"--reference {a.reference} takes commands: the yardstick is "
                              f"a policy that walks straight ahead")
-        policy = None
-        if a.policy:
-            policy = Controller(a.policy)
+        policies = []
+        for path in a.policy:
+            policy = Controller(path)
             if not policy.cfg.commands:
-                raise ValueError(f"--policy {a.policy} takes no command")
+                raise ValueError(f"--policy {path} takes no command")
             if a.stop_hold:
                 policy = StopHeld(policy)
             if a.clock_floor is not None:
                 policy = ClockGoverned(policy, a.clock_floor)
+            policies.append((path, policy))
     except ValueError as e:
         ap.error(str(e))
+    taken = [bound_name(w) for w in weights] + [reference.name]
+    for path, policy in policies:
+        if policy.name in taken:
+            ap.error(f"--policy {path} is named {policy.name!r} as another controller is: "
+                     f"the tables could not tell them apart (rename the directory)")
+        taken.append(policy.name)
     seeds = list(range(a.seed, a.seed + a.robots))
     a.out.mkdir(parents=True, exist_ok=True)
     cache = WalkCache(a.out / "command_balance_cache.json", a.fresh)
@@ -318,10 +327,10 @@ def main(argv=None) -> int:
                                   walk_bound)
         names.append(name)
         print(f"{name}: {results[name]['seconds']:.0f} s", flush=True)
-    if policy is not None:
-        key = (f"policy {policy_key(a.policy)} clock {a.clock_floor!r} hold {a.stop_hold} "
+    for path, policy in policies:
+        key = (f"policy {policy_key(path)} clock {a.clock_floor!r} hold {a.stop_hold} "
                f"{where}")
-        results[policy.name] = cache.get(key, lambda: walks(policy, seeds, a.steps))
+        results[policy.name] = cache.get(key, lambda p=policy: walks(p, seeds, a.steps))
         names.append(policy.name)
     ref = reference.name
     results[ref] = cache.get(f"policy {policy_key(a.reference)} {where}",
@@ -333,7 +342,7 @@ def main(argv=None) -> int:
            + "".join(f" --balance-weight {w:g}" for w in weights)
            + (f" --samples {a.samples}" if a.samples != 16 else "")
            + (f" --horizon {a.horizon}" if a.horizon != 50 else "")
-           + (f" --policy {a.policy}" if a.policy else "")
+           + "".join(f" --policy {p}" for p in a.policy)
            + (f" --clock-floor {a.clock_floor:g}" if a.clock_floor is not None else "")
            + (" --stop-hold" if a.stop_hold else "")
            + f" --reference {a.reference}"
