@@ -1564,6 +1564,24 @@ def test_command_balance_refuses_a_policy_given_twice(tmp_path, capsys):
     assert not (tmp_path / "cb").exists()
 
 
+def test_command_balance_names_a_policy_directory_without_its_model(tmp_path, capsys):
+    """A run still training (its env config written, no model yet) is refused by name,
+    not by a traceback."""
+    import shutil
+
+    from rwd_env.experiments import command_balance
+
+    run = tmp_path / "training_still"
+    run.mkdir()
+    shutil.copyfile(REPO / "policies/floor_command_goal/env_config.json",
+                    run / "env_config.json")
+    with pytest.raises(SystemExit):
+        command_balance.main(["--policy", str(run), "--robots", "2",
+                              "--out", str(tmp_path / "cb")])
+    assert f"{run} lacks model.zip" in capsys.readouterr().err
+    assert not (tmp_path / "cb").exists()
+
+
 def test_command_balance_refuses_two_policies_of_one_name(tmp_path, capsys):
     """Two directories of the same name would share one row (and one cache entry)."""
     import shutil

@@ -59,6 +59,7 @@ from rwd_env.evaluation import (
     rollout,
 )
 from rwd_env.experiments.report import WalkCache, policy_key
+from rwd_env.export import PolicyFileError
 from rwd_env.params import CONTROL_DT
 
 STEPS = int(round(30.0 / CONTROL_DT))
@@ -301,7 +302,7 @@ def main(argv=None) -> int:
             if a.clock_floor is not None:
                 policy = ClockGoverned(policy, a.clock_floor)
             policies.append((path, policy))
-    except ValueError as e:
+    except (PolicyFileError, ValueError) as e:
         ap.error(str(e))
     taken = [bound_name(w) for w in weights] + [reference.name]
     for path, policy in policies:
