@@ -1,5 +1,6 @@
 """Each controller of a ``training/evaluate.py`` run paired against ``floor`` (not the open
-loop, as evaluate.py pairs): roll, pitch, swing-drag and speed, robot by robot.
+loop, as evaluate.py pairs): roll, pitch, swing-drag and speed, robot by robot, and how
+many robots each pulled a wire to the safe tension or past it.
 
     python results/goal_walk/balance_bound/recipe/balance_pairs.py \
         results/goal_walk/balance_bound/recipe/val/balance/eval.json \
@@ -15,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from rwd_env.evaluation import mean_ci
+from rwd_env.mpc import SAFE_TENSION_N
 
 SCRIPT = "results/goal_walk/balance_bound/recipe/balance_pairs.py"
 FIGURES = (("roll_rms_rad", "roll RMS [rad]"), ("pitch_rms_rad", "pitch RMS [rad]"),
@@ -30,8 +32,9 @@ def pairs(path: Path) -> str:
              f"Reads `{path.as_posix()}` (its command: `{ev['command']}`). Each controller "
              f"− `floor` on the same {len(ref)} robots (seeds {ref[0]['seed']}..), mean ± 95 "
              f"% interval; in brackets the controller's mean.", "",
-             "| controller | " + " | ".join(lab for _, lab in FIGURES) + " |",
-             "|---|" + "---:|" * len(FIGURES)]
+             "| controller | " + " | ".join(lab for _, lab in FIGURES)
+             + f" | robots at {SAFE_TENSION_N:.0f} N or more |",
+             "|---|" + "---:|" * (len(FIGURES) + 1)]
     for k, eps in pe.items():
         if k in ("floor/randomized", "open_loop/randomized"):
             continue
@@ -41,7 +44,11 @@ def pairs(path: Path) -> str:
         for m, _ in FIGURES:
             d, ci = mean_ci([a[m] - b[m] for a, b in zip(eps, ref, strict=True)])
             cells.append(f"{d:+.3f} ± {ci:.3f} ({np.mean([a[m] for a in eps]):.3f})")
+        cells.append(f"{sum(e['peak_tension_N'] >= SAFE_TENSION_N for e in eps)} of {len(eps)}")
         lines.append(f"| `{k.split('/')[0]}` | " + " | ".join(cells) + " |")
+    n_ref = sum(e["peak_tension_N"] >= SAFE_TENSION_N for e in ref)
+    lines += ["", f"`floor` itself: {n_ref} of {len(ref)} robots at {SAFE_TENSION_N:.0f} N "
+              f"or more."]
     return "\n".join(lines) + "\n"
 
 
