@@ -212,7 +212,8 @@ def _plot(results: dict, summary: dict, names: list[str], out: Path) -> None:
     import matplotlib.pyplot as plt
 
     figs = BALANCE + TRACKING
-    fig, axes = plt.subplots(2, 3, figsize=(13, 7))
+    many = len(names) > 6  # the paths' legend goes beside its panel, not over it
+    fig, axes = plt.subplots(2, 3, figsize=(15 if many else 13, 7))
     axes = axes.ravel()
     for ax, (k, label, unit) in zip(axes, figs, strict=False):
         shown = [n for n in names if k in summary[n]]
@@ -224,15 +225,20 @@ def _plot(results: dict, summary: dict, names: list[str], out: Path) -> None:
         if k in dict((t[0], t) for t in TRACKING):
             ax.axvline(TRACKING_TARGET, color="k", ls=":", lw=1)
     ax = axes[-1]
+    colors = plt.get_cmap("tab20" if len(names) > 10 else "tab10").colors
     for c, n in enumerate(names):
         for j, p in enumerate(results[n]["paths"][:2]):
             p = np.asarray(p)
             if len(p):
-                ax.plot(p[:, 0] - p[0, 0], p[:, 1] - p[0, 1], lw=1, color=f"C{c}",
+                ax.plot(p[:, 0] - p[0, 0], p[:, 1] - p[0, 1], lw=1,
+                        color=colors[c % len(colors)],
                         ls="-" if j == 0 else "--", label=n if j == 0 else None)
     ax.set_aspect("equal")
     ax.set_title("torso paths, robots 1 and 2 (solid, dashed) [m]", fontsize=9)
-    ax.legend(fontsize=6)
+    if many:
+        ax.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.02, 1.0))
+    else:
+        ax.legend(fontsize=6)
     fig.tight_layout()
     fig.savefig(out / "command_balance.png", dpi=110)
     plt.close(fig)
