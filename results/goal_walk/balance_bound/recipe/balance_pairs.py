@@ -1,6 +1,6 @@
 """Each controller of a ``training/evaluate.py`` run paired against ``floor`` (not the open
-loop, as evaluate.py pairs): roll, pitch, swing-drag and speed, robot by robot, and how
-many robots each pulled a wire to the safe tension or past it.
+loop, as evaluate.py pairs): roll, pitch, swing-drag and speed, robot by robot, how many
+robots each pulled a wire to the safe tension or past it, and how many fell.
 
     python results/goal_walk/balance_bound/recipe/balance_pairs.py \
         results/goal_walk/balance_bound/recipe/val/balance/eval.json \
@@ -33,8 +33,8 @@ def pairs(path: Path) -> str:
              f"− `floor` on the same {len(ref)} robots (seeds {ref[0]['seed']}..), mean ± 95 "
              f"% interval; in brackets the controller's mean.", "",
              "| controller | " + " | ".join(lab for _, lab in FIGURES)
-             + f" | robots at {SAFE_TENSION_N:.0f} N or more |",
-             "|---|" + "---:|" * (len(FIGURES) + 1)]
+             + f" | robots at {SAFE_TENSION_N:.0f} N or more | falls |",
+             "|---|" + "---:|" * (len(FIGURES) + 2)]
     for k, eps in pe.items():
         if k in ("floor/randomized", "open_loop/randomized"):
             continue
@@ -45,10 +45,11 @@ def pairs(path: Path) -> str:
             d, ci = mean_ci([a[m] - b[m] for a, b in zip(eps, ref, strict=True)])
             cells.append(f"{d:+.3f} ± {ci:.3f} ({np.mean([a[m] for a in eps]):.3f})")
         cells.append(f"{sum(e['peak_tension_N'] >= SAFE_TENSION_N for e in eps)} of {len(eps)}")
+        cells.append(f"{sum(bool(e['fell']) for e in eps)} of {len(eps)}")
         lines.append(f"| `{k.split('/')[0]}` | " + " | ".join(cells) + " |")
     n_ref = sum(e["peak_tension_N"] >= SAFE_TENSION_N for e in ref)
     lines += ["", f"`floor` itself: {n_ref} of {len(ref)} robots at {SAFE_TENSION_N:.0f} N "
-              f"or more."]
+              f"or more, {sum(bool(e['fell']) for e in ref)} falls."]
     return "\n".join(lines) + "\n"
 
 
