@@ -24,6 +24,12 @@ FIGURES = (("roll_rms_rad", "roll RMS [rad]"), ("pitch_rms_rad", "pitch RMS [rad
            ("free_speed_cm_s", "speed along the start heading [cm/s]"))
 
 
+def _safety(eps: list) -> tuple[int, int]:
+    """(robots that pulled a wire to the safe tension or past it, falls)."""
+    return (sum(e["peak_tension_N"] >= SAFE_TENSION_N for e in eps),
+            sum(bool(e["fell"]) for e in eps))
+
+
 def pairs(path: Path) -> str:
     ev = json.loads(path.read_text())
     pe = ev["per_episode"]
@@ -44,12 +50,11 @@ def pairs(path: Path) -> str:
         for m, _ in FIGURES:
             d, ci = mean_ci([a[m] - b[m] for a, b in zip(eps, ref, strict=True)])
             cells.append(f"{d:+.3f} ± {ci:.3f} ({np.mean([a[m] for a in eps]):.3f})")
-        cells.append(f"{sum(e['peak_tension_N'] >= SAFE_TENSION_N for e in eps)} of {len(eps)}")
-        cells.append(f"{sum(bool(e['fell']) for e in eps)} of {len(eps)}")
+        cells += [f"{n} of {len(eps)}" for n in _safety(eps)]
         lines.append(f"| `{k.split('/')[0]}` | " + " | ".join(cells) + " |")
-    n_ref = sum(e["peak_tension_N"] >= SAFE_TENSION_N for e in ref)
-    lines += ["", f"`floor` itself: {n_ref} of {len(ref)} robots at {SAFE_TENSION_N:.0f} N "
-              f"or more, {sum(bool(e['fell']) for e in ref)} falls."]
+    over, fell = _safety(ref)
+    lines += ["", f"`floor` itself: {over} of {len(ref)} robots at {SAFE_TENSION_N:.0f} N "
+              f"or more, {fell} falls."]
     return "\n".join(lines) + "\n"
 
 
