@@ -240,7 +240,9 @@ def _plot(results: dict, summary: dict, names: list[str], out: Path) -> None:
     else:
         ax.legend(fontsize=6)
     fig.tight_layout()
-    fig.savefig(out / "command_balance.png", dpi=110)
+    # a legend beside its panel lies outside the axes that tight_layout fits: the saved
+    # box is grown to hold it
+    fig.savefig(out / "command_balance.png", dpi=110, bbox_inches="tight" if many else None)
     plt.close(fig)
 
 
