@@ -732,6 +732,48 @@ def test_command_hold_starts_a_new_anchor_at_each_new_stop():
                                rtol=0, atol=1e-12)
 
 
+def _position_walk(commands):
+    """The open loop walked to ``commands`` (one per step, set before it); per step the
+    command_position term, the torso's (x, y) before and after it, and its yaw before."""
+    env = gym.make(IDS[0], commands=True, rewards={"command_position": 1.0}).unwrapped
+    env.reset(seed=0)
+    term, before, after, yaw = [], [], [], []
+    for cmd in commands:
+        env.core.set_command([0], np.array([cmd]))
+        before.append(env.core.sim.torso_pos()[0, :2].copy())
+        yaw.append(env.core.sim.torso_rpy()[0, 2])
+        *_, info = env.step(np.zeros(4, np.float32))
+        term.append(info["reward_command_position"])
+        after.append(np.array([info["x_position"], info["y_position"]]))
+    return np.array(term), np.array(before), np.array(after), np.array(yaw)
+
+
+def test_command_position_is_the_distance_from_a_walker_at_the_command():
+    """Commanded 2 cm/s and no turn, command_position is -(m) the torso's distance from a
+    point that starts where the command found the torso and runs on at 2 cm/s along the
+    heading it faced then, exactly."""
+    term, before, after, yaw = _position_walk([[0.02, 0.0]] * 200)
+    dt = EnvConfig().control_dt
+    run = 0.02 * dt * np.arange(1, 201)
+    ref = before[0] + run[:, None] * np.array([np.cos(yaw[0]), np.sin(yaw[0])])
+    np.testing.assert_allclose(term, -np.hypot(*(after - ref).T), rtol=0, atol=1e-12)
+
+
+def test_command_position_starts_again_with_each_new_command():
+    """A second command is measured from where the torso was when it began, and at a
+    zero command the term is command_hold's distance from there."""
+    term, before, after, _ = _position_walk([[0.03, 0.0]] * 60 + [[0.0, 0.0]] * 40)
+    np.testing.assert_allclose(term[60:], -np.hypot(*(after[60:] - before[60]).T),
+                               rtol=0, atol=1e-12)
+
+
+def test_command_position_falls_behind_a_robot_that_walks_slower_than_asked():
+    """The open loop walks about 0.9 cm/s: asked for 4 cm/s for 8 s (32 cm) it ends more
+    than 15 cm behind the reference, which the speed terms only stop paying for."""
+    fast, *_ = _position_walk([[0.04, 0.0]] * 400)
+    assert fast[-1] < -0.15
+
+
 def test_command_heading_measures_the_turn_the_yaw_rate_asks_from_its_start():
     """command_heading is -|heading - reference|, the reference turned at the commanded
     yaw rate: the open loop, which holds its heading, is about 0 off it commanded no turn,
@@ -781,7 +823,7 @@ def test_without_commands_the_walk_is_unchanged_by_the_tracking_terms():
     assert info["reward_track_forward"] == 0.0 and info["reward_track_yaw"] == 0.0
     assert info["reward_command_forward"] == 0.0 and info["reward_command_heading"] == 0.0
     assert info["reward_command_speed"] == 0.0 and info["reward_command_overshoot"] == 0.0
-    assert info["reward_command_hold"] == 0.0
+    assert info["reward_command_hold"] == 0.0 and info["reward_command_position"] == 0.0
     assert "command" not in info
 
 

@@ -120,6 +120,14 @@ class RewardWeights:
     # zero draw) is paid to stand where it was told, not to step about there; 0 on
     # other steps
     command_hold: float = 0.0
+    # floor, with commands, each step: x -(m) the torso's distance from where a walker
+    # that followed the command exactly since it began would be: a reference that starts
+    # at the torso with each new command and runs on at the commanded speed along
+    # command_heading's reference heading (the steering bound's pose error,
+    # rwd_env.mpc.CommandCost, as a reward). A robot that stands or dawdles under a
+    # forward command falls behind it by the command's distance, which the speed terms
+    # only stop paying for; at a zero command it is command_hold's distance
+    command_position: float = 0.0
     # floor: x -1 on a step with all four feet off the floor (a flight: the landing after
     # it loads the wires by 40-75 N within one step, the tension peaks of issue 27)
     airborne: float = 0.0
@@ -149,8 +157,8 @@ class RewardWeights:
 FLOOR_TERMS = ("forward", "lateral", "yaw", "attitude", "drag", "tension", "residual",
                "action_rate", "drum_speed", "alive", "fall", "track_forward", "track_yaw",
                "command_forward", "command_heading", "command_speed", "command_overshoot",
-               "command_hold", "airborne", "goal_progress", "goal_inside", "goal_settled",
-               "goal_heading", "crab")
+               "command_hold", "command_position", "airborne", "goal_progress", "goal_inside",
+               "goal_settled", "goal_heading", "crab")
 MIDAIR_TERMS = ("tracking", "tension", "residual", "action_rate", "drum_speed")
 
 

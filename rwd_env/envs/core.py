@@ -207,6 +207,10 @@ class WireDriveCore:
         # low-passed over COMMAND_FILTER_S (m/s; command_forward's)
         self._heading_ref = np.zeros(n)
         self._speed_lp = np.zeros(n)
+        # where a walker that followed the command exactly since it began would be (x, y m,
+        # world: it starts at the torso and runs on at the commanded speed along the
+        # reference heading; command_position's)
+        self._pos_ref = np.zeros((n, 2))
         # where each robot's torso was (x, y m, world) when its command last became zero
         # (command_hold's anchor); NaN while it walks to a nonzero command
         self._hold_anchor = np.full((n, 2), np.nan)
@@ -386,6 +390,7 @@ class WireDriveCore:
                                                 self.heading[rows, None]], axis=1)[:, None]
         self._track_count[rows] = 0
         self._heading_ref[rows] = self.heading[rows]
+        self._pos_ref[rows] = self.start_pos[rows, :2]
         self._speed_lp[rows] = 0.0  # it starts at rest
         self._hold_anchor[rows] = np.nan
         self._goal_still[rows] = 0
@@ -515,8 +520,10 @@ class WireDriveCore:
         self._goal_on[rows] = False  # an episode walking to a goal is steered from outside
 
     def _restart_command(self, rows: np.ndarray) -> None:
-        """command_heading's reference starts again for ``rows``: a new command."""
+        """command_heading's and command_position's references start again for ``rows``:
+        a new command."""
         self._heading_ref[rows] = self.sim.torso_rpy()[rows, 2]
+        self._pos_ref[rows] = self.sim.torso_pos()[rows, :2]
 
     # ---- saved states ---------------------------------------------------------------
     # the core's own per-robot state (gait clock, start frame, limits, corrected plan);
@@ -525,8 +532,8 @@ class WireDriveCore:
     _STATE = ("tau", "n_steps", "turn_now", "start_pos", "heading", "alive", "_tmax",
               "_radius", "_force_limit", "_corr_const", "_corr_stretch", "_robot_obs",
               "_physics", "command", "_command_set", "_track_buf", "_track_count",
-              "_heading_ref", "_speed_lp", "_hold_anchor", "_goal", "_goal_heading", "_goal_on",
-              "_goal_pose_hist", "_goal_still", "walked")
+              "_heading_ref", "_pos_ref", "_speed_lp", "_hold_anchor", "_goal", "_goal_heading",
+              "_goal_on", "_goal_pose_hist", "_goal_still", "walked")
     _OBS_STATE = ("_lag", "_count", "_motor_hist", "_action_hist", "prev_action", "mirrored")
 
     def get_state(self, rows: Sequence[int]) -> dict:
@@ -721,6 +728,9 @@ class WireDriveCore:
             self._heading_ref[rows] += command[:, 1] * c.control_dt
             ref = self._heading_ref[rows]
             err = (yaw - ref + np.pi) % (2 * np.pi) - np.pi
+            step = command[:, 0] * c.control_dt
+            self._pos_ref[rows] += np.stack([step * np.cos(ref), step * np.sin(ref)], axis=1)
+            lag = np.hypot(pos[:, 0] - self._pos_ref[rows, 0], pos[:, 1] - self._pos_ref[rows, 1])
             v_ref = ((pos[:, 0] - pos0[:, 0]) * np.cos(ref)
                      + (pos[:, 1] - pos0[:, 1]) * np.sin(ref)) / c.control_dt
             # a zero command holds the torso where the step that began it found it
@@ -735,12 +745,14 @@ class WireDriveCore:
                          command_heading=-np.abs(err),
                          command_speed=np.minimum(v_ref, command[:, 0]),
                          command_overshoot=-np.maximum(0.0, self._speed_lp[rows] - command[:, 0]),
-                         command_hold=np.where(still, -off, 0.0))
+                         command_hold=np.where(still, -off, 0.0),
+                         command_position=-lag)
         else:  # no command to track: the terms are 0 (and weigh 0 by default)
             z = np.zeros(len(rows))
             terms.update(track_forward=z, track_yaw=z, crab=z, command_forward=z,
                          command_heading=z,
-                         command_speed=z, command_overshoot=z, command_hold=z)
+                         command_speed=z, command_overshoot=z, command_hold=z,
+                         command_position=z)
         if c.command_goal_probability > 0:  # NaN (no goal) compares False: 0 there
             d0, d1 = self._goal_distance(rows, pos0), self._goal_distance(rows, pos)
             on = self._goal_on[rows]
