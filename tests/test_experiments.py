@@ -1384,6 +1384,33 @@ def test_the_committed_targets_table_is_current():
         assert line in md.splitlines()
 
 
+def _probes_tradeoff():
+    import importlib.util
+
+    path = REPO / "results/goal_walk/balance_bound/probes/tradeoff.py"
+    spec = importlib.util.spec_from_file_location("probes_tradeoff", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_the_committed_probes_tradeoff_table_is_current():
+    """results/goal_walk/balance_bound/probes/val/tradeoff.md is what its script gives from
+    the committed eval.json files now: a walk regenerated without it fails here."""
+    t = _probes_tradeoff()
+    md = (t.HERE / "val" / "tradeoff.md").read_text()
+    assert t.report(t.rows(t.BARE), t.rows(t.WRAPPED)) == md
+
+
+@pytest.mark.parametrize("name, family", [("heavyn_s11", "heavyn"),
+                                          ("heavyn3m_s13_hold_clock0.5", "heavyn3m"),
+                                          ("b02_f12", "b02_f12"),
+                                          ("floor_command_goal_hold_clock0.5",
+                                           "floor_command_goal")])
+def test_the_probes_tradeoff_groups_every_seed_and_wrapping_of_a_probe(name, family):
+    assert _probes_tradeoff().family(name) == family
+
+
 def test_goal_walk_tracker_flags_set_the_tracker_and_are_in_its_command_and_json(tmp_path):
     """--tracker-hz 50 --tracker-latency 0 --tracker-noise 0.001 (--tracker-yaw-noise left
     at its default): the JSON's tracker holds them, the command names the three changed

@@ -20,10 +20,11 @@ import numpy as np
 from rwd_env.evaluation import mean_ci
 from rwd_env.mpc import SAFE_TENSION_N
 
-HERE = Path("results/goal_walk/balance_bound/probes")
-SCRIPT = (HERE / "tradeoff.py").as_posix()
-BARE = ("balance", "balance2", "balance3", "balance4", "balance5", "balance6")
-WRAPPED = ("balance_wrapped", "balance_wrapped2", "balance_wrapped3")
+HERE = Path(__file__).resolve().parent
+SCRIPT = "results/goal_walk/balance_bound/probes/tradeoff.py"
+BARE = ("balance", "balance2", "balance3", "balance4", "balance5", "balance6",
+        "balance7")
+WRAPPED = ("balance_wrapped", "balance_wrapped2", "balance_wrapped3", "balance_wrapped4")
 METRICS = (("drag_fraction", "swing-drag − floor"), ("pitch_rms_rad", "pitch RMS − floor [rad]"),
            ("roll_rms_rad", "roll RMS − floor [rad]"))
 SPEED = "free_speed_cm_s"
@@ -111,8 +112,8 @@ def plot(bare: list[dict], wrapped: list[dict], out: Path) -> None:
     plt.close(fig)
 
 
-def main() -> None:
-    bare, wrapped = rows(BARE), rows(WRAPPED)
+def report(bare: list[dict], wrapped: list[dict]) -> str:
+    """``val/tradeoff.md``'s text."""
     lines = [f"Regenerate: `python {SCRIPT}`", "",
              "Each controller's paired difference against `policies/floor` on the same 100 "
              "validation robots (env seeds 500000..), mean ± 95 % interval, from the "
@@ -122,9 +123,15 @@ def main() -> None:
              "`tradeoff.png`.", ""]
     lines += table("Walked as trained", bare)
     lines += table("Walked with `--clock-floor 0.5 --stop-hold`", wrapped)
-    (HERE / "val" / "tradeoff.md").write_text("\n".join(lines))
+    return "\n".join(lines)
+
+
+def main() -> None:
+    bare, wrapped = rows(BARE), rows(WRAPPED)
+    text = report(bare, wrapped)
+    (HERE / "val" / "tradeoff.md").write_text(text)
     plot(bare, wrapped, HERE / "val" / "tradeoff.png")
-    print("\n".join(lines))
+    print(text)
 
 
 if __name__ == "__main__":
