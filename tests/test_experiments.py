@@ -1385,13 +1385,7 @@ def test_the_committed_targets_table_is_current():
 
 
 def _probes_tradeoff():
-    import importlib.util
-
-    path = REPO / "results/goal_walk/balance_bound/probes/tradeoff.py"
-    spec = importlib.util.spec_from_file_location("probes_tradeoff", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return _probes_script("tradeoff")
 
 
 def test_the_committed_probes_tradeoff_table_is_current():
@@ -1409,6 +1403,33 @@ def test_the_committed_probes_tradeoff_table_is_current():
                                            "floor_command_goal")])
 def test_the_probes_tradeoff_groups_every_seed_and_wrapping_of_a_probe(name, family):
     assert _probes_tradeoff().family(name) == family
+
+
+def _probes_script(name):
+    import importlib.util
+
+    path = REPO / "results/goal_walk/balance_bound/probes" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(f"probes_{name}", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_the_probes_ground_row_gives_medians_stood_robots_and_the_ratio_of_sums():
+    """Moved 1, 2, 10 and NaN (a walk that ended in its first seconds, left out) cm against
+    asked 20 cm each: median 2.0, least 1.0, two of three under 3 cm, 13 / 60 = 0.22."""
+    g = _probes_script("ground")
+    r = {"name": "p", "moved_m": [0.01, 0.02, 0.10, float("nan")],
+         "asked_m": [0.2, 0.2, 0.2, float("nan")]}
+    assert g.row(r) == "| `p` | 2.0 | 1.0 | 2 of 3 | 20.0 | 0.22 |"
+
+
+def test_the_probes_ground_refuses_a_policy_without_commands_by_name(tmp_path):
+    g = _probes_script("ground")
+    with pytest.raises(ValueError, match=r"policies/floor: expected a command policy"):
+        g.main(["--policy", str(REPO / "policies/floor"), "--robots", "1",
+                "--out", str(tmp_path / "g")])
+    assert not (tmp_path / "g").exists()
 
 
 def test_goal_walk_tracker_flags_set_the_tracker_and_are_in_its_command_and_json(tmp_path):

@@ -23,8 +23,9 @@ from rwd_env.mpc import SAFE_TENSION_N
 HERE = Path(__file__).resolve().parent
 SCRIPT = "results/goal_walk/balance_bound/probes/tradeoff.py"
 BARE = ("balance", "balance2", "balance3", "balance4", "balance5", "balance6",
-        "balance7")
-WRAPPED = ("balance_wrapped", "balance_wrapped2", "balance_wrapped3", "balance_wrapped4")
+        "balance7", "balance8")
+WRAPPED = ("balance_wrapped", "balance_wrapped2", "balance_wrapped3", "balance_wrapped4",
+           "balance_wrapped5")
 METRICS = (("drag_fraction", "swing-drag − floor"), ("pitch_rms_rad", "pitch RMS − floor [rad]"),
            ("roll_rms_rad", "roll RMS − floor [rad]"))
 SPEED = "free_speed_cm_s"
