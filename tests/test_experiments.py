@@ -1601,6 +1601,25 @@ def test_command_balance_walks_the_command_policy_as_the_balance_evaluation_does
     assert (out / "command_balance.png").is_file()
 
 
+@pytest.mark.parametrize("n, tall", [(6, False), (15, False), (40, True)])
+def test_command_balance_figure_grows_with_its_controllers_past_fifteen(tmp_path, n, tall):
+    """Up to 15 controllers the figure is 7 in high (770 px at 110 dpi); at 40 it is taller,
+    so that the bars' names do not overlap."""
+    from PIL import Image
+
+    from rwd_env.experiments import command_balance as cb
+
+    names = [f"c{i}" for i in range(n)]
+    summary = {k: {m: (0.1, 0.01) for m, *_ in cb.BALANCE + cb.TRACKING} for k in names}
+    results = {k: {"paths": [[[0.0, 0.0], [0.1, 0.0]]]} for k in names}
+    cb._plot(results, summary, names, tmp_path)
+    with Image.open(tmp_path / "command_balance.png") as im:
+        height = im.size[1]
+    assert (height > 800) == tall
+    if not tall and n <= 6:
+        assert height == 770
+
+
 def test_command_balance_refuses_a_policy_given_twice(tmp_path, capsys):
     from rwd_env.experiments import command_balance
 

@@ -213,7 +213,10 @@ def _plot(results: dict, summary: dict, names: list[str], out: Path) -> None:
 
     figs = BALANCE + TRACKING
     many = len(names) > 6  # the paths' legend goes beside its panel, not over it
-    fig, axes = plt.subplots(2, 3, figsize=(15 if many else 13, 7))
+    # each panel's bars get about 0.16 in a controller, so that their names do not run
+    # into each other; up to 15 controllers the figure is 7 in high, as it always was
+    fig, axes = plt.subplots(2, 3, figsize=(15 if many else 13,
+                                            2 * max(3.5, 1.0 + 0.16 * len(names))))
     axes = axes.ravel()
     for ax, (k, label, unit) in zip(axes, figs, strict=False):
         shown = [n for n in names if k in summary[n]]
