@@ -14,6 +14,7 @@ Writes ``ground.{md,json}`` under ``--out``. Each policy walks as trained (no wr
 
 import argparse
 import json
+import os
 import platform
 import sys
 import time
@@ -84,7 +85,7 @@ def main(argv=None) -> int:
     cmd = "python " + " ".join([SCRIPT] + [x.as_posix() if isinstance(x, Path) else x
                                             for x in (argv if argv is not None else
                                                       sys.argv[1:])])
-    machine = f"{platform.platform()}, {__import__('os').cpu_count()} cores"
+    machine = f"{platform.platform()}, {os.cpu_count()} cores"
     lines = [f"Regenerate: `{cmd}`", "",
              f"Machine: {machine}; {(time.time() - t0) / 60:.1f} min. {a.robots} randomised "
              f"validation robots (env seeds {seeds[0]}..{seeds[-1]}), the same for every "
