@@ -1384,14 +1384,10 @@ def test_the_committed_targets_table_is_current():
         assert line in md.splitlines()
 
 
-def _probes_tradeoff():
-    return _probes_script("tradeoff")
-
-
 def test_the_committed_probes_tradeoff_table_is_current():
     """results/goal_walk/balance_bound/probes/val/tradeoff.md is what its script gives from
     the committed eval.json files now: a walk regenerated without it fails here."""
-    t = _probes_tradeoff()
+    t = _probes_script("tradeoff")
     md = (t.HERE / "val" / "tradeoff.md").read_text()
     assert t.report(t.rows(t.BARE), t.rows(t.WRAPPED)) == md
 
@@ -1402,7 +1398,7 @@ def test_the_committed_probes_tradeoff_table_is_current():
                                           ("floor_command_goal_hold_clock0.5",
                                            "floor_command_goal")])
 def test_the_probes_tradeoff_groups_every_seed_and_wrapping_of_a_probe(name, family):
-    assert _probes_tradeoff().family(name) == family
+    assert _probes_script("tradeoff").family(name) == family
 
 
 def _probes_script(name):

@@ -11,16 +11,22 @@ Reads the ``eval.json`` of ``BARE`` (walked as trained) and ``WRAPPED`` (walked 
 writes ``val/tradeoff.{md,png}``.
 """
 
+import importlib.util
 import json
 import re
 from pathlib import Path
 
 import numpy as np
 
-from rwd_env.evaluation import mean_ci
+from rwd_env.evaluation import paired
 from rwd_env.mpc import SAFE_TENSION_N
 
 HERE = Path(__file__).resolve().parent
+# the recipe's pairing against floor (its seed check, its safe-tension count)
+_spec = importlib.util.spec_from_file_location(
+    "balance_pairs", HERE.parent / "recipe" / "balance_pairs.py")
+balance_pairs = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(balance_pairs)
 SCRIPT = "results/goal_walk/balance_bound/probes/tradeoff.py"
 BARE = ("balance", "balance2", "balance3", "balance4", "balance5", "balance6",
         "balance7", "balance8")
@@ -43,16 +49,13 @@ def rows(folders) -> list[dict]:
         path = HERE / "val" / f / "eval.json"
         pe = json.loads(path.read_text())["per_episode"]
         ref = pe["floor/randomized"]
-        for k, eps in pe.items():
-            if k in ("floor/randomized", "open_loop/randomized"):
-                continue
-            if [e["seed"] for e in eps] != [e["seed"] for e in ref]:
-                raise ValueError(f"{path}: {k} and floor are not on the same seeds")
+        for k, eps in balance_pairs.against_floor(pe, where=f"{path}: "):
             r = {"name": k.split("/")[0], "folder": f, "robots": len(eps),
                  "speed": float(np.mean([e[SPEED] for e in eps])),
-                 "at_safe": sum(e["peak_tension_N"] >= SAFE_TENSION_N for e in eps)}
+                 "at_safe": balance_pairs.safety(eps)[0]}
             for m, _ in METRICS:
-                r[m] = mean_ci([a[m] - b[m] for a, b in zip(eps, ref, strict=True)])
+                d = paired(eps, ref, m)
+                r[m] = (d["diff_mean"], d["diff_ci95"])
             out.append(r)
     return out
 

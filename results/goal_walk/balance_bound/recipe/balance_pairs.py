@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from rwd_env.evaluation import mean_ci
+from rwd_env.evaluation import paired
 from rwd_env.mpc import SAFE_TENSION_N
 
 SCRIPT = "results/goal_walk/balance_bound/recipe/balance_pairs.py"
@@ -24,10 +24,23 @@ FIGURES = (("roll_rms_rad", "roll RMS [rad]"), ("pitch_rms_rad", "pitch RMS [rad
            ("free_speed_cm_s", "speed along the start heading [cm/s]"))
 
 
-def _safety(eps: list) -> tuple[int, int]:
+def safety(eps: list) -> tuple[int, int]:
     """(robots that pulled a wire to the safe tension or past it, falls)."""
     return (sum(e["peak_tension_N"] >= SAFE_TENSION_N for e in eps),
             sum(bool(e["fell"]) for e in eps))
+
+
+def against_floor(pe: dict, where: str = ""):
+    """(key, episodes) of each controller of an ``eval.json``'s ``per_episode`` but
+    ``floor`` and the open loop, each checked to be on ``floor``'s seeds (``where``
+    prefixes the error)."""
+    ref = pe["floor/randomized"]
+    for k, eps in pe.items():
+        if k in ("floor/randomized", "open_loop/randomized"):
+            continue
+        if [e["seed"] for e in eps] != [e["seed"] for e in ref]:
+            raise ValueError(f"{where}{k} and floor are not on the same seeds")
+        yield k, eps
 
 
 def pairs(path: Path) -> str:
@@ -41,18 +54,15 @@ def pairs(path: Path) -> str:
              "| controller | " + " | ".join(lab for _, lab in FIGURES)
              + f" | robots at {SAFE_TENSION_N:.0f} N or more | falls |",
              "|---|" + "---:|" * (len(FIGURES) + 2)]
-    for k, eps in pe.items():
-        if k in ("floor/randomized", "open_loop/randomized"):
-            continue
-        if [e["seed"] for e in eps] != [e["seed"] for e in ref]:
-            raise ValueError(f"{k} and floor are not on the same seeds")
+    for k, eps in against_floor(pe):
         cells = []
         for m, _ in FIGURES:
-            d, ci = mean_ci([a[m] - b[m] for a, b in zip(eps, ref, strict=True)])
-            cells.append(f"{d:+.3f} ± {ci:.3f} ({np.mean([a[m] for a in eps]):.3f})")
-        cells += [f"{n} of {len(eps)}" for n in _safety(eps)]
+            d = paired(eps, ref, m)
+            cells.append(f"{d['diff_mean']:+.3f} ± {d['diff_ci95']:.3f} "
+                         f"({np.mean([a[m] for a in eps]):.3f})")
+        cells += [f"{n} of {len(eps)}" for n in safety(eps)]
         lines.append(f"| `{k.split('/')[0]}` | " + " | ".join(cells) + " |")
-    over, fell = _safety(ref)
+    over, fell = safety(ref)
     lines += ["", f"`floor` itself: {over} of {len(ref)} robots at {SAFE_TENSION_N:.0f} N "
               f"or more, {fell} falls."]
     return "\n".join(lines) + "\n"
