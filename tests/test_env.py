@@ -697,25 +697,28 @@ def test_command_overshoot_is_the_low_passed_speed_past_the_command():
     assert np.all(_command_terms(0.04)["command_overshoot"] == 0.0)
 
 
-def _hold_walk(commands):
+def _term_walk(term, commands):
     """The open loop walked to ``commands`` (one (forward, yaw rate) per step, set before
-    it); per step the command_hold term and the torso's (x, y) before and after it."""
-    env = gym.make(IDS[0], commands=True, rewards={"command_hold": 1.0}).unwrapped
+    it) with the reward ``term`` weighed 1; per step the term, the torso's (x, y) before
+    and after it, and its yaw before."""
+    env = gym.make(IDS[0], commands=True, rewards={term: 1.0}).unwrapped
     env.reset(seed=0)
-    held, before, after = [], [], []
+    values, before, after, yaw = [], [], [], []
     for cmd in commands:
         env.core.set_command([0], np.array([cmd]))
         before.append(env.core.sim.torso_pos()[0, :2].copy())
+        yaw.append(env.core.sim.torso_rpy()[0, 2])
         *_, info = env.step(np.zeros(4, np.float32))
-        held.append(info["reward_command_hold"])
+        values.append(info[f"reward_{term}"])
         after.append(np.array([info["x_position"], info["y_position"]]))
-    return np.array(held), np.array(before), np.array(after)
+    return np.array(values), np.array(before), np.array(after), np.array(yaw)
 
 
 def test_command_hold_is_the_distance_from_where_the_zero_command_began():
     """Walking (a nonzero command) command_hold is 0; from the first zero-command step on
     it is -(m) the torso's distance from where that step found it, exactly."""
-    held, before, after = _hold_walk([[0.02, 0.0]] * 50 + [[0.0, 0.0]] * 100)
+    held, before, after, _ = _term_walk("command_hold",
+                                        [[0.02, 0.0]] * 50 + [[0.0, 0.0]] * 100)
     assert np.all(held[:50] == 0.0)
     expected = -np.hypot(*(after[50:] - before[50]).T)
     np.testing.assert_allclose(held[50:], expected, rtol=0, atol=1e-12)
@@ -725,34 +728,18 @@ def test_command_hold_is_the_distance_from_where_the_zero_command_began():
 def test_command_hold_starts_a_new_anchor_at_each_new_stop():
     """A nonzero command between two stops: the second stop is measured from where it
     began, not from the first stop's anchor."""
-    held, before, after = _hold_walk([[0.0, 0.0]] * 30 + [[0.03, 0.0]] * 60
-                                     + [[0.0, 0.0]] * 30)
+    held, before, after, _ = _term_walk("command_hold", [[0.0, 0.0]] * 30
+                                        + [[0.03, 0.0]] * 60 + [[0.0, 0.0]] * 30)
     assert np.all(held[30:90] == 0.0)
     np.testing.assert_allclose(held[90:], -np.hypot(*(after[90:] - before[90]).T),
                                rtol=0, atol=1e-12)
-
-
-def _position_walk(commands):
-    """The open loop walked to ``commands`` (one per step, set before it); per step the
-    command_position term, the torso's (x, y) before and after it, and its yaw before."""
-    env = gym.make(IDS[0], commands=True, rewards={"command_position": 1.0}).unwrapped
-    env.reset(seed=0)
-    term, before, after, yaw = [], [], [], []
-    for cmd in commands:
-        env.core.set_command([0], np.array([cmd]))
-        before.append(env.core.sim.torso_pos()[0, :2].copy())
-        yaw.append(env.core.sim.torso_rpy()[0, 2])
-        *_, info = env.step(np.zeros(4, np.float32))
-        term.append(info["reward_command_position"])
-        after.append(np.array([info["x_position"], info["y_position"]]))
-    return np.array(term), np.array(before), np.array(after), np.array(yaw)
 
 
 def test_command_position_is_the_distance_from_a_walker_at_the_command():
     """Commanded 2 cm/s and no turn, command_position is -(m) the torso's distance from a
     point that starts where the command found the torso and runs on at 2 cm/s along the
     heading it faced then, exactly."""
-    term, before, after, yaw = _position_walk([[0.02, 0.0]] * 200)
+    term, before, after, yaw = _term_walk("command_position", [[0.02, 0.0]] * 200)
     dt = EnvConfig().control_dt
     run = 0.02 * dt * np.arange(1, 201)
     ref = before[0] + run[:, None] * np.array([np.cos(yaw[0]), np.sin(yaw[0])])
@@ -762,7 +749,8 @@ def test_command_position_is_the_distance_from_a_walker_at_the_command():
 def test_command_position_starts_again_with_each_new_command():
     """A second command is measured from where the torso was when it began, and at a
     zero command the term is command_hold's distance from there."""
-    term, before, after, _ = _position_walk([[0.03, 0.0]] * 60 + [[0.0, 0.0]] * 40)
+    term, before, after, _ = _term_walk("command_position",
+                                        [[0.03, 0.0]] * 60 + [[0.0, 0.0]] * 40)
     np.testing.assert_allclose(term[60:], -np.hypot(*(after[60:] - before[60]).T),
                                rtol=0, atol=1e-12)
 
@@ -770,7 +758,7 @@ def test_command_position_starts_again_with_each_new_command():
 def test_command_position_falls_behind_a_robot_that_walks_slower_than_asked():
     """The open loop walks about 0.9 cm/s: asked for 4 cm/s for 8 s (32 cm) it ends more
     than 15 cm behind the reference, which the speed terms only stop paying for."""
-    fast, *_ = _position_walk([[0.04, 0.0]] * 400)
+    fast, *_ = _term_walk("command_position", [[0.04, 0.0]] * 400)
     assert fast[-1] < -0.15
 
 
