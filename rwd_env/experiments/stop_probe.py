@@ -227,7 +227,9 @@ def figure(results: dict, path: Path) -> None:
     lim = 100 * max(np.abs(np.asarray(s["displacement_m"])).max() for s in results.values())
     ax.set_xlim(lim * 1.05, -lim * 1.05)  # + left drawn on the left, as seen from above
     ax.set_ylim(-lim * 1.05, lim * 1.05)
-    fig.suptitle(f"where the torso is {HOLD_S:g} s after a perfect stop (red +), heading up")
+    # one 4-inch panel is narrower than the title's line
+    fig.suptitle(f"where the torso is {HOLD_S:g} s after"
+                 f"{chr(10) if len(results) == 1 else ' '}a perfect stop (red +), heading up")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
