@@ -1428,6 +1428,45 @@ def test_the_probes_ground_refuses_a_policy_without_commands_by_name(tmp_path):
     assert not (tmp_path / "g").exists()
 
 
+def test_the_probes_tension_governor_pays_out_by_the_excess_and_takes_it_back():
+    """At a 100 N limit: a wire at 140 N gains 40 x RELIEF_GAIN, one at 100 N keeps its
+    relief, one at 20 N gives back 80 x RELIEF_GAIN but not below zero, and the relief
+    never passes RELIEF_MAX."""
+    g = _probes_script("governors")
+    k = g.RELIEF_GAIN
+    relief = np.array([[0.0, 1e-3, 1e-3, g.RELIEF_MAX]])
+    out = g.relief_step(relief, np.array([[140.0, 100.0, 20.0, 190.0]]), 100.0)
+    np.testing.assert_allclose(out, [[40 * k, 1e-3, max(1e-3 - 80 * k, 0.0), g.RELIEF_MAX]])
+
+
+def test_the_probes_clock_ceiling_caps_the_walking_scale_and_leaves_slower_clocks():
+    """walking_scale 1, modulation 0.99: a ceiling of 0.8 is a clock action of -0.2/0.99;
+    an action above it is cut to it, one below and the other entries are left."""
+    from rwd_env.envs.config import EnvConfig
+
+    g = _probes_script("governors")
+    cfg = EnvConfig(task="floor", gait_modulation=True, modulation_scale=0.99)
+    a = np.array([[0.1, 0.2, 0.3, 0.4, 0.5, 0.6], [0, 0, 0, 0, -0.9, 0]])
+    out = g.clock_cap(a, cfg, 0.8)
+    assert out[0, 4] == pytest.approx(-0.2 / 0.99)
+    assert 1.0 * (1 + 0.99 * out[0, 4]) == pytest.approx(0.8)
+    np.testing.assert_array_equal(out[1], a[1])
+    np.testing.assert_array_equal(np.delete(out[0], 4), np.delete(a[0], 4))
+
+
+def test_the_probes_excursions_are_the_runs_down_each_walk():
+    """Walk 0 over for periods 1-2 and 4, walk 1 for the last period only: runs 2, 1, 1."""
+    g = _probes_script("governors")
+    over = np.array([[0, 0], [1, 0], [1, 0], [0, 0], [1, 1]], dtype=bool)
+    assert g.excursions(over) == [2, 1, 1]
+
+
+def test_the_probes_governors_refuse_an_unknown_governor_by_name():
+    g = _probes_script("governors")
+    with pytest.raises(ValueError, match=r"kind must be None, 'tension' or 'ceiling', got 'x'"):
+        g.Governed(None, "x", 1.0)
+
+
 def test_goal_walk_tracker_flags_set_the_tracker_and_are_in_its_command_and_json(tmp_path):
     """--tracker-hz 50 --tracker-latency 0 --tracker-noise 0.001 (--tracker-yaw-noise left
     at its default): the JSON's tracker holds them, the command names the three changed

@@ -1,0 +1,198 @@
+"""Can a governor outside the policy keep a probe's wires under the 120 N safe tension? Each
+command policy walks the env's random commands as the committed policy's targets are
+measured (the gait clock's floor at 0.5 and the held stop), bare and under each governor:
+
+- ``tension L``: an integral law on each wire's tension, read from the simulator (the true
+  tension, so a bound on what the motor-current estimate could do): the wire's relief
+  grows by ``RELIEF_GAIN`` x its excess over L N each control period and shrinks by the
+  same x its margin below, within [0, ``RELIEF_MAX``], and is paid out through the
+  policy's wire residual (relief / residual_scale added to it; the residual's speed limit
+  and clip then apply as to the policy's own);
+- ``ceiling S``: the gait clock's walking scale capped at S (the clock action clipped).
+
+Per controller and governor: the robots whose walk pulled a wire to 120 N, the control
+periods above 120 N and how long each excursion lasted, the walking scale at those periods
+against all walking periods, and the balance figures (``training/evaluate.py``'s).
+
+    python results/goal_walk/balance_bound/probes/governors.py --robots 100 \\
+        --seed 500000 --policy runs/ps3/policies/heavyn3m_s11 \\
+        --policy policies/floor_command_goal --tension 100 --ceiling 1.0 --ceiling 0.8 \\
+        --out results/goal_walk/balance_bound/probes/val/governors
+
+Writes ``governors.{md,json}`` under ``--out``.
+"""
+
+import argparse
+import json
+import os
+import platform
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from rwd_env.envs.config import EnvConfig
+from rwd_env.evaluation import ClockGoverned, Controller, StopHeld, episode_steps, rollout
+from rwd_env.params import WIRE_STIFFNESS
+
+SCRIPT = "results/goal_walk/balance_bound/probes/governors.py"
+SAFE_N = 120.0  # N: the safe tension the probes are counted against (0.6 x 200 N)
+RELIEF_GAIN = 0.5 / WIRE_STIFFNESS  # m per N per period: half the excess of a rigid wire
+RELIEF_MAX = 0.015  # m: the command clamp's margin (EnvConfig.wire_margin)
+
+
+def relief_step(relief: np.ndarray, tension: np.ndarray, limit: float) -> np.ndarray:
+    """(n, 4) m: the next relief from the last (n, 4) m and the tension (n, 4) N."""
+    return np.clip(relief + RELIEF_GAIN * (tension - limit), 0.0, RELIEF_MAX)
+
+
+def clock_cap(actions: np.ndarray, cfg: EnvConfig, ceiling: float) -> np.ndarray:
+    """Actions (n, act_dim) with the clock action (entry 4) clipped so that the walking
+    scale, walking_scale x (1 + modulation_scale x a4), is at most ``ceiling``."""
+    a = np.array(actions, dtype=np.float64)
+    top = (ceiling / cfg.walking_scale - 1.0) / cfg.modulation_scale
+    a[:, 4] = np.minimum(a[:, 4], top)
+    return a
+
+
+def excursions(over: np.ndarray) -> list[int]:
+    """Lengths (control periods) of the runs of True down each column of ``over`` (T, n)."""
+    out = []
+    for col in np.asarray(over, dtype=int).T:
+        d = np.diff(np.r_[0, col, 0])
+        out += (np.flatnonzero(d == -1) - np.flatnonzero(d == 1)).tolist()
+    return out
+
+
+class Governed(Controller):
+    """``inner`` (a Controller) with one governor: ``kind`` None, "tension" or "ceiling"
+    at ``value`` (N or a walking scale); it records each step's tension and walking
+    scale."""
+
+    def __init__(self, inner: Controller, kind: str | None, value: float | None):
+        if kind not in (None, "tension", "ceiling"):
+            raise ValueError(f"kind must be None, 'tension' or 'ceiling', got {kind!r}")
+        self.inner, self.kind, self.value = inner, kind, value
+        self.name, self.run_dir, self.cfg = inner.name, inner.run_dir, inner.cfg
+
+    def env_kwargs(self) -> dict:
+        return self.inner.env_kwargs()
+
+    def bind(self, core) -> None:
+        self.core = core
+        self.inner.bind(core)
+        self.relief = np.zeros((core.n, 4))
+
+    def act(self, obs: np.ndarray, act_dim: int) -> np.ndarray:
+        a = np.array(self.inner.act(obs, act_dim), dtype=np.float64)
+        if self.kind == "tension":
+            self.relief = relief_step(self.relief, self.core.sim.wire_tension(), self.value)
+            a[:, :4] += self.relief / self.cfg.residual_scale
+        elif self.kind == "ceiling":
+            a = clock_cap(a, self.cfg, self.value)
+        return a
+
+
+def walk(policy: Path, kind: str | None, value: float | None, seeds: list[int]) -> dict:
+    c = Controller(policy)
+    if c.cfg is None or not c.cfg.commands or not c.cfg.gait_modulation:
+        raise ValueError(f"{policy}: expected a command policy with gait modulation")
+    g = Governed(StopHeld(ClockGoverned(c, 0.5)), kind, value)
+    cfg = EnvConfig(task="floor", domain_randomization=True, **g.env_kwargs())
+    tension, scale, live = [], [], []
+    tau = []
+
+    def on_step(t, info, ended):
+        tension.append(g.core.sim.wire_tension().max(axis=1))
+        tau.append(g.core.tau.copy())
+        live.append(~ended)
+
+    r = rollout(cfg, episode_steps("RemoteWireDrive-v0"), seeds=seeds, controller=g,
+                on_step=on_step)
+    tension, live = np.array(tension), np.array(live)
+    tau = np.array(tau)
+    scale = np.diff(tau, axis=0, prepend=np.zeros((1, len(seeds)))) / cfg.control_dt
+    over = (tension > SAFE_N) & live
+    runs = excursions(over)
+    walking = live & (scale > 0.05)
+    e = r["episodes"]
+
+    def mean(k):
+        return float(np.mean([x[k] for x in e]))
+
+    return {"policy": policy.as_posix(), "name": c.name,
+            "governor": "none" if kind is None else f"{kind} {value:g}",
+            "robots_at_safe": int(sum(x["peak_tension_N"] >= SAFE_N for x in e)),
+            "periods_over": int(over.sum()), "excursions": len(runs),
+            "one_period": int(sum(n == 1 for n in runs)),
+            "scale_over": float(np.median(scale[over])) if over.any() else None,
+            "scale_walking": float(np.median(scale[walking])),
+            "peak_N": float(max(x["peak_tension_N"] for x in e)),
+            "roll_rad": mean("roll_rms_rad"), "pitch_rad": mean("pitch_rms_rad"),
+            "drag": mean("drag_fraction"), "fell": mean("fell")}
+
+
+def row(r: dict) -> str:
+    so = "-" if r["scale_over"] is None else f"{r['scale_over']:.2f}"
+    return (f"| `{r['name']}` | {r['governor']} | {r['robots_at_safe']} | "
+            f"{r['periods_over']} | {r['one_period']} of {r['excursions']} | {so} / "
+            f"{r['scale_walking']:.2f} | {r['peak_N']:.0f} | {r['roll_rad']:.3f} | "
+            f"{r['pitch_rad']:.3f} | {r['drag']:.3f} | {r['fell']:.2f} |")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--policy", type=Path, action="append", required=True)
+    ap.add_argument("--robots", type=int, default=100)
+    ap.add_argument("--seed", type=int, default=500000)
+    ap.add_argument("--tension", type=float, action="append", default=[], metavar="N",
+                    help="a tension governor's limit (N); repeat for more")
+    ap.add_argument("--ceiling", type=float, action="append", default=[], metavar="S",
+                    help="a walking-scale ceiling; repeat for more")
+    ap.add_argument("--out", type=Path, required=True)
+    a = ap.parse_args(argv)
+    if a.robots < 1:
+        ap.error(f"--robots must be >= 1, got {a.robots}")
+    for v in a.tension:
+        if not 0 < v < 200:
+            ap.error(f"--tension must be in (0, 200) N, got {v}")
+    for v in a.ceiling:
+        if not 0 < v <= 2:
+            ap.error(f"--ceiling must be a walking scale in (0, 2], got {v}")
+    seeds = list(range(a.seed, a.seed + a.robots))
+    govs = [(None, None)] + [("tension", v) for v in a.tension] \
+        + [("ceiling", v) for v in a.ceiling]
+    t0 = time.time()
+    walks = [walk(p, k, v, seeds) for p in a.policy for k, v in govs]
+    cmd = "python " + " ".join([SCRIPT] + [x.as_posix() if isinstance(x, Path) else x
+                                            for x in (argv if argv is not None else
+                                                      sys.argv[1:])])
+    machine = f"{platform.platform()}, {os.cpu_count()} cores"
+    lines = [f"Regenerate: `{cmd}`", "",
+             f"Machine: {machine}; {(time.time() - t0) / 60:.1f} min. {a.robots} randomised "
+             f"validation robots (env seeds {seeds[0]}..{seeds[-1]}), the same for every "
+             f"row, each one walk of 30 s to the env's own random commands with the gait "
+             f"clock's floor at 0.5 and the held stop. `tension L`: each wire paid out "
+             f"through the residual while its true tension is above L N (an integral law, "
+             f"{RELIEF_GAIN * 1e6:.0f} um per N a period, at most {RELIEF_MAX * 100:g} cm); "
+             f"`ceiling S`: the walking scale capped at S. Over {SAFE_N:g} N: control "
+             f"periods whose largest wire tension passed it; excursion: a run of such "
+             f"periods in one walk. Walking scale: the gait clock's rate, the median over "
+             f"the periods over {SAFE_N:g} N against the median over all periods with the "
+             f"clock running (> 0.05).", "",
+             f"| policy | governor | robots at {SAFE_N:g} N | periods over {SAFE_N:g} N | "
+             "excursions one period long | walking scale, over / walking | peak [N] | "
+             "roll RMS [rad] | pitch RMS [rad] | swing-drag | falls |",
+             "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    lines += [row(r) for r in walks]
+    a.out.mkdir(parents=True, exist_ok=True)
+    (a.out / "governors.md").write_text("\n".join(lines) + "\n")
+    (a.out / "governors.json").write_text(json.dumps(
+        {"command": cmd, "machine": machine, "seeds": seeds, "walks": walks}, indent=1))
+    print("\n".join(lines))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
