@@ -11,8 +11,9 @@ measured (the gait clock's floor at 0.5 and the held stop), bare and under each 
 - ``ceiling S``: the gait clock's walking scale capped at S (the clock action clipped).
 
 Per controller and governor: the robots whose walk pulled a wire to 120 N, the control
-periods above 120 N and how long each excursion lasted, the walking scale at those periods
-against all walking periods, and the balance figures (``training/evaluate.py``'s).
+periods above 120 N and how long each excursion lasted, the walking scale, the drum speed
+and the feet on the floor at those periods against all periods, and the balance figures
+(``training/evaluate.py``'s).
 
     python results/goal_walk/balance_bound/probes/governors.py --robots 100 \\
         --seed 500000 --policy runs/ps3/policies/heavyn3m_s11 \\
@@ -100,17 +101,19 @@ def walk(policy: Path, kind: str | None, value: float | None, seeds: list[int]) 
         raise ValueError(f"{policy}: expected a command policy with gait modulation")
     g = Governed(StopHeld(ClockGoverned(c, 0.5)), kind, value)
     cfg = EnvConfig(task="floor", domain_randomization=True, **g.env_kwargs())
-    tension, scale, live = [], [], []
-    tau = []
+    tension, speed, feet, live, tau = [], [], [], [], []
 
     def on_step(t, info, ended):
-        tension.append(g.core.sim.wire_tension().max(axis=1))
+        sim = g.core.sim
+        tension.append(sim.wire_tension().max(axis=1))
+        speed.append(np.abs(sim.drum_velocity()).max(axis=1))
+        feet.append(sim.foot_contacts().sum(axis=1))
         tau.append(g.core.tau.copy())
         live.append(~ended)
 
     r = rollout(cfg, episode_steps("RemoteWireDrive-v0"), seeds=seeds, controller=g,
                 on_step=on_step)
-    tension, live = np.array(tension), np.array(live)
+    tension, speed, feet, live = (np.array(x) for x in (tension, speed, feet, live))
     tau = np.array(tau)
     scale = np.diff(tau, axis=0, prepend=np.zeros((1, len(seeds)))) / cfg.control_dt
     over = (tension > SAFE_N) & live
@@ -128,6 +131,10 @@ def walk(policy: Path, kind: str | None, value: float | None, seeds: list[int]) 
             "one_period": int(sum(n == 1 for n in runs)),
             "scale_over": float(np.median(scale[over])) if over.any() else None,
             "scale_walking": float(np.median(scale[walking])),
+            "drum_speed_over": float(np.median(speed[over])) if over.any() else None,
+            "drum_speed_all": float(np.median(speed[live])),
+            "one_foot_over": float(np.mean(feet[over] == 1)) if over.any() else None,
+            "one_foot_all": float(np.mean(feet[live] == 1)),
             "peak_N": float(max(x["peak_tension_N"] for x in e)),
             "roll_rad": mean("roll_rms_rad"), "pitch_rad": mean("pitch_rms_rad"),
             "drag": mean("drag_fraction"), "fell": mean("fell")}
@@ -135,9 +142,12 @@ def walk(policy: Path, kind: str | None, value: float | None, seeds: list[int]) 
 
 def row(r: dict) -> str:
     so = "-" if r["scale_over"] is None else f"{r['scale_over']:.2f}"
+    ds = "-" if r["drum_speed_over"] is None else f"{100 * r['drum_speed_over']:.1f}"
+    of = "-" if r["one_foot_over"] is None else f"{100 * r['one_foot_over']:.0f}"
     return (f"| `{r['name']}` | {r['governor']} | {r['robots_at_safe']} | "
             f"{r['periods_over']} | {r['one_period']} of {r['excursions']} | {so} / "
-            f"{r['scale_walking']:.2f} | {r['peak_N']:.0f} | {r['roll_rad']:.3f} | "
+            f"{r['scale_walking']:.2f} | {ds} / {100 * r['drum_speed_all']:.1f} | {of} / "
+            f"{100 * r['one_foot_all']:.0f} % | {r['peak_N']:.0f} | {r['roll_rad']:.3f} | "
             f"{r['pitch_rad']:.3f} | {r['drag']:.3f} | {r['fell']:.2f} |")
 
 
@@ -180,11 +190,14 @@ def main(argv=None) -> int:
              f"periods whose largest wire tension passed it; excursion: a run of such "
              f"periods in one walk. Walking scale: the gait clock's rate, the median over "
              f"the periods over {SAFE_N:g} N against the median over all periods with the "
-             f"clock running (> 0.05).", "",
+             f"clock running (> 0.05). Drum speed: the fastest drum's, the median over the "
+             f"periods over {SAFE_N:g} N against the median over all; one foot: the share "
+             f"of those periods, and of all, with one foot alone on the floor.", "",
              f"| policy | governor | robots at {SAFE_N:g} N | periods over {SAFE_N:g} N | "
-             "excursions one period long | walking scale, over / walking | peak [N] | "
+             "excursions one period long | walking scale, over / walking | drum speed, "
+             "over / all [cm/s] | one foot down, over / all | peak [N] | "
              "roll RMS [rad] | pitch RMS [rad] | swing-drag | falls |",
-             "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+             "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     lines += [row(r) for r in walks]
     a.out.mkdir(parents=True, exist_ok=True)
     (a.out / "governors.md").write_text("\n".join(lines) + "\n")
