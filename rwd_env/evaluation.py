@@ -188,6 +188,31 @@ class StopHeld(Controller):
         return self.inner.act(obs, act_dim)
 
 
+class WireSpeedLimited(Controller):
+    """A policy (``Controller``) walked with ``EnvConfig.wire_speed_limit`` at ``limit``
+    (m/s): each wire command moves at most that far a second from the last, as the
+    runner's ``--wire-speed-limit`` moves it; named ``<policy>_wire<limit>``."""
+
+    def __init__(self, inner: Controller, limit: float):
+        if inner.cfg is None:
+            raise ValueError("--wire-speed-limit limits a policy's wire commands, not the "
+                             "open loop's (the baseline every policy is paired with)")
+        from dataclasses import replace
+
+        self.inner, self.run_dir = inner, inner.run_dir
+        self.cfg = replace(inner.cfg, wire_speed_limit=limit)  # refused here if bad
+        self.name = f"{inner.name}_wire{limit:g}"
+
+    def env_kwargs(self) -> dict:
+        return {**self.inner.env_kwargs(), "wire_speed_limit": self.cfg.wire_speed_limit}
+
+    def bind(self, core) -> None:
+        self.inner.bind(core)
+
+    def act(self, obs: np.ndarray, act_dim: int) -> np.ndarray:
+        return self.inner.act(obs, act_dim)
+
+
 def still_walking(core, last_steps: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
     """For a controller's ``act`` inside ``rollout``: (n,) bool, the robots of ``core``
     still walking (alive and stepped since the last call, whose step counts were

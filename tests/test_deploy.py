@@ -271,6 +271,33 @@ def test_speed_limited_policy_sends_the_env_s_limited_commands_over_the_bus(tmp_
                                atol=1e-6)
 
 
+def test_wire_speed_limited_policy_sends_the_env_s_limited_commands_over_the_bus(tmp_path):
+    """A constant full action under wire_speed_limit 0.02 m/s: the runner moves each wire
+    command from the last as the env does (the same commands, float32 rounding), at most
+    0.4 mm a cycle, the first from the plan's start."""
+    d = _policy_dir(tmp_path, [1.0, -1.0, 0.5, 0.0], residual_scale=0.01,
+                    wire_speed_limit=0.02)
+    s = run_over_emulated_bus(d, 1.0, CFG, seed=0)
+    sent = np.array(s["runner"].wire_commands)
+    cmd, _ = _env_replay(d, len(sent), residual_scale=0.01, wire_speed_limit=0.02)
+    np.testing.assert_allclose(sent, cmd, atol=1e-8)
+    assert np.abs(np.diff(sent, axis=0)).max() <= 0.02 * 0.02 + 1e-9
+
+
+def test_the_wire_speed_limit_flag_replaces_the_policys_own_and_is_refused_when_bad():
+    """--wire-speed-limit 0.03 on a policy trained without a limit: the runner's contract
+    carries 0.03; a negative limit is refused by name before torque on."""
+    from rwd_env.deploy.runner import PolicyMismatch
+
+    s = run_over_emulated_bus(REPO / "policies" / "floor", 0.2, CFG, seed=0,
+                              wire_speed_limit=0.03)
+    assert s["runner"].env_cfg.wire_speed_limit == 0.03
+    sent = np.array(s["runner"].wire_commands)
+    assert np.abs(np.diff(sent, axis=0)).max() <= 0.03 * 0.02 + 1e-9
+    with pytest.raises(PolicyMismatch, match="--wire-speed-limit: wire_speed_limit must be"):
+        run_over_emulated_bus(REPO / "policies" / "floor", 0.1, CFG, wire_speed_limit=-1.0)
+
+
 def test_robot_aware_policy_reads_the_robot_file_as_the_env_does(tmp_path, capsys):
     """A ``robot_features`` policy whose action reads the believed robot's first tying
     error: run with a robot file (deploy --robot), the runner sends the wire commands of

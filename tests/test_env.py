@@ -1187,6 +1187,59 @@ def test_the_env_applies_the_residual_speed_limit_from_rest():
     np.testing.assert_allclose(np.array(seen)[:, 0], [step, 2 * step, 3 * step])
 
 
+def test_the_wire_speed_limit_moves_each_wire_at_most_its_step_from_the_last():
+    """At 0.05 m/s a period (20 ms) moves a wire command at most 1 mm from the last one,
+    plan and residual together: a wire asked 5 mm on goes 1 mm, one asked 3 mm back goes
+    1 mm back, one asked 0.4 mm on gets there; ``slowed`` says which; the clamp and the
+    action are as without the limit."""
+    from rwd_env.envs.action import command
+
+    plan = plan_gait()
+    lo, hi = np.full(4, -1.0), np.full(4, 2.0)
+    a = np.array([[0.5, -0.3, 0.04, 0.0]])
+    args = (plan, a, np.zeros(1, bool), np.zeros(1), np.ones(1, np.int64), lo, hi)
+    free = command(EnvConfig(residual_scale=0.01), *args)
+    last = free.wire - np.array([[0.005, -0.003, 0.0004, 0.0]])
+    wc = command(EnvConfig(residual_scale=0.01, wire_speed_limit=0.05), *args,
+                 last_wire=last)
+    np.testing.assert_allclose(wc.wire - last, [[0.001, -0.001, 0.0004, 0.0]], atol=1e-15)
+    assert wc.slowed.tolist() == [[True, True, False, False]]
+    assert not free.slowed.any()
+    np.testing.assert_array_equal(wc.action, free.action)
+
+
+def test_the_wire_speed_limit_needs_the_last_commands_and_says_so():
+    from rwd_env.envs.action import command
+
+    with pytest.raises(ValueError, match=r"wire_speed_limit=0.05 m/s moves each wire from "
+                                         r"its last command: give last_wire"):
+        command(EnvConfig(wire_speed_limit=0.05), plan_gait(), np.zeros((1, 4)),
+                np.zeros(1, bool), np.zeros(1), np.ones(1, np.int64), np.full(4, -1.0),
+                np.full(4, 2.0))
+
+
+def test_the_env_moves_its_wire_commands_within_the_limit_from_the_reset():
+    """Random full actions for 100 periods from reset: no wire command moves more than
+    0.04 m/s x 20 ms = 0.8 mm from the last (the first from the reset's open loop), and
+    some move that much."""
+    env = RemoteWireDriveEnv(task="floor", wire_speed_limit=0.04)
+    _, info = env.reset(seed=0)
+    last, steps = env.core.last_wire[0].copy(), []
+    rng = np.random.default_rng(0)
+    for _ in range(100):
+        *_, info = env.step(rng.uniform(-1, 1, 4).astype(np.float32))
+        steps.append(np.abs(info["wire_command"] - last).max())
+        last = info["wire_command"].copy()
+    assert max(steps) <= 0.04 * 0.02 + 1e-15
+    assert max(steps) == pytest.approx(0.04 * 0.02)
+
+
+@pytest.mark.parametrize("bad", [0.0, -0.1, float("nan"), True])
+def test_a_bad_wire_speed_limit_is_refused_by_name(bad):
+    with pytest.raises(ValueError, match="wire_speed_limit must be None or a finite speed"):
+        EnvConfig(wire_speed_limit=bad)
+
+
 @pytest.mark.parametrize("bad", [0.0, -0.1, float("nan"), True])
 def test_a_bad_residual_speed_limit_is_refused_by_name(bad):
     with pytest.raises(ValueError, match="residual_speed_limit"):

@@ -1463,7 +1463,8 @@ def test_the_probes_excursions_are_the_runs_down_each_walk():
 
 def test_the_probes_governors_refuse_an_unknown_governor_by_name():
     g = _probes_script("governors")
-    with pytest.raises(ValueError, match=r"kind must be None, 'tension' or 'ceiling', got 'x'"):
+    with pytest.raises(ValueError, match=r"kind must be None, 'tension', 'ceiling' or "
+                                         r"'wire', got 'x'"):
         g.Governed(None, "x", 1.0)
 
 

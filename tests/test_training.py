@@ -486,6 +486,40 @@ def test_stop_held_policy_walks_an_env_that_holds_its_stops():
         evaluate.StopHeld(Modulated(EnvConfig(commands=True)))
 
 
+def test_wire_speed_limited_policy_walks_an_env_that_limits_its_wires():
+    """evaluate --wire-speed-limit: a policy runs as WireSpeedLimited, whose env options add
+    wire_speed_limit to the policy's own (the env moves each wire at most that far a
+    second); its name says so; its action is the policy's; the open loop and a bad limit
+    are refused."""
+    import evaluate
+    import gymnasium as gym
+
+    from rwd_env.envs.config import EnvConfig
+
+    class Policy(evaluate.Controller):
+        def __init__(self):
+            super().__init__(None)
+            self.name, self.cfg = "p", EnvConfig(commands=True)
+
+        def env_kwargs(self):
+            return {"commands": True}
+
+        def act(self, obs, act_dim):
+            return np.full((len(obs), act_dim), 0.25)
+
+    w = evaluate.WireSpeedLimited(Policy(), 0.05)
+    assert w.name == "p_wire0.05"
+    assert w.env_kwargs() == {"commands": True, "wire_speed_limit": 0.05}
+    assert (w.act(np.zeros((2, 3)), 4) == 0.25).all()
+    env = gym.make("RemoteWireDrive-v0", **w.env_kwargs())
+    assert env.unwrapped.config.wire_speed_limit == 0.05
+    env.close()
+    with pytest.raises(ValueError, match="not the open loop's"):
+        evaluate.WireSpeedLimited(evaluate.Controller(None), 0.05)
+    with pytest.raises(ValueError, match="wire_speed_limit must be None or a finite speed"):
+        evaluate.WireSpeedLimited(Policy(), -0.05)
+
+
 def test_clock_governed_policy_applies_the_floor_to_the_drawn_command():
     """evaluate --clock-floor: a command policy runs under ClockGoverned, whose action has
     the floor's clock entry where the env's drawn command asks forward and the policy's

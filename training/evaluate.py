@@ -60,6 +60,7 @@ from rwd_env.evaluation import (  # noqa: E402, F401  (re-exported for scripts a
     ClockGoverned,
     Controller,
     StopHeld,
+    WireSpeedLimited,
     mean_ci,
     paired,
     run_episodes,
@@ -80,7 +81,8 @@ def with_walk_cost(episode: dict) -> dict:
 def evaluate(env_id: str, policies: list[Path], episodes: int, out: Path, split: str,
              conditions: list[str], video: bool, physics: Path | None = None,
              identified_robot: bool = False, design: Path | None = None,
-             clock_floor: float | None = None, stop_hold: bool = False) -> dict:
+             clock_floor: float | None = None, stop_hold: bool = False,
+             wire_speed_limit: float | None = None) -> dict:
     """Every controller on the same seeds; ``physics``: a PhysicsParams JSON for every
     controller instead of the default (the base of the randomised draws too);
     ``identified_robot``: every controller believes each episode's robot as identified
@@ -88,7 +90,8 @@ def evaluate(env_id: str, policies: list[Path], episodes: int, out: Path, split:
     being the plan corrected for that belief; ``design``: a ``RobotDesign`` JSON every
     controller runs on (the open loop its plan; a policy trained on it brings it too);
     ``clock_floor``: each policy trained with commands runs under ``ClockGoverned``;
-    ``stop_hold``: each such policy runs as ``StopHeld`` (under the floor too, with both)."""
+    ``stop_hold``: each such policy runs as ``StopHeld`` (under the floor too, with both);
+    ``wire_speed_limit``: each such policy runs as ``WireSpeedLimited`` (m/s)."""
     from rwd_env.design import load_design
     from rwd_env.params import load_physics
 
@@ -103,6 +106,9 @@ def evaluate(env_id: str, policies: list[Path], episodes: int, out: Path, split:
     if clock_floor is not None:
         ctrls = [ClockGoverned(c, clock_floor) if c.cfg is not None and c.cfg.commands else c
                  for c in ctrls]
+    if wire_speed_limit is not None:
+        ctrls = [WireSpeedLimited(c, wire_speed_limit) if c.cfg is not None and c.cfg.commands
+                 else c for c in ctrls]
     names = [c.name for c in ctrls]
     if len(set(names)) != len(names):  # results are keyed by name: two would overwrite
         raise ValueError(f"policies must have distinct directory names, got {names}")
@@ -139,7 +145,9 @@ def evaluate(env_id: str, policies: list[Path], episodes: int, out: Path, split:
            + (" --identified-robot" if identified_robot else "")
            + (f" --design {design}" if design else "")
            + (f" --clock-floor {clock_floor:g}" if clock_floor is not None else "")
-           + (" --stop-hold" if stop_hold else ""))
+           + (" --stop-hold" if stop_hold else "")
+           + (f" --wire-speed-limit {wire_speed_limit:g}" if wire_speed_limit is not None
+              else ""))
     lines = [f"Regenerate: `{cmd}`",
              f"Machine: {platform.platform()}, {os.cpu_count()} cores. Split `{split}`: "
              f"seeds {start}..{start + episodes - 1}, the same for every controller; "
@@ -382,6 +390,9 @@ def main(argv=None) -> int:
     ap.add_argument("--stop-hold", action="store_true",
                     help="each policy trained with commands holds its wires where it stopped "
                          "while its drawn command is zero (EnvConfig.stop_hold)")
+    ap.add_argument("--wire-speed-limit", type=float, default=None, metavar="M_S",
+                    help="each policy trained with commands moves each wire command at most "
+                         "this far a second from the last (EnvConfig.wire_speed_limit)")
     a = ap.parse_args(argv)
     import gymnasium as gym
 
@@ -396,7 +407,8 @@ def main(argv=None) -> int:
         return 2
     try:
         evaluate(a.env, a.policy, a.episodes, a.out, a.split, a.conditions, a.video,
-                 a.physics, a.identified_robot, a.design, a.clock_floor, a.stop_hold)
+                 a.physics, a.identified_robot, a.design, a.clock_floor, a.stop_hold,
+                 a.wire_speed_limit)
     except (PolicyFileError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

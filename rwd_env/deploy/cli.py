@@ -5,9 +5,10 @@
     python -m rwd_env.deploy run --port PORT --baud BAUD --calibration CALIB.json \
         (--policy DIR | --open-loop) --duration SECONDS [--walking-scale S] [--log FILE] \
         [--dry-run] [--commands keyboard|udp:PORT|FILE.csv [--goal X Y [--ramp-to-stop]]
-        [--clock-floor SCALE]]
+        [--clock-floor SCALE]] [--wire-speed-limit M_S]
     python -m rwd_env.deploy sim (--policy DIR | --open-loop) --duration SECONDS [--log FILE]
         [--commands SOURCE [--goal X Y [--ramp-to-stop]] [--clock-floor SCALE] [--tracker]]
+        [--wire-speed-limit M_S]
 
 ``sim`` runs the same runner against emulated motors coupled to the MuJoCo model.
 Motor IDs 1-8 by default (``--ids``); pairing, signs and limits from ``--motor-config``
@@ -64,6 +65,10 @@ def _mode(p: argparse.ArgumentParser) -> None:
                    help="with --commands: while the command is zero, hold the wires where they "
                         "were and the gait clock at its slowest (EnvConfig.stop_hold), instead "
                         "of the policy stepping in place")
+    p.add_argument("--wire-speed-limit", type=float, default=None, metavar="M_S",
+                   help="move each wire command at most this far a second (m/s) from the "
+                        "last, plan and residual together (EnvConfig.wire_speed_limit); "
+                        "replaces the policy's own")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -131,7 +136,8 @@ def main(argv=None) -> int:
                                       a.walking_scale, a.task, physics, robot=robot,
                                       commands=a.commands, goal=a.goal, tracker=a.tracker,
                                       ramp_to_stop=a.ramp_to_stop,
-                                      clock_floor=a.clock_floor, stop_hold=a.stop_hold)
+                                      clock_floor=a.clock_floor, stop_hold=a.stop_hold,
+                                      wire_speed_limit=a.wire_speed_limit)
             s.pop("runner"), s.pop("coupling")
             s["command"] = "python -m rwd_env.deploy " + " ".join(argv or sys.argv[1:])
             print(json.dumps(s, indent=2))
@@ -167,7 +173,8 @@ def main(argv=None) -> int:
                 return 0
             runner = Runner(bus, cfg, cal, policy, a.walking_scale, a.log, a.dry_run,
                             task=a.task, robot=robot, commands=gate,
-                            clock_floor=a.clock_floor, stop_hold=a.stop_hold)
+                            clock_floor=a.clock_floor, stop_hold=a.stop_hold,
+                            wire_speed_limit=a.wire_speed_limit)
             try:
                 s = runner.run(a.duration)
             finally:

@@ -150,7 +150,8 @@ class Runner:
                  policy: PolicyController | None = None, walking_scale: float | None = None,
                  log_path: Path | None = None, dry_run: bool = False, pace: bool = True,
                  task: str | None = None, robot: PhysicsParams | None = None,
-                 commands=None, clock_floor: float | None = None, stop_hold: bool = False):
+                 commands=None, clock_floor: float | None = None, stop_hold: bool = False,
+                 wire_speed_limit: float | None = None):
         if task not in (None, "floor", "midair"):
             raise ValueError(f"task must be 'floor', 'midair' or None, got {task!r}")
         self.bus, self.cfg, self.cal, self.policy = bus, cfg, calibration, policy
@@ -236,6 +237,14 @@ class Runner:
                 self.env_cfg = replace(self.env_cfg, stop_hold=True)
             except ValueError as e:
                 raise PolicyMismatch(f"--stop-hold: {e}") from e
+        # each wire command moved at most this far a second from the last (m/s), as the env
+        # moves it (EnvConfig.wire_speed_limit, rwd_env.envs.action.wire_speed): the
+        # contract's key, which the action mapping applies; the flag replaces the policy's
+        if wire_speed_limit is not None:
+            try:
+                self.env_cfg = replace(self.env_cfg, wire_speed_limit=wire_speed_limit)
+            except ValueError as e:
+                raise PolicyMismatch(f"--wire-speed-limit: {e}") from e
         self.command_log: list[list[float]] = []  # the command of each gait cycle
         self.dry_run, self.pace = dry_run, pace
         self.log_path = Path(log_path) if log_path else None
@@ -369,6 +378,7 @@ class Runner:
             expected = None  # drum positions a slew-limited drum reaches by the next read
             slew = self.cfg.profile_speed * self.cfg.drum_radius * self.dt
             walked = False  # stop_hold holds a stop, not the start
+            last_wire = start  # the env's robot starts with its drums there
             t_next = time.perf_counter()
             for k in range(n_ramp + n_gait):
                 t0 = self._cycle_start = time.perf_counter()
@@ -405,10 +415,11 @@ class Runner:
                         else self.correction.at,
                         previous=None if self.obs is None else self.obs.prev_action[_ROW0],
                         walk=None if command is None else command[None],
-                        walked=np.array([walked]))
+                        walked=np.array([walked]), last_wire=last_wire[None])
                     action, tau, ol, wire = wc.action[0], wc.tau, wc.open_loop[0], wc.wire[0]
                     if self.obs is not None:
                         self.obs.act(_ROW0, wc.action)
+                last_wire = wire  # where the next cycle's wire speed limit moves from
                 goals = self.goals_for(wire)
                 if not self.dry_run:
                     self._bus("sync write", self.bus.sync_write, ct.GOAL_POSITION, goals)

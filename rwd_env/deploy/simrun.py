@@ -104,7 +104,8 @@ def run_over_emulated_bus(policy_dir: Path | None, duration: float, cfg: MotorCo
                           robot: PhysicsParams | None = None, commands: str | None = None,
                           goal=None, tracker: bool | Tracker = False,
                           path: bool = False, ramp_to_stop: bool = False,
-                          clock_floor: float | None = None, stop_hold: bool = False) -> dict:
+                          clock_floor: float | None = None, stop_hold: bool = False,
+                          wire_speed_limit: float | None = None) -> dict:
     """Run the runner for ``duration`` s over the emulated bus; returns a summary.
     ``drop_every``: the bus loses one status packet in this many; ``robot``: what the
     controller believes (the corrected plan, ``deploy --robot``), ``physics`` the truth.
@@ -113,7 +114,7 @@ def run_over_emulated_bus(policy_dir: Path | None, duration: float, cfg: MotorCo
     (a ``--commands`` source) and ``goal`` steer a policy trained with commands
     (``ramp_to_stop``: the operator's, ``GoalOperator.ramp_to_stop``; ``clock_floor``: the
     policy's gait clock governed, ``stop_hold`` its wires held at a zero command,
-    ``Runner``'s);
+    ``wire_speed_limit`` each wire command's speed limited, ``Runner``'s);
     ``tracker`` (True: ``Tracker()``) sends the simulated torso's pose, as an overhead
     tracker would, to the ``udp:PORT`` source over a real socket. ``path``: the summary
     has ``torso_path_m``, the torso's (x, y) in the world after every simulated step."""
@@ -150,7 +151,8 @@ def run_over_emulated_bus(policy_dir: Path | None, duration: float, cfg: MotorCo
             runner = Runner(dxl, cfg, Calibration(zeros, cfg.drum_radius), policy,
                             walking_scale=walking_scale, log_path=log_path, pace=False,
                             task=task, robot=robot, commands=gate,
-                            clock_floor=clock_floor, stop_hold=stop_hold)
+                            clock_floor=clock_floor, stop_hold=stop_hold,
+                            wire_speed_limit=wire_speed_limit)
             x0 = env.sim.torso_pos()
             summary = runner.run(duration)
             x1 = env.sim.torso_pos()

@@ -19,7 +19,7 @@ from rwd_env.envs.observation import mirror_action
 from rwd_env.gait import GaitPlan, open_loop_commands
 
 __all__ = ["WireCommand", "clock_floor", "clock_floor_action", "command", "gait_clock",
-           "modulation", "stop_hold", "turn_feedforward"]
+           "modulation", "stop_hold", "turn_feedforward", "wire_speed"]
 
 
 class WireCommand(NamedTuple):
@@ -33,6 +33,9 @@ class WireCommand(NamedTuple):
     open_loop: np.ndarray  # (N, 4) m, the plan's command at tau with the turn
     wire: np.ndarray  # (N, 4) m, open loop + residual, clamped to the envelope
     clamped: np.ndarray  # (N, 4) bool, where the clamp changed the command
+    # (N, 4) bool, where the wire speed limit changed it (EnvConfig.wire_speed_limit;
+    # all False without it)
+    slowed: np.ndarray | None = None
 
 
 def modulation(config: EnvConfig, a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -93,6 +96,20 @@ def stop_hold(actions: np.ndarray, commands: np.ndarray, previous: np.ndarray | 
     return a
 
 
+def wire_speed(wire: np.ndarray, last: np.ndarray, limit: float, dt: float) -> np.ndarray:
+    """Wire commands (n, 4) m moved from ``last`` (n, 4) m, the last period's commands,
+    toward ``wire`` by at most ``limit`` (m/s) x ``dt`` (s) each
+    (``EnvConfig.wire_speed_limit``)."""
+    w = np.asarray(wire, dtype=np.float64)
+    p = np.asarray(last, dtype=np.float64)
+    if w.shape != p.shape:
+        raise ValueError(f"last wire commands must be {w.shape}, got {p.shape}")
+    if not np.isfinite(p).all():
+        raise ValueError(f"last wire commands must be finite, got {p.tolist()}")
+    step = limit * dt
+    return p + np.minimum(np.maximum(w - p, -step), step)
+
+
 def gait_clock(config: EnvConfig, tau: np.ndarray, steps: np.ndarray,
                scale: np.ndarray) -> np.ndarray:
     """Gait time after a period: ``tau`` + ``control_dt`` x ``scale`` with modulation (the
@@ -110,7 +127,8 @@ def command(config: EnvConfig, plan: GaitPlan, actions: np.ndarray, mirrored: np
             correction: Callable[[np.ndarray], np.ndarray] | None = None,
             previous: np.ndarray | None = None,
             walk: np.ndarray | None = None,
-            walked: np.ndarray | None = None) -> WireCommand:
+            walked: np.ndarray | None = None,
+            last_wire: np.ndarray | None = None) -> WireCommand:
     """The wire commands of N robots for finite ``actions`` (N, act_dim), given as the
     policy produced them (``mirrored`` (N,) bool: the policy saw the mirrored observation);
     ``tau`` (N,) the gait time before this period, ``steps`` (N,) the periods since reset
@@ -126,7 +144,11 @@ def command(config: EnvConfig, plan: GaitPlan, actions: np.ndarray, mirrored: np
     governed one. With ``config.stop_hold``, the robots whose ``walk`` is zero and that have
     been asked to move since their reset (``walked`` (N,) bool; None: all) apply
     ``previous`` (zero without it) with the clock's action at -1 instead of their own
-    (``stop_hold``); ``action_clipped`` still tells of the policy's own action."""
+    (``stop_hold``); ``action_clipped`` still tells of the policy's own action. With
+    ``config.wire_speed_limit``, ``last_wire`` (N, 4) m are the last period's wire
+    commands (at the first period, the command the robot was reset or ramped to): the
+    clamped command moves from them at most that limit x ``control_dt`` (``wire_speed``),
+    and ``slowed`` says where it changed."""
     clipped = (np.abs(actions) > 1.0).any(axis=1)
     governed = config.clock_floor is not None or config.stop_hold or config.turn_feedforward
     if governed and (walk is None or np.shape(walk) != (len(actions), 2)):
@@ -158,4 +180,14 @@ def command(config: EnvConfig, plan: GaitPlan, actions: np.ndarray, mirrored: np
         ol = ol + correction(tau)
     raw = ol + config.residual_scale * a[:, :N_RESIDUALS]
     cmd = np.minimum(np.maximum(raw, low), high)
-    return WireCommand(a, clipped, s, turn, tau, ol, cmd, raw != cmd)
+    clamped = raw != cmd
+    slowed = np.zeros_like(clamped)
+    if config.wire_speed_limit is not None:
+        if last_wire is None:
+            raise ValueError(f"wire_speed_limit={config.wire_speed_limit:g} m/s moves each "
+                             f"wire from its last command: give last_wire, (N, 4) = "
+                             f"({len(actions)}, 4) m")
+        fast = cmd
+        cmd = wire_speed(cmd, last_wire, config.wire_speed_limit, config.control_dt)
+        slowed = cmd != fast
+    return WireCommand(a, clipped, s, turn, tau, ol, cmd, clamped, slowed)

@@ -212,6 +212,13 @@ class EnvConfig:
     # feedforward added at deployment alone took a left command to +0.031 rad/s (a probe
     # in issue 28's notes). What training on it gave: results/goal_walk/heading_train/
     turn_feedforward: float = 0.0
+    # m/s: each wire command moves at most this far per second from the last period's
+    # (rwd_env.envs.action.wire_speed), plan and residual together, after the envelope's
+    # clamp, in training and wherever the policy runs. None: no limit (the drums still slew
+    # at the motors' no-load speed, 24 cm/s). Why: the wires pass the 120 N safe tension one
+    # control period at a time, with the fastest drum at 3-4x its walk's median speed
+    # (issue 28, results/goal_walk/balance_bound/probes/val/governors/)
+    wire_speed_limit: float | None = None
     safe_tension_fraction: float = 0.6  # of 200 N; tension above is penalised
     # rad/s at the drum; above it the drum_speed term penalises. Half the XM430's no-load
     # speed: on its linear speed-torque line half the stall torque is left there, the
@@ -361,6 +368,11 @@ class EnvConfig:
         if ff > 0 and not (self.commands and self.gait_modulation):
             raise ValueError("turn_feedforward feeds the yaw-rate command into the gait's "
                              "turn: it needs commands=True and gait_modulation=True")
+        v = self.wire_speed_limit
+        if v is not None and not (isinstance(v, int | float) and not isinstance(v, bool)
+                                  and math.isfinite(v) and v > 0):
+            raise ValueError(f"wire_speed_limit must be None or a finite speed > 0 (m/s), "
+                             f"got {v!r}")
         if self.clock_floor is not None:  # refused by name unless a command policy's clock
             clock_floor_action(self, self.clock_floor)
         if not isinstance(self.stop_hold, bool):
@@ -506,7 +518,8 @@ def action_dim(config: EnvConfig) -> int:
 # for every controller it compares. tests/test_env.py checks each field is in one list.
 POLICY_KEYS = ("control_dt", "residual_scale", "residual_speed_limit", "gait_modulation",
                "modulation_scale", "clock_floor", "stop_hold", "turn_feedforward",
-               "walking_scale", "turn", "privileged", "wire_margin", "obs_noise_drum_pos",
+               "wire_speed_limit", "walking_scale", "turn", "privileged", "wire_margin",
+               "obs_noise_drum_pos",
                "obs_noise_drum_vel", "obs_noise_tension", "obs_latency_steps",
                "history_steps", "mirror_half_cycle", "robot", "robot_features", "commands",
                "command_forward_max", "command_yaw_rate_max", "design")

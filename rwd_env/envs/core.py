@@ -195,6 +195,8 @@ class WireDriveCore:
         self.command = np.zeros((n, 2))
         # asked to move since the reset (stop_hold holds a stop, not a start)
         self.walked = np.zeros(n, dtype=bool)
+        # each robot's last wire commands (m): where EnvConfig.wire_speed_limit moves from
+        self.last_wire = np.zeros((n, 4))
         self._command_set = np.zeros(n, dtype=bool)
         self._command_every = max(1, int(round(c.command_period / c.control_dt)))
         # the torso's pose (x, y, yaw unwrapped) over the last gait period, for the
@@ -383,6 +385,7 @@ class WireDriveCore:
             self._draw_commands(rows, rngs)
         ol = self.open_loop(rows)
         self.sim.reset(rows, qpos, ol)
+        self.last_wire[rows] = ol
         self._memo.clear()
         self.start_pos[rows] = self.sim.torso_pos()[rows]
         self.heading[rows] = self.sim.torso_rpy()[rows, 2]  # commanded heading: where it faces
@@ -533,7 +536,7 @@ class WireDriveCore:
               "_radius", "_force_limit", "_corr_const", "_corr_stretch", "_robot_obs",
               "_physics", "command", "_command_set", "_track_buf", "_track_count",
               "_heading_ref", "_pos_ref", "_speed_lp", "_hold_anchor", "_goal", "_goal_heading",
-              "_goal_on", "_goal_pose_hist", "_goal_still", "walked")
+              "_goal_on", "_goal_pose_hist", "_goal_still", "walked", "last_wire")
     _OBS_STATE = ("_lag", "_count", "_motor_hist", "_action_hist", "prev_action", "mirrored")
 
     def get_state(self, rows: Sequence[int]) -> dict:
@@ -601,7 +604,9 @@ class WireDriveCore:
                          (lambda tau: self.correction_at(rows, tau)) if self.corrected
                          else None, previous=self.obs.prev_action[rows],
                          walk=self.command[rows] if c.commands else None,
-                         walked=self.walked[rows] if c.commands else None)
+                         walked=self.walked[rows] if c.commands else None,
+                         last_wire=self.last_wire[rows])
+        self.last_wire[rows] = wc.wire
         a = wc.action
         self.tau[rows] = wc.tau
         self.turn_now[rows] = wc.turn
