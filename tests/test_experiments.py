@@ -1728,3 +1728,28 @@ def test_command_balance_refuses_a_bound_of_too_few_samples_before_any_walk(tmp_
         command_balance.main(["--samples", "2", "--robots", "2", "--out", str(tmp_path / "cb")])
     assert "samples must be an int >= 3, got 2" in capsys.readouterr().err
     assert not (tmp_path / "cb").exists()
+
+
+def test_the_probes_wire_governor_is_the_envs_wire_speed_limit():
+    """``wire V`` adds EnvConfig.wire_speed_limit=V to the controller's env keys; the
+    other governors leave them as they are."""
+    g = _probes_script("governors")
+
+    class Inner:
+        name, run_dir, cfg = "inner", None, None
+
+        def env_kwargs(self):
+            return {"commands": True}
+
+    assert g.Governed(Inner(), "wire", 0.05).env_kwargs() == {
+        "commands": True, "wire_speed_limit": 0.05}
+    assert g.Governed(Inner(), "tension", 100.0).env_kwargs() == {"commands": True}
+
+
+def test_the_probes_governors_refuse_a_wire_speed_that_is_not_positive(tmp_path, capsys):
+    g = _probes_script("governors")
+    with pytest.raises(SystemExit):
+        g.main(["--policy", str(REPO / "policies/floor_command_goal"), "--wire", "0",
+                "--out", str(tmp_path / "g")])
+    assert "--wire must be a speed > 0 m/s, got 0.0" in capsys.readouterr().err
+    assert not (tmp_path / "g").exists()

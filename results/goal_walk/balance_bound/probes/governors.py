@@ -8,7 +8,9 @@ measured (the gait clock's floor at 0.5 and the held stop), bare and under each 
   same x its margin below, within [0, ``RELIEF_MAX``], and is paid out through the
   policy's wire residual (relief / residual_scale added to it; the residual's speed limit
   and clip then apply as to the policy's own);
-- ``ceiling S``: the gait clock's walking scale capped at S (the clock action clipped).
+- ``ceiling S``: the gait clock's walking scale capped at S (the clock action clipped);
+- ``wire V``: each wire command moved at most V m/s from the last, plan and residual
+  together (``EnvConfig.wire_speed_limit``, as the runner's ``--wire-speed-limit``).
 
 Per controller and governor: the robots whose walk pulled a wire to 120 N, the control
 periods above 120 N and how long each excursion lasted, the walking scale, the drum speed
@@ -17,7 +19,7 @@ and the feet on the floor at those periods against all periods, and the balance 
 
     python results/goal_walk/balance_bound/probes/governors.py --robots 100 \\
         --seed 500000 --policy runs/ps3/policies/heavyn3m_s11 \\
-        --policy policies/floor_command_goal --tension 100 --ceiling 1.0 --ceiling 0.8 \\
+        --policy policies/floor_command_goal --tension 100 --ceiling 1.0 --wire 0.05 \\
         --out results/goal_walk/balance_bound/probes/val/governors
 
 Writes ``governors.{md,json}`` under ``--out``.
@@ -41,6 +43,7 @@ SCRIPT = "results/goal_walk/balance_bound/probes/governors.py"
 SAFE_N = 120.0  # N: the safe tension the probes are counted against (0.6 x 200 N)
 RELIEF_GAIN = 0.5 / WIRE_STIFFNESS  # m per N per period: half the excess of a rigid wire
 RELIEF_MAX = 0.015  # m: the command clamp's margin (EnvConfig.wire_margin)
+MOVED_FROM_S = 5.0  # s: the ground covered is counted from here to the walk's end (ground.py)
 
 
 def relief_step(relief: np.ndarray, tension: np.ndarray, limit: float) -> np.ndarray:
@@ -67,18 +70,19 @@ def excursions(over: np.ndarray) -> list[int]:
 
 
 class Governed(Controller):
-    """``inner`` (a Controller) with one governor: ``kind`` None, "tension" or "ceiling"
-    at ``value`` (N or a walking scale); it records each step's tension and walking
-    scale."""
+    """``inner`` (a Controller) with one governor: ``kind`` None, "tension", "ceiling"
+    or "wire" at ``value`` (N, a walking scale or m/s)."""
 
     def __init__(self, inner: Controller, kind: str | None, value: float | None):
-        if kind not in (None, "tension", "ceiling"):
-            raise ValueError(f"kind must be None, 'tension' or 'ceiling', got {kind!r}")
+        if kind not in (None, "tension", "ceiling", "wire"):
+            raise ValueError(f"kind must be None, 'tension', 'ceiling' or 'wire', got "
+                             f"{kind!r}")
         self.inner, self.kind, self.value = inner, kind, value
         self.name, self.run_dir, self.cfg = inner.name, inner.run_dir, inner.cfg
 
     def env_kwargs(self) -> dict:
-        return self.inner.env_kwargs()
+        kw = self.inner.env_kwargs()
+        return {**kw, "wire_speed_limit": self.value} if self.kind == "wire" else kw
 
     def bind(self, core) -> None:
         self.core = core
@@ -101,7 +105,7 @@ def walk(policy: Path, kind: str | None, value: float | None, seeds: list[int]) 
         raise ValueError(f"{policy}: expected a command policy with gait modulation")
     g = Governed(StopHeld(ClockGoverned(c, 0.5)), kind, value)
     cfg = EnvConfig(task="floor", domain_randomization=True, **g.env_kwargs())
-    tension, speed, feet, live, tau = [], [], [], [], []
+    tension, speed, feet, live, tau, xy = [], [], [], [], [], []
 
     def on_step(t, info, ended):
         sim = g.core.sim
@@ -110,6 +114,7 @@ def walk(policy: Path, kind: str | None, value: float | None, seeds: list[int]) 
         feet.append(sim.foot_contacts().sum(axis=1))
         tau.append(g.core.tau.copy())
         live.append(~ended)
+        xy.append(np.stack([info["x_position"], info["y_position"]], axis=1).copy())
 
     r = rollout(cfg, episode_steps("RemoteWireDrive-v0"), seeds=seeds, controller=g,
                 on_step=on_step)
@@ -120,6 +125,9 @@ def walk(policy: Path, kind: str | None, value: float | None, seeds: list[int]) 
     runs = excursions(over)
     walking = live & (scale > 0.05)
     e = r["episodes"]
+    xy = np.array(xy)  # a walk's info stays at its last step once it has ended
+    k0 = int(round(MOVED_FROM_S / cfg.control_dt))
+    moved = np.hypot(*(xy[-1] - xy[k0]).T)
 
     def mean(k):
         return float(np.mean([x[k] for x in e]))
@@ -137,7 +145,8 @@ def walk(policy: Path, kind: str | None, value: float | None, seeds: list[int]) 
             "one_foot_all": float(np.mean(feet[live] == 1)),
             "peak_N": float(max(x["peak_tension_N"] for x in e)),
             "roll_rad": mean("roll_rms_rad"), "pitch_rad": mean("pitch_rms_rad"),
-            "drag": mean("drag_fraction"), "fell": mean("fell")}
+            "drag": mean("drag_fraction"), "fell": mean("fell"),
+            "moved_m": float(np.median(moved))}
 
 
 def row(r: dict) -> str:
@@ -148,7 +157,8 @@ def row(r: dict) -> str:
             f"{r['periods_over']} | {r['one_period']} of {r['excursions']} | {so} / "
             f"{r['scale_walking']:.2f} | {ds} / {100 * r['drum_speed_all']:.1f} | {of} / "
             f"{100 * r['one_foot_all']:.0f} % | {r['peak_N']:.0f} | {r['roll_rad']:.3f} | "
-            f"{r['pitch_rad']:.3f} | {r['drag']:.3f} | {r['fell']:.2f} |")
+            f"{r['pitch_rad']:.3f} | {r['drag']:.3f} | {r['fell']:.2f} | "
+            f"{100 * r['moved_m']:.1f} |")
 
 
 def main(argv=None) -> int:
@@ -160,6 +170,8 @@ def main(argv=None) -> int:
                     help="a tension governor's limit (N); repeat for more")
     ap.add_argument("--ceiling", type=float, action="append", default=[], metavar="S",
                     help="a walking-scale ceiling; repeat for more")
+    ap.add_argument("--wire", type=float, action="append", default=[], metavar="V",
+                    help="a wire command speed limit (m/s); repeat for more")
     ap.add_argument("--out", type=Path, required=True)
     a = ap.parse_args(argv)
     if a.robots < 1:
@@ -170,9 +182,12 @@ def main(argv=None) -> int:
     for v in a.ceiling:
         if not 0 < v <= 2:
             ap.error(f"--ceiling must be a walking scale in (0, 2], got {v}")
+    for v in a.wire:
+        if not v > 0:
+            ap.error(f"--wire must be a speed > 0 m/s, got {v}")
     seeds = list(range(a.seed, a.seed + a.robots))
     govs = [(None, None)] + [("tension", v) for v in a.tension] \
-        + [("ceiling", v) for v in a.ceiling]
+        + [("ceiling", v) for v in a.ceiling] + [("wire", v) for v in a.wire]
     t0 = time.time()
     walks = [walk(p, k, v, seeds) for p in a.policy for k, v in govs]
     cmd = "python " + " ".join([SCRIPT] + [x.as_posix() if isinstance(x, Path) else x
@@ -186,18 +201,23 @@ def main(argv=None) -> int:
              f"clock's floor at 0.5 and the held stop. `tension L`: each wire paid out "
              f"through the residual while its true tension is above L N (an integral law, "
              f"{RELIEF_GAIN * 1e6:.0f} um per N a period, at most {RELIEF_MAX * 100:g} cm); "
-             f"`ceiling S`: the walking scale capped at S. Over {SAFE_N:g} N: control "
+             f"`ceiling S`: the walking scale capped at S; `wire V`: each wire command "
+             f"moved at most V m/s from the last (`EnvConfig.wire_speed_limit`). Over "
+             f"{SAFE_N:g} N: control "
              f"periods whose largest wire tension passed it; excursion: a run of such "
              f"periods in one walk. Walking scale: the gait clock's rate, the median over "
              f"the periods over {SAFE_N:g} N against the median over all periods with the "
              f"clock running (> 0.05). Drum speed: the fastest drum's, the median over the "
              f"periods over {SAFE_N:g} N against the median over all; one foot: the share "
-             f"of those periods, and of all, with one foot alone on the floor.", "",
+             f"of those periods, and of all, with one foot alone on the floor. Moved: the "
+             f"torso's straight distance from where it stood at {MOVED_FROM_S:g} s to where "
+             f"the walk ended.", "",
              f"| policy | governor | robots at {SAFE_N:g} N | periods over {SAFE_N:g} N | "
              "excursions one period long | walking scale, over / walking | drum speed, "
              "over / all [cm/s] | one foot down, over / all | peak [N] | "
-             "roll RMS [rad] | pitch RMS [rad] | swing-drag | falls |",
-             "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+             "roll RMS [rad] | pitch RMS [rad] | swing-drag | falls | moved after "
+             f"{MOVED_FROM_S:g} s, median [cm] |",
+             "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     lines += [row(r) for r in walks]
     a.out.mkdir(parents=True, exist_ok=True)
     (a.out / "governors.md").write_text("\n".join(lines) + "\n")
