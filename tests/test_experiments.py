@@ -1753,3 +1753,18 @@ def test_the_probes_governors_refuse_a_wire_speed_that_is_not_positive(tmp_path,
                 "--out", str(tmp_path / "g")])
     assert "--wire must be a speed > 0 m/s, got 0.0" in capsys.readouterr().err
     assert not (tmp_path / "g").exists()
+
+
+def test_the_probes_governors_figure_follows_the_robot_longest_over_the_safe_tension(
+        tmp_path):
+    """Of three robots, the second spends two live periods over 120 N in the bare walk,
+    the third one (and two more after its walk ended): the figure is of the second."""
+    g = _probes_script("governors")
+    ten = np.array([[100.0, 130.0, 90.0], [100.0, 125.0, 121.0], [100.0, 80.0, 150.0],
+                    [100.0, 80.0, 150.0]])
+    live = np.array([[1, 1, 1], [1, 1, 1], [1, 1, 0], [1, 1, 0]], dtype=bool)
+    walks = [{"policy": "p", "name": "p", "governor": gov,
+              "trace": {"tension_N": ten * f, "drum_speed": ten / 1e3, "live": live}}
+             for gov, f in (("none", 1.0), ("wire 0.05", 0.8))]
+    assert g.figure(walks, [7, 8, 9], tmp_path / "f.png", 0.02) == 8
+    assert (tmp_path / "f.png").stat().st_size > 0

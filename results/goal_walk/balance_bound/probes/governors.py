@@ -22,7 +22,7 @@ and the feet on the floor at those periods against all periods, and the balance 
         --policy policies/floor_command_goal --tension 100 --ceiling 1.0 --wire 0.05 \\
         --out results/goal_walk/balance_bound/probes/val/governors
 
-Writes ``governors.{md,json}`` under ``--out``.
+Writes ``governors.{md,json,png}`` under ``--out``.
 """
 
 import argparse
@@ -44,6 +44,7 @@ SAFE_N = 120.0  # N: the safe tension the probes are counted against (0.6 x 200 
 RELIEF_GAIN = 0.5 / WIRE_STIFFNESS  # m per N per period: half the excess of a rigid wire
 RELIEF_MAX = 0.015  # m: the command clamp's margin (EnvConfig.wire_margin)
 MOVED_FROM_S = 5.0  # s: the ground covered is counted from here to the walk's end (ground.py)
+WINDOW_S = 4.0  # s: the figure's window around the bare walk's highest tension
 
 
 def relief_step(relief: np.ndarray, tension: np.ndarray, limit: float) -> np.ndarray:
@@ -146,7 +147,48 @@ def walk(policy: Path, kind: str | None, value: float | None, seeds: list[int]) 
             "peak_N": float(max(x["peak_tension_N"] for x in e)),
             "roll_rad": mean("roll_rms_rad"), "pitch_rad": mean("pitch_rms_rad"),
             "drag": mean("drag_fraction"), "fell": mean("fell"),
-            "moved_m": float(np.median(moved))}
+            "moved_m": float(np.median(moved)),
+            # per control period and robot (not written): the figure's traces
+            "trace": {"tension_N": tension, "drum_speed": speed, "live": live}}
+
+
+def figure(walks: list[dict], seeds: list[int], path: Path, dt: float) -> int:
+    """The largest wire tension and the fastest drum's speed, period by period, over
+    ``WINDOW_S`` around the highest live period of one robot's bare walk, the first
+    policy's under each governor: the robot whose bare walk spent the most periods over
+    ``SAFE_N`` (the first on a tie). A walk's line stops where it ended. Returns that
+    robot's seed."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    first = [w for w in walks if w["policy"] == walks[0]["policy"]]
+    tr = first[0]["trace"]
+    i = int(np.argmax(((tr["tension_N"] > SAFE_N) & tr["live"]).sum(axis=0)))
+    k = int(np.argmax(np.where(tr["live"][:, i], tr["tension_N"][:, i], -np.inf)))
+    half = int(round(WINDOW_S / 2 / dt))
+    lo, hi = max(k - half, 0), min(k + half + 1, len(tr["tension_N"]))
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 5.5), sharex=True)
+    for j, w in enumerate(first):
+        t = np.arange(lo + 1, hi + 1) * dt
+        live = w["trace"]["live"][lo:hi, i]
+        style = dict(color="k", lw=1.6, zorder=1) if j == 0 else dict(lw=0.9, zorder=2)
+        for ax, key, f in ((a1, "tension_N", 1.0), (a2, "drum_speed", 100.0)):
+            y = np.where(live, f * w["trace"][key][lo:hi, i], np.nan)
+            ax.plot(t, y, marker=".", ms=2.5, label=w["governor"], **style)
+    a1.axhline(SAFE_N, color="k", ls="--", lw=0.8)
+    a1.set_ylabel("largest wire tension [N]")
+    a2.set_ylabel("fastest drum [cm/s]")
+    a2.set_xlabel("time [s] (one dot a control period)")
+    a1.legend(fontsize=8, ncol=len(first))
+    a1.set_title(f"{first[0]['name']}, robot {seeds[i]}: {WINDOW_S:g} s around its bare "
+                 f"walk's highest tension, under each governor (dashed: {SAFE_N:g} N)",
+                 fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return seeds[i]
 
 
 def row(r: dict) -> str:
@@ -220,6 +262,12 @@ def main(argv=None) -> int:
              "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     lines += [row(r) for r in walks]
     a.out.mkdir(parents=True, exist_ok=True)
+    seed = figure(walks, seeds, a.out / "governors.png", EnvConfig().control_dt)
+    lines += ["", f"`governors.png`: robot {seed}, the first policy's walk under each "
+              f"governor, {WINDOW_S:g} s around the bare walk's highest tension: the robot "
+              f"whose bare walk spent the most periods over {SAFE_N:g} N."]
+    for w in walks:
+        w.pop("trace")
     (a.out / "governors.md").write_text("\n".join(lines) + "\n")
     (a.out / "governors.json").write_text(json.dumps(
         {"command": cmd, "machine": machine, "seeds": seeds, "walks": walks}, indent=1))
