@@ -1768,3 +1768,14 @@ def test_the_probes_governors_figure_follows_the_robot_longest_over_the_safe_ten
              for gov, f in (("none", 1.0), ("wire 0.05", 0.8))]
     assert g.figure(walks, [7, 8, 9], tmp_path / "f.png", 0.02) == 8
     assert (tmp_path / "f.png").stat().st_size > 0
+
+
+def test_the_rebuild_comparison_takes_the_largest_figure_difference_by_seed():
+    c = _probes_script("rebuild/compare")
+    a = {"walks": [{"seed": 1, "roll": 0.5, "fell": 0.0}, {"seed": 2, "roll": 0.25,
+                                                          "fell": 1.0}]}
+    b = {"walks": [{"seed": 1, "roll": 0.5, "fell": 0.0}, {"seed": 2, "roll": 0.125,
+                                                          "fell": 1.0}]}
+    assert c.walk_difference(a, b) == 0.125
+    with pytest.raises(ValueError, match=r"the collections walk different seeds"):
+        c.walk_difference(a, {"walks": b["walks"][::-1]})
