@@ -1733,10 +1733,12 @@ def test_command_balance_refuses_a_bound_of_too_few_samples_before_any_walk(tmp_
 def test_the_probes_wire_governor_is_the_envs_wire_speed_limit():
     """``wire V`` adds EnvConfig.wire_speed_limit=V to the controller's env keys; the
     other governors leave them as they are."""
+    from rwd_env.envs.config import EnvConfig
+
     g = _probes_script("governors")
 
     class Inner:
-        name, run_dir, cfg = "inner", None, None
+        name, run_dir, cfg = "inner", None, EnvConfig()
 
         def env_kwargs(self):
             return {"commands": True}

@@ -36,7 +36,14 @@ from pathlib import Path
 import numpy as np
 
 from rwd_env.envs.config import EnvConfig
-from rwd_env.evaluation import ClockGoverned, Controller, StopHeld, episode_steps, rollout
+from rwd_env.evaluation import (
+    ClockGoverned,
+    Controller,
+    StopHeld,
+    WireSpeedLimited,
+    episode_steps,
+    rollout,
+)
 from rwd_env.params import WIRE_STIFFNESS
 
 SCRIPT = "results/goal_walk/balance_bound/probes/governors.py"
@@ -78,12 +85,13 @@ class Governed(Controller):
         if kind not in (None, "tension", "ceiling", "wire"):
             raise ValueError(f"kind must be None, 'tension', 'ceiling' or 'wire', got "
                              f"{kind!r}")
+        if kind == "wire":  # the evaluation's own wrapper, as evaluate.py walks it
+            inner = WireSpeedLimited(inner, value)
         self.inner, self.kind, self.value = inner, kind, value
         self.name, self.run_dir, self.cfg = inner.name, inner.run_dir, inner.cfg
 
     def env_kwargs(self) -> dict:
-        kw = self.inner.env_kwargs()
-        return {**kw, "wire_speed_limit": self.value} if self.kind == "wire" else kw
+        return self.inner.env_kwargs()
 
     def bind(self, core) -> None:
         self.core = core
