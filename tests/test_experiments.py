@@ -252,6 +252,47 @@ def test_goal_walk_stop_hold_sets_the_envs_key_and_is_in_its_command_and_json(tm
     assert "(`--stop-hold`)" in (tmp_path / "goal_walk.md").read_text()
 
 
+def test_goal_walk_wire_speed_limit_is_on_the_env_and_in_its_command_and_json(tmp_path):
+    """--wire-speed-limit walks the policy as WireSpeedLimited (the env's
+    wire_speed_limit); the flag is in the report's command, its sentence in the md and the
+    limit in the JSON, which a walk without it leaves out."""
+    from rwd_env.evaluation import Controller, WireSpeedLimited
+    from rwd_env.experiments import goal_walk as gw
+    from rwd_env.operator import Tracker
+
+    pdir = REPO / "policies" / "floor_command_goal"
+    ctrl = gw.SteeredController(WireSpeedLimited(Controller(pdir), 0.05), np.zeros((2, 2)),
+                                Tracker(), 0)
+    assert ctrl.env_kwargs()["wire_speed_limit"] == 0.05
+    for flags, want in ((["--wire-speed-limit", "0.05"], 0.05), ([], None)):
+        out = tmp_path / str(want)
+        assert gw.main(["--policy", str(pdir), "--robots", "2", "--seconds", "0.1",
+                        *flags, "--out", str(out)]) == 0
+        res = json.loads((out / "goal_walk.json").read_text())
+        md = (out / "goal_walk.md").read_text()
+        assert res.get("wire_speed_limit") == want
+        assert ("--wire-speed-limit 0.05 --seconds 0.1 " in res["command"]) == (want is not None)
+        assert ("at most 5 cm/s from the last (`wire_speed_limit`)" in md) == (want is not None)
+
+
+@pytest.mark.parametrize("flags, message", [
+    (["--steer-open-loop"], "--wire-speed-limit limits a policy's wire commands: it needs "
+                            "--policy"),
+    (["--policy", str(REPO / "policies" / "floor_command_goal")], "wire_speed_limit"),
+])
+def test_goal_walk_refuses_a_wire_speed_limit_it_cannot_apply(tmp_path, capsys, flags, message):
+    """The limit without a policy, and a negative limit, are refused by name before any walk."""
+    from rwd_env.experiments import goal_walk as gw
+
+    limit = "0.05" if "--steer-open-loop" in flags else "-0.05"
+    with pytest.raises(SystemExit):
+        gw.main([*flags, "--robots", "2", "--wire-speed-limit", limit,
+                 "--out", str(tmp_path / "gw")])
+    err = capsys.readouterr().err
+    assert message in err and (limit in err or "--steer-open-loop" in flags)
+    assert not (tmp_path / "gw").exists()
+
+
 def test_goal_walk_gives_each_robot_its_own_tracker_when_given_a_seed_each():
     """Robots on given physics (home pose, no randomisation) with one tracker seed each:
     robot 1's commands walking beside robot 0 are its commands walking alone with its

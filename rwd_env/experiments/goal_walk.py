@@ -48,7 +48,7 @@ import numpy as np
 
 from rwd_env.envs.action import clock_floor as governed_clock
 from rwd_env.envs.action import clock_floor_action
-from rwd_env.evaluation import TEST_SEED, Controller, mean_ci, rollout
+from rwd_env.evaluation import TEST_SEED, Controller, WireSpeedLimited, mean_ci, rollout
 from rwd_env.experiments.report import write_report
 from rwd_env.operator import (
     ARRIVED_M,
@@ -531,6 +531,20 @@ def clock_floor_note(floor: float | None) -> str:
                                      f"forward (`--clock-floor`)")
 
 
+def wire_limit(ctrl: Controller) -> float | None:
+    """m/s: the wire speed limit ``ctrl`` walks under (None: none, or not a policy)."""
+    cfg = getattr(ctrl, "cfg", None)
+    return None if cfg is None else cfg.wire_speed_limit
+
+
+def wire_speed_note(ctrl: Controller) -> str:
+    """The reports' clause on the wire speed limit the walk ran under ("" for none: the
+    policy's own, set in training or by ``--wire-speed-limit``)."""
+    limit = wire_limit(ctrl)
+    return "" if limit is None else (f"; each wire command moves at most {limit * 100:g} "
+                                     f"cm/s from the last (`wire_speed_limit`)")
+
+
 def _plot(res: dict, out: Path) -> None:
     import matplotlib
 
@@ -589,6 +603,10 @@ def main(argv=None) -> int:
                     help="while the operator's command is zero, hold the wires where they were "
                          "and the gait clock at its slowest (EnvConfig.stop_hold), instead of "
                          "the policy stepping in place")
+    ap.add_argument("--wire-speed-limit", type=float, default=None, metavar="M_S",
+                    help="--policy: each wire command moves at most this far a second from "
+                         "the last (EnvConfig.wire_speed_limit, the runner's flag of that "
+                         "name), replacing the policy's own")
     ap.add_argument("--linger", type=float, default=0.0, metavar="S",
                     help="s: a walk that settled (stood 1 s inside the stop radius) goes on "
                          "this long under the operator before its end is measured")
@@ -620,6 +638,8 @@ def main(argv=None) -> int:
         ap.error(f"need --linger >= 0 s, got {a.linger}")
     if not (math.isfinite(a.seconds) and a.seconds >= CONTROL_DT):
         ap.error(f"need --seconds >= {CONTROL_DT:g} (one control step), got {a.seconds}")
+    if a.wire_speed_limit is not None and a.policy is None:
+        ap.error("--wire-speed-limit limits a policy's wire commands: it needs --policy")
     steps = int(round(a.seconds / CONTROL_DT))
     operator = {"yaw_gain": a.yaw_gain, "slow_radius": a.slow_radius,
                 "ramp_to_stop": a.ramp_to_stop}
@@ -635,6 +655,8 @@ def main(argv=None) -> int:
             ctrl = CommandSampling(samples=a.samples, horizon=a.horizon)
         else:
             ctrl = OpenLoopSteering() if a.steer_open_loop else Controller(a.policy)
+            if a.wire_speed_limit is not None:
+                ctrl = WireSpeedLimited(ctrl, a.wire_speed_limit)
         res = run(ctrl, a.robots, a.seed, a.goal_seed, tracker, steps,
                   stop_radius=a.stop_radius, operator=operator, clock_floor=a.clock_floor,
                   stop_hold=a.stop_hold, linger=a.linger)
@@ -649,6 +671,8 @@ def main(argv=None) -> int:
            f"--policy {a.policy}")
     flags = operator_flags(a.yaw_gain, a.slow_radius, a.stop_radius, a.ramp_to_stop) \
         + clock_floor_flag(a.clock_floor) + (" --stop-hold" if a.stop_hold else "") \
+        + (f" --wire-speed-limit {a.wire_speed_limit:g}" if a.wire_speed_limit is not None
+           else "") \
         + (f" --linger {a.linger:g}" if a.linger else "") + tracker_flags(tracker)
     cmd = (f"{'MUJOCO_GL=egl ' if a.video else ''}python -m rwd_env.experiments.goal_walk "
            f"{who} --robots {a.robots} --seed {a.seed} --goal-seed {a.goal_seed}{flags}"
@@ -679,7 +703,7 @@ def main(argv=None) -> int:
         f"{a.slow_radius * 100:g} cm"
         f"{' (to zero forward at the stop radius)' if a.ramp_to_stop else ''} and stops it "
         f"within {a.stop_radius * 100:g} cm of its goal{clock_floor_note(a.clock_floor)}"
-        f"{stop_hold_note(a.stop_hold, a.linger)}.",
+        f"{stop_hold_note(a.stop_hold, a.linger)}{wire_speed_note(ctrl)}.",
         "",
         "| figure | value |", "|---|---:|",
         f"| ended within {ARRIVED_M * 100:.0f} cm of the goal | {within:.0%} |",
@@ -702,7 +726,10 @@ def main(argv=None) -> int:
                   "tracker": dataclasses.asdict(tracker), "summary": fig,
                   "operator": {**operator, "stop_radius": a.stop_radius},
                   "clock_floor": a.clock_floor, "stop_hold": a.stop_hold,
-                  "linger_s": a.linger})
+                  "linger_s": a.linger,
+                  # present only for a walk under a limit, so earlier reports stay current
+                  **({} if wire_limit(ctrl) is None else
+                     {"wire_speed_limit": wire_limit(ctrl)})})
     _plot(res, a.out)
     if a.video:
         goal = draw_goals(a.robots, res["room_m"], a.goal_seed)[0]
