@@ -552,3 +552,15 @@ def test_clock_governed_policy_applies_the_floor_to_the_drawn_command():
                                                              abs=1e-15)
     with pytest.raises(ValueError, match="not the open loop"):
         evaluate.ClockGoverned(evaluate.Controller(None), 0.5)
+
+
+def test_eval_bar_labels_break_long_controller_names_after_underscores():
+    """A bar's label puts the condition on its own line and breaks a controller name longer
+    than 14 characters after an underscore, keeping every character of the key."""
+    import evaluate
+
+    key = "floor_command_goal_hold_clock0.5_wire0.05/randomized"
+    label = evaluate.tick_label(key)
+    assert label == "floor_command_\ngoal_hold_\nclock0.5_\nwire0.05\nrandomized"
+    assert label.replace("_\n", "_").replace("\n", "/") == key
+    assert evaluate.tick_label("open_loop/nominal") == "open_loop\nnominal"

@@ -269,6 +269,24 @@ def balance_targets(name: str, base: dict, pol: dict, pair: dict, episodes: list
     return out + [""]
 
 
+def tick_label(key: str, width: int = 14) -> str:
+    """A bar's label for ``key`` (``controller/condition``): one line each, a name longer
+    than ``width`` characters broken after its underscores, so that long controller names
+    (``floor_command_goal_hold_clock0.5_wire0.05``) do not run into their neighbours'."""
+    lines = []
+    for part in key.split("/"):
+        line = ""
+        for piece in part.split("_"):
+            word = piece if line == "" else "_" + piece
+            if line and len(line) + len(word) > width:
+                lines.append(line + "_")
+                line = piece
+            else:
+                line += word
+        lines.append(line)
+    return "\n".join(lines)
+
+
 def _plot(summary: dict, metrics, out: Path) -> None:
     import matplotlib
 
@@ -281,7 +299,7 @@ def _plot(summary: dict, metrics, out: Path) -> None:
         means = [summary[k][m]["mean"] for k in keys]
         ci = [summary[k][m]["ci95"] for k in keys]
         ax.bar(range(len(keys)), means, yerr=ci, color=[f"C{i}" for i in range(len(keys))])
-        ax.set_xticks(range(len(keys)), [k.replace("/", "\n") for k in keys], fontsize=6)
+        ax.set_xticks(range(len(keys)), [tick_label(k) for k in keys], fontsize=6)
         ax.set_title(f"{label}\n[{unit}]", fontsize=8)
     fig.tight_layout()
     fig.savefig(out / "eval.png", dpi=110)
