@@ -554,8 +554,9 @@ def test_goal_bus_walks_the_same_robot_in_the_env_and_over_the_emulated_bus(tmp_
 
 def _spied_goal_bus(tmp_path, monkeypatch, flag, env_key, bus_key):
     """goal_bus for one robot and 1 s with ``flag``, recording the keyword ``env_key`` of
-    each env walk (goal_walk.run) and ``bus_key`` of each bus run: (what each saw, the
-    report's JSON, its --out)."""
+    each env walk (goal_walk.run; a callable: what it reads from the walk's arguments and
+    keywords) and ``bus_key`` of each bus run: (what each saw, the report's JSON, its
+    --out). ``flag``: one flag, or a list of them and their values."""
     import rwd_env.deploy.simrun as simrun
     from rwd_env.experiments import goal_bus
     from rwd_env.experiments import goal_walk as gw
@@ -564,7 +565,7 @@ def _spied_goal_bus(tmp_path, monkeypatch, flag, env_key, bus_key):
     env_run, bus_run = gw.run, simrun.run_over_emulated_bus
 
     def spy_env(*args, **kw):
-        seen["env"].append(kw.get(env_key))
+        seen["env"].append(env_key(args, kw) if callable(env_key) else kw.get(env_key))
         return env_run(*args, **kw)
 
     def spy_bus(*args, **kw):
@@ -575,7 +576,9 @@ def _spied_goal_bus(tmp_path, monkeypatch, flag, env_key, bus_key):
     monkeypatch.setattr(simrun, "run_over_emulated_bus", spy_bus)
     out = tmp_path / "gb"
     assert goal_bus.main(["--policy", str(REPO / "policies" / "floor_command_goal"),
-                          "--robots", "1", "--seconds", "1", flag, "--out", str(out)]) == 0
+                          "--robots", "1", "--seconds", "1",
+                          *([flag] if isinstance(flag, str) else flag),
+                          "--out", str(out)]) == 0
     return seen, json.loads((out / "goal_bus.json").read_text()), out
 
 
@@ -586,6 +589,20 @@ def test_goal_bus_stop_hold_reaches_every_walk(tmp_path, monkeypatch):
                                    "stop_hold")
     assert seen == {"env": [True, True], "bus": [True]}
     assert d["stop_hold"] is True and d["command"].endswith(f"--stop-hold --out {out}")
+
+
+def test_goal_bus_wire_speed_limit_reaches_every_walk(tmp_path, monkeypatch):
+    """goal_bus --wire-speed-limit 0.05: both env walks' policies walk under it
+    (WireSpeedLimited) and the runner is given it; the JSON, the Regenerate line and the md
+    say so."""
+    seen, d, out = _spied_goal_bus(
+        tmp_path, monkeypatch, ["--wire-speed-limit", "0.05"],
+        lambda args, kw: args[0].env_kwargs().get("wire_speed_limit"), "wire_speed_limit")
+    assert seen == {"env": [0.05, 0.05], "bus": [0.05]}
+    assert d["wire_speed_limit"] == 0.05
+    assert d["command"].endswith(f"--wire-speed-limit 0.05 --out {out}")
+    assert "at most 5 cm/s from the last (`--wire-speed-limit`)" in \
+        (out / "goal_bus.md").read_text()
 
 
 def test_goal_bus_ramp_to_stop_reaches_every_walks_operator(tmp_path, monkeypatch):

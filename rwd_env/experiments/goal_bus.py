@@ -47,7 +47,7 @@ from pathlib import Path
 import numpy as np
 
 from rwd_env.deploy.simrun import POSE_FEED_SEED as TRACKER_SEED
-from rwd_env.evaluation import Controller, mean_ci
+from rwd_env.evaluation import Controller, WireSpeedLimited, mean_ci
 from rwd_env.experiments import goal_walk as gw
 from rwd_env.experiments.report import write_report
 from rwd_env.operator import GoalOperator, Tracker, wrap
@@ -70,11 +70,13 @@ class NoiselessSensors(Controller):
 
 def run(policy: Path, robots: int, seed: int, goal_seed: int, seconds: float,
         ramp_to_stop: bool = False, clock_floor: float | None = None,
-        stop_hold: bool = False) -> dict:
+        stop_hold: bool = False, wire_speed_limit: float | None = None) -> dict:
     """Env and bus goal walks of ``policy`` on each drawn robot; ``ramp_to_stop``: every
     walk's operator (``GoalOperator.ramp_to_stop``), the env's and the runner's;
     ``clock_floor``: every walk's policy clock governed (``--clock-floor``); ``stop_hold``:
-    every walk's wires held at the operator's stop (``--stop-hold``)."""
+    every walk's wires held at the operator's stop (``--stop-hold``); ``wire_speed_limit``
+    (m/s): every walk's wire commands moved at most that far a second
+    (``--wire-speed-limit``: ``WireSpeedLimited`` in the env, the runner's own flag)."""
     from rwd_env.deploy.config import MotorConfig
     from rwd_env.deploy.simrun import run_over_emulated_bus
     from rwd_env.model import sample_params
@@ -84,14 +86,17 @@ def run(policy: Path, robots: int, seed: int, goal_seed: int, seconds: float,
     goals = gw.draw_goals(robots, gw.room_ahead(), goal_seed)
     steps = int(round(seconds / gw.CONTROL_DT))
     operator = {"ramp_to_stop": True} if ramp_to_stop else None
+
+    def limited(ctrl: Controller) -> Controller:
+        return ctrl if wire_speed_limit is None else WireSpeedLimited(ctrl, wire_speed_limit)
     # the env's walks side by side, robot k's tracker drawing what the bus run's draws
-    env = gw.run(NoiselessSensors(policy), robots, 0, goal_seed, Tracker(), steps=steps,
+    env = gw.run(limited(NoiselessSensors(policy)), robots, 0, goal_seed, Tracker(), steps=steps,
                  params=params, goals=goals,
                  tracker_seed=[TRACKER_SEED + k for k in range(robots)], operator=operator,
                  clock_floor=clock_floor, stop_hold=stop_hold)
     # the same walks with the sensor noise the policy was trained with (one draw): how far
     # apart an imperceptible difference puts the ends, with no bus in between
-    noisy = gw.run(Controller(policy), robots, 0, goal_seed, Tracker(), steps=steps,
+    noisy = gw.run(limited(Controller(policy)), robots, 0, goal_seed, Tracker(), steps=steps,
                    params=params, goals=goals,
                    tracker_seed=[TRACKER_SEED + k for k in range(robots)], operator=operator,
                    clock_floor=clock_floor, stop_hold=stop_hold)
@@ -104,7 +109,8 @@ def run(policy: Path, robots: int, seed: int, goal_seed: int, seconds: float,
                                   physics=params[k].to_dict(), commands="udp:0",
                                   goal=tuple(float(v) for v in env["world_goals"][k]),
                                   tracker=True, path=True, ramp_to_stop=ramp_to_stop,
-                                  clock_floor=clock_floor, stop_hold=stop_hold)
+                                  clock_floor=clock_floor, stop_hold=stop_hold,
+                                  wire_speed_limit=wire_speed_limit)
         sim = s["coupling"].sim
         end = gw.to_world(sim.torso_pos()[:2] - start[:2], -start[2])
         yaw = float(sim.torso_rpy()[2])
@@ -198,6 +204,9 @@ def main(argv=None) -> int:
     ap.add_argument("--stop-hold", action="store_true",
                     help="every walk's wires held where the operator stops it "
                          "(EnvConfig.stop_hold), the runner's included")
+    ap.add_argument("--wire-speed-limit", type=float, default=None, metavar="M_S",
+                    help="every walk's wire commands move at most this far a second from "
+                         "the last (EnvConfig.wire_speed_limit), the runner's included")
     ap.add_argument("--out", type=Path, default=Path("results/goal_walk/bus"))
     a = ap.parse_args(argv)
     if a.robots < 1 or not a.seconds >= 1.0:
@@ -205,7 +214,7 @@ def main(argv=None) -> int:
     t0 = time.time()
     try:
         res = run(a.policy, a.robots, a.seed, a.goal_seed, a.seconds, a.ramp_to_stop,
-                  a.clock_floor, a.stop_hold)
+                  a.clock_floor, a.stop_hold, a.wire_speed_limit)
     except ValueError as e:
         ap.error(str(e))
     rows = res["robots"]
@@ -222,8 +231,9 @@ def main(argv=None) -> int:
     cmd = (f"python -m rwd_env.experiments.goal_bus --policy {a.policy} --robots {a.robots} "
            f"--seed {a.seed} --goal-seed {a.goal_seed}{seconds}"
            f"{' --ramp-to-stop' if a.ramp_to_stop else ''}"
-           f"{gw.clock_floor_flag(a.clock_floor)}{' --stop-hold' if a.stop_hold else ''} "
-           f"--out {a.out}")
+           f"{gw.clock_floor_flag(a.clock_floor)}{' --stop-hold' if a.stop_hold else ''}"
+           f"{'' if a.wire_speed_limit is None else f' --wire-speed-limit {a.wire_speed_limit:g}'}"
+           f" --out {a.out}")
 
     def cm(x):
         m, ci = mean_ci(x)
@@ -247,7 +257,10 @@ def main(argv=None) -> int:
         f"{gw.STOP_RADIUS * 100:g} cm of its goal"
         + (", its forward command falling to zero at the stop (`--ramp-to-stop`)"
            if a.ramp_to_stop else "") + gw.clock_floor_note(a.clock_floor)
-        + gw.stop_hold_note(a.stop_hold) + ".", "",
+        + gw.stop_hold_note(a.stop_hold)
+        + ("" if a.wire_speed_limit is None else
+           f"; each wire command moves at most {a.wire_speed_limit * 100:g} cm/s from the "
+           f"last (`--wire-speed-limit`)") + ".", "",
         "Each walk's end against its goal:", "",
         "| walk | within 3 cm | distance to the goal [cm] |", "|---|---:|---:|",
         f"| env, no sensor noise (the reference) | {np.mean(env_err <= gw.ARRIVED_M):.0%} | "
@@ -274,7 +287,10 @@ def main(argv=None) -> int:
                  {"command": cmd, "machine": platform.platform(), "robots": rows,
                   "seed": a.seed, "goal_seed": a.goal_seed, "seconds": a.seconds,
                   "ramp_to_stop": a.ramp_to_stop, "clock_floor": a.clock_floor,
-                  "stop_hold": a.stop_hold})
+                  "stop_hold": a.stop_hold,
+                  # present only for walks under a limit, so earlier reports stay current
+                  **({} if a.wire_speed_limit is None else
+                     {"wire_speed_limit": a.wire_speed_limit})})
     _plot(res, a.out)
     return 0
 
