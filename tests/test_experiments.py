@@ -1279,6 +1279,35 @@ def test_stop_oracle_cli_refuses_bad_arguments(argv, match, capsys):
     assert match in capsys.readouterr().err
 
 
+def test_command_tracking_wire_speed_limit_is_in_its_command_md_and_json(tmp_path,
+                                                                       monkeypatch):
+    """--wire-speed-limit walks the policy as WireSpeedLimited; the flag is in the report's
+    command, its sentence in the md and the limit in the JSON; without --policy it is
+    refused by name."""
+    from rwd_env.experiments import command_tracking as ct
+
+    seen = []
+    run = ct.run
+
+    def spy(policy, *args, **kw):
+        seen.append(policy.env_kwargs().get("wire_speed_limit"))
+        return run(policy, *args, steps=10, **{k: v for k, v in kw.items() if k != "steps"})
+
+    monkeypatch.setattr(ct, "run", spy)
+    out = tmp_path / "ct"
+    assert ct.main(["--policy", str(REPO / "policies" / "floor_command_goal"), "--robots",
+                    "4", "--bins", "2", "--wire-speed-limit", "0.05", "--out", str(out)]) == 0
+    d = json.loads((out / "command_tracking.json").read_text())
+    assert seen == [0.05] and d["wire_speed_limit"] == 0.05
+    assert d["command"].endswith(f"--bins 2 --wire-speed-limit 0.05 --out {out}")
+    assert "at most 5 cm/s from the last (`wire_speed_limit`)" in \
+        (out / "command_tracking.md").read_text()
+    with pytest.raises(SystemExit):
+        ct.main(["--mpc", "--robots", "4", "--bins", "2", "--wire-speed-limit", "0.05",
+                 "--out", str(tmp_path / "no")])
+    assert not (tmp_path / "no").exists()
+
+
 def test_command_tracking_ranges_of_bins_recover_the_grids_ranges():
     """The bin centres of a 3 x 3 grid over forward [0, 0.04] m/s and yaw [-0.05, 0.05]
     rad/s give back 0.04 m/s and 0.1 rad/s; one yaw bin (centre 0) is refused."""

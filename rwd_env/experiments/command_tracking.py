@@ -23,11 +23,12 @@ from pathlib import Path
 
 import numpy as np
 
-from rwd_env.evaluation import TEST_SEED, Controller, rollout
+from rwd_env.evaluation import TEST_SEED, Controller, WireSpeedLimited, rollout
 from rwd_env.experiments.goal_walk import (
     CommandedController,
     clock_floor_flag,
     clock_floor_note,
+    wire_speed_note,
 )
 from rwd_env.experiments.report import write_report
 from rwd_env.params import CONTROL_DT
@@ -144,18 +145,26 @@ def main(argv=None) -> int:
     ap.add_argument("--clock-floor", type=float, default=None, metavar="SCALE",
                     help="the policy's gait clock runs at this walking scale or faster while "
                          "the command asks it forward (rwd_env.envs.action.clock_floor)")
+    ap.add_argument("--wire-speed-limit", type=float, default=None, metavar="M_S",
+                    help="--policy: each wire command moves at most this far a second from "
+                         "the last (EnvConfig.wire_speed_limit, the runner's flag of that "
+                         "name), replacing the policy's own")
     ap.add_argument("--out", type=Path, default=Path("results/goal_walk"))
     a = ap.parse_args(argv)
     if a.robots < a.bins ** 2 or a.bins < 1:
         ap.error(f"need --bins >= 1 and --robots >= bins^2, got {a.bins}, {a.robots}")
+    if a.wire_speed_limit is not None and a.policy is None:
+        ap.error("--wire-speed-limit limits a policy's wire commands: it needs --policy")
     t0 = time.time()
     if a.mpc:
         from rwd_env.mpc import CommandSampling
 
         pol = CommandSampling(samples=a.samples, horizon=a.horizon)
-    else:
-        pol = Controller(a.policy)
     try:
+        if not a.mpc:
+            pol = Controller(a.policy)
+            if a.wire_speed_limit is not None:
+                pol = WireSpeedLimited(pol, a.wire_speed_limit)
         res = run(pol, a.robots, a.seed, a.bins, clock_floor=a.clock_floor)
     except ValueError as e:
         ap.error(str(e))
@@ -164,14 +173,15 @@ def main(argv=None) -> int:
     who = f"--mpc --samples {a.samples} --horizon {a.horizon}" if a.mpc else \
         f"--policy {a.policy}"
     cmd = (f"python -m rwd_env.experiments.command_tracking {who} --robots "
-           f"{a.robots} --seed {a.seed} --bins {a.bins}{clock_floor_flag(a.clock_floor)} "
-           f"--out {a.out}")
+           f"{a.robots} --seed {a.seed} --bins {a.bins}{clock_floor_flag(a.clock_floor)}"
+           f"{'' if a.wire_speed_limit is None else f' --wire-speed-limit {a.wire_speed_limit:g}'}"
+           f" --out {a.out}")
     lines = [f"Regenerate: `{cmd}`",
              f"Machine: {platform.platform()}, {os.cpu_count()} cores; {time.time() - t0:.0f} s. "
              f"{a.robots} randomised robots (env seeds {a.seed}..{a.seed + a.robots - 1}), one "
              f"fixed command each at a bin's centre; speeds over each gait period after the "
              f"first; RMS errors as a fraction of each range (forward {fr * 100:g} cm/s, yaw "
-             f"rate {yr:g} rad/s){clock_floor_note(a.clock_floor)}.", "",
+             f"rate {yr:g} rad/s){clock_floor_note(a.clock_floor)}{wire_speed_note(pol)}.", "",
              "| forward [cm/s] | yaw rate [rad/s] | robots | forward walked [cm/s] | "
              "yaw rate walked [rad/s] | forward RMS error / range | yaw RMS error / range | "
              "falls |", "|---:|---:|---:|---:|---:|---:|---:|---:|"]
@@ -188,7 +198,9 @@ def main(argv=None) -> int:
                   f"{'met' if worst <= 0.3 else '**not met**'} (worst {worst:.2f})."]
     write_report(a.out, "command_tracking", "\n".join(lines),
                  {"command": cmd, "machine": platform.platform(), "clock_floor": a.clock_floor,
-                  **res})
+                  # present only for walks under a limit, so earlier reports stay current
+                  **({} if a.wire_speed_limit is None else
+                     {"wire_speed_limit": a.wire_speed_limit}), **res})
     return 0
 
 
