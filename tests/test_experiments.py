@@ -1421,10 +1421,10 @@ def test_goal_targets_reads_each_figure_from_its_source(tmp_path):
 
 
 def test_goal_targets_names_a_missing_source(tmp_path):
-    from rwd_env.experiments.goal_targets import figures
+    from rwd_env.experiments.goal_targets import SOURCES, figures
 
     _targets_tree(tmp_path)
-    (tmp_path / "goal_walk/stop_hold/bus/goal_bus.json").unlink()
+    (tmp_path / SOURCES["bus"][0]).unlink()
     with pytest.raises(FileNotFoundError, match="bus: .*goal_bus.json is missing"):
         figures(tmp_path)
 

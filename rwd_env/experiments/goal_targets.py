@@ -8,11 +8,12 @@ deployable stack reaches on the test robots next to what a controller that reads
 true state reaches (the stop oracle, ``stop_oracle``; the steering bound,
 ``rwd_env.mpc.CommandSampling``), so that a target beyond the bound reads as such:
 
-- the goal walk: ``policies/floor_command_goal`` with ``--clock-floor 0.5 --stop-hold`` on
-  300 test goals (env seeds 900000+ and 900100+): the share within 3 cm, the heading error
-  of the robots that ended there, the speed along the path against the open loop's, falls;
-  the same walk with a perfect tracker (the true pose every control step, ``goal_walk
-  --tracker-hz 50 --tracker-latency 0 --tracker-noise 0 --tracker-yaw-noise 0``);
+- the goal walk: ``policies/floor_command_goal`` with ``--clock-floor 0.5 --stop-hold
+  --wire-speed-limit 0.05`` (``STACK``) on 300 test goals (env seeds 900000+ and 900100+):
+  the share within 3 cm, the heading error of the robots that ended there, the speed along
+  the path against the open loop's, falls; the walk without the wire speed limit with a
+  perfect tracker (the true pose every control step, ``goal_walk --tracker-hz 50
+  --tracker-latency 0 --tracker-noise 0 --tracker-yaw-noise 0``);
 - fixed commands (``command_tracking``): the worst bin's RMS error over the command range;
 - balance under the env's random commands (``training/evaluate.py``, the same test seeds):
   roll, pitch and swing-drag paired against ``policies/floor``; beside it the balance
@@ -39,20 +40,24 @@ from rwd_env.operator import ARRIVED_M
 
 # the committed runs each figure is read from, relative to --results
 SOURCES = {
-    "walk": ("goal_walk/stop_hold/test/hold/goal_walk.json",
-             "goal_walk/stop_hold/test/more/hold/goal_walk.json"),
+    "walk": ("goal_walk/wire_limit/test/hold/goal_walk.json",
+             "goal_walk/wire_limit/test/more/hold/goal_walk.json"),
     "oracle": ("goal_walk/stop_oracle/stop_oracle.json",
                "goal_walk/stop_oracle/more/stop_oracle.json"),
     "oracle_heading": ("goal_walk/stop_oracle/heading/stop_oracle.json",),
     "perfect_tracker": ("goal_walk/tracker/perfect/goal_walk.json",
                         "goal_walk/tracker/more/perfect/goal_walk.json"),
     "bound": ("goal_walk/bound/goal_walk.json",),
-    "tracking": ("goal_walk/clock_floor/floor_command_goal/command_tracking.json",),
+    "tracking": ("goal_walk/wire_limit/test/tracking/command_tracking.json",),
     "bound_tracking": ("goal_walk/bound/command_tracking.json",),
-    "balance": ("goal_walk/stop_hold/balance/eval.json",),
+    "balance": ("goal_walk/wire_limit/test/balance/eval.json",),
     "balance_bound": ("goal_walk/balance_bound/command_balance.json",),
-    "bus": ("goal_walk/stop_hold/bus/goal_bus.json",),
+    "bus": ("goal_walk/wire_limit/test/bus/goal_bus.json",),
 }
+# the deployable stack the walk, tracking, balance and bus sources ran (the true-state
+# bounds beside them ran without the wire speed limit: results/goal_walk/wire_limit/)
+STACK = ("`policies/floor_command_goal` with `--clock-floor 0.5 --stop-hold "
+         "--wire-speed-limit 0.05`")
 BALANCE = (("roll_rms_rad", "roll RMS [rad]"), ("pitch_rms_rad", "pitch RMS [rad]"),
            ("drag_fraction", "swing-drag [fraction of the swing]"))
 BUS_TOL_M = 0.01  # issue 28: the bus's end within 1 cm of the env's own
@@ -226,9 +231,9 @@ def main(argv=None) -> int:
     src = "; ".join(f"`{k}`: " + ", ".join(f"`{p}`" for p in v) for k, v in SOURCES.items())
     lines = [f"Regenerate: `{cmd}` (reads the committed runs; walks nothing)",
              f"Machine: {platform.platform()} (for reading; each source names its own). "
-             "The deployable stack: `policies/floor_command_goal` with `--clock-floor 0.5 "
-             "--stop-hold`, the simulated tracker and operator. Balance: met where the paired "
-             "difference's 95 % interval reaches zero or below.", "", *table(fig), "",
+             f"The deployable stack: {STACK}, the simulated tracker and operator (the "
+             "true-state bounds ran without the wire speed limit). Balance: met where the "
+             "paired difference's 95 % interval reaches zero or below.", "", *table(fig), "",
              f"Sources, under `{a.results}/`: {src}."]
     write_report(a.out, "targets", "\n".join(lines),
                  {"command": cmd, "machine": platform.platform(),
