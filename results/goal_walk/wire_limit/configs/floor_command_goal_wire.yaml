@@ -2,9 +2,10 @@
 # each wire command moved at most 0.05 m/s from the last (EnvConfig.wire_speed_limit), the
 # limit that holds policies/floor_command_goal's wires under 120 N when it only walks under
 # it (results/goal_walk/balance_bound/probes/val/governors/). Everything else is that
-# file's. Seeds 11, 12, 13, each from policies/floor_command (the recipe's seeds 12 and 13
-# started from their own first stages, runs/cmd/policies/cmd_ft_s12 and _s13, which are no
-# longer on disk): python training/train.py --config
+# file's. Seeds 11 and 12 (13 was stopped at 250k steps for a same-machine control), each
+# from policies/floor_command (the recipe's seeds 12 and 13 started from their own first
+# stages, runs/cmd/policies/cmd_ft_s12 and _s13, which are no longer on disk). The
+# policies are committed (results/goal_walk/wire_limit/policies/): python training/train.py --config
 # results/goal_walk/wire_limit/configs/floor_command_goal_wire.yaml --run-name goalw_sS
 # --seed S --policies-dir runs/wl/policies --results-dir runs/wl/results --no-progress
 # (results/goal_walk/wire_limit/README.md).
