@@ -275,21 +275,21 @@ def test_goal_walk_wire_speed_limit_is_on_the_env_and_in_its_command_and_json(tm
         assert ("at most 5 cm/s from the last (`wire_speed_limit`)" in md) == (want is not None)
 
 
-@pytest.mark.parametrize("flags, message", [
-    (["--steer-open-loop"], "--wire-speed-limit limits a policy's wire commands: it needs "
-                            "--policy"),
-    (["--policy", str(REPO / "policies" / "floor_command_goal")], "wire_speed_limit"),
+@pytest.mark.parametrize("who, limit, message", [
+    (["--steer-open-loop"], "0.05", "--wire-speed-limit limits a policy's wire commands: it "
+                                    "needs --policy"),
+    (["--policy", str(REPO / "policies" / "floor_command_goal")], "-0.05",
+     "wire_speed_limit must be None or a finite speed > 0 (m/s), got -0.05"),
 ])
-def test_goal_walk_refuses_a_wire_speed_limit_it_cannot_apply(tmp_path, capsys, flags, message):
+def test_goal_walk_refuses_a_wire_speed_limit_it_cannot_apply(tmp_path, capsys, who, limit,
+                                                              message):
     """The limit without a policy, and a negative limit, are refused by name before any walk."""
     from rwd_env.experiments import goal_walk as gw
 
-    limit = "0.05" if "--steer-open-loop" in flags else "-0.05"
     with pytest.raises(SystemExit):
-        gw.main([*flags, "--robots", "2", "--wire-speed-limit", limit,
+        gw.main([*who, "--robots", "2", "--wire-speed-limit", limit,
                  "--out", str(tmp_path / "gw")])
-    err = capsys.readouterr().err
-    assert message in err and (limit in err or "--steer-open-loop" in flags)
+    assert message in capsys.readouterr().err
     assert not (tmp_path / "gw").exists()
 
 
@@ -601,7 +601,7 @@ def test_goal_bus_wire_speed_limit_reaches_every_walk(tmp_path, monkeypatch):
     assert seen == {"env": [0.05, 0.05], "bus": [0.05]}
     assert d["wire_speed_limit"] == 0.05
     assert d["command"].endswith(f"--wire-speed-limit 0.05 --out {out}")
-    assert "at most 5 cm/s from the last (`--wire-speed-limit`)" in \
+    assert "at most 5 cm/s from the last (`wire_speed_limit`)" in \
         (out / "goal_bus.md").read_text()
 
 

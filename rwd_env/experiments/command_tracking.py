@@ -28,6 +28,7 @@ from rwd_env.experiments.goal_walk import (
     CommandedController,
     clock_floor_flag,
     clock_floor_note,
+    wire_speed_flag,
     wire_speed_note,
 )
 from rwd_env.experiments.report import write_report
@@ -174,14 +175,14 @@ def main(argv=None) -> int:
         f"--policy {a.policy}"
     cmd = (f"python -m rwd_env.experiments.command_tracking {who} --robots "
            f"{a.robots} --seed {a.seed} --bins {a.bins}{clock_floor_flag(a.clock_floor)}"
-           f"{'' if a.wire_speed_limit is None else f' --wire-speed-limit {a.wire_speed_limit:g}'}"
-           f" --out {a.out}")
+           f"{wire_speed_flag(a.wire_speed_limit)} --out {a.out}")
     lines = [f"Regenerate: `{cmd}`",
              f"Machine: {platform.platform()}, {os.cpu_count()} cores; {time.time() - t0:.0f} s. "
              f"{a.robots} randomised robots (env seeds {a.seed}..{a.seed + a.robots - 1}), one "
              f"fixed command each at a bin's centre; speeds over each gait period after the "
              f"first; RMS errors as a fraction of each range (forward {fr * 100:g} cm/s, yaw "
-             f"rate {yr:g} rad/s){clock_floor_note(a.clock_floor)}{wire_speed_note(pol)}.", "",
+             f"rate {yr:g} rad/s){clock_floor_note(a.clock_floor)}"
+             f"{wire_speed_note(a.wire_speed_limit)}.", "",
              "| forward [cm/s] | yaw rate [rad/s] | robots | forward walked [cm/s] | "
              "yaw rate walked [rad/s] | forward RMS error / range | yaw RMS error / range | "
              "falls |", "|---:|---:|---:|---:|---:|---:|---:|---:|"]

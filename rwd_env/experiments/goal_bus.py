@@ -232,8 +232,7 @@ def main(argv=None) -> int:
            f"--seed {a.seed} --goal-seed {a.goal_seed}{seconds}"
            f"{' --ramp-to-stop' if a.ramp_to_stop else ''}"
            f"{gw.clock_floor_flag(a.clock_floor)}{' --stop-hold' if a.stop_hold else ''}"
-           f"{'' if a.wire_speed_limit is None else f' --wire-speed-limit {a.wire_speed_limit:g}'}"
-           f" --out {a.out}")
+           f"{gw.wire_speed_flag(a.wire_speed_limit)} --out {a.out}")
 
     def cm(x):
         m, ci = mean_ci(x)
@@ -257,10 +256,7 @@ def main(argv=None) -> int:
         f"{gw.STOP_RADIUS * 100:g} cm of its goal"
         + (", its forward command falling to zero at the stop (`--ramp-to-stop`)"
            if a.ramp_to_stop else "") + gw.clock_floor_note(a.clock_floor)
-        + gw.stop_hold_note(a.stop_hold)
-        + ("" if a.wire_speed_limit is None else
-           f"; each wire command moves at most {a.wire_speed_limit * 100:g} cm/s from the "
-           f"last (`--wire-speed-limit`)") + ".", "",
+        + gw.stop_hold_note(a.stop_hold) + gw.wire_speed_note(a.wire_speed_limit) + ".", "",
         "Each walk's end against its goal:", "",
         "| walk | within 3 cm | distance to the goal [cm] |", "|---|---:|---:|",
         f"| env, no sensor noise (the reference) | {np.mean(env_err <= gw.ARRIVED_M):.0%} | "

@@ -537,10 +537,14 @@ def wire_limit(ctrl: Controller) -> float | None:
     return None if cfg is None else cfg.wire_speed_limit
 
 
-def wire_speed_note(ctrl: Controller) -> str:
-    """The reports' clause on the wire speed limit the walk ran under ("" for none: the
-    policy's own, set in training or by ``--wire-speed-limit``)."""
-    limit = wire_limit(ctrl)
+def wire_speed_flag(limit: float | None) -> str:
+    """The command line's ``--wire-speed-limit`` flag for ``limit`` m/s ("" for none)."""
+    return "" if limit is None else f" --wire-speed-limit {limit:g}"
+
+
+def wire_speed_note(limit: float | None) -> str:
+    """The reports' clause on the wire speed limit (m/s) a walk ran under ("" for none), to
+    end their setting's sentence with."""
     return "" if limit is None else (f"; each wire command moves at most {limit * 100:g} "
                                      f"cm/s from the last (`wire_speed_limit`)")
 
@@ -671,8 +675,7 @@ def main(argv=None) -> int:
            f"--policy {a.policy}")
     flags = operator_flags(a.yaw_gain, a.slow_radius, a.stop_radius, a.ramp_to_stop) \
         + clock_floor_flag(a.clock_floor) + (" --stop-hold" if a.stop_hold else "") \
-        + (f" --wire-speed-limit {a.wire_speed_limit:g}" if a.wire_speed_limit is not None
-           else "") \
+        + wire_speed_flag(a.wire_speed_limit) \
         + (f" --linger {a.linger:g}" if a.linger else "") + tracker_flags(tracker)
     cmd = (f"{'MUJOCO_GL=egl ' if a.video else ''}python -m rwd_env.experiments.goal_walk "
            f"{who} --robots {a.robots} --seed {a.seed} --goal-seed {a.goal_seed}{flags}"
@@ -703,7 +706,7 @@ def main(argv=None) -> int:
         f"{a.slow_radius * 100:g} cm"
         f"{' (to zero forward at the stop radius)' if a.ramp_to_stop else ''} and stops it "
         f"within {a.stop_radius * 100:g} cm of its goal{clock_floor_note(a.clock_floor)}"
-        f"{stop_hold_note(a.stop_hold, a.linger)}{wire_speed_note(ctrl)}.",
+        f"{stop_hold_note(a.stop_hold, a.linger)}{wire_speed_note(wire_limit(ctrl))}.",
         "",
         "| figure | value |", "|---|---:|",
         f"| ended within {ARRIVED_M * 100:.0f} cm of the goal | {within:.0%} |",
