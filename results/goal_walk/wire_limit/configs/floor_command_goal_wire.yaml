@@ -8,7 +8,11 @@
 # policies are committed (results/goal_walk/wire_limit/policies/): python training/train.py --config
 # results/goal_walk/wire_limit/configs/floor_command_goal_wire.yaml --run-name goalw_sS
 # --seed S --policies-dir runs/wl/policies --results-dir runs/wl/results --no-progress
-# (results/goal_walk/wire_limit/README.md).
+# (results/goal_walk/wire_limit/README.md). What it gave (validation, 100 + 100 goals within
+# 3 cm): seed 11 44 % and 48 %, seed 12 72 % and 52 %, against policies/floor_command_goal
+# walked under the limit 86 % and 73 % (its seed 11 trained again without the limit on the
+# same machine kind came out bit for bit that policy); slower, wandering about the goal;
+# not adopted.
 env_id: RemoteWireDrive-v0
 total_timesteps: 1000000
 init_from: policies/floor_command

@@ -4,8 +4,11 @@
 # file trained to 4M steps) with floor_command_goal.yaml's goal episodes (half of them an
 # operator on the true pose walking to a goal, goal_progress 200, goal_inside 2) and each
 # wire command moved at most 0.05 m/s from the last (EnvConfig.wire_speed_limit). Why:
-# heavyn3m_s11 balances nearer policies/floor than policies/floor_command_goal does, and the
-# limit removes what its balance cost in tension; it was never trained to stop at a goal.
+# heavyn3m_s11 pitches and drags nearer policies/floor than policies/floor_command_goal
+# does, and the limit removes what that cost in tension; it was never trained to stop at a
+# goal. What it gave (validation): swing-drag +0.097 +- 0.012 against policies/floor
+# (policies/floor_command_goal under the limit: +0.212), pitch +0.084, no wire at 120 N,
+# but 42 % and 29 % of the goals within 3 cm (86 %, 73 %); not adopted.
 # python training/train.py --config results/goal_walk/wire_limit/configs/heavy_goal_wire.yaml
 # --run-name heavygw_s11 --seed 11 --policies-dir runs/wl/policies --results-dir
 # runs/wl/results --no-progress (results/goal_walk/wire_limit/README.md).
