@@ -1268,9 +1268,45 @@ def test_stop_oracle_writes_its_report_with_the_command(tmp_path):
     assert (tmp_path / "stop_oracle.png").stat().st_size > 0
 
 
+def test_stop_oracle_copies_of_a_wire_limited_policy_carry_its_limit():
+    """Under a wire speed limit tight enough to act (1 mm/s), the walks differ from the
+    unlimited ones, and each stopped copy still stands where its robot does a horizon
+    later, to the last bit: the copies carry the limit and each wire's last command."""
+    from rwd_env.evaluation import Controller, WireSpeedLimited
+    from rwd_env.experiments import stop_oracle as so
+    from rwd_env.operator import Tracker
+
+    policy = Controller(REPO / "policies" / "floor_command_goal")
+    args = {"steps": 40, "within": 1.0, "tol": 1.0, "horizon": 10, "every": 1}
+    free = so.run(policy, 2, 500000, 2828, Tracker(), **args)
+    held = so.run(WireSpeedLimited(policy, 0.001), 2, 500000, 2828, Tracker(), **args)
+    assert [row["checked_m"] for row in held["robots"]] == [0.0, 0.0]
+    assert [row["stopped"] for row in held["robots"]] == [True, True]
+    assert not np.array_equal(held["plain"]["paths"], free["plain"]["paths"])
+
+
+def test_stop_oracle_wire_speed_limit_is_in_its_command_md_and_json(tmp_path):
+    from rwd_env.experiments import stop_oracle as so
+
+    pdir = REPO / "policies" / "floor_command_goal"
+    for flags, want in ((["--wire-speed-limit", "0.05"], 0.05), ([], None)):
+        out = tmp_path / str(want)
+        so.main(["--policy", str(pdir), "--robots", "2", "--seconds", "0.1", *flags,
+                 "--out", str(out)])
+        res = json.loads((out / "stop_oracle.json").read_text())
+        md = (out / "stop_oracle.md").read_text()
+        assert res.get("wire_speed_limit") == want
+        assert (" --wire-speed-limit 0.05 --within " in res["command"]) == (want is not None)
+        assert ("at most 5 cm/s from the last (`wire_speed_limit`)" in md) == \
+            (want is not None)
+
+
 @pytest.mark.parametrize("argv, match", [(["--robots", "1"], "--robots must be >= 2"),
                                          (["--linger", "-1"], "--linger must be"),
-                                         (["--horizon", "0"], "--horizon must be at least")])
+                                         (["--horizon", "0"], "--horizon must be at least"),
+                                         (["--wire-speed-limit", "-0.05"],
+                                          "wire_speed_limit must be None or a finite speed > "
+                                          "0 (m/s), got -0.05")])
 def test_stop_oracle_cli_refuses_bad_arguments(argv, match, capsys):
     from rwd_env.experiments import stop_oracle as so
 

@@ -42,7 +42,7 @@ from pathlib import Path
 
 import numpy as np
 
-from rwd_env.evaluation import TEST_SEED, Controller, mean_ci, still_walking
+from rwd_env.evaluation import TEST_SEED, Controller, WireSpeedLimited, mean_ci, still_walking
 from rwd_env.experiments import goal_walk as gw
 from rwd_env.experiments.report import write_report
 from rwd_env.operator import Tracker, planar_pose, wrap
@@ -299,6 +299,10 @@ def main(argv=None) -> int:
                     help="both walks: a settled walk goes on S s before its end is measured "
                          "(goal_walk --linger)")
     ap.add_argument("--every", type=int, default=EVERY, help="control steps between looks")
+    ap.add_argument("--wire-speed-limit", type=float, default=None, metavar="M_S",
+                    help="both walks and the oracle's copies: each wire command moves at most "
+                         "this far a second from the last (goal_walk --wire-speed-limit), "
+                         "replacing the policy's own")
     ap.add_argument("--seconds", type=float, default=gw.STEPS * CONTROL_DT,
                     help="the longest walk, s")
     ap.add_argument("--out", type=Path, default=Path("results/goal_walk/stop_oracle"))
@@ -318,6 +322,8 @@ def main(argv=None) -> int:
     t0 = time.time()
     try:
         policy = Controller(a.policy)
+        if a.wire_speed_limit is not None:
+            policy = WireSpeedLimited(policy, a.wire_speed_limit)
         res = run(policy, a.robots, a.seed, a.goal_seed, Tracker(),
                   int(round(a.seconds / CONTROL_DT)), a.clock_floor, a.within, a.tol, horizon,
                   a.every, a.linger, a.heading_tol)
@@ -327,7 +333,8 @@ def main(argv=None) -> int:
     fig = summarise(res)
     cmd = (f"python -m rwd_env.experiments.stop_oracle --policy {a.policy.as_posix()} "
            f"--robots {a.robots} --seed {a.seed} --goal-seed {a.goal_seed}"
-           f"{gw.clock_floor_flag(a.clock_floor)} --within {a.within:g} --tol {a.tol:g}"
+           f"{gw.clock_floor_flag(a.clock_floor)}{gw.wire_speed_flag(a.wire_speed_limit)}"
+           f" --within {a.within:g} --tol {a.tol:g}"
            f"{'' if a.heading_tol is None else f' --heading-tol {a.heading_tol:g}'} "
            f"--horizon {a.horizon:g} --every {a.every} --seconds {a.seconds:g}"
            f"{f' --linger {a.linger:g}' if a.linger else ''} "
@@ -343,7 +350,8 @@ def main(argv=None) -> int:
         f"`goal_walk` draws them), the goal walk's tracker and operator, walks up to "
         f"{a.seconds:g} s, the wires held at a zero command (`--stop-hold`)"
         f"{gw.stop_hold_note(False, a.linger)}"
-        f"{gw.clock_floor_note(a.clock_floor)}. The oracle: while a robot is within "
+        f"{gw.clock_floor_note(a.clock_floor)}{gw.wire_speed_note(gw.wire_limit(policy))}"
+        f". The oracle: while a robot is within "
         f"{100 * a.within:g} cm of its goal, every {a.every} control steps a copy of it "
         f"(true physics and state) is stopped and run {a.horizon:g} s on; the first stop "
         f"whose copy ends within {100 * a.tol:g} cm of the goal"
@@ -392,6 +400,9 @@ def main(argv=None) -> int:
                   "horizon_s": a.horizon, "every": a.every, "walk_s": a.seconds,
                   "linger_s": a.linger,
                   "goal_seed": a.goal_seed, "copy_steps": res["copy_steps"], "figures": fig,
+                  # present only for walks under a limit, so earlier reports stay current
+                  **({} if gw.wire_limit(policy) is None else
+                     {"wire_speed_limit": gw.wire_limit(policy)}),
                   "robots": [{**o, "goal": r["goal"], "plain_error_m": p["error_m"],
                               "walk_error_m": r["error_m"], "plain_end": p["end"],
                               "walk_end": r["end"], "fell": r["fell"]}
