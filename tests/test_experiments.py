@@ -1253,6 +1253,18 @@ def test_stop_oracle_summary_pairs_the_two_walks():
     assert fig["checked_max_m"] == 0.0 and fig["checked_robots"] == 2
 
 
+def test_stop_oracle_figure_counts_the_share_within_3_cm_as_the_table_does():
+    """The titles' shares come from each robot's error_m, not from its drawn (rounded)
+    end: a stop whose end is drawn 3.01 cm off but whose error is 2.999 cm counts."""
+    from rwd_env.experiments.stop_oracle import within_shares
+
+    res = {"plain": {"robots": [{"error_m": 0.031, "end": [0.2301, 0.0]},
+                                {"error_m": 0.01, "end": [0.21, 0.0]}]},
+           "robots": [{"error_m": 0.02999, "end": [0.2301, 0.0]},
+                      {"error_m": 0.04, "end": [0.24, 0.0]}]}
+    assert within_shares(res) == {"plain walk": 0.5, "with the stop oracle": 0.5}
+
+
 def test_stop_oracle_writes_its_report_with_the_command(tmp_path):
     from rwd_env.experiments import stop_oracle as so
 
@@ -1454,6 +1466,38 @@ def test_goal_targets_reads_each_figure_from_its_source(tmp_path):
         "drag_fraction": {"diff": 0.05, "ci": 0.01}, "forward_error": 0.25, "yaw_error": 0.6}}
     assert f["bus"] == {"robots": 2, "within_1cm": 1, "mean_to_env_m": pytest.approx(0.0175),
                         "noise_to_env_m": pytest.approx(0.03), "torque_left_on": 1}
+
+
+def test_goal_targets_reads_each_sources_wire_speed_limit(tmp_path):
+    """The limit is read from a JSON's wire_speed_limit key or, failing it, from its
+    command's flag; a source with neither ran without one; the header says which."""
+    from rwd_env.experiments import goal_targets as gt
+
+    _targets_tree(tmp_path)
+    for k in (0, 1):
+        p = tmp_path / gt.SOURCES["walk"][k]
+        p.write_text(json.dumps({**json.loads(p.read_text()), "wire_speed_limit": 0.05}))
+    _edit_source(tmp_path, "balance", lambda d: d.update(
+        command="python training/evaluate.py --stop-hold --wire-speed-limit 0.05"))
+    limits = gt.wire_limits(tmp_path)
+    assert (limits["walk"], limits["balance"], limits["bound"], limits["bus"]) == \
+        (0.05, 0.05, None, None)
+    assert gt.limits_sentence({"walk": 0.05, "balance": 0.05, "bound": None}) == (
+        "Sources run under the wire speed limit of 5 cm/s: `walk`, `balance`; without a "
+        "wire speed limit: `bound`.")
+    gt.main(["--results", str(tmp_path), "--out", str(tmp_path / "out")])
+    assert "under the wire speed limit of 5 cm/s: `walk`, `balance`; without a wire speed " \
+        "limit: `oracle`" in (tmp_path / "out" / "targets.md").read_text()
+
+
+def test_goal_targets_refuses_a_source_whose_files_ran_under_different_limits(tmp_path):
+    from rwd_env.experiments import goal_targets as gt
+
+    _targets_tree(tmp_path)
+    _edit_source(tmp_path, "walk", lambda d: d.update(wire_speed_limit=0.05))
+    with pytest.raises(ValueError, match="walk: its files ran under different wire speed "
+                                         "limits .*: 0.05, .*: None"):
+        gt.figures(tmp_path)
 
 
 def test_goal_targets_names_a_missing_source(tmp_path):

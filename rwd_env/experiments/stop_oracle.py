@@ -199,6 +199,15 @@ def run(policy: Controller, robots: int, seed: int, goal_seed: int, tracker: Tra
     return {"plain": plain, "oracle": res, "robots": rows, "copy_steps": o.copy_steps}
 
 
+def within_shares(res: dict) -> dict[str, float]:
+    """The share of each walk within 3 cm of its goal, from its robots' ``error_m`` (as the
+    table counts them), not from their drawn ends: an oracle's stop ends at the 3 cm edge,
+    where the ends' rounding to 0.1 mm would move some across it."""
+    return {name: float(np.mean([r["error_m"] <= gw.ARRIVED_M for r in rows]))
+            for name, rows in (("plain walk", res["plain"]["robots"]),
+                               ("with the stop oracle", res["robots"]))}
+
+
 def figure(res: dict, path: Path, lim_cm: float = 6.0) -> None:
     """Each walk's ends against their goals from above (start frame: heading up, + left
     drawn left), with the 1, 2 and 3 cm circles; ends beyond ``lim_cm`` drawn on the
@@ -209,6 +218,7 @@ def figure(res: dict, path: Path, lim_cm: float = 6.0) -> None:
     import matplotlib.pyplot as plt
 
     goals = np.array([r["goal"] for r in res["plain"]["robots"]])
+    shares = within_shares(res)
     walks = {"plain walk": np.array([r["end"] for r in res["plain"]["robots"]]),
              "with the stop oracle": np.array([r["end"] for r in res["robots"]])}
     fig, axes = plt.subplots(1, 2, figsize=(9, 5.0), sharex=True, sharey=True)
@@ -222,8 +232,7 @@ def figure(res: dict, path: Path, lim_cm: float = 6.0) -> None:
         ax.scatter(d[~far, 1], d[~far, 0], s=12, alpha=0.7)
         ax.scatter(d[far, 1], d[far, 0], s=18, marker="x", color="tab:red",
                    label=f"beyond {lim_cm:g} cm ({far.sum()})")
-        within = np.mean(np.hypot(*(ends - goals).T) <= gw.ARRIVED_M)
-        ax.set_title(f"{name}: {100 * within:.0f}% within 3 cm")
+        ax.set_title(f"{name}: {100 * shares[name]:.0f}% within 3 cm")
         ax.set_xlabel("lateral, + left [cm]")
         ax.set_aspect("equal")
         ax.grid(alpha=0.3)
