@@ -11,9 +11,10 @@ true state reaches (the stop oracle, ``stop_oracle``; the steering bound,
 - the goal walk: ``policies/floor_command_goal`` with ``--clock-floor 0.5 --stop-hold
   --wire-speed-limit 0.05`` (``STACK``) on 300 test goals (env seeds 900000+ and 900100+):
   the share within 3 cm, the heading error of the robots that ended there, the speed along
-  the path against the open loop's, falls; the walk without the wire speed limit with a
-  perfect tracker (the true pose every control step, ``goal_walk --tracker-hz 50
-  --tracker-latency 0 --tracker-noise 0 --tracker-yaw-noise 0``);
+  the path against the open loop's, falls; the same walk with a perfect tracker (the true
+  pose every control step, ``goal_walk --tracker-hz 50 --tracker-latency 0 --tracker-noise
+  0 --tracker-yaw-noise 0``) and with the stop oracle, both under the stack's wire speed
+  limit (the steering and balance bounds plan their own wire commands, without it);
 - fixed commands (``command_tracking``): the worst bin's RMS error over the command range;
 - balance under the env's random commands (``training/evaluate.py``, the same test seeds):
   roll, pitch and swing-drag paired against ``policies/floor``; beside it the balance
@@ -23,7 +24,8 @@ true state reaches (the stop oracle, ``stop_oracle``; the steering bound,
   how far one draw of sensor noise moves the env's own end.
 
 A figure is only as current as the file it is read from: each row names it, and that
-file names the command that regenerates it. Writes ``<out>/targets.{md,json}``.
+file names the command that regenerates it. Which sources ran under a wire speed limit is
+read from each (``wire_limits``) and said above the table. Writes ``<out>/targets.{md,json}``.
 """
 
 from __future__ import annotations
@@ -31,6 +33,7 @@ from __future__ import annotations
 import argparse
 import json
 import platform
+import re
 from pathlib import Path
 
 import numpy as np
@@ -42,11 +45,11 @@ from rwd_env.operator import ARRIVED_M
 SOURCES = {
     "walk": ("goal_walk/wire_limit/test/hold/goal_walk.json",
              "goal_walk/wire_limit/test/more/hold/goal_walk.json"),
-    "oracle": ("goal_walk/stop_oracle/stop_oracle.json",
-               "goal_walk/stop_oracle/more/stop_oracle.json"),
-    "oracle_heading": ("goal_walk/stop_oracle/heading/stop_oracle.json",),
-    "perfect_tracker": ("goal_walk/tracker/perfect/goal_walk.json",
-                        "goal_walk/tracker/more/perfect/goal_walk.json"),
+    "oracle": ("goal_walk/wire_limit/test/stop_oracle/stop_oracle.json",
+               "goal_walk/wire_limit/test/more/stop_oracle/stop_oracle.json"),
+    "oracle_heading": ("goal_walk/wire_limit/test/stop_oracle/heading/stop_oracle.json",),
+    "perfect_tracker": ("goal_walk/wire_limit/test/perfect/goal_walk.json",
+                        "goal_walk/wire_limit/test/more/perfect/goal_walk.json"),
     "bound": ("goal_walk/bound/goal_walk.json",),
     "tracking": ("goal_walk/wire_limit/test/tracking/command_tracking.json",),
     "bound_tracking": ("goal_walk/bound/command_tracking.json",),
@@ -54,8 +57,8 @@ SOURCES = {
     "balance_bound": ("goal_walk/balance_bound/command_balance.json",),
     "bus": ("goal_walk/wire_limit/test/bus/goal_bus.json",),
 }
-# the deployable stack the walk, tracking, balance and bus sources ran (the true-state
-# bounds beside them ran without the wire speed limit: results/goal_walk/wire_limit/)
+# the deployable stack the walk, tracking, balance and bus sources ran (which sources ran
+# under its wire speed limit is read from each: wire_limits)
 STACK = ("`policies/floor_command_goal` with `--clock-floor 0.5 --stop-hold "
          "--wire-speed-limit 0.05`")
 BALANCE = (("roll_rms_rad", "roll RMS [rad]"), ("pitch_rms_rad", "pitch RMS [rad]"),
@@ -72,6 +75,43 @@ def _load(root: Path, key: str) -> list[dict]:
                                     f"docs/steering.md gives for it)")
         out.append(json.loads(p.read_text()))
     return out
+
+
+def wire_limit_of(run: dict) -> float | None:
+    """m/s: the wire speed limit one source's run walked under: its JSON's
+    ``wire_speed_limit`` (the walks that record it), else its command's
+    ``--wire-speed-limit`` (``training/evaluate.py``'s), else None (none)."""
+    if run.get("wire_speed_limit") is not None:
+        return float(run["wire_speed_limit"])
+    m = re.search(r"--wire-speed-limit (\S+)", run.get("command", ""))
+    return None if m is None else float(m.group(1))
+
+
+def wire_limits(root: Path) -> dict[str, float | None]:
+    """Per source (``SOURCES``' keys) the wire speed limit its runs walked under (m/s; None:
+    none); refused where a source's files ran under different limits."""
+    out = {}
+    for key, rels in SOURCES.items():
+        got = [wire_limit_of(run) for run in _load(root, key)]
+        if len(set(got)) > 1:
+            raise ValueError(f"{key}: its files ran under different wire speed limits "
+                             f"({', '.join(f'{r}: {g}' for r, g in zip(rels, got, strict=True))})"
+                             f"; a target read from them would mix two stacks")
+        out[key] = got[0]
+    return out
+
+
+def limits_sentence(limits: dict[str, float | None]) -> str:
+    """Which sources ran under the wire speed limit and which without it, for the table's
+    header."""
+    parts = []
+    for lim in sorted({v for v in limits.values() if v is not None}):
+        keys = ", ".join(f"`{k}`" for k, v in limits.items() if v == lim)
+        parts.append(f"under the wire speed limit of {lim * 100:g} cm/s: {keys}")
+    free = ", ".join(f"`{k}`" for k, v in limits.items() if v is None)
+    if free:
+        parts.append(f"without a wire speed limit: {free}")
+    return "Sources run " + "; ".join(parts) + "."
 
 
 def worst_bin(tracking: dict) -> float:
@@ -156,6 +196,7 @@ def figures(root: Path) -> dict:
         "bus": {"robots": len(to_env), "within_1cm": int((to_env <= BUS_TOL_M).sum()),
                 "mean_to_env_m": float(to_env.mean()), "noise_to_env_m": float(noisy.mean()),
                 "torque_left_on": torqued},
+        "wire_speed_limit": wire_limits(root),
     }
 
 
@@ -231,8 +272,8 @@ def main(argv=None) -> int:
     src = "; ".join(f"`{k}`: " + ", ".join(f"`{p}`" for p in v) for k, v in SOURCES.items())
     lines = [f"Regenerate: `{cmd}` (reads the committed runs; walks nothing)",
              f"Machine: {platform.platform()} (for reading; each source names its own). "
-             f"The deployable stack: {STACK}, the simulated tracker and operator (the "
-             "true-state bounds ran without the wire speed limit). Balance: met where the "
+             f"The deployable stack: {STACK}, the simulated tracker and operator. "
+             f"{limits_sentence(fig['wire_speed_limit'])} Balance: met where the "
              "paired difference's 95 % interval reaches zero or below.", "", *table(fig), "",
              f"Sources, under `{a.results}/`: {src}."]
     write_report(a.out, "targets", "\n".join(lines),
