@@ -564,3 +564,15 @@ def test_eval_bar_labels_break_long_controller_names_after_underscores():
     assert label == "floor_command_\ngoal_hold_\nclock0.5_\nwire0.05\nrandomized"
     assert label.replace("_\n", "_").replace("\n", "/") == key
     assert evaluate.tick_label("open_loop/nominal") == "open_loop\nnominal"
+
+
+def test_eval_bars_past_three_are_numbered_and_named_in_a_legend():
+    import evaluate
+
+    few = ["open_loop/nominal", "floor/nominal", "floor_command/nominal"]
+    assert evaluate.bar_ticks(few) == ([evaluate.tick_label(k) for k in few], [])
+    many = few + ["floor_command_goal_hold_clock0.5_wire0.05/randomized"]
+    ticks, legend = evaluate.bar_ticks(many)
+    assert ticks == ["1", "2", "3", "4"]
+    assert legend == ["1: open_loop/nominal", "2: floor/nominal", "3: floor_command/nominal",
+                      "4: floor_command_goal_hold_clock0.5_wire0.05/randomized"]

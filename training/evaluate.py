@@ -287,21 +287,43 @@ def tick_label(key: str, width: int = 14) -> str:
     return "\n".join(lines)
 
 
+MAX_NAMED_BARS = 3  # more bars than this to a panel: numbered, a legend names them
+
+
+def bar_ticks(keys: list[str]) -> tuple[list[str], list[str]]:
+    """(each bar's tick label, the legend's lines) for bars of ``keys``: up to
+    ``MAX_NAMED_BARS`` bars are labelled with their wrapped keys (``tick_label``) and need
+    no legend; more are numbered from 1, and the legend gives each number's whole key."""
+    if len(keys) <= MAX_NAMED_BARS:
+        return [tick_label(k) for k in keys], []
+    return [str(i + 1) for i in range(len(keys))], [f"{i + 1}: {k}" for i, k in
+                                                    enumerate(keys)]
+
+
 def _plot(summary: dict, metrics, out: Path) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, len(metrics), figsize=(2.6 * len(metrics), 3.6))
     keys = list(summary)
+    ticks, legend = bar_ticks(keys)
+    rows = -(-len(legend) // 4)  # the legend's rows, four entries a row
+    fig, axes = plt.subplots(1, len(metrics), figsize=(2.6 * len(metrics), 3.6 + 0.2 * rows))
     for ax, (m, label, unit, _) in zip(axes, metrics, strict=True):
         means = [summary[k][m]["mean"] for k in keys]
         ci = [summary[k][m]["ci95"] for k in keys]
         ax.bar(range(len(keys)), means, yerr=ci, color=[f"C{i}" for i in range(len(keys))])
-        ax.set_xticks(range(len(keys)), [tick_label(k) for k in keys], fontsize=6)
+        ax.set_xticks(range(len(keys)), ticks, fontsize=6)
         ax.set_title(f"{label}\n[{unit}]", fontsize=8)
-    fig.tight_layout()
+    if legend:
+        from matplotlib.patches import Patch
+
+        fig.legend([Patch(color=f"C{i}") for i in range(len(keys))], legend, loc="lower center",
+                   ncol=4, fontsize=8, frameon=False)
+        fig.tight_layout(rect=(0, 0.2 * rows / (3.6 + 0.2 * rows) + 0.02, 1, 1))
+    else:
+        fig.tight_layout()
     fig.savefig(out / "eval.png", dpi=110)
     plt.close(fig)
 
