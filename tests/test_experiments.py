@@ -13,6 +13,8 @@ from rwd_env.params import PhysicsParams
 from rwd_env.sysid import CALIBRATION_WALKING_SCALE
 
 REPO = Path(__file__).resolve().parents[1]
+# a policy trained under a wire speed limit of its own (0.05 m/s, EnvConfig.wire_speed_limit)
+GOALW = REPO / "results" / "goal_walk" / "wire_limit" / "policies" / "goalw_s11"
 
 
 def test_identify_all_resumes_from_its_cache_and_redoes_a_changed_robot(tmp_path,
@@ -601,6 +603,27 @@ def test_goal_bus_wire_speed_limit_reaches_every_walk(tmp_path, monkeypatch):
     assert seen == {"env": [0.05, 0.05], "bus": [0.05]}
     assert d["wire_speed_limit"] == 0.05
     assert d["command"].endswith(f"--wire-speed-limit 0.05 --out {out}")
+    assert "at most 5 cm/s from the last (`wire_speed_limit`)" in \
+        (out / "goal_bus.md").read_text()
+
+
+def test_goal_bus_records_a_policys_own_wire_speed_limit(tmp_path):
+    """A policy trained under a limit (goalw_s11's 0.05 m/s) walks under it without the
+    flag, on the bus too: the md's sentence and the JSON say so; the command has no flag.
+    (A copy, exported: the runner reads policy.onnx, which the committed probe lacks.)"""
+    import shutil
+
+    from rwd_env.experiments import goal_bus
+    from rwd_env.export import export
+
+    pdir = tmp_path / "goalw_s11"
+    shutil.copytree(GOALW, pdir)
+    export(pdir)
+    out = tmp_path / "gb"
+    assert goal_bus.main(["--policy", str(pdir), "--robots", "1", "--seconds", "1",
+                          "--out", str(out)]) == 0
+    d = json.loads((out / "goal_bus.json").read_text())
+    assert d["wire_speed_limit"] == 0.05 and "--wire-speed-limit" not in d["command"]
     assert "at most 5 cm/s from the last (`wire_speed_limit`)" in \
         (out / "goal_bus.md").read_text()
 
@@ -1354,6 +1377,23 @@ def test_command_tracking_wire_speed_limit_is_in_its_command_md_and_json(tmp_pat
         ct.main(["--mpc", "--robots", "4", "--bins", "2", "--wire-speed-limit", "0.05",
                  "--out", str(tmp_path / "no")])
     assert not (tmp_path / "no").exists()
+
+
+def test_command_tracking_records_a_policys_own_wire_speed_limit(tmp_path, monkeypatch):
+    """A policy trained under a limit (goalw_s11's 0.05 m/s) walks under it without the
+    flag: the md's sentence and the JSON say so; the command has no flag."""
+    from rwd_env.experiments import command_tracking as ct
+
+    run = ct.run
+    monkeypatch.setattr(ct, "run", lambda policy, *args, **kw: run(
+        policy, *args, steps=10, **{k: v for k, v in kw.items() if k != "steps"}))
+    out = tmp_path / "ct"
+    assert ct.main(["--policy", str(GOALW), "--robots", "4", "--bins", "2",
+                    "--out", str(out)]) == 0
+    d = json.loads((out / "command_tracking.json").read_text())
+    assert d["wire_speed_limit"] == 0.05 and "--wire-speed-limit" not in d["command"]
+    assert "at most 5 cm/s from the last (`wire_speed_limit`)" in \
+        (out / "command_tracking.md").read_text()
 
 
 def test_command_tracking_ranges_of_bins_recover_the_grids_ranges():

@@ -28,6 +28,7 @@ from rwd_env.experiments.goal_walk import (
     CommandedController,
     clock_floor_flag,
     clock_floor_note,
+    wire_limit,
     wire_speed_flag,
     wire_speed_note,
 )
@@ -182,7 +183,7 @@ def main(argv=None) -> int:
              f"fixed command each at a bin's centre; speeds over each gait period after the "
              f"first; RMS errors as a fraction of each range (forward {fr * 100:g} cm/s, yaw "
              f"rate {yr:g} rad/s){clock_floor_note(a.clock_floor)}"
-             f"{wire_speed_note(a.wire_speed_limit)}.", "",
+             f"{wire_speed_note(wire_limit(pol))}.", "",
              "| forward [cm/s] | yaw rate [rad/s] | robots | forward walked [cm/s] | "
              "yaw rate walked [rad/s] | forward RMS error / range | yaw RMS error / range | "
              "falls |", "|---:|---:|---:|---:|---:|---:|---:|---:|"]
@@ -199,9 +200,10 @@ def main(argv=None) -> int:
                   f"{'met' if worst <= 0.3 else '**not met**'} (worst {worst:.2f})."]
     write_report(a.out, "command_tracking", "\n".join(lines),
                  {"command": cmd, "machine": platform.platform(), "clock_floor": a.clock_floor,
-                  # present only for walks under a limit, so earlier reports stay current
-                  **({} if a.wire_speed_limit is None else
-                     {"wire_speed_limit": a.wire_speed_limit}), **res})
+                  # present only for walks under a limit (the flag's or the policy's own),
+                  # so earlier reports stay current
+                  **({} if wire_limit(pol) is None else
+                     {"wire_speed_limit": wire_limit(pol)}), **res})
     return 0
 
 

@@ -76,7 +76,9 @@ def run(policy: Path, robots: int, seed: int, goal_seed: int, seconds: float,
     ``clock_floor``: every walk's policy clock governed (``--clock-floor``); ``stop_hold``:
     every walk's wires held at the operator's stop (``--stop-hold``); ``wire_speed_limit``
     (m/s): every walk's wire commands moved at most that far a second
-    (``--wire-speed-limit``: ``WireSpeedLimited`` in the env, the runner's own flag)."""
+    (``--wire-speed-limit``: ``WireSpeedLimited`` in the env, the runner's own flag).
+    ``"wire_speed_limit"`` in the result: the limit the walks ran under (that, or the
+    policy's own; None: none)."""
     from rwd_env.deploy.config import MotorConfig
     from rwd_env.deploy.simrun import run_over_emulated_bus
     from rwd_env.model import sample_params
@@ -96,7 +98,8 @@ def run(policy: Path, robots: int, seed: int, goal_seed: int, seconds: float,
                  clock_floor=clock_floor, stop_hold=stop_hold)
     # the same walks with the sensor noise the policy was trained with (one draw): how far
     # apart an imperceptible difference puts the ends, with no bus in between
-    noisy = gw.run(limited(Controller(policy)), robots, 0, goal_seed, Tracker(), steps=steps,
+    ctrl = limited(Controller(policy))
+    noisy = gw.run(ctrl, robots, 0, goal_seed, Tracker(), steps=steps,
                    params=params, goals=goals,
                    tracker_seed=[TRACKER_SEED + k for k in range(robots)], operator=operator,
                    clock_floor=clock_floor, stop_hold=stop_hold)
@@ -141,7 +144,7 @@ def run(policy: Path, robots: int, seed: int, goal_seed: int, seconds: float,
               f"{bus_err * 100:.1f} cm; ends {rows[-1]['bus_to_env_m'] * 100:.1f} cm apart",
               flush=True)
     return {"robots": rows, "env_paths": list(env["paths"]), "bus_paths": bus_paths,
-            "noisy_paths": list(noisy["paths"])}
+            "noisy_paths": list(noisy["paths"]), "wire_speed_limit": gw.wire_limit(ctrl)}
 
 
 PLOTTED = 8  # robots drawn, one panel each
@@ -256,7 +259,8 @@ def main(argv=None) -> int:
         f"{gw.STOP_RADIUS * 100:g} cm of its goal"
         + (", its forward command falling to zero at the stop (`--ramp-to-stop`)"
            if a.ramp_to_stop else "") + gw.clock_floor_note(a.clock_floor)
-        + gw.stop_hold_note(a.stop_hold) + gw.wire_speed_note(a.wire_speed_limit) + ".", "",
+        + gw.stop_hold_note(a.stop_hold) + gw.wire_speed_note(res["wire_speed_limit"])
+        + ".", "",
         "Each walk's end against its goal:", "",
         "| walk | within 3 cm | distance to the goal [cm] |", "|---|---:|---:|",
         f"| env, no sensor noise (the reference) | {np.mean(env_err <= gw.ARRIVED_M):.0%} | "
@@ -285,8 +289,8 @@ def main(argv=None) -> int:
                   "ramp_to_stop": a.ramp_to_stop, "clock_floor": a.clock_floor,
                   "stop_hold": a.stop_hold,
                   # present only for walks under a limit, so earlier reports stay current
-                  **({} if a.wire_speed_limit is None else
-                     {"wire_speed_limit": a.wire_speed_limit})})
+                  **({} if res["wire_speed_limit"] is None else
+                     {"wire_speed_limit": res["wire_speed_limit"]})})
     _plot(res, a.out)
     return 0
 
