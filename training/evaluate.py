@@ -309,7 +309,8 @@ def _plot(summary: dict, metrics, out: Path) -> None:
     keys = list(summary)
     ticks, legend = bar_ticks(keys)
     rows = -(-len(legend) // 4)  # the legend's rows, four entries a row
-    fig, axes = plt.subplots(1, len(metrics), figsize=(2.6 * len(metrics), 3.6 + 0.2 * rows))
+    height = 3.6 + 0.2 * rows  # inches: the panels' and the legend's
+    fig, axes = plt.subplots(1, len(metrics), figsize=(2.6 * len(metrics), height))
     for ax, (m, label, unit, _) in zip(axes, metrics, strict=True):
         means = [summary[k][m]["mean"] for k in keys]
         ci = [summary[k][m]["ci95"] for k in keys]
@@ -321,7 +322,7 @@ def _plot(summary: dict, metrics, out: Path) -> None:
 
         fig.legend([Patch(color=f"C{i}") for i in range(len(keys))], legend, loc="lower center",
                    ncol=4, fontsize=8, frameon=False)
-        fig.tight_layout(rect=(0, 0.2 * rows / (3.6 + 0.2 * rows) + 0.02, 1, 1))
+        fig.tight_layout(rect=(0, 0.2 * rows / height + 0.02, 1, 1))
     else:
         fig.tight_layout()
     fig.savefig(out / "eval.png", dpi=110)
