@@ -434,18 +434,24 @@ class CommandSampling(PredictiveSampling):
     command-conditioned controller (``cfg.commands``): ``goal_walk`` and
     ``command_tracking`` steer it as they steer a policy, over the env's command ranges
     (or those given), with the gait modulated by up to ``modulation_scale``
-    (``STEER_MODULATION``)."""
+    (``STEER_MODULATION``). ``wire_speed_limit`` (m/s; ``EnvConfig.wire_speed_limit``)
+    walks it, and its planner's copies, under the deployable stack's limit on the wire
+    command's speed; the name then ends ``_wire<limit>``."""
 
     def __init__(self, *, cost: CommandCost | None = None, leash_m: float = 0.03,
                  leash_rad: float = 0.1, modulation_scale: float = STEER_MODULATION,
                  command_forward_max: float | None = None,
-                 command_yaw_rate_max: float | None = None, name: str = "mpc_command",
+                 command_yaw_rate_max: float | None = None,
+                 wire_speed_limit: float | None = None, name: str | None = None,
                  **kwargs):
         if "cost" in kwargs:
             raise TypeError("cost is a CommandCost")
         for k, v in (("leash_m", leash_m), ("leash_rad", leash_rad)):
             if not (np.isfinite(v) and v > 0):
                 raise ValueError(f"{k} must be > 0, got {v!r}")
+        if name is None:
+            name = "mpc_command" + ("" if wire_speed_limit is None
+                                    else f"_wire{wire_speed_limit:g}")
         super().__init__(name=name, **kwargs)
         self.cost = cost or CommandCost()
         self.leash_m, self.leash_rad = float(leash_m), float(leash_rad)
@@ -457,7 +463,8 @@ class CommandSampling(PredictiveSampling):
             command_forward_max=base.command_forward_max if command_forward_max is None
             else command_forward_max,
             command_yaw_rate_max=base.command_yaw_rate_max if command_yaw_rate_max is None
-            else command_yaw_rate_max)
+            else command_yaw_rate_max,
+            wire_speed_limit=wire_speed_limit)  # refused here if bad
 
     def env_kwargs(self) -> dict:
         from rwd_env.envs.config import policy_options

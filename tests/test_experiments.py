@@ -278,14 +278,15 @@ def test_goal_walk_wire_speed_limit_is_on_the_env_and_in_its_command_and_json(tm
 
 
 @pytest.mark.parametrize("who, limit, message", [
-    (["--steer-open-loop"], "0.05", "--wire-speed-limit limits a policy's wire commands: it "
-                                    "needs --policy"),
+    (["--steer-open-loop"], "0.05", "--wire-speed-limit limits a policy's or the bound's "
+                                    "wire commands, not the open loop's"),
     (["--policy", str(REPO / "policies" / "floor_command_goal")], "-0.05",
      "wire_speed_limit must be None or a finite speed > 0 (m/s), got -0.05"),
 ])
 def test_goal_walk_refuses_a_wire_speed_limit_it_cannot_apply(tmp_path, capsys, who, limit,
                                                               message):
-    """The limit without a policy, and a negative limit, are refused by name before any walk."""
+    """The limit on the open loop, and a negative limit, are refused by name before any
+    walk."""
     from rwd_env.experiments import goal_walk as gw
 
     with pytest.raises(SystemExit):
@@ -1352,9 +1353,9 @@ def test_stop_oracle_cli_refuses_bad_arguments(argv, match, capsys):
 
 def test_command_tracking_wire_speed_limit_is_in_its_command_md_and_json(tmp_path,
                                                                        monkeypatch):
-    """--wire-speed-limit walks the policy as WireSpeedLimited; the flag is in the report's
-    command, its sentence in the md and the limit in the JSON; without --policy it is
-    refused by name."""
+    """--wire-speed-limit walks the policy as WireSpeedLimited and the bound (--mpc) with
+    the limit on its env; the flag is in the report's command, its sentence in the md and
+    the limit in the JSON."""
     from rwd_env.experiments import command_tracking as ct
 
     seen = []
@@ -1373,10 +1374,14 @@ def test_command_tracking_wire_speed_limit_is_in_its_command_md_and_json(tmp_pat
     assert d["command"].endswith(f"--bins 2 --wire-speed-limit 0.05 --out {out}")
     assert "at most 5 cm/s from the last (`wire_speed_limit`)" in \
         (out / "command_tracking.md").read_text()
-    with pytest.raises(SystemExit):
-        ct.main(["--mpc", "--robots", "4", "--bins", "2", "--wire-speed-limit", "0.05",
-                 "--out", str(tmp_path / "no")])
-    assert not (tmp_path / "no").exists()
+    out = tmp_path / "bound"
+    assert ct.main(["--mpc", "--samples", "3", "--horizon", "5", "--robots", "4", "--bins",
+                    "2", "--wire-speed-limit", "0.05", "--out", str(out)]) == 0
+    d = json.loads((out / "command_tracking.json").read_text())
+    assert seen == [0.05, 0.05] and d["wire_speed_limit"] == 0.05
+    assert d["command"].startswith("python -m rwd_env.experiments.command_tracking --mpc "
+                                   "--samples 3 --horizon 5 ")
+    assert d["command"].endswith(f"--bins 2 --wire-speed-limit 0.05 --out {out}")
 
 
 def test_command_tracking_records_a_policys_own_wire_speed_limit(tmp_path, monkeypatch):
@@ -1842,6 +1847,39 @@ def test_command_balance_walks_the_command_policy_as_the_balance_evaluation_does
         assert e["pitch_walking_rms_rad"] == pytest.approx(e["pitch_rms_rad"], rel=1e-12)
         assert e["drag_walking_fraction"] == pytest.approx(e["drag_fraction"], rel=1e-12)
     assert (out / "command_balance.png").is_file()
+
+
+def test_command_balance_wire_speed_limit_walks_the_bound_and_policy_not_the_yardstick(
+        tmp_path):
+    """--wire-speed-limit 0.05: the command policy's figures are training/evaluate.py's
+    under the same wrappers and limit, the yardstick's its own unlimited walk, exactly; the
+    bound and policy are named for the limit, which is in the command, md and JSON."""
+    from rwd_env.envs.config import EnvConfig
+    from rwd_env.evaluation import ClockGoverned, StopHeld, WireSpeedLimited, rollout
+    from rwd_env.experiments import command_balance
+
+    out = tmp_path / "cb"
+    pol, ref = REPO / "policies/floor_command_goal", REPO / "policies/floor"
+    assert command_balance.main([
+        "--robots", "2", "--seed", "500000", "--balance-weight", "1", "--samples", "3",
+        "--horizon", "5", "--policy", str(pol), "--clock-floor", "0.5", "--stop-hold",
+        "--wire-speed-limit", "0.05", "--reference", str(ref), "--steps", "60",
+        "--out", str(out)]) == 0
+    res = json.loads((out / "command_balance.json").read_text())
+    name = "floor_command_goal_hold_clock0.5_wire0.05"
+    assert res["controllers"] == ["mpc_command_balance1_wire0.05", name, "floor"]
+    assert res["wire_speed_limit"] == 0.05
+    assert " --stop-hold --wire-speed-limit 0.05 --reference " in res["command"]
+    assert "at most 5 cm/s from the last (`wire_speed_limit`), `floor` as it is" in \
+        (out / "command_balance.md").read_text()
+    keys = ("steps", "roll_rms_rad", "pitch_rms_rad", "drag_fraction")
+    for who, ctrl in ((name, WireSpeedLimited(ClockGoverned(StopHeld(Controller(pol)), 0.5),
+                                              0.05)),
+                      ("floor", Controller(ref))):
+        cfg = EnvConfig(task="floor", domain_randomization=True, **ctrl.env_kwargs())
+        ev = rollout(cfg, 60, seeds=[500000, 500001], controller=ctrl)["episodes"]
+        assert [{k: e[k] for k in keys} for e in res["per_episode"][who]] == \
+            [{k: e[k] for k in keys} for e in ev]
 
 
 @pytest.mark.parametrize("n, tall", [(6, False), (15, False), (40, True)])

@@ -388,3 +388,33 @@ def test_the_steering_bound_s_reference_walks_the_command_on_a_leash():
     assert np.all(np.isfinite(a)) and np.all(np.abs(a) <= 1.0)
     ahead = mpc.ref[0, :2] - planar_pose(mpc.core.sim)[0, :2]
     assert ahead @ [np.cos(mpc.ref[0, 2]), np.sin(mpc.ref[0, 2])] > 0
+
+
+def test_the_steering_bound_walks_and_plans_under_a_wire_speed_limit():
+    """wire_speed_limit=0.05: the env and the planner's copies carry the limit, and the
+    walked robots' wire commands move at most 0.05 m/s x control_dt a step."""
+    from rwd_env.experiments.command_tracking import FixedCommand
+
+    mpc = CommandSampling(samples=3, horizon=6, replan_every=3, wire_speed_limit=0.05)
+    assert mpc.name == "mpc_command_wire0.05" and CommandSampling().name == "mpc_command"
+    ctrl = FixedCommand(mpc, np.array([[0.04, 0.0], [0.0, 0.05]]))
+    cfg = EnvConfig(domain_randomization=True, **ctrl.env_kwargs())
+    assert cfg.wire_speed_limit == 0.05
+    wires = []
+    orig = mpc.act
+
+    def act(obs, dim):
+        wires.append(mpc.core.last_wire.copy())
+        return orig(obs, dim)
+
+    mpc.act = act
+    rollout(cfg, 20, seeds=SEEDS, controller=ctrl)
+    assert mpc.planner.config.wire_speed_limit == 0.05
+    step = np.abs(np.diff(np.array(wires[1:]), axis=0))
+    assert step.max() <= 0.05 * cfg.control_dt + 1e-12
+    assert step.max() > 0.5 * 0.05 * cfg.control_dt  # the wires do move, up to the limit
+
+
+def test_the_steering_bound_refuses_a_bad_wire_speed_limit_by_name():
+    with pytest.raises(ValueError, match="wire_speed_limit must be None or a finite speed"):
+        CommandSampling(wire_speed_limit=-0.05)

@@ -19,6 +19,10 @@ draws for each, as the seeds are the same):
   bound's are 0.25). Not deployable: what wire commands can do;
 - the command policies (``--policy``, repeatable; ``--clock-floor`` and ``--stop-hold``
   govern each, as ``training/evaluate.py``'s);
+
+``--wire-speed-limit`` walks the bounds (their planners' copies too) and the command
+policies under ``EnvConfig.wire_speed_limit``, as the deployable stack walks; the
+reference walks as it is, the yardstick the target names;
 - ``--reference`` (``policies/floor``): the balance target's yardstick, a policy that
   takes no command and walks straight ahead.
 
@@ -54,6 +58,7 @@ from rwd_env.evaluation import (
     ClockGoverned,
     Controller,
     StopHeld,
+    WireSpeedLimited,
     mean_ci,
     paired,
     rollout,
@@ -161,8 +166,9 @@ def walks(ctrl: Controller, seeds: list[int], steps: int = STEPS) -> dict:
             "takes_commands": bool(commands)}
 
 
-def bound_name(weight: float) -> str:
-    return f"mpc_command_balance{weight:g}"
+def bound_name(weight: float, wire_speed_limit: float | None = None) -> str:
+    return f"mpc_command_balance{weight:g}" + ("" if wire_speed_limit is None
+                                               else f"_wire{wire_speed_limit:g}")
 
 
 def summarise(results: dict, reference: str) -> dict:
@@ -272,6 +278,11 @@ def main(argv=None) -> int:
                     help="each --policy's gait clock governed as training/evaluate.py's")
     ap.add_argument("--stop-hold", action="store_true",
                     help="each --policy walked with its stops held, as training/evaluate.py's")
+    ap.add_argument("--wire-speed-limit", type=float, default=None, metavar="M_S",
+                    help="the bounds (and their planners' copies) and each --policy walked "
+                         "with each wire command at most this far a second from the last "
+                         "(EnvConfig.wire_speed_limit), as the deployable stack walks; the "
+                         "reference walks as it is")
     ap.add_argument("--reference", type=Path, default=Path("policies/floor"),
                     help="the balance yardstick (a policy directory)")
     ap.add_argument("--steps", type=int, default=STEPS, help="control steps a walk")
@@ -298,7 +309,8 @@ def main(argv=None) -> int:
     try:
         for w in weights:  # the bound's settings refused before any walk
             CommandSampling(samples=a.samples, horizon=a.horizon,
-                            cost=CommandCost(roll=w, pitch=w, drag=w))
+                            cost=CommandCost(roll=w, pitch=w, drag=w),
+                            wire_speed_limit=a.wire_speed_limit)
         reference = Controller(a.reference)
         if reference.cfg.commands:
             raise ValueError(f"--reference {a.reference} takes commands: the yardstick is "
@@ -312,10 +324,13 @@ def main(argv=None) -> int:
                 policy = StopHeld(policy)
             if a.clock_floor is not None:
                 policy = ClockGoverned(policy, a.clock_floor)
+            if a.wire_speed_limit is not None:
+                policy = WireSpeedLimited(policy, a.wire_speed_limit)
             policies.append((path, policy))
     except (PolicyFileError, ValueError) as e:
         ap.error(str(e))
-    taken = [bound_name(w) for w in weights] + [reference.name]
+    limit = a.wire_speed_limit
+    taken = [bound_name(w, limit) for w in weights] + [reference.name]
     for path, policy in policies:
         if policy.name in taken:
             ap.error(f"--policy {path} is named {policy.name!r} as another controller is: "
@@ -325,22 +340,24 @@ def main(argv=None) -> int:
     a.out.mkdir(parents=True, exist_ok=True)
     cache = WalkCache(a.out / "command_balance_cache.json", a.fresh)
     where = f"seeds {seeds[0]}+{len(seeds)} steps {a.steps}"
+    wire = "" if limit is None else f" wire {limit!r}"  # walks without it keep their keys
     t0 = time.time()
     results, names = {}, []
     for w in weights:
-        name = bound_name(w)
+        name = bound_name(w, limit)
 
         def walk_bound(w=w, name=name):
             return walks(CommandSampling(samples=a.samples, horizon=a.horizon, name=name,
-                                         cost=CommandCost(roll=w, pitch=w, drag=w)),
+                                         cost=CommandCost(roll=w, pitch=w, drag=w),
+                                         wire_speed_limit=limit),
                          seeds, a.steps)
 
-        results[name] = cache.get(f"bound w {w!r} K {a.samples} H {a.horizon} {where}",
+        results[name] = cache.get(f"bound w {w!r} K {a.samples} H {a.horizon}{wire} {where}",
                                   walk_bound)
         names.append(name)
         print(f"{name}: {results[name]['seconds']:.0f} s", flush=True)
     for path, policy in policies:
-        key = (f"policy {policy_key(path)} clock {a.clock_floor!r} hold {a.stop_hold} "
+        key = (f"policy {policy_key(path)} clock {a.clock_floor!r} hold {a.stop_hold}{wire} "
                f"{where}")
         results[policy.name] = cache.get(key, lambda p=policy: walks(p, seeds, a.steps))
         names.append(policy.name)
@@ -357,6 +374,7 @@ def main(argv=None) -> int:
            + "".join(f" --policy {p}" for p in a.policy)
            + (f" --clock-floor {a.clock_floor:g}" if a.clock_floor is not None else "")
            + (" --stop-hold" if a.stop_hold else "")
+           + ("" if limit is None else f" --wire-speed-limit {limit:g}")
            + f" --reference {a.reference}"
            + (f" --steps {a.steps}" if a.steps != STEPS else "") + f" --out {a.out}")
     took = ", ".join(f"{n} {results[n]['seconds'] / 60:.1f} min" for n in names)
@@ -370,8 +388,13 @@ def main(argv=None) -> int:
         f"commands walk to the env's own random draws (the same for each). The bounds: "
         f"`rwd_env.mpc.CommandSampling`, {a.samples} samples, a {a.horizon}-step horizon, "
         f"on the true simulator and state (not deployable), with `CommandCost`'s roll, pitch "
-        f"and drag weights all w. Mean ± 95 % CI; tracking: RMS over the gait-period "
-        f"windows within one command, as a fraction of each range.", "",
+        f"and drag weights all w"
+        + ("" if limit is None else
+           f"; the bounds (their planners' copies too) and the command policies walk with "
+           f"each wire command at most {limit * 100:g} cm/s from the last "
+           f"(`wire_speed_limit`), `{ref}` as it is")
+        + ". Mean ± 95 % CI; tracking: RMS over the gait-period "
+        "windows within one command, as a fraction of each range.", "",
         "| controller | " + " | ".join(f"{lab} [{u}]" for _, lab, u in BALANCE + TRACKING)
         + " | falls | " + " | ".join(f"{lab} − `{ref}` (paired)" for _, lab, _ in BALANCE)
         + " |",
@@ -409,6 +432,7 @@ def main(argv=None) -> int:
     (a.out / "command_balance.md").write_text(table + "\n")
     (a.out / "command_balance.json").write_text(json.dumps({
         "command": cmd, "machine": platform.platform(), "seeds": seeds, "steps": a.steps,
+        **({} if limit is None else {"wire_speed_limit": limit}),
         "reference": ref, "controllers": names, "summary": summary, "targets": checks,
         "per_episode": {n: results[n]["episodes"] for n in names}}, indent=2))
     _plot(results, summary, names, a.out)

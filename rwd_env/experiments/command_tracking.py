@@ -148,22 +148,22 @@ def main(argv=None) -> int:
                     help="the policy's gait clock runs at this walking scale or faster while "
                          "the command asks it forward (rwd_env.envs.action.clock_floor)")
     ap.add_argument("--wire-speed-limit", type=float, default=None, metavar="M_S",
-                    help="--policy: each wire command moves at most this far a second from "
-                         "the last (EnvConfig.wire_speed_limit, the runner's flag of that "
-                         "name), replacing the policy's own")
+                    help="each wire command moves at most this far a second from the last "
+                         "(EnvConfig.wire_speed_limit, the runner's flag of that name): "
+                         "replacing a policy's own; --mpc: the bound and its planner's copies "
+                         "under it")
     ap.add_argument("--out", type=Path, default=Path("results/goal_walk"))
     a = ap.parse_args(argv)
     if a.robots < a.bins ** 2 or a.bins < 1:
         ap.error(f"need --bins >= 1 and --robots >= bins^2, got {a.bins}, {a.robots}")
-    if a.wire_speed_limit is not None and a.policy is None:
-        ap.error("--wire-speed-limit limits a policy's wire commands: it needs --policy")
     t0 = time.time()
-    if a.mpc:
-        from rwd_env.mpc import CommandSampling
-
-        pol = CommandSampling(samples=a.samples, horizon=a.horizon)
     try:
-        if not a.mpc:
+        if a.mpc:
+            from rwd_env.mpc import CommandSampling
+
+            pol = CommandSampling(samples=a.samples, horizon=a.horizon,
+                                  wire_speed_limit=a.wire_speed_limit)
+        else:
             pol = Controller(a.policy)
             if a.wire_speed_limit is not None:
                 pol = WireSpeedLimited(pol, a.wire_speed_limit)

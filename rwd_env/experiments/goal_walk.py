@@ -608,9 +608,10 @@ def main(argv=None) -> int:
                          "and the gait clock at its slowest (EnvConfig.stop_hold), instead of "
                          "the policy stepping in place")
     ap.add_argument("--wire-speed-limit", type=float, default=None, metavar="M_S",
-                    help="--policy: each wire command moves at most this far a second from "
-                         "the last (EnvConfig.wire_speed_limit, the runner's flag of that "
-                         "name), replacing the policy's own")
+                    help="--policy or --mpc: each wire command moves at most this far a "
+                         "second from the last (EnvConfig.wire_speed_limit, the runner's flag "
+                         "of that name): replacing a policy's own; the bound and its "
+                         "planner's copies under it")
     ap.add_argument("--linger", type=float, default=0.0, metavar="S",
                     help="s: a walk that settled (stood 1 s inside the stop radius) goes on "
                          "this long under the operator before its end is measured")
@@ -642,8 +643,10 @@ def main(argv=None) -> int:
         ap.error(f"need --linger >= 0 s, got {a.linger}")
     if not (math.isfinite(a.seconds) and a.seconds >= CONTROL_DT):
         ap.error(f"need --seconds >= {CONTROL_DT:g} (one control step), got {a.seconds}")
-    if a.wire_speed_limit is not None and a.policy is None:
-        ap.error("--wire-speed-limit limits a policy's wire commands: it needs --policy")
+    if a.wire_speed_limit is not None and a.steer_open_loop:
+        ap.error("--wire-speed-limit limits a policy's or the bound's wire commands, not the "
+                 "open loop's (the baseline every walk is paired with): it needs --policy "
+                 "or --mpc")
     steps = int(round(a.seconds / CONTROL_DT))
     operator = {"yaw_gain": a.yaw_gain, "slow_radius": a.slow_radius,
                 "ramp_to_stop": a.ramp_to_stop}
@@ -656,7 +659,8 @@ def main(argv=None) -> int:
         if a.mpc:
             from rwd_env.mpc import CommandSampling
 
-            ctrl = CommandSampling(samples=a.samples, horizon=a.horizon)
+            ctrl = CommandSampling(samples=a.samples, horizon=a.horizon,
+                                   wire_speed_limit=a.wire_speed_limit)
         else:
             ctrl = OpenLoopSteering() if a.steer_open_loop else Controller(a.policy)
             if a.wire_speed_limit is not None:
