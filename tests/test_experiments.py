@@ -1545,6 +1545,22 @@ def test_goal_targets_refuses_a_source_whose_files_ran_under_different_limits(tm
         gt.figures(tmp_path)
 
 
+def test_goal_targets_reads_a_balance_bound_walked_under_a_limit_by_its_weight(tmp_path):
+    """A bound walked under the wire speed limit is named mpc_command_balance16_wire0.05:
+    its row is weight 16's, as the bound's without the limit is."""
+    from rwd_env.experiments.goal_targets import figures
+
+    _targets_tree(tmp_path)
+    want = figures(tmp_path)["balance_bound"]
+
+    def rename(d):
+        d["controllers"][0] = "mpc_command_balance16_wire0.05"
+        d["summary"] = {"mpc_command_balance16_wire0.05": d["summary"]["mpc_command_balance16"]}
+
+    _edit_source(tmp_path, "balance_bound", rename)
+    assert figures(tmp_path)["balance_bound"] == want and list(want) == ["16"]
+
+
 def test_goal_targets_names_a_missing_source(tmp_path):
     from rwd_env.experiments.goal_targets import SOURCES, figures
 

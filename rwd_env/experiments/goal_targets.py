@@ -164,7 +164,9 @@ def figures(root: Path) -> dict:
         if not name.startswith("mpc_command_balance"):
             continue
         s = bb["summary"][name]
-        balance_bound[name.removeprefix("mpc_command_balance")] = {
+        # the weight, without the suffix a bound walked under a wire speed limit carries
+        weight = name.removeprefix("mpc_command_balance").split("_wire")[0]
+        balance_bound[weight] = {
             **{key: {"diff": s["paired"][key]["diff_mean"], "ci": s["paired"][key]["diff_ci95"]}
                for key, _ in BALANCE},
             "forward_error": s["forward_error"][0], "yaw_error": s["yaw_error"][0]}
