@@ -19,12 +19,12 @@ draws for each, as the seeds are the same):
   bound's are 0.25). Not deployable: what wire commands can do;
 - the command policies (``--policy``, repeatable; ``--clock-floor`` and ``--stop-hold``
   govern each, as ``training/evaluate.py``'s);
+- ``--reference`` (``policies/floor``): the balance target's yardstick, a policy that
+  takes no command and walks straight ahead.
 
 ``--wire-speed-limit`` walks the bounds (their planners' copies too) and the command
 policies under ``EnvConfig.wire_speed_limit``, as the deployable stack walks; the
-reference walks as it is, the yardstick the target names;
-- ``--reference`` (``policies/floor``): the balance target's yardstick, a policy that
-  takes no command and walks straight ahead.
+reference walks as it is, the yardstick the target names.
 
 Figures per walk: ``EpisodeMetrics``' roll and pitch RMS and swing-drag fraction, and for
 the controllers with commands how well they followed them: over every gait-period window
