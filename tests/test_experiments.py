@@ -2042,3 +2042,59 @@ def test_the_rebuild_comparison_takes_the_largest_figure_difference_by_seed():
     assert c.walk_difference(a, b) == 0.125
     with pytest.raises(ValueError, match=r"the collections walk different seeds"):
         c.walk_difference(a, {"walks": b["walks"][::-1]})
+
+
+# ---- results/goal_walk/stop_drift: how predictable a held stop's end is -----------------
+
+def _stop_drift():
+    import importlib.util
+
+    path = REPO / "results/goal_walk/stop_drift/stop_drift.py"
+    spec = importlib.util.spec_from_file_location("stop_drift", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _looks(rows):
+    """StopLooks rows from (robot, step, end xy, newest report xy yaw, phase, command)."""
+    sd = _stop_drift()
+    out = []
+    for robot, step, end, rep, phase, cmd in rows:
+        reports = np.array([rep] * len(sd.BACK), dtype=float)
+        out.append((robot, step, 0.0, 0.0, 0.0, *end, 0.0, *reports.ravel(), phase, *cmd))
+    return sd._columns(np.array(out, dtype=float))
+
+
+def test_stop_drift_replay_takes_each_robot_s_first_look_within_the_radius():
+    """Robot 0: looks at steps 4 and 2 (out of order) both predicted within 1 cm; the
+    earlier (step 2) is taken, its copy ending 2 cm off. Robot 1: no look predicted within
+    1 cm, so it ends as its plain walk did (0.05 m). With the copy as the prediction (the
+    oracle) robot 0's first look ending within 3 cm is taken."""
+    sd = _stop_drift()
+    goals = np.array([[0.0, 0.0], [1.0, 0.0]])
+    c = _looks([(0, 4, (0.04, 0.0), (0.0, 0.0, 0.0), 0.0, (0.0, 0.0)),
+                (0, 2, (0.02, 0.0), (0.0, 0.0, 0.0), 0.0, (0.0, 0.0)),
+                (1, 2, (1.0, 0.0), (1.05, 0.0, 0.0), 0.0, (0.0, 0.0))])
+    plain = np.array([0.10, 0.05])
+    pred = np.array([[0.005, 0.0], [0.0, 0.0], [1.02, 0.0]])
+    np.testing.assert_allclose(sd.replay(c, goals, plain, pred, 0.01), [0.02, 0.05])
+    np.testing.assert_allclose(sd.replay(c, goals, plain, None, 0.03), [0.02, 0.0])
+
+
+def test_stop_drift_is_the_copy_s_end_in_the_newest_report_s_frame():
+    """A report at (1, 2) facing +y (pi/2) and a copy ending at (1, 2.03): 3 cm straight
+    ahead; to_world turns it back exactly."""
+    sd = _stop_drift()
+    c = _looks([(0, 2, (1.0, 2.03), (1.0, 2.0, np.pi / 2), 0.25, (0.02, 0.0))])
+    _, r0, vel = sd.observables(c)
+    d = sd.drift(c, r0)
+    np.testing.assert_allclose(d, [[0.03, 0.0]], atol=1e-12)
+    np.testing.assert_allclose(sd.to_world(r0, d), [[1.0, 2.03]], atol=1e-12)
+    np.testing.assert_allclose(vel, [[0.0, 0.0]], atol=1e-12)  # the reports stood still
+
+
+def test_stop_drift_collect_refuses_test_seeds(capsys):
+    with pytest.raises(SystemExit):
+        _stop_drift().main(["collect", "--seed", "900000", "--out", "/nonexistent/x.npz"])
+    assert "--seed 900000 is a test seed" in capsys.readouterr().err

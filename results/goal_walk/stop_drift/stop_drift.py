@@ -1,0 +1,300 @@
+"""How predictable is where a held stop leaves the robot, from what a deployable operator
+sees? (issue 28, the 3 cm target; validation only)
+
+    python results/goal_walk/stop_drift/stop_drift.py collect --robots 100 --seed 500000 \
+        --out runs/stop_drift/500000.npz
+    python results/goal_walk/stop_drift/stop_drift.py analyse --fit runs/stop_drift/500000.npz \
+        --judge runs/stop_drift/500100.npz --out results/goal_walk/stop_drift
+
+The stop oracle (``rwd_env.experiments.stop_oracle``) ends 92 % of the test goals within
+3 cm by stopping each robot at the first moment whose stop ends within 3 cm, read off an
+exact copy of the robot run 1 s on. The operator on the tracker ends 79 %. ``collect``
+walks the deployable stack's goal walk (``policies/floor_command_goal``, ``--clock-floor
+0.5 --stop-hold --wire-speed-limit 0.05``, the default tracker and operator, goal seed
+2828) and, as the oracle does, stops a copy of each robot every two control steps while
+it is within 5 cm of its goal and runs the copy 1 s on; but it never stops the robot, so
+the walk is the plain goal walk. At every look it keeps what the operator could know then:
+the tracker's last four reports' poses (the newest and those 5, 10 and 15 control steps
+before), the gait clock, the command and the policy's observation, beside the copy's end
+(the truth).
+
+``analyse`` fits, on the ``--fit`` walk's looks, a linear (ridge) predictor of where the
+stop ends, relative to the newest report in its frame, from those observables: the
+reports' velocity and yaw rate, the gait phase (two harmonics) and their products, and the
+command; and a second one that also reads the policy's observation at the look (the
+deployable pieces the runner reads: drum positions and speeds, wire tensions, the gait
+phase, the open-loop target, the last actions, their history, the command). On the
+``--judge`` walk (other robots) it gives how much of the stop's drift each predictor
+explains, and it replays stop rules on the recorded looks: stop at the first look whose
+predicted end lies within r of the goal; a robot never so stopped ends as its plain walk
+ends. Each replayed stop's end is its copy's, exact, as the oracle's. The rules: the copy
+itself (the oracle: the truth), no prediction (the newest report as the end), a
+constant-velocity lead, and the two fitted predictors, each at the r chosen on the
+``--fit`` walk. The looks are gated on the true distance (within 5 cm), as the oracle's
+are; every rule chooses among the same looks. Writes ``<out>/stop_drift.{md,json}``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from rwd_env.evaluation import Controller, WireSpeedLimited, still_walking
+from rwd_env.experiments import goal_walk as gw
+from rwd_env.experiments.stop_oracle import StopOracle
+from rwd_env.operator import ARRIVED_M, Tracker, planar_pose, wrap
+from rwd_env.params import CONTROL_DT
+
+POLICY = Path("policies/floor_command_goal")
+BACK = (0, 5, 10, 15)  # control steps: the reports kept at each look (10 Hz: one each)
+RADII_CM = (0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5)  # the stop rules' radii, chosen on --fit
+LEADS_S = (0.1, 0.2, 0.3, 0.5)  # the constant-velocity lead, chosen on --fit
+RIDGE = 1e-3
+
+
+class StopLooks(StopOracle):
+    """``StopOracle``'s looks, kept and never taken: the walk is the plain goal walk."""
+
+    def bind(self, core) -> None:
+        super().bind(core)
+        self.looks: list[tuple] = []
+        self.seen: list[np.ndarray] = []
+
+    def walk_to(self, obs: np.ndarray, commands: np.ndarray, act_dim: int) -> np.ndarray:
+        core = self.core
+        if self.planner is None:
+            self._setup()
+        going, self._last_steps = still_walking(core, self._last_steps)
+        step = self.t - 1
+        latest = self.trackers[0].latest
+        self.seen.append(np.full((core.n, 3), np.nan) if latest is None else latest.copy())
+        pose = planar_pose(core.sim)
+        d = np.hypot(*(self.world_goals - pose[:, :2]).T)
+        look = np.flatnonzero(going & core.walked & (d <= self.within))
+        if len(look) and step % self.every == 0 and step >= max(BACK):
+            end = self._look(look, act_dim)
+            period = core.plan.period
+            for j, i in enumerate(look):
+                reports = np.stack([self.seen[step - b][i] for b in BACK])
+                self.looks.append((i, step, *pose[i], *end[j], *reports.ravel(),
+                                   (core.tau[i] % period) / period, *commands[i], *obs[i]))
+        self.commands = np.array(commands, dtype=float)
+        return super(StopOracle, self).walk_to(obs, commands, act_dim)
+
+
+def collect(robots: int, seed: int, goal_seed: int, limit: float | None) -> dict:
+    policy = Controller(POLICY)
+    if limit is not None:
+        policy = WireSpeedLimited(policy, limit)
+    made = []
+
+    def steered(*args, **kwargs):
+        made.append(StopLooks(*args, **kwargs))
+        return made[-1]
+
+    t0 = time.time()
+    res = gw.run(policy, robots, seed, goal_seed, Tracker(), clock_floor=0.5, stop_hold=True,
+                 open_loop=False, steered=steered)
+    o = made[0]
+    return {"looks": np.array(o.looks, dtype=float), "goals": o.world_goals,
+            "error_m": np.array([r["error_m"] for r in res["robots"]]),
+            "seed": seed, "goal_seed": goal_seed, "limit": np.nan if limit is None else limit,
+            "seconds": time.time() - t0, "machine": platform.platform()}
+
+
+def _columns(looks: np.ndarray) -> dict:
+    """The looks' columns by name (``StopLooks.looks``' order)."""
+    k = 0
+    out = {}
+    for name, width in (("robot", 1), ("step", 1), ("pose", 3), ("end", 3),
+                        ("reports", 3 * len(BACK)), ("phase", 1), ("command", 2)):
+        out[name] = looks[:, k:k + width] if width > 1 else looks[:, k]
+        k += width
+    out["obs"] = looks[:, k:]  # the policy's observation: the motor side and the command
+    out["reports"] = out["reports"].reshape(-1, len(BACK), 3)
+    out["robot"] = out["robot"].astype(int)
+    return out
+
+
+def _rot(xy: np.ndarray, yaw: np.ndarray) -> np.ndarray:
+    """(n, 2) vectors turned by -yaw: world into the frame of heading yaw."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.stack([c * xy[:, 0] + s * xy[:, 1], -s * xy[:, 0] + c * xy[:, 1]], axis=1)
+
+
+def observables(c: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(features (n, f), the newest report (n, 3), velocity (n, 2) m/s in its frame)."""
+    r0, r2 = c["reports"][:, 0], c["reports"][:, 2]
+    dt = (BACK[2] - BACK[0]) * CONTROL_DT
+    vel = _rot(r0[:, :2] - r2[:, :2], r0[:, 2]) / dt
+    yaw_rate = wrap(r0[:, 2] - r2[:, 2]) / dt
+    ph = 2 * np.pi * c["phase"]
+    harm = np.stack([np.sin(ph), np.cos(ph), np.sin(2 * ph), np.cos(2 * ph)], axis=1)
+    feats = np.concatenate([np.ones((len(ph), 1)), vel, yaw_rate[:, None], c["command"], harm,
+                            (harm[:, :, None] * vel[:, None, :]).reshape(len(ph), -1)], axis=1)
+    return feats, r0, vel
+
+
+def drift(c: dict, r0: np.ndarray) -> np.ndarray:
+    """(n, 2) m: where the copy ended, from the newest report, in that report's frame."""
+    return _rot(c["end"][:, :2] - r0[:, :2], r0[:, 2])
+
+
+def with_motor_side(feats: np.ndarray, obs: np.ndarray, scale: tuple) -> np.ndarray:
+    """``feats`` and the policy's observation (the motor side the runner reads, and the
+    command), each column standardised by ``scale`` (mean, SD: the fit walk's)."""
+    return np.concatenate([feats, (obs - scale[0]) / scale[1]], axis=1)
+
+
+def fit(feats: np.ndarray, target: np.ndarray) -> np.ndarray:
+    f = feats.shape[1]
+    return np.linalg.solve(feats.T @ feats + RIDGE * len(feats) * np.eye(f), feats.T @ target)
+
+
+def to_world(r0: np.ndarray, rel: np.ndarray) -> np.ndarray:
+    return r0[:, :2] + _rot(rel, -r0[:, 2])
+
+
+def replay(c: dict, goals: np.ndarray, plain_err: np.ndarray, predicted: np.ndarray | None,
+           radius: float) -> np.ndarray:
+    """(robots,) m: each robot's end error under the rule 'stop at the first look whose
+    predicted end (world (n, 2); None: the copy's own end, the oracle) lies within
+    ``radius`` of the goal', else its plain walk's."""
+    pred = c["end"][:, :2] if predicted is None else predicted
+    hit = np.hypot(*(pred - goals[c["robot"]]).T) <= radius
+    err = plain_err.copy()
+    taken = np.zeros(len(plain_err), dtype=bool)
+    order = np.lexsort((c["step"], c["robot"]))
+    true_err = np.hypot(*(c["end"][:, :2] - goals[c["robot"]]).T)
+    for k in order:
+        i = c["robot"][k]
+        if hit[k] and not taken[i]:
+            taken[i] = True
+            err[i] = true_err[k]
+    return err
+
+
+def _load(path: Path) -> dict:
+    with np.load(path) as z:
+        return {k: z[k] for k in z.files}
+
+
+def analyse(fit_path: Path, judge_path: Path, out: Path) -> str:
+    walks = {"fit": _load(fit_path), "judge": _load(judge_path)}
+    cols = {k: _columns(w["looks"]) for k, w in walks.items()}
+    obs = {k: observables(c) for k, c in cols.items()}
+    tgt = {k: drift(cols[k], obs[k][1]) for k in cols}
+    coef = fit(obs["fit"][0], tgt["fit"])
+    o = cols["fit"]["obs"]
+    scale = (o.mean(0), np.where(o.std(0) > 1e-9, o.std(0), 1.0))
+    motor = {k: with_motor_side(obs[k][0], cols[k]["obs"], scale) for k in cols}
+    coef_m = fit(motor["fit"], tgt["fit"])
+
+    def predictors(k: str, lead: float) -> dict:
+        feats, r0, vel = obs[k]
+        return {"the copy (the oracle)": None,
+                "none (the newest report)": r0[:, :2],
+                "constant-velocity lead": to_world(r0, vel * lead),
+                "fitted (ridge)": to_world(r0, feats @ coef),
+                "fitted with the motor side (ridge)": to_world(r0, motor[k] @ coef_m)}
+
+    def share(k, pred, r):
+        w = walks[k]
+        return float(np.mean(replay(cols[k], w["goals"], w["error_m"], pred, r) <= ARRIVED_M))
+
+    lead = max(LEADS_S, key=lambda s: share("fit", predictors("fit", s)[
+        "constant-velocity lead"], ARRIVED_M))
+    rows = []
+    for name in predictors("fit", lead):
+        radii = (ARRIVED_M * 100,) if name == "the copy (the oracle)" else RADII_CM
+        r = max(radii, key=lambda cm: share("fit", predictors("fit", lead)[name], cm / 100))
+        resid = {}
+        for k in cols:
+            p = predictors(k, lead)[name]
+            rel = np.zeros_like(tgt[k]) if p is None else _rot(p - obs[k][1][:, :2],
+                                                               obs[k][1][:, 2])
+            if p is None:
+                rel = tgt[k]
+            resid[k] = float(np.sqrt(np.mean(np.sum((tgt[k] - rel) ** 2, axis=1))))
+        rows.append({"predictor": name, "radius_cm": r, "lead_s": lead
+                     if name == "constant-velocity lead" else None,
+                     "fit_share": share("fit", predictors("fit", lead)[name], r / 100),
+                     "judge_share": share("judge", predictors("judge", lead)[name], r / 100),
+                     "fit_residual_cm": 100 * resid["fit"],
+                     "judge_residual_cm": 100 * resid["judge"]})
+    plain = {k: float(np.mean(w["error_m"] <= ARRIVED_M)) for k, w in walks.items()}
+    spread = {k: 100 * float(np.sqrt(np.mean(np.sum((tgt[k] - tgt[k].mean(0)) ** 2, 1))))
+              for k in cols}
+    cmd = (f"python results/goal_walk/stop_drift/stop_drift.py analyse --fit {fit_path} "
+           f"--judge {judge_path} --out {out}")
+    seeds = {k: f"{int(w['seed'])}..{int(w['seed']) + len(w['error_m']) - 1}"
+             for k, w in walks.items()}
+    lines = [
+        f"Regenerate: `{cmd}` (after the two `collect` runs of the script's docstring)",
+        f"Machine: {platform.platform()} (analysis); the walks: {walks['fit']['machine']}, "
+        f"{float(walks['fit']['seconds']):.0f} s and {float(walks['judge']['seconds']):.0f} s. "
+        f"Validation robots: fit on env seeds {seeds['fit']}, judged on {seeds['judge']} "
+        f"(goal seed {int(walks['fit']['goal_seed'])}); `policies/floor_command_goal` with "
+        f"`--clock-floor 0.5 --stop-hold --wire-speed-limit "
+        f"{float(walks['fit']['limit']):g}`, the default tracker (10 Hz, 100 ms, 5 mm, "
+        f"0.02 rad) and operator. Looks: {len(cols['fit']['step'])} and "
+        f"{len(cols['judge']['step'])}, every 2 control steps while within 5 cm (true "
+        f"distance); the stop's drift (the copy's end 1 s after a held stop, from the newest "
+        f"report) spreads {spread['fit']:.1f} and {spread['judge']:.1f} cm RMS about its mean.",
+        "",
+        "| stop rule: the end predicted by | radius [cm] | residual of the end, fit / judged "
+        "[cm RMS] | within 3 cm, fit | within 3 cm, judged |",
+        "|---|---:|---:|---:|---:|",
+        f"| (the plain walk: the operator stops inside 2 cm as seen) | | | {plain['fit']:.0%} | "
+        f"{plain['judge']:.0%} |"]
+    for r in rows:
+        name = r["predictor"] + (f" ({r['lead_s']:g} s)" if r["lead_s"] else "")
+        lines.append(f"| {name} | {r['radius_cm']:g} | {r['fit_residual_cm']:.2f} / "
+                     f"{r['judge_residual_cm']:.2f} | {r['fit_share']:.0%} | "
+                     f"{r['judge_share']:.0%} |")
+    table = "\n".join(lines)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "stop_drift.md").write_text(table + "\n")
+    (out / "stop_drift.json").write_text(json.dumps({
+        "command": cmd, "machine": platform.platform(), "plain_share": plain,
+        "drift_spread_cm": spread, "rows": rows, "ridge": RIDGE,
+        "coefficients": coef.round(6).tolist()}, indent=2))
+    return table
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    sub = ap.add_subparsers(dest="what", required=True)
+    c = sub.add_parser("collect")
+    c.add_argument("--robots", type=int, default=100)
+    c.add_argument("--seed", type=int, default=500000)
+    c.add_argument("--goal-seed", type=int, default=2828)
+    c.add_argument("--wire-speed-limit", type=float, default=0.05)
+    c.add_argument("--out", type=Path, required=True)
+    a_ = sub.add_parser("analyse")
+    a_.add_argument("--fit", type=Path, required=True)
+    a_.add_argument("--judge", type=Path, required=True)
+    a_.add_argument("--out", type=Path, required=True)
+    a = ap.parse_args(argv)
+    if a.what == "collect":
+        if a.seed >= 900000:
+            ap.error(f"--seed {a.seed} is a test seed: this probe chooses, so it walks "
+                     f"validation robots only")
+        got = collect(a.robots, a.seed, a.goal_seed, a.wire_speed_limit)
+        a.out.parent.mkdir(parents=True, exist_ok=True)
+        np.savez_compressed(a.out, **got)
+        print(f"{len(got['looks'])} looks, {got['seconds']:.0f} s, plain walk "
+              f"{np.mean(got['error_m'] <= ARRIVED_M):.0%} within 3 cm", flush=True)
+    else:
+        print(analyse(a.fit, a.judge, a.out))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
