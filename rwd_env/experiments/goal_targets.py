@@ -14,7 +14,8 @@ true state reaches (the stop oracle, ``stop_oracle``; the steering bound,
   the path against the open loop's, falls; the same walk with a perfect tracker (the true
   pose every control step, ``goal_walk --tracker-hz 50 --tracker-latency 0 --tracker-noise
   0 --tracker-yaw-noise 0``) and with the stop oracle, both under the stack's wire speed
-  limit (the steering and balance bounds plan their own wire commands, without it);
+  limit, as the steering bound's goal walk (``goal_walk --mpc --wire-speed-limit``: it
+  plans its own wire commands under the same limit);
 - fixed commands (``command_tracking``): the worst bin's RMS error over the command range;
 - balance under the env's random commands (``training/evaluate.py``, the same test seeds):
   roll, pitch and swing-drag paired against ``policies/floor``; beside it the balance
@@ -50,9 +51,9 @@ SOURCES = {
     "oracle_heading": ("goal_walk/wire_limit/test/stop_oracle/heading/stop_oracle.json",),
     "perfect_tracker": ("goal_walk/wire_limit/test/perfect/goal_walk.json",
                         "goal_walk/wire_limit/test/more/perfect/goal_walk.json"),
-    "bound": ("goal_walk/bound/goal_walk.json",),
+    "bound": ("goal_walk/wire_limit/test/bound/goal_walk.json",),
     "tracking": ("goal_walk/wire_limit/test/tracking/command_tracking.json",),
-    "bound_tracking": ("goal_walk/bound/command_tracking.json",),
+    "bound_tracking": ("goal_walk/wire_limit/test/bound/command_tracking.json",),
     "balance": ("goal_walk/wire_limit/test/balance/eval.json",),
     "balance_bound": ("goal_walk/balance_bound/command_balance.json",),
     "bus": ("goal_walk/wire_limit/test/bus/goal_bus.json",),
