@@ -2098,3 +2098,46 @@ def test_stop_drift_collect_refuses_test_seeds(capsys):
     with pytest.raises(SystemExit):
         _stop_drift().main(["collect", "--seed", "900000", "--out", "/nonexistent/x.npz"])
     assert "--seed 900000 is a test seed" in capsys.readouterr().err
+
+
+def test_stop_drift_live_holds_where_the_report_is_near_and_the_predicted_end_within_r():
+    """Goal at the origin, r = 1 cm: report 4 cm off and end 0.5 cm off is held; report 6 cm
+    off (beyond the 5 cm gate) is not, whatever the end; report 1 cm off with the end 1.5 cm
+    off is not (the plain operator's own stop inside 2 cm still stops it)."""
+    sd = _stop_drift()
+    goals = np.zeros((3, 2))
+    newest = np.array([[0.04, 0.0, 0.0], [0.06, 0.0, 0.0], [0.01, 0.0, 0.0]])
+    end = np.array([[0.005, 0.0], [0.0, 0.0], [0.0, 0.015]])
+    assert sd.predicted_hold(goals, newest, end, 0.01).tolist() == [True, False, False]
+
+
+def test_stop_drift_live_predictor_learns_a_constant_drift_ahead(tmp_path):
+    """Every look's copy ends 1 cm ahead of its newest report (in that report's frame):
+    both fitted predictors put a new report's end 1 cm ahead of it, turned by its yaw (the
+    ridge's pull on the constant is 1e-3 of it)."""
+    sd = _stop_drift()
+    rng = np.random.default_rng(0)
+    rows = []
+    for k in range(40):
+        x, y, yaw = rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1), rng.uniform(-3, 3)
+        end = (x + 0.01 * np.cos(yaw), y + 0.01 * np.sin(yaw))
+        reports = np.array([(x, y, yaw)] * len(sd.BACK))
+        rows.append((k % 4, 2 * k, 0.0, 0.0, 0.0, *end, 0.0, *reports.ravel(),
+                     rng.uniform(), 0.0, 0.0, rng.normal(), rng.normal()))
+    np.savez(tmp_path / "fit.npz", looks=np.array(rows), seed=500000)
+    reports = np.array([[(0.2, -0.1, np.pi / 2)] * len(sd.BACK)])
+    for kind in ("report", "motor"):
+        p = sd.predictor(tmp_path / "fit.npz", kind)
+        end = p(reports, np.array([0.3]), np.zeros((1, 2)), np.array([[0.5, -0.5]]))
+        np.testing.assert_allclose(end, [[0.2, -0.09]], atol=2e-5)
+
+
+def test_stop_drift_live_refuses_test_seeds_and_a_radius_beyond_the_gate(capsys, tmp_path):
+    sd = _stop_drift()
+    with pytest.raises(SystemExit):
+        sd.main(["live", "--fit", "x.npz", "--radius", "1", "--seed", "900000",
+                 "--out", str(tmp_path)])
+    assert "--seed 900000 is a test seed" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        sd.main(["live", "--fit", "x.npz", "--radius", "6", "--out", str(tmp_path)])
+    assert "--radius must be in (0, 5] cm, got [6.0]" in capsys.readouterr().err

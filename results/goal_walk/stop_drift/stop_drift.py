@@ -32,6 +32,22 @@ itself (the oracle: the truth), no prediction (the newest report as the end), a
 constant-velocity lead, and the two fitted predictors, each at the r chosen on the
 ``--fit`` walk. The looks are gated on the true distance (within 5 cm), as the oracle's
 are; every rule chooses among the same looks. Writes ``<out>/stop_drift.{md,json}``.
+
+``live`` walks the operator the replay cannot: it stops on a prediction and still walks a
+robot in again that drifts out, as the plain operator does. Its operator commands zero
+(the held stop) at each control step where the tracker's newest report lies within 5 cm of
+the goal and the end predicted from the reports (``--predictor report``: the first fitted
+predictor; ``motor``: the one with the motor side, both fitted on ``--fit``'s looks as
+``analyse`` fits them) lies within r of it, and the plain operator's command otherwise;
+the plain walk is walked beside it on the same robots, and each radius is paired against
+it:
+
+    python results/goal_walk/stop_drift/stop_drift.py live --fit runs/stop_drift/500000.npz \
+        --predictor motor --radius 1 --radius 1.5 --radius 2 --radius 2.5 --seed 500000 \
+        --out results/goal_walk/stop_drift/live/500000
+
+writes ``<out>/stop_live.{md,json}``. The walk's end rule is the goal walk's (standing
+``SETTLE_S`` within 2 cm, true pose; else the whole walk).
 """
 
 from __future__ import annotations
@@ -45,9 +61,9 @@ from pathlib import Path
 
 import numpy as np
 
-from rwd_env.evaluation import Controller, WireSpeedLimited, still_walking
+from rwd_env.evaluation import Controller, WireSpeedLimited, mean_ci, still_walking
 from rwd_env.experiments import goal_walk as gw
-from rwd_env.experiments.stop_oracle import StopOracle
+from rwd_env.experiments.stop_oracle import WITHIN_M, StopOracle
 from rwd_env.operator import ARRIVED_M, Tracker, planar_pose, wrap
 from rwd_env.params import CONTROL_DT
 
@@ -180,6 +196,143 @@ def replay(c: dict, goals: np.ndarray, plain_err: np.ndarray, predicted: np.ndar
     return err
 
 
+def predicted_hold(goals: np.ndarray, newest: np.ndarray, end: np.ndarray,
+                   radius: float) -> np.ndarray:
+    """(n,) bool: hold these robots stopped, the newest report (n, >= 2) within
+    ``WITHIN_M`` of the goal (n, 2) and the predicted end (n, 2) within ``radius`` m."""
+    return (np.hypot(*(goals - newest[:, :2]).T) <= WITHIN_M) & \
+        (np.hypot(*(goals - end).T) <= radius)
+
+
+class PredictedStop(gw.SteeredController):
+    """The plain operator, but held stopped at each step where the tracker's newest report
+    is within ``WITHIN_M`` of the goal and ``predict`` (reports (n, len(BACK), 3), gait
+    phase (n,), the command in force (n, 2), the policy's observation (n, d) -> the
+    stop's end, world (n, 2)) puts the end within ``radius`` of it."""
+
+    def __init__(self, *args, predict=None, radius: float = ARRIVED_M, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.predict, self.radius = predict, float(radius)
+
+    def bind(self, core) -> None:
+        super().bind(core)
+        self.seen: list[np.ndarray] = []
+        self.held_on_prediction = np.zeros(core.n, dtype=int)  # steps per robot
+
+    def act(self, obs: np.ndarray, act_dim: int) -> np.ndarray:
+        if self.start is None:
+            self._start()
+        core, t = self.core, self.t * CONTROL_DT
+        seen, _ = self.trackers[0].observe(t, planar_pose(core.sim))
+        self.seen.append(np.full((core.n, 3), np.nan) if seen is None else seen.copy())
+        if seen is not None:
+            cmds = np.concatenate([op.command(seen[i]) for i, op in enumerate(self.ops)])
+            step = self.t
+            if step >= max(BACK):
+                reports = np.stack([self.seen[step - b] for b in BACK], axis=1)
+                ok = np.all(np.isfinite(reports), axis=(1, 2))
+                near = ok & (np.hypot(*(self.world_goals - seen[:, :2]).T) <= WITHIN_M)
+                if near.any():
+                    i = np.flatnonzero(near)
+                    period = core.plan.period
+                    # the command in force (the last step's, a hold included), as the
+                    # looks kept it: the one the robot walks with when it is stopped
+                    end = self.predict(reports[i], (core.tau[i] % period) / period,
+                                       self.commands[i], obs[i])
+                    hold = i[predicted_hold(self.world_goals[i], seen[i], end, self.radius)]
+                    cmds[hold] = 0.0
+                    self.held_on_prediction[hold] += 1
+            self.commands = cmds
+        self.t += 1
+        return self.walk_to(obs, self.commands, act_dim)
+
+
+def predictor(fit_path: Path, kind: str):
+    """``PredictedStop``'s ``predict``, fitted on ``fit_path``'s looks as ``analyse`` fits
+    it (``kind``: ``report``, the reports, phase and command; ``motor``, with the policy's
+    observation too)."""
+    c = _columns(_load(fit_path)["looks"])
+    feats, r0, _ = observables(c)
+    target = drift(c, r0)
+    o = c["obs"]
+    scale = (o.mean(0), np.where(o.std(0) > 1e-9, o.std(0), 1.0))
+    coef = fit(feats if kind == "report" else with_motor_side(feats, o, scale), target)
+
+    def predict(reports, phase, command, obs):
+        f, rep, _ = observables({"reports": reports, "phase": phase, "command": command})
+        if kind == "motor":
+            f = with_motor_side(f, obs, scale)
+        return to_world(rep, f @ coef)
+
+    return predict
+
+
+def live(fit_path: Path, kind: str, radii: list[float], robots: int, seed: int,
+         goal_seed: int, limit: float | None, out: Path) -> str:
+    policy = Controller(POLICY)
+    if limit is not None:
+        policy = WireSpeedLimited(policy, limit)
+    predict = predictor(fit_path, kind)
+    t0 = time.time()
+
+    def walk(radius: float | None) -> dict:
+        made = []
+
+        def steered(*args, **kwargs):
+            made.append(gw.SteeredController(*args, **kwargs) if radius is None else
+                        PredictedStop(*args, predict=predict, radius=radius, **kwargs))
+            return made[-1]
+
+        res = gw.run(policy, robots, seed, goal_seed, Tracker(), clock_floor=0.5,
+                     stop_hold=True, open_loop=False, steered=steered)
+        err = np.array([r["error_m"] for r in res["robots"]])
+        held = getattr(made[0], "held_on_prediction", np.zeros(robots, dtype=int))
+        return {"radius_cm": None if radius is None else 100 * radius,
+                "error_m": err.round(5).tolist(),
+                "fell": [r["fell"] for r in res["robots"]],
+                "robots_held_on_prediction": int(np.count_nonzero(held)),
+                "seconds": res["seconds"]}
+
+    plain = walk(None)
+    base = np.array(plain["error_m"]) <= ARRIVED_M
+    walks = [plain] + [walk(r / 100) for r in radii]
+    for w in walks:
+        hit = np.array(w["error_m"]) <= ARRIVED_M
+        w["within_3cm"] = float(hit.mean())
+        w["paired_points"] = mean_ci(100.0 * (hit.astype(float) - base))
+    cmd = (f"python results/goal_walk/stop_drift/stop_drift.py live --fit {fit_path} "
+           f"--predictor {kind}" + "".join(f" --radius {r:g}" for r in radii)
+           + f" --robots {robots} --seed {seed} --out {out}")
+    lines = [
+        f"Regenerate: `{cmd}` (after the `collect` run that wrote `{fit_path}`)",
+        f"Machine: {platform.platform()}; {time.time() - t0:.0f} s. Validation robots: env "
+        f"seeds {seed}..{seed + robots - 1} (goal seed {goal_seed}); `policies/"
+        f"floor_command_goal` with `--clock-floor 0.5 --stop-hold --wire-speed-limit "
+        f"{limit:g}`, the default tracker (10 Hz, 100 ms, 5 mm, 0.02 rad) and operator; the "
+        f"stop's end predicted by the {'motor-side ' if kind == 'motor' else ''}ridge "
+        f"predictor fitted on `{fit_path}` (env seeds {int(_load(fit_path)['seed'])}+). "
+        f"Paired: this walk − the plain walk, mean ± 95 % interval over the robots.",
+        "",
+        "| operator | within 3 cm | − plain [points] | robots ever held on the prediction "
+        "| falls |",
+        "|---|---:|---:|---:|---:|"]
+    for w in walks:
+        name = "plain (stops inside 2 cm as seen)" if w["radius_cm"] is None else \
+            f"held where the predicted end is within {w['radius_cm']:g} cm"
+        m, h = w["paired_points"]
+        lines.append(f"| {name} | {w['within_3cm']:.0%} | "
+                     f"{'' if w['radius_cm'] is None else f'{m:+.0f} ± {h:.0f}'} | "
+                     f"{w['robots_held_on_prediction']} | {sum(w['fell'])} |")
+    table = "\n".join(lines)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "stop_live.md").write_text(table + "\n")
+    (out / "stop_live.json").write_text(json.dumps({
+        "command": cmd, "machine": platform.platform(), "seed": seed, "robots": robots,
+        "goal_seed": goal_seed, "predictor": kind, "fit": str(fit_path), "walks": walks},
+        indent=2))
+    return table
+
+
 def _load(path: Path) -> dict:
     with np.load(path) as z:
         return {k: z[k] for k in z.files}
@@ -281,11 +434,29 @@ def main(argv=None) -> int:
     a_.add_argument("--fit", type=Path, required=True)
     a_.add_argument("--judge", type=Path, required=True)
     a_.add_argument("--out", type=Path, required=True)
+    lv = sub.add_parser("live")
+    lv.add_argument("--fit", type=Path, required=True)
+    lv.add_argument("--predictor", choices=("report", "motor"), default="motor")
+    lv.add_argument("--radius", type=float, action="append", required=True,
+                    help="cm; repeat for more")
+    lv.add_argument("--robots", type=int, default=100)
+    lv.add_argument("--seed", type=int, default=500000)
+    lv.add_argument("--goal-seed", type=int, default=2828)
+    lv.add_argument("--wire-speed-limit", type=float, default=0.05)
+    lv.add_argument("--out", type=Path, required=True)
     a = ap.parse_args(argv)
-    if a.what == "collect":
-        if a.seed >= 900000:
-            ap.error(f"--seed {a.seed} is a test seed: this probe chooses, so it walks "
-                     f"validation robots only")
+    if a.what in ("collect", "live") and a.seed >= 900000:
+        ap.error(f"--seed {a.seed} is a test seed: this probe chooses, so it walks "
+                 f"validation robots only")
+    if a.what == "live":
+        bad = [r for r in a.radius if not (np.isfinite(r) and 0 < r <= 100 * WITHIN_M)]
+        if bad:
+            ap.error(f"--radius must be in (0, {100 * WITHIN_M:g}] cm, got {bad}")
+        if not a.fit.is_file():
+            ap.error(f"--fit {a.fit}: no such file (write it with collect)")
+        print(live(a.fit, a.predictor, a.radius, a.robots, a.seed, a.goal_seed,
+                   a.wire_speed_limit, a.out))
+    elif a.what == "collect":
         got = collect(a.robots, a.seed, a.goal_seed, a.wire_speed_limit)
         a.out.parent.mkdir(parents=True, exist_ok=True)
         np.savez_compressed(a.out, **got)
