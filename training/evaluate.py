@@ -65,6 +65,7 @@ from rwd_env.evaluation import (  # noqa: E402, F401  (re-exported for scripts a
     paired,
     run_episodes,
 )
+from rwd_env.experiments.report import tick_label  # noqa: E402  (eval.png's bar labels)
 
 # floor: the floor bound's cost of each walk (rwd_env.mpc.walk_cost), the one number the
 # bound, the reward search and the choice of a floor policy minimise
@@ -267,24 +268,6 @@ def balance_targets(name: str, base: dict, pol: dict, pair: dict, episodes: list
     out = [f"Targets (issue 27), `{name}` against the open loop, randomised physics:", ""]
     out += [f"- {'met' if ok else '**not met**'}: {what} ({fig})" for what, ok, fig in checks]
     return out + [""]
-
-
-def tick_label(key: str, width: int = 14) -> str:
-    """A bar's label for ``key`` (``controller/condition``): one line each, a name longer
-    than ``width`` characters broken after its underscores, so that long controller names
-    (``floor_command_goal_hold_clock0.5_wire0.05``) do not run into their neighbours'."""
-    lines = []
-    for part in key.split("/"):
-        line = ""
-        for piece in part.split("_"):
-            word = piece if line == "" else "_" + piece
-            if line and len(line) + len(word) > width:
-                lines.append(line + "_")
-                line = piece
-            else:
-                line += word
-        lines.append(line)
-    return "\n".join(lines)
 
 
 MAX_NAMED_BARS = 3  # more bars than this to a panel: numbered, a legend names them

@@ -63,7 +63,7 @@ from rwd_env.evaluation import (
     paired,
     rollout,
 )
-from rwd_env.experiments.report import WalkCache, policy_key
+from rwd_env.experiments.report import WalkCache, policy_key, tick_label
 from rwd_env.export import PolicyFileError
 from rwd_env.params import CONTROL_DT
 
@@ -211,6 +211,9 @@ def verdicts(summary: dict, reference: str) -> dict:
     return out
 
 
+LABEL_WIDTH = 32  # characters of a controller's name on one line of the figure
+
+
 def _plot(results: dict, summary: dict, names: list[str], out: Path) -> None:
     import matplotlib
 
@@ -229,7 +232,10 @@ def _plot(results: dict, summary: dict, names: list[str], out: Path) -> None:
         m = [summary[n][k][0] for n in shown]
         ci = [summary[n][k][1] for n in shown]
         ax.barh(range(len(shown)), m, xerr=ci, color="tab:blue", alpha=0.7)
-        ax.set_yticks(range(len(shown)), shown, fontsize=7)
+        # names up to LABEL_WIDTH characters on one line, as the committed figures have
+        # them; longer ones (a bound walked under a wire speed limit) broken after '_'
+        ax.set_yticks(range(len(shown)), [tick_label(n, LABEL_WIDTH) for n in shown],
+                      fontsize=7)
         ax.set_title(f"{label} [{unit}]", fontsize=9)
         if k in dict((t[0], t) for t in TRACKING):
             ax.axvline(TRACKING_TARGET, color="k", ls=":", lw=1)

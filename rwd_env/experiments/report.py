@@ -40,3 +40,21 @@ def policy_key(p: Path) -> str:
 
     f = p / "model.zip"
     return f"{p}:{hashlib.sha256(f.read_bytes()).hexdigest()[:16] if f.is_file() else '-'}"
+
+
+def tick_label(key: str, width: int = 14) -> str:
+    """A bar's label for ``key`` (``controller/condition``): one line each, a name longer
+    than ``width`` characters broken after its underscores, so that long controller names
+    (``floor_command_goal_hold_clock0.5_wire0.05``) do not run into their neighbours'."""
+    lines = []
+    for part in key.split("/"):
+        line = ""
+        for piece in part.split("_"):
+            word = piece if line == "" else "_" + piece
+            if line and len(line) + len(word) > width:
+                lines.append(line + "_")
+                line = piece
+            else:
+                line += word
+        lines.append(line)
+    return "\n".join(lines)
