@@ -2141,3 +2141,15 @@ def test_stop_drift_live_refuses_test_seeds_and_a_radius_beyond_the_gate(capsys,
     with pytest.raises(SystemExit):
         sd.main(["live", "--fit", "x.npz", "--radius", "6", "--out", str(tmp_path)])
     assert "--radius must be in (0, 5] cm, got [6.0]" in capsys.readouterr().err
+
+
+def test_command_balance_figure_keeps_names_up_to_its_width_on_one_line():
+    """The committed figures' names (up to 32 characters) are drawn as they were; a bound
+    or policy walked under a wire speed limit is broken after an underscore."""
+    from rwd_env.experiments import command_balance as cb
+    from rwd_env.experiments.report import tick_label
+
+    assert tick_label("floor_command_goal_hold_clock0.5", cb.LABEL_WIDTH) == \
+        "floor_command_goal_hold_clock0.5"
+    assert tick_label("floor_command_goal_hold_clock0.5_wire0.05", cb.LABEL_WIDTH) == \
+        "floor_command_goal_hold_clock0.5_\nwire0.05"

@@ -20,7 +20,8 @@ true state reaches (the stop oracle, ``stop_oracle``; the steering bound,
 - balance under the env's random commands (``training/evaluate.py``, the same test seeds):
   roll, pitch and swing-drag paired against ``policies/floor``; beside it the balance
   bound (``command_balance``: the steering bound with its balance weights raised, under the
-  same commands and robots), its paired differences and how well it followed the commands;
+  same commands, robots and wire speed limit), its paired differences and how well it
+  followed the commands;
 - the emulated bus (``goal_bus``): the bus's end against the env's on the same robot, and
   how far one draw of sensor noise moves the env's own end.
 
@@ -55,7 +56,7 @@ SOURCES = {
     "tracking": ("goal_walk/wire_limit/test/tracking/command_tracking.json",),
     "bound_tracking": ("goal_walk/wire_limit/test/bound/command_tracking.json",),
     "balance": ("goal_walk/wire_limit/test/balance/eval.json",),
-    "balance_bound": ("goal_walk/balance_bound/command_balance.json",),
+    "balance_bound": ("goal_walk/wire_limit/test/balance_bound/command_balance.json",),
     "bus": ("goal_walk/wire_limit/test/bus/goal_bus.json",),
 }
 # the deployable stack the walk, tracking, balance and bus sources ran (which sources ran
