@@ -72,6 +72,8 @@ BACK = (0, 5, 10, 15)  # control steps: the reports kept at each look (10 Hz: on
 RADII_CM = (0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5)  # the stop rules' radii, chosen on --fit
 LEADS_S = (0.1, 0.2, 0.3, 0.5)  # the constant-velocity lead, chosen on --fit
 RIDGE = 1e-3
+GOAL_SEED = 2828  # the stack's goal walks' goals (and tracker noise)
+WIRE_LIMIT = 0.05  # m/s: the stack's wire speed limit
 
 
 class StopLooks(StopOracle):
@@ -302,13 +304,16 @@ def live(fit_path: Path, kind: str, radii: list[float], robots: int, seed: int,
         w["paired_points"] = mean_ci(100.0 * (hit.astype(float) - base))
     cmd = (f"python results/goal_walk/stop_drift/stop_drift.py live --fit {fit_path} "
            f"--predictor {kind}" + "".join(f" --radius {r:g}" for r in radii)
-           + f" --robots {robots} --seed {seed} --out {out}")
+           + f" --robots {robots} --seed {seed}"
+           + (f" --goal-seed {goal_seed}" if goal_seed != GOAL_SEED else "")
+           + ("" if limit == WIRE_LIMIT else gw.wire_speed_flag(limit)) + f" --out {out}")
     lines = [
         f"Regenerate: `{cmd}` (after the `collect` run that wrote `{fit_path}`)",
         f"Machine: {platform.platform()}; {time.time() - t0:.0f} s. Validation robots: env "
         f"seeds {seed}..{seed + robots - 1} (goal seed {goal_seed}); `policies/"
-        f"floor_command_goal` with `--clock-floor 0.5 --stop-hold --wire-speed-limit "
-        f"{limit:g}`, the default tracker (10 Hz, 100 ms, 5 mm, 0.02 rad) and operator; the "
+        f"floor_command_goal` with `--clock-floor 0.5 --stop-hold"
+        f"{gw.wire_speed_flag(limit)}`, the default tracker (10 Hz, 100 ms, 5 mm, 0.02 rad) "
+        f"and operator; the "
         f"stop's end predicted by the {'motor-side ' if kind == 'motor' else ''}ridge "
         f"predictor fitted on `{fit_path}` (env seeds {int(_load(fit_path)['seed'])}+). "
         f"Paired: this walk − the plain walk, mean ± 95 % interval over the robots.",
@@ -427,8 +432,8 @@ def main(argv=None) -> int:
     c = sub.add_parser("collect")
     c.add_argument("--robots", type=int, default=100)
     c.add_argument("--seed", type=int, default=500000)
-    c.add_argument("--goal-seed", type=int, default=2828)
-    c.add_argument("--wire-speed-limit", type=float, default=0.05)
+    c.add_argument("--goal-seed", type=int, default=GOAL_SEED)
+    c.add_argument("--wire-speed-limit", type=float, default=WIRE_LIMIT)
     c.add_argument("--out", type=Path, required=True)
     a_ = sub.add_parser("analyse")
     a_.add_argument("--fit", type=Path, required=True)
@@ -441,8 +446,8 @@ def main(argv=None) -> int:
                     help="cm; repeat for more")
     lv.add_argument("--robots", type=int, default=100)
     lv.add_argument("--seed", type=int, default=500000)
-    lv.add_argument("--goal-seed", type=int, default=2828)
-    lv.add_argument("--wire-speed-limit", type=float, default=0.05)
+    lv.add_argument("--goal-seed", type=int, default=GOAL_SEED)
+    lv.add_argument("--wire-speed-limit", type=float, default=WIRE_LIMIT)
     lv.add_argument("--out", type=Path, required=True)
     a = ap.parse_args(argv)
     if a.what in ("collect", "live") and a.seed >= 900000:
