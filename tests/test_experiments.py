@@ -2153,3 +2153,47 @@ def test_command_balance_figure_keeps_names_up_to_its_width_on_one_line():
         "floor_command_goal_hold_clock0.5"
     assert tick_label("floor_command_goal_hold_clock0.5_wire0.05", cb.LABEL_WIDTH) == \
         "floor_command_goal_hold_clock0.5_\nwire0.05"
+
+
+# ---- results/goal_walk/wire_limit/bound_pairs.py: two command_balance runs paired -----
+
+def _bound_pairs():
+    import importlib.util
+
+    path = REPO / "results/goal_walk/wire_limit/bound_pairs.py"
+    spec = importlib.util.spec_from_file_location("bound_pairs", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _balance_run(tmp_path, name, controller, drags, seeds=(1, 2)):
+    keys = [k for k, _, _ in _bound_pairs().FIGURES]
+    eps = [{**{k: 0.0 for k in keys}, "seed": s, "drag_fraction": d, "steps": 50}
+           for s, d in zip(seeds, drags, strict=True)]
+    path = tmp_path / f"{name}.json"
+    path.write_text(json.dumps({"per_episode": {controller: eps}}))
+    return path
+
+
+def test_bound_pairs_is_walk_minus_base_robot_by_robot(tmp_path):
+    """Drags 0.3, 0.5 against 0.2, 0.2: +0.2 on average, the two means beside it; 50
+    control steps are 1 s."""
+    bp = _bound_pairs()
+    walk = bp.episodes(_balance_run(tmp_path, "w", "a", (0.3, 0.5)), "a")
+    base = bp.episodes(_balance_run(tmp_path, "b", "b", (0.2, 0.2)), "b")
+    rows = {label: (w, b, m) for label, w, b, (m, _) in bp.pairs(walk, base)}
+    w, b, m = rows["swing-drag [fraction of the swing]"]
+    assert (w, b) == pytest.approx((0.4, 0.2)) and m == pytest.approx(0.2)
+    assert rows["walk [s]"][:2] == pytest.approx((1.0, 1.0))
+
+
+def test_bound_pairs_refuses_other_robots_and_a_missing_controller(tmp_path, capsys):
+    bp = _bound_pairs()
+    walk = _balance_run(tmp_path, "w", "a", (0.3, 0.5))
+    other = _balance_run(tmp_path, "o", "b", (0.2, 0.2), seeds=(1, 3))
+    with pytest.raises(ValueError, match="different robots"):
+        bp.pairs(bp.episodes(walk, "a"), bp.episodes(other, "b"))
+    with pytest.raises(SystemExit):
+        bp.main([str(walk), "x", str(other), "b", "--out", str(tmp_path)])
+    assert "has no controller 'x' (it has ['a'])" in capsys.readouterr().err
