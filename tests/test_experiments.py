@@ -2197,3 +2197,10 @@ def test_bound_pairs_refuses_other_robots_and_a_missing_controller(tmp_path, cap
     with pytest.raises(SystemExit):
         bp.main([str(walk), "x", str(other), "b", "--out", str(tmp_path)])
     assert "has no controller 'x' (it has ['a'])" in capsys.readouterr().err
+
+
+def test_stop_drift_live_figure_puts_far_ends_on_its_edge_along_their_bearing():
+    """(3, 4) cm is 5 cm off: on a 2.5 cm edge it is drawn at (1.5, 2); (1, 0) stays."""
+    d, far = _stop_drift().on_the_edge(np.array([[3.0, 4.0], [1.0, 0.0]]), 2.5)
+    np.testing.assert_allclose(d, [[1.5, 2.0], [1.0, 0.0]])
+    assert far.tolist() == [True, False]

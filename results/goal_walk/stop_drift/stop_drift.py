@@ -46,7 +46,8 @@ it:
         --predictor motor --radius 1 --radius 1.5 --radius 2 --radius 2.5 --seed 500000 \
         --out results/goal_walk/stop_drift/live/500000
 
-writes ``<out>/stop_live.{md,json}``. The walk's end rule is the goal walk's (standing
+writes ``<out>/stop_live.{md,json,png}`` (the png: each walk's ends about its goals). The
+walk's end rule is the goal walk's (standing
 ``SETTLE_S`` within 2 cm, true pose; else the whole walk).
 """
 
@@ -291,6 +292,8 @@ def live(fit_path: Path, kind: str, radii: list[float], robots: int, seed: int,
         held = getattr(made[0], "held_on_prediction", np.zeros(robots, dtype=int))
         return {"radius_cm": None if radius is None else 100 * radius,
                 "error_m": err.round(5).tolist(),
+                "end_from_goal_m": [np.round(np.subtract(r["end"], r["goal"]), 5).tolist()
+                                    for r in res["robots"]],
                 "fell": [r["fell"] for r in res["robots"]],
                 "robots_held_on_prediction": int(np.count_nonzero(held)),
                 "seconds": res["seconds"]}
@@ -331,11 +334,53 @@ def live(fit_path: Path, kind: str, radii: list[float], robots: int, seed: int,
     table = "\n".join(lines)
     out.mkdir(parents=True, exist_ok=True)
     (out / "stop_live.md").write_text(table + "\n")
+    live_figure(walks, out / "stop_live.png")
     (out / "stop_live.json").write_text(json.dumps({
         "command": cmd, "machine": platform.platform(), "seed": seed, "robots": robots,
         "goal_seed": goal_seed, "predictor": kind, "fit": str(fit_path), "walks": walks},
         indent=2))
     return table
+
+
+def on_the_edge(d: np.ndarray, lim: float) -> tuple[np.ndarray, np.ndarray]:
+    """(points (n, 2) with those farther than ``lim`` from the origin moved onto that
+    circle along their bearing, which they were: (n,) bool)."""
+    d = np.array(d, dtype=float)
+    r = np.hypot(d[:, 0], d[:, 1])
+    far = r > lim
+    d[far] *= (lim / r[far])[:, None]
+    return d, far
+
+
+def live_figure(walks: list[dict], path: Path, lim_cm: float = 6.0) -> None:
+    """Each ``live`` walk's ends about their goals (start frame: ahead up, left left), the
+    1, 2 and 3 cm circles drawn; ends beyond ``lim_cm`` on the edge as red crosses."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(walks), figsize=(3.2 * len(walks), 3.6), sharex=True,
+                             sharey=True, squeeze=False)
+    for ax, w in zip(axes[0], walks, strict=True):
+        d, far = on_the_edge(100 * np.asarray(w["end_from_goal_m"]), lim_cm)
+        for c in (1, 2, 3):
+            ax.add_patch(plt.Circle((0, 0), c, fill=False, lw=0.8,
+                                    color="k" if c == 3 else "0.6"))
+        ax.scatter(-d[~far, 1], d[~far, 0], s=10, alpha=0.7)
+        ax.scatter(-d[far, 1], d[far, 0], s=16, marker="x", color="tab:red",
+                   label=f"beyond {lim_cm:g} cm ({far.sum()})")
+        name = "plain" if w["radius_cm"] is None else f"held on r = {w['radius_cm']:g} cm"
+        ax.set_title(f"{name}: {w['within_3cm']:.0%} within 3 cm", fontsize=8)
+        ax.set_xlabel("to the right of the goal [cm]", fontsize=8)
+        ax.set_aspect("equal")
+        ax.set_xlim(-lim_cm - 0.5, lim_cm + 0.5)
+        ax.set_ylim(-lim_cm - 0.5, lim_cm + 0.5)
+        ax.legend(fontsize=6, loc="lower right")
+    axes[0][0].set_ylabel("ahead of the goal [cm]", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
 
 
 def _load(path: Path) -> dict:
