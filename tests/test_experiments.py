@@ -1524,7 +1524,7 @@ def test_goal_targets_reads_each_sources_wire_speed_limit(tmp_path):
         p.write_text(json.dumps({**json.loads(p.read_text()), "wire_speed_limit": 0.05}))
     _edit_source(tmp_path, "balance", lambda d: d.update(
         command="python training/evaluate.py --stop-hold --wire-speed-limit 0.05"))
-    limits = gt.wire_limits(tmp_path)
+    limits = gt.wire_limits(gt.load_sources(tmp_path))
     assert (limits["walk"], limits["balance"], limits["bound"], limits["bus"]) == \
         (0.05, 0.05, None, None)
     assert gt.limits_sentence({"walk": 0.05, "balance": 0.05, "bound": None}) == (

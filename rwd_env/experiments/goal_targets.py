@@ -89,12 +89,17 @@ def wire_limit_of(run: dict) -> float | None:
     return None if m is None else float(m.group(1))
 
 
-def wire_limits(root: Path) -> dict[str, float | None]:
-    """Per source (``SOURCES``' keys) the wire speed limit its runs walked under (m/s; None:
-    none); refused where a source's files ran under different limits."""
+def load_sources(root: Path) -> dict[str, list[dict]]:
+    """Every source's runs (``SOURCES``' keys), each file read once."""
+    return {key: _load(root, key) for key in SOURCES}
+
+
+def wire_limits(runs: dict[str, list[dict]]) -> dict[str, float | None]:
+    """Per source of ``runs`` (``load_sources``) the wire speed limit its runs walked under
+    (m/s; None: none); refused where a source's files ran under different limits."""
     out = {}
     for key, rels in SOURCES.items():
-        got = [wire_limit_of(run) for run in _load(root, key)]
+        got = [wire_limit_of(run) for run in runs[key]]
         if len(set(got)) > 1:
             raise ValueError(f"{key}: its files ran under different wire speed limits "
                              f"({', '.join(f'{r}: {g}' for r, g in zip(rels, got, strict=True))})"
@@ -129,19 +134,20 @@ def figures(root: Path) -> dict:
     """Every figure of the table, read from the committed JSON under ``root``."""
     from rwd_env.experiments.goal_walk import summarise
 
-    walk = [r for w in _load(root, "walk") for r in w["robots"]]
+    runs = load_sources(root)
+    walk = [r for w in runs["walk"] for r in w["robots"]]
     ended = np.array([r["error_m"] for r in walk]) <= ARRIVED_M
     summary = summarise(walk)  # the heading of the robots that ended within 3 cm, the speed
     ol_speed = np.mean([r["open_loop_speed_cm_s"] for r in walk])
-    oracle = [r for o in _load(root, "oracle") for r in o["robots"]]
+    oracle = [r for o in runs["oracle"] for r in o["robots"]]
     o_err = np.array([r["error_m"] for r in oracle])
-    perfect = np.array([r["error_m"] for w in _load(root, "perfect_tracker") for r in w["robots"]])
-    (oh,) = _load(root, "oracle_heading")
+    perfect = np.array([r["error_m"] for w in runs["perfect_tracker"] for r in w["robots"]])
+    (oh,) = runs["oracle_heading"]
     oh_rows = [r for r in oh["robots"] if r["error_m"] <= ARRIVED_M]
-    (bound,) = _load(root, "bound")
+    (bound,) = runs["bound"]
     b = bound["robots"]
     b_err = np.array([r["error_m"] for r in b])
-    (bal,) = _load(root, "balance")
+    (bal,) = runs["balance"]
     pol = next((k for k in bal["per_episode"] if k.startswith("floor_command_goal")), None)
     if pol is None or "floor/randomized" not in bal["per_episode"]:
         raise ValueError(f"balance: {SOURCES['balance'][0]} must hold floor_command_goal's "
@@ -156,7 +162,7 @@ def figures(root: Path) -> dict:
         d, ci = mean_ci(p - f)
         balance[key] = {"policy": float(p.mean()), "floor": float(f.mean()), "diff": d,
                         "ci": ci, "met": bool(d - ci <= 0.0)}
-    (bb,) = _load(root, "balance_bound")
+    (bb,) = runs["balance_bound"]
     if bb["reference"] != "floor" or bb["seeds"] != seeds:
         raise ValueError(f"balance_bound: {SOURCES['balance_bound'][0]} must pair against "
                          f"floor on the balance run's seeds ({seeds[0]}+{len(seeds)}), got "
@@ -172,7 +178,7 @@ def figures(root: Path) -> dict:
             **{key: {"diff": s["paired"][key]["diff_mean"], "ci": s["paired"][key]["diff_ci95"]}
                for key, _ in BALANCE},
             "forward_error": s["forward_error"][0], "yaw_error": s["yaw_error"][0]}
-    (bus,) = _load(root, "bus")
+    (bus,) = runs["bus"]
     to_env = np.array([r["bus_to_env_m"] for r in bus["robots"]])
     noisy = np.array([r["noisy_to_env_m"] for r in bus["robots"]])
     torqued = sum(bool(r["bus"]["torque_enabled_after"]) for r in bus["robots"])
@@ -193,14 +199,14 @@ def figures(root: Path) -> dict:
                         "open_loop_cm_s": float(ol_speed)},
         "falls": {"walk": int(sum(r["fell"] for r in walk)),
                   "open_loop": int(sum(r["open_loop_fell"] for r in walk))},
-        "tracking_worst_bin": {"policy": worst_bin(_load(root, "tracking")[0]),
-                               "bound": worst_bin(_load(root, "bound_tracking")[0])},
+        "tracking_worst_bin": {"policy": worst_bin(runs["tracking"][0]),
+                               "bound": worst_bin(runs["bound_tracking"][0])},
         "balance": balance,
         "balance_bound": balance_bound,
         "bus": {"robots": len(to_env), "within_1cm": int((to_env <= BUS_TOL_M).sum()),
                 "mean_to_env_m": float(to_env.mean()), "noise_to_env_m": float(noisy.mean()),
                 "torque_left_on": torqued},
-        "wire_speed_limit": wire_limits(root),
+        "wire_speed_limit": wire_limits(runs),
     }
 
 
