@@ -54,7 +54,6 @@ walk's end rule is the goal walk's (standing
 from __future__ import annotations
 
 import argparse
-import json
 import platform
 import sys
 import time
@@ -64,6 +63,7 @@ import numpy as np
 
 from rwd_env.evaluation import Controller, WireSpeedLimited, mean_ci, still_walking
 from rwd_env.experiments import goal_walk as gw
+from rwd_env.experiments.report import write_report
 from rwd_env.experiments.stop_oracle import WITHIN_M, StopOracle
 from rwd_env.operator import ARRIVED_M, Tracker, planar_pose, wrap
 from rwd_env.params import CONTROL_DT
@@ -171,6 +171,13 @@ def with_motor_side(feats: np.ndarray, obs: np.ndarray, scale: tuple) -> np.ndar
     return np.concatenate([feats, (obs - scale[0]) / scale[1]], axis=1)
 
 
+def obs_scale(obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(mean, SD) of each observation column over the fit walk's looks, an SD of a
+    constant column taken as 1: ``with_motor_side``'s ``scale``."""
+    sd = obs.std(0)
+    return obs.mean(0), np.where(sd > 1e-9, sd, 1.0)
+
+
 def fit(feats: np.ndarray, target: np.ndarray) -> np.ndarray:
     f = feats.shape[1]
     return np.linalg.solve(feats.T @ feats + RIDGE * len(feats) * np.eye(f), feats.T @ target)
@@ -250,15 +257,15 @@ class PredictedStop(gw.SteeredController):
         return self.walk_to(obs, self.commands, act_dim)
 
 
-def predictor(fit_path: Path, kind: str):
-    """``PredictedStop``'s ``predict``, fitted on ``fit_path``'s looks as ``analyse`` fits
-    it (``kind``: ``report``, the reports, phase and command; ``motor``, with the policy's
-    observation too)."""
-    c = _columns(_load(fit_path)["looks"])
+def predictor(walk: dict, kind: str):
+    """``PredictedStop``'s ``predict``, fitted on a ``collect`` walk's looks (``walk``, as
+    ``_load`` reads it) as ``analyse`` fits it (``kind``: ``report``, the reports, phase and
+    command; ``motor``, with the policy's observation too)."""
+    c = _columns(walk["looks"])
     feats, r0, _ = observables(c)
     target = drift(c, r0)
     o = c["obs"]
-    scale = (o.mean(0), np.where(o.std(0) > 1e-9, o.std(0), 1.0))
+    scale = obs_scale(o)
     coef = fit(feats if kind == "report" else with_motor_side(feats, o, scale), target)
 
     def predict(reports, phase, command, obs):
@@ -275,7 +282,8 @@ def live(fit_path: Path, kind: str, radii: list[float], robots: int, seed: int,
     policy = Controller(POLICY)
     if limit is not None:
         policy = WireSpeedLimited(policy, limit)
-    predict = predictor(fit_path, kind)
+    fit_walk = _load(fit_path)
+    predict = predictor(fit_walk, kind)
     t0 = time.time()
 
     def walk(radius: float | None) -> dict:
@@ -318,7 +326,7 @@ def live(fit_path: Path, kind: str, radii: list[float], robots: int, seed: int,
         f"{gw.wire_speed_flag(limit)}`, the default tracker (10 Hz, 100 ms, 5 mm, 0.02 rad) "
         f"and operator; the "
         f"stop's end predicted by the {'motor-side ' if kind == 'motor' else ''}ridge "
-        f"predictor fitted on `{fit_path}` (env seeds {int(_load(fit_path)['seed'])}+). "
+        f"predictor fitted on `{fit_path}` (env seeds {int(fit_walk['seed'])}+). "
         f"Paired: this walk − the plain walk, mean ± 95 % interval over the robots.",
         "",
         "| operator | within 3 cm | − plain [points] | robots ever held on the prediction "
@@ -332,13 +340,10 @@ def live(fit_path: Path, kind: str, radii: list[float], robots: int, seed: int,
                      f"{'' if w['radius_cm'] is None else f'{m:+.0f} ± {h:.0f}'} | "
                      f"{w['robots_held_on_prediction']} | {sum(w['fell'])} |")
     table = "\n".join(lines)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "stop_live.md").write_text(table + "\n")
-    live_figure(walks, out / "stop_live.png")
-    (out / "stop_live.json").write_text(json.dumps({
+    write_report(out, "stop_live", table, {
         "command": cmd, "machine": platform.platform(), "seed": seed, "robots": robots,
-        "goal_seed": goal_seed, "predictor": kind, "fit": str(fit_path), "walks": walks},
-        indent=2))
+        "goal_seed": goal_seed, "predictor": kind, "fit": str(fit_path), "walks": walks})
+    live_figure(walks, out / "stop_live.png")
     return table
 
 
@@ -394,8 +399,7 @@ def analyse(fit_path: Path, judge_path: Path, out: Path) -> str:
     obs = {k: observables(c) for k, c in cols.items()}
     tgt = {k: drift(cols[k], obs[k][1]) for k in cols}
     coef = fit(obs["fit"][0], tgt["fit"])
-    o = cols["fit"]["obs"]
-    scale = (o.mean(0), np.where(o.std(0) > 1e-9, o.std(0), 1.0))
+    scale = obs_scale(cols["fit"]["obs"])
     motor = {k: with_motor_side(obs[k][0], cols[k]["obs"], scale) for k in cols}
     coef_m = fit(motor["fit"], tgt["fit"])
 
@@ -462,12 +466,10 @@ def analyse(fit_path: Path, judge_path: Path, out: Path) -> str:
                      f"{r['judge_residual_cm']:.2f} | {r['fit_share']:.0%} | "
                      f"{r['judge_share']:.0%} |")
     table = "\n".join(lines)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "stop_drift.md").write_text(table + "\n")
-    (out / "stop_drift.json").write_text(json.dumps({
+    write_report(out, "stop_drift", table, {
         "command": cmd, "machine": platform.platform(), "plain_share": plain,
         "drift_spread_cm": spread, "rows": rows, "ridge": RIDGE,
-        "coefficients": coef.round(6).tolist()}, indent=2))
+        "coefficients": coef.round(6).tolist()})
     return table
 
 
@@ -504,8 +506,8 @@ def main(argv=None) -> int:
             ap.error(f"--radius must be in (0, {100 * WITHIN_M:g}] cm, got {bad}")
         if not a.fit.is_file():
             ap.error(f"--fit {a.fit}: no such file (write it with collect)")
-        print(live(a.fit, a.predictor, a.radius, a.robots, a.seed, a.goal_seed,
-                   a.wire_speed_limit, a.out))
+        live(a.fit, a.predictor, a.radius, a.robots, a.seed, a.goal_seed,
+             a.wire_speed_limit, a.out)  # prints its table
     elif a.what == "collect":
         got = collect(a.robots, a.seed, a.goal_seed, a.wire_speed_limit)
         a.out.parent.mkdir(parents=True, exist_ok=True)
@@ -513,7 +515,7 @@ def main(argv=None) -> int:
         print(f"{len(got['looks'])} looks, {got['seconds']:.0f} s, plain walk "
               f"{np.mean(got['error_m'] <= ARRIVED_M):.0%} within 3 cm", flush=True)
     else:
-        print(analyse(a.fit, a.judge, a.out))
+        analyse(a.fit, a.judge, a.out)  # prints its table
     return 0
 
 
