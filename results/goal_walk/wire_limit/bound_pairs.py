@@ -68,10 +68,11 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, required=True)
     a = ap.parse_args(argv)
     try:
-        rows = pairs(episodes(a.walk, a.walk_name), episodes(a.base, a.base_name))
+        walk = episodes(a.walk, a.walk_name)
+        rows = pairs(walk, episodes(a.base, a.base_name))
     except (ValueError, OSError) as e:
         ap.error(str(e))
-    seeds = [e["seed"] for e in episodes(a.walk, a.walk_name)]
+    seeds = [e["seed"] for e in walk]
     cmd = (f"python {SCRIPT} {a.walk} {a.walk_name} {a.base} {a.base_name} --out {a.out}")
     lines = [f"Regenerate: `{cmd}`",
              f"Machine: {platform.platform()} (reads the two runs' JSON; each names its own "
