@@ -1629,14 +1629,18 @@ def test_the_probes_tradeoff_groups_every_seed_and_wrapping_of_a_probe(name, fam
     assert _probes_script("tradeoff").family(name) == family
 
 
-def _probes_script(name):
+def _script(rel: str, name: str):
+    """The script at ``rel`` (from the repository root) imported as module ``name``."""
     import importlib.util
 
-    path = REPO / "results/goal_walk/balance_bound/probes" / f"{name}.py"
-    spec = importlib.util.spec_from_file_location(f"probes_{name}", path)
+    spec = importlib.util.spec_from_file_location(name, REPO / rel)
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     return mod
+
+
+def _probes_script(name):
+    return _script(f"results/goal_walk/balance_bound/probes/{name}.py", f"probes_{name}")
 
 
 def test_the_probes_ground_row_gives_medians_stood_robots_and_the_ratio_of_sums():
@@ -2047,13 +2051,7 @@ def test_the_rebuild_comparison_takes_the_largest_figure_difference_by_seed():
 # ---- results/goal_walk/stop_drift: how predictable a held stop's end is -----------------
 
 def _stop_drift():
-    import importlib.util
-
-    path = REPO / "results/goal_walk/stop_drift/stop_drift.py"
-    spec = importlib.util.spec_from_file_location("stop_drift", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return _script("results/goal_walk/stop_drift/stop_drift.py", "stop_drift")
 
 
 def _looks(rows):
@@ -2127,7 +2125,7 @@ def test_stop_drift_live_predictor_learns_a_constant_drift_ahead(tmp_path):
     np.savez(tmp_path / "fit.npz", looks=np.array(rows), seed=500000)
     reports = np.array([[(0.2, -0.1, np.pi / 2)] * len(sd.BACK)])
     for kind in ("report", "motor"):
-        p = sd.predictor(tmp_path / "fit.npz", kind)
+        p = sd.predictor(sd._load(tmp_path / "fit.npz"), kind)
         end = p(reports, np.array([0.3]), np.zeros((1, 2)), np.array([[0.5, -0.5]]))
         np.testing.assert_allclose(end, [[0.2, -0.09]], atol=2e-5)
 
@@ -2158,13 +2156,7 @@ def test_command_balance_figure_keeps_names_up_to_its_width_on_one_line():
 # ---- results/goal_walk/wire_limit/bound_pairs.py: two command_balance runs paired -----
 
 def _bound_pairs():
-    import importlib.util
-
-    path = REPO / "results/goal_walk/wire_limit/bound_pairs.py"
-    spec = importlib.util.spec_from_file_location("bound_pairs", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return _script("results/goal_walk/wire_limit/bound_pairs.py", "bound_pairs")
 
 
 def _balance_run(tmp_path, name, controller, drags, seeds=(1, 2)):
