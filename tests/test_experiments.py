@@ -946,6 +946,33 @@ def test_operator_sweep_walks_every_setting_of_its_grid(tmp_path):
     assert all(len(s["errors_m"]) == 2 for s in res["settings"])
 
 
+def test_operator_sweep_walks_the_stack_s_governors_and_pairs_each_row_with_the_first(
+        tmp_path):
+    """The goal policy with the clock's floor, the held stop and the wire speed limit, two
+    robots for 1 s under two yaw gains: the flags are in the command and the JSON, the
+    first row is paired with itself as 0, and each row's pairing is over the two robots."""
+    from rwd_env.experiments import operator_sweep
+
+    assert operator_sweep.main(["--policy", str(REPO / "policies/floor_command_goal"),
+                                "--robots", "2", "--seconds", "1", "--yaw-gain", "1,2",
+                                "--clock-floor", "0.5", "--stop-hold",
+                                "--wire-speed-limit", "0.05", "--out", str(tmp_path)]) == 0
+    res = json.loads((tmp_path / "operator_sweep.json").read_text())
+    assert "--clock-floor 0.5 --stop-hold --wire-speed-limit 0.05" in res["command"]
+    assert (res["clock_floor"], res["stop_hold"], res["wire_speed_limit"]) == (0.5, True, 0.05)
+    assert res["settings"][0]["paired_points_vs_first"][0] == 0.0
+    md = (tmp_path / "operator_sweep.md").read_text()
+    assert "`--stop-hold`" in md and "`wire_speed_limit`" in md
+
+
+def test_operator_sweep_refuses_the_governors_for_the_open_loop(capsys):
+    from rwd_env.experiments import operator_sweep
+
+    with pytest.raises(SystemExit):
+        operator_sweep.main(["--steer-open-loop", "--robots", "2", "--stop-hold"])
+    assert "they need --policy" in capsys.readouterr().err
+
+
 @pytest.mark.parametrize("args, message", [
     (["--stop-radius", "0.05", "--slow-radius", "0.05"], "must be below --slow-radius"),
     (["--forward-max", "0.1"], "beyond the controller's forward range"),
@@ -2196,3 +2223,101 @@ def test_stop_drift_live_figure_puts_far_ends_on_its_edge_along_their_bearing():
     d, far = _stop_drift().on_the_edge(np.array([[3.0, 4.0], [1.0, 0.0]]), 2.5)
     np.testing.assert_allclose(d, [[1.5, 2.0], [1.0, 0.0]])
     assert far.tolist() == [True, False]
+
+
+# ---- results/goal_walk/approach: what the robots that miss by far do ---------------------
+
+def _approach():
+    return _script("results/goal_walk/approach/approach.py", "approach")
+
+
+def _walk_commands(steered, goals):
+    """The commands a stand-in policy is given over 1 s on two robots sent to ``goals``."""
+    from rwd_env.experiments import goal_walk as gw
+    from rwd_env.operator import Tracker
+
+    pol = _CommandedOpenLoop()
+    gw.run(pol, 2, 500000, 2828, Tracker(), steps=50, goals=goals, open_loop=False,
+           steered=steered)
+    return np.array(pol.seen)
+
+
+def test_approach_plain_rule_commands_exactly_as_the_goal_walk_s_operator():
+    ap = _approach()
+    goals = np.array([[0.2, 0.03], [0.15, -0.04]])
+    made = []
+
+    def plain(*a, **k):
+        made.append(ap.Steered(*a, rule="plain", **k))
+        return made[-1]
+
+    from rwd_env.experiments import goal_walk as gw
+
+    ours, theirs = _walk_commands(plain, goals), _walk_commands(gw.SteeredController, goals)
+    assert np.array_equal(ours, theirs) and np.any(ours[10:, :, 0] > 0)
+    trace = np.array(made[0].trace)
+    assert trace.shape == (50, 2, 8)
+    assert np.array_equal(trace[:, :, 6:].astype(ours.dtype), ours)  # obs are float32
+
+
+def test_approach_no_spin_holds_where_the_plain_operator_asks_a_turn_on_the_spot():
+    """Goals behind the start: the plain operator asks forward 0 and a turn once the first
+    report has come; no_spin asks nothing (the held stop)."""
+    ap = _approach()
+    goals = np.array([[-0.2, 0.05], [-0.2, -0.05]])
+    plain = _walk_commands(lambda *a, **k: ap.Steered(*a, rule="plain", **k), goals)
+    held = _walk_commands(lambda *a, **k: ap.Steered(*a, rule="no_spin", **k), goals)
+    assert np.all(plain[10:, :, 0] == 0) and np.all(plain[10:, :, 1] != 0)
+    assert np.all(held == 0)
+
+
+def test_approach_passed_is_a_goal_behind_and_within_the_radius():
+    ap = _approach()
+    goals = np.zeros((4, 2))
+    pose = np.array([[0.02, 0.0, 0.0],        # the goal 2 cm behind: passed
+                     [-0.02, 0.0, 0.0],       # 2 cm ahead: not
+                     [0.05, 0.0, 0.0],        # behind but 5 cm off: not
+                     [0.0, -0.02, np.pi]])    # 2 cm to its right: abeam, not behind
+    assert ap.passed(goals, pose, 0.03).tolist() == [True, False, False, False]
+
+
+def test_approach_course_offset_is_the_walk_s_direction_against_the_mean_heading():
+    ap = _approach()
+    t = np.linspace(0, 1, 11)
+    reports = np.stack([np.stack([0.1 * t, 0.1 * t, np.full_like(t, 0.5)], axis=1)], axis=1)
+    off, moved = ap.course_offset(reports)
+    np.testing.assert_allclose(off, [np.pi / 4 - 0.5], atol=1e-12)
+    np.testing.assert_allclose(moved, [0.1 * np.sqrt(2)], atol=1e-12)
+
+
+def test_approach_crab_estimate_moves_its_gain_toward_a_steady_crab_once_a_window_is_in():
+    """A robot walking along +x at 1 cm per report facing 0.2 rad: its crab is -0.2 rad.
+    Before a whole window (30 reports at 10 Hz, 3 s) the estimate stays 0; each report
+    after moves it CRAB_GAIN of the way."""
+    ap = _approach()
+    reports, crab, seen = [], np.zeros(1), []
+    for k in range(40):
+        reports.append(np.array([[0.01 * k, 0.0, 0.2]]))
+        crab = ap.crab_update(crab, reports, 10.0)
+        seen.append(crab[0])
+    assert seen[29] == 0.0
+    np.testing.assert_allclose(seen[39], -0.2 * (1 - (1 - ap.CRAB_GAIN) ** 10), atol=1e-12)
+
+
+def test_approach_spin_entry_is_the_distance_at_the_first_turn_on_the_spot_in_the_walk():
+    ap = _approach()
+    trace = np.zeros((5, 3, 8))
+    trace[:, :, 0] = np.arange(5)[:, None] * 0.01  # x: 0, 1, .., 4 cm
+    trace[:, :, 6] = 0.01
+    trace[2:, 0, 6:] = (0.0, 0.05)   # robot 0 asked to turn from step 2 (x 2 cm)
+    trace[4, 1, 6:] = (0.0, -0.05)   # robot 1 only after its walk (3 steps) ended
+    trace[1:, 2, 6:] = (0.0, 0.0)    # robot 2 stopped, not turning
+    d = ap.spin_entries(trace, np.full((3, 2), (0.05, 0.0)), np.array([5, 3, 5]))
+    np.testing.assert_allclose(d[0], 0.03, atol=1e-12)
+    assert np.isnan(d[1]) and np.isnan(d[2])
+
+
+def test_approach_refuses_test_seeds(capsys):
+    with pytest.raises(SystemExit):
+        _approach().main(["--seed", "900000", "--out", "/nonexistent"])
+    assert "--seed 900000 is a test seed" in capsys.readouterr().err
