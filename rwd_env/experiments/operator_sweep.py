@@ -24,10 +24,12 @@ import platform
 import time
 from pathlib import Path
 
-from rwd_env.evaluation import VALIDATION_SEED, Controller
+import numpy as np
+
+from rwd_env.evaluation import VALIDATION_SEED, Controller, WireSpeedLimited, mean_ci
 from rwd_env.experiments import goal_walk as gw
 from rwd_env.experiments.report import write_report
-from rwd_env.operator import GoalOperator, Tracker
+from rwd_env.operator import ARRIVED_M, GoalOperator, Tracker
 from rwd_env.params import CONTROL_DT
 
 # one setting's figures from goal_walk.run's rows (goal_walk's own table reads the same)
@@ -82,6 +84,14 @@ def main(argv=None) -> int:
                          "controller's forward range, which is the default)")
     ap.add_argument("--seconds", type=float, default=gw.STEPS * CONTROL_DT,
                     help="s: each walk's length (goal_walk's by default)")
+    ap.add_argument("--clock-floor", type=float, default=None, metavar="SCALE",
+                    help="the policy's gait clock at this walking scale or faster while it "
+                         "is asked forward (goal_walk's flag)")
+    ap.add_argument("--stop-hold", action="store_true",
+                    help="the wires held where they are at a zero command (goal_walk's flag)")
+    ap.add_argument("--wire-speed-limit", type=float, default=None, metavar="M_S",
+                    help="each wire command at most this many m/s from the last "
+                         "(goal_walk's flag)")
     ap.add_argument("--out", type=Path, default=Path("results/goal_walk/operator_sweep"))
     a = ap.parse_args(argv)
     if a.robots < 2:
@@ -90,11 +100,19 @@ def main(argv=None) -> int:
         ap.error(f"need --seconds in (0, 600], got {a.seconds}")
     steps = max(1, int(round(a.seconds / CONTROL_DT)))
     if a.steer_open_loop:
+        if a.clock_floor is not None or a.stop_hold or a.wire_speed_limit is not None:
+            ap.error("--clock-floor, --stop-hold and --wire-speed-limit govern a policy: "
+                     "they need --policy")
         policy = gw.OpenLoopSteering()
     else:
         policy = Controller(a.policy)
         if policy.cfg is None or not policy.cfg.commands:
             ap.error(f"{a.policy} takes no command: sweep a policy trained with commands")
+        if a.wire_speed_limit is not None:
+            try:
+                policy = WireSpeedLimited(policy, a.wire_speed_limit)
+            except ValueError as e:
+                ap.error(str(e))
     fmax = policy.cfg.command_forward_max
     if a.forward_max is None:
         a.forward_max = [fmax]
@@ -108,9 +126,13 @@ def main(argv=None) -> int:
     t0 = time.time()
     settings = []
     for g, slow, stop, fwd in grid:
-        res = gw.run(policy, a.robots, a.seed, a.goal_seed, tracker, steps, stop_radius=stop,
-                     operator={"yaw_gain": g, "slow_radius": slow, "forward_max": fwd},
-                     open_loop=False)
+        try:
+            res = gw.run(policy, a.robots, a.seed, a.goal_seed, tracker, steps,
+                         stop_radius=stop,
+                         operator={"yaw_gain": g, "slow_radius": slow, "forward_max": fwd},
+                         open_loop=False, clock_floor=a.clock_floor, stop_hold=a.stop_hold)
+        except ValueError as e:
+            ap.error(str(e))
         s = {"yaw_gain": g, "slow_radius_m": slow, "stop_radius_m": stop,
              "forward_max_m_s": fwd, **summarise(res["robots"]),
              "errors_m": [round(r["error_m"], 4) for r in res["robots"]]}
@@ -126,7 +148,12 @@ def main(argv=None) -> int:
            f"{','.join(f'{v:g}' for v in a.slow_radius)} --stop-radius "
            f"{','.join(f'{v:g}' for v in a.stop_radius)} --forward-max "
            f"{','.join(f'{v:g}' for v in a.forward_max)}"
-           + ("" if steps == gw.STEPS else f" --seconds {a.seconds:g}") + f" --out {a.out}")
+           + ("" if steps == gw.STEPS else f" --seconds {a.seconds:g}")
+           + gw.clock_floor_flag(a.clock_floor) + (" --stop-hold" if a.stop_hold else "")
+           + gw.wire_speed_flag(a.wire_speed_limit) + f" --out {a.out}")
+    hits = [np.array(s["errors_m"]) <= ARRIVED_M for s in settings]
+    for s, h in zip(settings, hits, strict=True):
+        s["paired_points_vs_first"] = mean_ci(100.0 * (h.astype(float) - hits[0]))
 
     def cell(v, fmt):
         return "-" if v is None else format(v, fmt)
@@ -139,24 +166,31 @@ def main(argv=None) -> int:
         f"draws them), the same tracker noise in every row (tracker {tracker.rate_hz:g} Hz, "
         f"{tracker.latency_s * 1e3:.0f} ms, {tracker.position_noise_m * 1e3:g} mm, "
         f"{tracker.yaw_noise_rad} rad); walks of {steps * CONTROL_DT:g} s or until the "
-        f"robot has stood a second inside the stop radius. Chosen (**bold**): the most "
-        f"ending within 3 cm, then the least mean distance.", "",
+        f"robot has stood a second inside the stop radius{gw.clock_floor_note(a.clock_floor)}"
+        f"{gw.stop_hold_note(a.stop_hold)}{gw.wire_speed_note(a.wire_speed_limit)}. "
+        f"Chosen (**bold**): the most ending within 3 cm, then the least mean distance. "
+        f"Paired: each row − the first on the same robots, mean ± 95 % interval.", "",
         "| yaw gain [rad/s per rad] | slow radius [cm] | stop radius [cm] | forward max "
-        "[cm/s] | ended within 3 cm | came within 3 cm | distance at the end [cm] | "
-        "heading error, arrived [rad] | path speed, arrived [cm/s] | falls |",
-        "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+        "[cm/s] | ended within 3 cm | − first row [points] | came within 3 cm | distance "
+        "at the end [cm] | heading error, arrived [rad] | path speed, arrived [cm/s] | "
+        "falls |",
+        "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for i, s in enumerate(settings):
         b = "**" if i == k else ""
         lines.append(
             f"| {b}{s['yaw_gain']:g}{b} | {s['slow_radius_m'] * 100:g} | "
             f"{s['stop_radius_m'] * 100:g} | {s['forward_max_m_s'] * 100:g} | "
-            f"{b}{s['ended_within']:.0%}{b} | {s['came_within']:.0%} | "
+            f"{b}{s['ended_within']:.0%}{b} | "
+            f"{'' if i == 0 else '{:+.0f} ± {:.0f}'.format(*s['paired_points_vs_first'])} | "
+            f"{s['came_within']:.0%} | "
             f"{s['error_m'] * 100:.1f} ± {s['error_ci_m'] * 100:.1f} | "
             f"{cell(s['heading_error_rad'], '.3f')} | {cell(s['path_speed_cm_s'], '.2f')} | "
             f"{s['fell']:.2f} |")
     write_report(a.out, "operator_sweep", "\n".join(lines),
                  {"command": cmd, "machine": platform.platform(), "controller": policy.name,
                   "seeds": [a.seed, a.seed + a.robots - 1], "goal_seed": a.goal_seed,
+                  "clock_floor": a.clock_floor, "stop_hold": a.stop_hold,
+                  "wire_speed_limit": a.wire_speed_limit,
                   "chosen": k, "settings": settings})
     return 0
 
