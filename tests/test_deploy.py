@@ -733,6 +733,34 @@ def test_ramp_to_stop_reaches_the_runners_operator_and_needs_a_goal(tmp_path):
         command_gate("udp:0", None, policy, ramp_to_stop=True)
 
 
+def test_operator_gains_reach_the_runners_operator_and_need_a_goal(tmp_path):
+    """--yaw-gain and --slow-radius set the gate's GoalOperator (None: its default);
+    without --goal they are refused by name, and a bad value by GoalOperator's check."""
+    from rwd_env.deploy.commands import command_gate
+    from rwd_env.operator import GoalOperator
+
+    policy = PolicyController(_policy_dir(tmp_path, 0.0, commands=True), CFG)
+    gate = command_gate("udp:0", (0.3, 0.0), policy,
+                        operator={"yaw_gain": 2.0, "slow_radius": None})
+    try:
+        assert gate.operator.yaw_gain == 2.0
+        assert gate.operator.slow_radius == GoalOperator.slow_radius
+    finally:
+        gate.source.close()
+    with pytest.raises(ValueError, match="--slow-radius/--yaw-gain set the operator's "
+                                         "approach: give --goal"):
+        command_gate("udp:0", None, policy, operator={"yaw_gain": 2.0, "slow_radius": 0.08})
+    with pytest.raises(ValueError, match="stop_radius must be in"):
+        command_gate("udp:0", (0.3, 0.0), policy, operator={"slow_radius": 0.01})
+
+
+def test_deploy_sim_refuses_operator_gains_without_a_goal(capsys):
+    from rwd_env.deploy.cli import main
+
+    assert main(["sim", "--open-loop", "--duration", "1", "--yaw-gain", "2"]) == 2
+    assert "--yaw-gain set the operator's approach: give --goal" in capsys.readouterr().err
+
+
 def _forced_bus_walk(pdir, tmp_path, monkeypatch, entry, value, schedule, **kw):
     """The policy in ``pdir`` over the emulated bus for 1 s with its action's ``entry``
     forced to ``value`` and the commands of the CSV ``schedule`` (rows t,forward,yaw_rate):

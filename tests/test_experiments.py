@@ -629,6 +629,21 @@ def test_goal_bus_records_a_policys_own_wire_speed_limit(tmp_path):
         (out / "goal_bus.md").read_text()
 
 
+def test_goal_bus_operator_gains_reach_every_walks_operator(tmp_path, monkeypatch):
+    """goal_bus --yaw-gain 2 --slow-radius 0.08: both env walks' operators and the
+    runner's get them; the JSON, the Regenerate line and the md say so."""
+    seen, d, out = _spied_goal_bus(tmp_path, monkeypatch,
+                                   ["--yaw-gain", "2", "--slow-radius", "0.08"], "operator",
+                                   "operator")
+    assert seen == {"env": [{"yaw_gain": 2.0, "slow_radius": 0.08}] * 2,
+                    "bus": [{"yaw_gain": 2.0, "slow_radius": 0.08}]}
+    assert (d["yaw_gain"], d["slow_radius"]) == (2.0, 0.08)
+    assert " --yaw-gain 2 --slow-radius 0.08 --out " in d["command"]
+    md = (out / "goal_bus.md").read_text()
+    assert "(`--yaw-gain`, `--slow-radius`, as the runner's) turns at 2 rad/s" in md
+    assert "slows the robot inside 8 cm" in md
+
+
 def test_goal_bus_ramp_to_stop_reaches_every_walks_operator(tmp_path, monkeypatch):
     """goal_bus --ramp-to-stop: both env walks get the ramped operator and the runner's
     gate is asked for it; the JSON and the Regenerate line say so."""

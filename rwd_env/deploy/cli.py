@@ -4,10 +4,12 @@
     python -m rwd_env.deploy calibrate --port PORT --baud BAUD --out CALIB.json
     python -m rwd_env.deploy run --port PORT --baud BAUD --calibration CALIB.json \
         (--policy DIR | --open-loop) --duration SECONDS [--walking-scale S] [--log FILE] \
-        [--dry-run] [--commands keyboard|udp:PORT|FILE.csv [--goal X Y [--ramp-to-stop]]
+        [--dry-run] [--commands keyboard|udp:PORT|FILE.csv [--goal X Y [--ramp-to-stop]
+        [--yaw-gain G] [--slow-radius M]]
         [--clock-floor SCALE]] [--wire-speed-limit M_S]
     python -m rwd_env.deploy sim (--policy DIR | --open-loop) --duration SECONDS [--log FILE]
-        [--commands SOURCE [--goal X Y [--ramp-to-stop]] [--clock-floor SCALE] [--tracker]]
+        [--commands SOURCE [--goal X Y [--ramp-to-stop] [--yaw-gain G] [--slow-radius M]]
+        [--clock-floor SCALE] [--tracker]]
         [--wire-speed-limit M_S]
 
 ``sim`` runs the same runner against emulated motors coupled to the MuJoCo model.
@@ -57,6 +59,12 @@ def _mode(p: argparse.ArgumentParser) -> None:
     p.add_argument("--ramp-to-stop", action="store_true",
                    help="with --goal: the operator's forward command falls to zero at its "
                         "stop radius (GoalOperator.ramp_to_stop), not at the goal")
+    p.add_argument("--yaw-gain", type=float, default=None, metavar="RAD_S_PER_RAD",
+                   help="with --goal: the operator's turn per rad of bearing error "
+                        "(GoalOperator.yaw_gain; its default without)")
+    p.add_argument("--slow-radius", type=float, default=None, metavar="M",
+                   help="with --goal: the operator slows the robot inside this distance "
+                        "of the goal (GoalOperator.slow_radius; its default without)")
     p.add_argument("--clock-floor", type=float, default=None, metavar="SCALE",
                    help="with --commands: the policy's gait clock runs at this walking "
                         "scale or faster while the command asks it forward "
@@ -124,6 +132,7 @@ def main(argv=None) -> int:
         cfg = MotorConfig.load(a.motor_config)
         if a.ids:
             cfg = cfg.with_ids(a.ids)
+        operator = {k: getattr(a, k, None) for k in ("yaw_gain", "slow_radius")}
         if a.cmd == "sim":
             from rwd_env.deploy.simrun import run_over_emulated_bus
             from rwd_env.params import load_physics
@@ -135,7 +144,7 @@ def main(argv=None) -> int:
             s = run_over_emulated_bus(a.policy, a.duration, cfg, a.seed, a.log, a.ramp_time,
                                       a.walking_scale, a.task, physics, robot=robot,
                                       commands=a.commands, goal=a.goal, tracker=a.tracker,
-                                      ramp_to_stop=a.ramp_to_stop,
+                                      ramp_to_stop=a.ramp_to_stop, operator=operator,
                                       clock_floor=a.clock_floor, stop_hold=a.stop_hold,
                                       wire_speed_limit=a.wire_speed_limit)
             s.pop("runner"), s.pop("coupling")
@@ -152,7 +161,7 @@ def main(argv=None) -> int:
             cal = Calibration.load(a.calibration, cfg)
             robot = load_physics(a.robot) if a.robot else None  # before torque
             policy = PolicyController(a.policy, cfg) if a.policy else None  # before torque
-            gate = command_gate(a.commands, a.goal, policy, a.ramp_to_stop)
+            gate = command_gate(a.commands, a.goal, policy, a.ramp_to_stop, operator)
             if policy and policy.env_cfg.robot_features and robot is None:  # before the bus
                 raise PolicyMismatch("policy reads the identified robot's parameters "
                                      "(robot_features): give --robot robot.json (python -m "

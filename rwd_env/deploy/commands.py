@@ -280,12 +280,25 @@ class CommandGate:
                 "command_stale_events": self.stale_events}
 
 
-def command_gate(spec: str | None, goal, policy, ramp_to_stop: bool = False):
+OPERATOR_SETTINGS = ("yaw_gain", "slow_radius")  # the runner's operator flags beside the ramp
+
+
+def command_gate(spec: str | None, goal, policy, ramp_to_stop: bool = False,
+                 operator: dict | None = None):
     """The runner's CommandGate for ``--commands spec`` (None without), in the ranges of
     ``policy`` (a PolicyController); ``goal`` (x, y) gives it the operator for poses
-    (``GoalOperator``'s defaults; ``ramp_to_stop`` its ``ramp_to_stop``)."""
+    (``GoalOperator``'s defaults; ``ramp_to_stop`` its ``ramp_to_stop``; ``operator``
+    its ``yaw_gain`` and ``slow_radius`` where given, ``--yaw-gain``, ``--slow-radius``)."""
+    operator = {k: v for k, v in (operator or {}).items() if v is not None}
+    unknown = set(operator) - set(OPERATOR_SETTINGS)
+    if unknown:
+        raise ValueError(f"operator settings must be among {OPERATOR_SETTINGS}, got "
+                         f"{sorted(unknown)}")
     if ramp_to_stop and goal is None:
         raise ValueError("--ramp-to-stop sets the operator's approach: give --goal X Y")
+    if operator and goal is None:
+        raise ValueError(f"--{'/--'.join(k.replace('_', '-') for k in sorted(operator))} "
+                         f"set the operator's approach: give --goal X Y")
     if spec is None:
         if goal is not None:
             raise ValueError("--goal steers from tracker poses: give --commands udp:PORT")
@@ -297,6 +310,6 @@ def command_gate(spec: str | None, goal, policy, ramp_to_stop: bool = False):
                              "(EnvConfig.commands)")
     c = policy.env_cfg
     op = (GoalOperator(tuple(goal), c.command_forward_max, c.command_yaw_rate_max,
-                       ramp_to_stop=ramp_to_stop) if goal is not None else None)
+                       ramp_to_stop=ramp_to_stop, **operator) if goal is not None else None)
     return CommandGate(open_source(spec, c.command_forward_max, c.command_yaw_rate_max),
                        c.command_forward_max, c.command_yaw_rate_max, operator=op)

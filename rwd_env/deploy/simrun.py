@@ -105,14 +105,16 @@ def run_over_emulated_bus(policy_dir: Path | None, duration: float, cfg: MotorCo
                           goal=None, tracker: bool | Tracker = False,
                           path: bool = False, ramp_to_stop: bool = False,
                           clock_floor: float | None = None, stop_hold: bool = False,
-                          wire_speed_limit: float | None = None) -> dict:
+                          wire_speed_limit: float | None = None,
+                          operator: dict | None = None) -> dict:
     """Run the runner for ``duration`` s over the emulated bus; returns a summary.
     ``drop_every``: the bus loses one status packet in this many; ``robot``: what the
     controller believes (the corrected plan, ``deploy --robot``), ``physics`` the truth.
     Midair the summary has ``foot_rms_m``, the simulated feet against the plan as
     ``training/evaluate.py`` measures it (after the first fifth of the gait). ``commands``
     (a ``--commands`` source) and ``goal`` steer a policy trained with commands
-    (``ramp_to_stop``: the operator's, ``GoalOperator.ramp_to_stop``; ``clock_floor``: the
+    (``ramp_to_stop``: the operator's, ``GoalOperator.ramp_to_stop``; ``operator``: its
+    ``yaw_gain`` and ``slow_radius``, ``command_gate``'s; ``clock_floor``: the
     policy's gait clock governed, ``stop_hold`` its wires held at a zero command,
     ``wire_speed_limit`` each wire command's speed limited, ``Runner``'s);
     ``tracker`` (True: ``Tracker()``) sends the simulated torso's pose, as an overhead
@@ -132,7 +134,7 @@ def run_over_emulated_bus(policy_dir: Path | None, duration: float, cfg: MotorCo
         try:
             from rwd_env.deploy.commands import command_gate
 
-            gate = command_gate(commands, goal, policy, ramp_to_stop)
+            gate = command_gate(commands, goal, policy, ramp_to_stop, operator)
             if tracker:
                 if gate is None or not hasattr(gate.source, "address"):
                     raise ValueError("the simulated tracker sends poses to a udp:PORT source")

@@ -70,9 +70,12 @@ class NoiselessSensors(Controller):
 
 def run(policy: Path, robots: int, seed: int, goal_seed: int, seconds: float,
         ramp_to_stop: bool = False, clock_floor: float | None = None,
-        stop_hold: bool = False, wire_speed_limit: float | None = None) -> dict:
+        stop_hold: bool = False, wire_speed_limit: float | None = None,
+        yaw_gain: float = GoalOperator.yaw_gain,
+        slow_radius: float = GoalOperator.slow_radius) -> dict:
     """Env and bus goal walks of ``policy`` on each drawn robot; ``ramp_to_stop``: every
-    walk's operator (``GoalOperator.ramp_to_stop``), the env's and the runner's;
+    walk's operator (``GoalOperator.ramp_to_stop``), the env's and the runner's, as
+    ``yaw_gain`` and ``slow_radius`` are (``GoalOperator``'s);
     ``clock_floor``: every walk's policy clock governed (``--clock-floor``); ``stop_hold``:
     every walk's wires held at the operator's stop (``--stop-hold``); ``wire_speed_limit``
     (m/s): every walk's wire commands moved at most that far a second
@@ -87,7 +90,9 @@ def run(policy: Path, robots: int, seed: int, goal_seed: int, seconds: float,
     params = [sample_params(rng)[0] for _ in range(robots)]
     goals = gw.draw_goals(robots, gw.room_ahead(), goal_seed)
     steps = int(round(seconds / gw.CONTROL_DT))
-    operator = {"ramp_to_stop": True} if ramp_to_stop else None
+    approach = {k: v for k, v in (("yaw_gain", yaw_gain), ("slow_radius", slow_radius))
+                if v != getattr(GoalOperator, k)}
+    operator = {**({"ramp_to_stop": True} if ramp_to_stop else {}), **approach} or None
 
     def limited(ctrl: Controller) -> Controller:
         return ctrl if wire_speed_limit is None else WireSpeedLimited(ctrl, wire_speed_limit)
@@ -112,6 +117,7 @@ def run(policy: Path, robots: int, seed: int, goal_seed: int, seconds: float,
                                   physics=params[k].to_dict(), commands="udp:0",
                                   goal=tuple(float(v) for v in env["world_goals"][k]),
                                   tracker=True, path=True, ramp_to_stop=ramp_to_stop,
+                                  operator=approach,
                                   clock_floor=clock_floor, stop_hold=stop_hold,
                                   wire_speed_limit=wire_speed_limit)
         sim = s["coupling"].sim
@@ -201,6 +207,12 @@ def main(argv=None) -> int:
     ap.add_argument("--ramp-to-stop", action="store_true",
                     help="every walk's operator slows to zero at its stop radius "
                          "(GoalOperator.ramp_to_stop), the runner's included")
+    ap.add_argument("--yaw-gain", type=float, default=GoalOperator.yaw_gain,
+                    help="rad/s per rad of bearing error: every walk's operator, the "
+                         "runner's included")
+    ap.add_argument("--slow-radius", type=float, default=GoalOperator.slow_radius,
+                    help="m: every walk's operator slows the robot inside it, the runner's "
+                         "included")
     ap.add_argument("--clock-floor", type=float, default=None, metavar="SCALE",
                     help="every walk's policy clock runs at this walking scale or faster "
                          "while the command asks it forward, the runner's included")
@@ -217,7 +229,7 @@ def main(argv=None) -> int:
     t0 = time.time()
     try:
         res = run(a.policy, a.robots, a.seed, a.goal_seed, a.seconds, a.ramp_to_stop,
-                  a.clock_floor, a.stop_hold, a.wire_speed_limit)
+                  a.clock_floor, a.stop_hold, a.wire_speed_limit, a.yaw_gain, a.slow_radius)
     except ValueError as e:
         ap.error(str(e))
     rows = res["robots"]
@@ -233,6 +245,7 @@ def main(argv=None) -> int:
     seconds = "" if a.seconds == gw.STEPS * gw.CONTROL_DT else f" --seconds {a.seconds:g}"
     cmd = (f"python -m rwd_env.experiments.goal_bus --policy {a.policy} --robots {a.robots} "
            f"--seed {a.seed} --goal-seed {a.goal_seed}{seconds}"
+           f"{gw.operator_flags(a.yaw_gain, a.slow_radius, gw.STOP_RADIUS)}"
            f"{' --ramp-to-stop' if a.ramp_to_stop else ''}"
            f"{gw.clock_floor_flag(a.clock_floor)}{' --stop-hold' if a.stop_hold else ''}"
            f"{gw.wire_speed_flag(a.wire_speed_limit)} --out {a.out}")
@@ -253,9 +266,13 @@ def main(argv=None) -> int:
         f"each (numpy seed {a.goal_seed}, as `goal_walk` draws them); walks up to "
         f"{a.seconds:g} s; tracker 10 Hz, 100 ms, 5 mm, 0.02 rad, robot k's noise drawn "
         f"from seed {TRACKER_SEED} + k in every walk (the bus run's sent over UDP on "
-        f"127.0.0.1); the operator (`GoalOperator`'s defaults, as the runner's) turns at "
-        f"{GoalOperator.yaw_gain:g} rad/s per rad of bearing error, slows the robot inside "
-        f"{GoalOperator.slow_radius * 100:g} cm and stops it within "
+        f"127.0.0.1); the operator ("
+        + ("`GoalOperator`'s defaults" if (a.yaw_gain, a.slow_radius) == (
+            GoalOperator.yaw_gain, GoalOperator.slow_radius) else "`--yaw-gain`, "
+           "`--slow-radius`")
+        + f", as the runner's) turns at "
+        f"{a.yaw_gain:g} rad/s per rad of bearing error, slows the robot inside "
+        f"{a.slow_radius * 100:g} cm and stops it within "
         f"{gw.STOP_RADIUS * 100:g} cm of its goal"
         + (", its forward command falling to zero at the stop (`--ramp-to-stop`)"
            if a.ramp_to_stop else "") + gw.clock_floor_note(a.clock_floor)
@@ -288,6 +305,10 @@ def main(argv=None) -> int:
                   "seed": a.seed, "goal_seed": a.goal_seed, "seconds": a.seconds,
                   "ramp_to_stop": a.ramp_to_stop, "clock_floor": a.clock_floor,
                   "stop_hold": a.stop_hold,
+                  # present only where they are not GoalOperator's defaults, as the limit
+                  **{k: v for k, v in (("yaw_gain", a.yaw_gain),
+                                       ("slow_radius", a.slow_radius))
+                     if v != getattr(GoalOperator, k)},
                   # present only for walks under a limit, so earlier reports stay current
                   **({} if res["wire_speed_limit"] is None else
                      {"wire_speed_limit": res["wire_speed_limit"]})})
