@@ -2183,6 +2183,33 @@ def test_stop_drift_live_refuses_test_seeds_and_a_radius_beyond_the_gate(capsys,
     assert "--radius must be in (0, 5] cm, got [6.0]" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("width, below", [(32, False), (41, True)])
+def test_command_balance_paths_legend_goes_below_its_panel_for_names_past_the_width(
+        monkeypatch, tmp_path, width, below):
+    """Three controllers: with a name of 41 characters (a bound under a wire speed limit)
+    the paths' legend lies wholly below its panel, where it covers no path; with names of
+    at most 32 it stays inside the panel, as the committed figures have it."""
+    import matplotlib.pyplot as plt
+
+    from rwd_env.experiments import command_balance as cb
+
+    names = ["floor", "b" * width, "c"]
+    summary = {k: {m: (0.1, 0.01) for m, *_ in cb.BALANCE + cb.TRACKING} for k in names}
+    results = {k: {"paths": [[[0.0, 0.0], [0.1, 0.05]]]} for k in names}
+    kept, close = {}, plt.close
+    monkeypatch.setattr(plt, "close", lambda fig: kept.setdefault("fig", fig))
+    cb._plot(results, summary, names, tmp_path)
+    fig = kept["fig"]
+    fig.canvas.draw()
+    ax = fig.axes[-1]
+    leg = ax.get_legend().get_window_extent()
+    panel = ax.get_window_extent()
+    assert (leg.y1 <= panel.y0) == below
+    if not below:
+        assert panel.y0 <= leg.y0 and leg.y1 <= panel.y1
+    close(fig)
+
+
 def test_command_balance_figure_keeps_names_up_to_its_width_on_one_line():
     """The committed figures' names (up to 32 characters) are drawn as they were; a bound
     or policy walked under a wire speed limit is broken after an underscore."""

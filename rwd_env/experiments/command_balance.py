@@ -250,14 +250,20 @@ def _plot(results: dict, summary: dict, names: list[str], out: Path) -> None:
                         ls="-" if j == 0 else "--", label=n if j == 0 else None)
     ax.set_aspect("equal")
     ax.set_title("torso paths, robots 1 and 2 (solid, dashed) [m]", fontsize=9)
+    # names longer than LABEL_WIDTH (a walk under a wire speed limit) make a legend as wide
+    # as the panel: it goes below the panel then, as it goes beside it for many names
+    long = max(len(n) for n in names) > LABEL_WIDTH
     if many:
         ax.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.02, 1.0))
+    elif long:
+        ax.legend(fontsize=6, loc="upper center", bbox_to_anchor=(0.5, -0.12))
     else:
         ax.legend(fontsize=6)
     fig.tight_layout()
-    # a legend beside its panel lies outside the axes that tight_layout fits: the saved
+    # a legend outside its panel lies outside the axes that tight_layout fits: the saved
     # box is grown to hold it
-    fig.savefig(out / "command_balance.png", dpi=110, bbox_inches="tight" if many else None)
+    fig.savefig(out / "command_balance.png", dpi=110,
+                bbox_inches="tight" if many or long else None)
     plt.close(fig)
 
 
