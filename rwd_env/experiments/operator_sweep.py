@@ -124,7 +124,7 @@ def main(argv=None) -> int:
             ap.error(f"--forward-max {fwd} is beyond the controller's forward range {fmax} m/s")
     tracker = Tracker()
     t0 = time.time()
-    settings = []
+    settings, hits = [], []
     for g, slow, stop, fwd in grid:
         try:
             res = gw.run(policy, a.robots, a.seed, a.goal_seed, tracker, steps,
@@ -136,6 +136,8 @@ def main(argv=None) -> int:
         s = {"yaw_gain": g, "slow_radius_m": slow, "stop_radius_m": stop,
              "forward_max_m_s": fwd, **summarise(res["robots"]),
              "errors_m": [round(r["error_m"], 4) for r in res["robots"]]}
+        # which robots ended within 3 cm, from the exact errors (as ended_within counts)
+        hits.append(np.array([r["error_m"] <= ARRIVED_M for r in res["robots"]]))
         settings.append(s)
         print(f"yaw gain {g:g}, slow {slow:g} m, stop {stop:g} m, forward {fwd:g} m/s: "
               f"{s['ended_within']:.0%} within 3 cm, {s['error_m'] * 100:.1f} cm",
@@ -151,7 +153,6 @@ def main(argv=None) -> int:
            + ("" if steps == gw.STEPS else f" --seconds {a.seconds:g}")
            + gw.clock_floor_flag(a.clock_floor) + (" --stop-hold" if a.stop_hold else "")
            + gw.wire_speed_flag(a.wire_speed_limit) + f" --out {a.out}")
-    hits = [np.array(s["errors_m"]) <= ARRIVED_M for s in settings]
     for s, h in zip(settings, hits, strict=True):
         s["paired_points_vs_first"] = mean_ci(100.0 * (h.astype(float) - hits[0]))
 
