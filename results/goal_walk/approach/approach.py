@@ -275,12 +275,15 @@ def figure(plain: dict, path: Path) -> None:
     miss = np.flatnonzero(plain["error_m"] > ARRIVED_M)
     spin = spin_steps(tr)
     fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4.4))
+    reach = np.zeros(3)  # cm: the farthest left/right, behind and ahead of any path
     for i in miss:
         k = int(round(plain["walk_s"][i] / CONTROL_DT))
         rel = 100 * to_world(tr[:k, i, :2] - goals[i], -start[i, 2])
         d = 100 * np.hypot(*(goals[i] - tr[:k, i, :2]).T)
         t = np.arange(k) * CONTROL_DT
         s = spin[:k, i]
+        reach = np.maximum(reach, [np.abs(rel[:, 1]).max(), -rel[:, 0].min(),
+                                   rel[:, 0].max()])
         a.plot(-rel[:, 1], rel[:, 0], lw=0.6, color="0.6")
         a.scatter(-rel[s, 1], rel[s, 0], s=1, color="tab:red")
         a.plot(-rel[-1, 1], rel[-1, 0], "k.", ms=4)
@@ -288,16 +291,17 @@ def figure(plain: dict, path: Path) -> None:
         b.scatter(t[s], d[s], s=1, color="tab:red")
     for c in (1, 2, 3):
         a.add_patch(plt.Circle((0, 0), c, fill=False, lw=0.8, color="k" if c == 3 else "0.6"))
-    a.set_aspect("equal")
-    a.set_xlim(-20, 20)
-    a.set_ylim(-40, 15)
+    a.set_aspect("equal")  # every path whole, the 3 cm circle always in view
+    side = max(reach[0], 5.0) + 1.0
+    a.set_xlim(-side, side)
+    a.set_ylim(-max(reach[1], 5.0) - 1.0, max(reach[2], 5.0) + 1.0)
     a.set_xlabel("to the right of the goal [cm]")
     a.set_ylabel("ahead of the goal [cm]")
     a.set_title(f"{len(miss)} robots ending beyond 3 cm (ends: dots)", fontsize=9)
     b.axhline(100 * ARRIVED_M, color="k", lw=0.8)
     b.set_xlabel("time [s]")
     b.set_ylabel("distance to the goal [cm]")
-    b.set_ylim(0, 20)
+    b.set_ylim(0, 20)  # the last 20 cm of the approach and what follows
     b.set_title("red: asked to turn on the spot (forward 0, a yaw rate)", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
