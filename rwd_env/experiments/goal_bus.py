@@ -68,6 +68,13 @@ class NoiselessSensors(Controller):
         return {**super().env_kwargs(), **NO_SENSOR_NOISE}
 
 
+def approach_settings(yaw_gain: float, slow_radius: float) -> dict:
+    """The operator's ``yaw_gain`` and ``slow_radius`` that are not ``GoalOperator``'s
+    defaults (what every walk's operator is given, and what the JSON records)."""
+    return {k: v for k, v in (("yaw_gain", yaw_gain), ("slow_radius", slow_radius))
+            if v != getattr(GoalOperator, k)}
+
+
 def run(policy: Path, robots: int, seed: int, goal_seed: int, seconds: float,
         ramp_to_stop: bool = False, clock_floor: float | None = None,
         stop_hold: bool = False, wire_speed_limit: float | None = None,
@@ -90,8 +97,7 @@ def run(policy: Path, robots: int, seed: int, goal_seed: int, seconds: float,
     params = [sample_params(rng)[0] for _ in range(robots)]
     goals = gw.draw_goals(robots, gw.room_ahead(), goal_seed)
     steps = int(round(seconds / gw.CONTROL_DT))
-    approach = {k: v for k, v in (("yaw_gain", yaw_gain), ("slow_radius", slow_radius))
-                if v != getattr(GoalOperator, k)}
+    approach = approach_settings(yaw_gain, slow_radius)
     operator = {**({"ramp_to_stop": True} if ramp_to_stop else {}), **approach} or None
 
     def limited(ctrl: Controller) -> Controller:
@@ -267,9 +273,8 @@ def main(argv=None) -> int:
         f"{a.seconds:g} s; tracker 10 Hz, 100 ms, 5 mm, 0.02 rad, robot k's noise drawn "
         f"from seed {TRACKER_SEED} + k in every walk (the bus run's sent over UDP on "
         f"127.0.0.1); the operator ("
-        + ("`GoalOperator`'s defaults" if (a.yaw_gain, a.slow_radius) == (
-            GoalOperator.yaw_gain, GoalOperator.slow_radius) else "`--yaw-gain`, "
-           "`--slow-radius`")
+        + ("`--yaw-gain`, `--slow-radius`" if approach_settings(a.yaw_gain, a.slow_radius)
+           else "`GoalOperator`'s defaults")
         + f", as the runner's) turns at "
         f"{a.yaw_gain:g} rad/s per rad of bearing error, slows the robot inside "
         f"{a.slow_radius * 100:g} cm and stops it within "
@@ -306,9 +311,7 @@ def main(argv=None) -> int:
                   "ramp_to_stop": a.ramp_to_stop, "clock_floor": a.clock_floor,
                   "stop_hold": a.stop_hold,
                   # present only where they are not GoalOperator's defaults, as the limit
-                  **{k: v for k, v in (("yaw_gain", a.yaw_gain),
-                                       ("slow_radius", a.slow_radius))
-                     if v != getattr(GoalOperator, k)},
+                  **approach_settings(a.yaw_gain, a.slow_radius),
                   # present only for walks under a limit, so earlier reports stay current
                   **({} if res["wire_speed_limit"] is None else
                      {"wire_speed_limit": res["wire_speed_limit"]})})
