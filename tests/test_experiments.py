@@ -2274,30 +2274,28 @@ def _approach():
 
 
 def _walk_commands(steered, goals):
-    """The commands a stand-in policy is given over 1 s on two robots sent to ``goals``."""
+    """The commands a stand-in policy is given over 1 s on two robots sent to ``goals``,
+    and the steering controller that gave them."""
     from rwd_env.experiments import goal_walk as gw
     from rwd_env.operator import Tracker
 
     pol = _CommandedOpenLoop()
-    gw.run(pol, 2, 500000, 2828, Tracker(), steps=50, goals=goals, open_loop=False,
-           steered=steered)
-    return np.array(pol.seen)
+    res = gw.run(pol, 2, 500000, 2828, Tracker(), steps=50, goals=goals, open_loop=False,
+                 steered=steered)
+    return np.array(pol.seen), res["steered"]
 
 
 def test_approach_plain_rule_commands_exactly_as_the_goal_walk_s_operator():
-    ap = _approach()
-    goals = np.array([[0.2, 0.03], [0.15, -0.04]])
-    made = []
-
-    def plain(*a, **k):
-        made.append(ap.Steered(*a, rule="plain", **k))
-        return made[-1]
+    import functools
 
     from rwd_env.experiments import goal_walk as gw
 
-    ours, theirs = _walk_commands(plain, goals), _walk_commands(gw.SteeredController, goals)
+    ap = _approach()
+    goals = np.array([[0.2, 0.03], [0.15, -0.04]])
+    ours, made = _walk_commands(functools.partial(ap.Steered, rule="plain"), goals)
+    theirs, _ = _walk_commands(gw.SteeredController, goals)
     assert np.array_equal(ours, theirs) and np.any(ours[10:, :, 0] > 0)
-    trace = np.array(made[0].trace)
+    trace = np.array(made.trace)
     assert trace.shape == (50, 2, 8)
     assert np.array_equal(trace[:, :, 6:].astype(ours.dtype), ours)  # obs are float32
 
@@ -2307,8 +2305,8 @@ def test_approach_no_spin_holds_where_the_plain_operator_asks_a_turn_on_the_spot
     report has come; no_spin asks nothing (the held stop)."""
     ap = _approach()
     goals = np.array([[-0.2, 0.05], [-0.2, -0.05]])
-    plain = _walk_commands(lambda *a, **k: ap.Steered(*a, rule="plain", **k), goals)
-    held = _walk_commands(lambda *a, **k: ap.Steered(*a, rule="no_spin", **k), goals)
+    plain, _ = _walk_commands(lambda *a, **k: ap.Steered(*a, rule="plain", **k), goals)
+    held, _ = _walk_commands(lambda *a, **k: ap.Steered(*a, rule="no_spin", **k), goals)
     assert np.all(plain[10:, :, 0] == 0) and np.all(plain[10:, :, 1] != 0)
     assert np.all(held == 0)
 

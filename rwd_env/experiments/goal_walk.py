@@ -246,18 +246,25 @@ class SteeredController(CommandedController):
                                  **settings)
                     for i in range(core.n)]
 
+    def steer(self, seen: np.ndarray, new: bool, obs: np.ndarray) -> np.ndarray:
+        """(n, 2) commands from the trackers' newest reports ``seen`` (n, 3) at control
+        step ``self.t``; ``new``: a report arrived this step; ``obs``: the policy's
+        observation. Each robot's ``GoalOperator``; an operator of another law overrides
+        this (``stop_drift``'s and ``approach``'s probes)."""
+        return np.concatenate([op.command(seen[i]) for i, op in enumerate(self.ops)])
+
     def act(self, obs: np.ndarray, act_dim: int) -> np.ndarray:
         if self.start is None:
             self._start()
         poses, t = planar_pose(self.core.sim), self.t * CONTROL_DT
         if len(self.trackers) == 1:
-            seen, _ = self.trackers[0].observe(t, poses)
+            seen, new = self.trackers[0].observe(t, poses)
         else:
-            each = [tr.observe(t, poses[i:i + 1])[0] for i, tr in enumerate(self.trackers)]
-            seen = None if each[0] is None else np.concatenate(each)
+            each = [tr.observe(t, poses[i:i + 1]) for i, tr in enumerate(self.trackers)]
+            seen = None if each[0][0] is None else np.concatenate([s for s, _ in each])
+            new = any(n for _, n in each)
         if seen is not None:  # before the first report the command stays zero
-            self.commands = np.concatenate([op.command(seen[i]) for i, op in
-                                            enumerate(self.ops)])
+            self.commands = self.steer(seen, new, obs)
         self.t += 1
         return self.walk_to(obs, self.commands, act_dim)
 
@@ -295,7 +302,8 @@ def run(policy: Controller, robots: int, seed: int, goal_seed: int, tracker: Tra
     operator (0: at once), or after ``steps``; its end is measured then. Without
     ``open_loop`` the unsteered open loop is not walked and its rows' figures are None.
     ``steered``: what builds the steering controller from ``SteeredController``'s
-    arguments (default that class; ``stop_oracle.StopOracle`` is one)."""
+    arguments (default that class; ``stop_oracle.StopOracle`` is one); the one it built is
+    the result's ``"steered"``, for what it kept over the walk."""
     if not (math.isfinite(linger) and linger >= 0):
         raise ValueError(f"linger must be a finite number of seconds >= 0, got {linger!r}")
     from rwd_env.envs.config import EnvConfig
@@ -362,7 +370,7 @@ def run(policy: Controller, robots: int, seed: int, goal_seed: int, tracker: Tra
             float(ol["episodes"][i]["free_speed_cm_s"]),
             "open_loop_fell": None if ol is None else bool(ol["episodes"][i]["fell"])})
     return {"robots": rows, "room_m": room, "paths": paths, "seconds": time.time() - t0,
-            "world_goals": ctrl.world_goals, "start": ctrl.start}
+            "world_goals": ctrl.world_goals, "start": ctrl.start, "steered": ctrl}
 
 
 def video(policy: Controller, seed: int, goal, tracker: Tracker, out: Path,

@@ -34,6 +34,7 @@ radius, or after ``--seconds``. Writes ``<out>/stop_oracle.{md,json}`` and
 from __future__ import annotations
 
 import argparse
+import functools
 import math
 import os
 import platform
@@ -173,15 +174,10 @@ def run(policy: Controller, robots: int, seed: int, goal_seed: int, tracker: Tra
     kw = {"steps": steps, "clock_floor": clock_floor, "stop_hold": True, "open_loop": False,
           "linger": linger}
     plain = gw.run(policy, robots, seed, goal_seed, tracker, **kw)
-    made = []
-
-    def oracle(*args, **kwargs):
-        made.append(StopOracle(*args, **kwargs, within=within, tol=tol, horizon=horizon,
-                               every=every, heading_tol=heading_tol))
-        return made[-1]
-
+    oracle = functools.partial(StopOracle, within=within, tol=tol, horizon=horizon,
+                               every=every, heading_tol=heading_tol)
     res = gw.run(policy, robots, seed, goal_seed, tracker, steered=oracle, **kw)
-    o = made[0]
+    o = res["steered"]
     rows = []
     for i in range(robots):
         s = bool(o.stopped[i])

@@ -44,6 +44,7 @@ their distance to the goal over time.
 from __future__ import annotations
 
 import argparse
+import functools
 import os
 import platform
 import sys
@@ -95,9 +96,9 @@ class Steered(gw.SteeredController):
         self.held = np.zeros(core.n, dtype=bool)
         self.held_at = np.full(core.n, -1)  # the step ``behind`` first held each robot
 
-    def steer(self, seen: np.ndarray, new: bool) -> np.ndarray:
-        """(n, 2) commands from the newest reports ``seen`` (n, 3); ``new``: they arrived
-        this step."""
+    def steer(self, seen: np.ndarray, new: bool, obs: np.ndarray) -> np.ndarray:
+        """(n, 2) commands from the newest reports ``seen`` (n, 3) by ``rule``; ``new``:
+        they arrived this step."""
         if new:
             self.reports.append(seen.copy())
         pose = seen.copy()
@@ -105,7 +106,7 @@ class Steered(gw.SteeredController):
             if new:
                 self.crab = crab_update(self.crab, self.reports, self.tracker_cfg.rate_hz)
             pose[:, 2] = wrap(pose[:, 2] + self.crab)
-        cmd = np.concatenate([op.command(pose[i]) for i, op in enumerate(self.ops)])
+        cmd = super().steer(pose, new, obs)
         if self.rule == "no_spin":
             cmd[cmd[:, 0] <= 0.0] = 0.0
         elif self.rule == "behind":
@@ -115,18 +116,11 @@ class Steered(gw.SteeredController):
             cmd[self.held] = 0.0
         return cmd
 
-    def act(self, obs: np.ndarray, act_dim: int) -> np.ndarray:
-        if self.start is None:
-            self._start()
-        poses, t = planar_pose(self.core.sim), self.t * CONTROL_DT
-        seen, new = self.trackers[0].observe(t, poses)
-        if seen is not None:  # before the first report the command stays zero
-            self.commands = self.steer(seen, new)
-        self.t += 1
+    def walk_to(self, obs: np.ndarray, commands: np.ndarray, act_dim: int) -> np.ndarray:
+        poses, seen = planar_pose(self.core.sim), self.trackers[0].latest
         self.trace.append(np.concatenate(
-            [poses, np.full_like(poses, np.nan) if seen is None else seen,
-             self.commands], axis=1))
-        return self.walk_to(obs, self.commands, act_dim)
+            [poses, np.full_like(poses, np.nan) if seen is None else seen, commands], axis=1))
+        return super().walk_to(obs, commands, act_dim)
 
 
 def passed(goals: np.ndarray, pose: np.ndarray, within: float) -> np.ndarray:
@@ -244,15 +238,9 @@ def walk(rule: str, robots: int, seed: int, goal_seed: int, limit: float | None)
     policy = Controller(POLICY)
     if limit is not None:
         policy = WireSpeedLimited(policy, limit)
-    made = []
-
-    def steered(*args, **kwargs):
-        made.append(Steered(*args, rule=rule, **kwargs))
-        return made[-1]
-
     res = gw.run(policy, robots, seed, goal_seed, Tracker(), clock_floor=0.5, stop_hold=True,
-                 open_loop=False, steered=steered)
-    o = made[0]
+                 open_loop=False, steered=functools.partial(Steered, rule=rule))
+    o = res["steered"]
     rows = res["robots"]
     walk_s = np.array([r["walk_s"] for r in rows])
     held = (o.held_at >= 0) & (o.held_at < np.round(walk_s / CONTROL_DT))

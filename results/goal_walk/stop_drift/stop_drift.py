@@ -54,6 +54,7 @@ walk's end rule is the goal walk's (standing
 from __future__ import annotations
 
 import argparse
+import functools
 import platform
 import sys
 import time
@@ -111,16 +112,10 @@ def collect(robots: int, seed: int, goal_seed: int, limit: float | None) -> dict
     policy = Controller(POLICY)
     if limit is not None:
         policy = WireSpeedLimited(policy, limit)
-    made = []
-
-    def steered(*args, **kwargs):
-        made.append(StopLooks(*args, **kwargs))
-        return made[-1]
-
     t0 = time.time()
     res = gw.run(policy, robots, seed, goal_seed, Tracker(), clock_floor=0.5, stop_hold=True,
-                 open_loop=False, steered=steered)
-    o = made[0]
+                 open_loop=False, steered=StopLooks)
+    o = res["steered"]
     return {"looks": np.array(o.looks, dtype=float), "goals": o.world_goals,
             "error_m": np.array([r["error_m"] for r in res["robots"]]),
             "seed": seed, "goal_seed": goal_seed, "limit": np.nan if limit is None else limit,
@@ -229,32 +224,27 @@ class PredictedStop(gw.SteeredController):
         self.seen: list[np.ndarray] = []
         self.held_on_prediction = np.zeros(core.n, dtype=int)  # steps per robot
 
-    def act(self, obs: np.ndarray, act_dim: int) -> np.ndarray:
-        if self.start is None:
-            self._start()
-        core, t = self.core, self.t * CONTROL_DT
-        seen, _ = self.trackers[0].observe(t, planar_pose(core.sim))
-        self.seen.append(np.full((core.n, 3), np.nan) if seen is None else seen.copy())
-        if seen is not None:
-            cmds = np.concatenate([op.command(seen[i]) for i, op in enumerate(self.ops)])
-            step = self.t
-            if step >= max(BACK):
-                reports = np.stack([self.seen[step - b] for b in BACK], axis=1)
-                ok = np.all(np.isfinite(reports), axis=(1, 2))
-                near = ok & (np.hypot(*(self.world_goals - seen[:, :2]).T) <= WITHIN_M)
-                if near.any():
-                    i = np.flatnonzero(near)
-                    period = core.plan.period
-                    # the command in force (the last step's, a hold included), as the
-                    # looks kept it: the one the robot walks with when it is stopped
-                    end = self.predict(reports[i], (core.tau[i] % period) / period,
-                                       self.commands[i], obs[i])
-                    hold = i[predicted_hold(self.world_goals[i], seen[i], end, self.radius)]
-                    cmds[hold] = 0.0
-                    self.held_on_prediction[hold] += 1
-            self.commands = cmds
-        self.t += 1
-        return self.walk_to(obs, self.commands, act_dim)
+    def steer(self, seen: np.ndarray, new: bool, obs: np.ndarray) -> np.ndarray:
+        core, step = self.core, self.t
+        # one report a control step, NaN for the steps before the first came
+        self.seen.extend([np.full((core.n, 3), np.nan)] * (step - len(self.seen)))
+        self.seen.append(seen.copy())
+        cmds = super().steer(seen, new, obs)
+        if step >= max(BACK):
+            reports = np.stack([self.seen[step - b] for b in BACK], axis=1)
+            ok = np.all(np.isfinite(reports), axis=(1, 2))
+            near = ok & (np.hypot(*(self.world_goals - seen[:, :2]).T) <= WITHIN_M)
+            if near.any():
+                i = np.flatnonzero(near)
+                period = core.plan.period
+                # the command in force (the last step's, a hold included), as the looks
+                # kept it: the one the robot walks with when it is stopped
+                end = self.predict(reports[i], (core.tau[i] % period) / period,
+                                   self.commands[i], obs[i])
+                hold = i[predicted_hold(self.world_goals[i], seen[i], end, self.radius)]
+                cmds[hold] = 0.0
+                self.held_on_prediction[hold] += 1
+        return cmds
 
 
 def predictor(walk: dict, kind: str):
@@ -287,17 +277,12 @@ def live(fit_path: Path, kind: str, radii: list[float], robots: int, seed: int,
     t0 = time.time()
 
     def walk(radius: float | None) -> dict:
-        made = []
-
-        def steered(*args, **kwargs):
-            made.append(gw.SteeredController(*args, **kwargs) if radius is None else
-                        PredictedStop(*args, predict=predict, radius=radius, **kwargs))
-            return made[-1]
-
+        steered = gw.SteeredController if radius is None else \
+            functools.partial(PredictedStop, predict=predict, radius=radius)
         res = gw.run(policy, robots, seed, goal_seed, Tracker(), clock_floor=0.5,
                      stop_hold=True, open_loop=False, steered=steered)
         err = np.array([r["error_m"] for r in res["robots"]])
-        held = getattr(made[0], "held_on_prediction", np.zeros(robots, dtype=int))
+        held = getattr(res["steered"], "held_on_prediction", np.zeros(robots, dtype=int))
         return {"radius_cm": None if radius is None else 100 * radius,
                 "error_m": err.round(5).tolist(),
                 "end_from_goal_m": [np.round(np.subtract(r["end"], r["goal"]), 5).tolist()
