@@ -2361,3 +2361,95 @@ def test_approach_refuses_test_seeds(capsys):
     with pytest.raises(SystemExit):
         _approach().main(["--seed", "900000", "--out", "/nonexistent"])
     assert "--seed 900000 is a test seed" in capsys.readouterr().err
+
+
+# ---- results/goal_walk/checkpoint_choice: the goal stage's checkpoint chosen on validation -
+
+def _choice():
+    return _script("results/goal_walk/checkpoint_choice/choice.py", "checkpoint_choice")
+
+
+def _walk_json(errors_m):
+    return {"robots": [{"seed": 500000 + i, "goal": [0.2, 0.0], "error_m": e}
+                       for i, e in enumerate(errors_m)]}
+
+
+def test_checkpoint_choice_takes_the_most_within_3cm_then_the_nearer_then_the_earlier():
+    ch = _choice()
+    walks = {100_000: _walk_json([0.01, 0.05]),   # 1 of 2 within, mean 3 cm
+             200_000: _walk_json([0.05, 0.01]),   # 1 of 2, mean 3 cm: ties 100k, later
+             300_000: _walk_json([0.01, 0.035]),  # 1 of 2, mean 2.25 cm: the nearer
+             400_000: _walk_json([0.05, 0.06])}   # 0 of 2
+    assert ch.choose(walks) == 300_000
+    assert ch.choose({k: walks[k] for k in (100_000, 200_000)}) == 100_000
+    assert ch.choose({100_000: walks[400_000], 500_000: _walk_json([0.03, 0.1])}) == 500_000
+
+
+def test_checkpoint_choice_lists_a_run_s_checkpoints_by_steps(tmp_path):
+    ch = _choice()
+    (tmp_path / "checkpoints").mkdir()
+    for s in (200_000, 100_000, 1_000_000):
+        (tmp_path / "checkpoints" / f"ppo_{s}_steps.zip").write_bytes(b"")
+        (tmp_path / "checkpoints" / f"ppo_vecnormalize_{s}_steps.pkl").write_bytes(b"")
+    assert list(ch.checkpoints(tmp_path)) == [100_000, 200_000, 1_000_000]
+    assert ch.walk_name("ck_s11", 1_000_000) == "ck_s11_1000k"
+    assert ch.walk_name("ck_s11", 1_103_520) == "ck_s11_1104k"  # a resumed run's
+    with pytest.raises(ValueError, match="no checkpoints"):
+        ch.checkpoints(tmp_path / "none")
+    with pytest.raises(ValueError, match="500 or more"):
+        ch.walk_name("ck_s11", 0)
+
+
+def test_checkpoint_choice_loads_walks_by_set_run_and_steps(tmp_path):
+    import json
+
+    ch = _choice()
+    for seed, name in ((500000, "ck_s11_100k"), (500000, "ck_s11_1000k"),
+                       (500100, "ck_s12_300k")):
+        d = tmp_path / str(seed) / name
+        d.mkdir(parents=True)
+        (d / "goal_walk.json").write_text(json.dumps(_walk_json([0.01, 0.02])))
+    (tmp_path / "notes").mkdir()
+    got = ch.load(tmp_path)
+    assert {s: {r: sorted(v) for r, v in by.items()} for s, by in got.items()} == {
+        500000: {"ck_s11": [100_000, 1_000_000]}, 500100: {"ck_s12": [300_000]}}
+
+
+def test_checkpoint_choice_refuses_test_seeds(capsys):
+    with pytest.raises(SystemExit):
+        _choice().main(["walk", "--run", "/nonexistent", "--seed", "900000",
+                        "--out", "/nonexistent"])
+    assert "--seed 900000 is a test seed" in capsys.readouterr().err
+
+
+def test_checkpoint_choice_report_chooses_on_the_first_set_and_judges_on_the_second(tmp_path):
+    """Walks made from the committed stack walks: 100k ends every robot 5 cm further off,
+    200k and the recipe's end (1004k) end as the committed policy. The choice among the
+    recipe's is 200k (tied with the end, the earlier); judged, it ends as the end does
+    and as the committed policy does, exactly; 100k against the end loses every robot
+    that the end brought within 3 cm."""
+    import json
+
+    ch = _choice()
+    base = {s: json.loads((ch.COMMITTED[s] / "goal_walk.json").read_text())
+            for s in (ch.CHOOSE_SEED, ch.JUDGE_SEED)}
+    far = json.loads(json.dumps(base[ch.CHOOSE_SEED]))
+    for r in far["robots"]:
+        r["error_m"] += 0.05
+    for seed, name, walk in ((ch.CHOOSE_SEED, "r_100k", far),
+                             (ch.CHOOSE_SEED, "r_200k", base[ch.CHOOSE_SEED]),
+                             (ch.CHOOSE_SEED, "r_1004k", base[ch.CHOOSE_SEED]),
+                             (ch.JUDGE_SEED, "r_200k", base[ch.JUDGE_SEED]),
+                             (ch.JUDGE_SEED, "r_1004k", base[ch.JUDGE_SEED])):
+        d = tmp_path / "val" / str(seed) / name
+        d.mkdir(parents=True)
+        (d / "goal_walk.json").write_text(json.dumps(walk))
+    md = ch.report(tmp_path / "val", tmp_path / "out")
+    got = json.loads((tmp_path / "out/checkpoint_choice.json").read_text())["runs"]["r"]
+    c = got["choices"]["recipe"]
+    assert c["steps"] == 200_000 and "all" not in got["choices"]
+    assert "judged_minus_recipe_end" in c and c["judged_minus_recipe_end"]["diff_mean"] == 0
+    assert c["judged_minus_committed"]["diff_mean"] == 0 == c["judged_minus_committed"]["diff_ci95"]
+    assert got["curve"]["100000"]["within_3cm"] == 0.0
+    assert got["curve"]["1004000"]["within_3cm"] == c["within_3cm"] > 0.5
+    assert "0 (the same ends)" in md and (tmp_path / "out/checkpoint_choice.png").is_file()

@@ -158,3 +158,15 @@ def test_init_from_none_starts_fresh_whatever_the_config_names(tmp_path):
     assert ok.returncode == 0, ok.stderr
     saved = (tmp_path / "policies" / "run" / "train_config.yaml").read_text()
     assert "init_from" not in saved
+
+
+def test_metadata_names_the_cpu_and_the_libraries_that_fix_the_bits(finished):
+    """Two hosts with one platform string trained one seed to different policies, so the
+    metadata says which CPU and which torch and numpy trained it."""
+    import numpy as np
+    import torch
+
+    meta = json.loads((finished / "policies/run/metadata.json").read_text())
+    assert meta["torch"] == torch.__version__ and meta["numpy"] == np.__version__
+    assert "cpu" in meta and (meta["cpu"] is None or meta["cpu"].strip() == meta["cpu"] != "")
+
