@@ -2426,8 +2426,7 @@ def test_checkpoint_choice_report_chooses_on_the_first_set_and_judges_on_the_sec
     """Walks made from the committed stack walks: 100k ends every robot 5 cm further off,
     200k and the recipe's end (1004k) end as the committed policy. The choice among the
     recipe's is 200k (tied with the end, the earlier); judged, it ends as the end does
-    and as the committed policy does, exactly; 100k against the end loses every robot
-    that the end brought within 3 cm."""
+    and as the committed policy does, exactly."""
     import json
 
     ch = _choice()

@@ -6,12 +6,12 @@
         --val results/goal_walk/checkpoint_choice/val --out results/goal_walk/checkpoint_choice
 
 The goal stage's recipe (``training/configs/floor_command_goal.yaml``, 1 M steps from
-``policies/floor_command``) takes its last checkpoint. At seed 11 on this kind of machine
-it ends 68 % of the first validation goals within 3 cm, against 86 % for the committed
-policy (seed 11 trained on another machine kind), and 1 M more steps moved the committed
-policy to 45 % (``../balance_bound/``, ``../balance_ft/``). A single seed's figure moves
-by tens of points over training, so one checkpoint is one draw. This probe asks whether
-choosing the checkpoint on validation goals makes the recipe hold at every seed.
+``policies/floor_command``) takes the run's end. Its seeds end 55-68 % of the first
+validation goals within 3 cm where the committed policy (seed 11) ends 86 %
+(``../heading_train/``), and 1 M more steps moved the committed policy to 45 %
+(``../balance_ft/``). A single seed's figure moves by tens of points over training, so
+one checkpoint is one draw. This probe asks whether choosing the checkpoint on
+validation goals makes the recipe hold at every seed.
 
 ``walk`` walks each checkpoint of a run (``<run>/checkpoints/ppo_<steps>_steps.zip``;
 ``--steps`` picks some) to the goal walk's goals as the deployable stack walks:
