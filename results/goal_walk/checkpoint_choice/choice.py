@@ -48,6 +48,8 @@ from pathlib import Path
 
 import numpy as np
 
+from rwd_env.operator import ARRIVED_M
+
 REPO = Path(__file__).resolve().parents[3]
 CHOOSE_SEED = 500000  # the first 100 validation robots: the checkpoint is chosen here
 JUDGE_SEED = 500100  # the next 100: the choice is judged here
@@ -59,7 +61,6 @@ COMMITTED = {CHOOSE_SEED: REPO / "results/goal_walk/wire_limit/val/fcg_wire0.05_
              JUDGE_SEED: REPO / "results/goal_walk/wire_limit/val/fcg_wire0.05_500100"}
 CKPT_RE = re.compile(r"^ppo_(\d+)_steps\.zip$")
 WALK_RE = re.compile(r"^(?P<run>.+)_(?P<k>\d+)k$")
-WITHIN_M = 0.03
 RECIPE_END = 1_003_520  # steps: the recipe's end, its 245th update of 32 x 128 steps (the
 # last checkpoint before it is at 1 000 000, after 244), taken without a choice
 RECIPE_STEPS = round(RECIPE_END / 1000) * 1000  # the end as load() keys it (1004k)
@@ -125,7 +126,7 @@ def load(val: Path) -> dict[int, dict[str, dict[int, dict]]]:
 def score(d: dict) -> tuple[float, float]:
     """(share within 3 cm, mean distance at the end [m]) of a goal walk's JSON."""
     err = np.array([r["error_m"] for r in d["robots"]], dtype=float)
-    return float(np.mean(err <= WITHIN_M)), float(err.mean())
+    return float(np.mean(err <= ARRIVED_M)), float(err.mean())
 
 
 def choose(runs: dict[int, dict]) -> int:
