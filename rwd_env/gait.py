@@ -28,7 +28,8 @@ from rwd_env.params import DRUM_RADIUS, DRUM_SPEED_LIMIT, GROUND_DEPTH, LEG_LINK
 WIRE_NAMES = ("left_1", "left_2", "right_1", "right_2")
 MM = 1e-3  # m per mm, for the paper's mm/rad Jacobians
 WALKING_SCALE_MAX = 10.0  # accepted (0, 10]; above it the drum limit is exceeded 10x
-TURN_MAX = 1.0  # accepted [-1, 1]
+TURN_MAX = 2.0  # accepted [-2, 2]: past +-1 the inner side runs its cycle backward
+PIVOT_TURN = 1.0  # the turn at which the inner side stands still (its amplitude is 0)
 
 
 def _ro(a, dtype=float) -> np.ndarray:
@@ -461,6 +462,17 @@ class GaitPlan:
             raise ValueError(f"t must be finite, got {t!r}")
         return np.mod(t / self.period, 1.0)
 
+    def side_time(self, tau, side: int, k: float | np.ndarray):
+        """Base-cycle time(s) at which side ``side`` (0 left, 1 right) of amplitude factor
+        ``k`` samples the left side's spline at base time(s) ``tau``: tau (left) or
+        tau + half a period (right) run forward, and for k < 0 the same side's time
+        mirrored about its front-stance half's middle, T/2 - (that time). Run backward, a
+        side's front foot is in stance over the same half period as run forward, so the
+        diagonal pair (front left with back right) still stands together: the trot holds
+        and its stance feet push the body backward on that side."""
+        fwd = np.asarray(tau, dtype=float) + 0.5 * self._base_period * side
+        return np.where(np.asarray(k) < 0, 0.5 * self._base_period - fwd, fwd)
+
     def _side(self, tau, deriv: int) -> np.ndarray:
         if deriv == 0:
             return self._values(np.mod(tau, self._base_period))
@@ -480,11 +492,11 @@ class GaitPlan:
     def wire_length_at(self, t) -> np.ndarray:
         """Drive-wire displacement (..., 4) m at time(s) t s; periodic in ``period``."""
         tau = self.phase_at(t) * self._base_period
-        left = self._side(tau, 0)
-        right = self._side(tau + 0.5 * self._base_period, 0)
         kl, kr = self.side_scale
+        left = self._side(self.side_time(tau, 0, kl), 0)
+        right = self._side(self.side_time(tau, 1, kr), 0)
         m = self.wire_mean
-        return np.concatenate([m + kl * (left - m), m + kr * (right - m)], axis=-1)
+        return np.concatenate([m + abs(kl) * (left - m), m + abs(kr) * (right - m)], axis=-1)
 
     def wire_envelope(self, margin: float) -> tuple[np.ndarray, np.ndarray]:
         """(low, high) (4,) m: the planned wire range widened by ``margin`` m, the clamp
@@ -529,13 +541,17 @@ class GaitPlan:
         tau = self.phase_at(t) * self._base_period
         s = self._base_period / self.period
         kl, kr = self.side_scale
-        return s * np.concatenate([kl * self._side(tau, 1),
-                                   kr * self._side(tau + 0.5 * self._base_period, 1)], axis=-1)
+        # run backward (k < 0) a side's time falls as t rises: d/dt = -|k| w' = k w'
+        return s * np.concatenate([kl * self._side(self.side_time(tau, 0, kl), 1),
+                                   kr * self._side(self.side_time(tau, 1, kr), 1)], axis=-1)
 
 
 def turn_scales(turn):
-    """(left, right) amplitude factors for a turn (or an array of turns) in [-1, 1]: only
-    the inner side shrinks."""
+    """(left, right) amplitude factors for a turn (or an array of turns) in [-2, 2]: only
+    the inner side changes. Up to |turn| = 1 (``PIVOT_TURN``) its amplitude shrinks to 0
+    (the inner side stands still: a pivot about it); past it the factor goes negative, the
+    inner side running its cycle backward at amplitude |turn| - 1, up to a full cycle
+    backward against the outer side's forward at |turn| = 2: a turn on the spot."""
     return 1.0 - np.maximum(turn, 0.0), 1.0 + np.minimum(turn, 0.0)
 
 
@@ -543,8 +559,9 @@ def open_loop_command(plan: GaitPlan, tau: float, turn: float) -> np.ndarray:
     """Open-loop wire command (4,) m at gait-clock time ``tau`` with a live turn input.
 
     ``plan`` is a turn-free plan; the turn scales the inner side's amplitude about its
-    cycle mean as in ``plan_gait``. The hardware runner calls this, the envs call
-    ``open_loop_commands`` for a batch; both are one formula, so they command the same bits.
+    cycle mean, and past +-1 runs it backward, as in ``plan_gait``. The hardware runner
+    calls this, the envs call ``open_loop_commands`` for a batch; both are one formula, so
+    they command the same bits.
     """
     return open_loop_commands(plan, np.array([tau], dtype=float),
                               np.array([turn], dtype=float))[0]
@@ -553,14 +570,25 @@ def open_loop_command(plan: GaitPlan, tau: float, turn: float) -> np.ndarray:
 def open_loop_commands(plan: GaitPlan, tau: np.ndarray, turn: np.ndarray,
                        wire: np.ndarray | None = None) -> np.ndarray:
     """Open-loop wire commands (n, 4) m at gait-clock times ``tau`` (n,) s with turn
-    inputs ``turn`` (n,) in [-1, 1]; a zero turn gives ``plan.wire_length_at`` exactly.
-    ``wire``: ``plan.wire_length_at(tau)`` if the caller has it already."""
+    inputs ``turn`` (n,) in [-2, 2]; a zero turn gives ``plan.wire_length_at`` exactly.
+    ``wire``: ``plan.wire_length_at(tau)`` if the caller has it already (a turn past +-1
+    samples the plan's cycle at the inner side's backward time instead, ``side_time``)."""
     w = plan.wire_length_at(tau) if wire is None else wire
     turn = np.asarray(turn, dtype=float)
     if not turn.any():
         return w
     kl, kr = turn_scales(np.asarray(turn, dtype=float))
-    k = np.stack([kl, kl, kr, kr], axis=-1)
+    back = np.abs(turn) > PIVOT_TURN
+    if back.any():  # the inner side's wires at its backward time
+        w = np.array(w, dtype=float)
+        tb = plan.phase_at(np.asarray(tau, dtype=float)[back]) * plan._base_period
+        for side, k in ((0, kl[back]), (1, kr[back])):
+            rev = k < 0
+            cols = slice(2 * side, 2 * side + 2)
+            sub = w[back]
+            sub[rev, cols] = plan._side(plan.side_time(tb[rev], side, k[rev]), 0)
+            w[back] = sub
+    k = np.abs(np.stack([kl, kl, kr, kr], axis=-1))
     m = np.tile(plan.wire_mean, 2)
     return np.where((turn == 0.0)[:, None], w, m + k * (w - m))
 
@@ -587,9 +615,11 @@ def plan_gait(
     """The paper's open-loop plan for ``design``.
 
     ``walking_scale`` s in (0, 10] divides the period by s (the drum limit holds at s <= 1).
-    ``turn`` in [-1, 1]: positive turns left by shrinking the left side's wire amplitude
+    ``turn`` in [-2, 2]: positive turns left by shrinking the left side's wire amplitude
     about its cycle mean by (1 - turn); negative shrinks the right side by (1 + turn).
-    Only the inner side shrinks, so every command stays inside the planned envelope.
+    Past +-1 the inner side runs its cycle backward at amplitude |turn| - 1 (``turn_scales``;
+    +-2 turns on the spot). Only the inner side changes, and run backward it takes the
+    same wire values, so every command stays inside the turn-free plan's envelope.
     """
     walking_scale = _check_scalar("walking_scale", walking_scale, 0.0, WALKING_SCALE_MAX, True)
     turn = _check_scalar("turn", turn, -TURN_MAX, TURN_MAX, False)
@@ -605,9 +635,12 @@ def plan_gait(
     t_knots = np.concatenate([[0.0], np.cumsum(d)[:-1]])
     side = turn_scales(turn)
     mean = s.wire.mean(axis=0)
-    right = sp(np.mod(t_knots + 0.5 * base_period, base_period))
-    wl = np.concatenate([mean + side[0] * (wire - mean), mean + side[1] * (right - mean)],
-                        axis=1)
+    # each side at its own time (GaitPlan.side_time: run backward past a turn of +-1)
+    left = wire if side[0] >= 0 else sp(np.mod(0.5 * base_period - t_knots, base_period))
+    right = sp(np.mod(t_knots + 0.5 * base_period if side[1] >= 0 else -t_knots,
+                      base_period))
+    wl = np.concatenate([mean + abs(side[0]) * (left - mean),
+                         mean + abs(side[1]) * (right - mean)], axis=1)
     # joint angles of every knot from its wire displacement (inverse of Eq. 1)
     qf = kin.joint_angles(design.G_front, wire, design.q0_front)
     qb = kin.joint_angles(design.G_back, wire, design.q0_back)

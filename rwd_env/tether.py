@@ -374,3 +374,81 @@ def walking_room(model: mujoco.MjModel, taut_slack: float,
     return {"room_m": float(best[0]), "angles_rad": best[1].tolist(),
             "slack_m": float(best[2]), "start_slack_m": float(frame(a0)[4]),
             "start_angles_rad": a0.tolist(), "feasible_starts": feasible}
+
+
+def yaw_room(model: mujoco.MjModel, points, taut_slack: float, starts: int = 6,
+             seed: int = 0) -> np.ndarray:
+    """The torso headings the chain allows at floor points: for each point (x, y) m of
+    ``points`` (n, 2), in the start frame (the torso's home position at the origin, +x its
+    home heading), the least and the most torso yaw (rad, against the home heading) over
+    tether angles inside the joint ranges with the torso there, at its home height, level,
+    and the chain's slack at least ``taut_slack``. A kinematic bound like
+    ``walking_room`` (no dynamics, no feet): a heading outside it cannot be reached at that
+    point by any command, while one inside may still not be. Local optimisation (SLSQP)
+    from the home lay, the best lay found for the previous point and ``starts`` - 2
+    perturbed lays; each extreme is the best feasible one found.
+
+    Returns (n, 2) rad, (least, most); NaN for a point no start reached."""
+    from scipy.optimize import minimize
+
+    pts = np.asarray(points, dtype=float)
+    if pts.ndim != 2 or pts.shape[1] != 2 or not np.all(np.isfinite(pts)):
+        raise ValueError(f"points must be finite (n, 2) m, got shape {np.shape(points)}")
+    if not (isinstance(starts, int) and starts >= 2):
+        raise ValueError(f"starts must be an int >= 2, got {starts!r}")
+    m = model
+    d = mujoco.MjData(m)
+    qadr = _rwd_qadr(m)
+    jids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, j) for j in joint_names(m)]
+    lo = np.array([m.jnt_range[j][0] for j in jids])
+    hi = np.array([m.jnt_range[j][1] for j in jids])
+    torso, first = _body(m, names.TORSO), _body(m, names.RWD_LINKS[0])
+    length = chain_length(m)
+    q0 = m.key_qpos[_key(m)].copy()
+    a0 = q0[qadr].copy()
+
+    def pose(a):
+        d.qpos[:] = q0
+        d.qpos[qadr] = a
+        mujoco.mj_kinematics(m, d)
+        return d.xpos[torso].copy(), d.xmat[torso].reshape(3, 3).copy(), d.xpos[first].copy()
+
+    p0, r0, _ = pose(a0)
+    c, s = r0[0, 0], r0[1, 0]
+    n0 = np.hypot(c, s)
+    c, s = c / n0, s / n0
+
+    def frame(a):
+        p, r, f = pose(a)
+        dp = p - p0
+        rel = r0.T @ r
+        return (np.array([dp[0] * c + dp[1] * s, -dp[0] * s + dp[1] * c, dp[2]]), rel,
+                length - float(np.linalg.norm(p - f)))
+
+    rng = np.random.default_rng(seed)
+    out = np.full((len(pts), 2), np.nan)
+    prev = a0
+    for i, target in enumerate(pts):
+        cons = [{"type": "eq", "fun": lambda a, t=target: frame(a)[0][:2] - t},
+                {"type": "eq", "fun": lambda a: frame(a)[0][2]},  # height held
+                {"type": "eq", "fun": lambda a: frame(a)[1][2, :2]},  # level
+                {"type": "ineq", "fun": lambda a: frame(a)[2] - taut_slack}]
+        x0s = [a0, prev] + [np.clip(a0 + rng.uniform(-0.3, 0.3, len(a0)), lo, hi)
+                            for _ in range(starts - 2)]
+        for col, sign in ((0, 1.0), (1, -1.0)):
+            best = None
+            for x0 in x0s:
+                res = minimize(lambda a, sg=sign: sg * np.arctan2(*frame(a)[1][[1, 0], 0]),
+                               x0, method="SLSQP", bounds=list(zip(lo, hi, strict=True)),
+                               constraints=cons, options={"maxiter": 200, "ftol": 1e-10})
+                pos, rel, slack = frame(res.x)
+                ok = (np.abs(pos[:2] - target).max() < 1e-5 and abs(pos[2]) < 1e-5
+                      and np.abs(rel[2, :2]).max() < 1e-5 and slack >= taut_slack - 1e-6
+                      and np.all(res.x >= lo - 1e-9) and np.all(res.x <= hi + 1e-9))
+                yaw = float(np.arctan2(rel[1, 0], rel[0, 0]))
+                if ok and (best is None or sign * yaw < sign * best[0]):
+                    best = (yaw, res.x.copy())
+            if best is not None:
+                out[i, col] = best[0]
+                prev = best[1]
+    return out

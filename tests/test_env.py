@@ -1244,3 +1244,27 @@ def test_a_bad_wire_speed_limit_is_refused_by_name(bad):
 def test_a_bad_residual_speed_limit_is_refused_by_name(bad):
     with pytest.raises(ValueError, match="residual_speed_limit"):
         EnvConfig(residual_speed_limit=bad)
+
+
+@pytest.mark.parametrize("bad", [2.01, -2.5])
+def test_a_base_turn_past_two_is_refused_naming_the_range(bad):
+    with pytest.raises(ValueError, match=r"turn must be in \[-2, 2\]"):
+        EnvConfig(turn=bad)
+
+
+def test_a_modulated_gait_refuses_a_base_turn_past_one():
+    """A policy's turn is clipped to [-1, 1]; a base turn past it is the open loop's."""
+    with pytest.raises(ValueError, match=r"gait_modulation's turn stays in \[-1, 1\]"):
+        EnvConfig(turn=1.5, gait_modulation=True)
+
+
+def test_the_env_commands_the_turn_on_the_spot_of_its_base_turn():
+    """With turn = 2 the open loop's commands are the gait's turn of 2 at the env's clock."""
+    env = gym.make("RemoteWireDrive-v0", turn=2.0).unwrapped
+    env.reset(seed=3)
+    plan = plan_gait(turn=2.0)
+    for _ in range(5):
+        info = env.step(np.zeros(env.action_space.shape, np.float32))[-1]
+        np.testing.assert_allclose(np.ravel(info["open_loop_command"]),
+                                   plan.wire_length_at(env.core.tau[0]), atol=1e-12)
+    env.close()

@@ -2452,3 +2452,32 @@ def test_checkpoint_choice_report_chooses_on_the_first_set_and_judges_on_the_sec
     assert got["curve"]["100000"]["within_3cm"] == 0.0
     assert got["curve"]["1004000"]["within_3cm"] == c["within_3cm"] > 0.5
     assert "0 (the same ends)" in md and (tmp_path / "out/checkpoint_choice.png").is_file()
+
+
+def test_cpu_model_reads_the_first_model_name_of_cpuinfo(tmp_path):
+    from rwd_env.experiments.report import cpu_model
+
+    info = tmp_path / "cpuinfo"
+    info.write_text("processor\t: 0\nvendor_id\t: AuthenticAMD\nmodel name\t: AMD EPYC 9B14\n"
+                    "processor\t: 1\nmodel name\t: AMD EPYC 9B14\n")
+    assert cpu_model(info) == "AMD EPYC 9B14"
+
+
+def test_cpu_model_without_cpuinfo_falls_back_to_the_platform(tmp_path, monkeypatch):
+    from rwd_env.experiments import report
+
+    monkeypatch.setattr(report.platform, "processor", lambda: "")
+    assert report.cpu_model(tmp_path / "none") is None
+    monkeypatch.setattr(report.platform, "processor", lambda: "x86_64")
+    assert report.cpu_model(tmp_path / "none") == "x86_64"
+
+
+def test_machine_names_the_platform_the_cpu_and_the_cores(monkeypatch):
+    from rwd_env.experiments import report
+
+    monkeypatch.setattr(report.platform, "platform", lambda: "Linux-x")
+    monkeypatch.setattr(report, "cpu_model", lambda: "AMD EPYC 9B14")
+    monkeypatch.setattr(report.os, "cpu_count", lambda: 2)
+    assert report.machine() == "Linux-x, AMD EPYC 9B14, 2 cores"
+    monkeypatch.setattr(report, "cpu_model", lambda: None)
+    assert report.machine() == "Linux-x, CPU unknown, 2 cores"

@@ -140,9 +140,9 @@ def test_bad_walking_scale_raises(bad):
         plan_gait(walking_scale=bad)
 
 
-@pytest.mark.parametrize("bad", [1.5, -2.0, float("nan")])
+@pytest.mark.parametrize("bad", [2.5, -2.01, float("nan")])
 def test_bad_turn_raises(bad):
-    """Turn outside [-1, 1] raises ValueError naming it."""
+    """Turn outside [-2, 2] raises ValueError naming it."""
     with pytest.raises(ValueError, match="turn"):
         plan_gait(turn=bad)
 
@@ -241,3 +241,66 @@ def test_rest_pose_inside_the_planned_wire_envelope(plan):
     lo, hi = plan.wire_envelope(0.015)
     w = rest_pose(plan)
     assert np.all((lo <= w) & (w <= hi))
+
+
+def test_turn_past_one_runs_the_inner_side_backward_at_the_excess_amplitude():
+    """turn = 1.5: the left side is its turn-free cycle run backward (T/2 - t) at half the
+    amplitude about its mean; the right side is untouched."""
+    a, b = plan_gait(), plan_gait(turn=1.5)
+    t = np.linspace(0, 2 * a.period, 401)
+    wa, wb = a.wire_length_at(t), b.wire_length_at(t)
+    back = a.wire_length_at(np.mod(0.5 * a.period - t, a.period))
+    assert b.side_scale == (-0.5, 1.0)
+    np.testing.assert_allclose(wb[:, 2:], wa[:, 2:], atol=1e-15)
+    np.testing.assert_allclose(wb[:, :2] - a.wire_mean, 0.5 * (back[:, :2] - a.wire_mean),
+                               atol=1e-15)
+
+
+def test_a_turn_of_minus_two_runs_the_right_side_backward_whole():
+    """turn = -2: the right side (forward: the cycle half a period on) is the cycle at -t;
+    the left side is untouched."""
+    a, b = plan_gait(), plan_gait(turn=-2.0)
+    t = np.linspace(0, 2 * a.period, 401)
+    np.testing.assert_allclose(b.wire_length_at(t)[:, :2], a.wire_length_at(t)[:, :2],
+                               atol=1e-15)
+    np.testing.assert_allclose(b.wire_length_at(t)[:, 2:],
+                               a.wire_length_at(np.mod(-t, a.period))[:, :2], atol=1e-15)
+
+
+def test_a_side_run_backward_keeps_its_front_stance_half_period():
+    """Run backward, the left side's base-cycle time over the first half period stays in
+    its front-stance half [0, T/2): the diagonal pair still stands together."""
+    a = plan_gait()
+    tb = np.linspace(1e-9, 0.5 * a._base_period, 101)
+    back = a.side_time(tb, 0, -1.0)
+    assert back.min() >= 0.0 and back.max() < 0.5 * a._base_period
+
+
+def test_the_live_turn_past_one_is_the_planned_turn_past_one():
+    """open_loop_commands on the turn-free plan gives plan_gait(turn)'s wires exactly, for
+    turns past +-1 as below."""
+    a = plan_gait()
+    t = np.linspace(0, 3 * a.period, 301)
+    for turn in (-2.0, -1.25, 1.75, 2.0):
+        np.testing.assert_array_equal(
+            gait.open_loop_commands(a, t, np.full(len(t), turn)),
+            plan_gait(turn=turn).wire_length_at(t))
+
+
+def test_a_side_run_backward_has_its_velocity_negated():
+    """wire_velocity_at matches the central difference of wire_length_at at turn 2."""
+    b = plan_gait(turn=2.0)
+    t = np.linspace(0.01, b.period, 97)
+    h = 1e-6
+    fd = (b.wire_length_at(t + h) - b.wire_length_at(t - h)) / (2 * h)
+    np.testing.assert_allclose(b.wire_velocity_at(t), fd, atol=1e-8)
+
+
+def test_a_turn_on_the_spot_stays_inside_the_forward_cycles_range():
+    """Run backward a side takes the same wire values: over a grid symmetric in time, the
+    turn of 2's wires span exactly the turn-free plan's."""
+    a, b = plan_gait(), plan_gait(turn=2.0)
+    t = np.arange(2000) * a.period / 2000
+    wa, wb = a.wire_length_at(t), b.wire_length_at(t)
+    np.testing.assert_allclose(wb.min(axis=0), wa.min(axis=0), atol=1e-12)
+    np.testing.assert_allclose(wb.max(axis=0), wa.max(axis=0), atol=1e-12)

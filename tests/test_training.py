@@ -576,21 +576,3 @@ def test_eval_bars_past_three_are_numbered_and_named_in_a_legend():
     assert ticks == ["1", "2", "3", "4"]
     assert legend == ["1: open_loop/nominal", "2: floor/nominal", "3: floor_command/nominal",
                       "4: floor_command_goal_hold_clock0.5_wire0.05/randomized"]
-
-
-def test_cpu_model_reads_the_first_model_name_of_cpuinfo(tmp_path):
-    import train
-
-    info = tmp_path / "cpuinfo"
-    info.write_text("processor\t: 0\nvendor_id\t: AuthenticAMD\nmodel name\t: AMD EPYC 9B14\n"
-                    "processor\t: 1\nmodel name\t: AMD EPYC 9B14\n")
-    assert train.cpu_model(info) == "AMD EPYC 9B14"
-
-
-def test_cpu_model_without_cpuinfo_falls_back_to_the_platform(tmp_path, monkeypatch):
-    import train
-
-    monkeypatch.setattr(train.platform, "processor", lambda: "")
-    assert train.cpu_model(tmp_path / "none") is None
-    monkeypatch.setattr(train.platform, "processor", lambda: "x86_64")
-    assert train.cpu_model(tmp_path / "none") == "x86_64"

@@ -192,20 +192,6 @@ class TrainConfig:
         return {"freq": 10000, "episodes": 3, "seed_offset": 10000, **self.eval}
 
 
-def cpu_model(cpuinfo: Path = Path("/proc/cpuinfo")) -> str | None:
-    """The CPU's model name (Linux ``/proc/cpuinfo``), else ``platform.processor()``, else
-    None. Training repeats bit for bit only on like CPUs: two hosts with one
-    ``platform.platform()`` string have trained the same seed to different policies."""
-    try:
-        for line in cpuinfo.read_text().splitlines():
-            key, _, value = line.partition(":")
-            if key.strip() == "model name" and value.strip():
-                return value.strip()
-    except OSError:
-        pass
-    return platform.processor() or None
-
-
 def config_hash(cfg: dict) -> str:
     """sha256 of the canonical JSON of a training config."""
     return hashlib.sha256(json.dumps(cfg, sort_keys=True).encode()).hexdigest()
@@ -644,6 +630,8 @@ def _save_configs(policies: Path, env_config, raw: dict) -> None:
 def save(run: Run, args: argparse.Namespace, interrupt: Interrupt, wall: float) -> dict:
     """Model, statistics, configs and metadata, each written whole; the learning curve."""
     import torch
+
+    from rwd_env.experiments.report import cpu_model
 
     model, cfg, policies = run.model, run.cfg, run.policies
     interrupted = interrupt.signum is not None

@@ -12,6 +12,7 @@ import os
 from dataclasses import asdict, dataclass, field, fields
 
 from rwd_env.design import RobotDesign, load_design, merged_physics
+from rwd_env.gait import PIVOT_TURN, TURN_MAX
 from rwd_env.params import (
     CONTROL_DT,
     MOTOR_NO_LOAD_SPEED,
@@ -174,7 +175,10 @@ class EnvConfig:
     gait_modulation: bool = False  # add 2 action dims: walking scale and turn (PMTG)
     modulation_scale: float = 0.5  # walking scale = base (1 + 0.5 a4), turn = 0.5 a5
     walking_scale: float = 1.0  # base walking-scale command
-    turn: float = 0.0  # base turn command in [-1, 1]
+    # base turn command in [-2, 2] (rwd_env.gait.turn_scales): to +-1 the inner side's
+    # amplitude shrinks to 0; past it the inner side runs its cycle backward, +-2 turning
+    # on the spot. A modulated gait (gait_modulation) takes a base turn in [-1, 1]
+    turn: float = 0.0
     privileged: bool = False  # append simulation-only state (documented slice)
     domain_randomization: bool = False  # draw PhysicsParams from `ranges` at reset
     wire_margin: float = 0.015  # m: commands clamped to the planned envelope +- this
@@ -444,8 +448,13 @@ class EnvConfig:
                 and 0 <= self.history_steps <= 50):
             raise ValueError(f"history_steps must be an int in [0, 50], got "
                              f"{self.history_steps!r}")
-        if not -1 <= self.turn <= 1:
-            raise ValueError(f"turn must be in [-1, 1], got {self.turn}")
+        if not -TURN_MAX <= self.turn <= TURN_MAX:
+            raise ValueError(f"turn must be in [-{TURN_MAX:g}, {TURN_MAX:g}], got {self.turn}")
+        if self.gait_modulation and abs(self.turn) > PIVOT_TURN:
+            raise ValueError(f"gait_modulation's turn stays in [-{PIVOT_TURN:g}, "
+                             f"{PIVOT_TURN:g}] (a policy's turn is clipped there): a base "
+                             f"turn past it runs the open loop backward on one side, got "
+                             f"turn={self.turn}")
         if self.modulation_scale >= 1:
             raise ValueError(f"modulation_scale must be < 1, got {self.modulation_scale}")
         if self.design is not None:

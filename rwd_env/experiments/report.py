@@ -3,7 +3,30 @@
 from __future__ import annotations
 
 import json
+import os
+import platform
 from pathlib import Path
+
+
+def cpu_model(cpuinfo: Path = Path("/proc/cpuinfo")) -> str | None:
+    """The CPU's model name (Linux ``/proc/cpuinfo``), else ``platform.processor()``, else
+    None. Training and walks repeat bit for bit only on like CPUs: two hosts with one
+    ``platform.platform()`` string have trained the same seed to different policies
+    (``results/goal_walk/checkpoint_choice/``)."""
+    try:
+        for line in cpuinfo.read_text().splitlines():
+            key, _, value = line.partition(":")
+            if key.strip() == "model name" and value.strip():
+                return value.strip()
+    except OSError:
+        pass
+    return platform.processor() or None
+
+
+def machine() -> str:
+    """What a results file's ``Machine:`` line names: the platform, the CPU model and the
+    core count."""
+    return f"{platform.platform()}, {cpu_model() or 'CPU unknown'}, {os.cpu_count()} cores"
 
 
 def write_report(out: Path, stem: str, table: str, info: dict) -> None:
