@@ -383,10 +383,13 @@ def yaw_room(model: mujoco.MjModel, points, taut_slack: float, starts: int = 6,
     home heading), the least and the most torso yaw (rad, against the home heading) over
     tether angles inside the joint ranges with the torso there, at its home height, level,
     and the chain's slack at least ``taut_slack``. A kinematic bound like
-    ``walking_room`` (no dynamics, no feet): a heading outside it cannot be reached at that
-    point by any command, while one inside may still not be. Local optimisation (SLSQP)
-    from the home lay, the best lay found for the previous point and ``starts`` - 2
-    perturbed lays; each extreme is the best feasible one found.
+    ``walking_room`` (no dynamics, no feet): a heading outside it cannot be reached at
+    that point by any command unless the local search missed a lay; both ends were
+    reached by a lay (one inside may still lie between two separate lays' reaches).
+    Local optimisation (SLSQP) from the home lay, ``starts`` - 2 perturbed lays and the
+    best lay of the previous point, then once more from the next point's best lay (a pass
+    back): order ``points`` so that neighbours follow each other. The room counts every
+    lay found, also one the chain would have to fold over into from the lay it lies in.
 
     Returns (n, 2) rad, (least, most); NaN for a point no start reached."""
     from scipy.optimize import minimize
@@ -427,28 +430,37 @@ def yaw_room(model: mujoco.MjModel, points, taut_slack: float, starts: int = 6,
 
     rng = np.random.default_rng(seed)
     out = np.full((len(pts), 2), np.nan)
-    prev = a0
-    for i, target in enumerate(pts):
-        cons = [{"type": "eq", "fun": lambda a, t=target: frame(a)[0][:2] - t},
+    lays: list[list] = [[None, None] for _ in pts]  # the best lay of each extreme
+    kicks = [rng.uniform(-0.3, 0.3, len(a0)) for _ in range(starts - 2)]
+    bounds = list(zip(lo, hi, strict=True))
+
+    def solve(i: int, col: int, x0s) -> None:
+        target, sign = pts[i], (1.0, -1.0)[col]
+        cons = [{"type": "eq", "fun": lambda a: frame(a)[0][:2] - target},
                 {"type": "eq", "fun": lambda a: frame(a)[0][2]},  # height held
                 {"type": "eq", "fun": lambda a: frame(a)[1][2, :2]},  # level
                 {"type": "ineq", "fun": lambda a: frame(a)[2] - taut_slack}]
-        x0s = [a0, prev] + [np.clip(a0 + rng.uniform(-0.3, 0.3, len(a0)), lo, hi)
-                            for _ in range(starts - 2)]
-        for col, sign in ((0, 1.0), (1, -1.0)):
-            best = None
-            for x0 in x0s:
-                res = minimize(lambda a, sg=sign: sg * np.arctan2(*frame(a)[1][[1, 0], 0]),
-                               x0, method="SLSQP", bounds=list(zip(lo, hi, strict=True)),
-                               constraints=cons, options={"maxiter": 200, "ftol": 1e-10})
-                pos, rel, slack = frame(res.x)
-                ok = (np.abs(pos[:2] - target).max() < 1e-5 and abs(pos[2]) < 1e-5
-                      and np.abs(rel[2, :2]).max() < 1e-5 and slack >= taut_slack - 1e-6
-                      and np.all(res.x >= lo - 1e-9) and np.all(res.x <= hi + 1e-9))
-                yaw = float(np.arctan2(rel[1, 0], rel[0, 0]))
-                if ok and (best is None or sign * yaw < sign * best[0]):
-                    best = (yaw, res.x.copy())
-            if best is not None:
-                out[i, col] = best[0]
-                prev = best[1]
+        for x0 in x0s:
+            res = minimize(lambda a: sign * np.arctan2(*frame(a)[1][[1, 0], 0]), x0,
+                           method="SLSQP", bounds=bounds, constraints=cons,
+                           options={"maxiter": 200, "ftol": 1e-10})
+            pos, rel, slack = frame(res.x)
+            ok = (np.abs(pos[:2] - target).max() < 1e-5 and abs(pos[2]) < 1e-5
+                  and np.abs(rel[2, :2]).max() < 1e-5 and slack >= taut_slack - 1e-6
+                  and np.all(res.x >= lo - 1e-9) and np.all(res.x <= hi + 1e-9))
+            yaw = float(np.arctan2(rel[1, 0], rel[0, 0]))
+            if ok and (np.isnan(out[i, col]) or sign * yaw < sign * out[i, col]):
+                out[i, col], lays[i][col] = yaw, res.x.copy()
+
+    # forward over the points from the home lay, its kicks and the previous point's lay
+    # of the same extreme, then back from the next point's: a lay branch found at one
+    # point is carried to its neighbours both ways
+    for i in range(len(pts)):
+        for col in (0, 1):
+            prev = [lays[i - 1][col]] if i and lays[i - 1][col] is not None else []
+            solve(i, col, [a0, *prev, *(np.clip(a0 + k, lo, hi) for k in kicks)])
+    for i in range(len(pts) - 2, -1, -1):
+        for col in (0, 1):
+            if lays[i + 1][col] is not None:
+                solve(i, col, [lays[i + 1][col]])
     return out

@@ -1519,6 +1519,9 @@ def _targets_tree(root: Path) -> None:
                              "controllers": ["mpc_command_balance16", "floor_command_goal_x",
                                              "floor"],
                              "summary": {"mpc_command_balance16": bound}})
+    put("room", 0, {"goals": [{"bound_rad": 0.0}, {"bound_rad": 0.1}, {"bound_rad": 0.05}]})
+    put("spin", 0, {"spin_to": [{"robots": [{}, {}], "within_after_hold": 1, "moved_cm": 2.0},
+                                {"robots": [{}, {}], "within_after_hold": 2, "moved_cm": 4.0}]})
     put("bus", 0, {"robots": [{"bus_to_env_m": 0.005, "noisy_to_env_m": 0.02,
                                "bus": {"torque_enabled_after": []}},
                               {"bus_to_env_m": 0.03, "noisy_to_env_m": 0.04,
@@ -1527,11 +1530,12 @@ def _targets_tree(root: Path) -> None:
 
 def test_goal_targets_reads_each_figure_from_its_source(tmp_path):
     """On a made-up tree: 3 of 4 walks within 3 cm (heading 0.3 over those), 1 of 2 under
-    the perfect tracker, 3 of 4 oracle stops, the path speed 4 cm/s against 1, one fall,
-    the worst bins (0.5 over the forward range, 0.3 over the yaw range), roll paired -0.1
-    (met), drag +0 (met), the balance bound's paired figures and tracking errors (the
-    command policy beside it left out), 1 of 2 over the bus within 1 cm, one motor left
-    on."""
+    the perfect tracker, 3 of 4 oracle stops, the room ruling out 1 of 3 bearings (more
+    than 0.05 rad outside), a spin ending 3 of 4 within 0.05 rad, the path speed 4 cm/s
+    against 1, one fall, the worst bins (0.5 over the forward range, 0.3 over the yaw
+    range), roll paired -0.1 (met), drag +0 (met), the balance bound's paired figures and
+    tracking errors (the command policy beside it left out), 1 of 2 over the bus within
+    1 cm, one motor left on."""
     from rwd_env.experiments.goal_targets import figures
 
     _targets_tree(tmp_path)
@@ -1541,6 +1545,9 @@ def test_goal_targets_reads_each_figure_from_its_source(tmp_path):
                                "bound_ended": 1}
     assert f["heading_error_rad"]["walk"] == pytest.approx(0.3)
     assert (f["heading_error_rad"]["oracle"], f["heading_error_rad"]["bound"]) == (0.1, 0.5)
+    h = f["heading_error_rad"]
+    assert (h["room_goals"], h["room_ruled_out"]) == (3, 1)
+    assert (h["spin_robots"], h["spin_within"], h["spin_moved_cm"]) == (4, 3, 3.0)
     assert f["speed_ratio"]["walk"] == pytest.approx(4.0)
     assert f["falls"] == {"walk": 1, "open_loop": 0}
     assert f["tracking_worst_bin"]["policy"] == pytest.approx(0.02 / 0.04)

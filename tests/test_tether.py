@@ -16,11 +16,13 @@ from rwd_env.params import PhysicsParams
 from rwd_env.tether import (
     DEFAULT_LAYOUT,
     START_MARGIN,
+    TAUT_SLACK,
     TETHER_LAYOUTS,
     TetherLayout,
     register_layout,
     start_offsets,
     walking_room,
+    yaw_room,
 )
 
 FLOOR = "RemoteWireDrive-v0"
@@ -203,3 +205,22 @@ def test_forward_term_is_capped_at_the_speed_cap():
         assert info["reward_forward"] == pytest.approx(200.0 * min(v, cap), abs=1e-9)
         capped += v > cap
     assert capped > 0
+
+
+def test_yaw_room_at_home_holds_the_home_heading():
+    """At the torso's home point the home lay (yaw 0) is one lay: the room spans 0, and
+    the chain lets it turn some way to either side."""
+    lo, hi = yaw_room(load_model("floor"), np.zeros((1, 2)), TAUT_SLACK, starts=2)[0]
+    assert lo < -0.05 and hi > 0.05
+
+
+def test_yaw_room_beyond_the_chain_is_nan():
+    """A point farther than the chain reaches (2 m ahead; 1.38 m of chain) has no lay."""
+    r = yaw_room(load_model("floor"), np.array([[2.0, 0.0]]), TAUT_SLACK, starts=2)
+    assert np.isnan(r).all()
+
+
+@pytest.mark.parametrize("bad", [np.zeros(2), np.zeros((2, 3)), np.array([[np.nan, 0.0]])])
+def test_yaw_room_refuses_points_not_finite_n_by_2(bad):
+    with pytest.raises(ValueError, match=r"points must be finite \(n, 2\) m"):
+        yaw_room(load_model("floor"), bad, TAUT_SLACK)

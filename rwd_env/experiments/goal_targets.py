@@ -58,6 +58,9 @@ SOURCES = {
     "balance": ("goal_walk/wire_limit/test/balance/eval.json",),
     "balance_bound": ("goal_walk/wire_limit/test/balance_bound/command_balance.json",),
     "bus": ("goal_walk/wire_limit/test/bus/goal_bus.json",),
+    # the heading against the chain's room and a spin on the true pose (turn_probe)
+    "room": ("goal_walk/turn/room.json",),
+    "spin": ("goal_walk/turn/spin.json",),
 }
 # the deployable stack the walk, tracking, balance and bus sources ran (which sources ran
 # under its wire speed limit is read from each: wire_limits)
@@ -66,6 +69,7 @@ STACK = ("`policies/floor_command_goal` with `--clock-floor 0.5 --stop-hold "
 BALANCE = (("roll_rms_rad", "roll RMS [rad]"), ("pitch_rms_rad", "pitch RMS [rad]"),
            ("drag_fraction", "swing-drag [fraction of the swing]"))
 BUS_TOL_M = 0.01  # issue 28: the bus's end within 1 cm of the env's own
+HEADING_TOL = 0.05  # rad, issue 28: the heading error at the goal
 
 
 def _load(root: Path, key: str) -> list[dict]:
@@ -146,6 +150,9 @@ def figures(root: Path) -> dict:
     oh_rows = [r for r in oh["robots"] if r["error_m"] <= ARRIVED_M]
     (bound,) = runs["bound"]
     b = bound["robots"]
+    (room,) = runs["room"]
+    (spin,) = runs["spin"]
+    spin_to = spin["spin_to"]
     b_err = np.array([r["error_m"] for r in b])
     (bal,) = runs["balance"]
     pol = next((k for k in bal["per_episode"] if k.startswith("floor_command_goal")), None)
@@ -193,7 +200,13 @@ def figures(root: Path) -> dict:
                               "oracle": float(np.mean([r["heading_error_rad"] for r in oh_rows])),
                               "oracle_arrived": len(oh_rows),
                               "bound": summarise(b)["heading_error_rad"],
-                              "bound_arrived": int((b_err <= ARRIVED_M).sum())},
+                              "bound_arrived": int((b_err <= ARRIVED_M).sum()),
+                              "room_goals": len(room["goals"]),
+                              "room_ruled_out": int(sum(g["bound_rad"] > HEADING_TOL
+                                                        for g in room["goals"])),
+                              "spin_robots": int(sum(len(r["robots"]) for r in spin_to)),
+                              "spin_within": int(sum(r["within_after_hold"] for r in spin_to)),
+                              "spin_moved_cm": float(np.mean([r["moved_cm"] for r in spin_to]))},
         "speed_ratio": {"walk": float(summary["path_speed_cm_s"] / ol_speed),
                         "path_speed_cm_s": summary["path_speed_cm_s"],
                         "open_loop_cm_s": float(ol_speed)},
@@ -230,8 +243,12 @@ def table(fig: dict) -> list[str]:
         f"| heading error at the goal <= 0.05 rad (the robots that ended within 3 cm) | "
         f"{h['walk']:.3f} rad ({h['arrived']} robots) | {met(h['walk'] <= 0.05)} | stop "
         f"oracle with `--heading-tol 0.05` {h['oracle']:.3f} ({h['oracle_arrived']} "
-        f"robots); steering bound {h['bound']:.3f} ({h['bound_arrived']}) | `walk`, "
-        f"`oracle_heading`, `bound` |",
+        f"robots); steering bound {h['bound']:.3f} ({h['bound_arrived']}); the chain's room "
+        f"rules the bearing out at {h['room_ruled_out']} of {h['room_goals']} goals; a spin "
+        f"to the heading on the true pose (validation robots) ends {h['spin_within']} of "
+        f"{h['spin_robots']} within 0.05 rad but moves the torso {h['spin_moved_cm']:.1f} cm "
+        f"| `walk`, "
+        f"`oracle_heading`, `bound`, `room`, `spin` |",
         f"| >= 3x the open loop's speed along the path | {s['walk']:.2f}x "
         f"({s['path_speed_cm_s']:.2f} against {s['open_loop_cm_s']:.2f} cm/s) | "
         f"{met(s['walk'] >= 3)} | | `walk` |",
