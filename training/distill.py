@@ -28,10 +28,11 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import sys
 import time
 from pathlib import Path
+
+from rwd_env.experiments.report import machine
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 REPO = Path(__file__).resolve().parents[1]
@@ -80,7 +81,7 @@ def collect(a) -> int:
             "peak_tension_N", "steps")
     summary = {
         "command": " ".join([Path(sys.argv[0]).name, *sys.argv[1:]]),
-        "machine": f"{platform.platform()}, {os.cpu_count()} cores",
+        "machine": machine(),
         "seconds": time.time() - t0, "labelled_steps": int(len(data["obs"])),
         "teacher": {"kind": a.teacher, "samples": a.samples, "horizon": a.horizon,
                     "replan_every": a.replan_every, "noise": a.noise,

@@ -65,7 +65,7 @@ from rwd_env.evaluation import (  # noqa: E402, F401  (re-exported for scripts a
     paired,
     run_episodes,
 )
-from rwd_env.experiments.report import tick_label  # noqa: E402  (eval.png's bar labels)
+from rwd_env.experiments.report import machine, tick_label  # noqa: E402  (eval.png's bar labels)
 
 # floor: the floor bound's cost of each walk (rwd_env.mpc.walk_cost), the one number the
 # bound, the reward search and the choice of a floor policy minimise
@@ -150,7 +150,7 @@ def evaluate(env_id: str, policies: list[Path], episodes: int, out: Path, split:
            + (f" --wire-speed-limit {wire_speed_limit:g}" if wire_speed_limit is not None
               else ""))
     lines = [f"Regenerate: `{cmd}`",
-             f"Machine: {platform.platform()}, {os.cpu_count()} cores. Split `{split}`: "
+             f"Machine: {machine()}. Split `{split}`: "
              f"seeds {start}..{start + episodes - 1}, the same for every controller; "
              f"mean ± 95 % CI over {episodes} episodes; {wall:.0f} s.", ""]
     for cond in conditions:

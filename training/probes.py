@@ -52,6 +52,7 @@ from pathlib import Path
 import numpy as np
 
 from rwd_env.evaluation import VALIDATION_SEED, Controller, mean_ci, run_episodes
+from rwd_env.experiments.report import machine
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -248,7 +249,7 @@ def midair_stretch(out: Path, episodes: int = 100, policy: Path = REPO / "polici
              f"Regenerate: `python training/probes.py midair-stretch --episodes {episodes} "
              f"--out results/probes`. RemoteWireDriveMidair-v0, randomised physics with "
              f"`tying_error` drawn from [0, 0], test seeds {seeds[0]}..{seeds[-1]}, paired; "
-             f"{res['wall_s']:.0f} s on {platform.platform()}, {os.cpu_count()} cores.", "",
+             f"{res['wall_s']:.0f} s on {machine()}.", "",
              "| controller | foot RMS mm | − open loop (paired) | ratio |", "|---|---:|---:|---:|",
              f"| open loop | {base.mean():.2f} ± {res['open_loop_mm'][1]:.2f} | | 1.00 |",
              f"| `{Path(policy).name}` | {pol.mean():.2f} ± {res['policy_mm'][1]:.2f} | "

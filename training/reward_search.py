@@ -27,8 +27,6 @@ from __future__ import annotations
 import argparse
 import functools
 import json
-import os
-import platform
 import sys
 import time
 from pathlib import Path
@@ -39,6 +37,8 @@ import yaml
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "training"))
 import train as train_script  # noqa: E402  (training/train.py, beside this file)
+
+from rwd_env.experiments.report import machine  # noqa: E402  (after train's path)
 
 
 def suggest(trial, base: dict, residual_scale: float | None = None) -> dict:
@@ -141,7 +141,7 @@ def report(study, out: Path, args) -> None:
     md = "\n".join([
         "# Reward weights of the floor recipe, searched on Optuna", "",
         f"Regenerate (resumes the study in `{args.storage}`): `{cmd}`", "",
-        f"Machine: {platform.platform()}, {os.cpu_count()} cores. Base recipe "
+        f"Machine: {machine()}. Base recipe "
         f"`{_shown(args.config)}`" + ("" if args.residual_scale_mm is None else
                                       f" at residual scale {args.residual_scale_mm:g} mm")
         + f"; each trial trained {args.timesteps} env steps at seed "

@@ -17,8 +17,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
 import time
 from pathlib import Path
 
@@ -27,6 +25,7 @@ import numpy as np
 from rwd_env.design import RobotDesign, build
 from rwd_env.evaluation import TEST_SEED, paired
 from rwd_env.experiments.design_search import TENSION_LIMIT_N, score
+from rwd_env.experiments.report import machine
 from rwd_env.tether import is_yaw, link_names
 
 KEYS = ("free_speed_cm_s", "roll_rms_rad", "pitch_rms_rad", "drag_fraction",
@@ -76,7 +75,7 @@ def run(counts, robots: int, seed0: int, out: Path) -> dict:
     cmd = ("MUJOCO_GL=egl python -m rwd_env.experiments.chain_links --counts "
            + " ".join(str(c) for c in counts) + f" --robots {robots} --out {out}")
     res = {"command": cmd, "seeds": f"test {seed0}..{seed0 + robots - 1}",
-           "machine": f"{platform.platform()}, {os.cpu_count()} cores",
+           "machine": machine(),
            "paper_walking_room_m": rows[0]["walking_room_m"], "counts": rows,
            "wall_s": time.perf_counter() - t0}
     out.mkdir(parents=True, exist_ok=True)

@@ -18,7 +18,6 @@ whether the walk reached the chain's end. Writes
 from __future__ import annotations
 
 import argparse
-import os
 import platform
 import time
 from pathlib import Path
@@ -26,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from rwd_env.evaluation import TEST_SEED, Controller, mean_ci, rollout
-from rwd_env.experiments.report import write_report
+from rwd_env.experiments.report import machine, write_report
 from rwd_env.params import CONTROL_DT
 
 STOPPED_SCALE = 0.05  # a clock this slow has stopped: the gait's period x 20
@@ -100,7 +99,7 @@ def main(argv=None) -> int:
            f"{a.robots} --seed {a.seed} --forward {a.forward:g} --seconds {a.seconds:g} "
            f"--floor {a.floor:g} --out {a.out}")
     lines = [f"Regenerate: `{cmd}`",
-             f"Machine: {platform.platform()}, {os.cpu_count()} cores; "
+             f"Machine: {machine()}; "
              f"{time.time() - t0:.0f} s. {a.robots} randomised robots (env seeds "
              f"{a.seed}..{a.seed + a.robots - 1}), each walking {a.forward * 100:g} cm/s "
              f"straight ahead for {a.seconds:g} s or to the chain's end or a fall, under the "

@@ -46,7 +46,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import platform
 import time
 from pathlib import Path
@@ -63,7 +62,7 @@ from rwd_env.evaluation import (
     paired,
     rollout,
 )
-from rwd_env.experiments.report import WalkCache, policy_key, tick_label
+from rwd_env.experiments.report import WalkCache, machine, policy_key, tick_label
 from rwd_env.export import PolicyFileError
 from rwd_env.params import CONTROL_DT
 
@@ -392,7 +391,7 @@ def main(argv=None) -> int:
     took = ", ".join(f"{n} {results[n]['seconds'] / 60:.1f} min" for n in names)
     lines = [
         f"Regenerate: `{cmd}`",
-        f"Machine: {platform.platform()}, {os.cpu_count()} cores; this run "
+        f"Machine: {machine()}; this run "
         f"{(time.time() - t0) / 60:.1f} min, the walks (some from the cache, walked with "
         f"other jobs sharing the cores) {took}. {a.robots} randomised robots (env seeds "
         f"{seeds[0]}..{seeds[-1]}), the same for every controller, each one walk of "

@@ -14,7 +14,6 @@ robots. The command ranges of ``EnvConfig.commands`` (``COMMAND_FORWARD_MAX``,
 from __future__ import annotations
 
 import argparse
-import os
 import platform
 import time
 from pathlib import Path
@@ -22,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from rwd_env.evaluation import VALIDATION_SEED, rollout
-from rwd_env.experiments.report import write_report
+from rwd_env.experiments.report import machine, write_report
 from rwd_env.params import CONTROL_DT
 
 SCALES = (0.5, 0.75, 1.0, 1.25, 1.5)
@@ -77,7 +76,7 @@ def main(argv=None) -> int:
     fast = max(r["speed_cm_s"] for r in rows)
     yaw = max(abs(r["yaw_rate_rad_s"]) for r in rows)
     lines = [f"Regenerate: `{cmd}`",
-             f"Machine: {platform.platform()}, {os.cpu_count()} cores; "
+             f"Machine: {machine()}; "
              f"{time.time() - t0:.0f} s. The open loop on {a.robots} randomised validation "
              f"robots (seeds {VALIDATION_SEED}..{VALIDATION_SEED + a.robots - 1}), each "
              f"walk {a.seconds:g} s or to the chain's end; mean (sd) over the robots.", "",

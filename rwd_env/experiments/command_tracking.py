@@ -16,7 +16,6 @@ Writes ``<out>/command_tracking.{md,json}``.
 from __future__ import annotations
 
 import argparse
-import os
 import platform
 import time
 from pathlib import Path
@@ -32,7 +31,7 @@ from rwd_env.experiments.goal_walk import (
     wire_speed_flag,
     wire_speed_note,
 )
-from rwd_env.experiments.report import write_report
+from rwd_env.experiments.report import machine, write_report
 from rwd_env.params import CONTROL_DT
 
 STEPS = int(round(30.0 / CONTROL_DT))
@@ -178,7 +177,7 @@ def main(argv=None) -> int:
            f"{a.robots} --seed {a.seed} --bins {a.bins}{clock_floor_flag(a.clock_floor)}"
            f"{wire_speed_flag(a.wire_speed_limit)} --out {a.out}")
     lines = [f"Regenerate: `{cmd}`",
-             f"Machine: {platform.platform()}, {os.cpu_count()} cores; {time.time() - t0:.0f} s. "
+             f"Machine: {machine()}; {time.time() - t0:.0f} s. "
              f"{a.robots} randomised robots (env seeds {a.seed}..{a.seed + a.robots - 1}), one "
              f"fixed command each at a bin's centre; speeds over each gait period after the "
              f"first; RMS errors as a fraction of each range (forward {fr * 100:g} cm/s, yaw "

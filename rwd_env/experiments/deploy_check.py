@@ -18,7 +18,6 @@ Writes ``<out>/deploy_check.{md,json}``.
 from __future__ import annotations
 
 import argparse
-import os
 import platform
 import time
 from pathlib import Path
@@ -26,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from rwd_env.evaluation import mean_ci
-from rwd_env.experiments.report import write_report
+from rwd_env.experiments.report import machine, write_report
 
 
 def run(policy: Path, robots: int, duration: float, seed: int) -> dict:
@@ -91,7 +90,7 @@ def main(argv=None) -> int:
     torque = sum(len(r[w]["torque_enabled_after"]) for r in rows for w in ("open_loop", "policy"))
     lines = [
         f"Regenerate: `{cmd}`",
-        f"Machine: {platform.platform()}, {os.cpu_count()} cores; {time.time() - t0:.0f} s. "
+        f"Machine: {machine()}; {time.time() - t0:.0f} s. "
         f"{a.robots} robots drawn from `RandomizationRanges` (numpy seed {a.seed}), each "
         f"run {a.duration:g} s from the home pose by the hardware runner over the emulated "
         f"bus, open loop and `{a.policy}` on the same robot.", "",

@@ -31,8 +31,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
 import time
 from pathlib import Path
 
@@ -49,7 +47,7 @@ from rwd_env.evaluation import (
     mean_ci,
     rollout,
 )
-from rwd_env.experiments.report import WalkCache, policy_key, write_report
+from rwd_env.experiments.report import WalkCache, machine, policy_key, write_report
 from rwd_env.gait import PAPER_FINAL_DESIGN, plan_gait
 from rwd_env.mpc import SAFE_TENSION_N, walk_cost
 
@@ -305,7 +303,7 @@ def video(ctrls: list[Controller], seed: int, out: Path, name: str,
 
 
 def _machine() -> str:
-    return f"{platform.platform()}, {os.cpu_count()} cores"
+    return machine()
 
 
 def _mpc(args, samples=None, horizon=None, scale=None, modulation=None):

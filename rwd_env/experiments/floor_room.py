@@ -38,7 +38,7 @@ from rwd_env import names
 from rwd_env.envs.config import TAUT_SLACK, EnvConfig
 from rwd_env.evaluation import VALIDATION_SEED, rollout
 from rwd_env.experiments.calibration import ACCEPT_PROGRESS_M, TETHER_CHANGE_RAD
-from rwd_env.experiments.report import write_report
+from rwd_env.experiments.report import machine, write_report
 from rwd_env.model import load_model, sample_params
 from rwd_env.params import CONTROL_DT, PhysicsParams
 from rwd_env.tether import (
@@ -176,7 +176,7 @@ def room(out: Path, episodes: int = 20) -> dict:
     cmd = f"python -m rwd_env.experiments.floor_room room --out {out}"
     lines = [
         f"Regenerate: `{cmd}`",
-        f"Machine: {platform.platform()}, {os.cpu_count()} cores; {time.time() - t0:.0f} s. "
+        f"Machine: {machine()}; {time.time() - t0:.0f} s. "
         f"Nominal physics for the room and the 30 s walk; randomised: validation seeds "
         f"{seeds[0]}..{seeds[-1]} (the same robots on every layout).",
         "",
@@ -347,7 +347,7 @@ def tether_share(out: Path, episodes: int = 20) -> dict:
     cmd = f"python -m rwd_env.experiments.floor_room tether-share --out {out}"
     lines = [
         f"Regenerate: `{cmd}`",
-        f"Machine: {platform.platform()}, {os.cpu_count()} cores; {time.time() - t0:.0f} s. "
+        f"Machine: {machine()}; {time.time() - t0:.0f} s. "
         f"Layout `{DEFAULT_LAYOUT}`, 30 s open loop, no truncation at the chain's end; "
         f"randomised: robots drawn by `sample_params` with numpy seeds {rng_seeds[0]}.."
         f"{rng_seeds[-1]}, "

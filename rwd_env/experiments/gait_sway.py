@@ -30,7 +30,6 @@ ignore both. Writes ``<out>/gait_sway.{md,json}``.
 from __future__ import annotations
 
 import argparse
-import os
 import platform
 import time
 from pathlib import Path
@@ -38,7 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from rwd_env.evaluation import VALIDATION_SEED, Controller, mean_ci, rollout
-from rwd_env.experiments.report import write_report
+from rwd_env.experiments.report import machine, write_report
 from rwd_env.operator import wrap
 from rwd_env.params import CONTROL_DT
 
@@ -189,7 +188,7 @@ def main(argv=None) -> int:
     cmd = (f"python -m rwd_env.experiments.gait_sway{pol} --robots {a.robots} --seed {a.seed}"
            f"{extra} --out {a.out}")
     lines = [f"Regenerate: `{cmd}`",
-             f"Machine: {platform.platform()}, {os.cpu_count()} cores; {time.time() - t0:.0f} s. "
+             f"Machine: {machine()}; {time.time() - t0:.0f} s. "
              f"{a.robots} randomised robots (env seeds {a.seed}..{a.seed + a.robots - 1}), "
              f"each walk 30 s or to the chain's end; sway: each step's torso position and "
              f"yaw against their mean over the gait period ({res['period_steps']} steps) "

@@ -39,7 +39,6 @@ above).
 from __future__ import annotations
 
 import argparse
-import os
 import platform
 import time
 from pathlib import Path
@@ -49,7 +48,7 @@ import numpy as np
 from rwd_env.deploy.simrun import POSE_FEED_SEED as TRACKER_SEED
 from rwd_env.evaluation import Controller, WireSpeedLimited, mean_ci
 from rwd_env.experiments import goal_walk as gw
-from rwd_env.experiments.report import write_report
+from rwd_env.experiments.report import machine, write_report
 from rwd_env.operator import GoalOperator, Tracker, wrap
 
 AGREE_M = 0.01  # the target: the bus's end within 1 cm of the env's
@@ -266,7 +265,7 @@ def main(argv=None) -> int:
 
     lines = [
         f"Regenerate: `{cmd}`",
-        f"Policy: `{a.policy}`. Machine: {platform.platform()}, {os.cpu_count()} cores; "
+        f"Policy: `{a.policy}`. Machine: {machine()}; "
         f"{time.time() - t0:.0f} s. {a.robots} robots drawn by "
         f"`rwd_env.model.sample_params` (numpy seed {a.seed}), from the home pose, one goal "
         f"each (numpy seed {a.goal_seed}, as `goal_walk` draws them); walks up to "

@@ -39,7 +39,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import math
-import os
 import platform
 import time
 from pathlib import Path
@@ -49,7 +48,7 @@ import numpy as np
 from rwd_env.envs.action import clock_floor as governed_clock
 from rwd_env.envs.action import clock_floor_action
 from rwd_env.evaluation import TEST_SEED, Controller, WireSpeedLimited, mean_ci, rollout
-from rwd_env.experiments.report import write_report
+from rwd_env.experiments.report import machine, write_report
 from rwd_env.operator import (
     ARRIVED_M,
     GOAL_FAR,
@@ -708,7 +707,7 @@ def main(argv=None) -> int:
            f"{a.samples} samples, a {a.horizon}-step horizon, re-planned every "
            f"{ctrl.replan_every} steps, cost `rwd_env.mpc.CommandCost()`; not deployable)"
            if a.mpc else "") + ".",
-        f"Machine: {platform.platform()}, {os.cpu_count()} cores; {res['seconds']:.0f} s. "
+        f"Machine: {machine()}; {res['seconds']:.0f} s. "
         f"{a.robots} randomised robots (env seeds {a.seed}..{a.seed + a.robots - 1}), one "
         f"goal each (numpy seed {a.goal_seed}) {GOAL_NEAR}-{GOAL_FAR} of the "
         f"{res['room_m']:.3f} m room ahead and within {GOAL_LATERAL} m to either side; "

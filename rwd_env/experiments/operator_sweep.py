@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import itertools
-import os
 import platform
 import time
 from pathlib import Path
@@ -28,7 +27,7 @@ import numpy as np
 
 from rwd_env.evaluation import VALIDATION_SEED, Controller, WireSpeedLimited, mean_ci
 from rwd_env.experiments import goal_walk as gw
-from rwd_env.experiments.report import write_report
+from rwd_env.experiments.report import machine, write_report
 from rwd_env.operator import ARRIVED_M, GoalOperator, Tracker
 from rwd_env.params import CONTROL_DT
 
@@ -161,7 +160,7 @@ def main(argv=None) -> int:
 
     lines = [
         f"Regenerate: `{cmd}`",
-        f"Machine: {platform.platform()}, {os.cpu_count()} cores; {time.time() - t0:.0f} s. "
+        f"Machine: {machine()}; {time.time() - t0:.0f} s. "
         f"Controller `{policy.name}`; {a.robots} randomised robots (env seeds {a.seed}.."
         f"{a.seed + a.robots - 1}), one goal each (numpy seed {a.goal_seed}, as goal_walk "
         f"draws them), the same tracker noise in every row (tracker {tracker.rate_hz:g} Hz, "

@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import platform
 import time
 from pathlib import Path
@@ -36,7 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from rwd_env.evaluation import FLOOR_METRICS, mean_ci
-from rwd_env.experiments.report import write_report
+from rwd_env.experiments.report import machine, write_report
 from rwd_env.params import PhysicsParams
 
 
@@ -113,7 +112,7 @@ def main(argv=None) -> int:
            f"--policy {a.policy} --bus-robots {a.bus_robots} --duration {a.duration:g} "
            f"--out {a.out}")
     lines = [f"Regenerate: `{cmd}`",
-             f"Machine: {platform.platform()}, {os.cpu_count()} cores; env {t_env:.0f} s, "
+             f"Machine: {machine()}; env {t_env:.0f} s, "
              f"bus {time.time() - t0 - t_env:.0f} s. {len(entries)} robots of "
              f"`{a.identified}` (true physics and their 12 s midair identification), on "
              f"the floor from the home pose, the chain at its start lay; `{a.policy}` on "

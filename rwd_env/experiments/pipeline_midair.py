@@ -37,7 +37,6 @@ import io
 import json
 import logging
 import multiprocessing
-import os
 import platform
 import tempfile
 import time
@@ -47,7 +46,7 @@ from pathlib import Path
 import numpy as np
 
 from rwd_env.evaluation import mean_ci
-from rwd_env.experiments.report import write_report
+from rwd_env.experiments.report import machine, write_report
 from rwd_env.experiments.sysid_validation import DURATION, identify_truth
 from rwd_env.params import PhysicsParams
 from rwd_env.sysid import CALIBRATION_WALKING_SCALE
@@ -234,7 +233,7 @@ def main(argv=None) -> int:
            + (f" --chosen {a.chosen}" if a.chosen else ""))
     wall = sum(e["wall_s"] for e in entries)
     lines = [f"Regenerate: `{cmd}` (add `--workers 2` for two identification processes)",
-             f"Machine: {platform.platform()}, {os.cpu_count()} cores; identifications "
+             f"Machine: {machine()}; identifications "
              f"{wall:.0f} s of process time in all, the rest {time.time() - t0:.0f} s of "
              f"this run (the oracles {ev['oracle_s']:.0f} s). {a.robots} robots drawn from "
              f"`RandomizationRanges` (numpy seed {a.seed}); identification from a "

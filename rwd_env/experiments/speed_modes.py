@@ -17,11 +17,11 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
 from pathlib import Path
 
 import numpy as np
+
+from rwd_env.experiments.report import machine
 
 PARAMS = ("wire_stiffness", "floor_friction", "efficiency", "body_mass", "servo_stiffness",
           "command_latency", "rwd_joint_damping", "rwd_link_mass", "thigh_mass")
@@ -84,7 +84,7 @@ def run(eval_path: Path, controller: str, split: float, out: Path) -> dict:
     ol = ev["per_episode"].get("open_loop/randomized")
     res = {"command": (f"python -m rwd_env.experiments.speed_modes --eval {eval_path} "
                        f"--controller {controller} --split-cm-s {split:g} --out {out}"),
-           "machine": f"{platform.platform()}, {os.cpu_count()} cores",
+           "machine": machine(),
            "eval": str(eval_path), "eval_command": ev.get("command"),
            "split": ev.get("split"), "first_seed": ev.get("first_seed"),
            "robots": len(eps), "split_cm_s": split, "fast_robots": int(fast.sum()),

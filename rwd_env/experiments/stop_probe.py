@@ -35,7 +35,6 @@ bins of the cycle: which pose of the gait a stop holds best. Writes
 from __future__ import annotations
 
 import argparse
-import os
 import platform
 import time
 from pathlib import Path
@@ -45,7 +44,7 @@ import numpy as np
 from rwd_env.envs.action import stop_hold
 from rwd_env.evaluation import TEST_SEED, Controller, mean_ci
 from rwd_env.experiments.goal_walk import ARRIVED_M, CommandedController, to_world
-from rwd_env.experiments.report import write_report
+from rwd_env.experiments.report import machine, write_report
 from rwd_env.names import FLOOR, RWD_LINK_PREFIX
 from rwd_env.operator import planar_pose
 from rwd_env.params import CONTROL_DT
@@ -275,7 +274,7 @@ def main(argv=None) -> None:
              + ("" if args.clock_floor is None else
                 f", its gait clock at walking scale {args.clock_floor:g} or faster until the "
                 f"stop") + ".",
-             f"Machine: {platform.platform()}, {os.cpu_count()} cores; {secs:.0f} s. "
+             f"Machine: {machine()}; {secs:.0f} s. "
              f"{args.robots} randomised robots (env seeds {args.seed}.."
              f"{args.seed + args.robots - 1}), each stopped where it stands at a time drawn "
              f"from {STOP_FROM:g}-{STOP_TO:g} s (numpy seed {args.stop_seed}), the same "

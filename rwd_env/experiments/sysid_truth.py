@@ -14,13 +14,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import platform
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
+from rwd_env.experiments.report import machine
 from rwd_env.params import PhysicsParams, RandomizationRanges, load_physics
 
 TOLERANCE = {"command_latency_s": 0.010, "series_stiffness_rel": 0.25, "efficiency": 0.05,
@@ -70,7 +70,7 @@ def run(out: Path, task: str, seed: int, duration: float) -> dict:
     passed = {k: rows[k][2] <= tol for k, tol in TOLERANCE.items()}
     lines = [f"Regenerate: `python -m rwd_env.experiments.sysid_truth --out {out.parent} "
              f"--task {task} "
-             f"--seed {seed}` on {platform.platform()}, {os.cpu_count()} cores; "
+             f"--seed {seed}` on {machine()}; "
              f"{duration:.0f} s open-loop {task} log over the emulated bus.", "",
              "| quantity | truth | fitted | error | tolerance | met |",
              "|---|---:|---:|---:|---:|---|"]

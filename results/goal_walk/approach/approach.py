@@ -45,7 +45,6 @@ from __future__ import annotations
 
 import argparse
 import functools
-import os
 import platform
 import sys
 import time
@@ -55,7 +54,7 @@ import numpy as np
 
 from rwd_env.evaluation import Controller, WireSpeedLimited, mean_ci
 from rwd_env.experiments import goal_walk as gw
-from rwd_env.experiments.report import write_report
+from rwd_env.experiments.report import machine, write_report
 from rwd_env.operator import ARRIVED_M, Tracker, planar_pose, to_world, wrap
 from rwd_env.params import CONTROL_DT
 
@@ -327,7 +326,7 @@ def report(walks: list[dict], robots: int, seed: int, goal_seed: int, limit: flo
         w["paired_points"] = mean_ci(100.0 * (hit.astype(float) - base))
     lines = [
         f"Regenerate: `{cmd}`",
-        f"Machine: {platform.platform()}, {os.cpu_count()} cores; {seconds:.0f} s. "
+        f"Machine: {machine()}; {seconds:.0f} s. "
         f"Validation robots: env seeds {seed}..{seed + robots - 1} (goal seed {goal_seed}); "
         f"`policies/floor_command_goal` with `--clock-floor 0.5 --stop-hold"
         f"{gw.wire_speed_flag(limit)}`, the default tracker (10 Hz, 100 ms, 5 mm, 0.02 rad) "

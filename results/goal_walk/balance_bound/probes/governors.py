@@ -27,8 +27,6 @@ Writes ``governors.{md,json,png}`` under ``--out``.
 
 import argparse
 import json
-import os
-import platform
 import sys
 import time
 from pathlib import Path
@@ -44,6 +42,7 @@ from rwd_env.evaluation import (
     episode_steps,
     rollout,
 )
+from rwd_env.experiments.report import machine
 from rwd_env.params import WIRE_STIFFNESS
 
 SCRIPT = "results/goal_walk/balance_bound/probes/governors.py"
@@ -243,9 +242,9 @@ def main(argv=None) -> int:
     cmd = "python " + " ".join([SCRIPT] + [x.as_posix() if isinstance(x, Path) else x
                                             for x in (argv if argv is not None else
                                                       sys.argv[1:])])
-    machine = f"{platform.platform()}, {os.cpu_count()} cores"
+    host = machine()
     lines = [f"Regenerate: `{cmd}`", "",
-             f"Machine: {machine}; {(time.time() - t0) / 60:.1f} min. {a.robots} randomised "
+             f"Machine: {host}; {(time.time() - t0) / 60:.1f} min. {a.robots} randomised "
              f"validation robots (env seeds {seeds[0]}..{seeds[-1]}), the same for every "
              f"row, each one walk of 30 s to the env's own random commands with the gait "
              f"clock's floor at 0.5 and the held stop. `tension L`: each wire paid out "
@@ -278,7 +277,7 @@ def main(argv=None) -> int:
         w.pop("trace")
     (a.out / "governors.md").write_text("\n".join(lines) + "\n")
     (a.out / "governors.json").write_text(json.dumps(
-        {"command": cmd, "machine": machine, "seeds": seeds, "walks": walks}, indent=1))
+        {"command": cmd, "machine": host, "seeds": seeds, "walks": walks}, indent=1))
     print("\n".join(lines))
     return 0
 

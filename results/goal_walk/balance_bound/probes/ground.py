@@ -14,8 +14,6 @@ Writes ``ground.{md,json}`` under ``--out``. Each policy walks as trained (no wr
 
 import argparse
 import json
-import os
-import platform
 import sys
 import time
 from pathlib import Path
@@ -24,6 +22,7 @@ import numpy as np
 
 from rwd_env.envs.config import EnvConfig
 from rwd_env.evaluation import Controller, episode_steps, rollout
+from rwd_env.experiments.report import machine
 
 SCRIPT = "results/goal_walk/balance_bound/probes/ground.py"
 SETTLE_S = 5.0  # s: the walk's first seconds (the start, the first command) left out
@@ -85,9 +84,9 @@ def main(argv=None) -> int:
     cmd = "python " + " ".join([SCRIPT] + [x.as_posix() if isinstance(x, Path) else x
                                             for x in (argv if argv is not None else
                                                       sys.argv[1:])])
-    machine = f"{platform.platform()}, {os.cpu_count()} cores"
+    host = machine()
     lines = [f"Regenerate: `{cmd}`", "",
-             f"Machine: {machine}; {(time.time() - t0) / 60:.1f} min. {a.robots} randomised "
+             f"Machine: {host}; {(time.time() - t0) / 60:.1f} min. {a.robots} randomised "
              f"validation robots (env seeds {seeds[0]}..{seeds[-1]}), the same for every "
              f"policy, each one walk of 30 s (or to the chain's end or a fall) to the env's "
              f"own random commands, walked as trained. Moved: the torso's straight distance "
@@ -101,7 +100,7 @@ def main(argv=None) -> int:
     a.out.mkdir(parents=True, exist_ok=True)
     (a.out / "ground.md").write_text("\n".join(lines) + "\n")
     (a.out / "ground.json").write_text(json.dumps(
-        {"command": cmd, "machine": machine, "seeds": seeds, "settle_s": SETTLE_S,
+        {"command": cmd, "machine": host, "seeds": seeds, "settle_s": SETTLE_S,
          "walks": walks}, indent=1))
     print("\n".join(lines))
     return 0
