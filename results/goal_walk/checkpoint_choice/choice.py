@@ -111,7 +111,10 @@ def walk(run: Path, seed: int, out: Path, steps: list[int] | None,
 
 
 def load(val: Path) -> dict[int, dict[str, dict[int, dict]]]:
-    """seed -> run -> steps -> the walk's JSON, for every walk under ``val``."""
+    """seed -> run -> steps -> {"robots": the walk's robots} (read and checked by
+    ``goal_pair.load_walk``), for every walk under ``val``."""
+    from rwd_env.experiments.goal_pair import load_walk
+
     walks: dict[int, dict[str, dict[int, dict]]] = {}
     for f in sorted(Path(val).glob("*/*/goal_walk.json")):
         m = WALK_RE.match(f.parent.name)
@@ -119,7 +122,7 @@ def load(val: Path) -> dict[int, dict[str, dict[int, dict]]]:
             continue
         seed = int(f.parent.parent.name)
         walks.setdefault(seed, {}).setdefault(m["run"], {})[int(m["k"]) * 1000] = \
-            json.loads(f.read_text())
+            {"robots": load_walk(f)}
     return walks
 
 
@@ -138,7 +141,10 @@ def choose(runs: dict[int, dict]) -> int:
 
 
 def committed(seed: int) -> dict:
-    return json.loads((COMMITTED[seed] / "goal_walk.json").read_text())
+    """{"robots": the committed policy's stack walk on the set ``seed``}."""
+    from rwd_env.experiments.goal_pair import load_walk
+
+    return {"robots": load_walk(COMMITTED[seed] / "goal_walk.json")}
 
 
 def report(val: Path, out: Path) -> str:
