@@ -94,3 +94,16 @@ def test_the_probe_refuses_a_walk_shorter_than_the_early_span(capsys):
     with pytest.raises(SystemExit):
         turn_probe.main(["spin", "--robots", "2", "--seconds", "4"])
     assert "--seconds > 5" in capsys.readouterr().err
+
+
+def test_video_shows_each_turn_side_by_side(tmp_path):
+    """One 200 x 200 view per turn side by side, a frame every 10th step and the last;
+    skipped where offscreen rendering is not available."""
+    path = turn_probe.video(tmp_path / "spin.gif", turns=(0.0, 2.0), seconds=0.5)
+    if path is None:
+        pytest.skip("offscreen rendering (EGL/OSMesa) is not available")
+    from PIL import Image
+
+    im = Image.open(path)
+    assert im.size == (400, 200)
+    assert im.n_frames == 4  # steps 0, 10 and 20 of 25, and the last (24)

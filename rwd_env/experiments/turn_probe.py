@@ -49,6 +49,8 @@ TURNS = (-2.0, -1.5, -1.0, 0.0, 1.0, 1.5, 2.0)
 TARGETS = (-0.35, -0.2, 0.2, 0.35)  # rad, headings to spin to (the goals' bearings: +-0.35)
 TARGET_MAX_S = 15.0  # s, the longest a spin to a heading may take
 HOLD_S = 2.0  # s the wires are held after it
+VIDEO_TURNS = (0.0, 1.0, 2.0)  # straight, the pivot, the spin
+VIDEO_S = 15.0  # s of the GIF
 EARLY_S = 5.0  # s, the span of the early yaw rate (the turn before the chain's room ends)
 LIMIT_NEAR = 0.02  # rad: a tether joint this close to its range's end counts as at it
 HEADING_TARGET = 0.05  # rad, issue 28's heading error at the goal
@@ -307,6 +309,65 @@ def spin_figure(rows: list[dict], path: Path) -> None:
     plt.close(fig)
 
 
+def video(path: Path, turns=VIDEO_TURNS, seconds: float = VIDEO_S,
+          seed: int = VALIDATION_SEED) -> Path | None:
+    """A GIF of one robot (validation seed ``seed``) under each turn side by side, seen
+    from above by a camera fixed over its start (yaw and travel show against the floor),
+    every 10th step, labelled; None with a message where rendering is not available."""
+    try:
+        import imageio.v2 as imageio
+        import mujoco
+        from PIL import Image, ImageDraw
+
+        from rwd_env.envs.config import EnvConfig
+    except ImportError as e:
+        print(f"video skipped: {e}")
+        return None
+    steps = int(round(seconds / CONTROL_DT))
+    views = []
+    try:
+        for turn in turns:
+            ctrl, frames, hold = _Watch(), [], {}
+
+            def grab(t, info, ended, ctrl=ctrl, frames=frames, hold=hold, turn=turn):
+                if t % 10 and not ended[0]:
+                    return
+                core = ctrl.core
+                if "r" not in hold:
+                    hold["r"] = mujoco.Renderer(core.models[0], 200, 200)
+                    cam = mujoco.MjvCamera()
+                    cam.type = mujoco.mjtCamera.mjCAMERA_FREE
+                    cam.lookat[:] = [*core.start_pos[0, :2], 0.1]
+                    cam.distance, cam.azimuth, cam.elevation = 0.9, 180.0, -75.0
+                    hold["cam"], hold["p0"] = cam, core.start_pos[0, :2].copy()
+                    hold["y0"] = float(core.heading[0])
+                hold["d"] = core.sim.data(0, hold.get("d"))
+                hold["r"].update_scene(hold["d"], hold["cam"])
+                img = Image.fromarray(hold["r"].render())
+                draw = ImageDraw.Draw(img)
+                draw.rectangle((0, 0, 200, 26), fill=(0, 0, 0))
+                pos = core.sim.torso_pos()[0, :2]
+                yaw = float(np.ravel(info["yaw"])[0]) - hold["y0"]
+                draw.text((4, 2), f"turn {turn:+g}  t {(t + 1) * CONTROL_DT:4.1f} s",
+                          fill="white")
+                draw.text((4, 13), f"yaw {yaw:+.2f} rad  moved "
+                          f"{100 * np.hypot(*(pos - hold['p0'])):.1f} cm", fill="white")
+                frames.append(np.asarray(img))
+
+            cfg = EnvConfig(task="floor", domain_randomization=True, turn=turn)
+            rollout(cfg, steps, seeds=[seed], controller=ctrl, on_step=grab)
+            if "r" in hold:
+                hold["r"].close()
+            views.append(frames)
+    except Exception as e:  # rendering needs EGL or OSMesa
+        print(f"video skipped: {e}")
+        return None
+    n = max(len(v) for v in views)
+    frames = [np.concatenate([v[min(i, len(v) - 1)] for v in views], axis=1) for i in range(n)]
+    imageio.mimsave(path, frames, duration=0.2, loop=0)
+    return path
+
+
 def outside(bearing: np.ndarray, room: np.ndarray) -> np.ndarray:
     """The heading error (rad) no heading inside ``room`` (n, 2: least, most yaw) gets
     under for ``bearing`` (n,): 0 inside, else the distance to the nearer end; NaN where
@@ -462,6 +523,8 @@ def main(argv=None) -> int:
     sp.add_argument("--robots", type=int, default=16)
     sp.add_argument("--seconds", type=float, default=30.0, help="s per walk at most")
     sp.add_argument("--out", type=Path, default=Path("results/goal_walk/turn"))
+    sp.add_argument("--video", action="store_true",
+                    help=f"also spin.gif: one robot at turns {VIDEO_TURNS} from above")
     rp = sub.add_parser("room", help="the chain's yaw room over the goals")
     rp.add_argument("--walks", nargs="+", default=list(WALKS),
                     help="goal walk JSONs whose goals to bound")
@@ -476,12 +539,14 @@ def main(argv=None) -> int:
         rows = spin(a.robots, a.seconds)
         to = spin_to(a.robots)
         cmd = (f"python -m rwd_env.experiments.turn_probe spin --robots {a.robots} "
-               f"--seconds {a.seconds:g} --out {a.out}")
+               f"--seconds {a.seconds:g} --out {a.out}" + (" --video" if a.video else ""))
         table = spin_report(rows, a.robots, a.seconds, time.time() - t0, cmd, to)
         write_report(a.out, "spin", table, {"command": cmd, "machine": machine(),
                                             "seconds": a.seconds, "rows": rows,
                                             "spin_to": to})
         spin_figure(rows, a.out / "spin.png")
+        if a.video:
+            video(a.out / "spin.gif")
         return 0
     if a.starts < 2:
         ap.error(f"need --starts >= 2, got {a.starts}")
