@@ -28,7 +28,7 @@ class WireCommand(NamedTuple):
     action: np.ndarray  # (N, act_dim) the action as applied: clipped, in the robot's frame
     action_clipped: np.ndarray  # (N,) bool, some entry was outside [-1, 1]
     walking_scale: np.ndarray  # (N,) the gait clock's rate this period
-    turn: np.ndarray  # (N,) in [-1, 1]
+    turn: np.ndarray  # (N,) in [-2, 2]: the base turn, or [-1, 1] with gait_modulation
     tau: np.ndarray  # (N,) s, gait time after this period
     open_loop: np.ndarray  # (N, 4) m, the plan's command at tau with the turn
     wire: np.ndarray  # (N, 4) m, open loop + residual, clamped to the envelope
