@@ -66,14 +66,18 @@ def test_room_report_counts_the_goals_the_chain_rules_out(tmp_path):
            "grid": [[0.0, 0.0], [0.1, 0.0]], "grid_room_rad": [[-1.0, 0.1], [-0.9, 0.2]],
            "home_lay_room_rad": [-1.0, 0.05],
            "goals": [{"bound_rad": 0.0, "error_m": 0.01, "fell": False,
-                      "heading_error_rad": 0.2},
+                      "heading_error_rad": 0.2, "bearing_rad": -0.05},
                      {"bound_rad": 0.1, "error_m": 0.02, "fell": False,
-                      "heading_error_rad": 0.4}]}
+                      "heading_error_rad": 0.4, "bearing_rad": 0.3}]}
     table = turn_probe.room_report(res, ["w.json"], 1.0, "cmd")
     assert "| goals whose bearing lies in the room (bound 0) | 2 | 1 |" in table
     assert "| goals whose bound exceeds the target's 0.05 rad | 2 | 1 |" in table
     assert "| the bound's mean, robots ending within 3 cm | 2 | 0.050 rad |" in table
     assert "| the stack's heading error there | 2 | 0.300 rad |" in table
+    assert ("| the stack's heading error there, goals 0-0.1 rad off the start heading | 1 "
+            "| 0.200 rad |") in table
+    assert "goals 0.1-0.2 rad off the start heading | 0 | |" in table
+    assert "goals 0.2 rad or more off the start heading | 1 | 0.400 rad |" in table
 
 
 def test_committed_room_bounds_each_committed_goal():

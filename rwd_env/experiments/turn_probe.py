@@ -56,6 +56,7 @@ LIMIT_NEAR = 0.02  # rad: a tether joint this close to its range's end counts as
 HEADING_TARGET = 0.05  # rad, issue 28's heading error at the goal
 WALKS = ("results/goal_walk/wire_limit/test/hold/goal_walk.json",
          "results/goal_walk/wire_limit/test/more/hold/goal_walk.json")
+BEARING_BINS = ((0.0, 0.1), (0.1, 0.2), (0.2, np.inf))  # rad, |bearing| of the goals
 GRID_X = 13  # grid points along the start heading over the goal region
 GRID_Y = 5  # and across it
 
@@ -454,7 +455,15 @@ def room_report(res: dict, walks, wall: float, cmd: str) -> str:
              f"| the bound's mean, robots ending within {ARRIVED_M * 100:g} cm | "
              f"{int(within.sum())} | {np.nanmean(bound[within]):.3f} rad |",
              f"| the stack's heading error there | {int(within.sum())} | "
-             f"{hd[within].mean():.3f} rad |", "",
+             f"{hd[within].mean():.3f} rad |"]
+    bearing = np.abs([x["bearing_rad"] for x in g])
+    for lo, hi in BEARING_BINS:
+        sel = within & (bearing >= lo) & (bearing < hi)
+        span = f"{lo:g}-{hi:g} rad" if np.isfinite(hi) else f"{lo:g} rad or more"
+        lines.append(f"| the stack's heading error there, goals {span} off the start "
+                     f"heading | {int(sel.sum())} | "
+                     + (f"{hd[sel].mean():.3f} rad |" if sel.any() else "|"))
+    lines += ["",
              "The room over the goal region (nominal model), least / most yaw [rad], rows "
              "along the start heading, columns across it:", "",
              "| ahead [m] | " + " | ".join(f"{y * 100:+.1f} cm" for y in
