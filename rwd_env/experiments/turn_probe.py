@@ -1,6 +1,7 @@
 """What limits the heading at the goal: the gait's turn, or the chain's room to turn in.
 
-    python -m rwd_env.experiments.turn_probe spin --robots 16 --out results/goal_walk/turn
+    MUJOCO_GL=egl python -m rwd_env.experiments.turn_probe spin --robots 16 \
+        --out results/goal_walk/turn --video
     python -m rwd_env.experiments.turn_probe room --out results/goal_walk/turn
 
 Issue 28 asks the robot to end within 0.05 rad of the bearing from its start to its goal;
@@ -19,7 +20,7 @@ own). Then a spin to a heading: each robot turns on the spot (turn +-2) toward e
 ``TARGETS`` until its true yaw is within ``HEADING_TARGET`` of it (an oracle's stop: the
 true pose), then its wires are held ``HOLD_S`` s: how long it took, the heading error
 after the hold, and how far the torso moved. Writes ``spin.{md,json,png}`` (the yaw and
-roll traces).
+roll traces); ``--video`` also ``spin.gif`` (one robot from above at ``VIDEO_TURNS``).
 
 ``room``: the chain's room to turn in, kinematically (``rwd_env.tether.yaw_room``: the
 least and the most torso yaw over tether angles inside the joint ranges with the torso at
@@ -27,9 +28,10 @@ a floor point, level and at its home height, the chain not straight). Over a gri
 goal region of ``goal_walk`` on the nominal model, and at every goal of the committed test
 walks of the deployable stack (``--walks``; the randomisation leaves the chain's geometry
 and joint ranges nominal, so that room is each robot's): the heading error no command can
-get under there (the bearing's distance outside the room),
-set beside the stack's own (a lower bound: 0 says only that the chain's geometry does
-not rule the bearing out). Reads the committed walks; walks nothing. Writes
+get under there (the bearing's distance outside the room), set beside the stack's own (a
+lower bound: 0 says only that the chain's geometry does not rule the bearing out), and
+the stack's heading error by how far its goals lie off the start heading
+(``BEARING_BINS``). Reads the committed walks; walks nothing. Writes
 ``room.{md,json,png}`` (the room over the region, the goals' bearings against it).
 """
 
