@@ -303,28 +303,19 @@ def _descends(model: mujoco.MjModel, body: int, root: int) -> bool:
     return False
 
 
-def walking_room(model: mujoco.MjModel, taut_slack: float,
-                 lateral: float = ROOM_LATERAL, starts: int = 8,
-                 seed: int = 0) -> dict:
-    """How far the torso can go along its start heading from the home pose before the
-    chain is straight (slack below ``taut_slack``): the largest progress over tether
-    angles inside the joint ranges with the torso at its start height, level, heading
-    held and within ``lateral`` m of its start line. A kinematic bound (no dynamics):
-    local optimisation (SLSQP) from the start lay and ``starts`` - 1 perturbed ones.
-
-    Returns {"room_m", "angles_rad" (n,) at the best, "slack_m" there, "start_slack_m",
-    "start_angles_rad", "feasible_starts"}."""
-    from scipy.optimize import minimize
-
+def _start_frame(model: mujoco.MjModel):
+    """What the kinematic probes of the chain share: (the home lay's tether angles a0 (n,)
+    rad, the joint ranges [(lo, hi)] * n, frame), where frame(a) gives the torso of the lay
+    ``a`` in the start frame: (progress along the home heading m, lateral m (+ left),
+    height change m, rotation from the home attitude (3, 3), the chain's slack m)."""
     m = model
     d = mujoco.MjData(m)
-    key = _key(m)
     qadr = _rwd_qadr(m)
     jids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, j) for j in joint_names(m)]
     bounds = [tuple(m.jnt_range[j]) for j in jids]
     torso, first = _body(m, names.TORSO), _body(m, names.RWD_LINKS[0])
     length = chain_length(m)
-    q0 = m.key_qpos[key].copy()
+    q0 = m.key_qpos[_key(m)].copy()
     a0 = q0[qadr].copy()
 
     def pose(a):
@@ -344,6 +335,24 @@ def walking_room(model: mujoco.MjModel, taut_slack: float,
         rel = r0.T @ r  # rotation from the start attitude
         slack = length - float(np.linalg.norm(p - f))
         return prog, lat, dp[2], rel, slack
+
+    return a0, bounds, frame
+
+
+def walking_room(model: mujoco.MjModel, taut_slack: float,
+                 lateral: float = ROOM_LATERAL, starts: int = 8,
+                 seed: int = 0) -> dict:
+    """How far the torso can go along its start heading from the home pose before the
+    chain is straight (slack below ``taut_slack``): the largest progress over tether
+    angles inside the joint ranges with the torso at its start height, level, heading
+    held and within ``lateral`` m of its start line. A kinematic bound (no dynamics):
+    local optimisation (SLSQP) from the start lay and ``starts`` - 1 perturbed ones.
+
+    Returns {"room_m", "angles_rad" (n,) at the best, "slack_m" there, "start_slack_m",
+    "start_angles_rad", "feasible_starts"}."""
+    from scipy.optimize import minimize
+
+    a0, bounds, frame = _start_frame(model)
 
     cons = [
         {"type": "ineq", "fun": lambda a: lateral - abs(frame(a)[1])},
@@ -399,53 +408,25 @@ def yaw_room(model: mujoco.MjModel, points, taut_slack: float, starts: int = 6,
         raise ValueError(f"points must be finite (n, 2) m, got shape {np.shape(points)}")
     if not (isinstance(starts, int) and starts >= 2):
         raise ValueError(f"starts must be an int >= 2, got {starts!r}")
-    m = model
-    d = mujoco.MjData(m)
-    qadr = _rwd_qadr(m)
-    jids = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, j) for j in joint_names(m)]
-    lo = np.array([m.jnt_range[j][0] for j in jids])
-    hi = np.array([m.jnt_range[j][1] for j in jids])
-    torso, first = _body(m, names.TORSO), _body(m, names.RWD_LINKS[0])
-    length = chain_length(m)
-    q0 = m.key_qpos[_key(m)].copy()
-    a0 = q0[qadr].copy()
-
-    def pose(a):
-        d.qpos[:] = q0
-        d.qpos[qadr] = a
-        mujoco.mj_kinematics(m, d)
-        return d.xpos[torso].copy(), d.xmat[torso].reshape(3, 3).copy(), d.xpos[first].copy()
-
-    p0, r0, _ = pose(a0)
-    c, s = r0[0, 0], r0[1, 0]
-    n0 = np.hypot(c, s)
-    c, s = c / n0, s / n0
-
-    def frame(a):
-        p, r, f = pose(a)
-        dp = p - p0
-        rel = r0.T @ r
-        return (np.array([dp[0] * c + dp[1] * s, -dp[0] * s + dp[1] * c, dp[2]]), rel,
-                length - float(np.linalg.norm(p - f)))
-
+    a0, bounds, frame = _start_frame(model)
+    lo, hi = np.array([b[0] for b in bounds]), np.array([b[1] for b in bounds])
     rng = np.random.default_rng(seed)
     out = np.full((len(pts), 2), np.nan)
     lays: list[list] = [[None, None] for _ in pts]  # the best lay of each extreme
     kicks = [rng.uniform(-0.3, 0.3, len(a0)) for _ in range(starts - 2)]
-    bounds = list(zip(lo, hi, strict=True))
 
     def solve(i: int, col: int, x0s) -> None:
         target, sign = pts[i], (1.0, -1.0)[col]
-        cons = [{"type": "eq", "fun": lambda a: frame(a)[0][:2] - target},
-                {"type": "eq", "fun": lambda a: frame(a)[0][2]},  # height held
-                {"type": "eq", "fun": lambda a: frame(a)[1][2, :2]},  # level
-                {"type": "ineq", "fun": lambda a: frame(a)[2] - taut_slack}]
+        cons = [{"type": "eq", "fun": lambda a: np.array(frame(a)[:2]) - target},
+                {"type": "eq", "fun": lambda a: frame(a)[2]},  # height held
+                {"type": "eq", "fun": lambda a: frame(a)[3][2, :2]},  # level
+                {"type": "ineq", "fun": lambda a: frame(a)[4] - taut_slack}]
         for x0 in x0s:
-            res = minimize(lambda a: sign * np.arctan2(*frame(a)[1][[1, 0], 0]), x0,
+            res = minimize(lambda a: sign * np.arctan2(*frame(a)[3][[1, 0], 0]), x0,
                            method="SLSQP", bounds=bounds, constraints=cons,
                            options={"maxiter": 200, "ftol": 1e-10})
-            pos, rel, slack = frame(res.x)
-            ok = (np.abs(pos[:2] - target).max() < 1e-5 and abs(pos[2]) < 1e-5
+            prog, lat, dz, rel, slack = frame(res.x)
+            ok = (max(abs(prog - target[0]), abs(lat - target[1])) < 1e-5 and abs(dz) < 1e-5
                   and np.abs(rel[2, :2]).max() < 1e-5 and slack >= taut_slack - 1e-6
                   and np.all(res.x >= lo - 1e-9) and np.all(res.x <= hi + 1e-9))
             yaw = float(np.arctan2(rel[1, 0], rel[0, 0]))
