@@ -463,15 +463,8 @@ class GaitPlan:
         return np.mod(t / self.period, 1.0)
 
     def side_time(self, tau, side: int, k: float | np.ndarray):
-        """Base-cycle time(s) at which side ``side`` (0 left, 1 right) of amplitude factor
-        ``k`` samples the left side's spline at base time(s) ``tau``: tau (left) or
-        tau + half a period (right) run forward, and for k < 0 the same side's time
-        mirrored about its front-stance half's middle, T/2 - (that time). Run backward, a
-        side's front foot is in stance over the same half period as run forward, so the
-        diagonal pair (front left with back right) still stands together: the trot holds
-        and its stance feet push the body backward on that side."""
-        fwd = np.asarray(tau, dtype=float) + 0.5 * self._base_period * side
-        return np.where(np.asarray(k) < 0, 0.5 * self._base_period - fwd, fwd)
+        """``side_time`` of this plan's base cycle."""
+        return side_time(tau, side, k, self._base_period)
 
     def _side(self, tau, deriv: int) -> np.ndarray:
         if deriv == 0:
@@ -546,6 +539,18 @@ class GaitPlan:
                                    kr * self._side(self.side_time(tau, 1, kr), 1)], axis=-1)
 
 
+def side_time(tau, side: int, k, base_period: float) -> np.ndarray:
+    """Base-cycle time(s) at which side ``side`` (0 left, 1 right) of amplitude factor
+    ``k`` samples the left side's cycle (of ``base_period`` s) at base time(s) ``tau``:
+    tau (left) or tau + half a period (right) run forward, and for k < 0 the same side's
+    time mirrored about its front-stance half's middle, T/2 - (that time). Run backward, a
+    side's front foot is in stance over the same half period as run forward, so the
+    diagonal pair (front left with back right) still stands together: the trot holds and
+    its stance feet push the body backward on that side."""
+    fwd = np.asarray(tau, dtype=float) + 0.5 * base_period * side
+    return np.where(np.asarray(k) < 0, 0.5 * base_period - fwd, fwd)
+
+
 def turn_scales(turn):
     """(left, right) amplitude factors for a turn (or an array of turns) in [-2, 2]: only
     the inner side changes. Up to |turn| = 1 (``PIVOT_TURN``) its amplitude shrinks to 0
@@ -578,16 +583,12 @@ def open_loop_commands(plan: GaitPlan, tau: np.ndarray, turn: np.ndarray,
     if not turn.any():
         return w
     kl, kr = turn_scales(np.asarray(turn, dtype=float))
-    back = np.abs(turn) > PIVOT_TURN
-    if back.any():  # the inner side's wires at its backward time
+    if (np.abs(turn) > PIVOT_TURN).any():  # the inner side's wires at its backward time
         w = np.array(w, dtype=float)
-        tb = plan.phase_at(np.asarray(tau, dtype=float)[back]) * plan._base_period
-        for side, k in ((0, kl[back]), (1, kr[back])):
-            rev = k < 0
-            cols = slice(2 * side, 2 * side + 2)
-            sub = w[back]
-            sub[rev, cols] = plan._side(plan.side_time(tb[rev], side, k[rev]), 0)
-            w[back] = sub
+        tb = plan.phase_at(np.asarray(tau, dtype=float)) * plan._base_period
+        for side, k in ((0, kl), (1, kr)):
+            rev = np.flatnonzero(k < 0)
+            w[rev, 2 * side:2 * side + 2] = plan._side(plan.side_time(tb[rev], side, -1.0), 0)
     k = np.abs(np.stack([kl, kl, kr, kr], axis=-1))
     m = np.tile(plan.wire_mean, 2)
     return np.where((turn == 0.0)[:, None], w, m + k * (w - m))
@@ -635,10 +636,10 @@ def plan_gait(
     t_knots = np.concatenate([[0.0], np.cumsum(d)[:-1]])
     side = turn_scales(turn)
     mean = s.wire.mean(axis=0)
-    # each side at its own time (GaitPlan.side_time: run backward past a turn of +-1)
-    left = wire if side[0] >= 0 else sp(np.mod(0.5 * base_period - t_knots, base_period))
-    right = sp(np.mod(t_knots + 0.5 * base_period if side[1] >= 0 else -t_knots,
-                      base_period))
+    # each side at its own time (side_time: run backward past a turn of +-1)
+    left = wire if side[0] >= 0 else sp(np.mod(side_time(t_knots, 0, side[0], base_period),
+                                               base_period))
+    right = sp(np.mod(side_time(t_knots, 1, side[1], base_period), base_period))
     wl = np.concatenate([mean + abs(side[0]) * (left - mean),
                          mean + abs(side[1]) * (right - mean)], axis=1)
     # joint angles of every knot from its wire displacement (inverse of Eq. 1)
