@@ -499,3 +499,94 @@ def test_the_env_holds_a_stopped_robots_wires_with_stop_hold():
     for _ in range(10):
         env.step(rng.uniform(-1, 1, 6).astype(np.float32))
         np.testing.assert_allclose(env.core.sim.drum_target[0], held, atol=1e-4)
+
+
+# ---- backing up at a turn on the spot (EnvConfig.back_up) -------------------------------
+def test_backing_picks_only_a_turn_on_the_spot():
+    """Forward 0 with a yaw rate either way backs up; a zero command (a stop), a forward
+    command with or without a yaw rate do not."""
+    from rwd_env.envs.action import backing
+
+    c = np.array([[0.0, 0.01], [0.0, -0.05], [0.0, 0.0], [0.02, 0.01], [0.02, 0.0]])
+    np.testing.assert_array_equal(backing(c), [True, True, False, False, False])
+
+
+def test_back_up_sets_the_plain_clock_and_the_signed_turn_and_keeps_the_residual():
+    """At back_up 0.25 (modulation 0.99) a robot asked to turn left gets the clock's entry
+    at 0 and the turn entry at 0.25 / 0.99, one asked right the negative; its residual and
+    the other robots' actions are as given, and the input is left as it was."""
+    from rwd_env.envs.action import back_up
+
+    cfg = _clock_cfg(back_up=0.25)
+    a = np.array([[0.1, 0.2, 0.3, 0.4, 0.5, 0.6]] * 3)
+    out = back_up(cfg, a, np.array([[0.0, 0.03], [0.0, -0.01], [0.02, 0.03]]))
+    np.testing.assert_array_equal(out[:, :4], a[:, :4])
+    np.testing.assert_array_equal(out[:2, 4], 0.0)
+    np.testing.assert_array_equal(out[:2, 5], [0.25 / 0.99, -0.25 / 0.99])
+    np.testing.assert_array_equal(out[2], a[2])
+    assert a[0, 4] == 0.5
+
+
+def test_env_config_back_up_is_a_policy_key_refused_by_name():
+    from rwd_env.envs.config import POLICY_KEYS, EnvConfig
+
+    assert "back_up" in POLICY_KEYS and EnvConfig().back_up is None
+    assert _clock_cfg(back_up=0.0).back_up == 0.0
+    with pytest.raises(ValueError, match="back_up walks a command policy's gait backward .* "
+                                         "needs commands=True and gait_modulation=True"):
+        EnvConfig(commands=True, back_up=0.25)
+    for bad in (-0.1, 1.0, True, float("nan"), "0.25"):
+        with pytest.raises(ValueError, match=r"back_up must be None or the backing turn "
+                                             r"input in \[0, modulation_scale = 0.99\]"):
+            _clock_cfg(back_up=bad)
+
+
+def test_command_with_back_up_runs_the_clock_backward_at_the_walking_scale():
+    """A turn on the spot under back_up moves the gait time back by control_dt x the
+    walking scale whatever the policy's clock entry, turns the gait by back_up toward the
+    yaw rate's side, and adds the policy's residual to the plan at the earlier time; a
+    forward command walks the policy's own clock as without back_up. Without the walking
+    commands it is refused by name."""
+    from rwd_env.envs.action import command
+    from rwd_env.gait import open_loop_commands, plan_gait
+
+    cfg, plan = _clock_cfg(back_up=0.25), plan_gait()
+    plain = _clock_cfg()
+    lo, hi = np.full(4, -1.0), np.full(4, 2.0)
+    a = np.array([[0.3, -0.2, 0.1, 0.4, 0.7, -0.9]] * 2)
+    tau = np.array([1.0, 1.0])
+    walk = np.array([[0.0, -0.02], [0.03, 0.01]])
+    wc = command(cfg, plan, a, np.zeros(2, bool), tau, np.ones(2, np.int64), lo, hi,
+                 walk=walk)
+    assert wc.tau[0] == pytest.approx(1.0 - cfg.control_dt * cfg.walking_scale, abs=1e-15)
+    assert wc.walking_scale[0] == -cfg.walking_scale and wc.turn[0] == pytest.approx(-0.25)
+    want = open_loop_commands(plan, wc.tau[:1], wc.turn[:1]) + cfg.residual_scale * a[0, :4]
+    np.testing.assert_allclose(wc.wire[0], want[0], atol=1e-15)
+    ref = command(plain, plan, a, np.zeros(2, bool), tau, np.ones(2, np.int64), lo, hi)
+    assert wc.tau[1] == ref.tau[1] and wc.turn[1] == ref.turn[1]
+    np.testing.assert_array_equal(wc.wire[1], ref.wire[1])
+    with pytest.raises(ValueError, match="back_up=0.25 backs the gait up by the walking "
+                                         "command: give walk"):
+        command(cfg, plan, a, np.zeros(2, bool), tau, np.ones(2, np.int64), lo, hi)
+
+
+def test_the_open_loop_backs_up_at_a_turn_on_the_spot_with_back_up():
+    """An env made with back_up, its zero action (the open loop) under a turn on the spot
+    for 10 s, ends behind its start in its heading frame; the same env asked forward ends
+    ahead of it."""
+    import gymnasium as gym
+
+    ends = {}
+    for name, cmd in (("back", [0.0, 0.01]), ("forward", [0.02, 0.0])):
+        env = gym.make("RemoteWireDrive-v0", commands=True, gait_modulation=True,
+                       back_up=0.25).unwrapped
+        env.reset(seed=0)
+        core = env.core
+        p0, h = core.start_pos[0, :2].copy(), float(core.heading[0])
+        core.set_command([0], np.array([cmd]))
+        for _ in range(500):
+            env.step(np.zeros(6, np.float32))
+        d = core.sim.torso_pos()[0, :2] - p0
+        ends[name] = float(np.cos(h) * d[0] + np.sin(h) * d[1])
+        env.close()
+    assert ends["back"] < -0.02 and ends["forward"] > 0.02

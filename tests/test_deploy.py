@@ -865,6 +865,44 @@ def test_stop_hold_refused_without_commands():
         run_over_emulated_bus(None, 0.1, CFG, stop_hold=True)
 
 
+def test_back_up_runs_the_runners_gait_clock_backward_at_a_turn_on_the_spot(tmp_path):
+    """--back-up 0.25 over the emulated bus, the CSV asking 2 cm/s until 0.4 s and then a
+    turn on the spot: the forward cycles' gait time rises, every turn-on-the-spot cycle's
+    falls by control_dt x the walking scale, applying the clock's entry 0 and the turn
+    entry 0.25 / modulation_scale toward the yaw rate's side; no motor left torqued."""
+    csv = tmp_path / "cmd.csv"
+    csv.write_text("t,forward,yaw_rate\n0,0.02,0\n0.4,0,-0.03\n")
+    pdir = REPO / "policies" / "floor_command_goal"
+    s = run_over_emulated_bus(pdir, 1.0, CFG, seed=0, log_path=tmp_path / "l.jsonl",
+                              commands=str(csv), clock_floor=0.5, stop_hold=True,
+                              back_up=0.25)
+    recs = [json.loads(x) for x in (tmp_path / "l.jsonl").read_text().splitlines()]
+    gait = [r for r in recs if r.get("phase") == "gait"]
+    cfg = json.loads((pdir / "env_config.json").read_text())
+    tau = np.array([r["tau"] for r in gait])
+    fwd, back = slice(1, 20), slice(21, 50)
+    assert all(r["command"] == [0.0, -0.03] for r in gait[back])
+    assert np.all(np.diff(tau[fwd]) > 0)
+    np.testing.assert_allclose(np.diff(tau[back]), -cfg["control_dt"] * cfg["walking_scale"],
+                               atol=1e-12)
+    for r in gait[back]:
+        assert r["action"][4] == 0.0
+        assert r["action"][5] == pytest.approx(-0.25 / cfg["modulation_scale"], abs=1e-12)
+    assert s["torque_enabled_after"] == []
+
+
+def test_back_up_refused_without_commands_and_out_of_range(tmp_path):
+    from rwd_env.deploy.runner import PolicyMismatch
+
+    with pytest.raises(PolicyMismatch, match="--back-up backs up a policy walking to"):
+        run_over_emulated_bus(None, 0.1, CFG, back_up=0.25)
+    csv = tmp_path / "cmd.csv"
+    csv.write_text("t,forward,yaw_rate\n0,0.01,0\n")
+    with pytest.raises(PolicyMismatch, match="--back-up: back_up must be None or the backing"):
+        run_over_emulated_bus(REPO / "policies" / "floor_command_goal", 0.1, CFG,
+                              commands=str(csv), back_up=1.5)
+
+
 def test_tracker_takes_its_first_frame_at_the_start_as_the_envs_does(tmp_path):
     """The simulated tracker's first frame is the start pose at 0 s, so its first report
     (100 ms late) is the runner's command from cycle 5 on, the step at which goal_walk's

@@ -254,6 +254,28 @@ def test_goal_walk_stop_hold_sets_the_envs_key_and_is_in_its_command_and_json(tm
     assert "(`--stop-hold`)" in (tmp_path / "goal_walk.md").read_text()
 
 
+def test_goal_walk_back_up_sets_the_envs_key_and_is_in_its_command_and_json(tmp_path):
+    """--back-up 0.5 walks the env with EnvConfig.back_up 0.5; the flag is in the report's
+    command, its clause in the md and the value in the JSON, which a walk without it leaves
+    out; a policy without commands' gait clock is refused by name before any walk."""
+    from rwd_env.experiments import goal_walk as gw
+
+    ctrl = gw.CommandedController(_ModulatedCommandedOpenLoop(), back_up=0.5)
+    assert ctrl.env_kwargs()["back_up"] == 0.5
+    assert gw.CommandedController(_ModulatedCommandedOpenLoop()).env_kwargs().get("back_up") \
+        is None
+    with pytest.raises(ValueError, match="back_up walks a command policy's gait backward"):
+        gw.CommandedController(_CommandedOpenLoop(), back_up=0.5)
+    pdir = REPO / "policies" / "floor_command_goal"
+    gw.main(["--policy", str(pdir), "--robots", "2", "--seconds", "0.1", "--back-up", "0.5",
+             "--out", str(tmp_path)])
+    res = json.loads((tmp_path / "goal_walk.json").read_text())
+    assert res["back_up"] == 0.5
+    assert res["command"].endswith(f"--back-up 0.5 --seconds 0.1 --out {tmp_path}")
+    assert "steered by a turn input of 0.5 (`--back-up`)" in \
+        (tmp_path / "goal_walk.md").read_text()
+
+
 def test_goal_walk_wire_speed_limit_is_on_the_env_and_in_its_command_and_json(tmp_path):
     """--wire-speed-limit walks the policy as WireSpeedLimited (the env's
     wire_speed_limit); the flag is in the report's command, its sentence in the md and the
@@ -592,6 +614,15 @@ def test_goal_bus_stop_hold_reaches_every_walk(tmp_path, monkeypatch):
                                    "stop_hold")
     assert seen == {"env": [True, True], "bus": [True]}
     assert d["stop_hold"] is True and d["command"].endswith(f"--stop-hold --out {out}")
+
+
+def test_goal_bus_back_up_reaches_every_walk(tmp_path, monkeypatch):
+    """goal_bus --back-up 0.5: both env walks and the runner back up; the JSON and the
+    Regenerate line say so."""
+    seen, d, out = _spied_goal_bus(tmp_path, monkeypatch, ["--back-up", "0.5"], "back_up",
+                                   "back_up")
+    assert seen == {"env": [0.5, 0.5], "bus": [0.5]}
+    assert d["back_up"] == 0.5 and d["command"].endswith(f"--back-up 0.5 --out {out}")
 
 
 def test_goal_bus_wire_speed_limit_reaches_every_walk(tmp_path, monkeypatch):

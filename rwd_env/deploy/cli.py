@@ -73,6 +73,10 @@ def _mode(p: argparse.ArgumentParser) -> None:
                    help="with --commands: while the command is zero, hold the wires where they "
                         "were and the gait clock at its slowest (EnvConfig.stop_hold), instead "
                         "of the policy stepping in place")
+    p.add_argument("--back-up", type=float, default=None, metavar="TURN",
+                   help="with --commands: a command to turn on the spot (forward 0, a yaw "
+                        "rate) walks the gait backward with this turn input toward the yaw "
+                        "rate's side (EnvConfig.back_up), instead of the policy stepping on")
     p.add_argument("--wire-speed-limit", type=float, default=None, metavar="M_S",
                    help="move each wire command at most this far a second (m/s) from the "
                         "last, plan and residual together (EnvConfig.wire_speed_limit); "
@@ -146,7 +150,7 @@ def main(argv=None) -> int:
                                       commands=a.commands, goal=a.goal, tracker=a.tracker,
                                       ramp_to_stop=a.ramp_to_stop, operator=operator,
                                       clock_floor=a.clock_floor, stop_hold=a.stop_hold,
-                                      wire_speed_limit=a.wire_speed_limit)
+                                      wire_speed_limit=a.wire_speed_limit, back_up=a.back_up)
             s.pop("runner"), s.pop("coupling")
             s["command"] = "python -m rwd_env.deploy " + " ".join(argv or sys.argv[1:])
             print(json.dumps(s, indent=2))
@@ -183,7 +187,7 @@ def main(argv=None) -> int:
             runner = Runner(bus, cfg, cal, policy, a.walking_scale, a.log, a.dry_run,
                             task=a.task, robot=robot, commands=gate,
                             clock_floor=a.clock_floor, stop_hold=a.stop_hold,
-                            wire_speed_limit=a.wire_speed_limit)
+                            wire_speed_limit=a.wire_speed_limit, back_up=a.back_up)
             try:
                 s = runner.run(a.duration)
             finally:

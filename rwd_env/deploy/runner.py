@@ -151,7 +151,7 @@ class Runner:
                  log_path: Path | None = None, dry_run: bool = False, pace: bool = True,
                  task: str | None = None, robot: PhysicsParams | None = None,
                  commands=None, clock_floor: float | None = None, stop_hold: bool = False,
-                 wire_speed_limit: float | None = None):
+                 wire_speed_limit: float | None = None, back_up: float | None = None):
         if task not in (None, "floor", "midair"):
             raise ValueError(f"task must be 'floor', 'midair' or None, got {task!r}")
         self.bus, self.cfg, self.cal, self.policy = bus, cfg, calibration, policy
@@ -237,6 +237,16 @@ class Runner:
                 self.env_cfg = replace(self.env_cfg, stop_hold=True)
             except ValueError as e:
                 raise PolicyMismatch(f"--stop-hold: {e}") from e
+        # a command to turn on the spot walks the gait backward, steered by this turn input
+        # (EnvConfig.back_up, as goal_walk --back-up): the contract's key, which the action
+        # mapping applies
+        if back_up is not None:
+            if commands is None:
+                raise PolicyMismatch("--back-up backs up a policy walking to --commands")
+            try:
+                self.env_cfg = replace(self.env_cfg, back_up=back_up)
+            except ValueError as e:
+                raise PolicyMismatch(f"--back-up: {e}") from e
         # each wire command moved at most this far a second from the last (m/s), as the env
         # moves it (EnvConfig.wire_speed_limit, rwd_env.envs.action.wire_speed): the
         # contract's key, which the action mapping applies; the flag replaces the policy's

@@ -106,7 +106,7 @@ def run_over_emulated_bus(policy_dir: Path | None, duration: float, cfg: MotorCo
                           path: bool = False, ramp_to_stop: bool = False,
                           clock_floor: float | None = None, stop_hold: bool = False,
                           wire_speed_limit: float | None = None,
-                          operator: dict | None = None) -> dict:
+                          operator: dict | None = None, back_up: float | None = None) -> dict:
     """Run the runner for ``duration`` s over the emulated bus; returns a summary.
     ``drop_every``: the bus loses one status packet in this many; ``robot``: what the
     controller believes (the corrected plan, ``deploy --robot``), ``physics`` the truth.
@@ -116,7 +116,8 @@ def run_over_emulated_bus(policy_dir: Path | None, duration: float, cfg: MotorCo
     (``ramp_to_stop``: the operator's, ``GoalOperator.ramp_to_stop``; ``operator``: its
     ``yaw_gain`` and ``slow_radius``, ``command_gate``'s; ``clock_floor``: the
     policy's gait clock governed, ``stop_hold`` its wires held at a zero command,
-    ``wire_speed_limit`` each wire command's speed limited, ``Runner``'s);
+    ``wire_speed_limit`` each wire command's speed limited, ``back_up`` a turn on the spot
+    walked backward, ``Runner``'s);
     ``tracker`` (True: ``Tracker()``) sends the simulated torso's pose, as an overhead
     tracker would, to the ``udp:PORT`` source over a real socket. ``path``: the summary
     has ``torso_path_m``, the torso's (x, y) in the world after every simulated step."""
@@ -154,7 +155,7 @@ def run_over_emulated_bus(policy_dir: Path | None, duration: float, cfg: MotorCo
                             walking_scale=walking_scale, log_path=log_path, pace=False,
                             task=task, robot=robot, commands=gate,
                             clock_floor=clock_floor, stop_hold=stop_hold,
-                            wire_speed_limit=wire_speed_limit)
+                            wire_speed_limit=wire_speed_limit, back_up=back_up)
             x0 = env.sim.torso_pos()
             summary = runner.run(duration)
             x1 = env.sim.torso_pos()

@@ -18,8 +18,8 @@ from rwd_env.envs.config import N_RESIDUALS, EnvConfig, clock_floor_action
 from rwd_env.envs.observation import mirror_action
 from rwd_env.gait import GaitPlan, open_loop_commands
 
-__all__ = ["WireCommand", "clock_floor", "clock_floor_action", "command", "gait_clock",
-           "modulation", "stop_hold", "turn_feedforward", "wire_speed"]
+__all__ = ["WireCommand", "back_up", "backing", "clock_floor", "clock_floor_action", "command",
+           "gait_clock", "modulation", "stop_hold", "turn_feedforward", "wire_speed"]
 
 
 class WireCommand(NamedTuple):
@@ -27,7 +27,7 @@ class WireCommand(NamedTuple):
 
     action: np.ndarray  # (N, act_dim) the action as applied: clipped, in the robot's frame
     action_clipped: np.ndarray  # (N,) bool, some entry was outside [-1, 1]
-    walking_scale: np.ndarray  # (N,) the gait clock's rate this period
+    walking_scale: np.ndarray  # (N,) the gait clock's rate this period (< 0: backing up)
     turn: np.ndarray  # (N,) in [-2, 2]: the base turn, or [-1, 1] with gait_modulation
     tau: np.ndarray  # (N,) s, gait time after this period
     open_loop: np.ndarray  # (N, 4) m, the plan's command at tau with the turn
@@ -96,6 +96,28 @@ def stop_hold(actions: np.ndarray, commands: np.ndarray, previous: np.ndarray | 
     return a
 
 
+def backing(commands: np.ndarray) -> np.ndarray:
+    """(n,) bool: the walking commands (n, 2: forward m/s, yaw rate rad/s) that ask for a
+    turn on the spot (forward 0, a yaw rate), the ones ``back_up`` walks backward."""
+    c = np.asarray(commands, dtype=np.float64)
+    return (c[:, 0] == 0.0) & (c[:, 1] != 0.0)
+
+
+def back_up(config: EnvConfig, actions: np.ndarray, commands: np.ndarray) -> np.ndarray:
+    """Actions (n, act_dim) in [-1, 1] with the robots whose command (n, 2) asks for a turn
+    on the spot (``backing``) applying the plain walking scale (the clock's entry 4 at 0)
+    and the turn input ``config.back_up`` x the yaw rate's sign (entry 5 at that over
+    ``modulation_scale``), their wire residuals kept; ``command`` then runs their gait
+    clock backward (``EnvConfig.back_up``). The others' as given."""
+    a = np.array(actions, dtype=np.float64)
+    back = backing(commands)
+    if back.any():
+        yaw = np.asarray(commands, dtype=np.float64)[back, 1]
+        a[back, 4] = 0.0
+        a[back, 5] = config.back_up / config.modulation_scale * np.sign(yaw)
+    return a
+
+
 def wire_speed(wire: np.ndarray, last: np.ndarray, limit: float, dt: float) -> np.ndarray:
     """Wire commands (n, 4) m moved from ``last`` (n, 4) m, the last period's commands,
     toward ``wire`` by at most ``limit`` (m/s) x ``dt`` (s) each
@@ -145,16 +167,21 @@ def command(config: EnvConfig, plan: GaitPlan, actions: np.ndarray, mirrored: np
     been asked to move since their reset (``walked`` (N,) bool; None: all) apply
     ``previous`` (zero without it) with the clock's action at -1 instead of their own
     (``stop_hold``); ``action_clipped`` still tells of the policy's own action. With
+    ``config.back_up``, the robots whose ``walk`` asks for a turn on the spot run their gait
+    clock backward at the walking scale with the backing turn, their residuals kept
+    (``back_up``: ``walking_scale`` is negative for them). With
     ``config.wire_speed_limit``, ``last_wire`` (N, 4) m are the last period's wire
     commands (at the first period, the command the robot was reset or ramped to): the
     clamped command moves from them at most that limit x ``control_dt`` (``wire_speed``),
     and ``slowed`` says where it changed."""
     clipped = (np.abs(actions) > 1.0).any(axis=1)
-    governed = config.clock_floor is not None or config.stop_hold or config.turn_feedforward
+    governed = config.clock_floor is not None or config.stop_hold or \
+        config.turn_feedforward or config.back_up is not None
     if governed and (walk is None or np.shape(walk) != (len(actions), 2)):
         what = f"clock_floor={config.clock_floor:g} governs the clock" \
             if config.clock_floor is not None else "stop_hold holds the wires" \
-            if config.stop_hold else "turn_feedforward turns the gait"
+            if config.stop_hold else "turn_feedforward turns the gait" \
+            if config.turn_feedforward else f"back_up={config.back_up:g} backs the gait up"
         raise ValueError(f"{what} by the walking command: give walk, (N, 2) = "
                          f"({len(actions)}, 2) commands, got "
                          f"{None if walk is None else np.shape(walk)}")
@@ -167,12 +194,16 @@ def command(config: EnvConfig, plan: GaitPlan, actions: np.ndarray, mirrored: np
         a = turn_feedforward(config, a, walk)
     if config.stop_hold:  # in the robot's frame, as previous is
         a = stop_hold(a, walk, previous, walked)
+    if config.back_up is not None:  # in the robot's frame, as the command is
+        a = back_up(config, a, walk)
     if config.residual_speed_limit is not None:
         step = config.residual_speed_limit * config.control_dt / config.residual_scale
         p = np.zeros_like(a[:, :N_RESIDUALS]) if previous is None else \
             np.asarray(previous, dtype=float)[:, :N_RESIDUALS]
         a[:, :N_RESIDUALS] = p + np.minimum(np.maximum(a[:, :N_RESIDUALS] - p, -step), step)
     s, turn = modulation(config, a)
+    if config.back_up is not None:  # the backing robots' clock runs backward
+        s = np.where(backing(walk), -s, s)
     tau = gait_clock(config, tau, steps, s)
     wire = plan_wire(tau) if plan_wire is not None else None
     ol = open_loop_commands(plan, tau, turn, wire)

@@ -207,6 +207,16 @@ class EnvConfig:
     # stepping in place under the zero command 52 % (issue 28, results/goal_walk/stop/,
     # results/goal_walk/stop_hold/). False: the zero command goes to the policy.
     stop_hold: bool = False
+    # in [0, modulation_scale]: while the walking command is a turn on the spot (forward 0,
+    # a yaw rate), the gait clock runs backward at the walking scale, so the robot backs
+    # up, steered by the gait's turn input set to back_up x the yaw rate's sign; the
+    # policy's wire residual is kept (rwd_env.envs.action.back_up). Needs commands and
+    # gait_modulation. None: the turn on the spot goes to the policy. Why: asked to turn on
+    # the spot, the goal policy turns 0.005-0.011 rad/s of the 0.05 asked and keeps
+    # stepping on (results/goal_walk/approach/), so a robot that has passed its goal
+    # cannot come back to it within the walk; its gait run backward walks it back
+    # (results/goal_walk/back_up/)
+    back_up: float | None = None
     # >= 0: the walking command's yaw rate fed forward into the gait's turn input: the
     # turn action (entry 5) gets turn_feedforward x yaw rate / command_yaw_rate_max added
     # (then clipped), in training and wherever the policy runs, so the policy learns on a
@@ -384,6 +394,14 @@ class EnvConfig:
         if self.stop_hold and not (self.commands and self.gait_modulation):
             raise ValueError("stop_hold holds a command policy's wires and gait clock at a "
                              "zero command: it needs commands=True and gait_modulation=True")
+        v = self.back_up
+        if v is not None and not (isinstance(v, int | float) and not isinstance(v, bool)
+                                  and 0 <= v <= self.modulation_scale):
+            raise ValueError(f"back_up must be None or the backing turn input in [0, "
+                             f"modulation_scale = {self.modulation_scale:g}], got {v!r}")
+        if v is not None and not (self.commands and self.gait_modulation):
+            raise ValueError("back_up walks a command policy's gait backward at a turn on "
+                             "the spot: it needs commands=True and gait_modulation=True")
         if self.commands and self.task != "floor":
             raise ValueError(f"commands are a floor option (a walking command), got task "
                              f"{self.task!r}")
@@ -526,7 +544,7 @@ def action_dim(config: EnvConfig) -> int:
 # physics, randomisation, rewards, terminations, backend) is the evaluation's, the same
 # for every controller it compares. tests/test_env.py checks each field is in one list.
 POLICY_KEYS = ("control_dt", "residual_scale", "residual_speed_limit", "gait_modulation",
-               "modulation_scale", "clock_floor", "stop_hold", "turn_feedforward",
+               "modulation_scale", "clock_floor", "stop_hold", "back_up", "turn_feedforward",
                "wire_speed_limit", "walking_scale", "turn", "privileged", "wire_margin",
                "obs_noise_drum_pos",
                "obs_noise_drum_vel", "obs_noise_tension", "obs_latency_steps",

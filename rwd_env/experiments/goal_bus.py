@@ -78,14 +78,15 @@ def run(policy: Path, robots: int, seed: int, goal_seed: int, seconds: float,
         ramp_to_stop: bool = False, clock_floor: float | None = None,
         stop_hold: bool = False, wire_speed_limit: float | None = None,
         yaw_gain: float = GoalOperator.yaw_gain,
-        slow_radius: float = GoalOperator.slow_radius) -> dict:
+        slow_radius: float = GoalOperator.slow_radius, back_up: float | None = None) -> dict:
     """Env and bus goal walks of ``policy`` on each drawn robot; ``ramp_to_stop``: every
     walk's operator (``GoalOperator.ramp_to_stop``), the env's and the runner's, as
     ``yaw_gain`` and ``slow_radius`` are (``GoalOperator``'s);
     ``clock_floor``: every walk's policy clock governed (``--clock-floor``); ``stop_hold``:
     every walk's wires held at the operator's stop (``--stop-hold``); ``wire_speed_limit``
     (m/s): every walk's wire commands moved at most that far a second
-    (``--wire-speed-limit``: ``WireSpeedLimited`` in the env, the runner's own flag).
+    (``--wire-speed-limit``: ``WireSpeedLimited`` in the env, the runner's own flag);
+    ``back_up``: every walk's turn on the spot walked backward (``--back-up``).
     ``"wire_speed_limit"`` in the result: the limit the walks ran under (that, or the
     policy's own; None: none)."""
     from rwd_env.deploy.config import MotorConfig
@@ -105,14 +106,14 @@ def run(policy: Path, robots: int, seed: int, goal_seed: int, seconds: float,
     env = gw.run(limited(NoiselessSensors(policy)), robots, 0, goal_seed, Tracker(), steps=steps,
                  params=params, goals=goals,
                  tracker_seed=[TRACKER_SEED + k for k in range(robots)], operator=operator,
-                 clock_floor=clock_floor, stop_hold=stop_hold)
+                 clock_floor=clock_floor, stop_hold=stop_hold, back_up=back_up)
     # the same walks with the sensor noise the policy was trained with (one draw): how far
     # apart an imperceptible difference puts the ends, with no bus in between
     ctrl = limited(Controller(policy))
     noisy = gw.run(ctrl, robots, 0, goal_seed, Tracker(), steps=steps,
                    params=params, goals=goals,
                    tracker_seed=[TRACKER_SEED + k for k in range(robots)], operator=operator,
-                   clock_floor=clock_floor, stop_hold=stop_hold)
+                   clock_floor=clock_floor, stop_hold=stop_hold, back_up=back_up)
     rows, bus_paths = [], []
     for k in range(robots):
         e = env["robots"][k]
@@ -124,7 +125,7 @@ def run(policy: Path, robots: int, seed: int, goal_seed: int, seconds: float,
                                   tracker=True, path=True, ramp_to_stop=ramp_to_stop,
                                   operator=approach,
                                   clock_floor=clock_floor, stop_hold=stop_hold,
-                                  wire_speed_limit=wire_speed_limit)
+                                  wire_speed_limit=wire_speed_limit, back_up=back_up)
         sim = s["coupling"].sim
         end = gw.to_world(sim.torso_pos()[:2] - start[:2], -start[2])
         yaw = float(sim.torso_rpy()[2])
@@ -224,6 +225,9 @@ def main(argv=None) -> int:
     ap.add_argument("--stop-hold", action="store_true",
                     help="every walk's wires held where the operator stops it "
                          "(EnvConfig.stop_hold), the runner's included")
+    ap.add_argument("--back-up", type=float, default=None, metavar="TURN",
+                    help="every walk's turn on the spot walks the gait backward with this "
+                         "turn input (EnvConfig.back_up), the runner's included")
     ap.add_argument("--wire-speed-limit", type=float, default=None, metavar="M_S",
                     help="every walk's wire commands move at most this far a second from "
                          "the last (EnvConfig.wire_speed_limit), the runner's included")
@@ -234,7 +238,8 @@ def main(argv=None) -> int:
     t0 = time.time()
     try:
         res = run(a.policy, a.robots, a.seed, a.goal_seed, a.seconds, a.ramp_to_stop,
-                  a.clock_floor, a.stop_hold, a.wire_speed_limit, a.yaw_gain, a.slow_radius)
+                  a.clock_floor, a.stop_hold, a.wire_speed_limit, a.yaw_gain, a.slow_radius,
+                  a.back_up)
     except ValueError as e:
         ap.error(str(e))
     rows = res["robots"]
@@ -253,7 +258,8 @@ def main(argv=None) -> int:
            f"{gw.operator_flags(a.yaw_gain, a.slow_radius, gw.STOP_RADIUS)}"
            f"{' --ramp-to-stop' if a.ramp_to_stop else ''}"
            f"{gw.clock_floor_flag(a.clock_floor)}{' --stop-hold' if a.stop_hold else ''}"
-           f"{gw.wire_speed_flag(a.wire_speed_limit)} --out {a.out}")
+           f"{gw.back_up_flag(a.back_up)}{gw.wire_speed_flag(a.wire_speed_limit)} "
+           f"--out {a.out}")
 
     def cm(x):
         m, ci = mean_ci(x)
@@ -280,7 +286,8 @@ def main(argv=None) -> int:
         f"{gw.STOP_RADIUS * 100:g} cm of its goal"
         + (", its forward command falling to zero at the stop (`--ramp-to-stop`)"
            if a.ramp_to_stop else "") + gw.clock_floor_note(a.clock_floor)
-        + gw.stop_hold_note(a.stop_hold) + gw.wire_speed_note(res["wire_speed_limit"])
+        + gw.stop_hold_note(a.stop_hold) + gw.back_up_note(a.back_up)
+        + gw.wire_speed_note(res["wire_speed_limit"])
         + ".", "",
         "Each walk's end against its goal:", "",
         "| walk | within 3 cm | distance to the goal [cm] |", "|---|---:|---:|",
@@ -309,6 +316,8 @@ def main(argv=None) -> int:
                   "seed": a.seed, "goal_seed": a.goal_seed, "seconds": a.seconds,
                   "ramp_to_stop": a.ramp_to_stop, "clock_floor": a.clock_floor,
                   "stop_hold": a.stop_hold,
+                  # present only for walks that back up, so earlier reports stay current
+                  **({} if a.back_up is None else {"back_up": a.back_up}),
                   # present only where they are not GoalOperator's defaults, as the limit
                   **approach_settings(a.yaw_gain, a.slow_radius),
                   # present only for walks under a limit, so earlier reports stay current

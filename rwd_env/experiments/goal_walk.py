@@ -154,10 +154,13 @@ class CommandedController(Controller):
     command asks to walk forward (``rwd_env.envs.action.clock_floor``, as the runner's
     ``--clock-floor``); None: the policy's own clock. ``stop_hold``: while the command is
     zero the wires are held where they were and the clock at its slowest
-    (``EnvConfig.stop_hold``, set on the env it walks, as the runner's ``--stop-hold``)."""
+    (``EnvConfig.stop_hold``, set on the env it walks, as the runner's ``--stop-hold``).
+    ``back_up`` (a turn input): a command to turn on the spot walks the gait backward,
+    steered by that turn (``EnvConfig.back_up``, as the runner's ``--back-up``); None: the
+    policy's."""
 
     def __init__(self, policy: Controller, clock_floor: float | None = None,
-                 stop_hold: bool = False):
+                 stop_hold: bool = False, back_up: float | None = None):
         self.inner = policy
         self.name, self.run_dir, self.cfg = policy.name, policy.run_dir, policy.cfg
         if self.cfg is None or not self.cfg.commands:
@@ -169,10 +172,14 @@ class CommandedController(Controller):
             raise ValueError(f"{policy.name} has no gait modulation: stop_hold holds the "
                              f"wires with the gait clock at its slowest")
         self.clock_floor, self.stop_hold = clock_floor, bool(stop_hold)
+        self.back_up = back_up
+        if back_up is not None:  # refused here, before any walk, if it cannot apply
+            dataclasses.replace(self.cfg, back_up=back_up)
 
     def env_kwargs(self) -> dict:
         kw = self.inner.env_kwargs()
-        return {**kw, "stop_hold": True} if self.stop_hold else kw
+        kw = {**kw, "stop_hold": True} if self.stop_hold else kw
+        return kw if self.back_up is None else {**kw, "back_up": self.back_up}
 
     def bind(self, core) -> None:
         self.core = core
@@ -197,13 +204,14 @@ class SteeredController(CommandedController):
     for all robots; a sequence of seeds gives each robot a tracker of its own (as the
     emulated bus's ``PoseFeed`` of one robot draws it). ``operator``: ``GoalOperator``
     settings that replace its defaults (``yaw_gain``, ``slow_radius``, ``ramp_to_stop``,
-    ``forward_max``: m/s, by default the policy's command range). ``clock_floor`` and
-    ``stop_hold``: ``CommandedController``'s."""
+    ``forward_max``: m/s, by default the policy's command range). ``clock_floor``,
+    ``stop_hold`` and ``back_up``: ``CommandedController``'s."""
 
     def __init__(self, policy: Controller, goals: np.ndarray, tracker: Tracker, seed,
                  stop_radius: float = STOP_RADIUS, operator: dict | None = None,
-                 clock_floor: float | None = None, stop_hold: bool = False):
-        super().__init__(policy, clock_floor, stop_hold)
+                 clock_floor: float | None = None, stop_hold: bool = False,
+                 back_up: float | None = None):
+        super().__init__(policy, clock_floor, stop_hold, back_up)
         self.goals, self.tracker_cfg, self.seed = goals, tracker, seed
         self.stop_radius = stop_radius
         self.operator = dict(operator or {})
@@ -285,7 +293,7 @@ def run(policy: Controller, robots: int, seed: int, goal_seed: int, tracker: Tra
         steps: int = STEPS, stop_radius: float = STOP_RADIUS, params=None,
         goals: np.ndarray | None = None, tracker_seed=None, operator: dict | None = None,
         open_loop: bool = True, clock_floor: float | None = None, stop_hold: bool = False,
-        linger: float = 0.0, steered=None) -> dict:
+        linger: float = 0.0, steered=None, back_up: float | None = None) -> dict:
     """``policy`` (a command-conditioned ``Controller``) steered to one goal per robot.
 
     By default robot i is the randomised robot of env seed ``seed`` + i, the goals are
@@ -296,6 +304,7 @@ def run(policy: Controller, robots: int, seed: int, goal_seed: int, tracker: Tra
     ``tracker_seed`` the tracker's noise seed (one per robot: a tracker each);
     ``operator`` the ``GoalOperator`` settings (``SteeredController``'s); ``clock_floor``
     the policy's gait clock governed and ``stop_hold`` its wires held at a zero command
+    (``CommandedController``'s), ``back_up`` a turn on the spot walked backward
     (``CommandedController``'s). A walk ends when its robot has stood ``SETTLE_S`` inside
     the stop radius (settled: ``settled_s`` in its row) and ``linger`` s more under the
     operator (0: at once), or after ``steps``; its end is measured then. Without
@@ -317,7 +326,8 @@ def run(policy: Controller, robots: int, seed: int, goal_seed: int, tracker: Tra
         raise ValueError(f"goals must be finite, shape ({robots}, 2), got {goals.tolist()}")
     ctrl = (steered or SteeredController)(
         policy, goals, tracker, goal_seed if tracker_seed is None else tracker_seed,
-        stop_radius, operator, clock_floor, stop_hold)
+        stop_radius, operator, clock_floor, stop_hold,
+        **({} if back_up is None else {"back_up": back_up}))
     randomized = params is None
     cfg = EnvConfig(task="floor", domain_randomization=randomized, **ctrl.env_kwargs())
     robot = {"seeds": seeds} if randomized else {"params": list(params)}
@@ -375,14 +385,15 @@ def run(policy: Controller, robots: int, seed: int, goal_seed: int, tracker: Tra
 def video(policy: Controller, seed: int, goal, tracker: Tracker, out: Path,
           steps: int = STEPS, stop_radius: float = STOP_RADIUS,
           operator: dict | None = None, clock_floor: float | None = None,
-          stop_hold: bool = False, linger: float = 0.0) -> Path | None:
+          stop_hold: bool = False, linger: float = 0.0,
+          back_up: float | None = None) -> Path | None:
     """MP4 of one robot (env seed ``seed``, randomised) walking alone to ``goal`` (m, start
     frame) steered by the simulated operator, every 5th step, 640 x 480: the torso tracked
     from behind-left beside the scene from above, the goal a red pole on a disc of the 3 cm
     target radius, the command the policy reads printed on each frame (forward cm/s, yaw
     rate rad/s) with the distance to the goal. Its tracker noise is drawn for it alone
     (seed ``seed``), so its walk is not the table's walk of that robot; ``clock_floor``,
-    ``stop_hold`` and ``linger`` as ``run``'s. Returns the path,
+    ``stop_hold``, ``linger`` and ``back_up`` as ``run``'s. Returns the path,
     or None with a message where rendering is not available (EGL/OSMesa, imageio-ffmpeg)."""
     from rwd_env.envs.config import EnvConfig
     from rwd_env.model import torso_camera
@@ -395,7 +406,7 @@ def video(policy: Controller, seed: int, goal, tracker: Tracker, out: Path,
         print(f"video skipped: {e}")
         return None
     ctrl = SteeredController(policy, np.asarray([goal], dtype=float), tracker, seed,
-                             stop_radius, operator, clock_floor, stop_hold)
+                             stop_radius, operator, clock_floor, stop_hold, back_up)
     cfg = EnvConfig(task="floor", domain_randomization=True, **ctrl.env_kwargs())
     frames: list = []
     holder: dict = {}
@@ -521,6 +532,19 @@ def clock_floor_flag(floor: float | None) -> str:
     return "" if floor is None else f" --clock-floor {floor:g}"
 
 
+def back_up_flag(turn: float | None) -> str:
+    """The command line's ``--back-up`` flag for ``turn`` ("" for none)."""
+    return "" if turn is None else f" --back-up {turn:g}"
+
+
+def back_up_note(turn: float | None) -> str:
+    """The reports' clause on backing up ("" for none), to end their setting's sentence
+    with."""
+    return "" if turn is None else (f"; a command to turn on the spot walks the gait "
+                                    f"backward, steered by a turn input of {turn:g} "
+                                    f"(`--back-up`)")
+
+
 def stop_hold_note(hold: bool, linger: float = 0.0) -> str:
     """The reports' clauses on a held stop and a lingering end ("" for neither), to end
     their setting's sentence with."""
@@ -614,6 +638,11 @@ def main(argv=None) -> int:
                     help="while the operator's command is zero, hold the wires where they were "
                          "and the gait clock at its slowest (EnvConfig.stop_hold), instead of "
                          "the policy stepping in place")
+    ap.add_argument("--back-up", type=float, default=None, metavar="TURN",
+                    help="where the operator asks for a turn on the spot (the goal more than "
+                         "90 degrees off), walk the gait backward with this turn input "
+                         "toward the goal's side (EnvConfig.back_up), instead of the policy "
+                         "stepping on")
     ap.add_argument("--wire-speed-limit", type=float, default=None, metavar="M_S",
                     help="--policy or --mpc: each wire command moves at most this far a "
                          "second from the last (EnvConfig.wire_speed_limit, the runner's flag "
@@ -674,7 +703,7 @@ def main(argv=None) -> int:
                 ctrl = WireSpeedLimited(ctrl, a.wire_speed_limit)
         res = run(ctrl, a.robots, a.seed, a.goal_seed, tracker, steps,
                   stop_radius=a.stop_radius, operator=operator, clock_floor=a.clock_floor,
-                  stop_hold=a.stop_hold, linger=a.linger)
+                  stop_hold=a.stop_hold, linger=a.linger, back_up=a.back_up)
     except ValueError as e:
         ap.error(str(e))
     rows = res["robots"]
@@ -686,7 +715,7 @@ def main(argv=None) -> int:
            f"--policy {a.policy}")
     flags = operator_flags(a.yaw_gain, a.slow_radius, a.stop_radius, a.ramp_to_stop) \
         + clock_floor_flag(a.clock_floor) + (" --stop-hold" if a.stop_hold else "") \
-        + wire_speed_flag(a.wire_speed_limit) \
+        + back_up_flag(a.back_up) + wire_speed_flag(a.wire_speed_limit) \
         + (f" --linger {a.linger:g}" if a.linger else "") + tracker_flags(tracker)
     cmd = (f"{'MUJOCO_GL=egl ' if a.video else ''}python -m rwd_env.experiments.goal_walk "
            f"{who} --robots {a.robots} --seed {a.seed} --goal-seed {a.goal_seed}{flags}"
@@ -717,7 +746,8 @@ def main(argv=None) -> int:
         f"{a.slow_radius * 100:g} cm"
         f"{' (to zero forward at the stop radius)' if a.ramp_to_stop else ''} and stops it "
         f"within {a.stop_radius * 100:g} cm of its goal{clock_floor_note(a.clock_floor)}"
-        f"{stop_hold_note(a.stop_hold, a.linger)}{wire_speed_note(wire_limit(ctrl))}.",
+        f"{stop_hold_note(a.stop_hold, a.linger)}{back_up_note(a.back_up)}"
+        f"{wire_speed_note(wire_limit(ctrl))}.",
         "",
         "| figure | value |", "|---|---:|",
         f"| ended within {ARRIVED_M * 100:.0f} cm of the goal | {within:.0%} |",
@@ -741,6 +771,8 @@ def main(argv=None) -> int:
                   "operator": {**operator, "stop_radius": a.stop_radius},
                   "clock_floor": a.clock_floor, "stop_hold": a.stop_hold,
                   "linger_s": a.linger,
+                  # present only for a walk that backs up, so earlier reports stay current
+                  **({} if a.back_up is None else {"back_up": a.back_up}),
                   # present only for a walk under a limit, so earlier reports stay current
                   **({} if wire_limit(ctrl) is None else
                      {"wire_speed_limit": wire_limit(ctrl)})})
@@ -749,7 +781,7 @@ def main(argv=None) -> int:
         goal = draw_goals(a.robots, res["room_m"], a.goal_seed)[0]
         path = video(ctrl, a.seed, goal, tracker, a.out, steps, stop_radius=a.stop_radius,
                      operator=operator, clock_floor=a.clock_floor, stop_hold=a.stop_hold,
-                     linger=a.linger)
+                     linger=a.linger, back_up=a.back_up)
         if path is not None:
             with open(a.out / "goal_walk.md", "a") as f:
                 f.write(f"\nVideo: `{path.name}`, robot {a.seed} walked alone to its goal "
