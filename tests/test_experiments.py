@@ -1615,6 +1615,35 @@ def test_goal_targets_reads_each_sources_wire_speed_limit(tmp_path):
         "limit: `oracle`" in (tmp_path / "out" / "targets.md").read_text()
 
 
+def test_goal_targets_reads_each_sources_back_up_and_marks_the_true_state_walks_without(
+        tmp_path):
+    """The backing turn is read from a JSON's back_up key or its command's --back-up; a
+    source with neither did not back up; the header says which, and the perfect tracker
+    and the stop oracle are marked as walked without it where the stack's walk backs up;
+    files of one source that differ are refused."""
+    from rwd_env.experiments import goal_targets as gt
+
+    _targets_tree(tmp_path)
+    for k in (0, 1):
+        _edit_source(tmp_path, "walk", lambda d: d.update(back_up=0.5), k)
+    _edit_source(tmp_path, "bus", lambda d: d.update(
+        command="python -m rwd_env.experiments.goal_bus --back-up 0.5 --out x"))
+    backs = gt.back_ups(gt.load_sources(tmp_path))
+    assert (backs["walk"], backs["bus"], backs["perfect_tracker"], backs["tracking"]) == \
+        (0.5, 0.5, None, None)
+    assert gt.back_up_sentence({"walk": 0.5, "bound": None}) == (
+        "Sources run backing up at a turn on the spot (`--back-up 0.5`): `walk`; without "
+        "it: `bound` (`tracking` and `balance` never ask for a turn on the spot, so it "
+        "changes none of their walks).")
+    gt.main(["--results", str(tmp_path), "--out", str(tmp_path / "out")])
+    md = (tmp_path / "out" / "targets.md").read_text()
+    assert "(a perfect tracker, without `--back-up`)" in md
+    assert "stop oracle without `--back-up` 3 of 4" in md
+    _edit_source(tmp_path, "walk", lambda d: d.update(back_up=None), 1)
+    with pytest.raises(ValueError, match="walk: its files backed up differently"):
+        gt.figures(tmp_path)
+
+
 def test_goal_targets_refuses_a_source_whose_files_ran_under_different_limits(tmp_path):
     from rwd_env.experiments import goal_targets as gt
 
@@ -1650,11 +1679,11 @@ def test_goal_targets_names_a_missing_source(tmp_path):
         figures(tmp_path)
 
 
-def _edit_source(root: Path, key: str, edit) -> None:
-    """``_targets_tree``'s source ``key`` (its first file) rewritten by ``edit(dict)``."""
+def _edit_source(root: Path, key: str, edit, k: int = 0) -> None:
+    """``_targets_tree``'s source ``key`` (its ``k``-th file) rewritten by ``edit(dict)``."""
     from rwd_env.experiments.goal_targets import SOURCES
 
-    p = root / SOURCES[key][0]
+    p = root / SOURCES[key][k]
     d = json.loads(p.read_text())
     edit(d)
     p.write_text(json.dumps(d))

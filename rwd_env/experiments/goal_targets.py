@@ -9,13 +9,14 @@ true state reaches (the stop oracle, ``stop_oracle``; the steering bound,
 ``rwd_env.mpc.CommandSampling``), so that a target beyond the bound reads as such:
 
 - the goal walk: ``policies/floor_command_goal`` with ``--clock-floor 0.5 --stop-hold
-  --wire-speed-limit 0.05`` (``STACK``) on 300 test goals (env seeds 900000+ and 900100+):
-  the share within 3 cm, the heading error of the robots that ended there, the speed along
-  the path against the open loop's, falls; the same walk with a perfect tracker (the true
-  pose every control step, ``goal_walk --tracker-hz 50 --tracker-latency 0 --tracker-noise
-  0 --tracker-yaw-noise 0``) and with the stop oracle, both under the stack's wire speed
-  limit, as the steering bound's goal walk (``goal_walk --mpc --wire-speed-limit``: it
-  plans its own wire commands under the same limit);
+  --back-up 0.5 --wire-speed-limit 0.05`` (``STACK``) on 300 test goals (env seeds 900000+
+  and 900100+): the share within 3 cm, the heading error of the robots that ended there,
+  the speed along the path against the open loop's, falls; the same walk with a perfect
+  tracker (the true pose every control step, ``goal_walk --tracker-hz 50
+  --tracker-latency 0 --tracker-noise 0 --tracker-yaw-noise 0``) and with the stop oracle,
+  both under the stack's wire speed limit and without ``--back-up``, as the steering
+  bound's goal walk (``goal_walk --mpc --wire-speed-limit``: it plans its own wire
+  commands under the same limit);
 - fixed commands (``command_tracking``): the worst bin's RMS error over the command range;
 - balance under the env's random commands (``training/evaluate.py``, the same test seeds):
   roll, pitch and swing-drag paired against ``policies/floor``; beside it the balance
@@ -27,7 +28,8 @@ true state reaches (the stop oracle, ``stop_oracle``; the steering bound,
 
 A figure is only as current as the file it is read from: each row names it, and that
 file names the command that regenerates it. Which sources ran under a wire speed limit is
-read from each (``wire_limits``) and said above the table. Writes ``<out>/targets.{md,json}``.
+read from each (``wire_limits``), and which backed up at a turn on the spot
+(``back_ups``), and said above the table. Writes ``<out>/targets.{md,json}``.
 """
 
 from __future__ import annotations
@@ -45,8 +47,8 @@ from rwd_env.operator import ARRIVED_M
 
 # the committed runs each figure is read from, relative to --results
 SOURCES = {
-    "walk": ("goal_walk/wire_limit/test/hold/goal_walk.json",
-             "goal_walk/wire_limit/test/more/hold/goal_walk.json"),
+    "walk": ("goal_walk/back_up/test/goal_walk.json",
+             "goal_walk/back_up/test/more/goal_walk.json"),
     "oracle": ("goal_walk/wire_limit/test/stop_oracle/stop_oracle.json",
                "goal_walk/wire_limit/test/more/stop_oracle/stop_oracle.json"),
     "oracle_heading": ("goal_walk/wire_limit/test/stop_oracle/heading/stop_oracle.json",),
@@ -57,14 +59,14 @@ SOURCES = {
     "bound_tracking": ("goal_walk/wire_limit/test/bound/command_tracking.json",),
     "balance": ("goal_walk/wire_limit/test/balance/eval.json",),
     "balance_bound": ("goal_walk/wire_limit/test/balance_bound/command_balance.json",),
-    "bus": ("goal_walk/wire_limit/test/bus/goal_bus.json",),
+    "bus": ("goal_walk/back_up/test/bus/goal_bus.json",),
     # the heading against the chain's room and a spin on the true pose (turn_probe)
     "room": ("goal_walk/turn/room.json",),
     "spin": ("goal_walk/turn/spin.json",),
 }
 # the deployable stack the walk, tracking, balance and bus sources ran (which sources ran
 # under its wire speed limit is read from each: wire_limits)
-STACK = ("`policies/floor_command_goal` with `--clock-floor 0.5 --stop-hold "
+STACK = ("`policies/floor_command_goal` with `--clock-floor 0.5 --stop-hold --back-up 0.5 "
          "--wire-speed-limit 0.05`")
 BALANCE = (("roll_rms_rad", "roll RMS [rad]"), ("pitch_rms_rad", "pitch RMS [rad]"),
            ("drag_fraction", "swing-drag [fraction of the swing]"))
@@ -91,6 +93,43 @@ def wire_limit_of(run: dict) -> float | None:
         return float(run["wire_speed_limit"])
     m = re.search(r"--wire-speed-limit (\S+)", run.get("command", ""))
     return None if m is None else float(m.group(1))
+
+
+def back_up_of(run: dict) -> float | None:
+    """The turn input one source's run backed up with at a turn on the spot: its JSON's
+    ``back_up`` (``goal_walk``, ``goal_bus``), else its command's ``--back-up``, else None
+    (it did not back up)."""
+    if run.get("back_up") is not None:
+        return float(run["back_up"])
+    m = re.search(r"--back-up (\S+)", run.get("command", ""))
+    return None if m is None else float(m.group(1))
+
+
+def back_ups(runs: dict[str, list[dict]]) -> dict[str, float | None]:
+    """Per source of ``runs`` the ``back_up`` its runs walked with (None: none); refused
+    where a source's files differ."""
+    out = {}
+    for key, rels in SOURCES.items():
+        got = [back_up_of(run) for run in runs[key]]
+        if len(set(got)) > 1:
+            raise ValueError(f"{key}: its files backed up differently "
+                             f"({', '.join(f'{r}: {g}' for r, g in zip(rels, got, strict=True))})"
+                             f"; a target read from them would mix two stacks")
+        out[key] = got[0]
+    return out
+
+
+def back_up_sentence(backs: dict[str, float | None]) -> str:
+    """Which sources backed up at a turn on the spot (``--back-up``) and which did not."""
+    parts = []
+    for turn in sorted({v for v in backs.values() if v is not None}):
+        keys = ", ".join(f"`{k}`" for k, v in backs.items() if v == turn)
+        parts.append(f"backing up at a turn on the spot (`--back-up {turn:g}`): {keys}")
+    rest = ", ".join(f"`{k}`" for k, v in backs.items() if v is None)
+    if rest:
+        parts.append(f"without it: {rest} (`tracking` and `balance` never ask for a turn on "
+                     f"the spot, so it changes none of their walks)")
+    return "Sources run " + "; ".join(parts) + "."
 
 
 def load_sources(root: Path) -> dict[str, list[dict]]:
@@ -220,6 +259,7 @@ def figures(root: Path) -> dict:
                 "mean_to_env_m": float(to_env.mean()), "noise_to_env_m": float(noisy.mean()),
                 "torque_left_on": torqued},
         "wire_speed_limit": wire_limits(runs),
+        "back_up": back_ups(runs),
     }
 
 
@@ -232,11 +272,17 @@ def table(fig: dict) -> list[str]:
         return "met" if ok else "**not met**"
 
     share = w["ended"] / w["robots"]
+    backs = fig.get("back_up", {})
+
+    def unlike(key: str) -> str:  # a true-state walk that does not back up as the stack does
+        return "" if backs.get(key) == backs.get("walk") else ", without `--back-up`"
+
     rows = [
         f"| >= 90 % of the goals within 3 cm | {w['ended']} of {w['robots']} "
         f"({share:.1%}) | {met(share >= 0.9)} | the operator on the true pose (a perfect "
-        f"tracker) {w['perfect_ended']} of {w['perfect_robots']} "
-        f"({w['perfect_ended'] / w['perfect_robots']:.1%}); stop oracle {w['oracle_ended']} of "
+        f"tracker{unlike('perfect_tracker')}) {w['perfect_ended']} of {w['perfect_robots']} "
+        f"({w['perfect_ended'] / w['perfect_robots']:.1%}); stop oracle"
+        f"{unlike('oracle').replace(',', '')} {w['oracle_ended']} of "
         f"{w['oracle_robots']} ({w['oracle_ended'] / w['oracle_robots']:.1%}); steering bound "
         f"{w['bound_ended']} of {w['bound_robots']} | `walk`, `perfect_tracker`, `oracle`, "
         f"`bound` |",
@@ -300,7 +346,8 @@ def main(argv=None) -> int:
     lines = [f"Regenerate: `{cmd}` (reads the committed runs; walks nothing)",
              f"Machine: {platform.platform()} (for reading; each source names its own). "
              f"The deployable stack: {STACK}, the simulated tracker and operator. "
-             f"{limits_sentence(fig['wire_speed_limit'])} Balance: met where the "
+             f"{limits_sentence(fig['wire_speed_limit'])} "
+             f"{back_up_sentence(fig['back_up'])} Balance: met where the "
              "paired difference's 95 % interval reaches zero or below.", "", *table(fig), "",
              f"Sources, under `{a.results}/`: {src}."]
     write_report(a.out, "targets", "\n".join(lines),

@@ -448,7 +448,8 @@ def video(policy: Controller, seed: int, goal, tracker: Tracker, out: Path,
                f"goal ({goal[0] * 100:.0f}, {goal[1] * 100:+.0f}) cm, "
                f"{dist * 100:.1f} cm away", fill="white")
         d.text((6, 22), f"command: forward {fwd * 100:.2f} cm/s, yaw rate {yaw:+.3f} rad/s"
-               + ("  (stop)" if fwd == 0 and yaw == 0 else ""), fill="white")
+               + ("  (stop)" if fwd == 0 and yaw == 0 else
+                  "  (backing up)" if back_up is not None and fwd == 0 else ""), fill="white")
         frames.append(np.asarray(img))
 
     inside, settled = np.zeros(1), np.full(1, np.nan)
