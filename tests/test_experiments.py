@@ -1521,6 +1521,10 @@ def _targets_tree(root: Path) -> None:
     put("walk", 1, {"robots": [walk_row(0.02, 0.4, None), walk_row(0.03, 0.3, 6.0, True)]})
     put("perfect_tracker", 0, {"robots": [{"error_m": 0.04}]})
     put("perfect_tracker", 1, {"robots": [{"error_m": 0.02}]})
+    put("mocap", 0, {"robots": [{"error_m": 0.01}, {"error_m": 0.05}],
+                     "tracker": {"rate_hz": 50.0, "latency_s": 0.01, "position_noise_m": 0.001,
+                                 "yaw_noise_rad": 0.005}})
+    put("mocap", 1, {"robots": [{"error_m": 0.02}]})
     put("oracle", 0, {"robots": [{"error_m": 0.029}, {"error_m": 0.031}]})
     put("oracle", 1, {"robots": [{"error_m": 0.01}, {"error_m": 0.02}]})
     put("oracle_heading", 0, {"robots": [{"error_m": 0.01, "heading_error_rad": 0.1},
@@ -1561,19 +1565,22 @@ def _targets_tree(root: Path) -> None:
 
 def test_goal_targets_reads_each_figure_from_its_source(tmp_path):
     """On a made-up tree: 3 of 4 walks within 3 cm (heading 0.3 over those), 1 of 2 under
-    the perfect tracker, 3 of 4 oracle stops, the room ruling out 1 of 3 bearings (more
-    than 0.05 rad outside), a spin ending 3 of 4 within 0.05 rad, the path speed 4 cm/s
-    against 1, one fall, the worst bins (0.5 over the forward range, 0.3 over the yaw
-    range), roll paired -0.1 (met), drag +0 (met), the balance bound's paired figures and
-    tracking errors (the command policy beside it left out), 1 of 2 over the bus within
-    1 cm, one motor left on."""
+    the perfect tracker, 2 of 3 under motion capture, 3 of 4 oracle stops, the room ruling
+    out 1 of 3 bearings (more than 0.05 rad outside), a spin ending 3 of 4 within 0.05
+    rad, the path speed 4 cm/s against 1, one fall, the worst bins (0.5 over the forward
+    range, 0.3 over the yaw range), roll paired -0.1 (met), drag +0 (met), the balance
+    bound's paired figures and tracking errors (the command policy beside it left out), 1
+    of 2 over the bus within 1 cm, one motor left on."""
     from rwd_env.experiments.goal_targets import figures
 
     _targets_tree(tmp_path)
     f = figures(tmp_path)
     assert f["within_3cm"] == {"robots": 4, "ended": 3, "oracle_robots": 4, "oracle_ended": 3,
-                               "perfect_robots": 2, "perfect_ended": 1, "bound_robots": 2,
-                               "bound_ended": 1}
+                               "perfect_robots": 2, "perfect_ended": 1, "mocap_robots": 3,
+                               "mocap_ended": 2, "mocap_tracker": {
+                                   "rate_hz": 50.0, "latency_s": 0.01,
+                                   "position_noise_m": 0.001, "yaw_noise_rad": 0.005},
+                               "bound_robots": 2, "bound_ended": 1}
     assert f["heading_error_rad"]["walk"] == pytest.approx(0.3)
     assert (f["heading_error_rad"]["oracle"], f["heading_error_rad"]["bound"]) == (0.1, 0.5)
     h = f["heading_error_rad"]
@@ -1639,6 +1646,8 @@ def test_goal_targets_reads_each_sources_back_up_and_marks_the_true_state_walks_
     md = (tmp_path / "out" / "targets.md").read_text()
     assert "(a perfect tracker, without `--back-up`)" in md
     assert "stop oracle without `--back-up` 3 of 4" in md
+    assert "with a motion-capture tracker (50 Hz, 10 ms, 1 mm, 0.005 rad), deployable, 2 of " \
+        "3 (66.7%)" in md
     _edit_source(tmp_path, "walk", lambda d: d.update(back_up=None), 1)
     with pytest.raises(ValueError, match="walk: its files backed up differently"):
         gt.figures(tmp_path)

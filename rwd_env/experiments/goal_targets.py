@@ -13,10 +13,11 @@ true state reaches (the stop oracle, ``stop_oracle``; the steering bound,
   and 900100+): the share within 3 cm, the heading error of the robots that ended there,
   the speed along the path against the open loop's, falls; the same walk with a perfect
   tracker (the true pose every control step, ``goal_walk --tracker-hz 50
-  --tracker-latency 0 --tracker-noise 0 --tracker-yaw-noise 0``) and with the stop oracle,
-  both under the stack's wire speed limit and without ``--back-up``, as the steering
-  bound's goal walk (``goal_walk --mpc --wire-speed-limit``: it plans its own wire
-  commands under the same limit);
+  --tracker-latency 0 --tracker-noise 0 --tracker-yaw-noise 0``) and with a
+  motion-capture system's reports (50 Hz, 10 ms, 1 mm, 0.005 rad: deployable, not the true
+  state), both as the stack walks; with the stop oracle, under the stack's wire speed
+  limit and without ``--back-up``, as the steering bound's goal walk (``goal_walk --mpc
+  --wire-speed-limit``: it plans its own wire commands under the same limit);
 - fixed commands (``command_tracking``): the worst bin's RMS error over the command range;
 - balance under the env's random commands (``training/evaluate.py``, the same test seeds):
   roll, pitch and swing-drag paired against ``policies/floor``; beside it the balance
@@ -52,8 +53,11 @@ SOURCES = {
     "oracle": ("goal_walk/wire_limit/test/stop_oracle/stop_oracle.json",
                "goal_walk/wire_limit/test/more/stop_oracle/stop_oracle.json"),
     "oracle_heading": ("goal_walk/wire_limit/test/stop_oracle/heading/stop_oracle.json",),
-    "perfect_tracker": ("goal_walk/wire_limit/test/perfect/goal_walk.json",
-                        "goal_walk/wire_limit/test/more/perfect/goal_walk.json"),
+    "perfect_tracker": ("goal_walk/back_up/test/perfect/goal_walk.json",
+                        "goal_walk/back_up/test/more/perfect/goal_walk.json"),
+    # the stack's walk with a motion-capture system's reports instead of the camera's
+    "mocap": ("goal_walk/back_up/test/mocap/goal_walk.json",
+              "goal_walk/back_up/test/more/mocap/goal_walk.json"),
     "bound": ("goal_walk/wire_limit/test/bound/goal_walk.json",),
     "tracking": ("goal_walk/wire_limit/test/tracking/command_tracking.json",),
     "bound_tracking": ("goal_walk/wire_limit/test/bound/command_tracking.json",),
@@ -185,6 +189,8 @@ def figures(root: Path) -> dict:
     oracle = [r for o in runs["oracle"] for r in o["robots"]]
     o_err = np.array([r["error_m"] for r in oracle])
     perfect = np.array([r["error_m"] for w in runs["perfect_tracker"] for r in w["robots"]])
+    mocap = np.array([r["error_m"] for w in runs["mocap"] for r in w["robots"]])
+    mocap_tracker = runs["mocap"][0].get("tracker", {})
     (oh,) = runs["oracle_heading"]
     oh_rows = [r for r in oh["robots"] if r["error_m"] <= ARRIVED_M]
     (bound,) = runs["bound"]
@@ -234,6 +240,8 @@ def figures(root: Path) -> dict:
                        "oracle_ended": int((o_err <= ARRIVED_M).sum()),
                        "perfect_robots": len(perfect),
                        "perfect_ended": int((perfect <= ARRIVED_M).sum()),
+                       "mocap_robots": len(mocap), "mocap_ended": int((mocap <= ARRIVED_M).sum()),
+                       "mocap_tracker": mocap_tracker,
                        "bound_robots": len(b), "bound_ended": int((b_err <= ARRIVED_M).sum())},
         "heading_error_rad": {"walk": summary["heading_error_rad"], "arrived": int(ended.sum()),
                               "oracle": float(np.mean([r["heading_error_rad"] for r in oh_rows])),
@@ -263,6 +271,16 @@ def figures(root: Path) -> dict:
     }
 
 
+def mocap_label(w: dict) -> str:
+    """The 3 cm row's clause on the walk with a motion-capture tracker (not the true state:
+    a deployable tracker better than the camera)."""
+    t = w.get("mocap_tracker") or {}
+    spec = (f" ({t['rate_hz']:g} Hz, {t['latency_s'] * 1e3:g} ms, "
+            f"{t['position_noise_m'] * 1e3:g} mm, {t['yaw_noise_rad']:g} rad)") if t else ""
+    return (f"with a motion-capture tracker{spec}, deployable, {w['mocap_ended']} of "
+            f"{w['mocap_robots']} ({w['mocap_ended'] / w['mocap_robots']:.1%})")
+
+
 def table(fig: dict) -> list[str]:
     """The markdown table of ``figures``."""
     w, h, s, f = fig["within_3cm"], fig["heading_error_rad"], fig["speed_ratio"], fig["falls"]
@@ -281,10 +299,11 @@ def table(fig: dict) -> list[str]:
         f"| >= 90 % of the goals within 3 cm | {w['ended']} of {w['robots']} "
         f"({share:.1%}) | {met(share >= 0.9)} | the operator on the true pose (a perfect "
         f"tracker{unlike('perfect_tracker')}) {w['perfect_ended']} of {w['perfect_robots']} "
-        f"({w['perfect_ended'] / w['perfect_robots']:.1%}); stop oracle"
+        f"({w['perfect_ended'] / w['perfect_robots']:.1%}); {mocap_label(w)}; stop oracle"
         f"{unlike('oracle').replace(',', '')} {w['oracle_ended']} of "
         f"{w['oracle_robots']} ({w['oracle_ended'] / w['oracle_robots']:.1%}); steering bound "
-        f"{w['bound_ended']} of {w['bound_robots']} | `walk`, `perfect_tracker`, `oracle`, "
+        f"{w['bound_ended']} of {w['bound_robots']} | `walk`, `perfect_tracker`, `mocap`, "
+        f"`oracle`, "
         f"`bound` |",
         f"| heading error at the goal <= 0.05 rad (the robots that ended within 3 cm) | "
         f"{h['walk']:.3f} rad ({h['arrived']} robots) | {met(h['walk'] <= 0.05)} | stop "
