@@ -1377,6 +1377,30 @@ def test_stop_oracle_writes_its_report_with_the_command(tmp_path):
     assert (tmp_path / "stop_oracle.png").stat().st_size > 0
 
 
+def test_stop_oracle_back_up_reaches_both_walks_and_its_report(tmp_path, monkeypatch):
+    """--back-up 0.5: the plain walk and the oracle's walk are both run with back_up 0.5
+    (the oracle's controller sets the env's key); the command and the JSON carry it."""
+    from rwd_env.experiments import goal_walk as gw
+    from rwd_env.experiments import stop_oracle as so
+
+    seen, env_run = [], gw.run
+
+    def spy(*args, **kw):
+        seen.append(kw.get("back_up"))
+        res = env_run(*args, **kw)
+        seen.append(res["steered"].env_kwargs().get("back_up"))
+        return res
+
+    monkeypatch.setattr(gw, "run", spy)
+    so.main(["--policy", str(REPO / "policies" / "floor_command_goal"), "--robots", "2",
+             "--seconds", "0.1", "--clock-floor", "0.5", "--back-up", "0.5", "--out",
+             str(tmp_path)])
+    assert seen == [0.5] * 4
+    res = json.loads((tmp_path / "stop_oracle.json").read_text())
+    assert res["back_up"] == 0.5 and "--clock-floor 0.5 --back-up 0.5 --within" in \
+        res["command"]
+
+
 def test_stop_oracle_copies_of_a_wire_limited_policy_carry_its_limit():
     """Under a wire speed limit tight enough to act (1 mm/s), the walks differ from the
     unlimited ones, and each stopped copy still stands where its robot does a horizon

@@ -15,8 +15,8 @@ true state reaches (the stop oracle, ``stop_oracle``; the steering bound,
   tracker (the true pose every control step, ``goal_walk --tracker-hz 50
   --tracker-latency 0 --tracker-noise 0 --tracker-yaw-noise 0``) and with a
   motion-capture system's reports (50 Hz, 10 ms, 1 mm, 0.005 rad: deployable, not the true
-  state), both as the stack walks; with the stop oracle, under the stack's wire speed
-  limit and without ``--back-up``, as the steering bound's goal walk (``goal_walk --mpc
+  state), and with the stop oracle, all as the stack walks; the stop oracle with a heading
+  tolerance without ``--back-up``; the steering bound's goal walk (``goal_walk --mpc
   --wire-speed-limit``: it plans its own wire commands under the same limit);
 - fixed commands (``command_tracking``): the worst bin's RMS error over the command range;
 - balance under the env's random commands (``training/evaluate.py``, the same test seeds):
@@ -50,8 +50,8 @@ from rwd_env.operator import ARRIVED_M
 SOURCES = {
     "walk": ("goal_walk/back_up/test/goal_walk.json",
              "goal_walk/back_up/test/more/goal_walk.json"),
-    "oracle": ("goal_walk/wire_limit/test/stop_oracle/stop_oracle.json",
-               "goal_walk/wire_limit/test/more/stop_oracle/stop_oracle.json"),
+    "oracle": ("goal_walk/back_up/test/stop_oracle/stop_oracle.json",
+               "goal_walk/back_up/test/more/stop_oracle/stop_oracle.json"),
     "oracle_heading": ("goal_walk/wire_limit/test/stop_oracle/heading/stop_oracle.json",),
     "perfect_tracker": ("goal_walk/back_up/test/perfect/goal_walk.json",
                         "goal_walk/back_up/test/more/perfect/goal_walk.json"),

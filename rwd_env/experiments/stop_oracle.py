@@ -71,7 +71,7 @@ class StopOracle(gw.SteeredController):
                  clock_floor: float | None = None, stop_hold: bool = True, *,
                  within: float = WITHIN_M, tol: float = TOL_M,
                  horizon: int = int(round(gw.SETTLE_S / CONTROL_DT)), every: int = EVERY,
-                 heading_tol: float | None = None):
+                 heading_tol: float | None = None, back_up: float | None = None):
         if not stop_hold:
             raise ValueError("the stop oracle times the held stop: stop_hold must be True")
         for name, v in (("within", within), ("tol", tol)):
@@ -86,7 +86,7 @@ class StopOracle(gw.SteeredController):
                 raise ValueError(f"{name} must be a whole number of control steps >= 1, "
                                  f"got {v!r}")
         super().__init__(policy, goals, tracker, seed, stop_radius, operator, clock_floor,
-                         True)
+                         True, back_up)
         self.within, self.tol, self.horizon, self.every = float(within), float(tol), \
             horizon, every
         self.heading_tol = None if heading_tol is None else float(heading_tol)
@@ -158,12 +158,14 @@ class StopOracle(gw.SteeredController):
 def run(policy: Controller, robots: int, seed: int, goal_seed: int, tracker: Tracker,
         steps: int = gw.STEPS, clock_floor: float | None = None, within: float = WITHIN_M,
         tol: float = TOL_M, horizon: int | None = None, every: int = EVERY,
-        linger: float = 0.0, heading_tol: float | None = None) -> dict:
+        linger: float = 0.0, heading_tol: float | None = None,
+        back_up: float | None = None) -> dict:
     """The goal walk of ``policy`` with the held stop (``goal_walk.run``'s robots, goals
     and tracker for these arguments; ``linger`` s past settling as there) twice: plainly,
     and with the stop oracle, whose copies run ``horizon`` steps (None: the goal walk's
     ``SETTLE_S`` + ``linger``, when a settled walk's end is measured; ``heading_tol``:
-    ``StopOracle``'s). Returns
+    ``StopOracle``'s; ``back_up``: both walks back up at a turn on the spot,
+    ``goal_walk.run``'s). Returns
     ``{"plain": goal_walk.run's result, "oracle": its result, "robots": per robot the
     oracle's stop (``stopped``, ``stop_s``, ``predicted_m`` its copy's distance to the goal,
     ``checked_m`` the robot's torso from its copy's at the horizon; ``end`` (m, start
@@ -172,7 +174,7 @@ def run(policy: Controller, robots: int, seed: int, goal_seed: int, tracker: Tra
     if horizon is None:  # judged when the goal walk's robots are: SETTLE_S + linger
         horizon = int(round((gw.SETTLE_S + linger) / CONTROL_DT))
     kw = {"steps": steps, "clock_floor": clock_floor, "stop_hold": True, "open_loop": False,
-          "linger": linger}
+          "linger": linger, "back_up": back_up}
     plain = gw.run(policy, robots, seed, goal_seed, tracker, **kw)
     oracle = functools.partial(StopOracle, within=within, tol=tol, horizon=horizon,
                                every=every, heading_tol=heading_tol)
@@ -308,6 +310,9 @@ def main(argv=None) -> int:
                     help="both walks and the oracle's copies: each wire command moves at most "
                          "this far a second from the last (goal_walk --wire-speed-limit), "
                          "replacing the policy's own")
+    ap.add_argument("--back-up", type=float, default=None, metavar="TURN",
+                    help="both walks: a turn on the spot walks the gait backward with this "
+                         "turn input (goal_walk --back-up)")
     ap.add_argument("--seconds", type=float, default=gw.STEPS * CONTROL_DT,
                     help="the longest walk, s")
     ap.add_argument("--out", type=Path, default=Path("results/goal_walk/stop_oracle"))
@@ -331,15 +336,15 @@ def main(argv=None) -> int:
             policy = WireSpeedLimited(policy, a.wire_speed_limit)
         res = run(policy, a.robots, a.seed, a.goal_seed, Tracker(),
                   int(round(a.seconds / CONTROL_DT)), a.clock_floor, a.within, a.tol, horizon,
-                  a.every, a.linger, a.heading_tol)
+                  a.every, a.linger, a.heading_tol, a.back_up)
     except ValueError as e:
         ap.error(str(e))
     secs = time.time() - t0
     fig = summarise(res)
     cmd = (f"python -m rwd_env.experiments.stop_oracle --policy {a.policy.as_posix()} "
            f"--robots {a.robots} --seed {a.seed} --goal-seed {a.goal_seed}"
-           f"{gw.clock_floor_flag(a.clock_floor)}{gw.wire_speed_flag(a.wire_speed_limit)}"
-           f" --within {a.within:g} --tol {a.tol:g}"
+           f"{gw.clock_floor_flag(a.clock_floor)}{gw.back_up_flag(a.back_up)}"
+           f"{gw.wire_speed_flag(a.wire_speed_limit)} --within {a.within:g} --tol {a.tol:g}"
            f"{'' if a.heading_tol is None else f' --heading-tol {a.heading_tol:g}'} "
            f"--horizon {a.horizon:g} --every {a.every} --seconds {a.seconds:g}"
            f"{f' --linger {a.linger:g}' if a.linger else ''} "
@@ -355,7 +360,8 @@ def main(argv=None) -> int:
         f"`goal_walk` draws them), the goal walk's tracker and operator, walks up to "
         f"{a.seconds:g} s, the wires held at a zero command (`--stop-hold`)"
         f"{gw.stop_hold_note(False, a.linger)}"
-        f"{gw.clock_floor_note(a.clock_floor)}{gw.wire_speed_note(gw.wire_limit(policy))}"
+        f"{gw.clock_floor_note(a.clock_floor)}{gw.back_up_note(a.back_up)}"
+        f"{gw.wire_speed_note(gw.wire_limit(policy))}"
         f". The oracle: while a robot is within "
         f"{100 * a.within:g} cm of its goal, every {a.every} control steps a copy of it "
         f"(true physics and state) is stopped and run {a.horizon:g} s on; the first stop "
@@ -405,6 +411,8 @@ def main(argv=None) -> int:
                   "horizon_s": a.horizon, "every": a.every, "walk_s": a.seconds,
                   "linger_s": a.linger,
                   "goal_seed": a.goal_seed, "copy_steps": res["copy_steps"], "figures": fig,
+                  # present only for walks that back up, so earlier reports stay current
+                  **({} if a.back_up is None else {"back_up": a.back_up}),
                   # present only for walks under a limit, so earlier reports stay current
                   **({} if gw.wire_limit(policy) is None else
                      {"wire_speed_limit": gw.wire_limit(policy)}),
