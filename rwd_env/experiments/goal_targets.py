@@ -89,38 +89,47 @@ def _load(root: Path, key: str) -> list[dict]:
     return out
 
 
+def _setting_of(run: dict, key: str, flag: str) -> float | None:
+    """One run's numeric setting: its JSON's ``key`` (the runs that record it), else the
+    value after ``flag`` in its command, else None (not set)."""
+    if run.get(key) is not None:
+        return float(run[key])
+    m = re.search(rf"{flag} (\S+)", run.get("command", ""))
+    return None if m is None else float(m.group(1))
+
+
+def _per_source(runs: dict[str, list[dict]], of, differ: str) -> dict[str, float | None]:
+    """Per source of ``runs`` the setting ``of(run)`` its runs share; refused, with
+    ``differ`` saying how, where a source's files disagree."""
+    out = {}
+    for key, rels in SOURCES.items():
+        got = [of(run) for run in runs[key]]
+        if len(set(got)) > 1:
+            raise ValueError(f"{key}: its files {differ} "
+                             f"({', '.join(f'{r}: {g}' for r, g in zip(rels, got, strict=True))})"
+                             f"; a target read from them would mix two stacks")
+        out[key] = got[0]
+    return out
+
+
 def wire_limit_of(run: dict) -> float | None:
     """m/s: the wire speed limit one source's run walked under: its JSON's
     ``wire_speed_limit`` (the walks that record it), else its command's
     ``--wire-speed-limit`` (``training/evaluate.py``'s), else None (none)."""
-    if run.get("wire_speed_limit") is not None:
-        return float(run["wire_speed_limit"])
-    m = re.search(r"--wire-speed-limit (\S+)", run.get("command", ""))
-    return None if m is None else float(m.group(1))
+    return _setting_of(run, "wire_speed_limit", "--wire-speed-limit")
 
 
 def back_up_of(run: dict) -> float | None:
     """The turn input one source's run backed up with at a turn on the spot: its JSON's
     ``back_up`` (``goal_walk``, ``goal_bus``), else its command's ``--back-up``, else None
     (it did not back up)."""
-    if run.get("back_up") is not None:
-        return float(run["back_up"])
-    m = re.search(r"--back-up (\S+)", run.get("command", ""))
-    return None if m is None else float(m.group(1))
+    return _setting_of(run, "back_up", "--back-up")
 
 
 def back_ups(runs: dict[str, list[dict]]) -> dict[str, float | None]:
     """Per source of ``runs`` the ``back_up`` its runs walked with (None: none); refused
     where a source's files differ."""
-    out = {}
-    for key, rels in SOURCES.items():
-        got = [back_up_of(run) for run in runs[key]]
-        if len(set(got)) > 1:
-            raise ValueError(f"{key}: its files backed up differently "
-                             f"({', '.join(f'{r}: {g}' for r, g in zip(rels, got, strict=True))})"
-                             f"; a target read from them would mix two stacks")
-        out[key] = got[0]
-    return out
+    return _per_source(runs, back_up_of, "backed up differently")
 
 
 def back_up_sentence(backs: dict[str, float | None]) -> str:
@@ -144,15 +153,7 @@ def load_sources(root: Path) -> dict[str, list[dict]]:
 def wire_limits(runs: dict[str, list[dict]]) -> dict[str, float | None]:
     """Per source of ``runs`` (``load_sources``) the wire speed limit its runs walked under
     (m/s; None: none); refused where a source's files ran under different limits."""
-    out = {}
-    for key, rels in SOURCES.items():
-        got = [wire_limit_of(run) for run in runs[key]]
-        if len(set(got)) > 1:
-            raise ValueError(f"{key}: its files ran under different wire speed limits "
-                             f"({', '.join(f'{r}: {g}' for r, g in zip(rels, got, strict=True))})"
-                             f"; a target read from them would mix two stacks")
-        out[key] = got[0]
-    return out
+    return _per_source(runs, wire_limit_of, "ran under different wire speed limits")
 
 
 def limits_sentence(limits: dict[str, float | None]) -> str:
