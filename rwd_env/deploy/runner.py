@@ -143,6 +143,15 @@ class PolicyController:
         return self.session.run(None, {"observation": obs[None].astype(np.float32)})[0][0]
 
 
+def _with_key(cfg: EnvConfig, flag: str, **key) -> EnvConfig:
+    """``cfg`` with the contract key a runner flag sets; a value the contract refuses is
+    a ``PolicyMismatch`` naming ``flag``."""
+    try:
+        return replace(cfg, **key)
+    except ValueError as e:
+        raise PolicyMismatch(f"{flag}: {e}") from e
+
+
 class Runner:
     """One run of the gait (open loop or policy) on a bus; always ends with torque off."""
 
@@ -233,28 +242,20 @@ class Runner:
         if stop_hold:
             if commands is None:
                 raise PolicyMismatch("--stop-hold holds a policy walking to --commands")
-            try:
-                self.env_cfg = replace(self.env_cfg, stop_hold=True)
-            except ValueError as e:
-                raise PolicyMismatch(f"--stop-hold: {e}") from e
+            self.env_cfg = _with_key(self.env_cfg, "--stop-hold", stop_hold=True)
         # a command to turn on the spot walks the gait backward, steered by this turn input
         # (EnvConfig.back_up, as goal_walk --back-up): the contract's key, which the action
         # mapping applies
         if back_up is not None:
             if commands is None:
                 raise PolicyMismatch("--back-up backs up a policy walking to --commands")
-            try:
-                self.env_cfg = replace(self.env_cfg, back_up=back_up)
-            except ValueError as e:
-                raise PolicyMismatch(f"--back-up: {e}") from e
+            self.env_cfg = _with_key(self.env_cfg, "--back-up", back_up=back_up)
         # each wire command moved at most this far a second from the last (m/s), as the env
         # moves it (EnvConfig.wire_speed_limit, rwd_env.envs.action.wire_speed): the
         # contract's key, which the action mapping applies; the flag replaces the policy's
         if wire_speed_limit is not None:
-            try:
-                self.env_cfg = replace(self.env_cfg, wire_speed_limit=wire_speed_limit)
-            except ValueError as e:
-                raise PolicyMismatch(f"--wire-speed-limit: {e}") from e
+            self.env_cfg = _with_key(self.env_cfg, "--wire-speed-limit",
+                                     wire_speed_limit=wire_speed_limit)
         self.command_log: list[list[float]] = []  # the command of each gait cycle
         self.dry_run, self.pace = dry_run, pace
         self.log_path = Path(log_path) if log_path else None
