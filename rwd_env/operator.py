@@ -142,6 +142,9 @@ class GoalOperator:
     stop_radius: float = 0.02  # m
     heading: float | None = None  # rad: hold it near the goal; None: the bearing only
     ramp_to_stop: bool = False  # the forward command reaches zero at stop_radius
+    # chosen on the 200 validation goals of the backing stack (results/goal_walk/
+    # stop_behind/val/): 0 (off), 2.5, 3, 4 and 5 cm
+    stop_behind: float = 0.0  # m: a goal this near and behind stops the robot; 0: off
 
     def __post_init__(self) -> None:
         g = tuple(float(v) for v in self.goal)
@@ -158,6 +161,9 @@ class GoalOperator:
                                              and math.isfinite(self.heading)):
             raise ValueError(f"heading must be None or a finite angle in rad, got "
                              f"{self.heading!r}")
+        if not (isinstance(self.stop_behind, int | float) and math.isfinite(self.stop_behind)
+                and 0 <= self.stop_behind <= 1.0):
+            raise ValueError(f"stop_behind must be in [0, 1] m, got {self.stop_behind!r}")
         if not isinstance(self.ramp_to_stop, bool):
             raise ValueError(f"ramp_to_stop must be True or False, got {self.ramp_to_stop!r}")
 
@@ -174,7 +180,8 @@ class GoalOperator:
         return goal_commands(np.asarray(self.goal, dtype=float)[None], p, self.forward_max,
                              self.yaw_rate_max, None if self.heading is None else
                              np.asarray([self.heading], dtype=float), self.yaw_gain,
-                             self.slow_radius, self.stop_radius, self.ramp_to_stop)
+                             self.slow_radius, self.stop_radius, self.ramp_to_stop,
+                             self.stop_behind)
 
 
 def goal_commands(goals: np.ndarray, poses: np.ndarray, forward_max: float,
@@ -182,11 +189,13 @@ def goal_commands(goals: np.ndarray, poses: np.ndarray, forward_max: float,
                   yaw_gain: float = GoalOperator.yaw_gain,
                   slow_radius: float = GoalOperator.slow_radius,
                   stop_radius: float = GoalOperator.stop_radius,
-                  ramp_to_stop: bool = GoalOperator.ramp_to_stop) -> np.ndarray:
+                  ramp_to_stop: bool = GoalOperator.ramp_to_stop,
+                  stop_behind: float = GoalOperator.stop_behind) -> np.ndarray:
     """``GoalOperator``'s law for n robots at once: (n, 2) commands (forward m/s, yaw rate
     rad/s) from poses (n, 3: x, y m, yaw rad) toward ``goals`` (n, 2) m, arriving with
-    ``headings`` (n,) rad (None: the bearing only); ``goals`` and ``headings`` of one row
-    apply to every pose. The env's goal episodes (``EnvConfig.command_goal_probability``)
+    ``headings`` (n,) rad (None: the bearing only), stopped inside ``stop_radius`` and, with
+    the goal more than 90 degrees off, inside ``stop_behind``; ``goals`` and ``headings``
+    of one row apply to every pose. The env's goal episodes (``EnvConfig.command_goal_probability``)
     steer with it, on the true pose or on the tracker's reports
     (``EnvConfig.command_goal_tracker``)."""
     p = np.asarray(poses, dtype=float)
@@ -201,5 +210,6 @@ def goal_commands(goals: np.ndarray, poses: np.ndarray, forward_max: float,
     slowing = np.clip((d - stop_radius) / (slow_radius - stop_radius), 0.0, 1.0) \
         if ramp_to_stop else near
     fwd = forward_max * np.maximum(np.cos(err), 0.0) * slowing
-    arrived = d <= stop_radius
+    # passed: the goal lies behind, this near (its closest approach is behind it)
+    arrived = (d <= stop_radius) | ((d <= stop_behind) & (np.abs(err) > np.pi / 2))
     return np.stack([np.where(arrived, 0.0, fwd), np.where(arrived, 0.0, yaw)], axis=1)

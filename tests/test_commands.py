@@ -95,9 +95,33 @@ def test_operator_with_a_heading_turns_to_it_near_the_goal_and_to_the_goal_far_a
     assert f == without.command(pose)[0, 0]
 
 
+def test_operator_stops_near_a_goal_it_has_passed():
+    """stop_behind 3 cm: the goal 2.5 cm behind stops the robot (where the plain law asks
+    for a turn on the spot, a back-up under back_up); 3.5 cm behind, or 2.5 cm ahead, or
+    2.5 cm off at 89 degrees, the plain law's command."""
+    kw = dict(goal=(0.0, 0.0), forward_max=FMAX, yaw_rate_max=YMAX)
+    sb, plain = GoalOperator(stop_behind=0.03, **kw), GoalOperator(**kw)
+    behind = [0.025, 0.0, 0.0]  # facing +x with the goal at -x: 180 degrees off
+    np.testing.assert_array_equal(sb.command(behind), [[0.0, 0.0]])
+    assert plain.command(behind)[0, 0] == 0.0 and plain.command(behind)[0, 1] != 0.0
+    side = [-0.025 * np.cos(np.radians(89)), -0.025 * np.sin(np.radians(89)), 0.0]
+    for pose in ([0.035, 0.0, 0.0], [-0.025, 0.0, 0.0], side):
+        np.testing.assert_array_equal(sb.command(pose), plain.command(pose))
+        assert np.any(sb.command(pose) != 0.0)
+
+
+def test_operator_without_stop_behind_is_the_plain_law():
+    """stop_behind 0 (the default) changes no command, behind the robot or ahead."""
+    kw = dict(goal=(0.0, 0.0), forward_max=FMAX, yaw_rate_max=YMAX)
+    poses = np.random.default_rng(3).uniform([-0.1, -0.1, -np.pi], [0.1, 0.1, np.pi], (50, 3))
+    np.testing.assert_array_equal(GoalOperator(stop_behind=0.0, **kw).command(poses),
+                                  GoalOperator(**kw).command(poses))
+
+
 @pytest.mark.parametrize("bad", [dict(goal=(np.nan, 0.0)), dict(forward_max=0.0),
                                  dict(stop_radius=0.2), dict(heading=np.inf),
-                                 dict(ramp_to_stop=1)])
+                                 dict(ramp_to_stop=1), dict(stop_behind=-0.01),
+                                 dict(stop_behind=np.nan), dict(stop_behind=2.0)])
 def test_operator_refuses_bad_settings_by_name(bad):
     kw = dict(goal=(0.0, 0.0), forward_max=FMAX, yaw_rate_max=YMAX) | bad
     with pytest.raises(ValueError, match=next(iter(bad))):

@@ -276,6 +276,37 @@ def test_goal_walk_back_up_sets_the_envs_key_and_is_in_its_command_and_json(tmp_
         (tmp_path / "goal_walk.md").read_text()
 
 
+def test_goal_walk_stop_behind_reaches_every_operator_and_its_report(tmp_path, monkeypatch):
+    """--stop-behind 0.03: each robot's GoalOperator stops at a passed goal that near; the
+    flag is in the report's command, its clause in the md and the value in the JSON's
+    operator, which a walk without it leaves out; a bad value is refused by name."""
+    from rwd_env.experiments import goal_walk as gw
+
+    ops, env_run = [], gw.run
+
+    def spy(*args, **kw):
+        res = env_run(*args, **kw)
+        ops.append([op.stop_behind for op in res["steered"].ops])
+        return res
+
+    monkeypatch.setattr(gw, "run", spy)
+    pdir = REPO / "policies" / "floor_command_goal"
+    for extra, out in ((["--stop-behind", "0.03"], tmp_path / "sb"), ([], tmp_path / "off")):
+        gw.main(["--policy", str(pdir), "--robots", "2", "--seconds", "0.1", *extra,
+                 "--out", str(out)])
+    assert ops == [[0.03, 0.03], [0.0, 0.0]]
+    res = json.loads((tmp_path / "sb" / "goal_walk.json").read_text())
+    assert res["operator"]["stop_behind"] == 0.03
+    assert " --stop-behind 0.03 --seconds 0.1 --out " in res["command"]
+    assert "and within 3 cm of a goal more than 90 degrees off its heading (`--stop-behind`" \
+        in (tmp_path / "sb" / "goal_walk.md").read_text()
+    off = json.loads((tmp_path / "off" / "goal_walk.json").read_text())
+    assert "stop_behind" not in off["operator"] and "--stop-behind" not in off["command"]
+    with pytest.raises(SystemExit):
+        gw.main(["--policy", str(pdir), "--robots", "2", "--stop-behind", "-1", "--out",
+                 str(tmp_path / "bad")])
+
+
 def test_goal_walk_wire_speed_limit_is_on_the_env_and_in_its_command_and_json(tmp_path):
     """--wire-speed-limit walks the policy as WireSpeedLimited (the env's
     wire_speed_limit); the flag is in the report's command, its sentence in the md and the
@@ -673,6 +704,18 @@ def test_goal_bus_operator_gains_reach_every_walks_operator(tmp_path, monkeypatc
     md = (out / "goal_bus.md").read_text()
     assert "(`--yaw-gain`, `--slow-radius`, as the runner's) turns at 2 rad/s" in md
     assert "slows the robot inside 8 cm" in md
+
+
+def test_goal_bus_stop_behind_reaches_every_walks_operator(tmp_path, monkeypatch):
+    """goal_bus --stop-behind 0.03: both env walks' operators and the runner's get it; the
+    JSON, the Regenerate line and the md say so."""
+    seen, d, out = _spied_goal_bus(tmp_path, monkeypatch, ["--stop-behind", "0.03"],
+                                   "operator", "operator")
+    assert seen == {"env": [{"stop_behind": 0.03}] * 2, "bus": [{"stop_behind": 0.03}]}
+    assert d["stop_behind"] == 0.03 and " --stop-behind 0.03 --out " in d["command"]
+    md = (out / "goal_bus.md").read_text()
+    assert "(`--stop-behind`, as the runner's)" in md
+    assert "within 3 cm of a goal more than 90 degrees off its heading" in md
 
 
 def test_goal_bus_ramp_to_stop_reaches_every_walks_operator(tmp_path, monkeypatch):
@@ -1399,6 +1442,29 @@ def test_stop_oracle_back_up_reaches_both_walks_and_its_report(tmp_path, monkeyp
     res = json.loads((tmp_path / "stop_oracle.json").read_text())
     assert res["back_up"] == 0.5 and "--clock-floor 0.5 --back-up 0.5 --within" in \
         res["command"]
+
+
+def test_stop_oracle_stop_behind_reaches_both_walks_and_its_report(tmp_path, monkeypatch):
+    """--stop-behind 0.03: the plain walk's and the oracle's operators both stop at a
+    passed goal that near; the command, the md and the JSON carry it."""
+    from rwd_env.experiments import goal_walk as gw
+    from rwd_env.experiments import stop_oracle as so
+
+    seen, env_run = [], gw.run
+
+    def spy(*args, **kw):
+        res = env_run(*args, **kw)
+        seen.append([op.stop_behind for op in res["steered"].ops])
+        return res
+
+    monkeypatch.setattr(gw, "run", spy)
+    so.main(["--policy", str(REPO / "policies" / "floor_command_goal"), "--robots", "2",
+             "--seconds", "0.1", "--stop-behind", "0.03", "--out", str(tmp_path)])
+    assert seen == [[0.03, 0.03]] * 2
+    res = json.loads((tmp_path / "stop_oracle.json").read_text())
+    assert res["stop_behind"] == 0.03 and " --stop-behind 0.03 --within" in res["command"]
+    assert "both operators also stop a robot within 3 cm of a goal" in \
+        (tmp_path / "stop_oracle.md").read_text()
 
 
 def test_stop_oracle_copies_of_a_wire_limited_policy_carry_its_limit():

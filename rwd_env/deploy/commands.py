@@ -280,7 +280,8 @@ class CommandGate:
                 "command_stale_events": self.stale_events}
 
 
-OPERATOR_SETTINGS = ("yaw_gain", "slow_radius")  # the runner's operator flags beside the ramp
+# the runner's operator flags beside the ramp
+OPERATOR_SETTINGS = ("yaw_gain", "slow_radius", "stop_behind")
 
 
 def command_gate(spec: str | None, goal, policy, ramp_to_stop: bool = False,
@@ -288,7 +289,8 @@ def command_gate(spec: str | None, goal, policy, ramp_to_stop: bool = False,
     """The runner's CommandGate for ``--commands spec`` (None without), in the ranges of
     ``policy`` (a PolicyController); ``goal`` (x, y) gives it the operator for poses
     (``GoalOperator``'s defaults; ``ramp_to_stop`` its ``ramp_to_stop``; ``operator``
-    its ``yaw_gain`` and ``slow_radius`` where given, ``--yaw-gain``, ``--slow-radius``)."""
+    its ``yaw_gain``, ``slow_radius`` and ``stop_behind`` where given, ``--yaw-gain``,
+    ``--slow-radius``, ``--stop-behind``)."""
     operator = {k: v for k, v in (operator or {}).items() if v is not None}
     unknown = set(operator) - set(OPERATOR_SETTINGS)
     if unknown:

@@ -216,10 +216,10 @@ class SteeredController(CommandedController):
         self.stop_radius = stop_radius
         self.operator = dict(operator or {})
         unknown = set(self.operator) - {"yaw_gain", "slow_radius", "forward_max",
-                                        "ramp_to_stop"}
+                                        "ramp_to_stop", "stop_behind"}
         if unknown:
             raise ValueError(f"operator settings must be among yaw_gain, slow_radius, "
-                             f"forward_max, ramp_to_stop, got {sorted(unknown)}")
+                             f"forward_max, ramp_to_stop, stop_behind, got {sorted(unknown)}")
 
     def bind(self, core) -> None:
         """Called before the robots are reset: their start is read at the first step."""
@@ -517,15 +517,28 @@ def tracker_flags(tracker: Tracker) -> str:
 
 
 def operator_flags(yaw_gain: float, slow_radius: float, stop_radius: float,
-                   ramp_to_stop: bool = False) -> str:
+                   ramp_to_stop: bool = False,
+                   stop_behind: float = GoalOperator.stop_behind) -> str:
     """The command line's operator flags for these settings: each one that is not
     ``GoalOperator``'s default, in the order --yaw-gain, --slow-radius, --stop-radius,
-    --ramp-to-stop."""
+    --ramp-to-stop, --stop-behind."""
     return "".join(f" --{flag} {v:g}" for flag, v, default in (
         ("yaw-gain", yaw_gain, GoalOperator.yaw_gain),
         ("slow-radius", slow_radius, GoalOperator.slow_radius),
         ("stop-radius", stop_radius, GoalOperator.stop_radius)) if v != default) \
-        + (" --ramp-to-stop" if ramp_to_stop else "")
+        + (" --ramp-to-stop" if ramp_to_stop else "") + stop_behind_flag(stop_behind)
+
+
+def stop_behind_flag(stop_behind: float) -> str:
+    """The command line's ``--stop-behind`` for this setting (empty where it is off)."""
+    return "" if stop_behind == GoalOperator.stop_behind else f" --stop-behind {stop_behind:g}"
+
+
+def stop_behind_note(stop_behind: float) -> str:
+    """The reports' sentence for ``GoalOperator.stop_behind`` (empty where it is off)."""
+    return ("" if stop_behind == GoalOperator.stop_behind else
+            f", and within {stop_behind * 100:g} cm of a goal more than 90 degrees off its "
+            f"heading (`--stop-behind`: it has passed it)")
 
 
 def clock_floor_flag(floor: float | None) -> str:
@@ -632,6 +645,10 @@ def main(argv=None) -> int:
     ap.add_argument("--ramp-to-stop", action="store_true",
                     help="the operator's forward command falls to zero at the stop radius "
                          "(GoalOperator.ramp_to_stop), not at the goal")
+    ap.add_argument("--stop-behind", type=float, default=GoalOperator.stop_behind,
+                    metavar="M", help="m: the operator also stops the robot this near a goal "
+                    "more than 90 degrees off its heading: it has passed it "
+                    "(GoalOperator.stop_behind; 0: off)")
     ap.add_argument("--clock-floor", type=float, default=None, metavar="SCALE",
                     help="the policy's gait clock runs at this walking scale or faster while "
                          "the operator asks it forward (rwd_env.envs.action.clock_floor)")
@@ -676,6 +693,8 @@ def main(argv=None) -> int:
     if not 0 <= a.stop_radius < a.slow_radius:
         ap.error(f"need --stop-radius in [0, {a.slow_radius:g}) m (inside the operator's "
                  f"slow radius), got {a.stop_radius}")
+    if not (math.isfinite(a.stop_behind) and 0 <= a.stop_behind <= 1.0):
+        ap.error(f"need --stop-behind in [0, 1] m (0: off), got {a.stop_behind}")
     if not (math.isfinite(a.linger) and a.linger >= 0):
         ap.error(f"need --linger >= 0 s, got {a.linger}")
     if not (math.isfinite(a.seconds) and a.seconds >= CONTROL_DT):
@@ -686,7 +705,7 @@ def main(argv=None) -> int:
                  "or --mpc")
     steps = int(round(a.seconds / CONTROL_DT))
     operator = {"yaw_gain": a.yaw_gain, "slow_radius": a.slow_radius,
-                "ramp_to_stop": a.ramp_to_stop}
+                "ramp_to_stop": a.ramp_to_stop, "stop_behind": a.stop_behind}
     try:
         tracker = Tracker(a.tracker_hz, a.tracker_latency, a.tracker_noise,
                           a.tracker_yaw_noise)
@@ -714,7 +733,8 @@ def main(argv=None) -> int:
     who = ("--steer-open-loop" if a.steer_open_loop else
            f"--mpc --samples {a.samples} --horizon {a.horizon}" if a.mpc else
            f"--policy {a.policy}")
-    flags = operator_flags(a.yaw_gain, a.slow_radius, a.stop_radius, a.ramp_to_stop) \
+    flags = operator_flags(a.yaw_gain, a.slow_radius, a.stop_radius, a.ramp_to_stop,
+                           a.stop_behind) \
         + clock_floor_flag(a.clock_floor) + (" --stop-hold" if a.stop_hold else "") \
         + back_up_flag(a.back_up) + wire_speed_flag(a.wire_speed_limit) \
         + (f" --linger {a.linger:g}" if a.linger else "") + tracker_flags(tracker)
@@ -746,7 +766,8 @@ def main(argv=None) -> int:
         f"turns at {a.yaw_gain:g} rad/s per rad of bearing error, slows the robot inside "
         f"{a.slow_radius * 100:g} cm"
         f"{' (to zero forward at the stop radius)' if a.ramp_to_stop else ''} and stops it "
-        f"within {a.stop_radius * 100:g} cm of its goal{clock_floor_note(a.clock_floor)}"
+        f"within {a.stop_radius * 100:g} cm of its goal{stop_behind_note(a.stop_behind)}"
+        f"{clock_floor_note(a.clock_floor)}"
         f"{stop_hold_note(a.stop_hold, a.linger)}{back_up_note(a.back_up)}"
         f"{wire_speed_note(wire_limit(ctrl))}.",
         "",
@@ -769,7 +790,10 @@ def main(argv=None) -> int:
                  {"command": cmd, "machine": platform.platform(), "robots": rows,
                   "room_m": res["room_m"], "goal_seed": a.goal_seed,
                   "tracker": dataclasses.asdict(tracker), "summary": fig,
-                  "operator": {**operator, "stop_radius": a.stop_radius},
+                  # stop_behind present only where it is on, so earlier reports stay current
+                  "operator": {**{k: v for k, v in operator.items() if k != "stop_behind"
+                                  or v != GoalOperator.stop_behind},
+                               "stop_radius": a.stop_radius},
                   "clock_floor": a.clock_floor, "stop_hold": a.stop_hold,
                   "linger_s": a.linger,
                   # present only for a walk that backs up, so earlier reports stay current

@@ -46,7 +46,7 @@ import numpy as np
 from rwd_env.evaluation import TEST_SEED, Controller, WireSpeedLimited, mean_ci, still_walking
 from rwd_env.experiments import goal_walk as gw
 from rwd_env.experiments.report import write_report
-from rwd_env.operator import Tracker, planar_pose, wrap
+from rwd_env.operator import GoalOperator, Tracker, planar_pose, wrap
 from rwd_env.params import CONTROL_DT
 
 WITHIN_M = 0.05  # m: the oracle looks for a stop this near the goal: where the operator slows
@@ -159,13 +159,13 @@ def run(policy: Controller, robots: int, seed: int, goal_seed: int, tracker: Tra
         steps: int = gw.STEPS, clock_floor: float | None = None, within: float = WITHIN_M,
         tol: float = TOL_M, horizon: int | None = None, every: int = EVERY,
         linger: float = 0.0, heading_tol: float | None = None,
-        back_up: float | None = None) -> dict:
+        back_up: float | None = None, stop_behind: float = GoalOperator.stop_behind) -> dict:
     """The goal walk of ``policy`` with the held stop (``goal_walk.run``'s robots, goals
     and tracker for these arguments; ``linger`` s past settling as there) twice: plainly,
     and with the stop oracle, whose copies run ``horizon`` steps (None: the goal walk's
     ``SETTLE_S`` + ``linger``, when a settled walk's end is measured; ``heading_tol``:
     ``StopOracle``'s; ``back_up``: both walks back up at a turn on the spot,
-    ``goal_walk.run``'s). Returns
+    ``goal_walk.run``'s; ``stop_behind``: both operators', ``GoalOperator``'s). Returns
     ``{"plain": goal_walk.run's result, "oracle": its result, "robots": per robot the
     oracle's stop (``stopped``, ``stop_s``, ``predicted_m`` its copy's distance to the goal,
     ``checked_m`` the robot's torso from its copy's at the horizon; ``end`` (m, start
@@ -174,7 +174,9 @@ def run(policy: Controller, robots: int, seed: int, goal_seed: int, tracker: Tra
     if horizon is None:  # judged when the goal walk's robots are: SETTLE_S + linger
         horizon = int(round((gw.SETTLE_S + linger) / CONTROL_DT))
     kw = {"steps": steps, "clock_floor": clock_floor, "stop_hold": True, "open_loop": False,
-          "linger": linger, "back_up": back_up}
+          "linger": linger, "back_up": back_up,
+          "operator": None if stop_behind == GoalOperator.stop_behind else
+          {"stop_behind": stop_behind}}
     plain = gw.run(policy, robots, seed, goal_seed, tracker, **kw)
     oracle = functools.partial(StopOracle, within=within, tol=tol, horizon=horizon,
                                every=every, heading_tol=heading_tol)
@@ -313,6 +315,9 @@ def main(argv=None) -> int:
     ap.add_argument("--back-up", type=float, default=None, metavar="TURN",
                     help="both walks: a turn on the spot walks the gait backward with this "
                          "turn input (goal_walk --back-up)")
+    ap.add_argument("--stop-behind", type=float, default=GoalOperator.stop_behind,
+                    metavar="M", help="both walks' operators also stop the robot this near "
+                    "a goal behind it (goal_walk --stop-behind)")
     ap.add_argument("--seconds", type=float, default=gw.STEPS * CONTROL_DT,
                     help="the longest walk, s")
     ap.add_argument("--out", type=Path, default=Path("results/goal_walk/stop_oracle"))
@@ -328,6 +333,8 @@ def main(argv=None) -> int:
                  f"{a.horizon}")
     if not (math.isfinite(a.seconds) and a.seconds >= CONTROL_DT):
         ap.error(f"--seconds must be at least one control step, got {a.seconds}")
+    if not (math.isfinite(a.stop_behind) and 0 <= a.stop_behind <= 1.0):
+        ap.error(f"--stop-behind must be in [0, 1] m (0: off), got {a.stop_behind}")
     horizon = int(round(a.horizon / CONTROL_DT))
     t0 = time.time()
     try:
@@ -336,7 +343,7 @@ def main(argv=None) -> int:
             policy = WireSpeedLimited(policy, a.wire_speed_limit)
         res = run(policy, a.robots, a.seed, a.goal_seed, Tracker(),
                   int(round(a.seconds / CONTROL_DT)), a.clock_floor, a.within, a.tol, horizon,
-                  a.every, a.linger, a.heading_tol, a.back_up)
+                  a.every, a.linger, a.heading_tol, a.back_up, a.stop_behind)
     except ValueError as e:
         ap.error(str(e))
     secs = time.time() - t0
@@ -344,6 +351,7 @@ def main(argv=None) -> int:
     cmd = (f"python -m rwd_env.experiments.stop_oracle --policy {a.policy.as_posix()} "
            f"--robots {a.robots} --seed {a.seed} --goal-seed {a.goal_seed}"
            f"{gw.clock_floor_flag(a.clock_floor)}{gw.back_up_flag(a.back_up)}"
+           f"{gw.stop_behind_flag(a.stop_behind)}"
            f"{gw.wire_speed_flag(a.wire_speed_limit)} --within {a.within:g} --tol {a.tol:g}"
            f"{'' if a.heading_tol is None else f' --heading-tol {a.heading_tol:g}'} "
            f"--horizon {a.horizon:g} --every {a.every} --seconds {a.seconds:g}"
@@ -362,6 +370,9 @@ def main(argv=None) -> int:
         f"{gw.stop_hold_note(False, a.linger)}"
         f"{gw.clock_floor_note(a.clock_floor)}{gw.back_up_note(a.back_up)}"
         f"{gw.wire_speed_note(gw.wire_limit(policy))}"
+        + ("" if a.stop_behind == GoalOperator.stop_behind else
+           f"; both operators also stop a robot within {100 * a.stop_behind:g} cm of a goal "
+           f"more than 90 degrees off its heading (`--stop-behind`)") +
         f". The oracle: while a robot is within "
         f"{100 * a.within:g} cm of its goal, every {a.every} control steps a copy of it "
         f"(true physics and state) is stopped and run {a.horizon:g} s on; the first stop "
@@ -413,6 +424,9 @@ def main(argv=None) -> int:
                   "goal_seed": a.goal_seed, "copy_steps": res["copy_steps"], "figures": fig,
                   # present only for walks that back up, so earlier reports stay current
                   **({} if a.back_up is None else {"back_up": a.back_up}),
+                  # present only where the operator stops at a passed goal
+                  **({} if a.stop_behind == GoalOperator.stop_behind else
+                     {"stop_behind": a.stop_behind}),
                   # present only for walks under a limit, so earlier reports stay current
                   **({} if gw.wire_limit(policy) is None else
                      {"wire_speed_limit": gw.wire_limit(policy)}),
