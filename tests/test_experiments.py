@@ -1743,6 +1743,37 @@ def test_goal_targets_reads_each_sources_back_up_and_marks_the_true_state_walks_
         gt.figures(tmp_path)
 
 
+def test_goal_targets_reads_each_sources_stop_behind_and_marks_the_true_state_walks_without(
+        tmp_path):
+    """The passed-goal stop is read from a goal walk's operator.stop_behind, a bus or oracle
+    run's stop_behind or a command's --stop-behind; a source with none did not stop so;
+    the header says which, and the perfect tracker is marked as walked without it where
+    the stack's walk stops so; files of one source that differ are refused."""
+    from rwd_env.experiments import goal_targets as gt
+
+    _targets_tree(tmp_path)
+    for k in (0, 1):
+        _edit_source(tmp_path, "walk", lambda d: d.update(operator={"stop_behind": 0.03}), k)
+        _edit_source(tmp_path, "oracle", lambda d: d.update(stop_behind=0.03), k)
+    _edit_source(tmp_path, "bus", lambda d: d.update(
+        command="python -m rwd_env.experiments.goal_bus --stop-behind 0.03 --out x"))
+    stops = gt.stops_behind(gt.load_sources(tmp_path))
+    assert (stops["walk"], stops["oracle"], stops["bus"], stops["perfect_tracker"]) == \
+        (0.03, 0.03, 0.03, None)
+    assert gt.stop_behind_sentence({"walk": 0.03, "bound": None}) == (
+        "Sources run stopping within 3 cm of a goal behind the robot (`--stop-behind "
+        "0.03`): `walk`; without it: `bound` (`tracking` and `balance` walk no operator, so "
+        "it changes none of their walks).")
+    gt.main(["--results", str(tmp_path), "--out", str(tmp_path / "out")])
+    md = (tmp_path / "out" / "targets.md").read_text()
+    assert "(a perfect tracker, without `--stop-behind`)" in md
+    assert "stop oracle 3 of 4" in md
+    _edit_source(tmp_path, "walk", lambda d: d.update(operator={}), 1)
+    with pytest.raises(ValueError, match="walk: its files stopped at a passed goal "
+                                         "differently"):
+        gt.figures(tmp_path)
+
+
 def test_goal_targets_refuses_a_source_whose_files_ran_under_different_limits(tmp_path):
     from rwd_env.experiments import goal_targets as gt
 

@@ -9,7 +9,7 @@ true state reaches (the stop oracle, ``stop_oracle``; the steering bound,
 ``rwd_env.mpc.CommandSampling``), so that a target beyond the bound reads as such:
 
 - the goal walk: ``policies/floor_command_goal`` with ``--clock-floor 0.5 --stop-hold
-  --back-up 0.5 --wire-speed-limit 0.05`` (``STACK``) on 300 test goals (env seeds 900000+
+  --back-up 0.5 --stop-behind 0.03 --wire-speed-limit 0.05`` (``STACK``) on 300 test goals (env seeds 900000+
   and 900100+): the share within 3 cm, the heading error of the robots that ended there,
   the speed along the path against the open loop's, falls; the same walk with a perfect
   tracker (the true pose every control step, ``goal_walk --tracker-hz 50
@@ -29,8 +29,8 @@ true state reaches (the stop oracle, ``stop_oracle``; the steering bound,
 
 A figure is only as current as the file it is read from: each row names it, and that
 file names the command that regenerates it. Which sources ran under a wire speed limit is
-read from each (``wire_limits``), and which backed up at a turn on the spot
-(``back_ups``), and said above the table. Writes ``<out>/targets.{md,json}``.
+read from each (``wire_limits``), which backed up at a turn on the spot (``back_ups``)
+and whose operator stopped at a passed goal (``stops_behind``), and said above the table. Writes ``<out>/targets.{md,json}``.
 """
 
 from __future__ import annotations
@@ -48,22 +48,22 @@ from rwd_env.operator import ARRIVED_M
 
 # the committed runs each figure is read from, relative to --results
 SOURCES = {
-    "walk": ("goal_walk/back_up/test/goal_walk.json",
-             "goal_walk/back_up/test/more/goal_walk.json"),
-    "oracle": ("goal_walk/back_up/test/stop_oracle/stop_oracle.json",
-               "goal_walk/back_up/test/more/stop_oracle/stop_oracle.json"),
+    "walk": ("goal_walk/stop_behind/test/goal_walk.json",
+             "goal_walk/stop_behind/test/more/goal_walk.json"),
+    "oracle": ("goal_walk/stop_behind/test/stop_oracle/stop_oracle.json",
+               "goal_walk/stop_behind/test/more/stop_oracle/stop_oracle.json"),
     "oracle_heading": ("goal_walk/wire_limit/test/stop_oracle/heading/stop_oracle.json",),
-    "perfect_tracker": ("goal_walk/back_up/test/perfect/goal_walk.json",
-                        "goal_walk/back_up/test/more/perfect/goal_walk.json"),
+    "perfect_tracker": ("goal_walk/stop_behind/test/perfect/goal_walk.json",
+                        "goal_walk/stop_behind/test/more/perfect/goal_walk.json"),
     # the stack's walk with a motion-capture system's reports instead of the camera's
-    "mocap": ("goal_walk/back_up/test/mocap/goal_walk.json",
-              "goal_walk/back_up/test/more/mocap/goal_walk.json"),
+    "mocap": ("goal_walk/stop_behind/test/mocap/goal_walk.json",
+              "goal_walk/stop_behind/test/more/mocap/goal_walk.json"),
     "bound": ("goal_walk/wire_limit/test/bound/goal_walk.json",),
     "tracking": ("goal_walk/wire_limit/test/tracking/command_tracking.json",),
     "bound_tracking": ("goal_walk/wire_limit/test/bound/command_tracking.json",),
     "balance": ("goal_walk/wire_limit/test/balance/eval.json",),
     "balance_bound": ("goal_walk/wire_limit/test/balance_bound/command_balance.json",),
-    "bus": ("goal_walk/back_up/test/bus/goal_bus.json",),
+    "bus": ("goal_walk/stop_behind/test/bus/goal_bus.json",),
     # the heading against the chain's room and a spin on the true pose (turn_probe)
     "room": ("goal_walk/turn/room.json",),
     "spin": ("goal_walk/turn/spin.json",),
@@ -71,7 +71,7 @@ SOURCES = {
 # the deployable stack the walk, tracking, balance and bus sources ran (which sources ran
 # under its wire speed limit is read from each: wire_limits)
 STACK = ("`policies/floor_command_goal` with `--clock-floor 0.5 --stop-hold --back-up 0.5 "
-         "--wire-speed-limit 0.05`")
+         "--stop-behind 0.03 --wire-speed-limit 0.05`")
 BALANCE = (("roll_rms_rad", "roll RMS [rad]"), ("pitch_rms_rad", "pitch RMS [rad]"),
            ("drag_fraction", "swing-drag [fraction of the swing]"))
 BUS_TOL_M = 0.01  # issue 28: the bus's end within 1 cm of the env's own
@@ -142,6 +142,37 @@ def back_up_sentence(backs: dict[str, float | None]) -> str:
     if rest:
         parts.append(f"without it: {rest} (`tracking` and `balance` never ask for a turn on "
                      f"the spot, so it changes none of their walks)")
+    return "Sources run " + "; ".join(parts) + "."
+
+
+def stop_behind_of(run: dict) -> float | None:
+    """m: how near a passed goal one source's operator stopped its robots: the JSON's
+    ``operator.stop_behind`` (``goal_walk``), else its ``stop_behind`` (``goal_bus``,
+    ``stop_oracle``), else its command's ``--stop-behind``, else None (it did not)."""
+    op = run.get("operator")
+    if isinstance(op, dict) and op.get("stop_behind") is not None:
+        return float(op["stop_behind"])
+    return _setting_of(run, "stop_behind", "--stop-behind")
+
+
+def stops_behind(runs: dict[str, list[dict]]) -> dict[str, float | None]:
+    """Per source of ``runs`` the ``stop_behind`` its operators stopped at (None: none);
+    refused where a source's files differ."""
+    return _per_source(runs, stop_behind_of, "stopped at a passed goal differently")
+
+
+def stop_behind_sentence(stops: dict[str, float | None]) -> str:
+    """Which sources' operators stopped at a passed goal (``--stop-behind``) and which
+    did not."""
+    parts = []
+    for m in sorted({v for v in stops.values() if v is not None}):
+        keys = ", ".join(f"`{k}`" for k, v in stops.items() if v == m)
+        parts.append(f"stopping within {m * 100:g} cm of a goal behind the robot "
+                     f"(`--stop-behind {m:g}`): {keys}")
+    rest = ", ".join(f"`{k}`" for k, v in stops.items() if v is None)
+    if rest:
+        parts.append(f"without it: {rest} (`tracking` and `balance` walk no operator, so it "
+                     f"changes none of their walks)")
     return "Sources run " + "; ".join(parts) + "."
 
 
@@ -269,6 +300,7 @@ def figures(root: Path) -> dict:
                 "torque_left_on": torqued},
         "wire_speed_limit": wire_limits(runs),
         "back_up": back_ups(runs),
+        "stop_behind": stops_behind(runs),
     }
 
 
@@ -291,10 +323,12 @@ def table(fig: dict) -> list[str]:
         return "met" if ok else "**not met**"
 
     share = w["ended"] / w["robots"]
-    backs = fig.get("back_up", {})
+    backs, stops = fig.get("back_up", {}), fig.get("stop_behind", {})
 
-    def unlike(key: str) -> str:  # a true-state walk that does not back up as the stack does
-        return "" if backs.get(key) == backs.get("walk") else ", without `--back-up`"
+    def unlike(key: str) -> str:  # a true-state walk that does not walk as the stack does
+        return "".join(f", without `{flag}`" for flag, got in (("--back-up", backs),
+                                                              ("--stop-behind", stops))
+                       if got.get(key) != got.get("walk"))
 
     rows = [
         f"| >= 90 % of the goals within 3 cm | {w['ended']} of {w['robots']} "
@@ -367,7 +401,8 @@ def main(argv=None) -> int:
              f"Machine: {platform.platform()} (for reading; each source names its own). "
              f"The deployable stack: {STACK}, the simulated tracker and operator. "
              f"{limits_sentence(fig['wire_speed_limit'])} "
-             f"{back_up_sentence(fig['back_up'])} Balance: met where the "
+             f"{back_up_sentence(fig['back_up'])} "
+             f"{stop_behind_sentence(fig['stop_behind'])} Balance: met where the "
              "paired difference's 95 % interval reaches zero or below.", "", *table(fig), "",
              f"Sources, under `{a.results}/`: {src}."]
     write_report(a.out, "targets", "\n".join(lines),
