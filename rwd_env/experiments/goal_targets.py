@@ -9,8 +9,8 @@ true state reaches (the stop oracle, ``stop_oracle``; the steering bound,
 ``rwd_env.mpc.CommandSampling``), so that a target beyond the bound reads as such:
 
 - the goal walk: ``policies/floor_command_goal`` with ``--clock-floor 0.5 --stop-hold
-  --back-up 0.5 --stop-behind 0.03 --wire-speed-limit 0.05`` (``STACK``) on 300 test goals (env seeds 900000+
-  and 900100+): the share within 3 cm, the heading error of the robots that ended there,
+  --back-up 0.5 --stop-behind 0.03 --wire-speed-limit 0.05`` (``STACK``) on 300 test
+  goals (env seeds 900000+ and 900100+): the share within 3 cm, the heading error of the robots that ended there,
   the speed along the path against the open loop's, falls; the same walk with a perfect
   tracker (the true pose every control step, ``goal_walk --tracker-hz 50
   --tracker-latency 0 --tracker-noise 0 --tracker-yaw-noise 0``) and with a
@@ -30,7 +30,8 @@ true state reaches (the stop oracle, ``stop_oracle``; the steering bound,
 A figure is only as current as the file it is read from: each row names it, and that
 file names the command that regenerates it. Which sources ran under a wire speed limit is
 read from each (``wire_limits``), which backed up at a turn on the spot (``back_ups``)
-and whose operator stopped at a passed goal (``stops_behind``), and said above the table. Writes ``<out>/targets.{md,json}``.
+and whose operator stopped at a passed goal (``stops_behind``), and said above the table.
+Writes ``<out>/targets.{md,json}``.
 """
 
 from __future__ import annotations
