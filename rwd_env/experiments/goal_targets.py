@@ -11,10 +11,10 @@ true state reaches (the stop oracle, ``stop_oracle``; the steering bound,
 - the goal walk: ``policies/floor_command_goal`` with ``--clock-floor 0.5 --stop-hold
   --back-up 0.5 --stop-behind 0.03 --wire-speed-limit 0.05`` (``STACK``) on 300 test
   goals (env seeds 900000+ and 900100+): the share within 3 cm, the heading error of the
-  robots that ended there, the speed along the path against the open loop's, falls; the same walk with a perfect
-  tracker (the true pose every control step, ``goal_walk --tracker-hz 50
-  --tracker-latency 0 --tracker-noise 0 --tracker-yaw-noise 0``) and with a
-  motion-capture system's reports (50 Hz, 10 ms, 1 mm, 0.005 rad: deployable, not the true
+  robots that ended there, the speed along the path against the open loop's, falls; the
+  same walk with a perfect tracker (the true pose every control step, ``goal_walk
+  --tracker-hz 50 --tracker-latency 0 --tracker-noise 0 --tracker-yaw-noise 0``) and with
+  a motion-capture system's reports (50 Hz, 10 ms, 1 mm, 0.005 rad: deployable, not the true
   state), and with the stop oracle, all as the stack walks; the stop oracle with a heading
   tolerance without ``--back-up``; the steering bound's goal walk (``goal_walk --mpc
   --wire-speed-limit``: it plans its own wire commands under the same limit);
