@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -114,6 +114,12 @@ class PoseTracker:
         return self.latest, new
 
 
+# the least forward command (of forward_max) of a robot kept walking by
+# GoalOperator.switch_band: 1 mm/s of the command policies' 4 cm/s, which their clock floor
+# walks at its floor
+SWITCH_CREEP = 0.025
+
+
 @dataclass(frozen=True)
 class GoalOperator:
     """Walking commands toward ``goal`` (x, y) m from a torso pose (x, y, yaw).
@@ -145,6 +151,12 @@ class GoalOperator:
     # chosen on the 200 validation goals of the backing stack (results/goal_walk/
     # stop_behind/val/): 0 (off), 2.5, 3, 4 and 5 cm
     stop_behind: float = 0.0  # m: a goal this near and behind stops the robot; 0: off
+    # chosen on the 200 validation goals of the stack with stop_behind (results/goal_walk/
+    # switch_band/val/)
+    switch_band: float = 0.0  # rad: the forward/backward switch's hysteresis; 0: off
+    # which side of the switch each pose row is on (True: a turn on the spot), kept
+    # between calls while switch_band is on
+    _backing: list = field(default_factory=list, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         g = tuple(float(v) for v in self.goal)
@@ -164,6 +176,9 @@ class GoalOperator:
         if not (isinstance(self.stop_behind, int | float) and math.isfinite(self.stop_behind)
                 and 0 <= self.stop_behind <= 1.0):
             raise ValueError(f"stop_behind must be in [0, 1] m, got {self.stop_behind!r}")
+        if not (isinstance(self.switch_band, int | float) and math.isfinite(self.switch_band)
+                and 0 <= self.switch_band < math.pi / 2):
+            raise ValueError(f"switch_band must be in [0, pi/2) rad, got {self.switch_band!r}")
         if not isinstance(self.ramp_to_stop, bool):
             raise ValueError(f"ramp_to_stop must be True or False, got {self.ramp_to_stop!r}")
 
@@ -177,11 +192,21 @@ class GoalOperator:
         p = np.atleast_2d(np.asarray(pose, dtype=float))
         if p.shape[1] != 3 or not np.all(np.isfinite(p)):
             raise ValueError(f"pose must be finite (x, y, yaw), got {p.tolist()}")
+        backing = None
+        if self.switch_band:
+            if not self._backing or len(self._backing[0]) != len(p):
+                self._backing[:] = [np.zeros(len(p), dtype=bool)]
+            backing = self._backing[0]
         return goal_commands(np.asarray(self.goal, dtype=float)[None], p, self.forward_max,
                              self.yaw_rate_max, None if self.heading is None else
                              np.asarray([self.heading], dtype=float), self.yaw_gain,
                              self.slow_radius, self.stop_radius, self.ramp_to_stop,
-                             self.stop_behind)
+                             self.stop_behind, self.switch_band, backing)
+
+    def reset(self) -> None:
+        """Forget which side of the forward/backward switch each robot was on
+        (``switch_band``): the next call starts every robot walking forward."""
+        self._backing.clear()
 
 
 def goal_commands(goals: np.ndarray, poses: np.ndarray, forward_max: float,
@@ -190,14 +215,18 @@ def goal_commands(goals: np.ndarray, poses: np.ndarray, forward_max: float,
                   slow_radius: float = GoalOperator.slow_radius,
                   stop_radius: float = GoalOperator.stop_radius,
                   ramp_to_stop: bool = GoalOperator.ramp_to_stop,
-                  stop_behind: float = GoalOperator.stop_behind) -> np.ndarray:
+                  stop_behind: float = GoalOperator.stop_behind,
+                  switch_band: float = GoalOperator.switch_band,
+                  backing: np.ndarray | None = None) -> np.ndarray:
     """``GoalOperator``'s law for n robots at once: (n, 2) commands (forward m/s, yaw rate
     rad/s) from poses (n, 3: x, y m, yaw rad) toward ``goals`` (n, 2) m, arriving with
     ``headings`` (n,) rad (None: the bearing only), stopped inside ``stop_radius`` and, with
     the goal more than 90 degrees off, inside ``stop_behind``; ``goals`` and ``headings``
-    of one row apply to every pose. The env's goal episodes (``EnvConfig.command_goal_probability``)
-    steer with it, on the true pose or on the tracker's reports
-    (``EnvConfig.command_goal_tracker``)."""
+    of one row apply to every pose. With ``switch_band`` (rad), ``backing`` (n,) bool is
+    which side of the forward/backward switch each robot was on (True: a turn on the
+    spot), updated in place (``GoalOperator.switch_band``). The env's goal episodes
+    (``EnvConfig.command_goal_probability``) steer with it, on the true pose or on the
+    tracker's reports (``EnvConfig.command_goal_tracker``)."""
     p = np.asarray(poses, dtype=float)
     g = np.asarray(goals, dtype=float)
     d = np.hypot(g[:, 0] - p[:, 0], g[:, 1] - p[:, 1])
@@ -212,4 +241,18 @@ def goal_commands(goals: np.ndarray, poses: np.ndarray, forward_max: float,
     fwd = forward_max * np.maximum(np.cos(err), 0.0) * slowing
     # passed: the goal lies behind, this near (its closest approach is behind it)
     arrived = (d <= stop_radius) | ((d <= stop_behind) & (np.abs(err) > np.pi / 2))
+    if switch_band:
+        if backing is None or np.shape(backing) != d.shape:
+            raise ValueError(f"switch_band needs backing, one bool per pose ({len(d)}), got "
+                             f"{None if backing is None else np.shape(backing)}")
+        off = np.abs(err)
+        backing[:] = np.where(off > np.pi / 2 + switch_band, True,
+                              np.where(off < np.pi / 2 - switch_band, False, backing))
+        moving = ~arrived & ((fwd != 0.0) | (yaw != 0.0))
+        # the law asks for a turn on the spot, the robot walks on: creep forward
+        fwd = np.where(moving & ~backing & (fwd == 0.0), SWITCH_CREEP * forward_max, fwd)
+        # the law asks forward, the robot keeps backing: a turn on the spot to the goal's side
+        keep = moving & backing & (fwd > 0.0)
+        fwd = np.where(keep, 0.0, fwd)
+        yaw = np.where(keep & (yaw == 0.0), np.copysign(SWITCH_CREEP * yaw_rate_max, err), yaw)
     return np.stack([np.where(arrived, 0.0, fwd), np.where(arrived, 0.0, yaw)], axis=1)

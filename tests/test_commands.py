@@ -110,6 +110,56 @@ def test_operator_stops_near_a_goal_it_has_passed():
         assert np.any(sb.command(pose) != 0.0)
 
 
+def _at_bearing(deg, d=0.1):
+    """A pose facing +x with the goal (0, 0) at ``deg`` degrees off its heading, d m away."""
+    b = np.radians(deg)
+    return [-d * np.cos(b), -d * np.sin(b), 0.0]
+
+
+def test_operator_switch_band_keeps_each_robot_on_its_side_of_90_degrees():
+    """switch_band 20 degrees: the goal at 100 degrees keeps a walking robot walking (a
+    creep of SWITCH_CREEP x forward_max, the plain law's turn), 120 degrees sends it to
+    a turn on the spot, 100 degrees again keeps it there (forward 0, the turn toward the
+    goal), 80 degrees still, and 60 degrees brings it back to the plain law."""
+    from rwd_env.operator import SWITCH_CREEP
+
+    kw = dict(goal=(0.0, 0.0), forward_max=FMAX, yaw_rate_max=YMAX)
+    op, plain = GoalOperator(switch_band=np.radians(20), **kw), GoalOperator(**kw)
+    f, y = op.command(_at_bearing(100))[0]
+    assert f == SWITCH_CREEP * FMAX and y == plain.command(_at_bearing(100))[0, 1] > 0
+    np.testing.assert_array_equal(op.command(_at_bearing(120)), plain.command(_at_bearing(120)))
+    assert op.command(_at_bearing(120))[0, 0] == 0.0
+    for deg in (100, 80):
+        f, y = op.command(_at_bearing(deg))[0]
+        assert f == 0.0 and y == plain.command(_at_bearing(deg))[0, 1] > 0
+    np.testing.assert_array_equal(op.command(_at_bearing(60)), plain.command(_at_bearing(60)))
+    np.testing.assert_array_equal(op.command(_at_bearing(100))[0],
+                                  [SWITCH_CREEP * FMAX, plain.command(_at_bearing(100))[0, 1]])
+
+
+def test_operator_reset_forgets_the_switch_side():
+    kw = dict(goal=(0.0, 0.0), forward_max=FMAX, yaw_rate_max=YMAX)
+    op = GoalOperator(switch_band=0.3, **kw)
+    op.command(_at_bearing(150))  # now backing
+    assert op.command(_at_bearing(95))[0, 0] == 0.0
+    op.reset()
+    assert op.command(_at_bearing(95))[0, 0] > 0.0
+
+
+def test_operator_without_switch_band_is_stateless_and_the_plain_law():
+    """switch_band 0 (the default): the same pose gives the same command whatever came
+    before; goal_commands refuses a band without the switch's state."""
+    from rwd_env.operator import goal_commands
+
+    op = GoalOperator(goal=(0.0, 0.0), forward_max=FMAX, yaw_rate_max=YMAX)
+    first = op.command(_at_bearing(100))
+    op.command(_at_bearing(150))
+    np.testing.assert_array_equal(op.command(_at_bearing(100)), first)
+    with pytest.raises(ValueError, match="switch_band needs backing"):
+        goal_commands(np.zeros((1, 2)), np.array([_at_bearing(100)]), FMAX, YMAX,
+                      switch_band=0.3)
+
+
 def test_operator_without_stop_behind_is_the_plain_law():
     """stop_behind 0 (the default) changes no command, behind the robot or ahead."""
     kw = dict(goal=(0.0, 0.0), forward_max=FMAX, yaw_rate_max=YMAX)
@@ -121,7 +171,9 @@ def test_operator_without_stop_behind_is_the_plain_law():
 @pytest.mark.parametrize("bad", [dict(goal=(np.nan, 0.0)), dict(forward_max=0.0),
                                  dict(stop_radius=0.2), dict(heading=np.inf),
                                  dict(ramp_to_stop=1), dict(stop_behind=-0.01),
-                                 dict(stop_behind=np.nan), dict(stop_behind=2.0)])
+                                 dict(stop_behind=np.nan), dict(stop_behind=2.0),
+                                 dict(switch_band=-0.1), dict(switch_band=np.pi / 2),
+                                 dict(switch_band=np.nan)])
 def test_operator_refuses_bad_settings_by_name(bad):
     kw = dict(goal=(0.0, 0.0), forward_max=FMAX, yaw_rate_max=YMAX) | bad
     with pytest.raises(ValueError, match=next(iter(bad))):

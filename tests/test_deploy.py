@@ -773,6 +773,19 @@ def test_stop_behind_reaches_the_runners_operator_and_needs_a_goal(tmp_path, cap
     assert "--stop-behind set the operator's approach" in capsys.readouterr().err
 
 
+def test_switch_band_reaches_the_runners_operator_and_needs_a_goal(tmp_path):
+    from rwd_env.deploy.commands import command_gate
+
+    policy = PolicyController(_policy_dir(tmp_path, 0.0, commands=True), CFG)
+    gate = command_gate("udp:0", (0.3, 0.0), policy, operator={"switch_band": 0.35})
+    try:
+        assert gate.operator.switch_band == 0.35
+    finally:
+        gate.source.close()
+    with pytest.raises(ValueError, match="--switch-band set the operator's approach"):
+        command_gate("udp:0", None, policy, operator={"switch_band": 0.35})
+
+
 def test_deploy_sim_refuses_operator_gains_without_a_goal(capsys):
     from rwd_env.deploy.cli import main
 

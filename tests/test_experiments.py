@@ -307,6 +307,37 @@ def test_goal_walk_stop_behind_reaches_every_operator_and_its_report(tmp_path, m
                  str(tmp_path / "bad")])
 
 
+def test_goal_walk_switch_band_reaches_every_operator_and_its_report(tmp_path, monkeypatch):
+    """--switch-band 0.35: each robot's GoalOperator switches with that hysteresis; the
+    flag is in the report's command, its clause in the md and the value in the JSON's
+    operator, which a walk without it leaves out; a bad value is refused."""
+    from rwd_env.experiments import goal_walk as gw
+
+    ops, env_run = [], gw.run
+
+    def spy(*args, **kw):
+        res = env_run(*args, **kw)
+        ops.append([op.switch_band for op in res["steered"].ops])
+        return res
+
+    monkeypatch.setattr(gw, "run", spy)
+    pdir = REPO / "policies" / "floor_command_goal"
+    for extra, out in ((["--switch-band", "0.35"], tmp_path / "sw"), ([], tmp_path / "off")):
+        gw.main(["--policy", str(pdir), "--robots", "2", "--seconds", "0.1", *extra,
+                 "--out", str(out)])
+    assert ops == [[0.35, 0.35], [0.0, 0.0]]
+    res = json.loads((tmp_path / "sw" / "goal_walk.json").read_text())
+    assert res["operator"]["switch_band"] == 0.35
+    assert " --switch-band 0.35 --seconds 0.1 --out " in res["command"]
+    assert "0.35 rad of hysteresis either side of 90 degrees (`--switch-band`)" in \
+        (tmp_path / "sw" / "goal_walk.md").read_text()
+    off = json.loads((tmp_path / "off" / "goal_walk.json").read_text())
+    assert "switch_band" not in off["operator"]
+    with pytest.raises(SystemExit):
+        gw.main(["--policy", str(pdir), "--robots", "2", "--switch-band", "2", "--out",
+                 str(tmp_path / "bad")])
+
+
 def test_goal_walk_wire_speed_limit_is_on_the_env_and_in_its_command_and_json(tmp_path):
     """--wire-speed-limit walks the policy as WireSpeedLimited (the env's
     wire_speed_limit); the flag is in the report's command, its sentence in the md and the
@@ -716,6 +747,16 @@ def test_goal_bus_stop_behind_reaches_every_walks_operator(tmp_path, monkeypatch
     md = (out / "goal_bus.md").read_text()
     assert "(`--stop-behind`, as the runner's)" in md
     assert "within 3 cm of a goal more than 90 degrees off its heading" in md
+
+
+def test_goal_bus_switch_band_reaches_every_walks_operator(tmp_path, monkeypatch):
+    """goal_bus --switch-band 0.35: both env walks' operators and the runner's get it; the
+    JSON and the Regenerate line say so."""
+    seen, d, out = _spied_goal_bus(tmp_path, monkeypatch, ["--switch-band", "0.35"],
+                                   "operator", "operator")
+    assert seen == {"env": [{"switch_band": 0.35}] * 2, "bus": [{"switch_band": 0.35}]}
+    assert d["switch_band"] == 0.35 and " --switch-band 0.35 --out " in d["command"]
+    assert "(`--switch-band`, as the runner's)" in (out / "goal_bus.md").read_text()
 
 
 def test_goal_bus_ramp_to_stop_reaches_every_walks_operator(tmp_path, monkeypatch):
@@ -1465,6 +1506,25 @@ def test_stop_oracle_stop_behind_reaches_both_walks_and_its_report(tmp_path, mon
     assert res["stop_behind"] == 0.03 and " --stop-behind 0.03 --within" in res["command"]
     assert "both operators also stop a robot within 3 cm of a goal" in \
         (tmp_path / "stop_oracle.md").read_text()
+
+
+def test_stop_oracle_switch_band_reaches_both_walks_and_its_report(tmp_path, monkeypatch):
+    from rwd_env.experiments import goal_walk as gw
+    from rwd_env.experiments import stop_oracle as so
+
+    seen, env_run = [], gw.run
+
+    def spy(*args, **kw):
+        res = env_run(*args, **kw)
+        seen.append([op.switch_band for op in res["steered"].ops])
+        return res
+
+    monkeypatch.setattr(gw, "run", spy)
+    so.main(["--policy", str(REPO / "policies" / "floor_command_goal"), "--robots", "2",
+             "--seconds", "0.1", "--switch-band", "0.35", "--out", str(tmp_path)])
+    assert seen == [[0.35, 0.35]] * 2
+    res = json.loads((tmp_path / "stop_oracle.json").read_text())
+    assert res["switch_band"] == 0.35 and " --switch-band 0.35 --within" in res["command"]
 
 
 def test_stop_oracle_copies_of_a_wire_limited_policy_carry_its_limit():

@@ -5,11 +5,11 @@
     python -m rwd_env.deploy run --port PORT --baud BAUD --calibration CALIB.json \
         (--policy DIR | --open-loop) --duration SECONDS [--walking-scale S] [--log FILE] \
         [--dry-run] [--commands keyboard|udp:PORT|FILE.csv [--goal X Y [--ramp-to-stop]
-        [--yaw-gain G] [--slow-radius M] [--stop-behind M]]
+        [--yaw-gain G] [--slow-radius M] [--stop-behind M] [--switch-band RAD]]
         [--clock-floor SCALE]] [--wire-speed-limit M_S]
     python -m rwd_env.deploy sim (--policy DIR | --open-loop) --duration SECONDS [--log FILE]
         [--commands SOURCE [--goal X Y [--ramp-to-stop] [--yaw-gain G] [--slow-radius M]
-        [--stop-behind M]]
+        [--stop-behind M] [--switch-band RAD]]
         [--clock-floor SCALE] [--tracker]]
         [--wire-speed-limit M_S]
 
@@ -70,6 +70,10 @@ def _mode(p: argparse.ArgumentParser) -> None:
                    help="with --goal: the operator also stops the robot this near a goal "
                         "more than 90 degrees off its heading, one it has passed "
                         "(GoalOperator.stop_behind; off without)")
+    p.add_argument("--switch-band", type=float, default=None, metavar="RAD",
+                   help="with --goal: hysteresis of the operator's switch between walking "
+                        "forward and a turn on the spot, either side of 90 degrees off the "
+                        "goal (GoalOperator.switch_band; off without)")
     p.add_argument("--clock-floor", type=float, default=None, metavar="SCALE",
                    help="with --commands: the policy's gait clock runs at this walking "
                         "scale or faster while the command asks it forward "
@@ -141,7 +145,8 @@ def main(argv=None) -> int:
         cfg = MotorConfig.load(a.motor_config)
         if a.ids:
             cfg = cfg.with_ids(a.ids)
-        operator = {k: getattr(a, k, None) for k in ("yaw_gain", "slow_radius", "stop_behind")}
+        operator = {k: getattr(a, k, None) for k in ("yaw_gain", "slow_radius", "stop_behind",
+                                                     "switch_band")}
         if a.cmd == "sim":
             from rwd_env.deploy.simrun import run_over_emulated_bus
             from rwd_env.params import load_physics

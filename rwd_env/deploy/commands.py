@@ -281,7 +281,7 @@ class CommandGate:
 
 
 # the runner's operator flags beside the ramp
-OPERATOR_SETTINGS = ("yaw_gain", "slow_radius", "stop_behind")
+OPERATOR_SETTINGS = ("yaw_gain", "slow_radius", "stop_behind", "switch_band")
 
 
 def command_gate(spec: str | None, goal, policy, ramp_to_stop: bool = False,
@@ -289,8 +289,8 @@ def command_gate(spec: str | None, goal, policy, ramp_to_stop: bool = False,
     """The runner's CommandGate for ``--commands spec`` (None without), in the ranges of
     ``policy`` (a PolicyController); ``goal`` (x, y) gives it the operator for poses
     (``GoalOperator``'s defaults; ``ramp_to_stop`` its ``ramp_to_stop``; ``operator``
-    its ``yaw_gain``, ``slow_radius`` and ``stop_behind`` where given, ``--yaw-gain``,
-    ``--slow-radius``, ``--stop-behind``)."""
+    its ``yaw_gain``, ``slow_radius``, ``stop_behind`` and ``switch_band`` where given,
+    ``--yaw-gain``, ``--slow-radius``, ``--stop-behind``, ``--switch-band``)."""
     operator = {k: v for k, v in (operator or {}).items() if v is not None}
     unknown = set(operator) - set(OPERATOR_SETTINGS)
     if unknown:

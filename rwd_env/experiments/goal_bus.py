@@ -68,12 +68,13 @@ class NoiselessSensors(Controller):
 
 
 def approach_settings(yaw_gain: float, slow_radius: float,
-                      stop_behind: float = GoalOperator.stop_behind) -> dict:
-    """The operator's ``yaw_gain``, ``slow_radius`` and ``stop_behind`` that are not
-    ``GoalOperator``'s defaults (what every walk's operator is given, and what the JSON
-    records)."""
+                      stop_behind: float = GoalOperator.stop_behind,
+                      switch_band: float = GoalOperator.switch_band) -> dict:
+    """The operator's ``yaw_gain``, ``slow_radius``, ``stop_behind`` and ``switch_band``
+    that are not ``GoalOperator``'s defaults (what every walk's operator is given, and
+    what the JSON records)."""
     return {k: v for k, v in (("yaw_gain", yaw_gain), ("slow_radius", slow_radius),
-                              ("stop_behind", stop_behind))
+                              ("stop_behind", stop_behind), ("switch_band", switch_band))
             if v != getattr(GoalOperator, k)}
 
 
@@ -82,10 +83,12 @@ def run(policy: Path, robots: int, seed: int, goal_seed: int, seconds: float,
         stop_hold: bool = False, wire_speed_limit: float | None = None,
         yaw_gain: float = GoalOperator.yaw_gain,
         slow_radius: float = GoalOperator.slow_radius, back_up: float | None = None,
-        stop_behind: float = GoalOperator.stop_behind) -> dict:
+        stop_behind: float = GoalOperator.stop_behind,
+        switch_band: float = GoalOperator.switch_band) -> dict:
     """Env and bus goal walks of ``policy`` on each drawn robot; ``ramp_to_stop``: every
     walk's operator (``GoalOperator.ramp_to_stop``), the env's and the runner's, as
-    ``yaw_gain``, ``slow_radius`` and ``stop_behind`` are (``GoalOperator``'s);
+    ``yaw_gain``, ``slow_radius``, ``stop_behind`` and ``switch_band`` are
+    (``GoalOperator``'s);
     ``clock_floor``: every walk's policy clock governed (``--clock-floor``); ``stop_hold``:
     every walk's wires held at the operator's stop (``--stop-hold``); ``wire_speed_limit``
     (m/s): every walk's wire commands moved at most that far a second
@@ -101,7 +104,7 @@ def run(policy: Path, robots: int, seed: int, goal_seed: int, seconds: float,
     params = [sample_params(rng)[0] for _ in range(robots)]
     goals = gw.draw_goals(robots, gw.room_ahead(), goal_seed)
     steps = int(round(seconds / gw.CONTROL_DT))
-    approach = approach_settings(yaw_gain, slow_radius, stop_behind)
+    approach = approach_settings(yaw_gain, slow_radius, stop_behind, switch_band)
     operator = {**({"ramp_to_stop": True} if ramp_to_stop else {}), **approach} or None
 
     def limited(ctrl: Controller) -> Controller:
@@ -226,6 +229,10 @@ def main(argv=None) -> int:
     ap.add_argument("--stop-behind", type=float, default=GoalOperator.stop_behind,
                     metavar="M", help="m: every walk's operator also stops the robot this "
                     "near a goal behind it (GoalOperator.stop_behind), the runner's included")
+    ap.add_argument("--switch-band", type=float, default=GoalOperator.switch_band,
+                    metavar="RAD", help="rad: every walk's operator switches between walking "
+                    "forward and a turn on the spot with this hysteresis "
+                    "(GoalOperator.switch_band), the runner's included")
     ap.add_argument("--clock-floor", type=float, default=None, metavar="SCALE",
                     help="every walk's policy clock runs at this walking scale or faster "
                          "while the command asks it forward, the runner's included")
@@ -246,7 +253,7 @@ def main(argv=None) -> int:
     try:
         res = run(a.policy, a.robots, a.seed, a.goal_seed, a.seconds, a.ramp_to_stop,
                   a.clock_floor, a.stop_hold, a.wire_speed_limit, a.yaw_gain, a.slow_radius,
-                  a.back_up, a.stop_behind)
+                  a.back_up, a.stop_behind, a.switch_band)
     except ValueError as e:
         ap.error(str(e))
     rows = res["robots"]
@@ -263,7 +270,7 @@ def main(argv=None) -> int:
     cmd = (f"python -m rwd_env.experiments.goal_bus --policy {a.policy} --robots {a.robots} "
            f"--seed {a.seed} --goal-seed {a.goal_seed}{seconds}"
            f"{gw.operator_flags(a.yaw_gain, a.slow_radius, gw.STOP_RADIUS)}"
-           f"{gw.stop_behind_flag(a.stop_behind)}"
+           f"{gw.stop_behind_flag(a.stop_behind)}{gw.switch_band_flag(a.switch_band)}"
            f"{' --ramp-to-stop' if a.ramp_to_stop else ''}"
            f"{gw.clock_floor_flag(a.clock_floor)}{' --stop-hold' if a.stop_hold else ''}"
            f"{gw.back_up_flag(a.back_up)}{gw.wire_speed_flag(a.wire_speed_limit)} "
@@ -287,12 +294,14 @@ def main(argv=None) -> int:
         f"from seed {TRACKER_SEED} + k in every walk (the bus run's sent over UDP on "
         f"127.0.0.1); the operator ("
         + (", ".join(f"`--{k.replace('_', '-')}`" for k in
-                     approach_settings(a.yaw_gain, a.slow_radius, a.stop_behind))
+                     approach_settings(a.yaw_gain, a.slow_radius, a.stop_behind,
+                                       a.switch_band))
            or "`GoalOperator`'s defaults")
         + f", as the runner's) turns at "
         f"{a.yaw_gain:g} rad/s per rad of bearing error, slows the robot inside "
         f"{a.slow_radius * 100:g} cm and stops it within "
         f"{gw.STOP_RADIUS * 100:g} cm of its goal" + gw.stop_behind_note(a.stop_behind)
+        + gw.switch_band_note(a.switch_band)
         + (", its forward command falling to zero at the stop (`--ramp-to-stop`)"
            if a.ramp_to_stop else "") + gw.clock_floor_note(a.clock_floor)
         + gw.stop_hold_note(a.stop_hold) + gw.back_up_note(a.back_up)
@@ -328,7 +337,8 @@ def main(argv=None) -> int:
                   # present only for walks that back up, so earlier reports stay current
                   **({} if a.back_up is None else {"back_up": a.back_up}),
                   # present only where they are not GoalOperator's defaults, as the limit
-                  **approach_settings(a.yaw_gain, a.slow_radius, a.stop_behind),
+                  **approach_settings(a.yaw_gain, a.slow_radius, a.stop_behind,
+                                      a.switch_band),
                   # present only for walks under a limit, so earlier reports stay current
                   **({} if res["wire_speed_limit"] is None else
                      {"wire_speed_limit": res["wire_speed_limit"]})})

@@ -216,10 +216,11 @@ class SteeredController(CommandedController):
         self.stop_radius = stop_radius
         self.operator = dict(operator or {})
         unknown = set(self.operator) - {"yaw_gain", "slow_radius", "forward_max",
-                                        "ramp_to_stop", "stop_behind"}
+                                        "ramp_to_stop", "stop_behind", "switch_band"}
         if unknown:
             raise ValueError(f"operator settings must be among yaw_gain, slow_radius, "
-                             f"forward_max, ramp_to_stop, stop_behind, got {sorted(unknown)}")
+                             f"forward_max, ramp_to_stop, stop_behind, switch_band, got "
+                             f"{sorted(unknown)}")
 
     def bind(self, core) -> None:
         """Called before the robots are reset: their start is read at the first step."""
@@ -518,20 +519,34 @@ def tracker_flags(tracker: Tracker) -> str:
 
 def operator_flags(yaw_gain: float, slow_radius: float, stop_radius: float,
                    ramp_to_stop: bool = False,
-                   stop_behind: float = GoalOperator.stop_behind) -> str:
+                   stop_behind: float = GoalOperator.stop_behind,
+                   switch_band: float = GoalOperator.switch_band) -> str:
     """The command line's operator flags for these settings: each one that is not
     ``GoalOperator``'s default, in the order --yaw-gain, --slow-radius, --stop-radius,
-    --ramp-to-stop, --stop-behind."""
+    --ramp-to-stop, --stop-behind, --switch-band."""
     return "".join(f" --{flag} {v:g}" for flag, v, default in (
         ("yaw-gain", yaw_gain, GoalOperator.yaw_gain),
         ("slow-radius", slow_radius, GoalOperator.slow_radius),
         ("stop-radius", stop_radius, GoalOperator.stop_radius)) if v != default) \
-        + (" --ramp-to-stop" if ramp_to_stop else "") + stop_behind_flag(stop_behind)
+        + (" --ramp-to-stop" if ramp_to_stop else "") + stop_behind_flag(stop_behind) \
+        + switch_band_flag(switch_band)
 
 
 def stop_behind_flag(stop_behind: float) -> str:
     """The command line's ``--stop-behind`` for this setting (empty where it is off)."""
     return "" if stop_behind == GoalOperator.stop_behind else f" --stop-behind {stop_behind:g}"
+
+
+def switch_band_flag(switch_band: float) -> str:
+    """The command line's ``--switch-band`` for this setting (empty where it is off)."""
+    return "" if switch_band == GoalOperator.switch_band else f" --switch-band {switch_band:g}"
+
+
+def switch_band_note(switch_band: float) -> str:
+    """The reports' sentence for ``GoalOperator.switch_band`` (empty where it is off)."""
+    return ("" if switch_band == GoalOperator.switch_band else
+            f"; its switch between walking forward and a turn on the spot has "
+            f"{switch_band:g} rad of hysteresis either side of 90 degrees (`--switch-band`)")
 
 
 def stop_behind_note(stop_behind: float) -> str:
@@ -649,6 +664,10 @@ def main(argv=None) -> int:
                     metavar="M", help="m: the operator also stops the robot this near a goal "
                     "more than 90 degrees off its heading: it has passed it "
                     "(GoalOperator.stop_behind; 0: off)")
+    ap.add_argument("--switch-band", type=float, default=GoalOperator.switch_band,
+                    metavar="RAD", help="rad: hysteresis of the operator's switch between "
+                    "walking forward and a turn on the spot (a back-up), either side of 90 "
+                    "degrees off the goal (GoalOperator.switch_band; 0: off)")
     ap.add_argument("--clock-floor", type=float, default=None, metavar="SCALE",
                     help="the policy's gait clock runs at this walking scale or faster while "
                          "the operator asks it forward (rwd_env.envs.action.clock_floor)")
@@ -695,6 +714,8 @@ def main(argv=None) -> int:
                  f"slow radius), got {a.stop_radius}")
     if not (math.isfinite(a.stop_behind) and 0 <= a.stop_behind <= 1.0):
         ap.error(f"need --stop-behind in [0, 1] m (0: off), got {a.stop_behind}")
+    if not (math.isfinite(a.switch_band) and 0 <= a.switch_band < math.pi / 2):
+        ap.error(f"need --switch-band in [0, pi/2) rad (0: off), got {a.switch_band}")
     if not (math.isfinite(a.linger) and a.linger >= 0):
         ap.error(f"need --linger >= 0 s, got {a.linger}")
     if not (math.isfinite(a.seconds) and a.seconds >= CONTROL_DT):
@@ -705,7 +726,8 @@ def main(argv=None) -> int:
                  "or --mpc")
     steps = int(round(a.seconds / CONTROL_DT))
     operator = {"yaw_gain": a.yaw_gain, "slow_radius": a.slow_radius,
-                "ramp_to_stop": a.ramp_to_stop, "stop_behind": a.stop_behind}
+                "ramp_to_stop": a.ramp_to_stop, "stop_behind": a.stop_behind,
+                "switch_band": a.switch_band}
     try:
         tracker = Tracker(a.tracker_hz, a.tracker_latency, a.tracker_noise,
                           a.tracker_yaw_noise)
@@ -734,7 +756,7 @@ def main(argv=None) -> int:
            f"--mpc --samples {a.samples} --horizon {a.horizon}" if a.mpc else
            f"--policy {a.policy}")
     flags = operator_flags(a.yaw_gain, a.slow_radius, a.stop_radius, a.ramp_to_stop,
-                           a.stop_behind) \
+                           a.stop_behind, a.switch_band) \
         + clock_floor_flag(a.clock_floor) + (" --stop-hold" if a.stop_hold else "") \
         + back_up_flag(a.back_up) + wire_speed_flag(a.wire_speed_limit) \
         + (f" --linger {a.linger:g}" if a.linger else "") + tracker_flags(tracker)
@@ -767,6 +789,7 @@ def main(argv=None) -> int:
         f"{a.slow_radius * 100:g} cm"
         f"{' (to zero forward at the stop radius)' if a.ramp_to_stop else ''} and stops it "
         f"within {a.stop_radius * 100:g} cm of its goal{stop_behind_note(a.stop_behind)}"
+        f"{switch_band_note(a.switch_band)}"
         f"{clock_floor_note(a.clock_floor)}"
         f"{stop_hold_note(a.stop_hold, a.linger)}{back_up_note(a.back_up)}"
         f"{wire_speed_note(wire_limit(ctrl))}.",
@@ -790,9 +813,11 @@ def main(argv=None) -> int:
                  {"command": cmd, "machine": platform.platform(), "robots": rows,
                   "room_m": res["room_m"], "goal_seed": a.goal_seed,
                   "tracker": dataclasses.asdict(tracker), "summary": fig,
-                  # stop_behind present only where it is on, so earlier reports stay current
-                  "operator": {**{k: v for k, v in operator.items() if k != "stop_behind"
-                                  or v != GoalOperator.stop_behind},
+                  # stop_behind and switch_band present only where they are on, so earlier
+                  # reports stay current
+                  "operator": {**{k: v for k, v in operator.items()
+                                  if k not in ("stop_behind", "switch_band")
+                                  or v != getattr(GoalOperator, k)},
                                "stop_radius": a.stop_radius},
                   "clock_floor": a.clock_floor, "stop_hold": a.stop_hold,
                   "linger_s": a.linger,

@@ -159,13 +159,15 @@ def run(policy: Controller, robots: int, seed: int, goal_seed: int, tracker: Tra
         steps: int = gw.STEPS, clock_floor: float | None = None, within: float = WITHIN_M,
         tol: float = TOL_M, horizon: int | None = None, every: int = EVERY,
         linger: float = 0.0, heading_tol: float | None = None,
-        back_up: float | None = None, stop_behind: float = GoalOperator.stop_behind) -> dict:
+        back_up: float | None = None, stop_behind: float = GoalOperator.stop_behind,
+        switch_band: float = GoalOperator.switch_band) -> dict:
     """The goal walk of ``policy`` with the held stop (``goal_walk.run``'s robots, goals
     and tracker for these arguments; ``linger`` s past settling as there) twice: plainly,
     and with the stop oracle, whose copies run ``horizon`` steps (None: the goal walk's
     ``SETTLE_S`` + ``linger``, when a settled walk's end is measured; ``heading_tol``:
     ``StopOracle``'s; ``back_up``: both walks back up at a turn on the spot,
-    ``goal_walk.run``'s; ``stop_behind``: both operators', ``GoalOperator``'s). Returns
+    ``goal_walk.run``'s; ``stop_behind`` and ``switch_band``: both operators',
+    ``GoalOperator``'s). Returns
     ``{"plain": goal_walk.run's result, "oracle": its result, "robots": per robot the
     oracle's stop (``stopped``, ``stop_s``, ``predicted_m`` its copy's distance to the goal,
     ``checked_m`` the robot's torso from its copy's at the horizon; ``end`` (m, start
@@ -175,8 +177,9 @@ def run(policy: Controller, robots: int, seed: int, goal_seed: int, tracker: Tra
         horizon = int(round((gw.SETTLE_S + linger) / CONTROL_DT))
     kw = {"steps": steps, "clock_floor": clock_floor, "stop_hold": True, "open_loop": False,
           "linger": linger, "back_up": back_up,
-          "operator": None if stop_behind == GoalOperator.stop_behind else
-          {"stop_behind": stop_behind}}
+          "operator": {k: v for k, v in (("stop_behind", stop_behind),
+                                         ("switch_band", switch_band))
+                       if v != getattr(GoalOperator, k)} or None}
     plain = gw.run(policy, robots, seed, goal_seed, tracker, **kw)
     oracle = functools.partial(StopOracle, within=within, tol=tol, horizon=horizon,
                                every=every, heading_tol=heading_tol)
@@ -318,6 +321,9 @@ def main(argv=None) -> int:
     ap.add_argument("--stop-behind", type=float, default=GoalOperator.stop_behind,
                     metavar="M", help="both walks' operators also stop the robot this near "
                     "a goal behind it (goal_walk --stop-behind)")
+    ap.add_argument("--switch-band", type=float, default=GoalOperator.switch_band,
+                    metavar="RAD", help="both walks' operators switch between walking forward "
+                    "and a turn on the spot with this hysteresis (goal_walk --switch-band)")
     ap.add_argument("--seconds", type=float, default=gw.STEPS * CONTROL_DT,
                     help="the longest walk, s")
     ap.add_argument("--out", type=Path, default=Path("results/goal_walk/stop_oracle"))
@@ -335,6 +341,8 @@ def main(argv=None) -> int:
         ap.error(f"--seconds must be at least one control step, got {a.seconds}")
     if not (math.isfinite(a.stop_behind) and 0 <= a.stop_behind <= 1.0):
         ap.error(f"--stop-behind must be in [0, 1] m (0: off), got {a.stop_behind}")
+    if not (math.isfinite(a.switch_band) and 0 <= a.switch_band < math.pi / 2):
+        ap.error(f"--switch-band must be in [0, pi/2) rad (0: off), got {a.switch_band}")
     horizon = int(round(a.horizon / CONTROL_DT))
     t0 = time.time()
     try:
@@ -343,7 +351,7 @@ def main(argv=None) -> int:
             policy = WireSpeedLimited(policy, a.wire_speed_limit)
         res = run(policy, a.robots, a.seed, a.goal_seed, Tracker(),
                   int(round(a.seconds / CONTROL_DT)), a.clock_floor, a.within, a.tol, horizon,
-                  a.every, a.linger, a.heading_tol, a.back_up, a.stop_behind)
+                  a.every, a.linger, a.heading_tol, a.back_up, a.stop_behind, a.switch_band)
     except ValueError as e:
         ap.error(str(e))
     secs = time.time() - t0
@@ -351,7 +359,7 @@ def main(argv=None) -> int:
     cmd = (f"python -m rwd_env.experiments.stop_oracle --policy {a.policy.as_posix()} "
            f"--robots {a.robots} --seed {a.seed} --goal-seed {a.goal_seed}"
            f"{gw.clock_floor_flag(a.clock_floor)}{gw.back_up_flag(a.back_up)}"
-           f"{gw.stop_behind_flag(a.stop_behind)}"
+           f"{gw.stop_behind_flag(a.stop_behind)}{gw.switch_band_flag(a.switch_band)}"
            f"{gw.wire_speed_flag(a.wire_speed_limit)} --within {a.within:g} --tol {a.tol:g}"
            f"{'' if a.heading_tol is None else f' --heading-tol {a.heading_tol:g}'} "
            f"--horizon {a.horizon:g} --every {a.every} --seconds {a.seconds:g}"
@@ -372,7 +380,8 @@ def main(argv=None) -> int:
         f"{gw.wire_speed_note(gw.wire_limit(policy))}"
         + ("" if a.stop_behind == GoalOperator.stop_behind else
            f"; both operators also stop a robot within {100 * a.stop_behind:g} cm of a goal "
-           f"more than 90 degrees off its heading (`--stop-behind`)") +
+           f"more than 90 degrees off its heading (`--stop-behind`)")
+        + gw.switch_band_note(a.switch_band).replace("; its switch", "; both operators' switch") +
         f". The oracle: while a robot is within "
         f"{100 * a.within:g} cm of its goal, every {a.every} control steps a copy of it "
         f"(true physics and state) is stopped and run {a.horizon:g} s on; the first stop "
@@ -427,6 +436,8 @@ def main(argv=None) -> int:
                   # present only where the operator stops at a passed goal
                   **({} if a.stop_behind == GoalOperator.stop_behind else
                      {"stop_behind": a.stop_behind}),
+                  **({} if a.switch_band == GoalOperator.switch_band else
+                     {"switch_band": a.switch_band}),
                   # present only for walks under a limit, so earlier reports stay current
                   **({} if gw.wire_limit(policy) is None else
                      {"wire_speed_limit": gw.wire_limit(policy)}),
