@@ -1834,6 +1834,29 @@ def test_goal_targets_reads_each_sources_stop_behind_and_marks_the_true_state_wa
         gt.figures(tmp_path)
 
 
+def test_goal_targets_reads_each_sources_switch_band(tmp_path):
+    """The switch's hysteresis is read as the passed-goal stop is (a goal walk's operator,
+    a bus run's key, a command's --switch-band); the header says which sources ran with
+    it and the perfect tracker without it is marked."""
+    from rwd_env.experiments import goal_targets as gt
+
+    _targets_tree(tmp_path)
+    for k in (0, 1):
+        _edit_source(tmp_path, "walk", lambda d: d.update(operator={"switch_band": 0.35}), k)
+    _edit_source(tmp_path, "bus", lambda d: d.update(switch_band=0.35))
+    _edit_source(tmp_path, "bound", lambda d: d.update(command="goal_walk --switch-band 0.1"))
+    bands = gt.switch_bands(gt.load_sources(tmp_path))
+    assert (bands["walk"], bands["bus"], bands["bound"], bands["mocap"]) == \
+        (0.35, 0.35, 0.1, None)
+    assert gt.switch_band_sentence({"walk": 0.35, "bound": None}) == (
+        "Sources run switching between walking forward and backing up with 0.35 rad of "
+        "hysteresis (`--switch-band 0.35`): `walk`; without it: `bound` (`tracking` and "
+        "`balance` walk no operator, so it changes none of their walks).")
+    gt.main(["--results", str(tmp_path), "--out", str(tmp_path / "out")])
+    assert "(a perfect tracker, without `--switch-band`)" in \
+        (tmp_path / "out" / "targets.md").read_text()
+
+
 def test_goal_targets_refuses_a_source_whose_files_ran_under_different_limits(tmp_path):
     from rwd_env.experiments import goal_targets as gt
 

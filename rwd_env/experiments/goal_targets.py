@@ -146,14 +146,26 @@ def back_up_sentence(backs: dict[str, float | None]) -> str:
     return "Sources run " + "; ".join(parts) + "."
 
 
-def stop_behind_of(run: dict) -> float | None:
-    """m: how near a passed goal one source's operator stopped its robots: the JSON's
-    ``operator.stop_behind`` (``goal_walk``), else its ``stop_behind`` (``goal_bus``,
-    ``stop_oracle``), else its command's ``--stop-behind``, else None (it did not)."""
+def operator_setting_of(run: dict, key: str) -> float | None:
+    """One source's ``GoalOperator`` setting ``key`` (``stop_behind``, ``switch_band``): the
+    JSON's ``operator.<key>`` (``goal_walk``), else its ``<key>`` (``goal_bus``,
+    ``stop_oracle``), else its command's ``--<key with dashes>``, else None (off)."""
     op = run.get("operator")
-    if isinstance(op, dict) and op.get("stop_behind") is not None:
-        return float(op["stop_behind"])
-    return _setting_of(run, "stop_behind", "--stop-behind")
+    if isinstance(op, dict) and op.get(key) is not None:
+        return float(op[key])
+    return _setting_of(run, key, "--" + key.replace("_", "-"))
+
+
+def stop_behind_of(run: dict) -> float | None:
+    """m: how near a passed goal one source's operator stopped its robots (None: it did
+    not; ``operator_setting_of``)."""
+    return operator_setting_of(run, "stop_behind")
+
+
+def switch_band_of(run: dict) -> float | None:
+    """rad: the hysteresis of one source's operator's forward/backward switch (None:
+    none; ``operator_setting_of``)."""
+    return operator_setting_of(run, "switch_band")
 
 
 def stops_behind(runs: dict[str, list[dict]]) -> dict[str, float | None]:
@@ -162,19 +174,39 @@ def stops_behind(runs: dict[str, list[dict]]) -> dict[str, float | None]:
     return _per_source(runs, stop_behind_of, "stopped at a passed goal differently")
 
 
-def stop_behind_sentence(stops: dict[str, float | None]) -> str:
-    """Which sources' operators stopped at a passed goal (``--stop-behind``) and which
-    did not."""
+def switch_bands(runs: dict[str, list[dict]]) -> dict[str, float | None]:
+    """Per source of ``runs`` the ``switch_band`` its operators switched with (None: none);
+    refused where a source's files differ."""
+    return _per_source(runs, switch_band_of, "switched with different hysteresis")
+
+
+def _setting_sentence(values: dict[str, float | None], label) -> str:
+    """Which sources ran with each value of an operator setting (``label(value)`` names
+    it) and which without it."""
     parts = []
-    for m in sorted({v for v in stops.values() if v is not None}):
-        keys = ", ".join(f"`{k}`" for k, v in stops.items() if v == m)
-        parts.append(f"stopping within {m * 100:g} cm of a goal behind the robot "
-                     f"(`--stop-behind {m:g}`): {keys}")
-    rest = ", ".join(f"`{k}`" for k, v in stops.items() if v is None)
+    for v in sorted({v for v in values.values() if v is not None}):
+        keys = ", ".join(f"`{k}`" for k, got in values.items() if got == v)
+        parts.append(f"{label(v)}: {keys}")
+    rest = ", ".join(f"`{k}`" for k, v in values.items() if v is None)
     if rest:
         parts.append(f"without it: {rest} (`tracking` and `balance` walk no operator, so it "
                      f"changes none of their walks)")
     return "Sources run " + "; ".join(parts) + "."
+
+
+def stop_behind_sentence(stops: dict[str, float | None]) -> str:
+    """Which sources' operators stopped at a passed goal (``--stop-behind``) and which
+    did not."""
+    return _setting_sentence(stops, lambda m: f"stopping within {m * 100:g} cm of a goal "
+                                              f"behind the robot (`--stop-behind {m:g}`)")
+
+
+def switch_band_sentence(bands: dict[str, float | None]) -> str:
+    """Which sources' operators switched between forward and backing with hysteresis
+    (``--switch-band``) and which did not."""
+    return _setting_sentence(bands, lambda h: f"switching between walking forward and "
+                                              f"backing up with {h:g} rad of hysteresis "
+                                              f"(`--switch-band {h:g}`)")
 
 
 def load_sources(root: Path) -> dict[str, list[dict]]:
@@ -302,6 +334,7 @@ def figures(root: Path) -> dict:
         "wire_speed_limit": wire_limits(runs),
         "back_up": back_ups(runs),
         "stop_behind": stops_behind(runs),
+        "switch_band": switch_bands(runs),
     }
 
 
@@ -324,11 +357,12 @@ def table(fig: dict) -> list[str]:
         return "met" if ok else "**not met**"
 
     share = w["ended"] / w["robots"]
-    backs, stops = fig.get("back_up", {}), fig.get("stop_behind", {})
+    settings = (("--back-up", fig.get("back_up", {})), ("--stop-behind",
+                                                          fig.get("stop_behind", {})),
+                ("--switch-band", fig.get("switch_band", {})))
 
     def unlike(key: str) -> str:  # a true-state walk that does not walk as the stack does
-        return "".join(f", without `{flag}`" for flag, got in (("--back-up", backs),
-                                                              ("--stop-behind", stops))
+        return "".join(f", without `{flag}`" for flag, got in settings
                        if got.get(key) != got.get("walk"))
 
     rows = [
@@ -403,7 +437,8 @@ def main(argv=None) -> int:
              f"The deployable stack: {STACK}, the simulated tracker and operator. "
              f"{limits_sentence(fig['wire_speed_limit'])} "
              f"{back_up_sentence(fig['back_up'])} "
-             f"{stop_behind_sentence(fig['stop_behind'])} Balance: met where the "
+             f"{stop_behind_sentence(fig['stop_behind'])} "
+             f"{switch_band_sentence(fig['switch_band'])} Balance: met where the "
              "paired difference's 95 % interval reaches zero or below.", "", *table(fig), "",
              f"Sources, under `{a.results}/`: {src}."]
     write_report(a.out, "targets", "\n".join(lines),
