@@ -9,13 +9,13 @@ true state reaches (the stop oracle, ``stop_oracle``; the steering bound,
 ``rwd_env.mpc.CommandSampling``), so that a target beyond the bound reads as such:
 
 - the goal walk: ``policies/floor_command_goal`` with ``--clock-floor 0.5 --stop-hold
-  --back-up 0.5 --stop-behind 0.03 --wire-speed-limit 0.05`` (``STACK``) on 300 test
-  goals (env seeds 900000+ and 900100+): the share within 3 cm, the heading error of the
-  robots that ended there, the speed along the path against the open loop's, falls; the
-  same walk with a perfect tracker (the true pose every control step, ``goal_walk
-  --tracker-hz 50 --tracker-latency 0 --tracker-noise 0 --tracker-yaw-noise 0``) and with
-  a motion-capture system's reports (50 Hz, 10 ms, 1 mm, 0.005 rad: deployable, not the true
-  state), and with the stop oracle, all as the stack walks; the stop oracle with a heading
+  --back-up 0.5 --stop-behind 0.03 --switch-band 0.35 --wire-speed-limit 0.05``
+  (``STACK``) on 300 test goals (env seeds 900000+ and 900100+): the share within 3 cm,
+  the heading error of the robots that ended there, the speed along the path against the
+  open loop's, falls; the same walk with a perfect tracker (the true pose every control
+  step, ``goal_walk --tracker-hz 50 --tracker-latency 0 --tracker-noise 0
+  --tracker-yaw-noise 0``) and with a motion-capture system's reports (50 Hz, 10 ms, 1
+  mm, 0.005 rad: deployable, not the true state), and with the stop oracle, all as the stack walks; the stop oracle with a heading
   tolerance without ``--back-up``; the steering bound's goal walk (``goal_walk --mpc
   --wire-speed-limit``: it plans its own wire commands under the same limit);
 - fixed commands (``command_tracking``): the worst bin's RMS error over the command range;
@@ -29,8 +29,9 @@ true state reaches (the stop oracle, ``stop_oracle``; the steering bound,
 
 A figure is only as current as the file it is read from: each row names it, and that
 file names the command that regenerates it. Which sources ran under a wire speed limit is
-read from each (``wire_limits``), which backed up at a turn on the spot (``back_ups``)
-and whose operator stopped at a passed goal (``stops_behind``), and said above the table.
+read from each (``wire_limits``), which backed up at a turn on the spot (``back_ups``),
+whose operator stopped at a passed goal (``stops_behind``) and whose switched with
+hysteresis (``switch_bands``), and said above the table.
 Writes ``<out>/targets.{md,json}``.
 """
 
@@ -49,22 +50,22 @@ from rwd_env.operator import ARRIVED_M
 
 # the committed runs each figure is read from, relative to --results
 SOURCES = {
-    "walk": ("goal_walk/stop_behind/test/goal_walk.json",
-             "goal_walk/stop_behind/test/more/goal_walk.json"),
-    "oracle": ("goal_walk/stop_behind/test/stop_oracle/stop_oracle.json",
-               "goal_walk/stop_behind/test/more/stop_oracle/stop_oracle.json"),
+    "walk": ("goal_walk/switch_band/test/goal_walk.json",
+             "goal_walk/switch_band/test/more/goal_walk.json"),
+    "oracle": ("goal_walk/switch_band/test/stop_oracle/stop_oracle.json",
+               "goal_walk/switch_band/test/more/stop_oracle/stop_oracle.json"),
     "oracle_heading": ("goal_walk/wire_limit/test/stop_oracle/heading/stop_oracle.json",),
-    "perfect_tracker": ("goal_walk/stop_behind/test/perfect/goal_walk.json",
-                        "goal_walk/stop_behind/test/more/perfect/goal_walk.json"),
+    "perfect_tracker": ("goal_walk/switch_band/test/perfect/goal_walk.json",
+                        "goal_walk/switch_band/test/more/perfect/goal_walk.json"),
     # the stack's walk with a motion-capture system's reports instead of the camera's
-    "mocap": ("goal_walk/stop_behind/test/mocap/goal_walk.json",
-              "goal_walk/stop_behind/test/more/mocap/goal_walk.json"),
+    "mocap": ("goal_walk/switch_band/test/mocap/goal_walk.json",
+              "goal_walk/switch_band/test/more/mocap/goal_walk.json"),
     "bound": ("goal_walk/wire_limit/test/bound/goal_walk.json",),
     "tracking": ("goal_walk/wire_limit/test/tracking/command_tracking.json",),
     "bound_tracking": ("goal_walk/wire_limit/test/bound/command_tracking.json",),
     "balance": ("goal_walk/wire_limit/test/balance/eval.json",),
     "balance_bound": ("goal_walk/wire_limit/test/balance_bound/command_balance.json",),
-    "bus": ("goal_walk/stop_behind/test/bus/goal_bus.json",),
+    "bus": ("goal_walk/switch_band/test/bus/goal_bus.json",),
     # the heading against the chain's room and a spin on the true pose (turn_probe)
     "room": ("goal_walk/turn/room.json",),
     "spin": ("goal_walk/turn/spin.json",),
@@ -72,7 +73,7 @@ SOURCES = {
 # the deployable stack the walk, tracking, balance and bus sources ran (which sources ran
 # under its wire speed limit is read from each: wire_limits)
 STACK = ("`policies/floor_command_goal` with `--clock-floor 0.5 --stop-hold --back-up 0.5 "
-         "--stop-behind 0.03 --wire-speed-limit 0.05`")
+         "--stop-behind 0.03 --switch-band 0.35 --wire-speed-limit 0.05`")
 BALANCE = (("roll_rms_rad", "roll RMS [rad]"), ("pitch_rms_rad", "pitch RMS [rad]"),
            ("drag_fraction", "swing-drag [fraction of the swing]"))
 BUS_TOL_M = 0.01  # issue 28: the bus's end within 1 cm of the env's own

@@ -1,15 +1,15 @@
-"""How far the misses end, with and without ``--back-up`` and ``--stop-behind`` (issue
-28; reads the committed test walks, walks nothing).
+"""How far the misses end, with and without ``--back-up``, ``--stop-behind`` and
+``--switch-band`` (issue 28; reads the committed test walks, walks nothing).
 
     python results/goal_walk/back_up/misses.py --out results/goal_walk/back_up/test
 
 Reads the stack's 300 test goal walks (``../wire_limit/test/hold/`` and
 ``../wire_limit/test/more/hold/``) and the same walks with ``--back-up 0.5`` (``test/`` and
 ``test/more/`` here) and with ``--stop-behind 0.03`` as well (``../stop_behind/test/`` and
-``../stop_behind/test/more/``) and counts, in each, the robots that end within 3 cm,
-3-6 cm, 6-10 cm and beyond 10 cm of their goal, with the misses' mean distance and the
-farthest end.
-Writes ``<out>/misses.{md,json}``.
+``../stop_behind/test/more/``) and with ``--switch-band 0.35`` on top
+(``../switch_band/test/`` and ``../switch_band/test/more/``) and counts, in each, the
+robots that end within 3 cm, 3-6 cm, 6-10 cm and beyond 10 cm of their goal, with the
+misses' mean distance and the farthest end. Writes ``<out>/misses.{md,json}``.
 """
 
 from __future__ import annotations
@@ -31,6 +31,9 @@ WALKS = {
     "with --back-up 0.5 --stop-behind 0.03": (
         "results/goal_walk/stop_behind/test/goal_walk.json",
         "results/goal_walk/stop_behind/test/more/goal_walk.json"),
+    "with --back-up 0.5 --stop-behind 0.03 --switch-band 0.35": (
+        "results/goal_walk/switch_band/test/goal_walk.json",
+        "results/goal_walk/switch_band/test/more/goal_walk.json"),
 }
 BANDS_M = (0.0, 0.03, 0.06, 0.10, np.inf)
 
