@@ -14,9 +14,9 @@ true state reaches (the stop oracle, ``stop_oracle``; the steering bound,
   the heading error of the robots that ended there, the speed along the path against the
   open loop's, falls; the same walk with a perfect tracker (the true pose every control
   step, ``goal_walk --tracker-hz 50 --tracker-latency 0 --tracker-noise 0
-  --tracker-yaw-noise 0``) and with a motion-capture system's reports (50 Hz, 10 ms, 1
-  mm, 0.005 rad: deployable, not the true state), and with the stop oracle, all as the stack walks; the stop oracle with a heading
-  tolerance without ``--back-up``; the steering bound's goal walk (``goal_walk --mpc
+  --tracker-yaw-noise 0``) and with a motion-capture system's reports (50 Hz, 10 ms,
+  1 mm, 0.005 rad: deployable, not the true state), and with the stop oracle, all as the
+  stack walks; the stop oracle with a heading tolerance without ``--back-up``; the steering bound's goal walk (``goal_walk --mpc
   --wire-speed-limit``: it plans its own wire commands under the same limit);
 - fixed commands (``command_tracking``): the worst bin's RMS error over the command range;
 - balance under the env's random commands (``training/evaluate.py``, the same test seeds):
