@@ -16,8 +16,9 @@ true state reaches (the stop oracle, ``stop_oracle``; the steering bound,
   step, ``goal_walk --tracker-hz 50 --tracker-latency 0 --tracker-noise 0
   --tracker-yaw-noise 0``) and with a motion-capture system's reports (50 Hz, 10 ms,
   1 mm, 0.005 rad: deployable, not the true state), and with the stop oracle, all as the
-  stack walks; the stop oracle with a heading tolerance without ``--back-up``; the steering bound's goal walk (``goal_walk --mpc
-  --wire-speed-limit``: it plans its own wire commands under the same limit);
+  stack walks; the stop oracle with a heading tolerance without ``--back-up``; the
+  steering bound's goal walk (``goal_walk --mpc --wire-speed-limit``: it plans its own
+  wire commands under the same limit);
 - fixed commands (``command_tracking``): the worst bin's RMS error over the command range;
 - balance under the env's random commands (``training/evaluate.py``, the same test seeds):
   roll, pitch and swing-drag paired against ``policies/floor``; beside it the balance
