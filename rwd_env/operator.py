@@ -148,11 +148,12 @@ class GoalOperator:
     stop_radius: float = 0.02  # m
     heading: float | None = None  # rad: hold it near the goal; None: the bearing only
     ramp_to_stop: bool = False  # the forward command reaches zero at stop_radius
-    # chosen on the 200 validation goals of the backing stack (results/goal_walk/
-    # stop_behind/val/): 0 (off), 2.5, 3, 4 and 5 cm
+    # off by default, so every earlier walk and the env's goal episodes stand; the
+    # deployable stack's 3 cm was chosen on the 200 validation goals of the backing stack
+    # among 2.5, 3, 4 and 5 cm (results/goal_walk/stop_behind/val/)
     stop_behind: float = 0.0  # m: a goal this near and behind stops the robot; 0: off
-    # chosen on the 200 validation goals of the stack with stop_behind (results/goal_walk/
-    # switch_band/val/)
+    # off by default as well; the stack's 0.35 rad was chosen on the same goals, with
+    # stop_behind 3 cm, among 0.175, 0.35 and 0.525 (results/goal_walk/switch_band/val/)
     switch_band: float = 0.0  # rad: the forward/backward switch's hysteresis; 0: off
     # which side of the switch each pose row is on (True: a turn on the spot), kept
     # between calls while switch_band is on
