@@ -143,8 +143,9 @@ def back_up_sentence(backs: dict[str, float | None]) -> str:
         parts.append(f"backing up at a turn on the spot (`--back-up {turn:g}`): {keys}")
     rest = ", ".join(f"`{k}`" for k, v in backs.items() if v is None)
     if rest:
-        parts.append(f"without it: {rest} (`tracking` and `balance` never ask for a turn on "
-                     f"the spot, so it changes none of their walks)")
+        parts.append(f"without it: {rest} (`tracking`'s fixed commands never ask for a turn "
+                     f"on the spot; `balance`'s goal episodes, steered by the env's own "
+                     f"operator, may, and were walked without it)")
     return "Sources run " + "; ".join(parts) + "."
 
 
@@ -191,8 +192,9 @@ def _setting_sentence(values: dict[str, float | None], label) -> str:
         parts.append(f"{label(v)}: {keys}")
     rest = ", ".join(f"`{k}`" for k, v in values.items() if v is None)
     if rest:
-        parts.append(f"without it: {rest} (`tracking` and `balance` walk no operator, so it "
-                     f"changes none of their walks)")
+        parts.append(f"without it: {rest} (`tracking` walks fixed commands; `balance`'s goal "
+                     f"episodes are steered by the env's own operator, which keeps "
+                     f"`GoalOperator`'s default, as in training)")
     return "Sources run " + "; ".join(parts) + "."
 
 
