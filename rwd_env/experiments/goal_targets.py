@@ -16,7 +16,7 @@ true state reaches (the stop oracle, ``stop_oracle``; the steering bound,
   step, ``goal_walk --tracker-hz 50 --tracker-latency 0 --tracker-noise 0
   --tracker-yaw-noise 0``) and with a motion-capture system's reports (50 Hz, 10 ms,
   1 mm, 0.005 rad: deployable, not the true state), and with the stop oracle, all as the
-  stack walks; the stop oracle with a heading tolerance without ``--back-up``; the
+  stack walks, and the stop oracle with a heading tolerance on the first 100; the
   steering bound's goal walk (``goal_walk --mpc --wire-speed-limit``: it plans its own
   wire commands under the same limit);
 - fixed commands (``command_tracking``): the worst bin's RMS error over the command range;
@@ -55,7 +55,7 @@ SOURCES = {
              "goal_walk/switch_band/test/more/goal_walk.json"),
     "oracle": ("goal_walk/switch_band/test/stop_oracle/stop_oracle.json",
                "goal_walk/switch_band/test/more/stop_oracle/stop_oracle.json"),
-    "oracle_heading": ("goal_walk/wire_limit/test/stop_oracle/heading/stop_oracle.json",),
+    "oracle_heading": ("goal_walk/switch_band/test/stop_oracle/heading/stop_oracle.json",),
     "perfect_tracker": ("goal_walk/switch_band/test/perfect/goal_walk.json",
                         "goal_walk/switch_band/test/more/perfect/goal_walk.json"),
     # the stack's walk with a motion-capture system's reports instead of the camera's
