@@ -754,36 +754,25 @@ def test_operator_gains_reach_the_runners_operator_and_need_a_goal(tmp_path):
         command_gate("udp:0", (0.3, 0.0), policy, operator={"slow_radius": 0.01})
 
 
-def test_stop_behind_reaches_the_runners_operator_and_needs_a_goal(tmp_path, capsys):
-    """--stop-behind sets the gate's GoalOperator.stop_behind; without --goal it is refused
-    by name, on the command line too."""
+@pytest.mark.parametrize("key, value", [("stop_behind", 0.03), ("switch_band", 0.35)])
+def test_operator_setting_reaches_the_runners_operator_and_needs_a_goal(tmp_path, capsys, key,
+                                                                        value):
+    """--stop-behind and --switch-band set the gate's GoalOperator setting of that name;
+    without --goal each is refused by name, on the command line too."""
     from rwd_env.deploy.cli import main
     from rwd_env.deploy.commands import command_gate
 
+    flag = "--" + key.replace("_", "-")
     policy = PolicyController(_policy_dir(tmp_path, 0.0, commands=True), CFG)
-    gate = command_gate("udp:0", (0.3, 0.0), policy, operator={"stop_behind": 0.03})
+    gate = command_gate("udp:0", (0.3, 0.0), policy, operator={key: value})
     try:
-        assert gate.operator.stop_behind == 0.03
+        assert getattr(gate.operator, key) == value
     finally:
         gate.source.close()
-    with pytest.raises(ValueError, match="--stop-behind set the operator's approach: give "
-                                         "--goal"):
-        command_gate("udp:0", None, policy, operator={"stop_behind": 0.03})
-    assert main(["sim", "--open-loop", "--duration", "1", "--stop-behind", "0.03"]) == 2
-    assert "--stop-behind set the operator's approach" in capsys.readouterr().err
-
-
-def test_switch_band_reaches_the_runners_operator_and_needs_a_goal(tmp_path):
-    from rwd_env.deploy.commands import command_gate
-
-    policy = PolicyController(_policy_dir(tmp_path, 0.0, commands=True), CFG)
-    gate = command_gate("udp:0", (0.3, 0.0), policy, operator={"switch_band": 0.35})
-    try:
-        assert gate.operator.switch_band == 0.35
-    finally:
-        gate.source.close()
-    with pytest.raises(ValueError, match="--switch-band set the operator's approach"):
-        command_gate("udp:0", None, policy, operator={"switch_band": 0.35})
+    with pytest.raises(ValueError, match=f"{flag} set the operator's approach: give --goal"):
+        command_gate("udp:0", None, policy, operator={key: value})
+    assert main(["sim", "--open-loop", "--duration", "1", flag, str(value)]) == 2
+    assert f"{flag} set the operator's approach" in capsys.readouterr().err
 
 
 def test_deploy_sim_refuses_operator_gains_without_a_goal(capsys):

@@ -267,10 +267,11 @@ def main(argv=None) -> int:
               ("commands_received", "commands_rejected", "command_stale_events",
                "tracker_poses_sent")}
     seconds = "" if a.seconds == gw.STEPS * gw.CONTROL_DT else f" --seconds {a.seconds:g}"
+    flags = gw.operator_flags(a.yaw_gain, a.slow_radius, gw.STOP_RADIUS, False, a.stop_behind,
+                              a.switch_band)
     cmd = (f"python -m rwd_env.experiments.goal_bus --policy {a.policy} --robots {a.robots} "
            f"--seed {a.seed} --goal-seed {a.goal_seed}{seconds}"
-           f"{gw.operator_flags(a.yaw_gain, a.slow_radius, gw.STOP_RADIUS)}"
-           f"{gw.stop_behind_flag(a.stop_behind)}{gw.switch_band_flag(a.switch_band)}"
+           f"{flags}"
            f"{' --ramp-to-stop' if a.ramp_to_stop else ''}"
            f"{gw.clock_floor_flag(a.clock_floor)}{' --stop-hold' if a.stop_hold else ''}"
            f"{gw.back_up_flag(a.back_up)}{gw.wire_speed_flag(a.wire_speed_limit)} "

@@ -137,16 +137,11 @@ def back_ups(runs: dict[str, list[dict]]) -> dict[str, float | None]:
 
 def back_up_sentence(backs: dict[str, float | None]) -> str:
     """Which sources backed up at a turn on the spot (``--back-up``) and which did not."""
-    parts = []
-    for turn in sorted({v for v in backs.values() if v is not None}):
-        keys = ", ".join(f"`{k}`" for k, v in backs.items() if v == turn)
-        parts.append(f"backing up at a turn on the spot (`--back-up {turn:g}`): {keys}")
-    rest = ", ".join(f"`{k}`" for k, v in backs.items() if v is None)
-    if rest:
-        parts.append(f"without it: {rest} (`tracking`'s fixed commands never ask for a turn "
-                     f"on the spot; `balance`'s goal episodes, steered by the env's own "
+    return _setting_sentence(
+        backs, lambda turn: f"backing up at a turn on the spot (`--back-up {turn:g}`)",
+        lambda rest: f"without it: {rest} (`tracking`'s fixed commands never ask for a "
+                     f"turn on the spot; `balance`'s goal episodes, steered by the env's own "
                      f"operator, may, and were walked without it)")
-    return "Sources run " + "; ".join(parts) + "."
 
 
 def operator_setting_of(run: dict, key: str) -> float | None:
@@ -183,18 +178,23 @@ def switch_bands(runs: dict[str, list[dict]]) -> dict[str, float | None]:
     return _per_source(runs, switch_band_of, "switched with different hysteresis")
 
 
-def _setting_sentence(values: dict[str, float | None], label) -> str:
-    """Which sources ran with each value of an operator setting (``label(value)`` names
-    it) and which without it."""
+# what a source without an operator setting means for the two that walk no goal operator
+WITHOUT_OPERATOR = ("(`tracking` walks fixed commands; `balance`'s goal episodes are steered "
+                    "by the env's own operator, which keeps `GoalOperator`'s default, as in "
+                    "training)")
+
+
+def _setting_sentence(values: dict[str, float | None], label, without=None) -> str:
+    """Which sources ran with each value of a setting (``label(value)`` names it) and which
+    without it (``without(their names)``: the clause; by default "without it" and
+    ``WITHOUT_OPERATOR``)."""
     parts = []
     for v in sorted({v for v in values.values() if v is not None}):
         keys = ", ".join(f"`{k}`" for k, got in values.items() if got == v)
         parts.append(f"{label(v)}: {keys}")
     rest = ", ".join(f"`{k}`" for k, v in values.items() if v is None)
     if rest:
-        parts.append(f"without it: {rest} (`tracking` walks fixed commands; `balance`'s goal "
-                     f"episodes are steered by the env's own operator, which keeps "
-                     f"`GoalOperator`'s default, as in training)")
+        parts.append(without(rest) if without else f"without it: {rest} {WITHOUT_OPERATOR}")
     return "Sources run " + "; ".join(parts) + "."
 
 
@@ -227,14 +227,9 @@ def wire_limits(runs: dict[str, list[dict]]) -> dict[str, float | None]:
 def limits_sentence(limits: dict[str, float | None]) -> str:
     """Which sources ran under the wire speed limit and which without it, for the table's
     header."""
-    parts = []
-    for lim in sorted({v for v in limits.values() if v is not None}):
-        keys = ", ".join(f"`{k}`" for k, v in limits.items() if v == lim)
-        parts.append(f"under the wire speed limit of {lim * 100:g} cm/s: {keys}")
-    free = ", ".join(f"`{k}`" for k, v in limits.items() if v is None)
-    if free:
-        parts.append(f"without a wire speed limit: {free}")
-    return "Sources run " + "; ".join(parts) + "."
+    return _setting_sentence(limits,
+                             lambda lim: f"under the wire speed limit of {lim * 100:g} cm/s",
+                             lambda free: f"without a wire speed limit: {free}")
 
 
 def worst_bin(tracking: dict) -> float:

@@ -524,22 +524,25 @@ def operator_flags(yaw_gain: float, slow_radius: float, stop_radius: float,
     """The command line's operator flags for these settings: each one that is not
     ``GoalOperator``'s default, in the order --yaw-gain, --slow-radius, --stop-radius,
     --ramp-to-stop, --stop-behind, --switch-band."""
-    return "".join(f" --{flag} {v:g}" for flag, v, default in (
-        ("yaw-gain", yaw_gain, GoalOperator.yaw_gain),
-        ("slow-radius", slow_radius, GoalOperator.slow_radius),
-        ("stop-radius", stop_radius, GoalOperator.stop_radius)) if v != default) \
-        + (" --ramp-to-stop" if ramp_to_stop else "") + stop_behind_flag(stop_behind) \
-        + switch_band_flag(switch_band)
+    def valued(*settings) -> str:
+        return "".join(f" --{flag} {v:g}" for flag, v, default in settings if v != default)
+
+    return valued(("yaw-gain", yaw_gain, GoalOperator.yaw_gain),
+                  ("slow-radius", slow_radius, GoalOperator.slow_radius),
+                  ("stop-radius", stop_radius, GoalOperator.stop_radius)) \
+        + (" --ramp-to-stop" if ramp_to_stop else "") \
+        + valued(("stop-behind", stop_behind, GoalOperator.stop_behind),
+                 ("switch-band", switch_band, GoalOperator.switch_band))
 
 
-def stop_behind_flag(stop_behind: float) -> str:
-    """The command line's ``--stop-behind`` for this setting (empty where it is off)."""
-    return "" if stop_behind == GoalOperator.stop_behind else f" --stop-behind {stop_behind:g}"
-
-
-def switch_band_flag(switch_band: float) -> str:
-    """The command line's ``--switch-band`` for this setting (empty where it is off)."""
-    return "" if switch_band == GoalOperator.switch_band else f" --switch-band {switch_band:g}"
+def operator_settings_error(**settings) -> str | None:
+    """``GoalOperator``'s own refusal of these settings (``stop_behind``, ``switch_band``,
+    ...), or None where it takes them: what a command line reports before any walk."""
+    try:
+        GoalOperator((0.0, 0.0), 1.0, 1.0, **settings)
+    except ValueError as e:
+        return str(e)
+    return None
 
 
 def switch_band_note(switch_band: float) -> str:
@@ -712,10 +715,9 @@ def main(argv=None) -> int:
     if not 0 <= a.stop_radius < a.slow_radius:
         ap.error(f"need --stop-radius in [0, {a.slow_radius:g}) m (inside the operator's "
                  f"slow radius), got {a.stop_radius}")
-    if not (math.isfinite(a.stop_behind) and 0 <= a.stop_behind <= 1.0):
-        ap.error(f"need --stop-behind in [0, 1] m (0: off), got {a.stop_behind}")
-    if not (math.isfinite(a.switch_band) and 0 <= a.switch_band < math.pi / 2):
-        ap.error(f"need --switch-band in [0, pi/2) rad (0: off), got {a.switch_band}")
+    bad = operator_settings_error(stop_behind=a.stop_behind, switch_band=a.switch_band)
+    if bad:
+        ap.error(f"--stop-behind/--switch-band: {bad}")
     if not (math.isfinite(a.linger) and a.linger >= 0):
         ap.error(f"need --linger >= 0 s, got {a.linger}")
     if not (math.isfinite(a.seconds) and a.seconds >= CONTROL_DT):

@@ -339,10 +339,9 @@ def main(argv=None) -> int:
                  f"{a.horizon}")
     if not (math.isfinite(a.seconds) and a.seconds >= CONTROL_DT):
         ap.error(f"--seconds must be at least one control step, got {a.seconds}")
-    if not (math.isfinite(a.stop_behind) and 0 <= a.stop_behind <= 1.0):
-        ap.error(f"--stop-behind must be in [0, 1] m (0: off), got {a.stop_behind}")
-    if not (math.isfinite(a.switch_band) and 0 <= a.switch_band < math.pi / 2):
-        ap.error(f"--switch-band must be in [0, pi/2) rad (0: off), got {a.switch_band}")
+    bad = gw.operator_settings_error(stop_behind=a.stop_behind, switch_band=a.switch_band)
+    if bad:
+        ap.error(f"--stop-behind/--switch-band: {bad}")
     horizon = int(round(a.horizon / CONTROL_DT))
     t0 = time.time()
     try:
@@ -356,10 +355,13 @@ def main(argv=None) -> int:
         ap.error(str(e))
     secs = time.time() - t0
     fig = summarise(res)
+    # only the operator settings stop_oracle takes: the rest are GoalOperator's defaults
+    op_flags = gw.operator_flags(GoalOperator.yaw_gain, GoalOperator.slow_radius,
+                                 gw.STOP_RADIUS, False, a.stop_behind, a.switch_band)
     cmd = (f"python -m rwd_env.experiments.stop_oracle --policy {a.policy.as_posix()} "
            f"--robots {a.robots} --seed {a.seed} --goal-seed {a.goal_seed}"
            f"{gw.clock_floor_flag(a.clock_floor)}{gw.back_up_flag(a.back_up)}"
-           f"{gw.stop_behind_flag(a.stop_behind)}{gw.switch_band_flag(a.switch_band)}"
+           f"{op_flags}"
            f"{gw.wire_speed_flag(a.wire_speed_limit)} --within {a.within:g} --tol {a.tol:g}"
            f"{'' if a.heading_tol is None else f' --heading-tol {a.heading_tol:g}'} "
            f"--horizon {a.horizon:g} --every {a.every} --seconds {a.seconds:g}"
