@@ -166,6 +166,45 @@ def test_walk_over_bus_matches_env_walk():
     assert abs(s["peak_tension_N"] - peak) < 2.0  # the run's peak, as the env measures it
 
 
+def test_until_ends_the_bus_run_at_the_step_it_names():
+    """run_over_emulated_bus(until=...): called after every simulated step with the
+    simulator and the steps so far; the reason it first returns ends the run before the
+    runner's next write (50 steps, not 4 s), as the summary's stopped_by, every motor's
+    torque off, the wire commands those of the run it cut short."""
+    seen = []
+
+    def until(sim, steps):
+        seen.append(steps)
+        assert sim.torso_pos().shape == (3,)
+        return "enough" if steps == 50 else None
+
+    s = run_over_emulated_bus(None, 4.0, CFG, seed=0, until=until)
+    full = run_over_emulated_bus(None, 1.2, CFG, seed=0)
+    assert s["stopped_by"] == "enough" and s["sim_steps"] == 50
+    assert seen == list(range(1, 51))
+    assert s["torque_enabled_after"] == []
+    np.testing.assert_array_equal(np.array(s["runner"].wire_commands),
+                                  np.array(full["runner"].wire_commands)[:50])
+
+
+@pytest.mark.parametrize("until,match", [(3, "until must be callable"),
+                                         (lambda: 7, "non-empty str or None"),
+                                         (lambda: "", "non-empty str or None")])
+def test_runner_refuses_a_bad_until_with_torque_off(until, match):
+    """Runner.run refuses an until it cannot call, or one that gives neither a reason nor
+    None, naming the value; no motor is left torqued."""
+    bus_emu, env, zeros, coupling = emulated_robot(CFG, seed=0)
+    with bus_emu:
+        dxl = _sdk(bus_emu)
+        runner = Runner(dxl, CFG, Calibration(zeros, CFG.drum_radius), pace=False)
+        try:
+            with pytest.raises(ValueError, match=match):
+                runner.run(1.0, until=until)
+        finally:
+            dxl.close()
+        assert not any(m.torque_on for m in bus_emu.motors.values())
+
+
 def _policy_dir(tmp_path, act_value, obs_dim_override=None, period=None,
                 residual_scale=0.05, phase_gain=0.0, robot_gain=0.0, **env_kw):
     """A minimal exported policy whose ONNX graph outputs a constant action (4,) plus

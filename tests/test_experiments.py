@@ -639,6 +639,78 @@ def test_goal_bus_walks_the_same_robot_in_the_env_and_over_the_emulated_bus(tmp_
     assert (out / "goal_bus.png").is_file()
 
 
+class _StandingSim:
+    """A simulator stand-in whose torso stands at the given (x, y) m."""
+
+    def __init__(self, x, y):
+        self.xy = [x, y]
+
+    def torso_pos(self):
+        return np.array([*self.xy, 0.1])
+
+
+def test_settle_at_ends_after_a_second_inside_the_stop_radius():
+    """SettleAt, the bus walk's end: None until the torso has stood SETTLE_S (50 control
+    steps) within the stop radius, the reason at exactly that step, its time settled_s."""
+    from rwd_env.experiments import goal_bus
+    from rwd_env.experiments import goal_walk as gw
+
+    rule = goal_bus.SettleAt([1.0, 2.0], 0.02)
+    sim = _StandingSim(1.03, 2.0)  # 3 cm off: outside
+    assert [rule(sim, k) for k in range(1, 11)] == [None] * 10
+    sim.xy = [1.01, 2.0]
+    n = round(gw.SETTLE_S / gw.CONTROL_DT)
+    got = [rule(sim, 10 + k) for k in range(1, n + 1)]
+    assert got == [None] * (n - 1) + [goal_bus.SettleAt.REASON]
+    assert rule.settled_s == pytest.approx((10 + n) * gw.CONTROL_DT)
+
+
+def test_settle_at_starts_its_second_again_when_the_robot_leaves():
+    """A step outside the stop radius restarts SettleAt's count."""
+    from rwd_env.experiments import goal_bus
+    from rwd_env.experiments import goal_walk as gw
+
+    rule = goal_bus.SettleAt([0.0, 0.0], 0.02)
+    n = round(gw.SETTLE_S / gw.CONTROL_DT)
+    inside, outside = _StandingSim(0.0, 0.01), _StandingSim(0.0, 0.05)
+    assert all(rule(inside, k) is None for k in range(1, n))  # one step short
+    assert rule(outside, n) is None
+    assert all(rule(inside, n + k) is None for k in range(1, n))
+    assert rule(inside, 2 * n) == goal_bus.SettleAt.REASON and rule.settled_s is not None
+
+
+@pytest.mark.parametrize("goal,radius,match", [([0.0], 0.02, "goal must be"),
+                                               ([0.0, float("nan")], 0.02, "goal must be"),
+                                               ([0.0, 0.0], 0.0, "stop_radius must be")])
+def test_settle_at_refuses_bad_settings(goal, radius, match):
+    """SettleAt refuses a goal that is not a finite (x, y) or a radius not > 0."""
+    from rwd_env.experiments import goal_bus
+
+    with pytest.raises(ValueError, match=match):
+        goal_bus.SettleAt(goal, radius)
+
+
+def test_goal_bus_walk_ends_by_the_envs_rule_not_its_time(tmp_path, monkeypatch):
+    """A goal 4 cm ahead of the start: the env's walk and the bus's each end when their
+    own robot has stood 1 s inside the stop radius (settled), well inside --seconds 6 and
+    each at its own time, the bus's by its robot's true torso (stopped_by SettleAt's
+    reason); the report says how many of each settled."""
+    from rwd_env.experiments import goal_bus
+    from rwd_env.experiments import goal_walk as gw
+
+    monkeypatch.setattr(gw, "draw_goals", lambda n, room, seed: np.tile([0.04, 0.0], (n, 1)))
+    out = tmp_path / "gb"
+    assert goal_bus.main(["--policy", str(REPO / "policies" / "floor_command_goal"),
+                          "--robots", "1", "--seconds", "6", "--clock-floor", "0.5",
+                          "--stop-hold", "--out", str(out)]) == 0
+    row = json.loads((out / "goal_bus.json").read_text())["robots"][0]
+    assert row["bus"]["stopped_by"] == goal_bus.SettleAt.REASON
+    assert row["bus_walk_s"] == pytest.approx(row["bus"]["settled_s"])
+    assert row["bus_walk_s"] < 6.0 - gw.SETTLE_S
+    assert row["walk_s"] == pytest.approx(row["env"]["settled_s"]) and row["walk_s"] < 6.0
+    assert "1 of 1 bus walks and 1 env walks did" in (out / "goal_bus.md").read_text()
+
+
 def _spied_goal_bus(tmp_path, monkeypatch, flag, env_key, bus_key):
     """goal_bus for one robot and 1 s with ``flag``, recording the keyword ``env_key`` of
     each env walk (goal_walk.run; a callable: what it reads from the walk's arguments and

@@ -362,10 +362,17 @@ class Runner:
                 raise SafetyStop(f"motor {i} Hardware Error Status 0x{status:02x}"
                                  + (" (overload)" if status & ct.HW_OVERLOAD else ""))
 
-    def run(self, duration: float) -> dict:
-        """Ramp into the gait and run it for ``duration`` s; torque off at the end."""
+    def run(self, duration: float, until=None) -> dict:
+        """Ramp into the gait and run it for ``duration`` s; torque off at the end.
+        ``until``: called with no arguments at each cycle, after its state read; a reason
+        it returns (a non-empty str, not None) ends the run there, before that cycle's
+        write, as the summary's ``"stopped_by"`` (what watches the robot from outside:
+        ``simrun``'s end at the goal)."""
         if not (math.isfinite(duration) and duration > 0):
             raise ValueError(f"duration must be > 0 s, got {duration}")
+        if until is not None and not callable(until):
+            raise ValueError(f"until must be callable (returning a reason or None), "
+                             f"got {until!r}")
         previous = signal.getsignal(signal.SIGTERM)
         signal.signal(signal.SIGTERM, _raise_interrupt)
         if self.log_path:
@@ -397,6 +404,13 @@ class Runner:
                 state = self._bus("sync read", self.bus.sync_read_state, self.cfg.ids)
                 pos, vel, ten = self.wire_state(state)
                 self._watchdogs(k, ten, pos, expected)
+                reason = None if until is None else until()
+                if reason is not None:
+                    if not (isinstance(reason, str) and reason):
+                        raise ValueError(f"until must return a non-empty str or None, "
+                                         f"got {reason!r}")
+                    summary["stopped_by"] = reason
+                    break
                 action = np.zeros(self.act_dim)
                 if k < n_ramp:
                     u = (k + 1) / n_ramp

@@ -106,7 +106,8 @@ def run_over_emulated_bus(policy_dir: Path | None, duration: float, cfg: MotorCo
                           path: bool = False, ramp_to_stop: bool = False,
                           clock_floor: float | None = None, stop_hold: bool = False,
                           wire_speed_limit: float | None = None,
-                          operator: dict | None = None, back_up: float | None = None) -> dict:
+                          operator: dict | None = None, back_up: float | None = None,
+                          until=None) -> dict:
     """Run the runner for ``duration`` s over the emulated bus; returns a summary.
     ``drop_every``: the bus loses one status packet in this many; ``robot``: what the
     controller believes (the corrected plan, ``deploy --robot``), ``physics`` the truth.
@@ -120,7 +121,11 @@ def run_over_emulated_bus(policy_dir: Path | None, duration: float, cfg: MotorCo
     walked backward, ``Runner``'s);
     ``tracker`` (True: ``Tracker()``) sends the simulated torso's pose, as an overhead
     tracker would, to the ``udp:PORT`` source over a real socket. ``path``: the summary
-    has ``torso_path_m``, the torso's (x, y) in the world after every simulated step."""
+    has ``torso_path_m``, the torso's (x, y) in the world after every simulated step.
+    ``until``: called (the simulator, steps so far) after every simulated step; the first
+    reason it returns (a non-empty str; None goes on) ends the run at the runner's next
+    cycle, before it writes, as the summary's ``"stopped_by"`` (``Runner.run``'s
+    ``until``): an end the simulated robot's true state decides, as an env episode's."""
     from rwd_env.deploy.bus import DynamixelBus
 
     cfg = MotorConfig(**{**cfg.to_dict(), "ramp_time": ramp_time})
@@ -147,6 +152,14 @@ def run_over_emulated_bus(policy_dir: Path | None, duration: float, cfg: MotorCo
                               EnvConfig().tether_taut_slack) if task == "floor" else None
             if walk is not None:
                 coupling.after_step.append(walk)
+            ended: list[str] = []  # the first reason until gave
+            if until is not None:
+                def watch(steps, dt):
+                    if not ended:
+                        reason = until(env.sim, steps)
+                        if reason is not None:
+                            ended.append(reason)
+                coupling.after_step.append(watch)
             torso_path: list[list[float]] = []
             if path:
                 coupling.after_step.append(
@@ -157,7 +170,8 @@ def run_over_emulated_bus(policy_dir: Path | None, duration: float, cfg: MotorCo
                             clock_floor=clock_floor, stop_hold=stop_hold,
                             wire_speed_limit=wire_speed_limit, back_up=back_up)
             x0 = env.sim.torso_pos()
-            summary = runner.run(duration)
+            summary = runner.run(duration, until=(lambda: ended[0] if ended else None)
+                                 if until is not None else None)
             x1 = env.sim.torso_pos()
         finally:
             dxl.close()

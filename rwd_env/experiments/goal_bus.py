@@ -16,7 +16,9 @@ drawn by ``rwd_env.model.sample_params`` (this script's own ``--seed``, as
   second inside the operator's stop radius (``--ramp-to-stop``: every walk's operator,
   the runner's too, slows to zero at that radius, ``GoalOperator.ramp_to_stop``);
 * **bus**: ``python -m rwd_env.deploy sim --policy DIR --commands udp:PORT --goal X Y
-  --tracker --physics <the robot>`` for as long as the env's walk lasted: the runner
+  --tracker --physics <the robot>``, ending by the env's rule on the emulated robot's own
+  true torso (``SettleAt``: a second inside the stop radius) or after ``--seconds``, not
+  at the env's walk's time (which cut short the bus walks slower to their goal): the runner
   (ONNX policy, Protocol 2.0 packets to emulated motors coupled to the simulator) reads
   the poses a ``PoseFeed`` sends it over a real UDP socket, its own ``GoalOperator``
   (``rwd_env.deploy.commands.CommandGate``) turning them into commands. The feed's noise
@@ -126,13 +128,15 @@ def run(policy: Path, robots: int, seed: int, goal_seed: int, seconds: float,
         e = env["robots"][k]
         start = env["start"][k]  # x, y, heading: the home pose, the same on the bus
         walk_s = e["walk_s"]
-        s = run_over_emulated_bus(policy, walk_s, MotorConfig(), seed=k,
+        end_rule = SettleAt(env["world_goals"][k], gw.STOP_RADIUS)
+        s = run_over_emulated_bus(policy, seconds, MotorConfig(), seed=k,
                                   physics=params[k].to_dict(), commands="udp:0",
                                   goal=tuple(float(v) for v in env["world_goals"][k]),
                                   tracker=True, path=True, ramp_to_stop=ramp_to_stop,
                                   operator=approach,
                                   clock_floor=clock_floor, stop_hold=stop_hold,
-                                  wire_speed_limit=wire_speed_limit, back_up=back_up)
+                                  wire_speed_limit=wire_speed_limit, back_up=back_up,
+                                  until=end_rule)
         sim = s["coupling"].sim
         end = gw.to_world(sim.torso_pos()[:2] - start[:2], -start[2])
         yaw = float(sim.torso_rpy()[2])
@@ -140,7 +144,8 @@ def run(policy: Path, robots: int, seed: int, goal_seed: int, seconds: float,
         bus_err = float(np.hypot(*(end - g)))
         rows.append({
             "robot": k, "goal": g.round(4).tolist(), "walk_s": walk_s,
-            "env": {"end": e["end"], "error_m": e["error_m"],
+            "bus_walk_s": s["coupling"].steps * gw.CONTROL_DT,
+            "env": {"end": e["end"], "error_m": e["error_m"], "settled_s": e["settled_s"],
                     "heading_error_rad": e["heading_error_rad"], "fell": e["fell"]},
             "bus": {"end": end.round(4).tolist(), "error_m": bus_err,
                     "heading_error_rad": float(abs(wrap(yaw - start[2]
@@ -150,6 +155,8 @@ def run(policy: Path, robots: int, seed: int, goal_seed: int, seconds: float,
                     "command_stale_events": s["command_stale_events"],
                     "tracker_poses_sent": s["tracker_poses_sent"],
                     "stopped_by": s["stopped_by"],
+                    "settled_s": end_rule.settled_s,
+                    "chain_straight_at_s": s["chain_straight_at_s"],
                     "peak_tension_N": s["peak_tension_N"],
                     "torque_enabled_after": s["torque_enabled_after"]},
             "bus_to_env_m": float(np.hypot(*(end - np.array(e["end"])))),
@@ -164,6 +171,36 @@ def run(policy: Path, robots: int, seed: int, goal_seed: int, seconds: float,
               flush=True)
     return {"robots": rows, "env_paths": list(env["paths"]), "bus_paths": bus_paths,
             "noisy_paths": list(noisy["paths"]), "wire_speed_limit": gw.wire_limit(ctrl)}
+
+
+class SettleAt:
+    """The env's goal walk's end rule (``goal_walk.settle``, no linger) on the emulated
+    robot's true torso, for ``run_over_emulated_bus``'s ``until``: the bus walk ends once
+    the robot has stood ``goal_walk.SETTLE_S`` within ``stop_radius`` (m) of ``goal``
+    (world x, y, m), as the env's walk of the same robot ends, and not at the env's walk's
+    time (a bus walk slower to its goal would be cut short, a faster one walked on)."""
+
+    REASON = "settled at the goal"
+
+    def __init__(self, goal, stop_radius: float):
+        self.goal = np.asarray(goal, dtype=float)
+        if self.goal.shape != (2,) or not np.all(np.isfinite(self.goal)):
+            raise ValueError(f"goal must be a finite world (x, y) in m, got {goal!r}")
+        if not (np.isfinite(stop_radius) and stop_radius > 0):
+            raise ValueError(f"stop_radius must be > 0 m, got {stop_radius!r}")
+        self.stop_radius = float(stop_radius)
+        self.inside, self.settled = np.zeros(1), np.full(1, np.nan)
+        self.done = np.zeros(1, dtype=bool)
+
+    @property
+    def settled_s(self) -> float | None:
+        """s after the first step when the robot had stood there (None: not yet)."""
+        return None if np.isnan(self.settled[0]) else float(self.settled[0])
+
+    def __call__(self, sim, steps: int) -> str | None:
+        near = np.hypot(*(sim.torso_pos()[:2] - self.goal)) <= self.stop_radius
+        gw.settle(np.array([near]), steps - 1, self.done, self.inside, self.settled, 0.0)
+        return self.REASON if self.done[0] else None
 
 
 PLOTTED = 8  # robots drawn, one panel each
@@ -281,6 +318,10 @@ def main(argv=None) -> int:
         m, ci = mean_ci(x)
         return f"{m * 100:.1f} ± {ci * 100:.1f}" if len(x) > 1 else f"{m * 100:.1f}"
 
+    def seconds_of(rows, key):
+        m, ci = mean_ci(np.array([r[key] for r in rows]))
+        return f"{m:.1f} ± {ci:.1f}" if len(rows) > 1 else f"{m:.1f}"
+
     def apart_row(name, x):
         return (f"| {name} | {cm(x)} | {np.median(x) * 100:.1f} | {x.max() * 100:.1f} | "
                 f"{np.mean(x <= AGREE_M):.0%} |")
@@ -308,7 +349,12 @@ def main(argv=None) -> int:
         + gw.stop_hold_note(a.stop_hold) + gw.back_up_note(a.back_up)
         + gw.wire_speed_note(res["wire_speed_limit"])
         + ".", "",
-        "Each walk's end against its goal:", "",
+        f"Each walk ends when its robot has stood {gw.SETTLE_S:g} s within "
+        f"{gw.STOP_RADIUS * 100:g} cm of its goal (its own true torso, the bus's too: "
+        f"{sum(r['bus']['settled_s'] is not None for r in rows)} of {len(rows)} bus walks "
+        f"and {sum(r['env']['settled_s'] is not None for r in rows)} env walks did) or "
+        f"after {a.seconds:g} s; the bus walks took {seconds_of(rows, 'bus_walk_s')} s, the "
+        f"env's {seconds_of(rows, 'walk_s')} s. Each walk's end against its goal:", "",
         "| walk | within 3 cm | distance to the goal [cm] |", "|---|---:|---:|",
         f"| env, no sensor noise (the reference) | {np.mean(env_err <= gw.ARRIVED_M):.0%} | "
         f"{cm(env_err)} |",
