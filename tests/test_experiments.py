@@ -1780,9 +1780,11 @@ def _targets_tree(root: Path) -> None:
     put("spin", 0, {"spin_to": [{"robots": [{}, {}], "within_after_hold": 1, "moved_cm": 2.0},
                                 {"robots": [{}, {}], "within_after_hold": 2, "moved_cm": 4.0}]})
     put("bus", 0, {"robots": [{"bus_to_env_m": 0.005, "noisy_to_env_m": 0.02,
-                               "bus": {"torque_enabled_after": []}},
+                               "bus": {"torque_enabled_after": [], "error_m": 0.01},
+                               "env": {"error_m": 0.025}},
                               {"bus_to_env_m": 0.03, "noisy_to_env_m": 0.04,
-                               "bus": {"torque_enabled_after": [1]}}]})
+                               "bus": {"torque_enabled_after": [1], "error_m": 0.05},
+                               "env": {"error_m": 0.02}}]})
 
 
 def test_goal_targets_reads_each_figure_from_its_source(tmp_path):
@@ -1819,7 +1821,8 @@ def test_goal_targets_reads_each_figure_from_its_source(tmp_path):
         "roll_rms_rad": {"diff": -0.02, "ci": 0.01}, "pitch_rms_rad": {"diff": 0.01, "ci": 0.02},
         "drag_fraction": {"diff": 0.05, "ci": 0.01}, "forward_error": 0.25, "yaw_error": 0.6}}
     assert f["bus"] == {"robots": 2, "within_1cm": 1, "mean_to_env_m": pytest.approx(0.0175),
-                        "noise_to_env_m": pytest.approx(0.03), "torque_left_on": 1}
+                        "noise_to_env_m": pytest.approx(0.03), "torque_left_on": 1,
+                        "bus_ended": 1, "env_ended": 2}
 
 
 def test_goal_targets_reads_each_sources_wire_speed_limit(tmp_path):

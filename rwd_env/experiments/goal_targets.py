@@ -298,6 +298,9 @@ def figures(root: Path) -> dict:
     to_env = np.array([r["bus_to_env_m"] for r in bus["robots"]])
     noisy = np.array([r["noisy_to_env_m"] for r in bus["robots"]])
     torqued = sum(bool(r["bus"]["torque_enabled_after"]) for r in bus["robots"])
+    # each walk's end against its goal, the bus's and the env's reference (no sensor noise)
+    bus_ended = sum(r["bus"]["error_m"] <= ARRIVED_M for r in bus["robots"])
+    env_ended = sum(r["env"]["error_m"] <= ARRIVED_M for r in bus["robots"])
     return {
         "within_3cm": {"robots": len(walk), "ended": int(ended.sum()),
                        "oracle_robots": len(oracle),
@@ -329,7 +332,8 @@ def figures(root: Path) -> dict:
         "balance_bound": balance_bound,
         "bus": {"robots": len(to_env), "within_1cm": int((to_env <= BUS_TOL_M).sum()),
                 "mean_to_env_m": float(to_env.mean()), "noise_to_env_m": float(noisy.mean()),
-                "torque_left_on": torqued},
+                "torque_left_on": torqued, "bus_ended": int(bus_ended),
+                "env_ended": int(env_ended)},
         "wire_speed_limit": wire_limits(runs),
         "back_up": back_ups(runs),
         "stop_behind": stops_behind(runs),
@@ -405,7 +409,9 @@ def table(fig: dict) -> list[str]:
                     f"{met(b['met'])} | {bound} | `balance`, `balance_bound` |")
     rows.append(f"| over the bus: the goal reached as in the env (within 1 cm of its end) | "
                 f"{bus['within_1cm']} of {bus['robots']} (the ends {bus['mean_to_env_m'] * 100:.1f}"
-                f" cm apart on average) | {met(bus['within_1cm'] == bus['robots'])} | one draw "
+                f" cm apart on average; within 3 cm of the goal {bus['bus_ended']} of "
+                f"{bus['robots']}, the env {bus['env_ended']}) | "
+                f"{met(bus['within_1cm'] == bus['robots'])} | one draw "
                 f"of sensor noise moves the env's own end {bus['noise_to_env_m'] * 100:.1f} cm on "
                 f"average | `bus` |")
     rows.append(f"| over the bus: no motor left torqued | {bus['torque_left_on']} of "
