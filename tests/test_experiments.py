@@ -1865,9 +1865,8 @@ def test_goal_targets_reads_each_sources_back_up_and_marks_the_true_state_walks_
         (0.5, 0.5, None, None)
     assert gt.back_up_sentence({"walk": 0.5, "bound": None}) == (
         "Sources run backing up at a turn on the spot (`--back-up 0.5`): `walk`; without "
-        "it: `bound` (`tracking`'s fixed commands never ask for a turn on the spot; "
-        "`balance`'s goal episodes, steered by the env's own operator, may, and were walked "
-        "without it).")
+        "it: `bound` (`tracking`'s fixed commands and `balance`'s random ones, with no goal "
+        "episodes, never ask for a turn on the spot, so it changes none of their walks).")
     gt.main(["--results", str(tmp_path), "--out", str(tmp_path / "out")])
     md = (tmp_path / "out" / "targets.md").read_text()
     assert "(a perfect tracker, without `--back-up`)" in md
@@ -1898,9 +1897,9 @@ def test_goal_targets_reads_each_sources_stop_behind_and_marks_the_true_state_wa
         (0.03, 0.03, 0.03, None)
     assert gt.stop_behind_sentence({"walk": 0.03, "bound": None}) == (
         "Sources run stopping within 3 cm of a goal behind the robot (`--stop-behind "
-        "0.03`): `walk`; without it: `bound` (`tracking` walks fixed commands; `balance`'s "
-        "goal episodes are steered by the env's own operator, which keeps `GoalOperator`'s "
-        "default, as in training).")
+        "0.03`): `walk`; without it: `bound` (`tracking` walks fixed commands and `balance` "
+        "the env's random ones, with no goal episodes: no operator, so it changes none of "
+        "their walks).")
     gt.main(["--results", str(tmp_path), "--out", str(tmp_path / "out")])
     md = (tmp_path / "out" / "targets.md").read_text()
     assert "(a perfect tracker, without `--stop-behind`)" in md
@@ -1928,8 +1927,8 @@ def test_goal_targets_reads_each_sources_switch_band(tmp_path):
     assert gt.switch_band_sentence({"walk": 0.35, "bound": None}) == (
         "Sources run switching between walking forward and backing up with 0.35 rad of "
         "hysteresis (`--switch-band 0.35`): `walk`; without it: `bound` (`tracking` walks "
-        "fixed commands; `balance`'s goal episodes are steered by the env's own operator, "
-        "which keeps `GoalOperator`'s default, as in training).")
+        "fixed commands and `balance` the env's random ones, with no goal episodes: no "
+        "operator, so it changes none of their walks).")
     gt.main(["--results", str(tmp_path), "--out", str(tmp_path / "out")])
     assert "(a perfect tracker, without `--switch-band`)" in \
         (tmp_path / "out" / "targets.md").read_text()

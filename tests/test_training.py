@@ -576,3 +576,27 @@ def test_eval_bars_past_three_are_numbered_and_named_in_a_legend():
     assert ticks == ["1", "2", "3", "4"]
     assert legend == ["1: open_loop/nominal", "2: floor/nominal", "3: floor_command/nominal",
                       "4: floor_command_goal_hold_clock0.5_wire0.05/randomized"]
+
+
+def test_balance_evaluation_walks_no_goal_episodes_whatever_the_policy_trained(monkeypatch):
+    """training/evaluate.py's episodes of policies/floor_command_goal (trained with half its
+    episodes walking to goals), walked as the deployable stack walks it: the env keeps the
+    evaluation's defaults, no goal episodes and no turn on the spot, so no operator steers
+    them and --back-up, --stop-behind and --switch-band could change none of them (the
+    claim of results/goal_walk/targets/)."""
+    import rwd_env.evaluation as ev
+
+    trained = json.loads((REPO / "policies/floor_command_goal/env_config.json").read_text())
+    assert trained["command_goal_probability"] == 0.5
+    seen = []
+
+    def rollout(config, steps, **kw):
+        seen.append(config)
+        return {"episodes": [], "paths": []}
+    monkeypatch.setattr(ev, "rollout", rollout)
+    ctrl = ev.WireSpeedLimited(ev.ClockGoverned(ev.StopHeld(
+        ev.Controller(REPO / "policies/floor_command_goal")), 0.5), 0.05)
+    ev.run_episodes("RemoteWireDrive-v0", ctrl, [900000], True)
+    (config,) = seen
+    assert config.commands and config.stop_hold
+    assert config.command_goal_probability == 0.0 and config.command_turn_probability == 0.0

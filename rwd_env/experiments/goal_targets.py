@@ -139,9 +139,9 @@ def back_up_sentence(backs: dict[str, float | None]) -> str:
     """Which sources backed up at a turn on the spot (``--back-up``) and which did not."""
     return _setting_sentence(
         backs, lambda turn: f"backing up at a turn on the spot (`--back-up {turn:g}`)",
-        lambda rest: f"without it: {rest} (`tracking`'s fixed commands never ask for a "
-                     f"turn on the spot; `balance`'s goal episodes, steered by the env's own "
-                     f"operator, may, and were walked without it)")
+        lambda rest: f"without it: {rest} (`tracking`'s fixed commands and `balance`'s "
+                     f"random ones, with no goal episodes, never ask for a turn on the spot, "
+                     f"so it changes none of their walks)")
 
 
 def operator_setting_of(run: dict, key: str) -> float | None:
@@ -179,9 +179,10 @@ def switch_bands(runs: dict[str, list[dict]]) -> dict[str, float | None]:
 
 
 # what a source without an operator setting means for the two that walk no goal operator
-WITHOUT_OPERATOR = ("(`tracking` walks fixed commands; `balance`'s goal episodes are steered "
-                    "by the env's own operator, which keeps `GoalOperator`'s default, as in "
-                    "training)")
+# (training/evaluate.py keeps EnvConfig's evaluation defaults: no goal episodes, no turn on
+# the spot; tests/test_training.py checks it)
+WITHOUT_OPERATOR = ("(`tracking` walks fixed commands and `balance` the env's random ones, "
+                    "with no goal episodes: no operator, so it changes none of their walks)")
 
 
 def _setting_sentence(values: dict[str, float | None], label, without=None) -> str:
