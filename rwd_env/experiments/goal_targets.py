@@ -66,7 +66,7 @@ SOURCES = {
     "bound_tracking": ("goal_walk/wire_limit/test/bound/command_tracking.json",),
     "balance": ("goal_walk/wire_limit/test/balance/eval.json",),
     "balance_bound": ("goal_walk/wire_limit/test/balance_bound/command_balance.json",),
-    "bus": ("goal_walk/switch_band/test/bus/goal_bus.json",),
+    "bus": ("goal_walk/switch_band/test/bus100/goal_bus.json",),
     # the heading against the chain's room and a spin on the true pose (turn_probe)
     "room": ("goal_walk/turn/room.json",),
     "spin": ("goal_walk/turn/spin.json",),
