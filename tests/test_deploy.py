@@ -147,6 +147,41 @@ def test_goals_over_bus_equal_env_commands_open_loop():
     assert np.abs(received - cmds).max() <= 0.5 * 2 * np.pi * 0.03 / 4096 + 1e-12
 
 
+def test_open_loop_turn_over_bus_equals_env_commands():
+    """deploy sim --open-loop --turn 1: the wire commands are the env's open loop at turn
+    1 (the pivot), exactly, and differ from the straight gait's; the run log's header
+    records the turn."""
+    import gymnasium as gym
+
+    import rwd_env  # noqa: F401
+
+    s = run_over_emulated_bus(None, 2.0, CFG, seed=0, turn=1.0)
+    env = gym.make("RemoteWireDrive-v0", turn=1.0).unwrapped
+    env.reset(seed=0)
+    cmds = np.array([env.step(np.zeros(4, np.float32))[4]["wire_command"] for _ in range(100)])
+    np.testing.assert_array_equal(np.array(s["runner"].wire_commands), cmds)
+    straight = run_over_emulated_bus(None, 2.0, CFG, seed=0)
+    assert np.abs(np.array(straight["runner"].wire_commands) - cmds).max() > 1e-3
+
+
+def test_open_loop_turn_is_written_in_the_run_logs_header(tmp_path):
+    """The run log's header names the turn the open loop walked."""
+    log = tmp_path / "run.jsonl"
+    run_over_emulated_bus(None, 0.2, CFG, seed=0, log_path=log, turn=-0.5)
+    header = json.loads(log.read_text().splitlines()[0])["header"]
+    assert header["turn"] == -0.5
+
+
+@pytest.mark.parametrize("turn,policy,match", [(2.5, False, "--turn: turn must be in"),
+                                               (0.5, True, "steers the open loop")])
+def test_turn_refused_out_of_range_or_with_a_policy(tmp_path, turn, policy, match):
+    """--turn outside [-2, 2], or with a policy (which walks its trained turn), is refused
+    by name before the run starts."""
+    d = _policy_dir(tmp_path, 0.0) if policy else None
+    with pytest.raises(PolicyMismatch, match=match):
+        run_over_emulated_bus(d, 1.0, CFG, seed=0, turn=turn)
+
+
 def test_walk_over_bus_matches_env_walk():
     """10 s sim-to-sim: torso position within 2 mm of the env's (quantised commands)."""
     import gymnasium as gym
@@ -480,6 +515,15 @@ def test_cli_run_missing_calibration_exits_2(tmp_path, capsys):
                "--open-loop", "--duration", "1"])
     assert rc == 2
     assert "calibration file" in capsys.readouterr().err
+
+
+def test_cli_sim_refuses_a_turn_out_of_range(capsys):
+    """`sim --open-loop --turn 3` fails with exit code 2, naming the flag and the range."""
+    from rwd_env.deploy.cli import main
+
+    assert main(["sim", "--open-loop", "--duration", "1", "--turn", "3"]) == 2
+    err = capsys.readouterr().err
+    assert "--turn" in err and "[-2, 2]" in err
 
 
 def test_cli_calibrate_and_scan_on_emulated_bus(tmp_path, capsys):

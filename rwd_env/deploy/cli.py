@@ -46,6 +46,9 @@ def _mode(p: argparse.ArgumentParser) -> None:
     g.add_argument("--open-loop", action="store_true", help="the paper's open-loop gait")
     p.add_argument("--duration", type=float, required=True, help="seconds of gait")
     p.add_argument("--walking-scale", type=float, default=None, help="walking scale command")
+    p.add_argument("--turn", type=float, default=None, metavar="TURN",
+                   help="with --open-loop: the gait's turn input in [-2, 2] (+ left; +-1 the "
+                        "pivot, +-2 a turn on the spot: rwd_env.gait.turn_scales); default 0")
     p.add_argument("--log", type=Path, default=None, help="JSON-lines log of every cycle")
     p.add_argument("--robot", type=Path, default=None,
                    help="the identified robot (robot.json from rwd_env.sysid): run the "
@@ -160,7 +163,8 @@ def main(argv=None) -> int:
                                       commands=a.commands, goal=a.goal, tracker=a.tracker,
                                       ramp_to_stop=a.ramp_to_stop, operator=operator,
                                       clock_floor=a.clock_floor, stop_hold=a.stop_hold,
-                                      wire_speed_limit=a.wire_speed_limit, back_up=a.back_up)
+                                      wire_speed_limit=a.wire_speed_limit, back_up=a.back_up,
+                                      turn=a.turn)
             s.pop("runner"), s.pop("coupling")
             s["command"] = "python -m rwd_env.deploy " + " ".join(argv or sys.argv[1:])
             print(json.dumps(s, indent=2))
@@ -197,7 +201,8 @@ def main(argv=None) -> int:
             runner = Runner(bus, cfg, cal, policy, a.walking_scale, a.log, a.dry_run,
                             task=a.task, robot=robot, commands=gate,
                             clock_floor=a.clock_floor, stop_hold=a.stop_hold,
-                            wire_speed_limit=a.wire_speed_limit, back_up=a.back_up)
+                            wire_speed_limit=a.wire_speed_limit, back_up=a.back_up,
+                            turn=a.turn)
             try:
                 s = runner.run(a.duration)
             finally:

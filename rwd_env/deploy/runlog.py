@@ -39,13 +39,14 @@ class RunLogWriter:
 
     def header(self, task: str | None, control_period_s: float, motor_config: MotorConfig,
                zeros: dict[int, int], policy: str | None, dry_run: bool,
-               walking_scale: float | None = None) -> None:
-        """What a reader needs to interpret the cycles (``read_log`` checks it)."""
+               walking_scale: float | None = None, turn: float | None = None) -> None:
+        """What a reader needs to interpret the cycles (``read_log`` checks it); ``turn``
+        the gait's turn input the run walked (None: not recorded)."""
         self._write({"header": {
             "format": LOG_FORMAT, "version": LOG_VERSION, "task": task,
             "control_period_s": control_period_s, "motor_config": motor_config.to_dict(),
             "zeros": {str(i): z for i, z in zeros.items()}, "policy": policy,
-            "dry_run": dry_run, "walking_scale": walking_scale,
+            "dry_run": dry_run, "walking_scale": walking_scale, "turn": turn,
             "written": time.strftime("%Y-%m-%dT%H:%M:%S")}})
 
     def cycle(self, k: int, phase: str, tau: float, present: dict, tension, drum, velocity,

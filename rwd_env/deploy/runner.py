@@ -160,12 +160,19 @@ class Runner:
                  log_path: Path | None = None, dry_run: bool = False, pace: bool = True,
                  task: str | None = None, robot: PhysicsParams | None = None,
                  commands=None, clock_floor: float | None = None, stop_hold: bool = False,
-                 wire_speed_limit: float | None = None, back_up: float | None = None):
+                 wire_speed_limit: float | None = None, back_up: float | None = None,
+                 turn: float | None = None):
         if task not in (None, "floor", "midair"):
             raise ValueError(f"task must be 'floor', 'midair' or None, got {task!r}")
         self.bus, self.cfg, self.cal, self.policy = bus, cfg, calibration, policy
         self.task = task
         env_cfg = policy.env_cfg if policy else EnvConfig()  # the open loop: defaults
+        if turn is not None:  # the open loop's turn input (rwd_env.gait.turn_scales)
+            if policy is not None:
+                raise PolicyMismatch(f"--turn {turn!r} steers the open loop; a policy walks "
+                                     f"the turn it was trained with (steer one trained "
+                                     f"with commands by --commands)")
+            env_cfg = _with_key(env_cfg, "--turn", turn=turn)
         self.walking_scale = (env_cfg.walking_scale if walking_scale is None
                               else float(walking_scale))
         if not (math.isfinite(self.walking_scale) and 0 < self.walking_scale <= 2.0):
@@ -379,7 +386,7 @@ class Runner:
             self._log = RunLogWriter(self.log_path)
             self._log.header(self.task, self.dt, self.cfg, self.cal.zeros,
                              str(self.policy.run_dir) if self.policy else None, self.dry_run,
-                             self.walking_scale)
+                             self.walking_scale, self.turn)
         summary = {"stopped_by": "duration", "cycles": 0}
         try:
             state = self._setup()

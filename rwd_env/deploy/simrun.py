@@ -107,7 +107,7 @@ def run_over_emulated_bus(policy_dir: Path | None, duration: float, cfg: MotorCo
                           clock_floor: float | None = None, stop_hold: bool = False,
                           wire_speed_limit: float | None = None,
                           operator: dict | None = None, back_up: float | None = None,
-                          until=None) -> dict:
+                          until=None, turn: float | None = None) -> dict:
     """Run the runner for ``duration`` s over the emulated bus; returns a summary.
     ``drop_every``: the bus loses one status packet in this many; ``robot``: what the
     controller believes (the corrected plan, ``deploy --robot``), ``physics`` the truth.
@@ -122,6 +122,7 @@ def run_over_emulated_bus(policy_dir: Path | None, duration: float, cfg: MotorCo
     ``tracker`` (True: ``Tracker()``) sends the simulated torso's pose, as an overhead
     tracker would, to the ``udp:PORT`` source over a real socket. ``path``: the summary
     has ``torso_path_m``, the torso's (x, y) in the world after every simulated step.
+    ``turn``: the open loop's turn input (``Runner``'s, the runner's ``--turn``).
     ``until``: called (the simulator, steps so far) after every simulated step; the first
     reason it returns (a non-empty str; None goes on) ends the run at the runner's next
     cycle, before it writes, as the summary's ``"stopped_by"`` (``Runner.run``'s
@@ -168,7 +169,7 @@ def run_over_emulated_bus(policy_dir: Path | None, duration: float, cfg: MotorCo
                             walking_scale=walking_scale, log_path=log_path, pace=False,
                             task=task, robot=robot, commands=gate,
                             clock_floor=clock_floor, stop_hold=stop_hold,
-                            wire_speed_limit=wire_speed_limit, back_up=back_up)
+                            wire_speed_limit=wire_speed_limit, back_up=back_up, turn=turn)
             x0 = env.sim.torso_pos()
             summary = runner.run(duration, until=(lambda: ended[0] if ended else None)
                                  if until is not None else None)
