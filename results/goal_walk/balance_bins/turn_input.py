@@ -1,0 +1,128 @@
+"""Which part of the command policy's action its balance gap comes from, at the floor
+policy's own walk (issue 28; a probe, it chooses nothing).
+
+    python results/goal_walk/balance_bins/turn_input.py --robots 100 --seed 500000 \
+        --out results/goal_walk/balance_bins
+
+Robot i (randomised physics, env seed --seed + i) walks 30 s (or to the chain's end or a
+fall): policies/floor its own walk; policies/floor_command_goal the command of top speed,
+straight ahead, as the deployable stack walks it (--clock-floor 0.5, --stop-hold,
+--wire-speed-limit 0.05), and again with one part of its action replaced after the policy
+acts and before the stack's governors: its gait modulation's turn entry set to 0 (the
+gait's turn input then the base turn, 0), its walking-scale entry set to 0 (the clock at
+the base scale, the clock floor still under it), or its four wire residuals set to 0.
+Per walk: roll RMS, pitch RMS, swing-drag, free speed and the change of heading, each
+paired against policies/floor; and the turn input the policy's walk holds (the turn
+entry x EnvConfig.modulation_scale), over every robot and step.
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from rwd_env.envs.config import N_RESIDUALS, EnvConfig
+from rwd_env.evaluation import Controller, WireSpeedLimited, mean_ci, rollout
+from rwd_env.experiments.command_tracking import STEPS, FixedCommand
+from rwd_env.experiments.report import machine, write_report
+
+REPO = Path(__file__).resolve().parents[3]
+POLICY, FLOOR = "policies/floor_command_goal", "policies/floor"
+CLOCK_FLOOR, WIRE_LIMIT = 0.5, 0.05  # the deployable stack's (results/goal_walk/targets/)
+SCALE, TURN = N_RESIDUALS, N_RESIDUALS + 1  # the gait modulation's entries of the action
+VARIANTS = (("as the stack walks it", None), ("turn entry 0", TURN),
+            ("walking-scale entry 0", SCALE), ("wire residuals 0", slice(0, N_RESIDUALS)))
+METRICS = (("roll_rms_rad", "roll RMS [rad]"), ("pitch_rms_rad", "pitch RMS [rad]"),
+           ("drag_fraction", "swing-drag"), ("free_speed_cm_s", "free speed [cm/s]"),
+           ("heading_change_rad", "heading change [rad]"))
+
+
+class Zeroed(FixedCommand):
+    """``FixedCommand`` with the action entries ``zero`` (an index or slice; None: none)
+    set to 0 after the policy and the clock floor act (the wire speed limit acts on the
+    wires after); keeps every action they gave."""
+
+    def __init__(self, policy, commands, clock_floor, zero):
+        super().__init__(policy, commands, clock_floor)
+        self.zero, self.actions = zero, []
+
+    def act(self, obs, act_dim):
+        a = np.array(super().act(obs, act_dim), dtype=np.float32)  # policy, clock floor
+        self.actions.append(a.copy())
+        if self.zero is not None:
+            a[:, self.zero] = 0.0
+        return a
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--robots", type=int, default=100)
+    ap.add_argument("--seed", type=int, default=500000, help="the first env seed")
+    ap.add_argument("--out", type=Path, default=Path("results/goal_walk/balance_bins"))
+    a = ap.parse_args(argv)
+    if a.robots < 2:
+        ap.error(f"need --robots >= 2 (a paired interval), got {a.robots}")
+    t0 = time.time()
+    seeds = [a.seed + i for i in range(a.robots)]
+    floor = Controller(REPO / FLOOR)
+    fl = rollout(EnvConfig(task="floor", domain_randomization=True, **floor.env_kwargs()),
+                 STEPS, seeds=seeds, controller=floor)["episodes"]
+    base = {k: np.array([e[k] for e in fl]) for k, _ in METRICS}
+    pol = WireSpeedLimited(Controller(REPO / POLICY), WIRE_LIMIT)
+    cmds = np.tile([pol.cfg.command_forward_max, 0.0], (a.robots, 1))
+    rows, turn_held = [], None
+    for name, zero in VARIANTS:
+        ctrl = Zeroed(pol, cmds, CLOCK_FLOOR, zero)
+        cfg = EnvConfig(task="floor", domain_randomization=True,
+                        **{**ctrl.env_kwargs(), "stop_hold": True})
+        eps = rollout(cfg, STEPS, seeds=seeds, controller=ctrl)["episodes"]
+        if zero is None:  # the turn input the stack's walk holds, every robot and step
+            t = np.concatenate(ctrl.actions)[:, TURN] * pol.cfg.modulation_scale
+            turn_held = {"mean": float(t.mean()), "sd": float(t.std()),
+                         "share_below_minus_half": float(np.mean(t < -0.5))}
+        r = {"variant": name}
+        for k, _ in METRICS:
+            x = np.array([e[k] for e in eps])
+            d, ci = mean_ci(x - base[k])
+            r[k] = {"mean": float(x.mean()), "diff": float(d), "ci95": float(ci)}
+        r["falls"] = int(sum(e["fell"] for e in eps))
+        rows.append(r)
+    cmd = (f"python results/goal_walk/balance_bins/turn_input.py --robots {a.robots} "
+           f"--seed {a.seed} --out {a.out}")
+    lines = [f"Regenerate: `{cmd}`",
+             f"Machine: {machine()}; {time.time() - t0:.0f} s. {a.robots} randomised robots "
+             f"(env seeds {a.seed}..{a.seed + a.robots - 1}), 30 s walks. `{POLICY}` walks "
+             f"the top speed straight ahead as the stack walks it (`--clock-floor "
+             f"{CLOCK_FLOOR:g} --stop-hold --wire-speed-limit {WIRE_LIMIT:g}`), with the "
+             f"action entries named set to 0 after the policy and the clock floor act; "
+             f"`{FLOOR}` walks its own walk on the same robots. Each cell: the mean, then "
+             f"the paired difference from `{FLOOR}` ± its 95 % interval.", "",
+             f"`{FLOOR}`: " + ", ".join(f"{h} {base[k].mean():.3f}" for k, h in METRICS)
+             + ".", "",
+             f"The turn input `{POLICY}` holds over the walk (its turn entry x "
+             f"modulation_scale {pol.cfg.modulation_scale:g}): {turn_held['mean']:+.2f} "
+             f"(sd {turn_held['sd']:.2f}), below -0.5 in {turn_held['share_below_minus_half']:.0%}"
+             f" of the robots' steps (-1 is the right pivot: the right side's stride "
+             f"shrunk to nothing).", "",
+             "| action | " + " | ".join(h for _, h in METRICS) + " | falls |",
+             "|---|" + "---:|" * (len(METRICS) + 1)]
+    for r in rows:
+        lines.append(f"| {r['variant']} | " + " | ".join(
+            f"{r[k]['mean']:.3f} ({r[k]['diff']:+.3f} ± {r[k]['ci95']:.3f})" for k, _ in METRICS)
+            + f" | {r['falls']} |")
+    write_report(a.out, "turn_input", "\n".join(lines),
+                 {"command": cmd, "machine": platform.platform(), "seeds": seeds,
+                  "clock_floor": CLOCK_FLOOR, "wire_speed_limit": WIRE_LIMIT,
+                  "stop_hold": True, "turn_held": turn_held,
+                  "floor": {k: float(v.mean()) for k, v in base.items()}, "rows": rows})
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
