@@ -35,7 +35,9 @@ REPO = Path(__file__).resolve().parents[3]
 POLICY, FLOOR = "policies/floor_command_goal", "policies/floor"
 CLOCK_FLOOR, WIRE_LIMIT = 0.5, 0.05  # the deployable stack's (results/goal_walk/targets/)
 SCALE, TURN = N_RESIDUALS, N_RESIDUALS + 1  # the gait modulation's entries of the action
+TURN_CLIP = 0.3  # the turn entry's bound of the clipped variant
 VARIANTS = (("as the stack walks it", None), ("turn entry 0", TURN),
+            (f"turn entry clipped to ±{TURN_CLIP:g}", "clip"),
             ("walking-scale entry 0", SCALE), ("wire residuals 0", slice(0, N_RESIDUALS)))
 METRICS = (("roll_rms_rad", "roll RMS [rad]"), ("pitch_rms_rad", "pitch RMS [rad]"),
            ("drag_fraction", "swing-drag"), ("free_speed_cm_s", "free speed [cm/s]"),
@@ -43,9 +45,10 @@ METRICS = (("roll_rms_rad", "roll RMS [rad]"), ("pitch_rms_rad", "pitch RMS [rad
 
 
 class Zeroed(FixedCommand):
-    """``FixedCommand`` with the action entries ``zero`` (an index or slice; None: none)
-    set to 0 after the policy and the clock floor act (the wire speed limit acts on the
-    wires after); keeps every action they gave."""
+    """``FixedCommand`` with the action entries ``zero`` (an index or slice; None: none;
+    "clip": the turn entry clipped to +-TURN_CLIP) set to 0 after the policy and the clock
+    floor act (the wire speed limit acts on the wires after); keeps every action they
+    gave."""
 
     def __init__(self, policy, commands, clock_floor, zero):
         super().__init__(policy, commands, clock_floor)
@@ -54,9 +57,39 @@ class Zeroed(FixedCommand):
     def act(self, obs, act_dim):
         a = np.array(super().act(obs, act_dim), dtype=np.float32)  # policy, clock floor
         self.actions.append(a.copy())
-        if self.zero is not None:
+        if isinstance(self.zero, str):
+            a[:, TURN] = np.clip(a[:, TURN], -TURN_CLIP, TURN_CLIP)
+        elif self.zero is not None:
             a[:, self.zero] = 0.0
         return a
+
+
+class Recorded(Controller):
+    """``inner`` (a ``Controller``), keeping every action it gives."""
+
+    def __init__(self, inner: Controller):
+        self.inner, self.name, self.run_dir, self.cfg = inner, inner.name, inner.run_dir, \
+            inner.cfg
+        self.actions = []
+
+    def env_kwargs(self) -> dict:
+        return self.inner.env_kwargs()
+
+    def bind(self, core) -> None:
+        self.inner.bind(core)
+
+    def act(self, obs, act_dim):
+        a = np.asarray(self.inner.act(obs, act_dim))
+        self.actions.append(a.copy())
+        return a
+
+
+def held_turn(actions: list[np.ndarray], scale: float) -> dict:
+    """The gait's turn input a walk held (its turn entry x ``scale``), every robot and
+    step: mean, sd and the share below -0.5."""
+    t = np.concatenate(actions)[:, TURN] * scale
+    return {"mean": float(t.mean()), "sd": float(t.std()),
+            "share_below_minus_half": float(np.mean(t < -0.5))}
 
 
 def main(argv=None) -> int:
@@ -70,10 +103,11 @@ def main(argv=None) -> int:
         ap.error(f"need --robots >= 2 (a paired interval), got {a.robots}")
     t0 = time.time()
     seeds = [a.seed + i for i in range(a.robots)]
-    floor = Controller(REPO / FLOOR)
+    floor = Recorded(Controller(REPO / FLOOR))
     fl = rollout(EnvConfig(task="floor", domain_randomization=True, **floor.env_kwargs()),
                  STEPS, seeds=seeds, controller=floor)["episodes"]
     base = {k: np.array([e[k] for e in fl]) for k, _ in METRICS}
+    floor_turn = held_turn(floor.actions, floor.cfg.modulation_scale)
     pol = WireSpeedLimited(Controller(REPO / POLICY), WIRE_LIMIT)
     cmds = np.tile([pol.cfg.command_forward_max, 0.0], (a.robots, 1))
     rows, turn_held = [], None
@@ -83,9 +117,7 @@ def main(argv=None) -> int:
                         **{**ctrl.env_kwargs(), "stop_hold": True})
         eps = rollout(cfg, STEPS, seeds=seeds, controller=ctrl)["episodes"]
         if zero is None:  # the turn input the stack's walk holds, every robot and step
-            t = np.concatenate(ctrl.actions)[:, TURN] * pol.cfg.modulation_scale
-            turn_held = {"mean": float(t.mean()), "sd": float(t.std()),
-                         "share_below_minus_half": float(np.mean(t < -0.5))}
+            turn_held = held_turn(ctrl.actions, pol.cfg.modulation_scale)
         r = {"variant": name}
         for k, _ in METRICS:
             x = np.array([e[k] for e in eps])
@@ -109,7 +141,8 @@ def main(argv=None) -> int:
              f"modulation_scale {pol.cfg.modulation_scale:g}): {turn_held['mean']:+.2f} "
              f"(sd {turn_held['sd']:.2f}), below -0.5 in {turn_held['share_below_minus_half']:.0%}"
              f" of the robots' steps (-1 is the right pivot: the right side's stride "
-             f"shrunk to nothing).", "",
+             f"shrunk to nothing); `{FLOOR}` holds {floor_turn['mean']:+.2f} (sd "
+             f"{floor_turn['sd']:.2f}; modulation_scale {floor.cfg.modulation_scale:g}).", "",
              "| action | " + " | ".join(h for _, h in METRICS) + " | falls |",
              "|---|" + "---:|" * (len(METRICS) + 1)]
     for r in rows:
@@ -119,7 +152,8 @@ def main(argv=None) -> int:
     write_report(a.out, "turn_input", "\n".join(lines),
                  {"command": cmd, "machine": platform.platform(), "seeds": seeds,
                   "clock_floor": CLOCK_FLOOR, "wire_speed_limit": WIRE_LIMIT,
-                  "stop_hold": True, "turn_held": turn_held,
+                  "stop_hold": True, "turn_held": turn_held, "floor_turn_held": floor_turn,
+                  "turn_clip": TURN_CLIP,
                   "floor": {k: float(v.mean()) for k, v in base.items()}, "rows": rows})
     return 0
 
