@@ -54,8 +54,10 @@ def walk_commands(policy: str, seeds: list[int]) -> dict[str, list[dict]]:
     return {name: eps[j * n:(j + 1) * n] for j, (name, *_) in enumerate(COMMANDS)}
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__,
+def probe_args(doc: str, argv) -> argparse.Namespace:
+    """The probes' command line (this one's and ``turn_input.py``'s): --robots, --seed,
+    --out; fewer than 2 robots is refused (no paired interval)."""
+    ap = argparse.ArgumentParser(description=doc,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--robots", type=int, default=100)
     ap.add_argument("--seed", type=int, default=500000, help="the first env seed")
@@ -63,6 +65,11 @@ def main(argv=None) -> int:
     a = ap.parse_args(argv)
     if a.robots < 2:
         ap.error(f"need --robots >= 2 (a paired interval), got {a.robots}")
+    return a
+
+
+def main(argv=None) -> int:
+    a = probe_args(__doc__, argv)
     t0 = time.time()
     seeds = [a.seed + i for i in range(a.robots)]
     floor = rollout(EnvConfig(task="floor", domain_randomization=True,

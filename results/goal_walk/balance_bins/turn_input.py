@@ -18,7 +18,6 @@ entry x EnvConfig.modulation_scale), over every robot and step.
 
 from __future__ import annotations
 
-import argparse
 import platform
 import sys
 import time
@@ -31,9 +30,10 @@ from rwd_env.evaluation import Controller, WireSpeedLimited, mean_ci, rollout
 from rwd_env.experiments.command_tracking import STEPS, FixedCommand
 from rwd_env.experiments.report import machine, write_report
 
-REPO = Path(__file__).resolve().parents[3]
-POLICY, FLOOR = "policies/floor_command_goal", "policies/floor"
-CLOCK_FLOOR, WIRE_LIMIT = 0.5, 0.05  # the deployable stack's (results/goal_walk/targets/)
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from balance_bins import CLOCK_FLOOR, FLOOR, REPO, WIRE_LIMIT, probe_args  # noqa: E402
+
+POLICY = "policies/floor_command_goal"
 SCALE, TURN = N_RESIDUALS, N_RESIDUALS + 1  # the gait modulation's entries of the action
 TURN_CLIP = 0.3  # the turn entry's bound of the clipped variant
 VARIANTS = (("as the stack walks it", None), ("turn entry 0", TURN),
@@ -93,14 +93,7 @@ def held_turn(actions: list[np.ndarray], scale: float) -> dict:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--robots", type=int, default=100)
-    ap.add_argument("--seed", type=int, default=500000, help="the first env seed")
-    ap.add_argument("--out", type=Path, default=Path("results/goal_walk/balance_bins"))
-    a = ap.parse_args(argv)
-    if a.robots < 2:
-        ap.error(f"need --robots >= 2 (a paired interval), got {a.robots}")
+    a = probe_args(__doc__, argv)
     t0 = time.time()
     seeds = [a.seed + i for i in range(a.robots)]
     floor = Recorded(Controller(REPO / FLOOR))
