@@ -276,65 +276,40 @@ def test_goal_walk_back_up_sets_the_envs_key_and_is_in_its_command_and_json(tmp_
         (tmp_path / "goal_walk.md").read_text()
 
 
-def test_goal_walk_stop_behind_reaches_every_operator_and_its_report(tmp_path, monkeypatch):
-    """--stop-behind 0.03: each robot's GoalOperator stops at a passed goal that near; the
-    flag is in the report's command, its clause in the md and the value in the JSON's
-    operator, which a walk without it leaves out; a bad value is refused by name."""
+@pytest.mark.parametrize("key,value,bad,clause", [
+    ("stop_behind", 0.03, "-1",
+     "and within 3 cm of a goal more than 90 degrees off its heading (`--stop-behind`"),
+    ("switch_band", 0.35, "2",
+     "0.35 rad of hysteresis either side of 90 degrees (`--switch-band`)")])
+def test_goal_walk_operator_setting_reaches_every_operator_and_its_report(
+        tmp_path, monkeypatch, key, value, bad, clause):
+    """--stop-behind 0.03 / --switch-band 0.35: each robot's GoalOperator gets the
+    setting; the flag is in the report's command, its clause in the md and the value in
+    the JSON's operator, which a walk without it leaves out; a bad value is refused."""
     from rwd_env.experiments import goal_walk as gw
 
+    flag = "--" + key.replace("_", "-")
     ops, env_run = [], gw.run
 
     def spy(*args, **kw):
         res = env_run(*args, **kw)
-        ops.append([op.stop_behind for op in res["steered"].ops])
+        ops.append([getattr(op, key) for op in res["steered"].ops])
         return res
 
     monkeypatch.setattr(gw, "run", spy)
     pdir = REPO / "policies" / "floor_command_goal"
-    for extra, out in ((["--stop-behind", "0.03"], tmp_path / "sb"), ([], tmp_path / "off")):
+    for extra, out in (([flag, str(value)], tmp_path / "on"), ([], tmp_path / "off")):
         gw.main(["--policy", str(pdir), "--robots", "2", "--seconds", "0.1", *extra,
                  "--out", str(out)])
-    assert ops == [[0.03, 0.03], [0.0, 0.0]]
-    res = json.loads((tmp_path / "sb" / "goal_walk.json").read_text())
-    assert res["operator"]["stop_behind"] == 0.03
-    assert " --stop-behind 0.03 --seconds 0.1 --out " in res["command"]
-    assert "and within 3 cm of a goal more than 90 degrees off its heading (`--stop-behind`" \
-        in (tmp_path / "sb" / "goal_walk.md").read_text()
+    assert ops == [[value, value], [0.0, 0.0]]
+    res = json.loads((tmp_path / "on" / "goal_walk.json").read_text())
+    assert res["operator"][key] == value
+    assert f" {flag} {value:g} --seconds 0.1 --out " in res["command"]
+    assert clause in (tmp_path / "on" / "goal_walk.md").read_text()
     off = json.loads((tmp_path / "off" / "goal_walk.json").read_text())
-    assert "stop_behind" not in off["operator"] and "--stop-behind" not in off["command"]
+    assert key not in off["operator"] and flag not in off["command"]
     with pytest.raises(SystemExit):
-        gw.main(["--policy", str(pdir), "--robots", "2", "--stop-behind", "-1", "--out",
-                 str(tmp_path / "bad")])
-
-
-def test_goal_walk_switch_band_reaches_every_operator_and_its_report(tmp_path, monkeypatch):
-    """--switch-band 0.35: each robot's GoalOperator switches with that hysteresis; the
-    flag is in the report's command, its clause in the md and the value in the JSON's
-    operator, which a walk without it leaves out; a bad value is refused."""
-    from rwd_env.experiments import goal_walk as gw
-
-    ops, env_run = [], gw.run
-
-    def spy(*args, **kw):
-        res = env_run(*args, **kw)
-        ops.append([op.switch_band for op in res["steered"].ops])
-        return res
-
-    monkeypatch.setattr(gw, "run", spy)
-    pdir = REPO / "policies" / "floor_command_goal"
-    for extra, out in ((["--switch-band", "0.35"], tmp_path / "sw"), ([], tmp_path / "off")):
-        gw.main(["--policy", str(pdir), "--robots", "2", "--seconds", "0.1", *extra,
-                 "--out", str(out)])
-    assert ops == [[0.35, 0.35], [0.0, 0.0]]
-    res = json.loads((tmp_path / "sw" / "goal_walk.json").read_text())
-    assert res["operator"]["switch_band"] == 0.35
-    assert " --switch-band 0.35 --seconds 0.1 --out " in res["command"]
-    assert "0.35 rad of hysteresis either side of 90 degrees (`--switch-band`)" in \
-        (tmp_path / "sw" / "goal_walk.md").read_text()
-    off = json.loads((tmp_path / "off" / "goal_walk.json").read_text())
-    assert "switch_band" not in off["operator"]
-    with pytest.raises(SystemExit):
-        gw.main(["--policy", str(pdir), "--robots", "2", "--switch-band", "2", "--out",
+        gw.main(["--policy", str(pdir), "--robots", "2", flag, bad, "--out",
                  str(tmp_path / "bad")])
 
 
@@ -809,26 +784,22 @@ def test_goal_bus_operator_gains_reach_every_walks_operator(tmp_path, monkeypatc
     assert "slows the robot inside 8 cm" in md
 
 
-def test_goal_bus_stop_behind_reaches_every_walks_operator(tmp_path, monkeypatch):
-    """goal_bus --stop-behind 0.03: both env walks' operators and the runner's get it; the
-    JSON, the Regenerate line and the md say so."""
-    seen, d, out = _spied_goal_bus(tmp_path, monkeypatch, ["--stop-behind", "0.03"],
+@pytest.mark.parametrize("key,value,clauses", [
+    ("stop_behind", 0.03, ["(`--stop-behind`, as the runner's)",
+                           "within 3 cm of a goal more than 90 degrees off its heading"]),
+    ("switch_band", 0.35, ["(`--switch-band`, as the runner's)"])])
+def test_goal_bus_operator_setting_reaches_every_walks_operator(tmp_path, monkeypatch, key,
+                                                                 value, clauses):
+    """goal_bus --stop-behind 0.03 / --switch-band 0.35: both env walks' operators and the
+    runner's get it; the JSON, the Regenerate line and the md say so."""
+    flag = "--" + key.replace("_", "-")
+    seen, d, out = _spied_goal_bus(tmp_path, monkeypatch, [flag, str(value)],
                                    "operator", "operator")
-    assert seen == {"env": [{"stop_behind": 0.03}] * 2, "bus": [{"stop_behind": 0.03}]}
-    assert d["stop_behind"] == 0.03 and " --stop-behind 0.03 --out " in d["command"]
+    assert seen == {"env": [{key: value}] * 2, "bus": [{key: value}]}
+    assert d[key] == value and f" {flag} {value:g} --out " in d["command"]
     md = (out / "goal_bus.md").read_text()
-    assert "(`--stop-behind`, as the runner's)" in md
-    assert "within 3 cm of a goal more than 90 degrees off its heading" in md
-
-
-def test_goal_bus_switch_band_reaches_every_walks_operator(tmp_path, monkeypatch):
-    """goal_bus --switch-band 0.35: both env walks' operators and the runner's get it; the
-    JSON and the Regenerate line say so."""
-    seen, d, out = _spied_goal_bus(tmp_path, monkeypatch, ["--switch-band", "0.35"],
-                                   "operator", "operator")
-    assert seen == {"env": [{"switch_band": 0.35}] * 2, "bus": [{"switch_band": 0.35}]}
-    assert d["switch_band"] == 0.35 and " --switch-band 0.35 --out " in d["command"]
-    assert "(`--switch-band`, as the runner's)" in (out / "goal_bus.md").read_text()
+    for clause in clauses:
+        assert clause in md
 
 
 def test_goal_bus_ramp_to_stop_reaches_every_walks_operator(tmp_path, monkeypatch):
@@ -1557,46 +1528,33 @@ def test_stop_oracle_back_up_reaches_both_walks_and_its_report(tmp_path, monkeyp
         res["command"]
 
 
-def test_stop_oracle_stop_behind_reaches_both_walks_and_its_report(tmp_path, monkeypatch):
-    """--stop-behind 0.03: the plain walk's and the oracle's operators both stop at a
-    passed goal that near; the command, the md and the JSON carry it."""
+@pytest.mark.parametrize("key,value,clauses", [
+    ("stop_behind", 0.03, ["both operators also stop a robot within 3 cm of a goal"]),
+    ("switch_band", 0.35, [])])
+def test_stop_oracle_operator_setting_reaches_both_walks_and_its_report(
+        tmp_path, monkeypatch, key, value, clauses):
+    """--stop-behind 0.03 / --switch-band 0.35: the plain walk's and the oracle's
+    operators both get the setting; the command, the md and the JSON carry it."""
     from rwd_env.experiments import goal_walk as gw
     from rwd_env.experiments import stop_oracle as so
 
+    flag = "--" + key.replace("_", "-")
     seen, env_run = [], gw.run
 
     def spy(*args, **kw):
         res = env_run(*args, **kw)
-        seen.append([op.stop_behind for op in res["steered"].ops])
+        seen.append([getattr(op, key) for op in res["steered"].ops])
         return res
 
     monkeypatch.setattr(gw, "run", spy)
     so.main(["--policy", str(REPO / "policies" / "floor_command_goal"), "--robots", "2",
-             "--seconds", "0.1", "--stop-behind", "0.03", "--out", str(tmp_path)])
-    assert seen == [[0.03, 0.03]] * 2
+             "--seconds", "0.1", flag, str(value), "--out", str(tmp_path)])
+    assert seen == [[value, value]] * 2
     res = json.loads((tmp_path / "stop_oracle.json").read_text())
-    assert res["stop_behind"] == 0.03 and " --stop-behind 0.03 --within" in res["command"]
-    assert "both operators also stop a robot within 3 cm of a goal" in \
-        (tmp_path / "stop_oracle.md").read_text()
-
-
-def test_stop_oracle_switch_band_reaches_both_walks_and_its_report(tmp_path, monkeypatch):
-    from rwd_env.experiments import goal_walk as gw
-    from rwd_env.experiments import stop_oracle as so
-
-    seen, env_run = [], gw.run
-
-    def spy(*args, **kw):
-        res = env_run(*args, **kw)
-        seen.append([op.switch_band for op in res["steered"].ops])
-        return res
-
-    monkeypatch.setattr(gw, "run", spy)
-    so.main(["--policy", str(REPO / "policies" / "floor_command_goal"), "--robots", "2",
-             "--seconds", "0.1", "--switch-band", "0.35", "--out", str(tmp_path)])
-    assert seen == [[0.35, 0.35]] * 2
-    res = json.loads((tmp_path / "stop_oracle.json").read_text())
-    assert res["switch_band"] == 0.35 and " --switch-band 0.35 --within" in res["command"]
+    assert res[key] == value and f" {flag} {value:g} --within" in res["command"]
+    md = (tmp_path / "stop_oracle.md").read_text()
+    for clause in clauses:
+        assert clause in md
 
 
 def test_stop_oracle_copies_of_a_wire_limited_policy_carry_its_limit():
